@@ -1,0 +1,31 @@
+# make report: create .venv if missing, install quadadrc with its test extras, write the report.
+# make test:   same set-up, then the test suite.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+OUT    ?= out/report
+STAMP  := $(VENV)/.installed
+
+.PHONY: report test bench install clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip setuptools wheel
+
+$(STAMP): $(BIN)/python pyproject.toml
+	$(BIN)/python -m pip install --quiet -e ".[test]"
+	touch $(STAMP)
+
+install: $(STAMP)
+
+report: $(STAMP)
+	$(BIN)/quadadrc report --out $(OUT)
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/simulate_case1.py
+
+clean:
+	rm -rf $(VENV) out build *.egg-info .pytest_cache

@@ -1,0 +1,118 @@
+# Assembly of the closed loop: plant + controller + lift allocation + rotor saturation, as one
+# CasADi ODE. Simulation, linearisation and the Lyapunov checks all take this one graph.
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..controllers.base import CHANNELS, Controller, ControllerInputs
+from ..model import dynamics as dyn
+from ..model.params import VehicleParams
+from .references import ReferenceSet
+
+__all__ = ["ClosedLoop", "build_closed_loop", "allocate"]
+
+
+def allocate(u, mass, y, vehicle: VehicleParams, tilt_compensation: bool, tilt_floor: float = 0.2):
+    """Virtual controls -> saturated rotor lifts, and the control the plant really received.
+
+    u_z is converted to U1 (dividing by the clamped cos(phi)cos(theta) when tilt compensation
+    is on); U = [U1, U2, U3, U4] goes through the inverse of the Eq.-12 mixer built with the
+    controller's mass value; each lift is clamped to [0, lift_max]; the clamped lifts are mapped
+    back through the same mixer, so ``u_applied`` is exactly what an observer must see.
+
+    Returns
+    -------
+    lifts_cmd, lifts_sat, u_applied : SX (4,)
+    """
+    if tilt_compensation:
+        c = ca.fmax(ca.cos(y[1]) * ca.cos(y[2]), tilt_floor)
+    else:
+        c = 1.0
+    Mx = dyn.mixer_matrix(mass, vehicle)
+    U = ca.vertcat(u[0] / c, u[1], u[2], u[3])
+    lifts_cmd = ca.mtimes(dyn.mixer_inverse(mass, vehicle), U)
+    lifts_sat = ca.fmin(ca.fmax(lifts_cmd, 0.0), vehicle.lift_max)
+    U_app = ca.mtimes(Mx, lifts_sat)
+    u_applied = ca.vertcat(U_app[0] * c, U_app[1], U_app[2], U_app[3])
+    return lifts_cmd, lifts_sat, u_applied
+
+
+@dataclass(frozen=True)
+class ClosedLoop:
+    """The closed loop as CasADi objects and the names that go with them.
+
+    ``dae`` is the dict CasADi's ``integrator`` takes (x, t, p, ode); ``p`` holds the four
+    additive disturbances. ``signals`` maps (t, x, p) to the named signals of a result.
+    """
+
+    vehicle: VehicleParams
+    controller: Controller
+    reference: ReferenceSet
+    dae: dict
+    rhs: ca.Function            # (t, x, p) -> xdot
+    signals: ca.Function        # (t, x, p) -> signal vector
+    signal_names: tuple[str, ...]
+    state_names: tuple[str, ...]
+    x0: np.ndarray
+    n_plant: int
+
+    @property
+    def n_states(self) -> int:
+        return len(self.state_names)
+
+
+def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference: ReferenceSet,
+                      x0_plant: np.ndarray | None = None) -> ClosedLoop:
+    """Build the closed-loop ODE once.
+
+    Examples
+    --------
+    >>> from quadadrc.model.params import VehicleParams
+    >>> from quadadrc.controllers.ladrc import LADRC
+    >>> v = VehicleParams()
+    >>> cl = build_closed_loop(v, LADRC(v), ReferenceSet.case1())
+    >>> cl.n_states
+    24
+    """
+    n_p = len(dyn.STATE_NAMES)
+    nc = len(controller.state_names())
+    t = ca.SX.sym("t")
+    x = ca.SX.sym("x", n_p + nc)
+    d = ca.SX.sym("d", len(dyn.DISTURBANCE_NAMES))
+    xp, xc = x[:n_p], x[n_p:]
+    y = dyn.outputs(xp)
+    ref = reference.expr(t)
+    law = controller.law(ControllerInputs(t=t, xc=xc, y=y, ref=ref))
+    lifts_cmd, lifts, u_app = allocate(law.u, law.mass, y, vehicle,
+                                       controller.tilt_compensation, controller.tilt_floor)
+    xdot = ca.vertcat(dyn.plant_rhs(t, xp, lifts, d, vehicle), law.xc_dot(u_app))
+
+    dm = dyn.released_mass(t, vehicle)
+    sig = {f"{ch}_ref": ref[i, 0] for i, ch in enumerate(CHANNELS)}
+    sig |= {f"{ch}_ref_dot": ref[i, 1] for i, ch in enumerate(CHANNELS)}
+    sig |= {f"{ch}_ref_ddot": ref[i, 2] for i, ch in enumerate(CHANNELS)}
+    sig |= {n: lifts[i] for i, n in enumerate(dyn.LIFT_NAMES)}
+    sig |= {f"{n}_cmd": lifts_cmd[i] for i, n in enumerate(dyn.LIFT_NAMES)}
+    sig |= {f"u_{ch}": law.u[i] for i, ch in enumerate(CHANNELS)}
+    sig |= {"load_mass": vehicle.load_mass - dm,
+            "total_mass": dyn.current_mass(dm, vehicle),
+            "z_a": dyn.centroid_offset(dm, vehicle)}
+    sig |= {n: d[i] for i, n in enumerate(dyn.DISTURBANCE_NAMES)}
+    sig |= dict(law.signals)
+    names = tuple(sig)
+    sig_vec = ca.vertcat(*[ca.SX(v) if not isinstance(v, ca.SX) else v for v in sig.values()])
+
+    rhs = ca.Function("closed_loop", [t, x, d], [xdot], ["t", "x", "p"], ["xdot"])
+    signals = ca.Function("signals", [t, x, d], [sig_vec], ["t", "x", "p"], ["s"])
+
+    xp0 = np.zeros(n_p) if x0_plant is None else np.asarray(x0_plant, float)
+    y0 = xp0[list(dyn.OUTPUT_INDEX)]
+    x0 = np.concatenate([xp0, controller.initial_state(y0)])
+    return ClosedLoop(vehicle=vehicle, controller=controller, reference=reference,
+                      dae={"x": x, "t": t, "p": d, "ode": xdot}, rhs=rhs, signals=signals,
+                      signal_names=names, state_names=tuple(dyn.STATE_NAMES) + controller.state_names(),
+                      x0=x0, n_plant=n_p)

@@ -1,0 +1,196 @@
+# Integration of a closed loop with CasADi's CVODES: one integrator call over the output grid.
+
+from __future__ import annotations
+
+import platform
+import time
+from dataclasses import asdict, dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..model.params import check_range
+from .closed_loop import ClosedLoop
+from .result import SimResult
+
+__all__ = ["SimSettings", "integrate", "run"]
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    """Simulator settings (defaults in brackets are what ``quadadrc simulate`` uses).
+
+    Examples
+    --------
+    >>> SimSettings(t_final=5.0).n_out
+    1001
+    """
+
+    t_final: float = 10.0          # s, end of the simulation [10]
+    dt_out: float = 0.005          # s, spacing of the output grid [0.005]
+    rtol: float = 1e-8             # CVODES relative tolerance [1e-8]
+    atol: float = 1e-10            # CVODES absolute tolerance [1e-10]
+    max_num_steps: int = 100_000   # CVODES internal steps allowed per output interval
+    verify: bool = False           # re-integrate with tolerances verify_factor tighter
+    verify_factor: float = 100.0   # tightening of both tolerances for --verify [100]
+    divergence_bound: float = 1e6  # |state| beyond this counts as diverged [1e6]
+
+    def __post_init__(self) -> None:
+        check_range("t_final", self.t_final, 0.0, None, lo_open=True)
+        check_range("dt_out", self.dt_out, 0.0, self.t_final, lo_open=True)
+        check_range("rtol", self.rtol, 1e-14, 1e-2)
+        check_range("atol", self.atol, 1e-16, 1.0)
+        check_range("max_num_steps", self.max_num_steps, 1, None)
+        check_range("verify_factor", self.verify_factor, 1.0, 1e4)
+        check_range("divergence_bound", self.divergence_bound, 0.0, None, lo_open=True)
+
+    @property
+    def n_out(self) -> int:
+        return int(round(self.t_final / self.dt_out)) + 1
+
+    def grid(self) -> np.ndarray:
+        return np.linspace(0.0, self.t_final, self.n_out)
+
+
+def _integrator(cl: ClosedLoop, grid: np.ndarray, rtol: float, atol: float, max_steps: int):
+    opts = {"reltol": rtol, "abstol": atol, "max_num_steps": max_steps}
+    return ca.integrator("closed_loop_cvodes", "cvodes", cl.dae, float(grid[0]), grid[1:], opts)
+
+
+def _step_integrator(cl: ClosedLoop, h: float, rtol: float, atol: float, max_steps: int):
+    """One output interval [t0, t0 + h] with t0 as a parameter (used to locate a failure)."""
+    tau = ca.SX.sym("tau")
+    t0 = ca.SX.sym("t0")
+    ode = ca.substitute(cl.dae["ode"], cl.dae["t"], t0 + tau)
+    dae = {"x": cl.dae["x"], "t": tau, "p": ca.vertcat(cl.dae["p"], t0), "ode": ode}
+    opts = {"reltol": rtol, "abstol": atol, "max_num_steps": max_steps}
+    return ca.integrator("closed_loop_step", "cvodes", dae, 0.0, h, opts)
+
+
+@dataclass(frozen=True)
+class _Run:
+    X: np.ndarray          # (n_out, nx), trajectory up to the failure (if any)
+    stats: dict
+    failure: dict | None
+    wall_s: float
+
+
+def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
+              rtol: float | None = None, atol: float | None = None) -> _Run:
+    """Integrate ``cl`` over ``settings.grid()``; on a CVODES failure keep what was reached."""
+    grid = settings.grid()
+    rtol = settings.rtol if rtol is None else rtol
+    atol = settings.atol if atol is None else atol
+    p = np.zeros(cl.dae["p"].numel()) if p is None else np.asarray(p, float)
+    F = _integrator(cl, grid, rtol, atol, settings.max_num_steps)
+    t0 = time.perf_counter()
+    try:
+        xf = np.asarray(F(x0=cl.x0, p=p)["xf"])
+        wall = time.perf_counter() - t0
+        X = np.vstack([cl.x0[None, :], xf.T])
+        return _Run(X=X, stats=_stats(F), failure=None, wall_s=wall)
+    except RuntimeError as exc:
+        first_error = str(exc).strip().splitlines()[-1]
+    # Failure path only: walk the grid one interval at a time to keep the trajectory.
+    G = _step_integrator(cl, float(grid[1] - grid[0]), rtol, atol, settings.max_num_steps)
+    rows = [cl.x0]
+    failure = None
+    for k in range(len(grid) - 1):
+        try:
+            rows.append(np.asarray(G(x0=rows[-1], p=np.append(p, grid[k]))["xf"]).ravel())
+        except RuntimeError as exc:
+            msg = str(exc).strip().splitlines()[-1]
+            failure = {"t": float(grid[k]), "reason": msg, "first_error": first_error}
+            break
+    wall = time.perf_counter() - t0
+    return _Run(X=np.array(rows), stats=_stats(G), failure=failure or
+                {"t": float(grid[-1]), "reason": first_error}, wall_s=wall)
+
+
+def _stats(F: ca.Function) -> dict:
+    s = F.stats()
+    keep = ("nsteps", "nfevals", "nlinsetups", "netfails", "nniters", "nncfails", "njevals")
+    return {k: int(s[k]) for k in keep if k in s}
+
+
+def _divergence(X: np.ndarray, grid: np.ndarray, names, bound: float) -> dict | None:
+    bad = ~np.isfinite(X) | (np.abs(X) > bound)
+    if not bad.any():
+        return None
+    k, j = np.argwhere(bad)[0]
+    return {"t": float(grid[k]), "state": names[j], "value": float(X[k, j]), "bound": bound}
+
+
+def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
+        metadata: dict | None = None) -> SimResult:
+    """Simulate and return a :class:`SimResult` with states, signals and metadata."""
+    main = integrate(cl, settings, p)
+    grid = settings.grid()[: main.X.shape[0]]
+    X = main.X
+    status, failure = "ok", None
+    div = _divergence(X, grid, cl.state_names, settings.divergence_bound)
+    if main.failure is not None:
+        status, failure = "failed", main.failure
+    if div is not None:
+        status, failure = "diverged", div
+        keep = max(int(np.searchsorted(grid, div["t"])), 1)
+        X, grid = X[:keep], grid[:keep]
+    pvec = np.zeros(cl.dae["p"].numel()) if p is None else np.asarray(p, float)
+    S = np.asarray(cl.signals.map(len(grid))(grid, X.T, np.tile(pvec[:, None], len(grid)))).T
+
+    columns = {"t": grid}
+    columns |= {n: X[:, i] for i, n in enumerate(cl.state_names)}
+    columns |= {n: S[:, i] for i, n in enumerate(cl.signal_names)}
+    from .result import LEADING_COLUMNS
+    ordered = {n: columns[n] for n in LEADING_COLUMNS}
+    ordered |= {n: v for n, v in columns.items() if n not in ordered}
+
+    meta = dict(metadata or {})
+    meta |= {
+        "status": status,
+        "failure": failure,
+        "settings": asdict(settings),
+        "integrator": {"plugin": "cvodes", "rtol": settings.rtol, "atol": settings.atol,
+                       "stats": main.stats, "wall_time_s": main.wall_s},
+        "controller": cl.controller.describe(),
+        "vehicle": _vehicle_dict(cl),
+        "versions": versions(),
+    }
+    if settings.verify and status == "ok":
+        f = settings.verify_factor
+        tight = integrate(cl, settings, p, rtol=settings.rtol / f, atol=settings.atol / f)
+        meta["verification"] = _deviation(X, tight.X, cl.state_names, cl.n_plant, settings, tight)
+    return SimResult(columns=ordered, metadata=meta)
+
+
+def _deviation(X, Xt, names, n_plant, settings, tight) -> dict:
+    if tight.failure is not None:
+        return {"ok": False, "reason": f"tight re-integration failed: {tight.failure['reason']}"}
+    D = np.abs(X - Xt)
+    scale = np.maximum(1.0, np.abs(Xt).max(axis=0))
+    rel = D / scale
+    k, j = np.unravel_index(np.argmax(rel), rel.shape)
+    jp = int(np.argmax(D[:, :n_plant].max(axis=0)))
+    return {
+        "rtol": settings.rtol / settings.verify_factor, "atol": settings.atol / settings.verify_factor,
+        "max_deviation": float(rel.max()),          # max |x - x_tight| / max(1, max|x_tight|)
+        "max_deviation_state": names[j], "max_deviation_t": float(settings.grid()[k]),
+        "max_abs_deviation_plant": float(D[:, :n_plant].max()),
+        "max_abs_deviation_plant_state": names[jp],
+        "stats": tight.stats,
+    }
+
+
+def _vehicle_dict(cl: ClosedLoop) -> dict:
+    return asdict(cl.vehicle)
+
+
+def versions() -> dict:
+    import importlib.metadata as md
+    out = {"python": platform.python_version()}
+    for pkg in ("quadadrc", "casadi", "numpy", "scipy", "control", "sympy"):
+        try:
+            out[pkg] = md.version(pkg)
+        except md.PackageNotFoundError:
+            out[pkg] = None
+    return out

@@ -1,0 +1,143 @@
+# Command-line interface: `quadadrc simulate` and `quadadrc report`.
+#
+# Bad input ends with one line naming the option and the allowed values, exit code 2 and no
+# traceback. Degrees appear only here and in the report; the library works in radians.
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+__all__ = ["main"]
+
+EXIT_USAGE = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, no usage dump
+        sys.stderr.write(f"quadadrc: error: {message}\n")
+        raise SystemExit(EXIT_USAGE)
+
+
+def _number(option: str, lo=None, hi=None, lo_open=False, unit=""):
+    def parse(text: str) -> float:
+        from .model.params import check_range
+        try:
+            return check_range(option, text, lo, hi, lo_open=lo_open)
+        except ValueError as exc:  # argparse already names the option: drop "NAME = "
+            msg = str(exc).split(" = ", 1)[-1]
+            raise argparse.ArgumentTypeError(f"{msg}{' ' + unit if unit else ''}") from None
+    parse.__name__ = option
+    return parse
+
+
+def _parser() -> argparse.ArgumentParser:
+    from .controllers import CONTROLLERS
+    from .model.params import VehicleParams
+    from .sim.cases import CASES
+
+    p = _Parser(prog="quadadrc", description="Model, simulate and analyse ADRC controllers of a "
+                "load-carrying quadrotor (BP-ALADRC reproduction).")
+    from . import __version__
+    p.add_argument("--version", action="version", version=f"quadadrc {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    s = sub.add_parser("simulate", help="simulate a case study")
+    s.add_argument("--case", type=int, choices=sorted(CASES), default=1)
+    s.add_argument("--controller", choices=sorted(CONTROLLERS), default="ladrc")
+    s.add_argument("--out", required=True, help="output folder")
+    s.add_argument("--verify", action="store_true",
+                   help="re-integrate with tolerances 100x tighter and record the deviation")
+    s.add_argument("--load-mass", type=_number("--load-mass", 0.0, VehicleParams().max_load, unit="kg"),
+                   help="initial load mass [kg] (default 3)")
+    s.add_argument("--t-final", type=_number("--t-final", 0.0, 3600.0, lo_open=True, unit="s"),
+                   help="simulated duration [s] (default: the case's)")
+    s.add_argument("--seed", type=int, default=None, help="seed of every random draw")
+    s.add_argument("--force", action="store_true", help="overwrite files quadadrc did not write")
+    s.add_argument("--json", action="store_true", help="print the metrics as JSON")
+
+    r = sub.add_parser("report", help="generate the analysis report")
+    r.add_argument("--out", required=True, help="output folder")
+    r.add_argument("--no-verify", action="store_true", help="skip the verification re-runs")
+    r.add_argument("--force", action="store_true", help="overwrite files quadadrc did not write")
+    return p
+
+
+def _print_metrics(metrics: dict) -> None:
+    from .reports.figures import CHANNEL_LABELS
+    print(f"{'channel':<12}{'rise [s]':>10}{'settle [s]':>12}{'overshoot [%]':>15}"
+          f"{'ss error':>16}{'IAE':>16}")
+    for ch in ("z", "phi", "theta", "psi"):
+        m = metrics[ch]
+        name, unit, k = CHANNEL_LABELS[ch]
+        f = lambda v: "—" if v is None else f"{v:.3f}"  # noqa: E731
+        print(f"{name:<12}{f(m['rise_time']):>10}{f(m['settling_time']):>12}"
+              f"{m['overshoot']:>15.3f}{m['steady_state_error'] * k:>12.2e} {unit:<3}"
+              f"{m['iae'] * k:>12.4f} {unit} s")
+    print(f"control energy {metrics['control_energy']:.1f} N^2 s; status {metrics['status']}")
+    if "verification_deviation" in metrics:
+        print(f"verification: max scaled deviation {metrics['verification_deviation']:.2e}")
+
+
+def _cmd_simulate(a) -> int:
+    from .analysis.metrics import trajectory_metrics
+    from .outdir import OutputDir
+    from .sim.api import simulate
+
+    out = OutputDir(a.out, force=a.force)
+    kw = {"verify": a.verify, "seed": a.seed}
+    if a.load_mass is not None:
+        kw["load_mass"] = a.load_mass
+    if a.t_final is not None:
+        kw["t_final"] = a.t_final
+    try:
+        res = simulate(case=a.case, controller=a.controller, **kw)
+    except ValueError as exc:  # library validation, e.g. load larger than allowed
+        msg = str(exc).replace("load_mass", "--load-mass").replace("t_final", "--t-final")
+        raise ValueError(msg) from None
+    metrics = trajectory_metrics(res)
+    csv_path = out.path(f"case{a.case}/{a.controller}.csv")
+    out.path(f"case{a.case}/{a.controller}.json")
+    res.save(csv_path)
+    mpath = out.path(f"case{a.case}/metrics.json")
+    existing = json.loads(mpath.read_text()) if mpath.exists() else {}
+    existing[a.controller] = metrics
+    mpath.write_text(json.dumps(existing, indent=2))
+    out.save_manifest()
+    if a.json:
+        print(json.dumps(metrics, indent=2))
+    else:
+        _print_metrics(metrics)
+        print(f"wrote {csv_path} and {mpath}")
+    for rel in out.overwritten:
+        print(f"overwrote {out.root / rel}")
+    if not res.ok:
+        f = res.metadata.get("failure") or {}
+        print(f"quadadrc: simulation {res.status} at t = {f.get('t')} s: "
+              f"{f.get('reason') or f.get('state')}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _cmd_report(a) -> int:
+    from .reports.builder import build_report
+    info = build_report(a.out, force=a.force, verify=not a.no_verify)
+    print(f"wrote {info['html']} and {info['markdown']} ({len(info['sections'])} sections)")
+    if info["overwritten"]:
+        print(f"replaced {len(info['overwritten'])} files of an earlier quadadrc run in {a.out}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return {"simulate": _cmd_simulate, "report": _cmd_report}[args.command](args)
+    except ValueError as exc:
+        sys.stderr.write(f"quadadrc: error: {exc}\n")
+        return EXIT_USAGE
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,91 @@
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from quadadrc.cli import main
+from quadadrc.sim.result import LEADING_COLUMNS, SimResult
+
+QUADADRC = [str(Path(sys.executable).with_name("quadadrc"))]
+
+
+def test_simulate_writes_csv_and_metrics(tmp_path, capsys):
+    rc = main(["simulate", "--case", "1", "--controller", "ladrc", "--out", str(tmp_path),
+               "--verify", "--t-final", "4"])
+    assert rc == 0
+    out = capsys.readouterr().out
+    assert "altitude z" in out and "roll φ" in out and "verification" in out
+    csv_path = tmp_path / "case1" / "ladrc.csv"
+    with open(csv_path) as fh:
+        header = next(csv.reader(fh))
+    assert tuple(header[:len(LEADING_COLUMNS)]) == LEADING_COLUMNS
+    metrics = json.loads((tmp_path / "case1" / "metrics.json").read_text())["ladrc"]
+    for ch in ("z", "phi", "theta", "psi"):
+        assert set(metrics[ch]) == {"rise_time", "settling_time", "overshoot",
+                                    "steady_state_error", "iae", "itae"}
+    assert metrics["control_energy"] > 0 and metrics["verification_deviation"] < 1e-6
+    r = SimResult.load(csv_path)
+    assert r.t[-1] == pytest.approx(4.0) and r.metadata["settings"]["verify"] is True
+
+
+def test_load_mass_option(tmp_path):
+    assert main(["simulate", "--out", str(tmp_path), "--load-mass", "1.5", "--t-final", "1"]) == 0
+    r = SimResult.load(tmp_path / "case1" / "ladrc.csv")
+    assert r["load_mass"][0] == 1.5 and r.metadata["vehicle"]["load_mass"] == 1.5
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--load-mass", "-1"], "--load-mass"),
+    (["--load-mass", "abc"], "--load-mass"),
+    (["--load-mass", "7"], "--load-mass"),
+    (["--case", "9"], "--case"),
+    (["--controller", "pid"], "--controller"),
+    (["--t-final", "0"], "--t-final"),
+    (["--t-final", "-3"], "--t-final"),
+])
+def test_bad_input_one_line_exit_2(tmp_path, args, needle):
+    p = subprocess.run(QUADADRC + ["simulate", "--out", str(tmp_path)] + args,
+                       capture_output=True, text=True)
+    assert p.returncode == 2
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0] and "Traceback" not in p.stderr
+    assert "allowed" in lines[0] or "choose from" in lines[0]
+
+
+def test_user_file_is_not_overwritten(tmp_path):
+    mine = tmp_path / "case1" / "ladrc.csv"
+    mine.parent.mkdir(parents=True)
+    mine.write_text("my data\n")
+    p = subprocess.run(QUADADRC + ["simulate", "--out", str(tmp_path), "--t-final", "1"],
+                       capture_output=True, text=True)
+    assert p.returncode == 2 and "--force" in p.stderr and "Traceback" not in p.stderr
+    assert mine.read_text() == "my data\n"
+    assert main(["simulate", "--out", str(tmp_path), "--t-final", "1", "--force"]) == 0
+    assert mine.read_text() != "my data\n"
+
+
+def test_rerun_overwrites_own_output_and_says_so(tmp_path, capsys):
+    assert main(["simulate", "--out", str(tmp_path), "--t-final", "1"]) == 0
+    assert main(["simulate", "--out", str(tmp_path), "--t-final", "1"]) == 0
+    assert "overwrote" in capsys.readouterr().out
+
+
+def test_report(tmp_path):
+    assert main(["report", "--out", str(tmp_path)]) == 0
+    html = (tmp_path / "index.html").read_text()
+    md = (tmp_path / "report.md").read_text()
+    for fig in ("outputs", "errors", "lifts"):
+        png = tmp_path / "figures" / "case1" / f"{fig}.png"
+        assert png.stat().st_size > 10_000
+        assert f"figures/case1/{fig}.png" in html and f"figures/case1/{fig}.png" in md
+    assert "settling time" in md and "Case Study 1" in html
+    assert (tmp_path / "data" / "case1" / "ladrc.csv").exists()
+
+
+def test_console_script_version():
+    p = subprocess.run(QUADADRC + ["--version"], capture_output=True, text=True)
+    assert p.returncode == 0 and p.stdout.startswith("quadadrc ")

@@ -1,0 +1,76 @@
+import casadi as ca
+import numpy as np
+import pytest
+
+from quadadrc.analysis.jacobian import state_jacobian
+from quadadrc.controllers import CHANNELS, ChannelTuning, ControllerInputs, LADRC, make_controller
+from quadadrc.model.dynamics import STATE_NAMES
+from quadadrc.model.params import VehicleParams
+from quadadrc.sim.closed_loop import build_closed_loop
+from quadadrc.sim.references import ReferenceSet, Step
+
+
+def _poly(roots):
+    return np.poly(np.asarray(roots, float))
+
+
+def test_leso_error_poles_are_triple_minus_w0():
+    v = VehicleParams()
+    c = LADRC(v)
+    xc = ca.SX.sym("xc", len(c.state_names()))
+    inp = ControllerInputs(t=ca.SX.sym("t"), xc=xc, y=ca.SX.sym("y", 4), ref=ca.SX.sym("r", 4, 3))
+    law = c.law(inp)
+    u_app = ca.SX.sym("u", 4)
+    J = np.asarray(ca.Function("J", [], [ca.jacobian(law.xc_dot(u_app), xc)])()["o0"])
+    for i, ch in enumerate(CHANNELS):
+        blk = J[3 * i:3 * i + 3, 3 * i:3 * i + 3]
+        w0 = c.tuning(ch).w0
+        np.testing.assert_allclose(np.poly(blk), _poly([-w0] * 3), rtol=1e-12)
+        off = np.delete(J[3 * i:3 * i + 3], np.s_[3 * i:3 * i + 3], axis=1)
+        assert not off.any()
+
+
+def test_closed_loop_poles_at_hover_are_w0_cubed_wc_squared():
+    # With no drag and b0 equal to the true input gain, each channel's linearised closed loop
+    # has the characteristic polynomial (s + w0)^3 (s + wc)^2 (separation of LADRC).
+    v = VehicleParams(drag=0.0)
+    c = LADRC(v)
+    ref = ReferenceSet(z=Step(6.0), phi=Step(0.0), theta=Step(0.0), psi=Step(0.0))
+    xp = np.zeros(12)
+    xp[2] = 6.0
+    cl = build_closed_loop(v, c, ref, x0_plant=xp)
+    x = cl.x0.copy()
+    x[cl.state_names.index("z3_z")] = -v.g    # observer at the equilibrium: f_z = -g
+    xdot = np.asarray(cl.rhs(0.0, x, np.zeros(4))).ravel()
+    assert np.max(np.abs(xdot)) < 1e-12
+    A = np.asarray(state_jacobian(cl)(0.0, x, np.zeros(4)))
+    for ch in CHANNELS:
+        dot = {"z": "vz"}.get(ch, f"{ch}_dot")
+        idx = [cl.state_names.index(n) for n in (ch, dot, f"z1_{ch}", f"z2_{ch}", f"z3_{ch}")]
+        rest = [k for k in range(A.shape[0]) if k not in idx]
+        assert np.abs(A[np.ix_(idx, rest)]).max() < 1e-12   # the channel is decoupled at hover
+        t = c.tuning(ch)
+        np.testing.assert_allclose(np.poly(A[np.ix_(idx, idx)]),
+                                   _poly([-t.w0] * 3 + [-t.wc] * 2), rtol=1e-9)
+
+
+def test_unknown_controller_lists_valid_names():
+    with pytest.raises(ValueError, match="allowed: ladrc"):
+        make_controller("pid", VehicleParams())
+
+
+def test_channel_tuning_validation():
+    with pytest.raises(ValueError, match="w0"):
+        ChannelTuning(w0=0.0, wc=1.0, b0=1.0)
+    t = ChannelTuning(w0=10.0, wc=2.0, b0=1.0)
+    assert (t.kp, t.kd) == (4.0, 4.0)
+    np.testing.assert_allclose(t.leso_gains, [30.0, 300.0, 1000.0])
+
+
+def test_state_names_and_initial_state():
+    c = LADRC(VehicleParams())
+    assert len(c.state_names()) == 12 and len(set(c.state_names())) == 12
+    x0 = c.initial_state(np.array([1.0, 0.1, 0.2, 0.3]))
+    np.testing.assert_allclose(x0[0::3], [1.0, 0.1, 0.2, 0.3])
+    assert not x0[1::3].any() and not x0[2::3].any()
+    assert not set(c.state_names()) & set(STATE_NAMES)

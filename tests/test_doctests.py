@@ -1,0 +1,21 @@
+# Every docstring example of the package runs (imported by its quadadrc.* name).
+import doctest
+import importlib
+import pkgutil
+
+import pytest
+
+import quadadrc
+
+MODULES = sorted({m.name for m in pkgutil.walk_packages(quadadrc.__path__, "quadadrc.")
+                  if not m.name.endswith("__main__")}
+                 | {f"quadadrc.{sub}.{m.name}" for sub in ("model", "controllers", "sim",
+                                                            "analysis", "reports")
+                    for m in pkgutil.iter_modules(importlib.import_module(f"quadadrc.{sub}").__path__)})
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_docstring_examples(name):
+    mod = importlib.import_module(name)
+    res = doctest.testmod(mod, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    assert res.failed == 0
