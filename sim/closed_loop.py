@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -59,6 +59,8 @@ class ClosedLoop:
     state_names: tuple[str, ...]
     x0: np.ndarray
     n_plant: int
+    # Integrators built for this graph, keyed by their settings (built once, called many times).
+    cache: dict = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def n_states(self) -> int:

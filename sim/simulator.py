@@ -53,8 +53,12 @@ class SimSettings:
 
 
 def _integrator(cl: ClosedLoop, grid: np.ndarray, rtol: float, atol: float, max_steps: int):
-    opts = {"reltol": rtol, "abstol": atol, "max_num_steps": max_steps}
-    return ca.integrator("closed_loop_cvodes", "cvodes", cl.dae, float(grid[0]), grid[1:], opts)
+    key = ("grid", float(grid[0]), float(grid[-1]), len(grid), rtol, atol, max_steps)
+    if key not in cl.cache:
+        opts = {"reltol": rtol, "abstol": atol, "max_num_steps": max_steps}
+        cl.cache[key] = ca.integrator("closed_loop_cvodes", "cvodes", cl.dae, float(grid[0]),
+                                      grid[1:], opts)
+    return cl.cache[key]
 
 
 def _step_integrator(cl: ClosedLoop, h: float, rtol: float, atol: float, max_steps: int):

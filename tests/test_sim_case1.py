@@ -104,3 +104,23 @@ def test_divergence_bound_stops_the_result_at_the_first_violation():
     assert abs(full[f["state"]][k]) > 5.0
     kept = np.column_stack([r[n] for n in cl.state_names])
     assert len(r.t) == k and np.abs(kept).max() <= 5.0
+
+
+def test_observers_see_the_saturated_lifts(case1_ladrc):
+    # Independent numpy path: from the saturated lifts of the result, rebuild the applied U2
+    # and check the LESO's z2' of the roll channel in the closed-loop graph at that instant.
+    cl, _, _ = prepare(1, "ladrc")
+    r = case1_ladrc
+    k = int(np.argmax(r["L1_cmd"] > 60.0 + 1.0))       # a saturated instant
+    assert r["L1_cmd"][k] > 61.0 and r["L1"][k] == 60.0
+    x = np.array([r[n][k] for n in cl.state_names])
+    xdot = np.asarray(cl.rhs(r.t[k], x, np.zeros(4))).ravel()
+    L = np.array([r[n][k] for n in ("L1", "L2", "L3", "L4")])
+    u2_applied = (-L[0] + L[1] + L[2] - L[3]) / 0.8
+    u2_commanded = r["u_phi"][k]
+    assert abs(u2_applied - u2_commanded) > 1.0      # saturation really changed the input
+    t = cl.controller.tuning("phi")
+    i = cl.state_names.index
+    e = x[i("phi")] - x[i("z1_phi")]
+    expected = x[i("z3_phi")] + t.leso_gains[1] * e + t.b0 * u2_applied
+    assert xdot[i("z2_phi")] == pytest.approx(expected, rel=1e-12, abs=1e-9)
