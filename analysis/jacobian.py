@@ -14,7 +14,7 @@ def state_jacobian(cl) -> ca.Function:
     Examples
     --------
     >>> from quadadrc.sim.api import prepare
-    >>> cl, _, _ = prepare(1, "ladrc")
+    >>> cl = prepare(1, "ladrc").closed_loop
     >>> state_jacobian(cl)(0.0, cl.x0, 0).shape
     (24, 24)
     """

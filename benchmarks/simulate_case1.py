@@ -48,9 +48,11 @@ def final_error(x, x_ref):
 
 def time_build():
     t0 = time.perf_counter()
-    cl, settings, _ = prepare(1, "ladrc")
+    sc = prepare(1, "ladrc")
+    cl, settings = sc.closed_loop, sc.settings
     t1 = time.perf_counter()
-    F = _integrator(cl, settings.grid(), settings.rtol, settings.atol, settings.max_num_steps)
+    F = _integrator(cl, settings.grid(), settings.rtol, settings.atol, settings.max_num_steps,
+                    settings.method)
     t2 = time.perf_counter()
     F(x0=cl.x0, p=np.zeros(cl.dae["p"].numel()))
     t3 = time.perf_counter()

@@ -74,10 +74,13 @@ class LADRC:
     """
 
     name = "ladrc"
+    params_class = LADRCParams
 
-    def __init__(self, vehicle: VehicleParams, params: LADRCParams | None = None):
+    def __init__(self, vehicle: VehicleParams, params: LADRCParams | None = None,
+                 seed: int | None = None):
         self.vehicle = vehicle
-        self.params = (params or LADRCParams()).resolved(vehicle)
+        self.seed = seed
+        self.params = (params or self.params_class()).resolved(vehicle)
         self.tilt_compensation = self.params.tilt_compensation
         self.tilt_floor = self.params.tilt_floor
 
@@ -91,31 +94,55 @@ class LADRC:
         # Observer starts at the measured output, at rest, with no disturbance estimate.
         return np.concatenate([[y0[i], 0.0, 0.0] for i in range(len(CHANNELS))])
 
-    def pd_gains(self, inp: ControllerInputs) -> tuple[list, list]:
-        """kp, kd per channel (constant here; adaptive controllers override)."""
-        return ([self.tuning(ch).kp for ch in CHANNELS], [self.tuning(ch).kd for ch in CHANNELS])
+    # The law is a template: the BP-tuned and adaptive controllers (controllers/aladrc.py)
+    # override the hooks below and add states; the LESO and Eq. 20 stay in one place.
 
-    def observer_gains(self, inp: ControllerInputs) -> list:
+    def split_states(self, xc) -> dict:
+        """Named views of the controller state; here only the four LESOs."""
+        return {"leso": [xc[3 * i:3 * i + 3] for i in range(len(CHANNELS))]}
+
+    def observer_gains(self, inp: ControllerInputs, xs: dict) -> list:
         """[beta1, beta2, beta3] per channel (constant here; BP-tuned controllers override)."""
         return [self.tuning(ch).leso_gains for ch in CHANNELS]
 
+    def pd_gains(self, inp: ControllerInputs, xs: dict) -> tuple[list, list]:
+        """kp, kd per channel (constant here; adaptive controllers override)."""
+        return ([self.tuning(ch).kp for ch in CHANNELS], [self.tuning(ch).kd for ch in CHANNELS])
+
+    def mass_value(self, inp: ControllerInputs, xs: dict):
+        """Mass [kg] converting U1 into total lift (constant here; mass-adaptive overrides)."""
+        return self.params.mass
+
+    def channel_command(self, i: int, inp: ControllerInputs, xs: dict, kp, kd, mass):
+        """Virtual control of channel i: u = (u_p - z3) / b0 (Eq. 20)."""
+        z = xs["leso"][i]
+        r, rd, rdd = inp.ref[i, 0], inp.ref[i, 1], inp.ref[i, 2]
+        u_p = kp * (r - z[0]) + kd * (rd - z[1]) + rdd
+        return (u_p - z[2]) / self.tuning(CHANNELS[i]).b0
+
+    def extra_dynamics(self, inp: ControllerInputs, xs: dict, u, u_applied, betas, kp, kd, mass):
+        """Derivatives of the states after the LESOs (none here)."""
+        return ca.SX(0, 1)
+
+    def extra_signals(self, inp: ControllerInputs, xs: dict, betas, kp, kd, mass) -> dict:
+        return {}
+
     def law(self, inp: ControllerInputs) -> ControlLaw:
-        kp, kd = self.pd_gains(inp)
-        betas = self.observer_gains(inp)
-        zs = [inp.xc[3 * i:3 * i + 3] for i in range(len(CHANNELS))]
-        u = []
-        for i, ch in enumerate(CHANNELS):
-            z = zs[i]
-            r, rd, rdd = inp.ref[i, 0], inp.ref[i, 1], inp.ref[i, 2]
-            u_p = kp[i] * (r - z[0]) + kd[i] * (rd - z[1]) + rdd   # Eq. 20
-            u.append((u_p - z[2]) / self.tuning(ch).b0)
-        u = ca.vertcat(*u)
+        xs = self.split_states(inp.xc)
+        betas = self.observer_gains(inp, xs)
+        kp, kd = self.pd_gains(inp, xs)
+        mass = self.mass_value(inp, xs)
+        u = ca.vertcat(*[self.channel_command(i, inp, xs, kp[i], kd[i], mass)
+                         for i in range(len(CHANNELS))])
 
         def xc_dot(u_applied):
-            return ca.vertcat(*[leso_rhs(zs[i], inp.y[i], u_applied[i], self.tuning(ch).b0, betas[i])
-                                for i, ch in enumerate(CHANNELS)])
+            leso = [leso_rhs(xs["leso"][i], inp.y[i], u_applied[i], self.tuning(ch).b0, betas[i])
+                    for i, ch in enumerate(CHANNELS)]
+            return ca.vertcat(*leso, self.extra_dynamics(inp, xs, u, u_applied, betas, kp, kd,
+                                                         mass))
 
-        return ControlLaw(u=u, mass=self.params.mass, xc_dot=xc_dot)
+        return ControlLaw(u=u, mass=mass, xc_dot=xc_dot,
+                          signals=self.extra_signals(inp, xs, betas, kp, kd, mass))
 
     def describe(self) -> dict[str, Any]:
         out: dict[str, Any] = {"name": self.name}

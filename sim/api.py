@@ -2,17 +2,36 @@
 
 from __future__ import annotations
 
-from dataclasses import fields
+from dataclasses import dataclass, fields
 from typing import Any
 
-from ..controllers import CONTROLLERS, make_controller
+import numpy as np
+
+from ..controllers import CONTROLLERS, default_params, make_controller
 from ..model.params import VehicleParams
 from .cases import get_case
-from .closed_loop import build_closed_loop
+from .closed_loop import ClosedLoop, build_closed_loop
+from .disturbances import WhiteNoise, noise_sequence
 from .result import SimResult
 from .simulator import SimSettings, run
 
-__all__ = ["simulate", "prepare"]
+__all__ = ["simulate", "prepare", "Scenario"]
+
+DEFAULT_SEED = 0
+_CASE_OVERRIDES = {"noise_variance", "noise_hold"}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything one run needs: the closed loop, settings, metadata and the disturbance."""
+
+    closed_loop: ClosedLoop
+    settings: SimSettings
+    metadata: dict
+    disturbance: np.ndarray | None   # (n_out - 1, 4) zero-order-hold sequence, or None
+
+    def run(self) -> SimResult:
+        return run(self.closed_loop, self.settings, p=self.disturbance, metadata=self.metadata)
 
 
 def _split_overrides(controller: str, overrides: dict[str, Any]):
@@ -28,36 +47,58 @@ def _split_overrides(controller: str, overrides: dict[str, Any]):
                 out[g][key] = val
                 break
         else:
-            allowed = sorted(set().union(*groups.values()) | {"vehicle", "reference", "seed"})
+            allowed = sorted(set().union(*groups.values()) | {"vehicle", "reference", "seed"}
+                             | _CASE_OVERRIDES)
             raise ValueError(f"unknown override {key!r}; allowed: " + ", ".join(allowed))
     return out
 
 
-def prepare(case: int = 1, controller: str = "ladrc", **overrides: Any):
-    """Build (closed loop, settings, metadata) for a case without integrating it."""
+def prepare(case: int = 1, controller: str = "ladrc", **overrides: Any) -> Scenario:
+    """Build the :class:`Scenario` of a case without integrating it.
+
+    ``seed`` (default 0) seeds every random draw: the noise sequence and the network weights.
+    """
     cs = get_case(case)
     if controller not in CONTROLLERS:
         raise ValueError(f"controller = {controller!r} is not known; allowed: " + ", ".join(CONTROLLERS))
     base = overrides.pop("vehicle", None) or VehicleParams()
     reference = overrides.pop("reference", None) or cs.reference
     seed = overrides.pop("seed", None)
+    seed = DEFAULT_SEED if seed is None else int(seed)
+    noise = cs.noise
+    noise_kw = {k: overrides.pop(k) for k in list(overrides) if k in _CASE_OVERRIDES}
+    if noise_kw:
+        noise = WhiteNoise(**({} if noise is None else {"variance": noise.variance,
+                                                        "hold": noise.hold})
+                           | {k.removeprefix("noise_"): v for k, v in noise_kw.items()})
     g = _split_overrides(controller, overrides)
     vehicle = cs.vehicle(base).with_overrides(**g["vehicle"])
-    settings = SimSettings(**({"t_final": cs.t_final} | g["settings"]))
-    ctrl = make_controller(controller, vehicle, CONTROLLERS[controller][1](**g["controller"]))
+    set_kw = {"t_final": cs.t_final} | g["settings"]
+    if noise is not None:
+        set_kw["dt_out"] = noise.hold     # the output grid is the hold grid
+    settings = SimSettings(**set_kw)
+    ctrl = make_controller(controller, vehicle, default_params(controller, **g["controller"]),
+                           seed=seed)
     cl = build_closed_loop(vehicle, ctrl, reference)
     meta = {"case": cs.number, "case_title": cs.title, "controller_name": controller, "seed": seed,
-            "reference": {"final": reference.final_values(), "initial": reference.initial_values()}}
-    return cl, settings, meta
+            "reference": {"final": reference.final_values(), "initial": reference.initial_values()},
+            "noise": None if noise is None else {"variance": noise.variance, "mean": noise.mean,
+                                                 "hold_s": noise.hold,
+                                                 "channels": list(noise.channels),
+                                                 "generator": "numpy PCG64, SeedSequence(seed)"
+                                                              ".spawn(1)[0]"}}
+    dist = None if noise is None else noise_sequence(noise, settings.n_out - 1, seed)
+    return Scenario(closed_loop=cl, settings=settings, metadata=meta, disturbance=dist)
 
 
 def simulate(case: int = 1, controller: str = "ladrc", **overrides: Any) -> SimResult:
     """Simulate a case study with one controller and return the :class:`SimResult`.
 
     Overrides are routed by name to the simulator settings (``t_final``, ``rtol``, ``verify``,
-    ...), the vehicle (``load_mass``, ``arm_model``, ``lift_max``, ...) or the controller
-    parameters (``z``, ``phi``, ``mass``, ``tilt_compensation``, ...); ``vehicle=`` and
-    ``reference=`` replace the whole object. An unknown name raises ``ValueError``.
+    ...), the vehicle (``load_mass``, ``arm_model``, ``lift_max``, ...), the controller
+    parameters (``z``, ``phi``, ``mass``, ``tilt_compensation``, ``bp_learning_rate``, ...) or
+    the case (``noise_variance``, ``noise_hold``); ``vehicle=`` and ``reference=`` replace the
+    whole object and ``seed=`` seeds every random draw. An unknown name raises ``ValueError``.
 
     Examples
     --------
@@ -66,5 +107,4 @@ def simulate(case: int = 1, controller: str = "ladrc", **overrides: Any) -> SimR
     >>> r.status
     'ok'
     """
-    cl, settings, meta = prepare(case, controller, **overrides)
-    return run(cl, settings, metadata=meta)
+    return prepare(case, controller, **overrides).run()

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..model.params import LoadRelease, VehicleParams
+from .disturbances import WhiteNoise
 from .references import ReferenceSet
 
 __all__ = ["CaseStudy", "CASES", "get_case"]
@@ -18,6 +19,7 @@ class CaseStudy:
     t_final: float                  # s
     controllers: tuple[str, ...]    # the paper's comparison set
     release: LoadRelease = LoadRelease()
+    noise: WhiteNoise | None = None
 
     def vehicle(self, base: VehicleParams) -> VehicleParams:
         return base.with_overrides(release=self.release)
@@ -26,7 +28,15 @@ class CaseStudy:
 CASES = {
     1: CaseStudy(1, "Case Study 1: steps z_d = 6 m, phi_d = 45 deg, theta_d = 35 deg, "
                     "psi_d = 55 deg from rest, 5 kg vehicle + 3 kg load",
-                 ReferenceSet.case1(), 10.0, ("ladrc",)),
+                 ReferenceSet.case1(), 10.0, ("bp-aladrc", "ladrc", "dsadrc")),
+    2: CaseStudy(2, "Case Study 2: the Case-1 steps with Gaussian white noise (mean 0, "
+                    "variance 2.5) on every channel, held over 0.01 s",
+                 ReferenceSet.case1(), 10.0, ("bp-aladrc", "bp-ladrc", "ladrc"),
+                 noise=WhiteNoise()),
+    3: CaseStudy(3, "Case Study 3: the Case-1 steps while the 3 kg load is released down to "
+                    "0.5 kg along a smooth ramp from 2 s to 8 s",
+                 ReferenceSet.case1(), 12.0, ("bp-aladrc", "bp-aladrc-nomass"),
+                 release=LoadRelease(kind="ramp", final_load=0.5, t_start=2.0, t_end=8.0)),
 }
 
 

@@ -102,7 +102,8 @@ def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference:
     sig |= {f"u_{ch}": law.u[i] for i, ch in enumerate(CHANNELS)}
     sig |= {"load_mass": vehicle.load_mass - dm,
             "total_mass": dyn.current_mass(dm, vehicle),
-            "z_a": dyn.centroid_offset(dm, vehicle)}
+            "z_a": dyn.centroid_offset(dm, vehicle),
+            "mass_hat": law.mass}      # the controller's mass value (estimate if adaptive)
     sig |= {n: d[i] for i, n in enumerate(dyn.DISTURBANCE_NAMES)}
     sig |= dict(law.signals)
     names = tuple(sig)

@@ -13,7 +13,12 @@ from ..model.params import check_range
 from .closed_loop import ClosedLoop
 from .result import SimResult
 
-__all__ = ["SimSettings", "integrate", "run"]
+__all__ = ["SimSettings", "integrate", "run", "METHODS"]
+
+METHODS = {
+    "adams": {"linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional"},
+    "bdf": {"linear_multistep_method": "bdf", "nonlinear_solver_iteration": "newton"},
+}
 
 
 @dataclass(frozen=True)
@@ -34,6 +39,10 @@ class SimSettings:
     verify: bool = False           # re-integrate with tolerances verify_factor tighter
     verify_factor: float = 100.0   # tightening of both tolerances for --verify [100]
     divergence_bound: float = 1e6  # |state| beyond this counts as diverged [1e6]
+    # CVODES scheme: "adams" (Adams-Moulton with functional iteration: no Jacobian, fastest for
+    # this non-stiff loop) or "bdf" (BDF with Newton iteration and a dense Jacobian: for stiff
+    # settings such as very high observer bandwidths) ["adams"]
+    method: str = "adams"
 
     def __post_init__(self) -> None:
         check_range("t_final", self.t_final, 0.0, None, lo_open=True)
@@ -43,6 +52,9 @@ class SimSettings:
         check_range("max_num_steps", self.max_num_steps, 1, None)
         check_range("verify_factor", self.verify_factor, 1.0, 1e4)
         check_range("divergence_bound", self.divergence_bound, 0.0, None, lo_open=True)
+        if self.method not in METHODS:
+            raise ValueError(f"method = {self.method!r} is not known; allowed: "
+                             + ", ".join(repr(m) for m in METHODS))
 
     @property
     def n_out(self) -> int:
@@ -52,23 +64,49 @@ class SimSettings:
         return np.linspace(0.0, self.t_final, self.n_out)
 
 
-def _integrator(cl: ClosedLoop, grid: np.ndarray, rtol: float, atol: float, max_steps: int):
-    key = ("grid", float(grid[0]), float(grid[-1]), len(grid), rtol, atol, max_steps)
+def _opts(rtol: float, atol: float, max_steps: int, method: str) -> dict:
+    return {"reltol": rtol, "abstol": atol, "max_num_steps": max_steps} | METHODS[method]
+
+
+def _integrator(cl: ClosedLoop, grid: np.ndarray, rtol: float, atol: float, max_steps: int,
+                method: str):
+    key = ("grid", float(grid[0]), float(grid[-1]), len(grid), rtol, atol, max_steps, method)
     if key not in cl.cache:
-        opts = {"reltol": rtol, "abstol": atol, "max_num_steps": max_steps}
+        opts = _opts(rtol, atol, max_steps, method)
         cl.cache[key] = ca.integrator("closed_loop_cvodes", "cvodes", cl.dae, float(grid[0]),
                                       grid[1:], opts)
     return cl.cache[key]
 
 
-def _step_integrator(cl: ClosedLoop, h: float, rtol: float, atol: float, max_steps: int):
-    """One output interval [t0, t0 + h] with t0 as a parameter (used to locate a failure)."""
-    tau = ca.SX.sym("tau")
-    t0 = ca.SX.sym("t0")
-    ode = ca.substitute(cl.dae["ode"], cl.dae["t"], t0 + tau)
-    dae = {"x": cl.dae["x"], "t": tau, "p": ca.vertcat(cl.dae["p"], t0), "ode": ode}
-    opts = {"reltol": rtol, "abstol": atol, "max_num_steps": max_steps}
-    return ca.integrator("closed_loop_step", "cvodes", dae, 0.0, h, opts)
+def _step_integrator(cl: ClosedLoop, h: float, rtol: float, atol: float, max_steps: int,
+                     method: str):
+    """One interval [t0, t0 + h] with the disturbance and t0 as parameters."""
+    key = ("step", h, rtol, atol, max_steps, method)
+    if key not in cl.cache:
+        tau = ca.SX.sym("tau")
+        t0 = ca.SX.sym("t0")
+        ode = ca.substitute(cl.dae["ode"], cl.dae["t"], t0 + tau)
+        dae = {"x": cl.dae["x"], "t": tau, "p": ca.vertcat(cl.dae["p"], t0), "ode": ode}
+        cl.cache[key] = ca.integrator("closed_loop_step", "cvodes", dae, 0.0, h,
+                                      _opts(rtol, atol, max_steps, method))
+    return cl.cache[key]
+
+
+def _hold_integrator(cl: ClosedLoop, h: float, n: int, rtol: float, atol: float, max_steps: int,
+                     method: str):
+    """n hold intervals in one call: the one-interval integrator mapped with ``mapaccum``.
+
+    CVODES restarts at every interval, so a zero-order-hold input never makes it step over a
+    discontinuity.
+    """
+    key = ("hold", h, n, rtol, atol, max_steps, method)
+    if key not in cl.cache:
+        G = _step_integrator(cl, h, rtol, atol, max_steps, method)
+        x = ca.MX.sym("x", cl.n_states)
+        q = ca.MX.sym("q", G.size1_in("p"))
+        step = ca.Function("hold_step", [x, q], [G(x0=x, p=q)["xf"]])
+        cl.cache[key] = step.mapaccum("hold_sequence", n)
+    return cl.cache[key]
 
 
 @dataclass(frozen=True)
@@ -81,27 +119,48 @@ class _Run:
 
 def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
               rtol: float | None = None, atol: float | None = None) -> _Run:
-    """Integrate ``cl`` over ``settings.grid()``; on a CVODES failure keep what was reached."""
+    """Integrate ``cl`` over ``settings.grid()``; on a CVODES failure keep what was reached.
+
+    ``p`` is either one disturbance vector (held over the whole run: one CVODES call over the
+    output grid) or an (n_out - 1, 4) sequence held over each output interval (zero-order
+    hold: a one-interval integrator mapped over the grid, still one call).
+    """
     grid = settings.grid()
     rtol = settings.rtol if rtol is None else rtol
     atol = settings.atol if atol is None else atol
-    p = np.zeros(cl.dae["p"].numel()) if p is None else np.asarray(p, float)
-    F = _integrator(cl, grid, rtol, atol, settings.max_num_steps)
+    n_p = cl.dae["p"].numel()
+    P = np.zeros(n_p) if p is None else np.asarray(p, float)
+    held = P.ndim == 2
+    if P.ndim == 1:
+        P = np.tile(P, (len(grid) - 1, 1))
+    if P.shape != (len(grid) - 1, n_p):
+        raise ValueError(f"disturbance sequence has shape {P.shape}; expected "
+                         f"({len(grid) - 1}, {n_p})")
     t0 = time.perf_counter()
     try:
-        xf = np.asarray(F(x0=cl.x0, p=p)["xf"])
+        if held:
+            h = float(grid[1] - grid[0])
+            F = _hold_integrator(cl, h, len(grid) - 1, rtol, atol, settings.max_num_steps,
+                                 settings.method)
+            Q = np.vstack([P.T, grid[:-1][None, :]])
+            xf = np.asarray(F(cl.x0, Q))
+            stats = {"intervals": len(grid) - 1}
+        else:
+            F = _integrator(cl, grid, rtol, atol, settings.max_num_steps, settings.method)
+            xf = np.asarray(F(x0=cl.x0, p=P[0])["xf"])
+            stats = _stats(F)
         wall = time.perf_counter() - t0
-        X = np.vstack([cl.x0[None, :], xf.T])
-        return _Run(X=X, stats=_stats(F), failure=None, wall_s=wall)
+        return _Run(X=np.vstack([cl.x0[None, :], xf.T]), stats=stats, failure=None, wall_s=wall)
     except RuntimeError as exc:
         first_error = str(exc).strip().splitlines()[-1]
     # Failure path only: walk the grid one interval at a time to keep the trajectory.
-    G = _step_integrator(cl, float(grid[1] - grid[0]), rtol, atol, settings.max_num_steps)
+    G = _step_integrator(cl, float(grid[1] - grid[0]), rtol, atol, settings.max_num_steps,
+                         settings.method)
     rows = [cl.x0]
     failure = None
     for k in range(len(grid) - 1):
         try:
-            rows.append(np.asarray(G(x0=rows[-1], p=np.append(p, grid[k]))["xf"]).ravel())
+            rows.append(np.asarray(G(x0=rows[-1], p=np.append(P[k], grid[k]))["xf"]).ravel())
         except RuntimeError as exc:
             msg = str(exc).strip().splitlines()[-1]
             failure = {"t": float(grid[k]), "reason": msg, "first_error": first_error}
@@ -139,8 +198,13 @@ def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
         status, failure = "diverged", div
         keep = max(int(np.searchsorted(grid, div["t"])), 1)
         X, grid = X[:keep], grid[:keep]
-    pvec = np.zeros(cl.dae["p"].numel()) if p is None else np.asarray(p, float)
-    S = np.asarray(cl.signals.map(len(grid))(grid, X.T, np.tile(pvec[:, None], len(grid)))).T
+    n_p = cl.dae["p"].numel()
+    P = np.zeros((len(grid), n_p)) if p is None else np.asarray(p, float)
+    if P.ndim == 1:
+        P = np.tile(P, (len(grid), 1))
+    else:  # sample k carries the value held on [t_k, t_k+1); the last sample repeats it
+        P = np.vstack([P, P[-1:]])[: len(grid)]
+    S = np.asarray(cl.signals.map(len(grid))(grid, X.T, P.T)).T
 
     columns = {"t": grid}
     columns |= {n: X[:, i] for i, n in enumerate(cl.state_names)}
@@ -154,7 +218,8 @@ def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
         "status": status,
         "failure": failure,
         "settings": asdict(settings),
-        "integrator": {"plugin": "cvodes", "rtol": settings.rtol, "atol": settings.atol,
+        "integrator": {"plugin": "cvodes", "method": settings.method, **METHODS[settings.method],
+                       "rtol": settings.rtol, "atol": settings.atol,
                        "stats": main.stats, "wall_time_s": main.wall_s},
         "controller": cl.controller.describe(),
         "vehicle": _vehicle_dict(cl),

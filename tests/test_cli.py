@@ -89,3 +89,45 @@ def test_report(tmp_path):
 def test_console_script_version():
     p = subprocess.run(QUADADRC + ["--version"], capture_output=True, text=True)
     assert p.returncode == 0 and p.stdout.startswith("quadadrc ")
+
+
+def test_controller_all_writes_comparison(tmp_path):
+    rc = main(["simulate", "--case", "3", "--controller", "all", "--out", str(tmp_path),
+               "--seed", "2"])
+    assert rc == 0
+    comp = json.loads((tmp_path / "case3" / "comparison.json").read_text())
+    assert set(comp["metrics"]) == {"bp-aladrc", "bp-aladrc-nomass"}
+    assert comp["claims"] and {c["verdict"] for c in comp["claims"]} <= {
+        "holds", "does not hold", "not comparable"}
+    md = (tmp_path / "case3" / "comparison.md").read_text()
+    assert "BP-ALADRC without mass law" in md and "| the paper says |" in md
+    for n in ("bp-aladrc", "bp-aladrc-nomass"):
+        r = SimResult.load(tmp_path / "case3" / f"{n}.csv")
+        assert r.metadata["seed"] == 2 and "mass_hat" in r.columns and "kp_hat_phi" in r.columns
+
+
+@pytest.mark.parametrize("args", [["--seed", "-1"], ["--seed", "x"], ["--controller", "nope"]])
+def test_bad_seed_and_controller(tmp_path, args):
+    p = subprocess.run(QUADADRC + ["simulate", "--out", str(tmp_path)] + args,
+                       capture_output=True, text=True)
+    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1
+    if "--controller" in args:
+        assert "bp-aladrc" in p.stderr and "dsadrc" in p.stderr   # the valid names are listed
+
+
+def test_report_shows_a_failed_run_instead_of_crashing(tmp_path):
+    from quadadrc.outdir import OutputDir
+    from quadadrc.reports.builder import ReportContext, _md
+    from quadadrc.reports.sections import section_case
+    from quadadrc.sim.api import prepare
+    from quadadrc.sim.simulator import SimSettings, run
+
+    ctx = ReportContext(out=OutputDir(tmp_path), verify=False)
+    sc = prepare(3, "bp-aladrc-nomass")
+    ctx.cache[(3, "bp-aladrc-nomass")] = run(sc.closed_loop, SimSettings(t_final=12.0,
+                                                                         max_num_steps=2),
+                                             metadata=sc.metadata)
+    sec = section_case(3)(ctx)
+    text = _md([sec])
+    assert "FAILED runs" in text and "run failed: bp-aladrc-nomass" in text
+    assert (tmp_path / "figures" / "case3" / "outputs.png").exists()

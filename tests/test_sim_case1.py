@@ -81,8 +81,8 @@ def test_unknown_override_is_rejected():
 
 
 def test_solver_failure_keeps_trajectory_and_says_where():
-    cl, settings, meta = prepare(1, "ladrc", t_final=1.0)
-    r = run(cl, SimSettings(t_final=1.0, max_num_steps=3), metadata=meta)
+    sc = prepare(1, "ladrc", t_final=1.0)
+    r = run(sc.closed_loop, SimSettings(t_final=1.0, max_num_steps=3), metadata=sc.metadata)
     assert r.status == "failed"
     f = r.metadata["failure"]
     assert 0.0 <= f["t"] < 1.0 and "CV_TOO_MUCH_WORK" in f["reason"]
@@ -93,7 +93,8 @@ def test_solver_failure_keeps_trajectory_and_says_where():
 def test_divergence_bound_stops_the_result_at_the_first_violation():
     # A deliberately small bound trips during the Case-1 transient; the kept trajectory ends
     # before the first violation and the failure names the state that crossed it.
-    cl, _, meta = prepare(1, "ladrc")
+    sc = prepare(1, "ladrc")
+    cl, meta = sc.closed_loop, sc.metadata
     full = run(cl, SimSettings(), metadata=meta)
     r = run(cl, SimSettings(divergence_bound=5.0), metadata=meta)
     assert r.status == "diverged"
@@ -109,7 +110,7 @@ def test_divergence_bound_stops_the_result_at_the_first_violation():
 def test_observers_see_the_saturated_lifts(case1_ladrc):
     # Independent numpy path: from the saturated lifts of the result, rebuild the applied U2
     # and check the LESO's z2' of the roll channel in the closed-loop graph at that instant.
-    cl, _, _ = prepare(1, "ladrc")
+    cl = prepare(1, "ladrc").closed_loop
     r = case1_ladrc
     k = int(np.argmax(r["L1_cmd"] > 60.0 + 1.0))       # a saturated instant
     assert r["L1_cmd"][k] > 61.0 and r["L1"][k] == 60.0

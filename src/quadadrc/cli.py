@@ -33,6 +33,16 @@ def _number(option: str, lo=None, hi=None, lo_open=False, unit=""):
     return parse
 
 
+def _seed(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        v = -1
+    if v < 0 or v >= 2 ** 63:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; a whole number in [0, 2^63)")
+    return v
+
+
 def _parser() -> argparse.ArgumentParser:
     from .controllers import CONTROLLERS
     from .model.params import VehicleParams
@@ -46,7 +56,8 @@ def _parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("simulate", help="simulate a case study")
     s.add_argument("--case", type=int, choices=sorted(CASES), default=1)
-    s.add_argument("--controller", choices=sorted(CONTROLLERS), default="ladrc")
+    s.add_argument("--controller", choices=sorted(CONTROLLERS) + ["all"], default="ladrc",
+                   help="a controller, or 'all' for the case's comparison set")
     s.add_argument("--out", required=True, help="output folder")
     s.add_argument("--verify", action="store_true",
                    help="re-integrate with tolerances 100x tighter and record the deviation")
@@ -54,7 +65,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="initial load mass [kg] (default 3)")
     s.add_argument("--t-final", type=_number("--t-final", 0.0, 3600.0, lo_open=True, unit="s"),
                    help="simulated duration [s] (default: the case's)")
-    s.add_argument("--seed", type=int, default=None, help="seed of every random draw")
+    s.add_argument("--seed", type=_seed, default=None,
+                   help="seed of every random draw: noise and network weights (default 0)")
     s.add_argument("--force", action="store_true", help="overwrite files quadadrc did not write")
     s.add_argument("--json", action="store_true", help="print the metrics as JSON")
 
@@ -81,10 +93,31 @@ def _print_metrics(metrics: dict) -> None:
         print(f"verification: max scaled deviation {metrics['verification_deviation']:.2e}")
 
 
+def _comparison_md(case: int, metrics: dict, claims: list) -> str:
+    from .analysis.claims import LABELS
+    from .reports.figures import CHANNEL_LABELS
+    lines = [f"# Case Study {case}: comparison", "",
+             "| controller | channel | rise 10-90 % [s] | settling 2 % [s] | overshoot [%] | IAE |",
+             "|---|---|---|---|---|---|"]
+    f = lambda v: "—" if v is None else f"{v:.3f}"  # noqa: E731
+    for name, mm in metrics.items():
+        for ch in ("z", "phi", "theta", "psi"):
+            m = mm[ch]
+            label, unit, k = CHANNEL_LABELS[ch]
+            lines.append(f"| {LABELS.get(name, name)} | {label} | {f(m['rise_time'])} | "
+                         f"{f(m['settling_time'])} | {m['overshoot']:.2f} | "
+                         f"{m['iae'] * k:.4f} {unit} s |")
+    lines += ["", "| the paper says | measured | verdict |", "|---|---|---|"]
+    lines += [f"| {c.paper} | {c.measured} | {c.verdict} |" for c in claims]
+    return "\n".join(lines) + "\n"
+
+
 def _cmd_simulate(a) -> int:
+    from .analysis.claims import claims_for_case
     from .analysis.metrics import trajectory_metrics
     from .outdir import OutputDir
     from .sim.api import simulate
+    from .sim.cases import get_case
 
     out = OutputDir(a.out, force=a.force)
     kw = {"verify": a.verify, "seed": a.seed}
@@ -92,33 +125,49 @@ def _cmd_simulate(a) -> int:
         kw["load_mass"] = a.load_mass
     if a.t_final is not None:
         kw["t_final"] = a.t_final
-    try:
-        res = simulate(case=a.case, controller=a.controller, **kw)
-    except ValueError as exc:  # library validation, e.g. load larger than allowed
-        msg = str(exc).replace("load_mass", "--load-mass").replace("t_final", "--t-final")
-        raise ValueError(msg) from None
-    metrics = trajectory_metrics(res)
-    csv_path = out.path(f"case{a.case}/{a.controller}.csv")
-    out.path(f"case{a.case}/{a.controller}.json")
-    res.save(csv_path)
+    names = list(get_case(a.case).controllers) if a.controller == "all" else [a.controller]
+    results = {}
+    for name in names:
+        try:
+            results[name] = simulate(case=a.case, controller=name, **kw)
+        except ValueError as exc:  # library validation, e.g. load larger than allowed
+            msg = str(exc).replace("load_mass", "--load-mass").replace("t_final", "--t-final")
+            raise ValueError(msg) from None
     mpath = out.path(f"case{a.case}/metrics.json")
-    existing = json.loads(mpath.read_text()) if mpath.exists() else {}
-    existing[a.controller] = metrics
-    mpath.write_text(json.dumps(existing, indent=2))
+    metrics_all = json.loads(mpath.read_text()) if mpath.exists() else {}
+    for name, res in results.items():
+        csv_path = out.path(f"case{a.case}/{name}.csv")
+        out.path(f"case{a.case}/{name}.json")
+        res.save(csv_path)
+        metrics_all[name] = trajectory_metrics(res)
+    mpath.write_text(json.dumps(metrics_all, indent=2))
+    if a.controller == "all":
+        metrics = {n: metrics_all[n] for n in names}
+        claims = claims_for_case(a.case, results)
+        out.path(f"case{a.case}/comparison.json").write_text(json.dumps(
+            {"case": a.case, "metrics": metrics, "claims": [c.as_dict() for c in claims]},
+            indent=2))
+        out.path(f"case{a.case}/comparison.md").write_text(_comparison_md(a.case, metrics, claims))
     out.save_manifest()
-    if a.json:
-        print(json.dumps(metrics, indent=2))
-    else:
-        _print_metrics(metrics)
-        print(f"wrote {csv_path} and {mpath}")
+    for name in names:
+        if a.json:
+            print(json.dumps({name: metrics_all[name]}, indent=2))
+        else:
+            print(f"-- {name} (case {a.case})")
+            _print_metrics(metrics_all[name])
+    if not a.json:
+        print(f"wrote {len(names)} run(s) and {mpath}" + (
+            f", {out.root / f'case{a.case}/comparison.md'}" if a.controller == "all" else ""))
     for rel in out.overwritten:
         print(f"overwrote {out.root / rel}")
-    if not res.ok:
-        f = res.metadata.get("failure") or {}
-        print(f"quadadrc: simulation {res.status} at t = {f.get('t')} s: "
-              f"{f.get('reason') or f.get('state')}", file=sys.stderr)
-        return 1
-    return 0
+    rc = 0
+    for name, res in results.items():
+        if not res.ok:
+            f = res.metadata.get("failure") or {}
+            print(f"quadadrc: {name} {res.status} at t = {f.get('t')} s: "
+                  f"{f.get('reason') or f.get('state')}", file=sys.stderr)
+            rc = 1
+    return rc
 
 
 def _cmd_report(a) -> int:

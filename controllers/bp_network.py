@@ -1,0 +1,67 @@
+# The BP network of Section 4.3 (Eqs. 30-35) that retunes the LESO gains online, with the
+# training rule the paper leaves out: continuous-time gradient descent on the observer's
+# innovation, with forward sensitivities of the LESO (docs/controllers.md, "BP network").
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+__all__ = ["N_IN", "N_HIDDEN", "N_OUT", "n_weights", "forward", "init_weights",
+           "sensitivity_rhs", "weight_rhs"]
+
+N_IN = 3       # [e2, e2', bias] (Eq. 30 and the text below Eq. 34)
+N_HIDDEN = 6   # tansig hidden units (Eq. 31)
+N_OUT = 3      # one output per LESO gain beta1..beta3 (Eq. 34)
+
+
+def n_weights() -> int:
+    return N_HIDDEN * N_IN + N_OUT * N_HIDDEN
+
+
+def _unpack(w):
+    W1 = ca.reshape(w[:N_HIDDEN * N_IN], N_HIDDEN, N_IN)
+    W2 = ca.reshape(w[N_HIDDEN * N_IN:], N_OUT, N_HIDDEN)
+    return W1, W2
+
+
+def forward(w, v):
+    """Network outputs O in (-1, 1)^3 for weights ``w`` and input ``v`` = [e2, e2', 1] (scaled).
+
+    tansig(k) = 2 / (1 + exp(-2k)) - 1 = tanh(k) (Eq. 32) on both layers (Eq. 34).
+    """
+    W1, W2 = _unpack(w)
+    H = ca.tanh(ca.mtimes(W1, v))
+    return ca.tanh(ca.mtimes(W2, H))
+
+
+def init_weights(rng: np.random.Generator) -> np.ndarray:
+    """Hidden weights ~ N(0, 1/N_IN) from ``rng``; output weights zero, so that the network
+    starts at the nominal gains (and stays there with a zero learning rate)."""
+    W1 = rng.normal(0.0, 1.0 / np.sqrt(N_IN), (N_HIDDEN, N_IN))
+    W2 = np.zeros((N_OUT, N_HIDDEN))
+    return np.concatenate([W1.ravel(order="F"), W2.ravel(order="F")])
+
+
+def sensitivity_rhs(S, beta, innovation):
+    """Forward sensitivities S_k = d zhat / d beta_k of a LESO with frozen gains (3 x 3, column k).
+
+    From zhat' = A(beta) zhat + ..., with A = [[-b1, 1, 0], [-b2, 0, 1], [-b3, 0, 0]] and the
+    term beta_k * innovation in row k: S_k' = A(beta) S_k + e_k * innovation. The plant output
+    and the control are treated as given (their dependence on beta is neglected).
+    """
+    A = ca.vertcat(ca.horzcat(-beta[0], 1, 0), ca.horzcat(-beta[1], 0, 1),
+                   ca.horzcat(-beta[2], 0, 0))
+    return ca.mtimes(A, S) + ca.diag(ca.SX.ones(3)) * innovation
+
+
+def weight_rhs(w, v, S, innovation, beta0, delta, eta, lam, scale):
+    """w' = -eta dJ/dw for J = 1/2 (innovation/scale)^2 + lam/2 |O|^2.
+
+    dJ/dbeta_k = -(innovation / scale^2) S[0, k] (from the sensitivities, held fixed), and
+    beta_k = beta0_k (1 + delta O_k); the rest of the chain rule is CasADi's exact gradient.
+    """
+    O = forward(w, v)
+    dJ_dbeta = -(innovation / scale ** 2) * S[0, :].T   # held fixed: no w inside
+    surrogate = ca.dot(dJ_dbeta, beta0 * (1 + delta * O)) + 0.5 * lam * ca.sumsqr(O)
+    return -eta * ca.gradient(surrogate, w)
