@@ -10,7 +10,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .metrics import step_metrics
+from .metrics import _trapz, step_metrics
 
 __all__ = ["Claim", "SIGNIFICANT", "claims_for_case", "comparison_table", "LABELS"]
 
@@ -157,7 +157,7 @@ def _case3(res) -> list[Claim]:
     for n in names:
         r = res[n]
         sel = r.t >= 2.0
-        iae[n] = float(np.sum(np.abs(r["z_ref"][sel] - r["z"][sel])) * (r.t[1] - r.t[0]))
+        iae[n] = _trapz(np.abs(r["z_ref"][sel] - r["z"][sel]), r.t[sel])
     out.append(Claim(3, "The mass adaptive law effectively reduces the error caused by the load "
                         "mass change", f"altitude IAE from the start of the release (2 s): with "
                         f"{iae['bp-aladrc']:.3f} m s, without {iae['bp-aladrc-nomass']:.3f} m s",

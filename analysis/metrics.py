@@ -28,8 +28,10 @@ class StepMetrics:
     itae: float
 
 
-def _trapz(y, t):
-    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
+def _trapz(y, t) -> float:
+    """Trapezoidal integral (0 for fewer than two samples, e.g. a run that failed at once)."""
+    y, t = np.asarray(y, float), np.asarray(t, float)
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t))) if len(t) > 1 else 0.0
 
 
 def _crossing(t, s, level):
