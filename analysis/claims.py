@@ -81,8 +81,10 @@ def _case1(res) -> list[Claim]:
         os_ = {n: _m(res, n, ch).overshoot for n in names}
         others = [os_["dsadrc"], os_["ladrc"]]
         measured = "overshoot: " + ", ".join(f"{LABELS[n]} {v:.2f} %" for n, v in os_.items())
-        if max(others) < 0.5:
-            verdict, note = "not comparable", "DSADRC and LADRC do not overshoot (< 0.5 %) here"
+        if max(os_.values()) < 0.5:
+            verdict, note = "not comparable", "no controller overshoots by 0.5 % or more here"
+        elif max(others) < 0.5:
+            verdict, note = "does not hold", "DSADRC and LADRC do not overshoot (< 0.5 %) here"
         else:
             verdict = "holds" if _better(os_["bp-aladrc"], others) else "does not hold"
             note = ""

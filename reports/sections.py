@@ -100,30 +100,39 @@ def section_tuning(ctx: ReportContext) -> Section:
     tune = _tuning_file()
     if tune:
         best = tune["best"]
-        rows = sorted(tune["rows"], key=lambda r: r["cost"])[:8]
-        blocks += [
-            Paragraph("The paper gives no adaptation rates. They were chosen by a grid search "
-                      f"(`python -m quadadrc.analysis.tuning`, {len(tune['rows'])} combinations, "
-                      f"rule: {tune['rule']}). Best on the grid: η = {best['bp_learning_rate']:g}, "
-                      f"γ = {best['pd_rate']:g}, γm = {best['mass_rate']:g} (cost "
-                      f"{best['cost']:.3f}). The eight best rows:"),
-        ]
+        rows = sorted(tune["rows"], key=lambda r: r["cost"])[:10]
+        blocks.append(Paragraph(
+            "The paper gives no adaptation rates. They were chosen by a grid search "
+            f"(`python -m quadadrc.analysis.tuning`, {len(tune['rows'])} combinations of "
+            + ", ".join(f"{k} ∈ {{{', '.join(f'{x:g}' for x in v)}}}" for k, v in tune["grid"].items())
+            + f"; rule: {tune['rule']}). Best admissible point: η = {best['bp_learning_rate']:g}, "
+            f"γ = {best['pd_rate']:g}, γm = {best['mass_rate']:g} (cost {best['cost']:.3f})."))
         if best["bp_learning_rate"] == 0.0:
             alt = min((r for r in tune["rows"] if r["bp_learning_rate"] > 0
                        and r.get("mass_error_case3", 0) <= 0.01), key=lambda r: r["cost"])
             blocks.append(Paragraph(
-                "Finding: the best cost on the grid has the network switched off (η = 0). The "
+                "Finding: the best admissible cost has the network switched off (η = 0). The "
                 "defaults keep it on at the best non-zero rate, η = "
                 f"{alt['bp_learning_rate']:g} (cost {alt['cost']:.3f}, "
                 f"{100 * (alt['cost'] / best['cost'] - 1):.2f} % worse), since a network that "
-                "never learns is not the paper's method. The BP retuning of the LESO gains does "
+                "never learns is not the paper's method: the BP retuning of the LESO gains does "
                 "not measurably improve tracking in these cases."))
-        blocks += [
-            Table(["η", "γ", "γm", "cost Case 1", "cost Case 2", "cost Case 3", "total"],
-                  [[fmt(r["bp_learning_rate"]), fmt(r["pd_rate"]), fmt(r["mass_rate"]),
-                    fmt(r["cost_case1"]), fmt(r["cost_case2"]), fmt(r["cost_case3"]),
-                    fmt(r["cost"])] for r in rows]),
-        ]
+        from ..analysis.tuning import cost
+        totals = {n: sum(cost(ctx.result(c, n)) for c in (1, 2, 3))
+                  for n in ("ladrc", "dsadrc", "bp-ladrc", "bp-aladrc")}
+        blocks.append(Paragraph(
+            "The same cost for every controller with its defaults, summed over Cases 1-3 (each "
+            "run on all three cases for this comparison): " + ", ".join(
+                f"{LABELS[n]} {v:.3f}" for n, v in totals.items()) + "."))
+        blocks.append(Paragraph("The ten lowest costs on the grid (a row is admissible when its "
+                                "Case-3 mass estimate ends within 1 % of the true mass):"))
+        blocks.append(Table(
+            ["η", "γ", "γm", "cost Case 1", "cost Case 2", "cost Case 3", "total",
+             "Case-3 mass error", "admissible"],
+            [[fmt(r["bp_learning_rate"]), fmt(r["pd_rate"]), fmt(r["mass_rate"]),
+              fmt(r["cost_case1"]), fmt(r["cost_case2"]), fmt(r["cost_case3"]), fmt(r["cost"]),
+              f"{100 * r.get('mass_error_case3', 0):.2f} %",
+              "yes" if r.get("mass_error_case3", 0) <= 0.01 else "no"] for r in rows]))
     return Section("Controller tuning", blocks)
 
 
