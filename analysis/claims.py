@@ -49,6 +49,8 @@ def _failed(results, names):
 def _fluctuation(r, t_from: float = 4.0) -> dict:
     """RMS of the tracking error after t_from [SI/rad], per channel."""
     late = r.t >= t_from
+    if not late.any():
+        return {ch: float("nan") for ch in CHANNELS}
     return {ch: float(np.sqrt(np.mean((r[f"{ch}_ref"][late] - r[ch][late]) ** 2))) for ch in CHANNELS}
 
 
@@ -60,18 +62,20 @@ def _case1(res) -> list[Claim]:
     names = ("bp-aladrc", "dsadrc", "ladrc")
     fail = _failed(res, names)
     out = []
-    for name, limit, words in (("bp-aladrc", 1.0, "BP-ALADRC ... reach[es] stability within 1 s"),
-                               ("dsadrc", 1.2, "DSADRC ... reach[es] stability within 1.2 s")):
-        st = _m(res, name, "z").settling_time
-        out.append(Claim(1, f"Altitude: {words}", f"settling time (2 %) {_fmt(st)}",
-                         "holds" if st is not None and st <= limit else "does not hold",
-                         fail))
-    st = _m(res, "ladrc", "z").settling_time
-    ok = st is not None and abs(st - 2.3) <= 0.25 * 2.3
-    out.append(Claim(1, "Altitude: LADRC needs 2.3 s to achieve stable tracking",
-                     f"settling time (2 %) {_fmt(st)}", "holds" if ok else "does not hold",
-                     "read as within 25 % of 2.3 s; the paper's LADRC gains are not given" + (
-                         f"; {fail}" if fail else "")))
+    settle = {n: _m(res, n, "z").settling_time for n in names}
+    for name, words in (("bp-aladrc", "BP-ALADRC ... reach[es] stability within 1 s"),
+                        ("dsadrc", "DSADRC ... reach[es] stability within 1.2 s"),
+                        ("ladrc", "LADRC needs 2.3 s to achieve stable tracking")):
+        out.append(Claim(1, f"Altitude: {words}", f"settling time (2 %) {_fmt(settle[name])}",
+                         "not comparable", "an absolute time of the paper's own, unpublished "
+                         "gains; the ordering is checked below" + (f"; {fail}" if fail else "")))
+    valid = all(v is not None for v in settle.values())
+    ordered = valid and settle["bp-aladrc"] < settle["dsadrc"] < settle["ladrc"]
+    out.append(Claim(1, "Altitude: BP-ALADRC settles first, then DSADRC, then LADRC "
+                        "(1 s < 1.2 s < 2.3 s)",
+                     "settling time (2 %): " + ", ".join(f"{LABELS[n]} {_fmt(v)}"
+                                                          for n, v in settle.items()),
+                     "holds" if ordered else "does not hold", fail))
     rise = {n: _m(res, n, "z").rise_time for n in names}
     fastest = min(rise, key=lambda n: rise[n] if rise[n] is not None else np.inf)
     out.append(Claim(1, "Altitude: BP-ALADRC has the fastest tracking speed",
@@ -128,12 +132,14 @@ def _case2(res) -> list[Claim]:
     r = res["bp-aladrc"]
     moves = {ch: (float(r[f"kp_hat_{ch}"].min() / r[f"kp_hat_{ch}"][0]),
                   float(r[f"kp_hat_{ch}"].max() / r[f"kp_hat_{ch}"][0])) for ch in CHANNELS}
-    moved = any(hi - lo > 0.01 for lo, hi in moves.values())
+    moved = all(hi - lo > 0.01 for lo, hi in moves.values())
     out.append(Claim(2, "kp and kd of the PD controller are adjusted timely on the basis of the "
                         "system state (Fig. 9)",
                      "kp_hat / kp0 range: " + ", ".join(f"{ch} [{lo:.3f}, {hi:.3f}]" for ch, (lo, hi) in moves.items()),
                      "holds" if moved else "does not hold",
-                     "qualitative claim: holds if a gain moves by more than 1 %" + (f"; {fail}" if fail else "")))
+                     "qualitative claim: holds if kp_hat moves by more than 1 % in every channel; "
+                     "the adaptation rates were tuned on this seed (in-sample)"
+                     + (f"; {fail}" if fail else "")))
     return out
 
 
@@ -154,7 +160,9 @@ def _case3(res) -> list[Claim]:
     rb = np.mean([(_m(res, "bp-aladrc-nomass", ch).rise_time or np.inf) for ch in CHANNELS])
     out.append(Claim(3, "Without the mass law the response speed is not as good",
                      f"mean rise time: with {ra:.3f} s, without {rb:.3f} s",
-                     "holds" if ra < rb else "does not hold", fail))
+                     "holds" if _better(ra, [rb]) else "does not hold",
+                     "the steps are over before the release starts at 2 s, so this measures "
+                     "Case 1's transient" + (f"; {fail}" if fail else "")))
     iae = {}
     for n in names:
         r = res[n]
@@ -169,8 +177,13 @@ def _case3(res) -> list[Claim]:
 
 
 def claims_for_case(case: int, results: dict) -> list[Claim]:
-    """The claims of one case study, from ``results`` keyed by controller name."""
-    return {1: _case1, 2: _case2, 3: _case3}[case](results)
+    """The claims of one case study, from ``results`` keyed by controller name.
+
+    A claim about a run that failed or diverged is "not comparable", whatever the numbers.
+    """
+    claims = {1: _case1, 2: _case2, 3: _case3}[case](results)
+    return [Claim(c.case, c.paper, c.measured, "not comparable", c.note) if "run failed" in c.note
+            else c for c in claims]
 
 
 def comparison_table(results: dict) -> dict:

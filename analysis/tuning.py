@@ -74,8 +74,12 @@ def main() -> None:
     t0 = time.perf_counter()
     res = grid_search()
     res["wall_time_s"] = time.perf_counter() - t0
+    for row in res["rows"]:    # strict JSON: a failed combination's infinite cost is null
+        for k, v in row.items():
+            if isinstance(v, float) and not math.isfinite(v):
+                row[k] = None
     with open(a.out, "w") as fh:
-        json.dump(res, fh, indent=1, default=lambda o: None if o == math.inf else o)
+        json.dump(res, fh, indent=1, allow_nan=False)
     print(json.dumps(res["best"], indent=1))
 
 

@@ -131,9 +131,10 @@ class BPALADRC(LADRC):
             names += [f"w{k}_{ch}" for ch in CHANNELS for k in range(self.nw)]
             names += [f"S{r}{c}_{ch}" for ch in CHANNELS for c in (1, 2, 3) for r in (1, 2, 3)]
         if self.params.adaptive_pd:
-            names += [n for ch in CHANNELS for n in (f"kp_hat_{ch}", f"kd_hat_{ch}")]
+            # Integrator states of the laws; the gains used (clamped) are the signals kp_hat_*.
+            names += [n for ch in CHANNELS for n in (f"kp_state_{ch}", f"kd_state_{ch}")]
         if self.adapt_mass:
-            names += ["mass_hat"]
+            names += ["mass_state"]
         return tuple(names)
 
     def initial_state(self, y0: np.ndarray) -> np.ndarray:

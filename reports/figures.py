@@ -141,3 +141,83 @@ def plot_mass(results: dict, path: Path, title: str) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def plot_bode(loops: dict, margins: dict, path: Path, title: str) -> Path:
+    """Bode plot of each channel's loop L(jw) with the gain and phase margins marked."""
+    w = np.logspace(-1, 3, 800)
+    fig, axes = plt.subplots(2, 4, figsize=(14, 6), sharex=True, constrained_layout=True)
+    fig.suptitle(title)
+    for j, ch in enumerate(CHANNELS):
+        resp = loops[ch](1j * w)
+        mag = 20 * np.log10(np.abs(resp))
+        ph = np.degrees(np.unwrap(np.angle(resp)))
+        if ph[np.argmin(np.abs(w - 1.0))] > 0:   # show the branch through -180 deg
+            ph -= 360
+        m = margins[ch]
+        a0, a1 = axes[0, j], axes[1, j]
+        a0.semilogx(w, mag, lw=1.4)
+        a0.axhline(0, color="k", lw=0.8)
+        a1.semilogx(w, ph, lw=1.4)
+        a1.axhline(-180, color="k", lw=0.8)
+        if m["gain_crossover_rad_s"]:
+            wg = m["gain_crossover_rad_s"]
+            a0.axvline(wg, color="g", ls=":", lw=1)
+            a1.axvline(wg, color="g", ls=":", lw=1)
+            a1.annotate(f"PM {m['phase_margin_deg']:.1f}°", (wg, -180 + m["phase_margin_deg"]),
+                        xytext=(5, 5), textcoords="offset points", fontsize=8, color="g")
+            a1.plot([wg, wg], [-180, -180 + m["phase_margin_deg"]], "g-", lw=2)
+        if m["phase_crossover_rad_s"] and m["gain_margin_db"] is not None:
+            wp = m["phase_crossover_rad_s"]
+            a0.plot([wp, wp], [0, -m["gain_margin_db"]], "r-", lw=2)
+            a0.annotate(f"GM {m['gain_margin_db']:.1f} dB", (wp, -m["gain_margin_db"]),
+                        xytext=(5, -12), textcoords="offset points", fontsize=8, color="r")
+        a0.set_title(CHANNEL_LABELS[ch][0])
+        a0.set_ylabel("|L| [dB]")
+        a1.set_ylabel("∠L [deg]")
+        a1.set_xlabel("frequency ω [rad/s]")
+        for ax in (a0, a1):
+            ax.grid(True, which="both", alpha=0.3)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def plot_margin_vs_ratio(curves: dict, path: Path, title: str, xlabel: str,
+                         marks: dict | None = None) -> Path:
+    """Phase margin against the input-gain ratio b/b0 (or a physical parameter)."""
+    fig, ax = plt.subplots(figsize=(10, 4), constrained_layout=True)
+    for label, (x, pm) in curves.items():
+        ax.plot(x, pm, lw=1.5, label=label)
+    for label, xv in (marks or {}).items():
+        ax.axvline(xv, color="k", ls=":", lw=1)
+        ax.annotate(label, (xv, ax.get_ylim()[1]), xytext=(3, -12), textcoords="offset points",
+                    fontsize=8)
+    ax.axhline(0, color="r", lw=0.8)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("phase margin [deg]")
+    ax.set_title(title)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_maps(maps: dict, w0s, wcs, path: Path, title: str) -> Path:
+    """Contour maps over (w0, wc): one panel per entry of ``maps`` (name -> (Z, unit))."""
+    fig, axes = plt.subplots(1, len(maps), figsize=(5 * len(maps), 4), constrained_layout=True)
+    fig.suptitle(title)
+    for ax, (name, (Z, unit)) in zip(np.atleast_1d(axes), maps.items()):
+        cs = ax.contourf(wcs, w0s, Z, levels=14, cmap="viridis")
+        ax.contour(wcs, w0s, Z, levels=cs.levels, colors="k", linewidths=0.3)
+        fig.colorbar(cs, ax=ax, label=f"{name} [{unit}]")
+        ax.set_xlabel("ωc [rad/s]")
+        ax.set_ylabel("ω0 [rad/s]")
+        ax.plot(wcs, 5 * np.asarray(wcs), "w--", lw=1, label="ω0 = 5 ωc")
+        ax.set_ylim(min(w0s), max(w0s))
+        ax.set_title(name)
+        ax.legend(fontsize=8, loc="upper left")
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path

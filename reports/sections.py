@@ -207,6 +207,22 @@ def section_case(case: int):
                       "Case Study 3: load release and mass estimate")
             r = by_name["bp-aladrc"]
             err = abs(r["mass_hat"][-1] - r["total_mass"][-1])
+            from ..analysis.metrics import _trapz
+            from ..sim.api import simulate
+
+            def iae_after(rr, t0=2.0):
+                sel = rr.t >= t0
+                return _trapz(abs(rr["z_ref"][sel] - rr["z"][sel]), rr.t[sel])
+            ctx_runs = {"LADRC": ctx.result(3, "ladrc"),
+                        "BP-ALADRC without mass law, LESO altitude law":
+                            simulate(3, "bp-aladrc-nomass", altitude_law="leso")}
+            blocks.append(Paragraph(
+                "Context for the mass-law claim: the ablation `bp-aladrc-nomass` keeps Eq. 37's "
+                "altitude law, which has no disturbance estimate, so freezing the mass also "
+                "removes the altitude channel's only integral action. Altitude IAE from 2 s: "
+                + ", ".join(f"{LABELS[n]} {iae_after(by_name[n]):.3f} m·s" for n in by_name)
+                + ", " + ", ".join(f"{k} {iae_after(v):.3f} m·s" for k, v in ctx_runs.items())
+                + ". The plain LESO rejects the load change at least as well as the mass law."))
             blocks += [Figure(f"{d}/mass.png", "Case 3: the true total mass (the paper's Figure "
                               "10) and each controller's mass value."),
                        Paragraph(f"BP-ALADRC's mass estimate at t = {r.t[-1]:g} s: "
@@ -266,3 +282,110 @@ def section_reproducibility(ctx: ReportContext) -> Section:
 
 SECTIONS = [section_overview, section_vehicle, section_tuning, section_case(1), section_case(2),
             section_case(3), section_claims, section_reproducibility]
+
+
+def section_linear(ctx: ReportContext) -> Section:
+    import control
+    import numpy as np
+
+    from ..analysis import ladrc_sympy as ls
+    from ..analysis.linear import analyse_channel, linear_model, loop_transfer
+    from ..model import dynamics as dyn
+    from .figures import plot_bode, plot_maps, plot_margin_vs_ratio
+
+    d = "figures/linear"
+    v = VehicleParams()
+    rows, lms = [], {}
+    for name in ("ladrc", "dsadrc", "bp-aladrc"):
+        lm = linear_model(name, "hover")
+        lms[name] = lm
+        for ch in CHANNELS:
+            a = analyse_channel(lm, ch)
+            band = a.b_ratio_stable_band
+            rows.append([LABELS[name], ch, fmt(a.b), fmt(a.gain_margin),
+                         fmt(a.gain_margin_db), fmt(a.phase_margin_deg),
+                         fmt(a.gain_crossover_rad_s), fmt(a.bandwidth_rad_s), fmt(a.ms),
+                         fmt(a.disk_margin), f"[{fmt(band[0])}, {fmt(band[1])}]"])
+    lm = lms["ladrc"]
+    loops = {ch: loop_transfer(lm, ch) for ch in CHANNELS}
+    margins = {ch: analyse_channel(lm, ch).as_dict() for ch in CHANNELS}
+    plot_bode(loops, margins, ctx.out.path(f"{d}/bode_ladrc.png"),
+              "LADRC at hover: loop L(jω) of each channel broken at the plant input")
+    curves = {}
+    for ch in CHANNELS:
+        lo, hi = margins[ch]["b_ratio_stable_band"]
+        ks = np.logspace(np.log10((lo or 1e-2) * 1.001), np.log10((hi or 1e2) * 0.999), 200)
+        curves[CHANNEL_LABELS[ch][0]] = (ks, [control.stability_margins(k * loops[ch])[1]
+                                              for k in ks])
+    plot_margin_vs_ratio(curves, ctx.out.path(f"{d}/pm_vs_ratio.png"),
+                         "LADRC at hover: phase margin against the input-gain ratio",
+                         "b / b0 [-] (log scale)", marks={"b = b0": 1.0})
+    import matplotlib.pyplot as plt  # noqa: F401 (log axis set below through the figure file)
+    loads = np.linspace(0.0, v.max_load, 61)
+    k_z = v.total_mass / (v.vehicle_mass + loads)            # mass value 8 kg, true mass varies
+    released = v.load_mass - np.minimum(loads, v.load_mass)   # load gone from the 3 kg on board
+    k_att = np.array([float(dyn.moment_arm(dyn.centroid_offset(dm, v), v)) / v.arm
+                      for dm in released])
+    pm_load = {"altitude z (b/b0 = 8 kg / m)": (loads, [control.stability_margins(k * loops["z"])[1]
+                                                       for k in k_z]),
+               "roll φ (arm sqrt(l² + z_a²) / l as the 3 kg load is released)":
+                   (loads, [control.stability_margins(k * loops["phi"])[1] for k in k_att])}
+    plot_margin_vs_ratio(pm_load, ctx.out.path(f"{d}/pm_vs_load.png"),
+                         "LADRC: phase margin against the load on board (controller tuned for 3 kg)",
+                         "load mass on board [kg]", marks={"3 kg (tuning)": 3.0})
+    w0s = np.linspace(5, 80, 16)
+    wcs = np.linspace(1, 10, 13)
+    for ch in ("z", "phi"):
+        t = lm.closed_loop.controller.tuning(ch)
+        a_ = margins[ch]["plant_den"][1]
+        PM = np.full((len(w0s), len(wcs)), np.nan)
+        BW = np.full_like(PM, np.nan)
+        for i, w0_ in enumerate(w0s):
+            for j, wc_ in enumerate(wcs):
+                L = ls.fast_tf("L", w0_, wc_, t.b0, t.b0, a_)
+                pm = control.stability_margins(L)[1]
+                PM[i, j] = pm if np.isfinite(pm) else np.nan
+                BW[i, j] = control.bandwidth(ls.fast_tf("T", w0_, wc_, t.b0, t.b0, a_))
+        plot_maps({"phase margin": (PM, "deg"), "closed-loop bandwidth": (BW, "rad/s")}, w0s, wcs,
+                  ctx.out.path(f"{d}/maps_{ch}.png"),
+                  f"LADRC {CHANNEL_LABELS[ch][0]}: margins over (ω0, ωc), b = b0, at hover")
+    tex = ls.latex()
+    return Section("Linear analysis at hover", [
+        Paragraph("The closed loop is trimmed (Gauss-Newton on the exact Jacobian, outputs pinned) "
+                  "and linearised with CasADi's exact Jacobians of the graph the simulator "
+                  "integrates; x, y, vx, vy are left out (they never feed back). Each channel's "
+                  "loop is broken at the plant input with the other channels closed; the "
+                  "controller stays whole (its observer sees its own command). At the Case-1 "
+                  "final attitude the figures are the same as at hover: tilt compensation makes "
+                  "the altitude gain exactly 1 at any tilt, and the gyroscopic couplings vanish "
+                  "at rest (`quadadrc linearize --op case1-final`)."),
+        Table(["controller", "channel", "b", "GM (python-control)", "GM [dB]", "PM [deg]",
+               "ω_gc [rad/s]", "bandwidth −3 dB [rad/s]", "Ms", "disk margin",
+               "stable b/b0 band"], rows),
+        Paragraph("python-control reports the gain margin at the phase crossover it finds first: "
+                  "below 1 it is a gain reduction margin (DSADRC's altitude loop crosses −180° "
+                  "at 2.2 rad/s). The stable b/b0 band gives both ends; it is the mass change "
+                  "the altitude channel tolerates and the arm change the attitude channels "
+                  "tolerate."),
+        Figure(f"{d}/bode_ladrc.png", "LADRC at hover: Bode plots of the four loops, phase "
+               "margin (green) at the gain crossover and gain margin (red) at the phase crossover."),
+        Figure(f"{d}/pm_vs_ratio.png", "Phase margin of each LADRC loop across its stable band of "
+               "b/b0 (b = b0 marked)."),
+        Figure(f"{d}/pm_vs_load.png", "Phase margin against the load on board: the altitude "
+               "loop sees b/b0 = 8 kg / m; the roll loop sees the arm grow as the hanging load "
+               "is released (the paper's arm reading). Controllers tuned for the 3 kg load."),
+        Figure(f"{d}/maps_z.png", "Altitude: phase margin and bandwidth over (ω0, ωc), from the "
+               "closed form below (tested against the CasADi linearisation)."),
+        Figure(f"{d}/maps_phi.png", "Roll: the same maps."),
+        Paragraph("One LADRC channel in closed form (sympy, `quadadrc.analysis.ladrc_sympy`), plant "
+                  "P(s) = b / (s (s + a)); u = C(s) (F(s) r − y):"),
+        Code(f"C(s) = {tex['C']}\n\nF(s) = {tex['F']}\n\n"
+             f"characteristic polynomial = {tex['charpoly']}\n\n"
+             f"with b = b0, a = 0: {tex['charpoly_nominal']}"),
+        Paragraph("Not yet in this report: the sampled-data (discrete-time) loop and the largest "
+                  "stable ω0·Ts of the paper's Remark 3."),
+    ])
+
+
+SECTIONS.insert(SECTIONS.index(section_claims), section_linear)
+__all__.append("section_linear")

@@ -72,10 +72,23 @@ def prepare(case: int = 1, controller: str = "ladrc", **overrides: Any) -> Scena
                                                         "hold": noise.hold})
                            | {k.removeprefix("noise_"): v for k, v in noise_kw.items()})
     g = _split_overrides(controller, overrides)
+    load = g["vehicle"].get("load_mass", base.load_mass)
+    if cs.release.kind != "none" and load < cs.release.final_load:
+        raise ValueError(f"load_mass = {load:g} is below Case {cs.number}'s final load "
+                         f"{cs.release.final_load:g} kg; allowed range "
+                         f"[{cs.release.final_load:g}, {base.max_load:g}] kg")
     vehicle = cs.vehicle(base).with_overrides(**g["vehicle"])
     set_kw = {"t_final": cs.t_final} | g["settings"]
     if noise is not None:
+        if "dt_out" in set_kw and abs(set_kw["dt_out"] - noise.hold) > 1e-12:
+            raise ValueError(f"dt_out = {set_kw['dt_out']:g} must equal the noise hold "
+                             f"{noise.hold:g} s in Case {cs.number} (the output grid is the hold "
+                             "grid); set noise_hold instead")
         set_kw["dt_out"] = noise.hold     # the output grid is the hold grid
+    dt = set_kw.get("dt_out", SimSettings.dt_out)
+    if set_kw["t_final"] < dt:
+        raise ValueError(f"t_final = {set_kw['t_final']:g} is shorter than the output step "
+                         f"{dt:g} s; allowed range [{dt:g}, 3600] s")
     settings = SimSettings(**set_kw)
     ctrl = make_controller(controller, vehicle, default_params(controller, **g["controller"]),
                            seed=seed)

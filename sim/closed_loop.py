@@ -47,6 +47,13 @@ class ClosedLoop:
 
     ``dae`` is the dict CasADi's ``integrator`` takes (x, t, p, ode); ``p`` holds the four
     additive disturbances. ``signals`` maps (t, x, p) to the named signals of a result.
+
+    ``core`` is the same graph before the references are substituted and with the loop opened
+    up for analysis: ``core(t, x, d, ref[4x3], du[4], closed[4]) -> (xdot, y, u)``. The plant
+    receives ``closed * u + du`` as virtual control: ``closed = 1, du = 0`` is the closed loop
+    that ``dae`` integrates; ``closed_i = 0`` breaks channel i at the plant input, where ``du_i``
+    drives the plant, ``u_i`` is the controller's output and the channel's observer sees ``u_i``
+    (linearisation, margins: the loop transfer is L_i = -du_i -> u_i).
     """
 
     vehicle: VehicleParams
@@ -54,6 +61,7 @@ class ClosedLoop:
     reference: ReferenceSet
     dae: dict
     rhs: ca.Function            # (t, x, p) -> xdot
+    core: ca.Function           # (t, x, d, ref, du, closed) -> (xdot, y, u), see above
     signals: ca.Function        # (t, x, p) -> signal vector
     signal_names: tuple[str, ...]
     state_names: tuple[str, ...]
@@ -87,11 +95,19 @@ def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference:
     d = ca.SX.sym("d", len(dyn.DISTURBANCE_NAMES))
     xp, xc = x[:n_p], x[n_p:]
     y = dyn.outputs(xp)
-    ref = reference.expr(t)
+    ref = ca.SX.sym("ref", len(CHANNELS), 3)
+    du = ca.SX.sym("du", len(CHANNELS))
+    closed = ca.SX.sym("closed", len(CHANNELS))
     law = controller.law(ControllerInputs(t=t, xc=xc, y=y, ref=ref))
-    lifts_cmd, lifts, u_app = allocate(law.u, law.mass, y, vehicle,
+    u_plant = closed * law.u + du
+    lifts_cmd, lifts, u_app = allocate(u_plant, law.mass, y, vehicle,
                                        controller.tilt_compensation, controller.tilt_floor)
-    xdot = ca.vertcat(dyn.plant_rhs(t, xp, lifts, d, vehicle), law.xc_dot(u_app))
+    # Closed: the observers see the control the plant received (saturated). Opened at the plant
+    # input: the controller is whole, its observer sees its own command (the classic break).
+    u_obs = closed * u_app + (1 - closed) * law.u
+    xdot = ca.vertcat(dyn.plant_rhs(t, xp, lifts, d, vehicle), law.xc_dot(u_obs))
+    core = ca.Function("closed_loop_core", [t, x, d, ref, du, closed], [xdot, y, law.u],
+                       ["t", "x", "d", "ref", "du", "closed"], ["xdot", "y", "u"])
 
     dm = dyn.released_mass(t, vehicle)
     sig = {f"{ch}_ref": ref[i, 0] for i, ch in enumerate(CHANNELS)}
@@ -109,6 +125,12 @@ def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference:
     names = tuple(sig)
     sig_vec = ca.vertcat(*[ca.SX(v) if not isinstance(v, ca.SX) else v for v in sig.values()])
 
+    # The simulated loop: references of time substituted, loop closed, no injection.
+    open_syms = ca.vertcat(ca.vec(ref), du, closed)
+    sim_vals = ca.vertcat(ca.vec(reference.expr(t)), ca.DM.zeros(len(CHANNELS)),
+                          ca.DM.ones(len(CHANNELS)))
+    xdot, sig_vec = ca.substitute([xdot, sig_vec], [open_syms], [sim_vals])
+
     rhs = ca.Function("closed_loop", [t, x, d], [xdot], ["t", "x", "p"], ["xdot"])
     signals = ca.Function("signals", [t, x, d], [sig_vec], ["t", "x", "p"], ["s"])
 
@@ -116,6 +138,7 @@ def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference:
     y0 = xp0[list(dyn.OUTPUT_INDEX)]
     x0 = np.concatenate([xp0, controller.initial_state(y0)])
     return ClosedLoop(vehicle=vehicle, controller=controller, reference=reference,
-                      dae={"x": x, "t": t, "p": d, "ode": xdot}, rhs=rhs, signals=signals,
+                      dae={"x": x, "t": t, "p": d, "ode": xdot}, rhs=rhs, core=core,
+                      signals=signals,
                       signal_names=names, state_names=tuple(dyn.STATE_NAMES) + controller.state_names(),
                       x0=x0, n_plant=n_p)

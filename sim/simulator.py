@@ -47,6 +47,10 @@ class SimSettings:
     def __post_init__(self) -> None:
         check_range("t_final", self.t_final, 0.0, None, lo_open=True)
         check_range("dt_out", self.dt_out, 0.0, self.t_final, lo_open=True)
+        n = self.t_final / self.dt_out
+        if abs(n - round(n)) > 1e-9 * max(1.0, n):
+            raise ValueError(f"t_final = {self.t_final:g} is not a whole number of output steps "
+                             f"of {self.dt_out:g} s; allowed: multiples of {self.dt_out:g} s")
         check_range("rtol", self.rtol, 1e-14, 1e-2)
         check_range("atol", self.atol, 1e-16, 1.0)
         check_range("max_num_steps", self.max_num_steps, 1, None)
@@ -176,8 +180,14 @@ def _stats(F: ca.Function) -> dict:
     return {k: int(s[k]) for k in keep if k in s}
 
 
+# Horizontal position and velocity drift without bound whenever an attitude is held (they
+# never feed back): only non-finite values count as divergence for them.
+_DRIFTING = ("x", "y", "vx", "vy")
+
+
 def _divergence(X: np.ndarray, grid: np.ndarray, names, bound: float) -> dict | None:
-    bad = ~np.isfinite(X) | (np.abs(X) > bound)
+    bounded = np.array([n not in _DRIFTING for n in names])
+    bad = ~np.isfinite(X) | ((np.abs(X) > bound) & bounded[None, :])
     if not bad.any():
         return None
     k, j = np.argwhere(bad)[0]

@@ -131,3 +131,53 @@ def test_report_shows_a_failed_run_instead_of_crashing(tmp_path):
     text = _md([sec])
     assert "FAILED runs" in text and "run failed: bp-aladrc-nomass" in text
     assert (tmp_path / "figures" / "case3" / "outputs.png").exists()
+
+
+def test_linearize_json_has_the_documented_fields():
+    p = subprocess.run(QUADADRC + ["linearize", "--controller", "ladrc", "--op", "case1-final",
+                                   "--json"], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    res = json.loads(p.stdout)
+    assert res["trim_residual"] < 1e-9 and res["op"]["name"] == "case1-final"
+    fields = {"w0", "wc", "b0", "b", "plant_num", "plant_den", "kp", "kd", "gain_margin",
+              "gain_margin_db", "phase_margin_deg", "gain_crossover_rad_s",
+              "phase_crossover_rad_s", "bandwidth_rad_s", "ms", "disk_margin",
+              "closed_loop_poles", "b_ratio_stable_band"}
+    for ch in ("z", "phi", "theta", "psi"):
+        assert fields <= set(res["channels"][ch])
+        assert all(re < 0 for re, _ in res["channels"][ch]["closed_loop_poles"])
+
+
+@pytest.mark.parametrize("args", [["--op", "moon"], ["--w0", "0"], ["--w0", "-5"],
+                                  ["--op", "custom", "--roll-deg", "80"]])
+def test_linearize_bad_input(args):
+    p = subprocess.run(QUADADRC + ["linearize"] + args, capture_output=True, text=True)
+    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1
+    assert "Traceback" not in p.stderr
+
+
+def test_out_below_a_regular_file_is_a_clean_error(tmp_path):
+    f = tmp_path / "afile"
+    f.write_text("x")
+    p = subprocess.run(QUADADRC + ["simulate", "--out", str(f / "sub"), "--t-final", "1"],
+                       capture_output=True, text=True)
+    assert p.returncode == 2 and "Traceback" not in p.stderr and "--out" in p.stderr
+
+
+def test_blocked_target_refuses_before_writing(tmp_path):
+    mine = tmp_path / "case1" / "dsadrc.csv"
+    mine.parent.mkdir(parents=True)
+    mine.write_text("mine\n")
+    assert main(["simulate", "--case", "1", "--controller", "all", "--out", str(tmp_path),
+                 "--t-final", "1"]) == 2
+    assert mine.read_text() == "mine\n"
+    # refused before anything was simulated or written
+    assert not (tmp_path / "case1" / "bp-aladrc.csv").exists()
+    assert main(["simulate", "--case", "1", "--controller", "bp-aladrc", "--out", str(tmp_path),
+                 "--t-final", "1"]) == 0
+
+
+def test_case3_load_below_final_load_names_the_option(tmp_path):
+    p = subprocess.run(QUADADRC + ["simulate", "--case", "3", "--load-mass", "0.2", "--out",
+                                   str(tmp_path)], capture_output=True, text=True)
+    assert p.returncode == 2 and "--load-mass = 0.2 is below Case 3's final load" in p.stderr

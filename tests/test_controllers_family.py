@@ -48,12 +48,24 @@ def test_network_gains_stay_in_bounds_and_move_under_noise():
 
 
 def test_observer_stays_hurwitz_for_every_network_output():
-    # beta in beta0 [1 - d, 1 + d]: the Routh condition b1 b2 > b3 on the worst corner.
-    d = default_params("bp-ladrc").bp_gain_range
-    w0 = 20.0
-    b1, b2, b3 = 3 * w0 * (1 - d), 3 * w0 ** 2 * (1 - d), w0 ** 3 * (1 + d)
-    assert b1 * b2 > b3
-    assert np.all(np.roots([1, b1, b2, b3]).real < 0)
+    # The controller's own gain map, driven with large random weights and errors so the
+    # network outputs reach the corners of (-1, 1)^3: every LESO polynomial stays Hurwitz.
+    from quadadrc.controllers import ControllerInputs, make_controller
+    v = VehicleParams()
+    c = make_controller("bp-ladrc", v)
+    xc = ca.SX.sym("xc", len(c.state_names()))
+    inp = ControllerInputs(t=ca.SX.sym("t"), xc=xc, y=ca.SX.sym("y", 4), ref=ca.SX.sym("r", 4, 3))
+    betas = ca.Function("b", [xc, inp.y, inp.ref], [ca.horzcat(*c.observer_gains(inp,
+                                                                c.split_states(xc)))])
+    rng = np.random.default_rng(0)
+    worst = np.inf
+    for _ in range(300):
+        x = c.initial_state(np.zeros(4)) + 30 * rng.standard_normal(len(c.state_names()))
+        B = np.asarray(betas(x, rng.normal(0, 3, 4), rng.normal(0, 3, (4, 3))))
+        for k in range(4):
+            b1, b2, b3 = B[:, k]
+            worst = min(worst, np.roots([1, b1, b2, b3]).real.max() * -1)
+    assert worst > 0
 
 
 def test_sensitivities_match_casadi_forward_sensitivities():
@@ -85,7 +97,9 @@ def test_mass_estimate_converges_in_case3():
     assert r["total_mass"][-1] == pytest.approx(5.5)
     assert abs(r["mass_hat"][-1] - r["total_mass"][-1]) < 0.05        # 1 % of the final mass
     lo, hi = 5.0, 11.0
-    assert r["mass_hat"].min() >= lo and r["mass_hat"].max() <= hi
+    assert r["mass_hat"].min() >= lo and r["mass_hat"].max() <= hi     # the value used
+    # The integrator state itself: projection stops it at the bound (within a step's overshoot).
+    assert r["mass_state"].min() >= lo - 1e-3 and r["mass_state"].max() <= hi + 1e-3
     nomass = simulate(3, "bp-aladrc-nomass")
     assert np.all(nomass["mass_hat"] == 8.0)
 
@@ -95,8 +109,13 @@ def test_adapted_pd_gains_respect_projection_bounds():
     p = default_params("bp-aladrc")
     for ch in CHANNELS:
         for g in ("kp", "kd"):
-            rel = r[f"{g}_hat_{ch}"] / r[f"{g}_hat_{ch}"][0]
-            assert rel.min() >= p.pd_lower - 1e-12 and rel.max() <= p.pd_upper + 1e-12
+            # the raw integrator states of the laws (the used gains are clamped copies)
+            rel = r[f"{g}_state_{ch}"] / r[f"{g}_state_{ch}"][0]
+            assert rel.min() >= p.pd_lower - 1e-4 and rel.max() <= p.pd_upper + 1e-4
+    # with a rate large enough to reach a bound, the projection holds it there
+    r = simulate(2, "bp-aladrc", pd_rate=2.0, pd_upper=1.2, t_final=3.0)
+    rel = np.array([r[f"kp_state_{ch}"] / r[f"kp_state_{ch}"][0] for ch in CHANNELS])
+    assert rel.max() > 1.2 - 1e-3 and rel.max() <= 1.2 + 1e-3
 
 
 def test_case2_same_seed_is_bit_identical_other_seed_differs():

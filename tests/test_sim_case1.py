@@ -99,12 +99,27 @@ def test_divergence_bound_stops_the_result_at_the_first_violation():
     r = run(cl, SimSettings(divergence_bound=5.0), metadata=meta)
     assert r.status == "diverged"
     f = r.metadata["failure"]
-    X = np.column_stack([full[n] for n in cl.state_names])
+    bounded = [n for n in cl.state_names if n not in ("x", "y", "vx", "vy")]
+    X = np.column_stack([full[n] for n in bounded])
     k = int(np.argmax((np.abs(X) > 5.0).any(axis=1)))
     assert f["t"] == pytest.approx(full.t[k])
     assert abs(full[f["state"]][k]) > 5.0
-    kept = np.column_stack([r[n] for n in cl.state_names])
+    kept = np.column_stack([r[n] for n in bounded])
     assert len(r.t) == k and np.abs(kept).max() <= 5.0
+
+
+def test_horizontal_drift_is_not_divergence():
+    # Holding the Case-1 attitude for long drives x past any bound while tracking is perfect.
+    r = simulate(1, "ladrc", t_final=600.0, dt_out=1.0, divergence_bound=1e4)
+    assert r.status == "ok" and abs(r["x"][-1]) > 1e4
+    assert abs(r["z"][-1] - 6.0) < 1e-9
+
+
+def test_t_final_must_fit_the_output_grid():
+    with pytest.raises(ValueError, match="t_final = 1.0025 is not a whole number"):
+        simulate(1, "ladrc", t_final=1.0025)
+    with pytest.raises(ValueError, match="t_final = 0.001 is shorter"):
+        simulate(1, "ladrc", t_final=0.001)
 
 
 def test_observers_see_the_saturated_lifts(case1_ladrc):

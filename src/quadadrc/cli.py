@@ -70,6 +70,25 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--force", action="store_true", help="overwrite files quadadrc did not write")
     s.add_argument("--json", action="store_true", help="print the metrics as JSON")
 
+    lin = sub.add_parser("linearize", help="linearise at an operating point: margins, bandwidth")
+    lin.add_argument("--controller", choices=sorted(CONTROLLERS), default="ladrc")
+    lin.add_argument("--op", choices=["hover", "case1-final", "custom"], default="hover",
+                     help="operating point; 'custom' takes --altitude, --roll-deg, ...")
+    lin.add_argument("--altitude", type=_number("--altitude", -1e4, 1e4, unit="m"), default=6.0,
+                     help="custom op: altitude [m]")
+    for name in ("roll", "pitch"):
+        lin.add_argument(f"--{name}-deg", type=_number(f"--{name}-deg", -68.0, 68.0, unit="deg"),
+                         default=0.0, help=f"custom op: {name} angle [deg]")
+    lin.add_argument("--yaw-deg", type=_number("--yaw-deg", -180.0, 180.0, unit="deg"),
+                     default=0.0, help="custom op: yaw angle [deg]")
+    lin.add_argument("--load-mass", type=_number("--load-mass", 0.0, VehicleParams().max_load,
+                                                 unit="kg"), help="load mass [kg] (default 3)")
+    lin.add_argument("--w0", type=_number("--w0", 0.0, 1e5, lo_open=True, unit="rad/s"),
+                     help="observer bandwidth of every channel [rad/s]")
+    lin.add_argument("--wc", type=_number("--wc", 0.0, 1e4, lo_open=True, unit="rad/s"),
+                     help="controller bandwidth of every channel [rad/s]")
+    lin.add_argument("--json", action="store_true", help="print the analysis as JSON")
+
     r = sub.add_parser("report", help="generate the analysis report")
     r.add_argument("--out", required=True, help="output folder")
     r.add_argument("--no-verify", action="store_true", help="skip the verification re-runs")
@@ -126,12 +145,20 @@ def _cmd_simulate(a) -> int:
     if a.t_final is not None:
         kw["t_final"] = a.t_final
     names = list(get_case(a.case).controllers) if a.controller == "all" else [a.controller]
+    # Every target is checked before anything is simulated or written.
+    targets = [f"case{a.case}/{n}.{ext}" for n in names for ext in ("csv", "json")]
+    targets += [f"case{a.case}/metrics.json"]
+    if a.controller == "all":
+        targets += [f"case{a.case}/comparison.json", f"case{a.case}/comparison.md"]
+    for rel in targets:
+        out.path(rel)
     results = {}
     for name in names:
         try:
             results[name] = simulate(case=a.case, controller=name, **kw)
         except ValueError as exc:  # library validation, e.g. load larger than allowed
-            msg = str(exc).replace("load_mass", "--load-mass").replace("t_final", "--t-final")
+            msg = (str(exc).replace("load_mass", "--load-mass").replace("t_final", "--t-final")
+                   .replace("dt_out", "the output step"))
             raise ValueError(msg) from None
     mpath = out.path(f"case{a.case}/metrics.json")
     metrics_all = json.loads(mpath.read_text()) if mpath.exists() else {}
@@ -139,7 +166,9 @@ def _cmd_simulate(a) -> int:
         csv_path = out.path(f"case{a.case}/{name}.csv")
         out.path(f"case{a.case}/{name}.json")
         res.save(csv_path)
-        metrics_all[name] = trajectory_metrics(res)
+        metrics_all[name] = trajectory_metrics(res) | {"run": {
+            "seed": res.metadata["seed"], "load_mass": res.metadata["vehicle"]["load_mass"],
+            "t_final": res.metadata["settings"]["t_final"], "verify": a.verify}}
     mpath.write_text(json.dumps(metrics_all, indent=2))
     if a.controller == "all":
         metrics = {n: metrics_all[n] for n in names}
@@ -170,6 +199,42 @@ def _cmd_simulate(a) -> int:
     return rc
 
 
+def _cmd_linearize(a) -> int:
+    from .analysis.linear import OperatingPoint, analyse, operating_point
+    from .controllers import ChannelTuning, default_tuning
+    from .model.params import VehicleParams
+
+    if a.op == "custom":
+        op = OperatingPoint("custom", a.altitude, math.radians(a.roll_deg),
+                            math.radians(a.pitch_deg), math.radians(a.yaw_deg), a.load_mass)
+    else:
+        op = operating_point(a.op)
+    kw = {}
+    if a.load_mass is not None:
+        kw["load_mass"] = a.load_mass
+    if a.w0 is not None or a.wc is not None:
+        for ch, t in default_tuning(VehicleParams()).items():
+            kw[ch] = ChannelTuning(w0=a.w0 or t.w0, wc=a.wc or t.wc, b0=t.b0)
+    res = analyse(a.controller, op, **kw)
+    if a.json:
+        print(json.dumps(res, indent=2))
+        return 0
+    o = res["op"]
+    print(f"{a.controller} at {o['name']}: z {o['z']:g} m, roll {math.degrees(o['phi']):.2f} deg, "
+          f"pitch {math.degrees(o['theta']):.2f} deg, yaw {math.degrees(o['psi']):.2f} deg; "
+          f"trim residual {res['trim_residual']:.2e}")
+    f = lambda v, p=3: "—" if v is None else f"{v:.{p}g}"  # noqa: E731
+    print(f"{'channel':<8}{'b0':>7}{'b':>8}{'GM':>8}{'GM [dB]':>9}{'PM [deg]':>10}"
+          f"{'wgc [rad/s]':>13}{'BW [rad/s]':>12}{'Ms':>7}{'disk':>7}{'stable b/b0':>18}")
+    for ch, c in res["channels"].items():
+        band = c["b_ratio_stable_band"]
+        print(f"{ch:<8}{f(c['b0']):>7}{f(c['b']):>8}{f(c['gain_margin']):>8}"
+              f"{f(c['gain_margin_db']):>9}{f(c['phase_margin_deg']):>10}"
+              f"{f(c['gain_crossover_rad_s']):>13}{f(c['bandwidth_rad_s']):>12}{f(c['ms']):>7}"
+              f"{f(c['disk_margin']):>7}{'[' + f(band[0]) + ', ' + f(band[1]) + ']':>18}")
+    return 0
+
+
 def _cmd_report(a) -> int:
     from .reports.builder import build_report
     info = build_report(a.out, force=a.force, verify=not a.no_verify)
@@ -182,9 +247,14 @@ def _cmd_report(a) -> int:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return {"simulate": _cmd_simulate, "report": _cmd_report}[args.command](args)
+        return {"simulate": _cmd_simulate, "report": _cmd_report,
+                "linearize": _cmd_linearize}[args.command](args)
     except ValueError as exc:
         sys.stderr.write(f"quadadrc: error: {exc}\n")
+        return EXIT_USAGE
+    except OSError as exc:  # e.g. --out below a regular file, no permission
+        sys.stderr.write(f"quadadrc: error: cannot write to --out: {exc.strerror}: "
+                         f"{exc.filename}\n")
         return EXIT_USAGE
 
 

@@ -46,6 +46,9 @@ class OutputDir:
         p.parent.mkdir(parents=True, exist_ok=True)
         if rel not in self.written:
             self.written.append(rel)
+        # Recorded before the file is written: an interrupted or partly refused run leaves a
+        # manifest that lets the next run replace what this one wrote.
+        self.save_manifest()
         return p
 
     def save_manifest(self) -> None:

@@ -1,0 +1,124 @@
+import math
+
+import control
+import numpy as np
+import pytest
+import sympy as sp
+
+from quadadrc.analysis import ladrc_sympy as ls
+from quadadrc.analysis.linear import (OperatingPoint, analyse_channel, linear_model, linearize,
+                                      loop_transfer, operating_point, plant_transfer,
+                                      stable_gain_band)
+from quadadrc.controllers import CHANNELS, ChannelTuning
+from quadadrc.model.params import VehicleParams
+
+
+@pytest.fixture(scope="module")
+def hover():
+    return linear_model("ladrc", "hover")
+
+
+def test_linearize_returns_named_statespace(hover):
+    sys = linearize("ladrc", "hover")
+    assert isinstance(sys, control.StateSpace)
+    assert "z3_phi" in sys.state_labels and "x" not in sys.state_labels
+    assert list(sys.input_labels[:4]) == ["r_z", "r_phi", "r_theta", "r_psi"]
+    assert list(sys.output_labels[:4]) == list(CHANNELS)
+    assert hover.trim.residual < 1e-10
+
+
+def test_trim_at_case1_final_holds_the_tilted_vehicle():
+    lm = linear_model("ladrc", "case1-final")
+    assert lm.trim.residual < 1e-9
+    x = dict(zip(lm.closed_loop.state_names, lm.trim.x))
+    assert x["phi"] == pytest.approx(math.radians(45)) and x["vz"] == pytest.approx(0, abs=1e-12)
+    # The observer's disturbance estimate holds gravity: z3 = -g at the trim.
+    assert x["z3_z"] == pytest.approx(-9.8, rel=1e-9)
+
+
+def test_closed_loop_poles_are_analytic_without_drag():
+    lm = linear_model("ladrc", "hover", vehicle=VehicleParams(drag=0.0))
+    for ch in CHANNELS:
+        a = analyse_channel(lm, ch)
+        poles = np.array([complex(*p) for p in a.closed_loop_poles])
+        np.testing.assert_allclose(np.poly(poles).real,
+                                   np.poly([-a.w0] * 3 + [-a.wc] * 2), rtol=1e-7)
+        assert a.b == pytest.approx(a.b0, rel=1e-12)
+
+
+def test_plant_is_b_over_s_s_plus_a(hover):
+    v = VehicleParams()
+    expected_a = {"z": v.drag / v.total_mass, "phi": v.arm * v.drag / v.Ix,
+                  "theta": v.arm * v.drag / v.Iy, "psi": v.drag / v.Iz}
+    for ch in CHANNELS:
+        a = analyse_channel(hover, ch)
+        np.testing.assert_allclose(a.plant_den, [1.0, expected_a[ch], 0.0], atol=1e-12)
+        np.testing.assert_allclose(a.plant_num, [a.b], rtol=1e-12)
+
+
+def test_sympy_closed_form_characteristic_polynomial():
+    tf = ls.ladrc_channel()
+    S = ls.SYMBOLS
+    nominal = sp.factor(tf["charpoly"].subs({S["b"]: S["b0"], S["a"]: 0}))
+    assert sp.simplify(nominal - (S["s"] + S["w0"]) ** 3 * (S["s"] + S["wc"]) ** 2) == 0
+
+
+@pytest.mark.parametrize("ch", ["z", "phi", "psi"])
+def test_loop_matches_the_sympy_transfer_function(hover, ch):
+    # Independent path: sympy's C(s) P(s) against the loop cut out of the CasADi Jacobians.
+    a = analyse_channel(hover, ch)
+    Ls = ls.numeric("L", w0=a.w0, wc=a.wc, b0=a.b0, b=a.b, a=a.plant_den[1])
+    L = loop_transfer(hover, ch)
+    w = np.logspace(-1, 3, 25)
+    np.testing.assert_allclose(L(1j * w), Ls(1j * w), rtol=1e-9)
+    gm, pm, sm, wpc, wgc, _ = control.stability_margins(Ls)
+    assert a.gain_margin == pytest.approx(gm, rel=1e-6)
+    assert a.phase_margin_deg == pytest.approx(pm, rel=1e-6)
+    assert a.gain_crossover_rad_s == pytest.approx(wgc, rel=1e-6)
+    assert a.ms == pytest.approx(1 / sm, rel=1e-6)
+
+
+def test_b_ratio_band_endpoints_are_where_the_poles_cross():
+    # Independent check: change the true input gain in the model itself (the roll arm, and
+    # the true mass for altitude; no drag so nothing else moves), rebuild and re-linearise.
+    base = VehicleParams(drag=0.0)
+    lm = linear_model("ladrc", "hover", vehicle=base)
+    tunings = {ch: lm.closed_loop.controller.tuning(ch) for ch in CHANNELS}
+
+    def max_real(k, ch):
+        if ch == "phi":
+            v = base.with_overrides(arm=base.arm * k)
+        else:   # altitude: b/b0 = m_ctrl / m, so the true mass is m_ctrl / k
+            m = base.total_mass / k
+            v = base.with_overrides(vehicle_mass=m, load_mass=0.0, max_load=0.0,
+                                    lift_max=max(base.lift_max, m * base.g))
+        m = linear_model("ladrc", "hover", vehicle=v, mass=base.total_mass, **tunings)
+        return np.linalg.eigvals(m.sys.A).real.max()
+
+    for ch in ("phi", "z"):
+        lo, hi = stable_gain_band(loop_transfer(lm, ch))
+        for k, sign in ((lo, -1), (hi, +1)):
+            if k is None:
+                continue
+            inside, outside = k * (1 - 0.02 * sign), k * (1 + 0.02 * sign)
+            assert max_real(inside, ch) < 0 < max_real(outside, ch), (ch, k)
+
+
+def test_phase_margin_falls_with_gain_error(hover):
+    L = loop_transfer(hover, "phi")
+    pms = [control.stability_margins(k * L)[1] for k in (0.5, 1.0, 2.0)]
+    assert pms[1] > 0 and pms[2] < pms[1]
+
+
+def test_operating_point_validation():
+    with pytest.raises(ValueError, match="op = 'moon'"):
+        operating_point("moon")
+    with pytest.raises(ValueError, match="op.phi"):
+        OperatingPoint("bad", phi=2.0)
+
+
+def test_adaptive_and_dsadrc_linearise_with_small_residual():
+    for name in ("dsadrc", "bp-aladrc"):
+        lm = linear_model(name, "case1-final")
+        assert lm.trim.residual < 1e-9
+        assert np.linalg.eigvals(lm.sys.A).real.max() < 1e-9   # marginal at most
