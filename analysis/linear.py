@@ -361,8 +361,134 @@ def analyse_channel(lm: LinearModel, ch: str) -> ChannelAnalysis:
         b_ratio_stable_band=[band[0], band[1]])
 
 
-def analyse(controller: str = "ladrc", op="hover", **overrides) -> dict:
-    """Linearise and analyse every channel; a plain-data dict (the CLI's ``--json``)."""
+def _margins_of(L) -> dict:
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        gm, pm, sm, wpc, wgc, _ = control.stability_margins(L)
+    gm = _finite(gm)
+    return {"gain_margin": gm, "gain_margin_db": None if gm is None else 20 * math.log10(gm),
+            "phase_margin_deg": _finite(pm), "gain_crossover_rad_s": _finite(wgc),
+            "phase_crossover_rad_s": _finite(wpc), "ms": float(1.0 / sm) if sm else None}
+
+
+def analyse(controller: str = "ladrc", op="hover", ts: float | None = None,
+            discretization: str = "euler", **overrides) -> dict:
+    """Linearise and analyse every channel; a plain-data dict (the CLI's ``--json``).
+
+    With ``ts``, each channel also carries the sampled-data figures: ``ts``,
+    ``max_stable_w0_ts`` (that channel's w0 varied at its own w0/wc) and ``discrete`` (the
+    margins of the discrete loop broken at the plant input, and the spectral radius of the
+    whole sampled loop).
+    """
     lm = linear_model(controller, op, **overrides)
-    return {"controller": controller, "op": asdict(lm.op), "trim_residual": lm.trim.residual,
-            "channels": {ch: analyse_channel(lm, ch).as_dict() for ch in CHANNELS}}
+    out = {"controller": controller, "op": asdict(lm.op), "trim_residual": lm.trim.residual,
+           "channels": {ch: analyse_channel(lm, ch).as_dict() for ch in CHANNELS}}
+    if ts is not None:
+        dm = discrete_model(controller, op, ts, discretization, **overrides)
+        rho = dm.spectral_radius()
+        out |= {"ts": ts, "discretization": discretization, "fixed_point_residual": dm.residual,
+                "spectral_radius": rho}
+        for ch in CHANNELS:
+            c = out["channels"][ch]
+            c["ts"] = ts
+            c["max_stable_w0_ts"] = max_stable_w0_ts(controller, ch, ts, discretization, op=op,
+                                                     **overrides)
+            c["discrete"] = _margins_of(dm.loop(ch)) | {"spectral_radius": rho}
+    return out
+
+
+# ---- sampled-data (discrete-time) analysis: the paper's Remark 3 ---------------------------
+
+@dataclass(frozen=True)
+class DiscreteModel:
+    """The sampled-data loop linearised at a fixed point: x[k+1] = Phi x[k] + Gam q[k]."""
+
+    linear: LinearModel          # the continuous model it came from (trim, op, closed loop)
+    ts: float
+    discretization: str
+    x: np.ndarray                # fixed point of the step map
+    residual: float              # max |x - step(x)| over the kept states
+    kept: tuple[int, ...]
+
+    def matrices(self, closed) -> tuple[np.ndarray, ...]:
+        from ..sim.sampled import sampled_step
+        cl = self.linear.closed_loop
+        S = sampled_step(cl, self.ts, self.discretization)
+        closed = np.asarray(closed, float)
+        u_star = np.asarray(cl.core(*_core_args(cl, self.linear.trim.x, self.linear.trim.ref,
+                                                 np.ones(4)))[2]).ravel()
+        q0 = S.q(np.zeros(4), 0.0, (1.0 - closed) * u_star, closed)
+        key = ("sampled_jac", self.ts, self.discretization)
+        if key not in cl.cache:
+            x = ca.MX.sym("x", cl.n_states)
+            q = ca.MX.sym("q", 13)
+            R = ca.MX.sym("ref", 4, 3)
+            xn, out = S.core(x, q, R)
+            cl.cache[key] = ca.Function("sampled_jac", [x, q, R],
+                                        [ca.jacobian(xn, x), ca.jacobian(xn, q),
+                                         ca.jacobian(out, x)])
+        Jx, Jq, Cx = (np.asarray(M) for M in cl.cache[key](self.x, q0, self.linear.trim.ref))
+        k = list(self.kept)
+        return Jx[np.ix_(k, k)], Jq[k][:, 5:9], Cx[4:8][:, k]
+
+    def spectral_radius(self) -> float:
+        Phi, _, _ = self.matrices(np.ones(4))
+        return float(np.abs(np.linalg.eigvals(Phi)).max())
+
+    def loop(self, ch: str) -> control.StateSpace:
+        """Discrete loop of channel ``ch`` broken at the plant input: L = -(du_ch -> u_ch)."""
+        closed = np.array([0.0 if c == ch else 1.0 for c in CHANNELS])
+        Phi, G, Cu = self.matrices(closed)
+        i = CHANNELS.index(ch)
+        A, B, C, D = Phi, G[:, [i]], Cu[[i], :], np.zeros((1, 1))
+        # structural reduction around the unit circle: shift by I so "zero" means no coupling
+        Ar, Br, Cr, Dr = _reduce(A - np.eye(len(A)), B, C, D)
+        return -control.ss(Ar + np.eye(len(Ar)), Br, Cr, Dr, dt=self.ts)
+
+
+def discrete_model(controller: str = "ladrc", op="hover", ts: float = 0.01,
+                   discretization: str = "euler", **overrides) -> DiscreteModel:
+    """Trim, then find the fixed point of the sampled-data step and linearise it."""
+    from ..sim.sampled import sampled_step
+    lm = linear_model(controller, op, **overrides)
+    cl = lm.closed_loop
+    S = sampled_step(cl, ts, discretization)
+    x = lm.trim.x.copy()
+    kept = lm.trim.kept
+    q = S.q(np.zeros(4), 0.0)
+    xn = np.asarray(S.core(x, q, lm.trim.ref)[0]).ravel()
+    res = float(np.abs(xn - x)[list(kept)].max())
+    return DiscreteModel(linear=lm, ts=ts, discretization=discretization, x=x, residual=res,
+                         kept=kept)
+
+
+def max_stable_w0_ts(controller: str = "ladrc", ch: str = "phi", ts: float = 0.01,
+                     discretization: str = "euler", ratio: float | None = None,
+                     op="hover", hi: float = 6.0, iters: int = 22,
+                     **overrides) -> float | None:
+    """The largest w0 Ts for which the sampled-data closed loop is stable (spectral radius
+    below 1), varying w0 of channel ``ch`` with wc = w0 / ratio (default: the controller's own
+    ratio) and the other channels as tuned. Bisection on w0 Ts in (0, hi]; ``None`` when the
+    loop is still stable at ``hi`` (no limit found in the range searched)."""
+    from ..controllers import ChannelTuning, default_tuning
+    from ..model.params import VehicleParams
+    base = default_tuning(overrides.get("vehicle") or VehicleParams())[ch]
+    ratio = base.w0 / base.wc if ratio is None else ratio
+
+    def rho(w0ts: float) -> float:
+        w0 = w0ts / ts
+        t = ChannelTuning(w0=w0, wc=w0 / ratio, b0=base.b0)
+        return discrete_model(controller, op, ts, discretization, **(overrides | {ch: t})
+                              ).spectral_radius()
+
+    lo, up = 0.0, hi
+    if rho(hi) < 1.0:
+        return None
+    for _ in range(iters):
+        mid = 0.5 * (lo + up)
+        if rho(mid) < 1.0:
+            lo = mid
+        else:
+            up = mid
+    return lo

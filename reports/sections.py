@@ -349,6 +349,28 @@ def section_linear(ctx: ReportContext) -> Section:
         plot_maps({"phase margin": (PM, "deg"), "closed-loop bandwidth": (BW, "rad/s")}, w0s, wcs,
                   ctx.out.path(f"{d}/maps_{ch}.png"),
                   f"LADRC {CHANNEL_LABELS[ch][0]}: margins over (ω0, ωc), b = b0, at hover")
+    # Sampled data (Remark 3): the discrete loop's limit and margins.
+    from ..analysis.linear import _margins_of, discrete_model, max_stable_w0_ts
+    from ..sim.references import ReferenceSet, Step
+    from .figures import plot_discrete_limits
+    hover = ReferenceSet(z=Step(6.0), phi=Step(0.0), theta=Step(0.0), psi=Step(0.0))
+    ratios = [2.0, 3.0, 5.0, 8.0, 12.0]
+    limits = {disc: [max_stable_w0_ts("ladrc", "phi", 0.01, disc, ratio=k, reference=hover,
+                                      iters=16) for k in ratios] for disc in ("euler", "zoh")}
+    plot_discrete_limits(ratios, {"forward Euler LESO": limits["euler"],
+                                  "ZOH current-estimator LESO": limits["zoh"]},
+                         ctx.out.path(f"{d}/discrete_limit.png"),
+                         "LADRC roll, Ts = 0.01 s: largest stable ω0·Ts of the sampled closed loop",
+                         6.0)
+    drows = [["continuous", "—", fmt(margins["phi"]["phase_margin_deg"]),
+              fmt(margins["phi"]["gain_margin_db"]), "—"]]
+    for ts in (0.001, 0.01):
+        for disc in ("euler", "zoh"):
+            dm = discrete_model("ladrc", "hover", ts, disc, reference=hover)
+            mm = _margins_of(dm.loop("phi"))
+            drows.append([f"Ts = {ts:g} s", disc, fmt(mm["phase_margin_deg"]),
+                          fmt(mm["gain_margin_db"]), f"{dm.spectral_radius():.5f}"])
+    lim_txt = ", ".join(f"{disc} {fmt(limits[disc][ratios.index(5.0)])}" for disc in limits)
     tex = ls.latex()
     return Section("Linear analysis at hover", [
         Paragraph("The closed loop is trimmed (Gauss-Newton on the exact Jacobian, outputs pinned) "
@@ -382,8 +404,22 @@ def section_linear(ctx: ReportContext) -> Section:
         Code(f"C(s) = {tex['C']}\n\nF(s) = {tex['F']}\n\n"
              f"characteristic polynomial = {tex['charpoly']}\n\n"
              f"with b = b0, a = 0: {tex['charpoly_nominal']}"),
-        Paragraph("Not yet in this report: the sampled-data (discrete-time) loop and the largest "
-                  "stable ω0·Ts of the paper's Remark 3."),
+        Paragraph("Sampled data (the paper's Remark 3). The controller runs at Ts with its LESO "
+                  "discretised by forward Euler or as the ZOH current estimator (error poles at "
+                  "exp(−ω0 Ts)); the plant is integrated by CVODES between samples with the lifts "
+                  "held (`quadadrc simulate --ts 0.001 --discretization zoh`). The limit below is "
+                  "the spectral radius of the exact Jacobian of one sample of the whole loop "
+                  "(plant flow through CVODES included) reaching 1, found by bisection on ω0 "
+                  "with ωc = ω0 / ratio; a simulation test checks that a perturbation decays just "
+                  f"below it and grows just above. At the default ratio 5: {lim_txt} (no limit up "
+                  "to 6 is shown as ≥ 6). The forward-Euler observer alone would allow ω0 Ts < 2; "
+                  "the closed loop allows far less, and it is the observer that limits it. With "
+                  "the ZOH current estimator the observer is stable at any Ts and the limit "
+                  "moves to ωc·Ts ≈ 1 (ω0·Ts equal to the ratio): the PD loop sets it."),
+        Figure(f"{d}/discrete_limit.png", "Largest stable ω0·Ts of the sampled LADRC roll loop "
+               "against ω0/ωc, for both observer discretisations."),
+        Table(["loop (roll, LADRC at hover)", "discretisation", "PM [deg]", "GM [dB]",
+               "spectral radius"], drows),
     ])
 
 

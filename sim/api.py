@@ -85,6 +85,13 @@ def prepare(case: int = 1, controller: str = "ladrc", **overrides: Any) -> Scena
                              f"{noise.hold:g} s in Case {cs.number} (the output grid is the hold "
                              "grid); set noise_hold instead")
         set_kw["dt_out"] = noise.hold     # the output grid is the hold grid
+    if set_kw.get("ts") is not None:
+        ts = set_kw["ts"]
+        if noise is not None:
+            ratio = noise.hold / ts
+            if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+                raise ValueError(f"ts = {ts:g} must divide the noise hold {noise.hold:g} s")
+        set_kw["dt_out"] = ts             # the output grid is the sample grid
     dt = set_kw.get("dt_out", SimSettings.dt_out)
     if set_kw["t_final"] < dt:
         raise ValueError(f"t_final = {set_kw['t_final']:g} is shorter than the output step "
@@ -100,7 +107,14 @@ def prepare(case: int = 1, controller: str = "ladrc", **overrides: Any) -> Scena
                                                  "channels": list(noise.channels),
                                                  "generator": "numpy PCG64, SeedSequence(seed)"
                                                               ".spawn(1)[0]"}}
-    dist = None if noise is None else noise_sequence(noise, settings.n_out - 1, seed)
+    if noise is None:
+        dist = None
+    elif settings.ts is not None:     # each held noise value spans hold / ts samples
+        per = int(round(noise.hold / settings.ts))
+        n_hold = -(-(settings.n_out - 1) // per)
+        dist = np.repeat(noise_sequence(noise, n_hold, seed), per, axis=0)[: settings.n_out - 1]
+    else:
+        dist = noise_sequence(noise, settings.n_out - 1, seed)
     return Scenario(closed_loop=cl, settings=settings, metadata=meta, disturbance=dist)
 
 

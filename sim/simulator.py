@@ -43,6 +43,10 @@ class SimSettings:
     # this non-stiff loop) or "bdf" (BDF with Newton iteration and a dense Jacobian: for stiff
     # settings such as very high observer bandwidths) ["adams"]
     method: str = "adams"
+    # Sampled-data mode (Remark 3): controller sample time [s] and the observer's
+    # discretisation, "euler" or "zoh" (current estimator); None runs the continuous loop.
+    ts: float | None = None
+    discretization: str = "euler"
 
     def __post_init__(self) -> None:
         check_range("t_final", self.t_final, 0.0, None, lo_open=True)
@@ -56,6 +60,14 @@ class SimSettings:
         check_range("max_num_steps", self.max_num_steps, 1, None)
         check_range("verify_factor", self.verify_factor, 1.0, 1e4)
         check_range("divergence_bound", self.divergence_bound, 0.0, None, lo_open=True)
+        if self.ts is not None:
+            check_range("ts", self.ts, 1e-5, 1.0)
+            if abs(self.dt_out - self.ts) > 1e-12:
+                raise ValueError(f"dt_out = {self.dt_out:g} must equal ts = {self.ts:g} in the "
+                                 "sampled-data mode (the output grid is the sample grid)")
+        if self.discretization not in ("euler", "zoh"):
+            raise ValueError(f"discretization = {self.discretization!r} is not known; allowed: "
+                             "'euler', 'zoh'")
         if self.method not in METHODS:
             raise ValueError(f"method = {self.method!r} is not known; allowed: "
                              + ", ".join(repr(m) for m in METHODS))
@@ -197,7 +209,13 @@ def _divergence(X: np.ndarray, grid: np.ndarray, names, bound: float) -> dict | 
 def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
         metadata: dict | None = None) -> SimResult:
     """Simulate and return a :class:`SimResult` with states, signals and metadata."""
-    main = integrate(cl, settings, p)
+    held_out = None
+    if settings.ts is not None:
+        from .sampled import integrate_sampled
+        X, held_out, stats, failure0, wall = integrate_sampled(cl, settings, p)
+        main = _Run(X=X, stats=stats, failure=failure0, wall_s=wall)
+    else:
+        main = integrate(cl, settings, p)
     grid = settings.grid()[: main.X.shape[0]]
     X = main.X
     status, failure = "ok", None
@@ -219,6 +237,16 @@ def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
     columns = {"t": grid}
     columns |= {n: X[:, i] for i, n in enumerate(cl.state_names)}
     columns |= {n: S[:, i] for i, n in enumerate(cl.signal_names)}
+    if held_out is not None:
+        # Sampled data: lifts and controls are what the controller held over each sample
+        # (the last sample repeats); the continuous-law columns L*_cmd do not apply.
+        H = np.vstack([held_out, held_out[-1:]])[: len(grid)] if len(held_out) else \
+            np.full((len(grid), 8), np.nan)
+        for i, n in enumerate(dyn_lifts()):
+            columns[n] = H[:, i]
+            columns.pop(f"{n}_cmd", None)
+        for i, ch in enumerate(("z", "phi", "theta", "psi")):
+            columns[f"u_{ch}"] = H[:, 4 + i]
     from .result import LEADING_COLUMNS
     ordered = {n: columns[n] for n in LEADING_COLUMNS}
     ordered |= {n: v for n, v in columns.items() if n not in ordered}
@@ -237,9 +265,20 @@ def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
     }
     if settings.verify and status == "ok":
         f = settings.verify_factor
-        tight = integrate(cl, settings, p, rtol=settings.rtol / f, atol=settings.atol / f)
+        if settings.ts is not None:
+            from .sampled import integrate_sampled
+            Xt, _, st, fl, wt = integrate_sampled(cl, settings, p, rtol=settings.rtol / f,
+                                                  atol=settings.atol / f)
+            tight = _Run(X=Xt, stats=st, failure=fl, wall_s=wt)
+        else:
+            tight = integrate(cl, settings, p, rtol=settings.rtol / f, atol=settings.atol / f)
         meta["verification"] = _deviation(X, tight.X, cl.state_names, cl.n_plant, settings, tight)
     return SimResult(columns=ordered, metadata=meta)
+
+
+def dyn_lifts():
+    from ..model.dynamics import LIFT_NAMES
+    return LIFT_NAMES
 
 
 def _deviation(X, Xt, names, n_plant, settings, tight) -> dict:

@@ -68,6 +68,10 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=_seed, default=None,
                    help="seed of every random draw: noise and network weights (default 0)")
     s.add_argument("--force", action="store_true", help="overwrite files quadadrc did not write")
+    s.add_argument("--ts", type=_number("--ts", 1e-5, 1.0, unit="s"),
+                   help="sampled-data mode: controller sample time [s]")
+    s.add_argument("--discretization", choices=["euler", "zoh"], default="euler",
+                   help="observer discretisation in the sampled-data mode")
     s.add_argument("--json", action="store_true", help="print the metrics as JSON")
 
     lin = sub.add_parser("linearize", help="linearise at an operating point: margins, bandwidth")
@@ -87,6 +91,10 @@ def _parser() -> argparse.ArgumentParser:
                      help="observer bandwidth of every channel [rad/s]")
     lin.add_argument("--wc", type=_number("--wc", 0.0, 1e4, lo_open=True, unit="rad/s"),
                      help="controller bandwidth of every channel [rad/s]")
+    lin.add_argument("--ts", type=_number("--ts", 1e-5, 1.0, unit="s"),
+                     help="controller sample time [s]: adds the sampled-data analysis")
+    lin.add_argument("--discretization", choices=["euler", "zoh"], default="euler",
+                     help="observer discretisation in the sampled-data mode")
     lin.add_argument("--json", action="store_true", help="print the analysis as JSON")
 
     r = sub.add_parser("report", help="generate the analysis report")
@@ -140,6 +148,8 @@ def _cmd_simulate(a) -> int:
 
     out = OutputDir(a.out, force=a.force)
     kw = {"verify": a.verify, "seed": a.seed}
+    if a.ts is not None:
+        kw |= {"ts": a.ts, "discretization": a.discretization}
     if a.load_mass is not None:
         kw["load_mass"] = a.load_mass
     if a.t_final is not None:
@@ -215,7 +225,7 @@ def _cmd_linearize(a) -> int:
     if a.w0 is not None or a.wc is not None:
         for ch, t in default_tuning(VehicleParams()).items():
             kw[ch] = ChannelTuning(w0=a.w0 or t.w0, wc=a.wc or t.wc, b0=t.b0)
-    res = analyse(a.controller, op, **kw)
+    res = analyse(a.controller, op, ts=a.ts, discretization=a.discretization, **kw)
     if a.json:
         print(json.dumps(res, indent=2))
         return 0
@@ -225,13 +235,22 @@ def _cmd_linearize(a) -> int:
           f"trim residual {res['trim_residual']:.2e}")
     f = lambda v, p=3: "—" if v is None else f"{v:.{p}g}"  # noqa: E731
     print(f"{'channel':<8}{'b0':>7}{'b':>8}{'GM':>8}{'GM [dB]':>9}{'PM [deg]':>10}"
-          f"{'wgc [rad/s]':>13}{'BW [rad/s]':>12}{'Ms':>7}{'disk':>7}{'stable b/b0':>18}")
+          f"{'wgc [rad/s]':>13}{'BW [rad/s]':>12}{'Ms':>7}{'disk':>7}{'stable b/b0':>18}"
+          + (f"{'PM Ts [deg]':>13}{'GM Ts [dB]':>12}{'max w0 Ts':>11}" if a.ts else ""))
     for ch, c in res["channels"].items():
         band = c["b_ratio_stable_band"]
         print(f"{ch:<8}{f(c['b0']):>7}{f(c['b']):>8}{f(c['gain_margin']):>8}"
               f"{f(c['gain_margin_db']):>9}{f(c['phase_margin_deg']):>10}"
               f"{f(c['gain_crossover_rad_s']):>13}{f(c['bandwidth_rad_s']):>12}{f(c['ms']):>7}"
-              f"{f(c['disk_margin']):>7}{'[' + f(band[0]) + ', ' + f(band[1]) + ']':>18}")
+              f"{f(c['disk_margin']):>7}{'[' + f(band[0]) + ', ' + f(band[1]) + ']':>18}"
+              + (f"{f(c['discrete']['phase_margin_deg']):>13}"
+                 f"{f(c['discrete']['gain_margin_db']):>12}"
+                 f"{f(c['max_stable_w0_ts']) if c['max_stable_w0_ts'] else '> 6':>11}"
+                 if a.ts else ""))
+    if a.ts:
+        print(f"sampled at Ts = {a.ts:g} s ({a.discretization}): spectral radius "
+              f"{res['spectral_radius']:.6f}, fixed-point residual "
+              f"{res['fixed_point_residual']:.1e}")
     return 0
 
 

@@ -1,0 +1,190 @@
+# The sampled-data closed loop (the paper's Remark 3): the controller runs at a sample time Ts
+# with its observer discretised, the plant is integrated by CVODES between samples with the
+# lifts held. One step of the loop is a CasADi Function; a run is that step mapped over the
+# samples with ``mapaccum`` (one call), and its exact Jacobian gives the discrete closed loop.
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..controllers.base import CHANNELS, ControllerInputs
+from ..model import dynamics as dyn
+from .closed_loop import ClosedLoop, allocate
+
+__all__ = ["DISCRETIZATIONS", "zoh_current_gains", "zoh_matrices", "sampled_step",
+           "SampledStep"]
+
+DISCRETIZATIONS = ("euler", "zoh")
+
+
+def zoh_matrices(ts: float, b0: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact (ZOH) discretisation of the LESO model x' = A x + B b0 u over ``ts``."""
+    Phi = np.array([[1.0, ts, ts ** 2 / 2], [0.0, 1.0, ts], [0.0, 0.0, 1.0]])
+    Gam = b0 * np.array([ts ** 2 / 2, ts, 0.0])
+    return Phi, Gam
+
+
+def zoh_current_gains(w0: float, ts: float) -> np.ndarray:
+    """Gains of the current-estimator LESO with its error poles at exp(-w0 ts) (triple).
+
+    Predictor zbar[k+1] = Phi z[k] + Gam u[k], corrector z[k] = zbar[k] + Lc (y[k] - zbar1[k]);
+    the error obeys e[k+1] = (Phi - Lc C Phi)... with characteristic polynomial (l - beta)^3,
+    beta = exp(-w0 ts), for Lc = [1 - beta^3, 3 (1 - beta)^2 (1 + beta) / (2 ts),
+    (1 - beta)^3 / ts^2] (Miklosovic, Radke and Gao, 2006).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> Phi, _ = zoh_matrices(0.01, 1.0)
+    >>> Lc = zoh_current_gains(20.0, 0.01)
+    >>> E = (np.eye(3) - np.outer(Lc, [1, 0, 0])) @ Phi
+    >>> bool(np.allclose(np.poly(E), np.poly([np.exp(-0.2)] * 3)))
+    True
+    """
+    beta = np.exp(-w0 * ts)
+    return np.array([1 - beta ** 3, 1.5 * (1 - beta) ** 2 * (1 + beta) / ts,
+                     (1 - beta) ** 3 / ts ** 2])
+
+
+@dataclass(frozen=True)
+class SampledStep:
+    """``step(x, q) -> (x_next, out)`` with q = [d (4); t_k; du (4); closed (4)] and
+    out = [lifts (4); u (4)]; ``ts`` and the discretisation it was built with."""
+
+    step: ca.Function
+    core: ca.Function      # (x, q, ref[4x3]) -> (x_next, out): references as an input
+    ts: float
+    discretization: str
+
+    def q(self, d, t, du=None, closed=None) -> np.ndarray:
+        return np.concatenate([np.asarray(d, float).ravel(), [t],
+                               np.zeros(4) if du is None else du,
+                               np.ones(4) if closed is None else closed])
+
+
+def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol: float = 1e-10,
+                 atol: float = 1e-12, method: str = "adams") -> SampledStep:
+    """One sample of the sampled-data loop of ``cl`` (cached on ``cl``).
+
+    ``euler``: every controller state advances by forward Euler of its own ODE. ``zoh``: the
+    four LESOs are the exact-discretised current estimators of :func:`zoh_current_gains`
+    (fixed gains: for controllers whose observer gains do not move); any other controller state
+    (filters, adaptive gains) advances by forward Euler.
+    """
+    from ..model.params import check_range
+    from .simulator import METHODS
+    check_range("ts", ts, 0.0, 1.0, lo_open=True)
+    if discretization not in DISCRETIZATIONS:
+        raise ValueError(f"discretization = {discretization!r} is not known; allowed: "
+                         + ", ".join(DISCRETIZATIONS))
+    ctrl = cl.controller
+    if discretization == "zoh" and getattr(ctrl, "nw", 0):
+        raise ValueError(f"discretization 'zoh' needs fixed observer gains; {ctrl.name} retunes "
+                         "them online: use 'euler'")
+    key = ("sampled", ts, discretization, rtol, atol, method)
+    if key in cl.cache:
+        return cl.cache[key]
+    v = cl.vehicle
+    n_p = cl.n_plant
+    nc = cl.n_states - n_p
+    # The plant over one sample with the lifts held (CVODES, restarted at every sample).
+    xp = ca.SX.sym("xp", n_p)
+    tau, t0 = ca.SX.sym("tau"), ca.SX.sym("t0")
+    L, d = ca.SX.sym("L", 4), ca.SX.sym("d", 4)
+    plant = ca.integrator("plant_hold", "cvodes",
+                          {"x": xp, "t": tau, "p": ca.vertcat(L, d, t0),
+                           "ode": dyn.plant_rhs(t0 + tau, xp, L, d, v)}, 0.0, ts,
+                          {"reltol": rtol, "abstol": atol} | METHODS[method])
+    # The controller at the sample (SX, the same law the continuous loop uses).
+    t = ca.SX.sym("t")
+    xc = ca.SX.sym("xc", nc)
+    y = ca.SX.sym("y", 4)
+    du, closed = ca.SX.sym("du", 4), ca.SX.sym("closed", 4)
+    ref = ca.SX.sym("ref", len(CHANNELS), 3)
+    xs = ctrl.split_states(xc)
+    if discretization == "zoh":
+        corrected = []
+        for i, ch in enumerate(CHANNELS):
+            zb = xs["leso"][i]
+            Lc = zoh_current_gains(ctrl.tuning(ch).w0, ts)
+            corrected.append(zb + ca.DM(Lc) * (y[i] - zb[0]))
+        xc_used = ca.vertcat(*corrected, xc[3 * len(CHANNELS):])
+    else:
+        xc_used = xc
+    law = ctrl.law(ControllerInputs(t=t, xc=xc_used, y=y, ref=ref))
+    u_plant = closed * law.u + du
+    _, lifts, u_app = allocate(u_plant, law.mass, y, v, ctrl.tilt_compensation, ctrl.tilt_floor)
+    u_obs = closed * u_app + (1 - closed) * law.u
+    rate = law.xc_dot(u_obs)
+    xc_next = xc_used + ts * rate
+    if discretization == "zoh":
+        pred = []
+        for i, ch in enumerate(CHANNELS):
+            Phi, Gam = zoh_matrices(ts, ctrl.tuning(ch).b0)
+            pred.append(ca.mtimes(ca.DM(Phi), corrected[i]) + ca.DM(Gam) * u_obs[i])
+        xc_next = ca.vertcat(*pred, xc_next[3 * len(CHANNELS):])
+    ctrl_fn = ca.Function("controller_sample", [t, xc, y, ref, du, closed],
+                          [lifts, law.u, xc_next])
+    ref_fn = ca.Function("reference", [t], [cl.reference.expr(t)])
+    # The step in MX: controller at t_k, plant over [t_k, t_k + ts]. ``core`` takes the
+    # references as an input (analysis); ``step`` evaluates the case's references at t_k.
+    x = ca.MX.sym("x", cl.n_states)
+    q = ca.MX.sym("q", 13)
+    R = ca.MX.sym("ref", len(CHANNELS), 3)
+    dk, tk, duk, clk = q[0:4], q[4], q[5:9], q[9:13]
+    xpk, xck = x[:n_p], x[n_p:]
+    yk = ca.vertcat(*[xpk[i] for i in dyn.OUTPUT_INDEX])
+    lifts_k, u_k, xc_k1 = ctrl_fn(tk, xck, yk, R, duk, clk)
+    xp_k1 = plant(x0=xpk, p=ca.vertcat(lifts_k, dk, tk))["xf"]
+    core = ca.Function("sampled_core", [x, q, R], [ca.vertcat(xp_k1, xc_k1),
+                                                  ca.vertcat(lifts_k, u_k)],
+                       ["x", "q", "ref"], ["x_next", "out"])
+    xn, o = core(x, q, ref_fn(q[4]))
+    step = ca.Function("sampled_step", [x, q], [xn, o], ["x", "q"], ["x_next", "out"])
+    out = SampledStep(step=step, core=core, ts=ts, discretization=discretization)
+    cl.cache[key] = out
+    return out
+
+
+def integrate_sampled(cl: ClosedLoop, settings, P: np.ndarray | None = None,
+                      rtol: float | None = None, atol: float | None = None):
+    """Run the sampled-data loop over ``settings.grid()`` (its step is ``settings.ts``).
+
+    Returns (X (n_out, nx), OUT (n_out - 1, 8): lifts and u held over each sample, stats,
+    failure or None, wall time).
+    """
+    import time
+    rtol = settings.rtol if rtol is None else rtol
+    atol = settings.atol if atol is None else atol
+    S = sampled_step(cl, settings.ts, settings.discretization, rtol, atol, settings.method)
+    grid = settings.grid()
+    n = len(grid) - 1
+    P = np.zeros((n, 4)) if P is None else np.asarray(P, float)
+    if P.ndim == 1:
+        P = np.tile(P, (n, 1))
+    Q = np.vstack([P.T, grid[:-1][None, :], np.zeros((4, n)), np.ones((4, n))])
+    key = ("sampled_run", settings.ts, settings.discretization, rtol, atol, settings.method, n)
+    if key not in cl.cache:
+        cl.cache[key] = S.step.mapaccum("sampled_run", n)
+    t0 = time.perf_counter()
+    try:
+        Xn, OUT = (np.asarray(M) for M in cl.cache[key](cl.x0, Q))
+        X = np.vstack([cl.x0[None, :], Xn.T])
+        return X, OUT.T, {"samples": n}, None, time.perf_counter() - t0
+    except RuntimeError as exc:
+        first = str(exc).strip().splitlines()[-1]
+    rows, outs, failure = [cl.x0], [], None
+    for k in range(n):      # failure path only: keep the samples that were reached
+        try:
+            xn, o = S.step(rows[-1], Q[:, k])
+        except RuntimeError as exc:
+            failure = {"t": float(grid[k]), "reason": str(exc).strip().splitlines()[-1],
+                       "first_error": first}
+            break
+        rows.append(np.asarray(xn).ravel())
+        outs.append(np.asarray(o).ravel())
+    return (np.array(rows), np.array(outs).reshape(-1, 8), {"samples": len(outs)},
+            failure or {"t": float(grid[-1]), "reason": first}, time.perf_counter() - t0)
