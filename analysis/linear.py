@@ -18,6 +18,7 @@ from ..model.dynamics import OUTPUT_NAMES, STATE_NAMES
 __all__ = ["OperatingPoint", "OPERATING_POINTS", "operating_point", "Trim", "trim",
            "LinearModel", "linear_model", "linearize", "ChannelAnalysis", "analyse_channel",
            "analyse", "loop_transfer", "plant_transfer", "closed_loop_transfer",
+           "controller_transfer", "discrete_model", "max_stable_w0_ts", "DiscreteModel",
            "stable_gain_band", "OMEGA"]
 
 # States that never feed back into the controlled outputs (horizontal position and velocity):
@@ -250,6 +251,28 @@ def plant_transfer(lm: LinearModel, ch: str) -> control.StateSpace:
 def closed_loop_transfer(lm: LinearModel, ch: str) -> control.StateSpace:
     """Reference r_ch -> output ch of the full closed loop."""
     return _siso(lm.sys, f"r_{ch}", ch)
+
+
+def controller_transfer(lm: LinearModel, ch: str) -> control.StateSpace:
+    """The controller alone on channel ``ch``: measured output y_ch -> its command u_ch, with
+    its observer fed its own command (as in the loop broken at the plant input) and the other
+    outputs held at the trim. Built from the controller's own ``law`` at the trim state, so
+    C(s) P(s) = L(s) (tested)."""
+    from ..controllers.base import ControllerInputs
+    cl = lm.closed_loop
+    ctrl = cl.controller
+    n_p = cl.n_plant
+    xc = ca.SX.sym("xc", cl.n_states - n_p)
+    y = ca.SX.sym("y", 4)
+    law = ctrl.law(ControllerInputs(t=ca.SX.sym("t"), xc=xc, y=y, ref=ca.DM(lm.trim.ref)))
+    xdot = law.xc_dot(law.u)
+    F = ca.Function("ctrl_lin", [xc, y], [ca.jacobian(xdot, xc), ca.jacobian(xdot, y),
+                                          ca.jacobian(law.u, xc), ca.jacobian(law.u, y)])
+    y0 = np.array([lm.trim.x[STATE_NAMES.index(n)] for n in OUTPUT_NAMES])
+    A, B, C, D = (np.asarray(M) for M in F(lm.trim.x[n_p:], y0))
+    i = CHANNELS.index(ch)
+    A, B, C, D = _reduce(A, B[:, [i]], C[[i], :], D[[i]][:, [i]])
+    return -control.ss(A, B, C, D)   # u = -C(s) y (+ reference terms)
 
 
 def stable_gain_band(L: control.StateSpace, lo: float = 1e-3, hi: float = 1e3,

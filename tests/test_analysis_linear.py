@@ -122,3 +122,26 @@ def test_adaptive_and_dsadrc_linearise_with_small_residual():
         lm = linear_model(name, "case1-final")
         assert lm.trim.residual < 1e-9
         assert np.linalg.eigvals(lm.sys.A).real.max() < 1e-9   # marginal at most
+
+
+@pytest.mark.parametrize("ch", ["z", "theta"])
+def test_controller_alone_times_plant_is_the_loop(hover, ch):
+    from quadadrc.analysis.linear import controller_transfer
+    C = controller_transfer(hover, ch)
+    P = plant_transfer(hover, ch)
+    L = loop_transfer(hover, ch)
+    w = np.logspace(-1, 3, 20)
+    np.testing.assert_allclose(C(1j * w) * P(1j * w), L(1j * w), rtol=1e-9)
+    a = analyse_channel(hover, ch)
+    Cs = ls.numeric("C", w0=a.w0, wc=a.wc, b0=a.b0)     # sympy: the controller in closed form
+    np.testing.assert_allclose(C(1j * w), Cs(1j * w), rtol=1e-9)
+
+
+def test_discrete_mode_of_analyse():
+    from quadadrc.analysis.linear import analyse
+    res = analyse("ladrc", "hover", ts=0.01, discretization="zoh")
+    assert res["spectral_radius"] < 1 and res["fixed_point_residual"] < 1e-9
+    for ch in CHANNELS:
+        c = res["channels"][ch]
+        assert c["ts"] == 0.01 and c["discrete"]["phase_margin_deg"] > 0
+        assert c["max_stable_w0_ts"] is None or c["max_stable_w0_ts"] > c["w0"] * 0.01
