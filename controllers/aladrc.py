@@ -193,6 +193,18 @@ class BPALADRC(LADRC):
             return self.params.mass
         return _clamp(xs["mass"][0], *self._mass_bounds())
 
+    def adaptation_gains(self, ch: str) -> tuple[float, float]:
+        """phi and zeta of Eq. 46 for channel ``ch``: k_hat_p' = phi sigma e1,
+        k_hat_d' = zeta sigma e1' (normalised by the channel's error scale)."""
+        t, xi, s_e = self.tuning(ch), self._xi(ch), ERROR_SCALES[ch][0]
+        return (self.params.pd_rate * t.kp / (xi * s_e ** 2),
+                self.params.pd_rate * t.kd / (xi ** 2 * s_e ** 2))
+
+    def mass_gain(self) -> float:
+        """kappa of the mass law m_hat' = kappa chi_z (a + g)."""
+        p = self.params
+        return p.mass_rate * p.mass / (self._xi("z") * ERROR_SCALES["z"][0] * self.vehicle.g)
+
     def _xi(self, ch: str) -> float:
         # sigma = xi e1 + e1' with xi = mu = wc: the ideal gains mu xi = wc^2, mu + xi = 2 wc
         # are LADRC's, so the adaptive laws start at the ideal point.
@@ -239,11 +251,9 @@ class BPALADRC(LADRC):
             parts += dw + dS
         if p.adaptive_pd:
             for i, ch in enumerate(CHANNELS):
-                t, xi = self.tuning(ch), self._xi(ch)
-                s_e = ERROR_SCALES[ch][0]
+                t = self.tuning(ch)
                 e1, e1_dot, sigma = self._errors(i, inp, xs)
-                phi_rate = p.pd_rate * t.kp / (xi * s_e ** 2)        # phi of Eq. 46
-                zeta_rate = p.pd_rate * t.kd / (xi ** 2 * s_e ** 2)  # zeta of Eq. 46
+                phi_rate, zeta_rate = self.adaptation_gains(ch)
                 k = xs[f"k_{ch}"]
                 dkp = _project(live[i] * phi_rate * sigma * e1, k[0], p.pd_lower * t.kp,
                                p.pd_upper * t.kp)
@@ -253,7 +263,7 @@ class BPALADRC(LADRC):
         if self.adapt_mass:
             _, _, chi = self._errors(0, inp, xs)
             a_plus_g = self._accel_demand(0, inp, xs, kp[0], kd[0]) + self.vehicle.g
-            kappa = p.mass_rate * p.mass / (self._xi("z") * ERROR_SCALES["z"][0] * self.vehicle.g)
+            kappa = self.mass_gain()
             parts.append(_project(live[0] * kappa * chi * a_plus_g, xs["mass"][0],
                                   *self._mass_bounds()))
         return ca.vertcat(*parts) if parts else ca.SX(0, 1)

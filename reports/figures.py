@@ -243,3 +243,59 @@ def plot_discrete_limits(ratios, limits: dict, path: Path, title: str, hi: float
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def plot_hist(values: dict, path: Path, title: str, xlabel: str) -> Path:
+    """Histogram of sampled quantities (signed log scale, shared bins), one series per label."""
+    fig, ax = plt.subplots(figsize=(10, 4), constrained_layout=True)
+    tr = {k: np.sign(v) * np.log10(1 + np.abs(np.asarray(v))) for k, v in values.items()}
+    top = max(np.abs(v).max() for v in tr.values()) * 1.05 + 0.05
+    bins = np.linspace(-top, top, 101)
+    for label, v in tr.items():
+        ax.hist(v, bins=bins, alpha=0.55, label=label)
+    ax.axvline(0, color="k", lw=1)
+    ax.set_xlabel(xlabel + "  [sign(v) log10(1 + |v|)]")
+    ax.set_ylabel("samples")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_V(series: dict, path: Path, title: str) -> Path:
+    """V(t) along trajectories (log scale)."""
+    fig, ax = plt.subplots(figsize=(10, 4), constrained_layout=True)
+    for label, (t, V) in series.items():
+        ax.semilogy(t, np.maximum(V, 1e-12), lw=1.4, label=label)
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("V [-]")
+    ax.set_title(title)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_roa(plane, level: float, path: Path, title: str) -> Path:
+    """The roll-pitch plane (other states at the equilibrium): where the nonlinear V_P' is
+    negative on a grid, and the slice x^T P x <= level of the region estimate, in degrees."""
+    G, ok, Ps = plane
+    w, V = np.linalg.eigh(Ps)
+    a = np.linspace(0, 2 * np.pi, 400)
+    E = V @ (np.sqrt(level / w)[:, None] * np.vstack([np.cos(a), np.sin(a)]))
+    d = np.degrees(G)
+    fig, ax = plt.subplots(figsize=(6, 5.5), constrained_layout=True)
+    ax.scatter(d[ok, 0], d[ok, 1], s=6, c="tab:green", alpha=0.5, label="V_P' < 0")
+    ax.scatter(d[~ok, 0], d[~ok, 1], s=6, c="tab:red", alpha=0.7, label="V_P' ≥ 0")
+    ax.plot(np.degrees(E[0]), np.degrees(E[1]), "k-", lw=1.8, label="region estimate (slice)")
+    ax.set_xlabel("roll error φ [deg]")
+    ax.set_ylabel("pitch error θ [deg]")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="upper right")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -425,3 +425,91 @@ def section_linear(ctx: ReportContext) -> Section:
 
 SECTIONS.insert(SECTIONS.index(section_claims), section_linear)
 __all__.append("section_linear")
+
+
+def section_lyapunov(ctx: ReportContext) -> Section:
+    import numpy as np
+
+    from ..analysis import lyapunov as ly
+    from .figures import plot_hist, plot_roa, plot_V
+
+    d = "figures/lyapunov"
+    res = {"exact-observer": ly.check("exact-observer", 20000, 0),
+           "full": ly.check("full", 20000, 0),
+           "full, ω0 × 0.2": ly.check("full", 20000, 0, w0_scale=0.2)}
+    rows = []
+    for k, r in res.items():
+        w = r["worst"]
+        rows.append([k, str(r["samples"]), f"{100 * r['fraction_vdot_nonpositive']:.2f} %",
+                     f"{100 * r['fraction_claim_holds']:.2f} %", f"{w['claim_margin']:.3g}",
+                     f"{w['vdot']:.3g}", f"{r['certified_level']:.4g}"])
+    # Histogram of the claim margin: re-evaluate the samples of each setting (cheap).
+    margins = {}
+    for k, kw in (("exact-observer", {}), ("full", {})):
+        g = ly.exact_observer_graph(8.0) if k == "exact-observer" else ly.full_graph(8.0)
+        X, _ = ly._sample(g, ly.Region(), 5000, np.random.default_rng(1), 8.0, (5.0, 11.0),
+                          (0.5, 2.0))
+        R = __import__("casadi").repmat(__import__("casadi").DM(g.ref), 1, 5000)
+        Dv = np.asarray(g.Vdot.map(5000)(X.T, R, 8.0)).ravel()
+        Bv = np.asarray(g.bound.map(5000)(X.T, R, 8.0)).ravel()
+        margins[k] = Dv - Bv
+    plot_hist(margins, ctx.out.path(f"{d}/margin_hist.png"),
+              "V' minus the claimed bound −Σμσ² over samples (≤ 0: the claim holds)",
+              "claim margin V' + Σμσ²")
+    series = {}
+    for case in (1, 2, 3):
+        r = ctx.result(case, "bp-aladrc")
+        series[f"Case {case}"] = (r.t, ly.along_result(r))
+    g = ly.exact_observer_graph(8.0)
+    X, _ = ly._sample(g, ly.Region(), 1, np.random.default_rng(3), 8.0, (5.0, 11.0), (0.5, 2.0))
+    t, V = ly.trajectory(g, X[0], 10.0, 1001)
+    series["exact observer, from a sampled state"] = (t, V)
+    plot_V(series, ctx.out.path(f"{d}/V_t.png"), "V(t) of Eq. 46 along trajectories of BP-ALADRC")
+    q = ly.quadratic()
+    plot_roa(q["_plane_phi_theta"], q["roa_level"], ctx.out.path(f"{d}/roa.png"),
+             "Roll-pitch plane: sign of the nonlinear V_P' and the region estimate")
+    incr = {k: float(np.max(np.diff(v[1]))) for k, v in series.items()}
+    e = q["roa_largest_error_deg"]
+    terms = ly.printed_law_terms()
+    return Section("Lyapunov conditions (Section 5)", [
+        Paragraph("V of Eq. 46 is summed over the four channels (the altitude channel's σ is "
+                  "χz) with the adaptation gains as implemented, V' = ∇V·f is exact (CasADi), and "
+                  "the claim is V' ≤ −Σ μσ² (μ = α = ξ = ωc). `exact-observer` is the proof's "
+                  "setting (observer states equal the plant states, disturbance cancelled); "
+                  "`full` is the loop as simulated (plant + LESO + network + adaptive states, "
+                  "σ from the observer's estimates). Samples: uniform in a box around hover "
+                  "(errors ±1 m, ±20°, rates ±1 m/s, ±1 rad/s; full setting also observer "
+                  "errors ±0.02, ±0.2, ±2 in z1, z2, z3), adapted gains anywhere in [0.5, 2] × "
+                  "nominal, mass estimate and true mass in [5, 11] kg. All results are sampled, "
+                  f"not certified; {ly.samples_needed(1e-3, 1e-3)} passing samples bound the "
+                  "violation probability by 1e-3 at confidence 0.999."),
+        Table(["setting", "samples", "V' ≤ 0", "claim holds", "worst margin", "V' there",
+               "all pass below V ="], rows),
+        Paragraph("In the proof's setting the claim holds on every sample (margins at round-off). "
+                  "With the observer in the loop it fails on about half of the samples, at the "
+                  "nominal and at a low observer bandwidth alike: the proof's neglect of the "
+                  "observer error is not a small print — an estimation error of the sampled size "
+                  "enters σ' directly. The sublevel sets are dominated by the gain-error terms "
+                  "(k̃²/(2φ) with small φ), so 'all pass below V = c' is a weak statement."),
+        Figure(f"{d}/margin_hist.png", "Distribution of V' + Σμσ² (5000 samples each; the "
+               "exact-observer samples all sit in the bin at 0, within round-off)."),
+        Figure(f"{d}/V_t.png", "V(t) along the three case studies (full setting) and along an "
+               "exact-observer trajectory. Largest one-step increase: " + ", ".join(
+                   f"{k} {v:.3g}" for k, v in incr.items()) + "."),
+        Paragraph(f"Quadratic Lyapunov function of the linearised full loop at hover (adaptive "
+                  f"and network states frozen): P from `control.lyap`, min eigenvalue "
+                  f"{q['P_min_eig']:.3g} > 0, relative residual {q['lyap_residual_relative']:.1e}. "
+                  f"Largest level of xᵀPx on which the nonlinear V_P' < 0 on {q['roa_samples']} "
+                  f"samples: {q['roa_level']:.3g}, i.e. an error in one output alone (every other "
+                  f"state at the equilibrium) of up to roll {e['phi']:.1f}°, pitch "
+                  f"{e['theta']:.1f}°, yaw {e['psi']:.1f}° or altitude {e['z']:.2f} m is "
+                  "recovered (sampled estimate; the figure shows that the roll-pitch plane alone "
+                  "passes much further out: the estimate is set by other directions)."),
+        Figure(f"{d}/roa.png", "The region-of-attraction estimate cut in the roll-pitch plane."),
+        Table(["term of Eq. 49", "with the printed laws (Eqs. 41-45)", "with the implemented laws"],
+              [[t["term"], t["printed"], t["implemented"]] for t in terms]),
+    ])
+
+
+SECTIONS.insert(SECTIONS.index(section_claims), section_lyapunov)
+__all__.append("section_lyapunov")

@@ -181,3 +181,24 @@ def test_case3_load_below_final_load_names_the_option(tmp_path):
     p = subprocess.run(QUADADRC + ["simulate", "--case", "3", "--load-mass", "0.2", "--out",
                                    str(tmp_path)], capture_output=True, text=True)
     assert p.returncode == 2 and "--load-mass = 0.2 is below Case 3's final load" in p.stderr
+
+
+def test_lyapunov_json_fields():
+    p = subprocess.run(QUADADRC + ["lyapunov", "--samples", "10000", "--seed", "4", "--json"],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    res = json.loads(p.stdout)
+    for k in ("setting", "samples", "seed", "region", "excluded_radius",
+              "fraction_vdot_nonpositive", "fraction_claim_holds", "tolerance", "worst",
+              "certified_level"):
+        assert k in res
+    assert {"state", "vdot", "claim_margin"} <= set(res["worst"])
+    assert {"A", "P", "Q", "state_names", "roa_level"} <= set(res["quadratic"])
+    assert res["seed"] == 4 and res["fraction_claim_holds"] == 1.0
+
+
+@pytest.mark.parametrize("args", [["--setting", "proof"], ["--samples", "0"],
+                                  ["--region-scale", "-1"]])
+def test_lyapunov_bad_input(args):
+    p = subprocess.run(QUADADRC + ["lyapunov"] + args, capture_output=True, text=True)
+    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1

@@ -97,6 +97,19 @@ def _parser() -> argparse.ArgumentParser:
                      help="observer discretisation in the sampled-data mode")
     lin.add_argument("--json", action="store_true", help="print the analysis as JSON")
 
+    ly = sub.add_parser("lyapunov", help="sample the paper's Lyapunov claim (bp-aladrc laws)")
+    ly.add_argument("--setting", choices=["exact-observer", "full"], default="exact-observer")
+    ly.add_argument("--samples", type=_number("--samples", 10, 1e7), default=20000.0,
+                    help="number of samples (default 20000)")
+    ly.add_argument("--seed", type=_seed, default=0)
+    ly.add_argument("--region", choices=["box", "ball"], default="box",
+                    help="sampling region around hover (docs/lyapunov.md)")
+    ly.add_argument("--region-scale", type=_number("--region-scale", 0.0, 100.0, lo_open=True),
+                    default=1.0, help="multiplies every half-width of the region")
+    ly.add_argument("--w0-scale", type=_number("--w0-scale", 0.0, 100.0, lo_open=True),
+                    default=1.0, help="full setting: observer bandwidths times this factor")
+    ly.add_argument("--json", action="store_true", help="print the result as JSON")
+
     r = sub.add_parser("report", help="generate the analysis report")
     r.add_argument("--out", required=True, help="output folder")
     r.add_argument("--no-verify", action="store_true", help="skip the verification re-runs")
@@ -254,6 +267,34 @@ def _cmd_linearize(a) -> int:
     return 0
 
 
+def _cmd_lyapunov(a) -> int:
+    from .analysis.lyapunov import Region, check, quadratic
+    res = check(a.setting, int(a.samples), a.seed, Region(kind=a.region).scaled(a.region_scale),
+                w0_scale=a.w0_scale)
+    res["quadratic"] = {k: v for k, v in quadratic().items() if not k.startswith("_")}
+    if a.json:
+        print(json.dumps(res, indent=2))
+        return 0
+    w = res["worst"]
+    q = res["quadratic"]
+    print(f"{res['setting']}: {res['samples']} samples ({res['sampler']}, seed {res['seed']}), "
+          f"{res['label']}")
+    print(f"  V' <= 0 on {100 * res['fraction_vdot_nonpositive']:.2f} % of the samples; "
+          f"V' <= -mu sigma^2 - alpha chi^2 (tolerance {res['tolerance']:g}) on "
+          f"{100 * res['fraction_claim_holds']:.2f} %")
+    print(f"  worst sample: V' = {w['vdot']:.4g}, claim margin {w['claim_margin']:.4g}, "
+          f"true mass {w['true_mass']:g} kg; every sample with V <= {res['certified_level']:.4g} "
+          "passes")
+    print(f"  {res['samples_needed']['N']} samples give a violation probability below "
+          f"{res['samples_needed']['eps']:g} at confidence {1 - res['samples_needed']['beta']:g}")
+    e = q["roa_largest_error_deg"]
+    print(f"  quadratic (linearised, adaptive states frozen): P > 0 (min eig {q['P_min_eig']:.3g}), "
+          f"Lyapunov residual {q['lyap_residual_relative']:.1e}; region of attraction on samples: "
+          f"x'Px <= {q['roa_level']:.3g}, i.e. an error alone of roll {e['phi']:.1f} deg, pitch "
+          f"{e['theta']:.1f} deg, yaw {e['psi']:.1f} deg or altitude {e['z']:.2f} m")
+    return 0
+
+
 def _cmd_report(a) -> int:
     from .reports.builder import build_report
     info = build_report(a.out, force=a.force, verify=not a.no_verify)
@@ -267,7 +308,7 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         return {"simulate": _cmd_simulate, "report": _cmd_report,
-                "linearize": _cmd_linearize}[args.command](args)
+                "linearize": _cmd_linearize, "lyapunov": _cmd_lyapunov}[args.command](args)
     except ValueError as exc:
         sys.stderr.write(f"quadadrc: error: {exc}\n")
         return EXIT_USAGE

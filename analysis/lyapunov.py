@@ -1,0 +1,463 @@
+# Numerical check of the paper's Lyapunov claim (Section 5, Eqs. 46-52) for the adaptive laws as
+# implemented, in the proof's setting (exact observer) and for the full closed loop (plant +
+# LESO + adaptive states, as simulated), plus a quadratic Lyapunov function of the linearised
+# loop and a sampled region-of-attraction estimate. Sampled, not certified.
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import casadi as ca
+import control
+import numpy as np
+
+from ..controllers import ControllerInputs, default_params, make_controller
+from ..controllers.base import CHANNELS
+from ..model import dynamics as dyn
+from ..model.params import VehicleParams, check_range
+
+__all__ = ["Region", "SETTINGS", "LyapunovGraph", "exact_observer_graph", "full_graph",
+           "check", "quadratic", "samples_needed", "printed_law_terms"]
+
+SETTINGS = ("exact-observer", "full")
+TOLERANCE = 1e-9          # absolute + relative slack of the claimed bound (round-off)
+
+
+@dataclass(frozen=True)
+class Region:
+    """Where samples are drawn, around the reference equilibrium (hover at 6 m), SI / rad.
+
+    Half-widths of a box (``kind="box"``) or semi-axes of an ellipsoid (``kind="ball"``):
+    tracking errors and rates per channel; adapted gains anywhere in their projection bounds;
+    mass estimate and true mass anywhere in [vehicle mass, vehicle + max load]. The ``full``
+    setting adds observer errors (z1, z2, z3 estimate minus the true value).
+    """
+
+    kind: str = "box"
+    e_z: float = 1.0          # m
+    e_att: float = 0.35       # rad (20 deg)
+    rate_z: float = 1.0       # m/s
+    rate_att: float = 1.0     # rad/s
+    obs_pos: float = 0.02     # m or rad, z1 error
+    obs_rate: float = 0.2     # m/s or rad/s, z2 error
+    obs_dist: float = 2.0     # m/s^2 or rad/s^2, z3 error
+    excluded: float = 1e-3    # normalised radius around the equilibrium left out
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("box", "ball"):
+            raise ValueError(f"region.kind = {self.kind!r} is not known; allowed 'box', 'ball'")
+        for f in ("e_z", "e_att", "rate_z", "rate_att", "obs_pos", "obs_rate", "obs_dist"):
+            check_range(f"region.{f}", getattr(self, f), 0.0, None)
+        check_range("region.excluded", self.excluded, 0.0, 1.0)
+
+    def scaled(self, factor: float) -> "Region":
+        check_range("region scale", factor, 0.0, None, lo_open=True)
+        kw = {f: getattr(self, f) * factor for f in ("e_z", "e_att", "rate_z", "rate_att",
+                                                     "obs_pos", "obs_rate", "obs_dist")}
+        return Region(kind=self.kind, excluded=self.excluded, **kw)
+
+
+def samples_needed(eps: float, beta: float) -> int:
+    """N >= ln(1/beta)/eps: with N passing i.i.d. samples, the violation probability is below
+    eps with confidence 1 - beta."""
+    return int(math.ceil(math.log(1.0 / beta) / eps))
+
+
+@dataclass(frozen=True)
+class LyapunovGraph:
+    """V, V' and the claimed bound as CasADi Functions of (x, ref, m_true), with names."""
+
+    setting: str
+    state_names: tuple[str, ...]
+    V: ca.Function           # (x, ref, m) -> V
+    Vdot: ca.Function        # (x, ref, m) -> V'
+    bound: ca.Function       # (x, ref, m) -> -sum mu sigma^2 (the paper's right-hand side)
+    x_eq: np.ndarray         # the reference equilibrium
+    ref: np.ndarray          # 4 x 3
+    sample_spec: list        # per state: (kind, half-width) used by the sampler
+    rhs: ca.Function | None = None   # (x, ref, m) -> xdot, for trajectories
+
+
+def _V_terms(ctrl, e1, e1dot, khat_p, khat_d, m_hat, m_true):
+    """V of Eq. 46 summed over the channels (altitude's sigma is chi_z), and the claimed
+    bound -sum mu sigma^2 (mu = alpha = xi = wc of each channel)."""
+    V, bound = 0, 0
+    for i, ch in enumerate(CHANNELS):
+        t = ctrl.tuning(ch)
+        xi = ctrl._xi(ch)
+        sigma = xi * e1[i] + e1dot[i]
+        phi, zeta = ctrl.adaptation_gains(ch)
+        kp_t, kd_t = t.kp - khat_p[i], t.kd - khat_d[i]   # ideal minus estimate
+        V = V + 0.5 * sigma ** 2 + kp_t ** 2 / (2 * phi) + kd_t ** 2 / (2 * zeta)
+        bound = bound - xi * sigma ** 2
+    V = V + (m_hat - m_true) ** 2 / (2 * ctrl.mass_gain() * m_true)
+    return V, bound
+
+
+def _controller(w0_scale: float = 1.0, vehicle=None, **params):
+    v = vehicle or VehicleParams()
+    from ..controllers import ChannelTuning, default_tuning
+    tun = {ch: ChannelTuning(w0=t.w0 * w0_scale, wc=t.wc, b0=t.b0)
+           for ch, t in default_tuning(v).items()}
+    return v, make_controller("bp-aladrc", v, default_params("bp-aladrc", **(tun | params)))
+
+
+def exact_observer_graph(m_true: float, **params) -> LyapunovGraph:
+    """The proof's setting: the observer states are the plant states and the total
+    disturbance is cancelled exactly, so each attitude channel obeys y'' = u_p. The adaptive
+    laws, the altitude law (Eq. 37) and the mass law are the controller's own (its methods).
+
+    States: the 12 plant states, then kp_state/kd_state per channel and mass_state.
+    """
+    v0 = VehicleParams()
+    v = v0.with_overrides(vehicle_mass=m_true - v0.load_mass) if m_true - v0.load_mass > 0 \
+        else v0.with_overrides(vehicle_mass=m_true, load_mass=0.0)
+    _, ctrl = _controller(vehicle=v, bp_enabled=False, **params)
+    n_p = len(dyn.STATE_NAMES)
+    xp = ca.SX.sym("xp", n_p)
+    k = ca.SX.sym("k", 8)
+    mh = ca.SX.sym("mh")
+    ref = ca.SX.sym("ref", 4, 3)
+    y = dyn.outputs(xp)
+    ydot = ca.vertcat(*[xp[dyn.STATE_NAMES.index(n)] for n in ("vz", "phi_dot", "theta_dot",
+                                                             "psi_dot")])
+    # The controller's state view with exact estimates: z1 = y, z2 = y' (z3 unused here).
+    xs = {"leso": [ca.vertcat(y[i], ydot[i], 0) for i in range(4)],
+          **{f"k_{ch}": k[2 * i:2 * i + 2] for i, ch in enumerate(CHANNELS)}, "mass": mh}
+    inp = ControllerInputs(t=ca.SX.sym("t"), xc=ca.SX.sym("unused", 0), y=y, ref=ref)
+    kp, kd = ctrl.pd_gains(inp, xs)
+    mass = ctrl.mass_value(inp, xs)
+    u_z = ctrl.channel_command(0, inp, xs, kp[0], kd[0], mass)       # Eq. 37
+    u_p = [ctrl._accel_demand(i, inp, xs, kp[i], kd[i]) for i in (1, 2, 3)]
+    # Exact cancellation: lifts that give the demanded angular accelerations (the plant is
+    # affine in the lifts) and the Eq.-37 total lift m_hat u_z / (cos phi cos theta).
+    L = ca.SX.sym("L", 4)
+    acc = dyn.plant_rhs(0.0, xp, L, ca.DM.zeros(4), v)[9:12]
+    Bm = ca.jacobian(acc, L)
+    a0 = ca.substitute(acc, L, ca.DM.zeros(4))
+    c = ca.fmax(ca.cos(y[1]) * ca.cos(y[2]), ctrl.tilt_floor)
+    M = ca.vertcat(ca.DM.ones(1, 4), Bm)
+    lifts = ca.solve(M, ca.vertcat(mass * u_z / c, ca.vertcat(*u_p) - a0))
+    xp_dot = dyn.plant_rhs(0.0, xp, lifts, ca.DM.zeros(4), v)
+    u = ca.vertcat(u_z, *u_p)
+    adapt = ctrl.extra_dynamics(inp, xs, u, u, None, kp, kd, mass)   # gates = 1: no saturation
+    x = ca.vertcat(xp, k, mh)
+    xdot = ca.vertcat(xp_dot, adapt)
+    e1 = ref[:, 0] - y
+    e1dot = ref[:, 1] - ydot
+    m = ca.SX.sym("m")
+    V, bound = _V_terms(ctrl, e1, e1dot, k[0::2], k[1::2], mh, m)
+    Vdot = ca.dot(ca.gradient(V, x), xdot)
+    names = tuple(dyn.STATE_NAMES) + tuple(n for ch in CHANNELS
+                                           for n in (f"kp_state_{ch}", f"kd_state_{ch}")) + \
+        ("mass_state",)
+    refv = np.zeros((4, 3))
+    refv[0, 0] = 6.0
+    x_eq = np.zeros(len(names))
+    x_eq[2] = 6.0
+    x_eq[n_p:n_p + 8] = np.ravel([[ctrl.tuning(ch).kp, ctrl.tuning(ch).kd] for ch in CHANNELS])
+    x_eq[-1] = m_true
+    spec = _plant_spec() + [("gain", ctrl.tuning(ch).kp if j == 0 else ctrl.tuning(ch).kd)
+                            for ch in CHANNELS for j in (0, 1)] + [("mass", None)]
+    args = [x, ref, m]
+    return LyapunovGraph("exact-observer", names, ca.Function("V", args, [V]),
+                         ca.Function("Vdot", args, [Vdot]), ca.Function("bound", args, [bound]),
+                         x_eq, refv, spec, ca.Function("rhs", args, [xdot]))
+
+
+def _plant_spec() -> list:
+    spec = []
+    for n in dyn.STATE_NAMES:
+        if n in ("x", "y", "vx", "vy"):
+            spec.append(("fixed", 0.0))
+        elif n == "z":
+            spec.append(("e_z", None))
+        elif n in ("phi", "theta", "psi"):
+            spec.append(("e_att", None))
+        elif n == "vz":
+            spec.append(("rate_z", None))
+        else:
+            spec.append(("rate_att", None))
+    return spec
+
+
+def full_graph(m_true: float | None = None, w0_scale: float = 1.0, **params) -> LyapunovGraph:
+    """The full closed loop as simulated (plant + LESO + network + adaptive states), with V
+    built from the observer-based errors the laws use (e1 = r - z1, e1' = r' - z2)."""
+    from ..controllers import ChannelTuning, default_tuning
+    from ..sim.closed_loop import build_closed_loop
+    from ..sim.references import ReferenceSet, Step
+    v0 = VehicleParams()
+    v = v0 if m_true is None else v0.with_overrides(vehicle_mass=m_true - v0.load_mass)
+    _, ctrl = _controller(w0_scale, vehicle=v, mass=v0.total_mass, **params)
+    hover = ReferenceSet(z=Step(6.0), phi=Step(0.0), theta=Step(0.0), psi=Step(0.0))
+    xp0 = np.zeros(12)
+    xp0[2] = 6.0
+    cl = build_closed_loop(v, ctrl, hover, x0_plant=xp0)
+    x = ca.SX.sym("x", cl.n_states)
+    ref = ca.SX.sym("ref", 4, 3)
+    xdot = cl.core(0.0, x, ca.DM.zeros(4), ref, ca.DM.zeros(4), ca.DM.ones(4))[0]
+    names = cl.state_names
+    idx = {n: i for i, n in enumerate(names)}
+    e1 = ca.vertcat(*[ref[i, 0] - x[idx[f"z1_{ch}"]] for i, ch in enumerate(CHANNELS)])
+    e1dot = ca.vertcat(*[ref[i, 1] - x[idx[f"z2_{ch}"]] for i, ch in enumerate(CHANNELS)])
+    kp = [x[idx[f"kp_state_{ch}"]] for ch in CHANNELS]
+    kd = [x[idx[f"kd_state_{ch}"]] for ch in CHANNELS]
+    m = ca.SX.sym("m")
+    V, bound = _V_terms(ctrl, e1, e1dot, kp, kd, x[idx["mass_state"]], m)
+    Vdot = ca.dot(ca.gradient(V, x), xdot)
+    # Equilibrium: the observer holds gravity in z3_z; everything else at its initial value.
+    x_eq = cl.x0.copy()
+    x_eq[idx["z3_z"]] = -v.g
+    x_eq[idx["mass_state"]] = v.total_mass
+    spec = []
+    for n in names:
+        if n in idx and n in dyn.STATE_NAMES:
+            spec.append(_plant_spec()[dyn.STATE_NAMES.index(n)])
+        elif n.startswith(("z1_", "z2_", "z3_")):
+            spec.append((f"obs{n[1]}", n))
+        elif n.startswith(("kp_state_", "kd_state_")):
+            ch = n.split("_")[-1]
+            t = ctrl.tuning(ch)
+            spec.append(("gain", t.kp if n.startswith("kp") else t.kd))
+        elif n == "mass_state":
+            spec.append(("mass", None))
+        else:                                   # network weights and sensitivities: as initial
+            spec.append(("fixed", x_eq[idx[n]]))
+    refv = np.zeros((4, 3))
+    refv[0, 0] = 6.0
+    args = [x, ref, m]
+    return LyapunovGraph("full", names, ca.Function("V", args, [V]),
+                         ca.Function("Vdot", args, [Vdot]), ca.Function("bound", args, [bound]),
+                         x_eq, refv, spec, ca.Function("rhs", args, [xdot]))
+
+
+def _sample(g: LyapunovGraph, region: Region, n: int, rng, m_true: float,
+            bounds: tuple[float, float], pd_bounds: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """n states around g.x_eq, and each one's normalised distance from the equilibrium."""
+    X = np.tile(g.x_eq, (n, 1))
+    width = {"e_z": region.e_z, "e_att": region.e_att, "rate_z": region.rate_z,
+             "rate_att": region.rate_att, "obs1": region.obs_pos, "obs2": region.obs_rate,
+             "obs3": region.obs_dist}
+    cols = [j for j, (kind, _) in enumerate(g.sample_spec) if kind in width]
+    if region.kind == "box":
+        U = rng.uniform(-1.0, 1.0, (n, len(cols)))
+    else:
+        D = rng.standard_normal((n, len(cols)))
+        D /= np.linalg.norm(D, axis=1, keepdims=True)
+        U = D * rng.uniform(0, 1, (n, 1)) ** (1.0 / len(cols))
+    for c, j in enumerate(cols):
+        kind, _ = g.sample_spec[j]
+        X[:, j] += width[kind] * U[:, c]
+    for j, (kind, nominal) in enumerate(g.sample_spec):
+        if kind == "gain":
+            X[:, j] = nominal * rng.uniform(*pd_bounds, n)
+        elif kind == "mass":
+            X[:, j] = rng.uniform(*bounds, n)
+    radius = np.max(np.abs(U), axis=1) if region.kind == "box" else np.linalg.norm(U, axis=1)
+    return X, radius
+
+
+def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
+          region: Region | None = None, masses=(5.0, 6.5, 8.0, 9.5, 11.0), w0_scale: float = 1.0,
+          tolerance: float = TOLERANCE, **params) -> dict:
+    """Sample V' and the claimed bound; a plain-data result (the CLI's ``--json``).
+
+    The true mass takes each of ``masses`` (kg) for an equal share of the samples (the graph
+    is built once per mass and evaluated in one mapped call).
+    """
+    if setting not in SETTINGS:
+        raise ValueError(f"setting = {setting!r} is not known; allowed: " + ", ".join(SETTINGS))
+    check_range("samples", samples, 1, 1e8)
+    region = region or Region()
+    v = VehicleParams()
+    mass_bounds = (v.vehicle_mass, v.vehicle_mass + v.max_load)
+    p = default_params("bp-aladrc", **params)
+    rng = np.random.default_rng(seed)
+    per = [samples // len(masses) + (1 if i < samples % len(masses) else 0)
+           for i in range(len(masses))]
+    rows = []
+    names = None
+    for m_true, n in zip(masses, per):
+        if n == 0:
+            continue
+        g = (exact_observer_graph(m_true, **params) if setting == "exact-observer"
+             else full_graph(m_true, w0_scale, **params))
+        names = g.state_names
+        X, rad = _sample(g, region, n, rng, m_true, mass_bounds, (p.pd_lower, p.pd_upper))
+        fV, fD, fB = (f.map(n) for f in (g.V, g.Vdot, g.bound))
+        R = np.tile(g.ref.reshape(-1, 1, order="F"), (1, n))
+        R = ca.repmat(ca.DM(g.ref), 1, n)
+        Vs = np.asarray(fV(X.T, R, m_true)).ravel()
+        Ds = np.asarray(fD(X.T, R, m_true)).ravel()
+        Bs = np.asarray(fB(X.T, R, m_true)).ravel()
+        rows.append((X, rad, Vs, Ds, Bs, np.full(n, m_true)))
+    X, rad, Vs, Ds, Bs, Ms = (np.concatenate(c) for c in zip(*rows))
+    keep = rad >= region.excluded
+    X, Vs, Ds, Bs, Ms = X[keep], Vs[keep], Ds[keep], Bs[keep], Ms[keep]
+    slack = tolerance * (1.0 + np.abs(Bs) + np.abs(Ds))
+    margin = Ds - Bs                    # > 0 where the claimed bound is violated
+    holds = margin <= slack
+    nonpos = Ds <= slack
+    w = int(np.argmax(margin))
+    bad_V = Vs[~holds]
+    level = float(bad_V.min()) if bad_V.size else float(Vs.max())
+    return {
+        "setting": setting, "samples": int(keep.sum()), "seed": seed,
+        "region": asdict(region) | {"true_mass_kg": list(masses),
+                                    "gains": f"[{p.pd_lower:g}, {p.pd_upper:g}] x nominal",
+                                    "mass_estimate_kg": list(mass_bounds)},
+        "sampler": f"uniform in the {region.kind} (numpy PCG64)",
+        "excluded_radius": region.excluded,
+        "fraction_vdot_nonpositive": float(nonpos.mean()),
+        "fraction_claim_holds": float(holds.mean()),
+        "tolerance": tolerance,
+        "worst": {"state": dict(zip(names, (float(x) for x in X[w]))), "true_mass": float(Ms[w]),
+                  "vdot": float(Ds[w]), "claim_margin": float(margin[w]), "V": float(Vs[w])},
+        "certified_level": level,
+        "certified_level_note": ("largest c with every sample of V <= c passing (no violation: "
+                                 "the largest V sampled)"),
+        "label": "sampled, not certified",
+        "samples_needed": {"eps": 1e-3, "beta": 1e-3, "N": samples_needed(1e-3, 1e-3)},
+        "w0_scale": w0_scale,
+    }
+
+
+def quadratic(controller: str = "bp-aladrc", op="hover", samples: int = 4000, seed: int = 0,
+              **overrides) -> dict:
+    """Quadratic Lyapunov function of the linearised loop and a sampled region of attraction.
+
+    The adaptive and network states are frozen at the equilibrium (to first order they do not
+    move there: their rates are products of errors), so A is the plant + observer (+ filter)
+    block. P solves A^T P + P A = -Q in coordinates scaled by the physical sizes of the states;
+    the region-of-attraction estimate is the largest level of x^T P x on which the nonlinear
+    V_P' = 2 dx^T P f(x* + dx) stays negative on samples.
+    """
+    from .linear import linear_model
+    lm = linear_model(controller, op, **overrides)
+    cl = lm.closed_loop
+    names = [cl.state_names[i] for i in lm.trim.kept]
+    sel = [j for j, n in enumerate(names)
+           if n in dyn.STATE_NAMES or n.startswith(("z1_", "z2_", "z3_", "xf_"))]
+    A = lm.sys.A[np.ix_(sel, sel)]
+    snames = [names[j] for j in sel]
+    scale = np.array([_phys_scale(n) for n in snames])
+    S, Si = np.diag(scale), np.diag(1 / scale)
+    At = Si @ A @ S
+    Pt = control.lyap(At.T, np.eye(len(sel)))
+    P = Si @ Pt @ Si
+    Q = Si @ Si
+    resid = np.abs(A.T @ P + P @ A + Q).max() / np.abs(Q).max()
+    eigP = np.linalg.eigvalsh(0.5 * (P + P.T))
+    # Region of attraction on samples: directions uniform in scaled coordinates.
+    full_idx = [lm.trim.kept[j] for j in sel]
+    x = ca.SX.sym("x", cl.n_states)
+    f = cl.core(0.0, x, ca.DM.zeros(4), ca.DM(lm.trim.ref), ca.DM.zeros(4), ca.DM.ones(4))[0]
+    F = ca.Function("f", [x], [f[full_idx]]).map(samples)
+    rng = np.random.default_rng(seed)
+    D = rng.standard_normal((samples, len(sel)))
+    D /= np.sqrt(np.einsum("ij,jk,ik->i", D @ S, P, D @ S))[:, None]   # x^T P x = 1
+    levels = np.exp(rng.uniform(np.log(1e-6), np.log(1e3), samples))
+    dX = (D @ S) * np.sqrt(levels)[:, None]
+    Xs = np.tile(lm.trim.x, (samples, 1))
+    Xs[:, full_idx] += dX
+    fx = np.asarray(F(Xs.T)).T
+    vdot = 2 * np.einsum("ij,jk,ik->i", dX, P, fx)
+    bad = vdot >= 0
+    roa = float(levels[bad].min()) if bad.any() else float(levels.max())
+    # The largest error in one output alone (every other state at the equilibrium) inside
+    # the estimate: sqrt(c / P_jj).
+    reach = {n: float(math.sqrt(roa / P[j, j])) for j, n in enumerate(snames)
+             if n in ("z", "phi", "theta", "psi")}
+    # The roll-pitch plane (every other state at the equilibrium): a grid for the figure.
+    ai, bi = snames.index("phi"), snames.index("theta")
+    Ps = P[np.ix_([ai, bi], [ai, bi])]
+    ext = 3 * math.sqrt(roa / np.linalg.eigvalsh(Ps).min())
+    gx = np.linspace(-ext, ext, 61)
+    G = np.array([(a, b) for a in gx for b in gx if a or b])   # not the equilibrium itself
+    dP = np.zeros((len(G), len(sel)))
+    dP[:, ai], dP[:, bi] = G[:, 0], G[:, 1]
+    Xp = np.tile(lm.trim.x, (len(G), 1))
+    Xp[:, full_idx] += dP
+    fp = np.asarray(ca.Function("f", [x], [f[full_idx]]).map(len(G))(Xp.T)).T
+    plane_ok = 2 * np.einsum("ij,jk,ik->i", dP, P, fp) < 0
+    return {"controller": controller, "op": lm.op.name, "state_names": snames,
+            "_plane_phi_theta": (G, plane_ok, Ps),
+            "A": A.tolist(), "P": P.tolist(), "Q": Q.tolist(),
+            "lyap_residual_relative": float(resid), "P_min_eig": float(eigP.min()),
+            "roa_level": roa, "roa_samples": samples,
+            "roa_largest_error": reach,
+            "roa_largest_error_deg": {k: (math.degrees(v) if k != "z" else v)
+                                      for k, v in reach.items()}}
+
+
+def _phys_scale(name: str) -> float:
+    base = name.split("_")[0]
+    if name in ("x", "y", "z"):
+        return 1.0
+    if name in ("phi", "theta", "psi"):
+        return 0.1
+    if name in ("vx", "vy", "vz") or name.endswith("_dot"):
+        return 1.0
+    if base in ("z1",):
+        return 1.0 if name.endswith("_z") else 0.1
+    if base in ("z2",):
+        return 1.0
+    if base in ("z3",):
+        return 10.0
+    return 1.0
+
+
+def printed_law_terms() -> list[dict]:
+    """Which terms of Eq. 49 cancel with the printed laws (Eqs. 41-43) and with the implemented
+    ones, term by term (symbolic bookkeeping of V' = sigma sigma' + ... in the exact setting)."""
+    return [
+        {"term": "sigma * (kp~ e1 + kd~ e1')  (from sigma' = -mu sigma + kp~ e1 + kd~ e1')",
+         "printed": "not cancelled: the printed law makes kp~ phi^-1 kp~' = -delta kp e1, which "
+                    "carries the unknown ideal kp, not kp~, so the cross term stays",
+         "implemented": "cancelled exactly by kp_hat' = phi sigma e1, kd_hat' = zeta sigma e1'"},
+        {"term": "division by kp~ = kp - kp_hat (Eqs. 41-42, 44-45)",
+         "printed": "cannot be evaluated: kp is unknown and the rate is infinite when the "
+                    "estimate is right",
+         "implemented": "no division"},
+        {"term": "chi_z * kf z' (M_hat_g - M_g) (Eq. 40)",
+         "printed": "cancelled by Eq. 43 only with the sign the extraction lost; the mass enters "
+                    "only a drag term there",
+         "implemented": "the mass enters the lift (L = m_hat u_z / cos phi cos theta); "
+                        "chi_z (m~/m)(a + g) cancelled by m_hat' = kappa chi_z (a + g)"},
+        {"term": "-mu sigma^2 - alpha chi_z^2",
+         "printed": "claimed", "implemented": "remains; V' equals it where no projection bound "
+                                              "is active (checked on samples)"},
+        {"term": "observer error (z != x)",
+         "printed": "ignored by the proof",
+         "implemented": "the 'full' setting samples it: V' can be positive there"},
+    ]
+
+
+def trajectory(g: LyapunovGraph, x0: np.ndarray, t_final: float = 5.0, n: int = 501,
+               m_true: float = 8.0) -> tuple[np.ndarray, np.ndarray]:
+    """Integrate the setting's own closed loop (CVODES, one call) from ``x0`` and return
+    (t, V(t)) for the hover reference."""
+    x = ca.SX.sym("x", len(g.state_names))
+    xdot = g.rhs(x, ca.DM(g.ref), m_true)
+    grid = np.linspace(0, t_final, n)
+    F = ca.integrator("lyap_traj", "cvodes", {"x": x, "ode": xdot}, 0.0, grid[1:],
+                      {"reltol": 1e-10, "abstol": 1e-12})
+    X = np.hstack([x0[:, None], np.asarray(F(x0=x0)["xf"])])
+    V = np.asarray(g.V.map(n)(X, ca.repmat(ca.DM(g.ref), 1, n), m_true)).ravel()
+    return grid, V
+
+
+def along_result(result) -> np.ndarray:
+    """V(t) of the full setting along a simulated bp-aladrc trajectory (its own states)."""
+    m = result["total_mass"]
+    g = full_graph(float(m[0]))
+    X = np.vstack([result[n] for n in g.state_names])
+    n = X.shape[1]
+    R = np.zeros((4, 3 * n))
+    for i, ch in enumerate(CHANNELS):
+        R[i, 0::3] = result[f"{ch}_ref"]
+        R[i, 1::3] = result[f"{ch}_ref_dot"]
+        R[i, 2::3] = result[f"{ch}_ref_ddot"]
+    return np.asarray(g.V.map(n)(X, R, m)).ravel()

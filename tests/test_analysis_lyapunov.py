@@ -1,0 +1,48 @@
+import numpy as np
+import pytest
+
+from quadadrc.analysis import lyapunov as ly
+
+
+def test_exact_observer_claim_holds_on_every_sample():
+    res = ly.check("exact-observer", samples=12000, seed=3)
+    assert res["samples"] >= 10000
+    assert res["fraction_claim_holds"] == 1.0 and res["fraction_vdot_nonpositive"] == 1.0
+    assert res["worst"]["claim_margin"] <= res["tolerance"] * (1 + abs(res["worst"]["vdot"]))
+    assert res["label"] == "sampled, not certified"
+
+
+def test_exact_observer_V_is_non_increasing_along_a_trajectory():
+    g = ly.exact_observer_graph(8.0)
+    X, _ = ly._sample(g, ly.Region(), 3, np.random.default_rng(5), 8.0, (5.0, 11.0), (0.5, 2.0))
+    for x0 in X:
+        t, V = ly.trajectory(g, x0, 5.0, 501)
+        assert np.all(np.diff(V) <= 1e-8 * (1 + np.abs(V[:-1])))
+        assert V[-1] < V[0]
+
+
+def test_full_setting_finds_violations_with_a_slow_observer():
+    res = ly.check("full", samples=4000, seed=1, w0_scale=0.2)
+    assert res["fraction_claim_holds"] < 1.0
+    w = res["worst"]
+    assert w["claim_margin"] > 0 and set(w["state"]) >= {"z1_phi", "z3_z", "kp_state_phi"}
+
+
+def test_claim_margin_is_independent_of_the_sampler_shape():
+    a = ly.check("exact-observer", samples=2000, seed=2, region=ly.Region(kind="ball"))
+    assert a["fraction_claim_holds"] == 1.0
+
+
+def test_quadratic_lyapunov_function():
+    q = ly.quadratic(samples=1000)
+    A, P, Q = (np.array(q[k]) for k in ("A", "P", "Q"))
+    assert np.all(np.linalg.eigvalsh(0.5 * (P + P.T)) > 0)
+    assert np.abs(A.T @ P + P @ A + Q).max() <= 1e-9 * np.abs(Q).max()
+    assert np.all(np.linalg.eigvals(A).real < 0)
+    assert 0 < q["roa_level"] and 0 < q["roa_largest_error_deg"]["phi"] < 90
+
+
+def test_samples_needed():
+    assert ly.samples_needed(1e-3, 1e-3) == 6908
+    with pytest.raises(ValueError, match="setting"):
+        ly.check("proof")
