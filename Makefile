@@ -26,6 +26,7 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/simulate_case1.py
+	$(BIN)/python benchmarks/codegen_step.py
 
 clean:
 	rm -rf $(VENV) out build *.egg-info .pytest_cache

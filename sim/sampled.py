@@ -14,8 +14,8 @@ from ..controllers.base import CHANNELS, ControllerInputs
 from ..model import dynamics as dyn
 from .closed_loop import ClosedLoop, allocate
 
-__all__ = ["DISCRETIZATIONS", "zoh_current_gains", "zoh_matrices", "sampled_step",
-           "SampledStep"]
+__all__ = ["DISCRETIZATIONS", "zoh_current_gains", "zoh_matrices", "controller_sample",
+           "sampled_step", "SampledStep", "integrate_sampled"]
 
 DISCRETIZATIONS = ("euler", "zoh")
 
@@ -65,18 +65,11 @@ class SampledStep:
                                np.ones(4) if closed is None else closed])
 
 
-def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol: float = 1e-10,
-                 atol: float = 1e-12, method: str = "adams") -> SampledStep:
-    """One sample of the sampled-data loop of ``cl`` (cached on ``cl``).
-
-    ``euler``: every controller state advances by forward Euler of its own ODE. ``zoh``: the
-    four LESOs are the exact-discretised current estimators of :func:`zoh_current_gains`
-    (fixed gains: for controllers whose observer gains do not move); any other controller state
-    (filters, adaptive gains) advances by forward Euler.
-    """
-    from ..model.params import check_range
-    from .simulator import METHODS
-    check_range("ts", ts, 0.0, 1.0, lo_open=True)
+def controller_sample(cl: ClosedLoop, ts: float, discretization: str = "euler") -> ca.Function:
+    """The controller's discrete step as an SX Function (what runs on a flight computer):
+    ``(t, xc, y, ref[4x3], du, closed) -> (lifts, u, xc_next)``: observer correction (zoh),
+    control law, allocation and rotor saturation, then the observer/adaptation update with the
+    control the rotors really apply. ``du = 0, closed = 1`` is normal operation."""
     if discretization not in DISCRETIZATIONS:
         raise ValueError(f"discretization = {discretization!r} is not known; allowed: "
                          + ", ".join(DISCRETIZATIONS))
@@ -84,21 +77,8 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
     if discretization == "zoh" and getattr(ctrl, "nw", 0):
         raise ValueError(f"discretization 'zoh' needs fixed observer gains; {ctrl.name} retunes "
                          "them online: use 'euler'")
-    key = ("sampled", ts, discretization, rtol, atol, method)
-    if key in cl.cache:
-        return cl.cache[key]
     v = cl.vehicle
-    n_p = cl.n_plant
-    nc = cl.n_states - n_p
-    # The plant over one sample with the lifts held (CVODES, restarted at every sample).
-    xp = ca.SX.sym("xp", n_p)
-    tau, t0 = ca.SX.sym("tau"), ca.SX.sym("t0")
-    L, d = ca.SX.sym("L", 4), ca.SX.sym("d", 4)
-    plant = ca.integrator("plant_hold", "cvodes",
-                          {"x": xp, "t": tau, "p": ca.vertcat(L, d, t0),
-                           "ode": dyn.plant_rhs(t0 + tau, xp, L, d, v)}, 0.0, ts,
-                          {"reltol": rtol, "abstol": atol} | METHODS[method])
-    # The controller at the sample (SX, the same law the continuous loop uses).
+    nc = cl.n_states - cl.n_plant
     t = ca.SX.sym("t")
     xc = ca.SX.sym("xc", nc)
     y = ca.SX.sym("y", 4)
@@ -128,6 +108,36 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
         xc_next = ca.vertcat(*pred, xc_next[3 * len(CHANNELS):])
     ctrl_fn = ca.Function("controller_sample", [t, xc, y, ref, du, closed],
                           [lifts, law.u, xc_next])
+    return ctrl_fn
+
+
+def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol: float = 1e-10,
+                 atol: float = 1e-12, method: str = "adams") -> SampledStep:
+    """One sample of the sampled-data loop of ``cl`` (cached on ``cl``).
+
+    ``euler``: every controller state advances by forward Euler of its own ODE. ``zoh``: the
+    four LESOs are the exact-discretised current estimators of :func:`zoh_current_gains`
+    (fixed gains: for controllers whose observer gains do not move); any other controller state
+    (filters, adaptive gains) advances by forward Euler.
+    """
+    from ..model.params import check_range
+    from .simulator import METHODS
+    check_range("ts", ts, 0.0, 1.0, lo_open=True)
+    key = ("sampled", ts, discretization, rtol, atol, method)
+    if key in cl.cache:
+        return cl.cache[key]
+    ctrl_fn = controller_sample(cl, ts, discretization)    # validates the discretisation
+    v = cl.vehicle
+    n_p = cl.n_plant
+    # The plant over one sample with the lifts held (CVODES, restarted at every sample).
+    xp = ca.SX.sym("xp", n_p)
+    tau, t0 = ca.SX.sym("tau"), ca.SX.sym("t0")
+    L, d = ca.SX.sym("L", 4), ca.SX.sym("d", 4)
+    plant = ca.integrator("plant_hold", "cvodes",
+                          {"x": xp, "t": tau, "p": ca.vertcat(L, d, t0),
+                           "ode": dyn.plant_rhs(t0 + tau, xp, L, d, v)}, 0.0, ts,
+                          {"reltol": rtol, "abstol": atol} | METHODS[method])
+    t = ca.SX.sym("t")
     ref_fn = ca.Function("reference", [t], [cl.reference.expr(t)])
     # The step in MX: controller at t_k, plant over [t_k, t_k + ts]. ``core`` takes the
     # references as an input (analysis); ``step`` evaluates the case's references at t_k.

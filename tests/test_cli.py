@@ -202,3 +202,15 @@ def test_lyapunov_json_fields():
 def test_lyapunov_bad_input(args):
     p = subprocess.run(QUADADRC + ["lyapunov"] + args, capture_output=True, text=True)
     assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1
+
+
+def test_codegen_cli_writes_the_files(tmp_path):
+    assert main(["codegen", "--controller", "dsadrc", "--out", str(tmp_path), "--ts", "0.002"]) == 0
+    for f in ("quadadrc_controller.c", "quadadrc_controller.h", "quadadrc_data.h", "main.c",
+              "replay.c", "README.md"):
+        assert (tmp_path / f).stat().st_size > 0
+    assert "#define QUADADRC_TS 0.002" in (tmp_path / "quadadrc_data.h").read_text()
+    p = subprocess.run(QUADADRC + ["codegen", "--controller", "bp-ladrc", "--discretization",
+                                   "zoh", "--out", str(tmp_path / "x")], capture_output=True,
+                       text=True)
+    assert p.returncode == 2 and "use 'euler'" in p.stderr

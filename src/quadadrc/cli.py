@@ -110,6 +110,14 @@ def _parser() -> argparse.ArgumentParser:
                     default=1.0, help="full setting: observer bandwidths times this factor")
     ly.add_argument("--json", action="store_true", help="print the result as JSON")
 
+    cg = sub.add_parser("codegen", help="C code of a controller's discrete-time step")
+    cg.add_argument("--controller", choices=sorted(CONTROLLERS), default="ladrc")
+    cg.add_argument("--out", required=True, help="output folder")
+    cg.add_argument("--ts", type=_number("--ts", 1e-5, 1.0, unit="s"), default=0.001,
+                    help="sample time [s] (default 0.001)")
+    cg.add_argument("--discretization", choices=["euler", "zoh"], default="euler")
+    cg.add_argument("--force", action="store_true", help="overwrite files quadadrc did not write")
+
     r = sub.add_parser("report", help="generate the analysis report")
     r.add_argument("--out", required=True, help="output folder")
     r.add_argument("--no-verify", action="store_true", help="skip the verification re-runs")
@@ -295,6 +303,15 @@ def _cmd_lyapunov(a) -> int:
     return 0
 
 
+def _cmd_codegen(a) -> int:
+    from .controllers.codegen import generate
+    from .outdir import OutputDir
+    info = generate(a.controller, OutputDir(a.out, force=a.force), a.ts, a.discretization)
+    print(f"wrote {len(info['files'])} files to {a.out} ({info['n_states']} controller states, "
+          f"{info['n_instructions']} operations per step); see {a.out}/README.md")
+    return 0
+
+
 def _cmd_report(a) -> int:
     from .reports.builder import build_report
     info = build_report(a.out, force=a.force, verify=not a.no_verify)
@@ -308,7 +325,8 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         return {"simulate": _cmd_simulate, "report": _cmd_report,
-                "linearize": _cmd_linearize, "lyapunov": _cmd_lyapunov}[args.command](args)
+                "linearize": _cmd_linearize, "lyapunov": _cmd_lyapunov,
+                "codegen": _cmd_codegen}[args.command](args)
     except ValueError as exc:
         sys.stderr.write(f"quadadrc: error: {exc}\n")
         return EXIT_USAGE

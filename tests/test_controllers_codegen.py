@@ -1,0 +1,51 @@
+# The generated C controller, compiled with the system C compiler, against the Python
+# sampled-data simulation it was generated from.
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from quadadrc.controllers.codegen import generate
+from quadadrc.outdir import OutputDir
+from quadadrc.sim.api import simulate
+
+CC = shutil.which("cc") or shutil.which("gcc")
+pytestmark = pytest.mark.skipif(CC is None, reason="no C compiler on this machine")
+
+
+@pytest.mark.parametrize("name, disc", [("bp-aladrc", "euler"), ("ladrc", "zoh")])
+def test_generated_c_reproduces_the_python_controller(tmp_path, name, disc):
+    ts = 0.002
+    info = generate(name, OutputDir(tmp_path), ts, disc)
+    assert info["n_states"] > 0
+    exe = tmp_path / "replay"
+    subprocess.run([CC, "-O2", "-std=c99", "-o", str(exe), str(tmp_path / "replay.c"),
+                    str(tmp_path / "quadadrc_controller.c"), "-lm"], check=True)
+    r = simulate(1, name, t_final=2.0, ts=ts, discretization=disc)
+    n = len(r.t) - 1
+    chans = ("z", "phi", "theta", "psi")
+    Y = np.column_stack([r[c][:n] for c in chans])
+    R = np.column_stack([r[f"{c}_ref{s}"][:n] for s in ("", "_dot", "_ddot") for c in chans])
+    lines = "\n".join(" ".join(repr(float(v)) for v in row)
+                      for row in np.column_stack([Y, R, r.t[:n]]))
+    out = subprocess.run([str(exe)], input=lines + "\n", capture_output=True, text=True,
+                         check=True).stdout
+    C = np.array([[float(v) for v in ln.split()] for ln in out.strip().splitlines()])
+    assert C.shape == (n, 8)
+    expected = np.column_stack([r[c][:n] for c in ("L1", "L2", "L3", "L4")]
+                               + [r[f"u_{c}"][:n] for c in chans])
+    scale = np.maximum(1.0, np.abs(expected).max(axis=0))
+    assert np.abs(C - expected).max(axis=0).max() <= 1e-12 * scale.max()
+    # the lifts do saturate in this run, so the saturation path is exercised
+    assert C[:, :4].max() == pytest.approx(60.0) and C[:, :4].min() == pytest.approx(0.0)
+
+
+def test_example_main_compiles_and_runs(tmp_path):
+    generate("ladrc", OutputDir(tmp_path), 0.001, "euler")
+    exe = tmp_path / "example"
+    subprocess.run([CC, "-O2", "-std=c99", "-o", str(exe), str(tmp_path / "main.c"),
+                    str(tmp_path / "quadadrc_controller.c"), "-lm"], check=True)
+    out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout
+    lifts = [float(v) for v in out.split(":")[1].split()[:4]]
+    assert lifts == pytest.approx([8.0 * 9.8 / 4] * 4, rel=1e-9)   # hover: m g / 4 each
