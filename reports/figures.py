@@ -299,3 +299,37 @@ def plot_roa(plane, level: float, path: Path, title: str) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def plot_robustness(rows: list, xkey: str, ykey: str, metrics: dict, path: Path,
+                    title: str, xlabel: str | None = None, ylabel: str | None = None) -> Path:
+    """Mean of each metric over a two-parameter grid of a campaign (failed cells blank)."""
+    xs = sorted({r["params"][xkey] for r in rows})
+    ys = sorted({r["params"][ykey] for r in rows})
+    fig, axes = plt.subplots(1, len(metrics), figsize=(5.2 * len(metrics), 4),
+                             constrained_layout=True)
+    fig.suptitle(title)
+    for ax, (label, (ch, m, k, unit)) in zip(np.atleast_1d(axes), metrics.items()):
+        Z = np.full((len(ys), len(xs)), np.nan)
+        for i, yv in enumerate(ys):
+            for j, xv in enumerate(xs):
+                vals = [r["metrics"][ch][m] for r in rows if r.get("status") == "ok"
+                        and r["params"][xkey] == xv and r["params"][ykey] == yv
+                        and r["metrics"][ch][m] is not None]
+                if vals:
+                    Z[i, j] = k * float(np.mean(vals))
+        im = ax.imshow(Z, origin="lower", aspect="auto", cmap="viridis")
+        for i in range(len(ys)):
+            for j in range(len(xs)):
+                if np.isfinite(Z[i, j]):
+                    ax.text(j, i, f"{Z[i, j]:.2f}", ha="center", va="center", fontsize=7,
+                            color="w")
+        ax.set_xticks(range(len(xs)), [f"{v:g}" for v in xs])
+        ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys])
+        ax.set_xlabel(xlabel or xkey)
+        ax.set_ylabel(ylabel or ykey)
+        ax.set_title(label)
+        fig.colorbar(im, ax=ax, label=unit)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

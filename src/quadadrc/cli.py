@@ -118,6 +118,13 @@ def _parser() -> argparse.ArgumentParser:
     cg.add_argument("--discretization", choices=["euler", "zoh"], default="euler")
     cg.add_argument("--force", action="store_true", help="overwrite files quadadrc did not write")
 
+    cp = sub.add_parser("campaign", help="run a Monte-Carlo / grid campaign from a TOML file")
+    cp.add_argument("file", help="campaign TOML (docs/campaigns.md)")
+    cp.add_argument("--out", required=True, help="output folder (results are appended there)")
+    cp.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
+    cp.add_argument("--scheduler", default=None, help="Dask scheduler address, tcp://host:port")
+    cp.add_argument("--limit", type=int, default=None, help="stop after this many new rows")
+
     r = sub.add_parser("report", help="generate the analysis report")
     r.add_argument("--out", required=True, help="output folder")
     r.add_argument("--no-verify", action="store_true", help="skip the verification re-runs")
@@ -312,6 +319,39 @@ def _cmd_codegen(a) -> int:
     return 0
 
 
+def _cmd_campaign(a) -> int:
+    from .sim.campaign import load_campaign, read_rows, run_campaign, summary
+    from .outdir import OutputDir
+    try:
+        c = load_campaign(a.file)
+    except FileNotFoundError:
+        raise ValueError(f"campaign file {a.file} does not exist") from None
+    except Exception as exc:
+        if isinstance(exc, ValueError):
+            raise
+        raise ValueError(f"campaign file {a.file}: {exc}") from None
+    if a.workers is not None and a.workers < 1:
+        raise ValueError(f"--workers = {a.workers} is out of range; allowed: 1 or more")
+    out = OutputDir(a.out)
+    res_rel, sum_rel = f"{c.name}.jsonl", f"{c.name}_summary.json"
+    res_path = out.root / res_rel
+    if res_path.exists() and res_rel not in out.known:
+        raise ValueError(f"{res_path} exists and was not written by quadadrc")
+    out.path(res_rel)
+    info = run_campaign(c, res_path, workers=a.workers, scheduler=a.scheduler)
+    rows = read_rows(res_path)
+    s = summary(rows)
+    out.path(sum_rel).write_text(json.dumps(s, indent=2))
+    print(f"campaign {c.name}: {info['scenarios']} scenarios, {info['skipped']} already done, "
+          f"{info['ran']} run now; {s['ok']} ok, {len(s['failed'])} failed; rows in {res_path}")
+    for k in ("z.settling_time", "phi.overshoot"):
+        if k in s["metrics"]:
+            m = s["metrics"][k]
+            print(f"  {k}: mean {m['mean']:.3f}, std {m['std']:.3f}, min {m['min']:.3f}, "
+                  f"max {m['max']:.3f} (n = {m['n']})")
+    return 0
+
+
 def _cmd_report(a) -> int:
     from .reports.builder import build_report
     info = build_report(a.out, force=a.force, verify=not a.no_verify)
@@ -326,7 +366,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return {"simulate": _cmd_simulate, "report": _cmd_report,
                 "linearize": _cmd_linearize, "lyapunov": _cmd_lyapunov,
-                "codegen": _cmd_codegen}[args.command](args)
+                "codegen": _cmd_codegen, "campaign": _cmd_campaign}[args.command](args)
     except ValueError as exc:
         sys.stderr.write(f"quadadrc: error: {exc}\n")
         return EXIT_USAGE

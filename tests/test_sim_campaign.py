@@ -1,0 +1,74 @@
+import json
+
+import pytest
+
+from quadadrc.sim.campaign import (Campaign, load_campaign, read_rows, run_campaign, scenarios,
+                                   summary)
+
+SMALL = Campaign(name="t", case=1, controller="ladrc", fixed={"t_final": 2.0},
+                 grid={"load_mass": [1.0, 3.0], "w0_scale": [0.7, 1.0]},
+                 random={"load_centroid_z": {"dist": "uniform", "low": -0.3, "high": 0.0}},
+                 samples=1, seed=5)
+
+
+def _by_id(path):
+    return sorted(read_rows(path), key=lambda r: r["id"])
+
+
+def test_scenarios_are_stable_and_seeded():
+    a, b = scenarios(SMALL), scenarios(SMALL)
+    assert [s.id for s in a] == [s.id for s in b] and len(a) == 4
+    assert len({s.id for s in a}) == 4 and len({s.seed for s in a}) == 4
+    assert all(-0.3 <= s.params["load_centroid_z"] <= 0.0 for s in a)
+
+
+def test_local_pool_and_dask_cluster_give_identical_rows(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    run_campaign(SMALL, tmp_path / "seq.jsonl", workers=1, progress=False)
+    run_campaign(SMALL, tmp_path / "pool.jsonl", workers=2, progress=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as lc, distributed.Client(lc) as cl:
+        run_campaign(SMALL, tmp_path / "dask.jsonl", scheduler=cl, progress=False)
+    seq = _by_id(tmp_path / "seq.jsonl")
+    assert len(seq) == 4 and all(r["status"] == "ok" for r in seq)
+    assert _by_id(tmp_path / "pool.jsonl") == seq
+    assert _by_id(tmp_path / "dask.jsonl") == seq
+
+
+def test_interrupted_campaign_resumes_without_recomputing(tmp_path):
+    path = tmp_path / "r.jsonl"
+    first = run_campaign(SMALL, path, workers=1, progress=False, limit=3)
+    assert first["ran"] == 3
+    with open(path, "a") as fh:          # the interruption cut the next row half-way
+        fh.write('{"id": "deadbeef", "par')
+    kept = {r["id"]: r for r in read_rows(path)}
+    second = run_campaign(SMALL, path, workers=1, progress=False)
+    assert second["ran"] == 1 and second["skipped"] == 3
+    rows = read_rows(path)
+    assert len(rows) == 4 and len({r["id"] for r in rows}) == 4
+    for i, r in kept.items():                    # the rows already there were not redone
+        assert next(x for x in rows if x["id"] == i) == r
+    assert run_campaign(SMALL, path, workers=1, progress=False)["ran"] == 0
+
+
+def test_failed_scenarios_are_recorded_with_their_reason(tmp_path):
+    c = Campaign(name="bad", fixed={"t_final": 1.0}, grid={"load_mass": [2.0, 7.5]})
+    run_campaign(c, tmp_path / "b.jsonl", workers=1, progress=False)
+    rows = read_rows(tmp_path / "b.jsonl")
+    bad = [r for r in rows if r["status"] != "ok"]
+    assert len(rows) == 2 and len(bad) == 1
+    assert "load_mass = 7.5 is out of range" in bad[0]["reason"]
+    s = summary(rows)
+    assert s["ok"] == 1 and s["failed"][0]["params"] == {"load_mass": 7.5}
+
+
+def test_toml_campaign_and_bad_keys(tmp_path):
+    f = tmp_path / "c.toml"
+    f.write_text('name = "x"\ncontroller = "dsadrc"\n[grid]\nload_mass = [1.0]\n')
+    c = load_campaign(f)
+    assert c.controller == "dsadrc" and c.grid == {"load_mass": [1.0]}
+    f.write_text('name = "x"\ncolour = 1\n')
+    with pytest.raises(ValueError, match="campaign key 'colour'"):
+        load_campaign(f)
+    with pytest.raises(ValueError, match="controller = 'pid'"):
+        Campaign(name="x", controller="pid")
