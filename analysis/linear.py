@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import asdict, dataclass, field
 
 import casadi as ca
@@ -206,6 +207,22 @@ def linearize(controller: str = "ladrc", op="hover", **overrides) -> control.Sta
     return linear_model(controller, op, **overrides).sys
 
 
+PARAMETER_STATES = re.compile(r"^(w\d+_|kp_state_|kd_state_)")
+
+
+def _loop_states(names, A, tol=_TINY) -> list[int]:
+    """Indices of the loop's states: all but the parameter states (network weights, adapted
+    gains), after checking that those do not act on the loop at this point (their columns in
+    the rows of the loop states vanish), so the loop's eigenvalues are its block's."""
+    par = [j for j, n in enumerate(names) if PARAMETER_STATES.match(n)]
+    core = [j for j in range(len(names)) if j not in par]
+    scale = max(np.abs(A).max(), 1.0)
+    if par and np.abs(A[np.ix_(core, par)]).max() > tol * scale:
+        raise RuntimeError("a parameter state acts on the loop at this point; its modes "
+                           "cannot be set aside")
+    return core
+
+
 def _reduce(A, B, C, D, tol=_TINY):
     """SISO (B, C column/row) reduced to the states both reachable and observable in the
     structural (graph) sense; entries below ``tol`` times the largest count as zero."""
@@ -366,7 +383,9 @@ def analyse_channel(lm: LinearModel, ch: str) -> ChannelAnalysis:
     b = float((P.C @ P.A @ P.B)[0, 0]) if np.abs(P.C @ P.B).max() < 1e-12 else float((P.C @ P.B)[0, 0])
     tune = lm.closed_loop.controller.tuning(ch)
     kp_, kd_ = tune.kp, tune.kd
-    band = stable_gain_band(L)
+    # The band of loop-gain factors k around this point, expressed as b/b0 = k (b/b0 here).
+    ratio = b / tune.b0
+    band = tuple(None if k is None else k * ratio for k in stable_gain_band(L))
     try:
         bw = _finite(control.bandwidth(T))
     except Exception:  # python-control raises when |T| never falls 3 dB below DC
@@ -456,8 +475,15 @@ class DiscreteModel:
         return Jx[np.ix_(k, k)], Jq[k][:, 5:9], Cx[4:8][:, k]
 
     def spectral_radius(self) -> float:
+        """Largest |eigenvalue| of the sampled loop without its parameter states (network
+        weights, adapted PD gains). At the equilibrium these do not act on the rest of the
+        loop (checked), so the loop's eigenvalues are those of the remaining block; their own
+        modes are neutral (|eigenvalue| = 1: a gradient law has no restoring force at zero
+        error) and say nothing about Remark 3."""
         Phi, _, _ = self.matrices(np.ones(4))
-        return float(np.abs(np.linalg.eigvals(Phi)).max())
+        names = [self.linear.closed_loop.state_names[i] for i in self.kept]
+        core = _loop_states(names, Phi - np.eye(len(Phi)))
+        return float(np.abs(np.linalg.eigvals(Phi[np.ix_(core, core)])).max())
 
     def loop(self, ch: str) -> control.StateSpace:
         """Discrete loop of channel ``ch`` broken at the plant input: L = -(du_ch -> u_ch)."""

@@ -35,10 +35,10 @@ class Region:
     """
 
     kind: str = "box"
-    e_z: float = 1.0          # m
-    e_att: float = 0.35       # rad (20 deg)
-    rate_z: float = 1.0       # m/s
-    rate_att: float = 1.0     # rad/s
+    e_z: float = 0.5          # m
+    e_att: float = 0.175      # rad (10 deg)
+    rate_z: float = 0.5       # m/s
+    rate_att: float = 0.5     # rad/s
     obs_pos: float = 0.02     # m or rad, z1 error
     obs_rate: float = 0.2     # m/s or rad/s, z2 error
     obs_dist: float = 2.0     # m/s^2 or rad/s^2, z3 error
@@ -77,6 +77,9 @@ class LyapunovGraph:
     ref: np.ndarray          # 4 x 3
     sample_spec: list        # per state: (kind, half-width) used by the sampler
     rhs: ca.Function | None = None   # (x, ref, m) -> xdot, for trajectories
+    lifts: ca.Function | None = None  # (x, ref, m) -> commanded lifts (saturation check)
+    lift_max: float = 60.0
+    beta2: tuple = ()                 # nominal LESO beta2 per channel (full setting)
 
 
 def _V_terms(ctrl, e1, e1dot, khat_p, khat_d, m_hat, m_true):
@@ -95,6 +98,13 @@ def _V_terms(ctrl, e1, e1dot, khat_p, khat_d, m_hat, m_true):
     return V, bound
 
 
+def _vehicle(m_true: float) -> VehicleParams:
+    """The vehicle with its 5 kg frame and a load making the total ``m_true`` (5 to 11 kg)."""
+    v0 = VehicleParams()
+    check_range("true mass", m_true, v0.vehicle_mass, v0.vehicle_mass + v0.max_load)
+    return v0.with_overrides(load_mass=m_true - v0.vehicle_mass)
+
+
 def _controller(w0_scale: float = 1.0, vehicle=None, **params):
     v = vehicle or VehicleParams()
     from ..controllers import ChannelTuning, default_tuning
@@ -111,9 +121,8 @@ def exact_observer_graph(m_true: float, **params) -> LyapunovGraph:
     States: the 12 plant states, then kp_state/kd_state per channel and mass_state.
     """
     v0 = VehicleParams()
-    v = v0.with_overrides(vehicle_mass=m_true - v0.load_mass) if m_true - v0.load_mass > 0 \
-        else v0.with_overrides(vehicle_mass=m_true, load_mass=0.0)
-    _, ctrl = _controller(vehicle=v, bp_enabled=False, **params)
+    v = _vehicle(m_true)
+    _, ctrl = _controller(vehicle=v, bp_enabled=False, mass=v0.total_mass, **params)
     n_p = len(dyn.STATE_NAMES)
     xp = ca.SX.sym("xp", n_p)
     k = ca.SX.sym("k", 8)
@@ -163,7 +172,8 @@ def exact_observer_graph(m_true: float, **params) -> LyapunovGraph:
     args = [x, ref, m]
     return LyapunovGraph("exact-observer", names, ca.Function("V", args, [V]),
                          ca.Function("Vdot", args, [Vdot]), ca.Function("bound", args, [bound]),
-                         x_eq, refv, spec, ca.Function("rhs", args, [xdot]))
+                         x_eq, refv, spec, ca.Function("rhs", args, [xdot]),
+                         ca.Function("lifts", args, [lifts]), v.lift_max)
 
 
 def _plant_spec() -> list:
@@ -189,7 +199,7 @@ def full_graph(m_true: float | None = None, w0_scale: float = 1.0, **params) -> 
     from ..sim.closed_loop import build_closed_loop
     from ..sim.references import ReferenceSet, Step
     v0 = VehicleParams()
-    v = v0 if m_true is None else v0.with_overrides(vehicle_mass=m_true - v0.load_mass)
+    v = v0 if m_true is None else _vehicle(m_true)
     _, ctrl = _controller(w0_scale, vehicle=v, mass=v0.total_mass, **params)
     hover = ReferenceSet(z=Step(6.0), phi=Step(0.0), theta=Step(0.0), psi=Step(0.0))
     xp0 = np.zeros(12)
@@ -228,9 +238,13 @@ def full_graph(m_true: float | None = None, w0_scale: float = 1.0, **params) -> 
     refv = np.zeros((4, 3))
     refv[0, 0] = 6.0
     args = [x, ref, m]
+    sig = cl.signals(0.0, x, ca.DM.zeros(4))
+    lifts = ca.vertcat(*[sig[cl.signal_names.index(f"L{i}_cmd")] for i in (1, 2, 3, 4)])
     return LyapunovGraph("full", names, ca.Function("V", args, [V]),
                          ca.Function("Vdot", args, [Vdot]), ca.Function("bound", args, [bound]),
-                         x_eq, refv, spec, ca.Function("rhs", args, [xdot]))
+                         x_eq, refv, spec, ca.Function("rhs", args, [xdot]),
+                         ca.Function("lifts", args, [lifts]), v.lift_max,
+                         tuple(ctrl.tuning(ch).leso_gains[1] for ch in CHANNELS))
 
 
 def _sample(g: LyapunovGraph, region: Region, n: int, rng, m_true: float,
@@ -256,7 +270,44 @@ def _sample(g: LyapunovGraph, region: Region, n: int, rng, m_true: float,
         elif kind == "mass":
             X[:, j] = rng.uniform(*bounds, n)
     radius = np.max(np.abs(U), axis=1) if region.kind == "box" else np.linalg.norm(U, axis=1)
+    if any(kind.startswith("obs") for kind, _ in g.sample_spec):
+        X = _consistent_observer(g, X, m_true)
     return X, radius
+
+
+def _consistent_observer(g: LyapunovGraph, X: np.ndarray, m_true: float) -> np.ndarray:
+    """Put the observer errors around the state they estimate: z1 = y + d1, z2 = y' + d2,
+    z3 = f + d3 with f the true total disturbance at that state (f = y'' - b0 u_applied, a
+    fixed point since u depends on z3: iterated to round-off)."""
+    idx = {n: i for i, n in enumerate(g.state_names)}
+    n = X.shape[0]
+    chans = list(zip(CHANNELS, ("z", "phi", "theta", "psi"), ("vz", "phi_dot", "theta_dot",
+                                                              "psi_dot")))
+    d = {ch: [X[:, idx[f"z{k}_{ch}"]] - g.x_eq[idx[f"z{k}_{ch}"]] for k in (1, 2, 3)]
+         for ch, _, _ in chans}
+    for ch, y, yd in chans:
+        X[:, idx[f"z1_{ch}"]] = X[:, idx[y]] + d[ch][0]
+        X[:, idx[f"z2_{ch}"]] = X[:, idx[yd]] + d[ch][1]
+    F = g.rhs.map(n)
+    R = ca.repmat(ca.DM(g.ref), 1, n)
+    beta2 = {ch: float(b) for ch, b in zip(CHANNELS, _beta2(g))}
+    for _ in range(60):
+        Xd = np.asarray(F(X.T, R, m_true)).T
+        step = 0.0
+        for ch, y, yd in chans:
+            i3 = idx[f"z3_{ch}"]
+            e = X[:, idx[y]] - X[:, idx[f"z1_{ch}"]]
+            f_true = Xd[:, idx[yd]] - Xd[:, idx[f"z2_{ch}"]] + X[:, i3] + beta2[ch] * e
+            new = f_true + d[ch][2]
+            step = max(step, float(np.abs(new - X[:, i3]).max()))
+            X[:, i3] = new
+        if step < 1e-12:
+            break
+    return X
+
+
+def _beta2(g: LyapunovGraph):
+    return g.beta2
 
 
 def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
@@ -292,10 +343,12 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
         Vs = np.asarray(fV(X.T, R, m_true)).ravel()
         Ds = np.asarray(fD(X.T, R, m_true)).ravel()
         Bs = np.asarray(fB(X.T, R, m_true)).ravel()
-        rows.append((X, rad, Vs, Ds, Bs, np.full(n, m_true)))
-    X, rad, Vs, Ds, Bs, Ms = (np.concatenate(c) for c in zip(*rows))
+        Ls = np.asarray(g.lifts.map(n)(X.T, R, m_true)).T
+        sat = (Ls < 0).any(axis=1) | (Ls > g.lift_max).any(axis=1)
+        rows.append((X, rad, Vs, Ds, Bs, np.full(n, m_true), sat))
+    X, rad, Vs, Ds, Bs, Ms, Sat = (np.concatenate(c) for c in zip(*rows))
     keep = rad >= region.excluded
-    X, Vs, Ds, Bs, Ms = X[keep], Vs[keep], Ds[keep], Bs[keep], Ms[keep]
+    X, Vs, Ds, Bs, Ms, Sat = X[keep], Vs[keep], Ds[keep], Bs[keep], Ms[keep], Sat[keep]
     slack = tolerance * (1.0 + np.abs(Bs) + np.abs(Ds))
     margin = Ds - Bs                    # > 0 where the claimed bound is violated
     holds = margin <= slack
@@ -303,6 +356,11 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
     w = int(np.argmax(margin))
     bad_V = Vs[~holds]
     level = float(bad_V.min()) if bad_V.size else float(Vs.max())
+    uns = ~Sat
+    unsat = {"samples": int(uns.sum()),
+             "fraction_vdot_nonpositive": float(nonpos[uns].mean()) if uns.any() else None,
+             "fraction_claim_holds": float(holds[uns].mean()) if uns.any() else None,
+             "worst_claim_margin": float(margin[uns].max()) if uns.any() else None}
     return {
         "setting": setting, "samples": int(keep.sum()), "seed": seed,
         "region": asdict(region) | {"true_mass_kg": list(masses),
@@ -316,6 +374,8 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
         "worst": {"state": dict(zip(names, (float(x) for x in X[w]))), "true_mass": float(Ms[w]),
                   "vdot": float(Ds[w]), "claim_margin": float(margin[w]), "V": float(Vs[w])},
         "certified_level": level,
+        "fraction_saturated": float(Sat.mean()),
+        "unsaturated": unsat,
         "certified_level_note": ("largest c with every sample of V <= c passing (no violation: "
                                  "the largest V sampled)"),
         "label": "sampled, not certified",
@@ -328,18 +388,19 @@ def quadratic(controller: str = "bp-aladrc", op="hover", samples: int = 4000, se
               **overrides) -> dict:
     """Quadratic Lyapunov function of the linearised loop and a sampled region of attraction.
 
-    The adaptive and network states are frozen at the equilibrium (to first order they do not
-    move there: their rates are products of errors), so A is the plant + observer (+ filter)
-    block. P solves A^T P + P A = -Q in coordinates scaled by the physical sizes of the states;
+    The network weights and adapted PD gains are set aside: at the equilibrium they do not act
+    on the rest of the loop (checked) and their own modes are neutral. Everything else stays in
+    A: plant, observers, filters, the network's sensitivities and the mass estimate (coupled
+    at first order: m_hat' = kappa chi (a + g) with a + g = g there). P solves A^T P + P A = -Q in coordinates scaled by the physical sizes of the states;
     the region-of-attraction estimate is the largest level of x^T P x on which the nonlinear
     V_P' = 2 dx^T P f(x* + dx) stays negative on samples.
     """
     from .linear import linear_model
     lm = linear_model(controller, op, **overrides)
     cl = lm.closed_loop
+    from .linear import _loop_states
     names = [cl.state_names[i] for i in lm.trim.kept]
-    sel = [j for j, n in enumerate(names)
-           if n in dyn.STATE_NAMES or n.startswith(("z1_", "z2_", "z3_", "xf_"))]
+    sel = _loop_states(names, lm.sys.A)       # network weights and adapted gains set aside
     A = lm.sys.A[np.ix_(sel, sel)]
     snames = [names[j] for j in sel]
     scale = np.array([_phys_scale(n) for n in snames])
@@ -394,6 +455,8 @@ def quadratic(controller: str = "bp-aladrc", op="hover", samples: int = 4000, se
 
 def _phys_scale(name: str) -> float:
     base = name.split("_")[0]
+    if name == "mass_state":
+        return 1.0
     if name in ("x", "y", "z"):
         return 1.0
     if name in ("phi", "theta", "psi"):

@@ -435,14 +435,18 @@ def section_lyapunov(ctx: ReportContext) -> Section:
 
     d = "figures/lyapunov"
     res = {"exact-observer": ly.check("exact-observer", 20000, 0),
+           "full, observer exact (errors 0)": ly.check("full", 20000, 0, region=ly.Region(
+               obs_pos=0.0, obs_rate=0.0, obs_dist=0.0)),
            "full": ly.check("full", 20000, 0),
            "full, ω0 × 0.2": ly.check("full", 20000, 0, w0_scale=0.2)}
     rows = []
     for k, r in res.items():
-        w = r["worst"]
-        rows.append([k, str(r["samples"]), f"{100 * r['fraction_vdot_nonpositive']:.2f} %",
-                     f"{100 * r['fraction_claim_holds']:.2f} %", f"{w['claim_margin']:.3g}",
-                     f"{w['vdot']:.3g}", f"{r['certified_level']:.4g}"])
+        w, u = r["worst"], r["unsaturated"]
+        rows.append([k, str(r["samples"]), f"{100 * r['fraction_saturated']:.1f} %",
+                     f"{100 * r['fraction_claim_holds']:.2f} %",
+                     f"{100 * u['fraction_vdot_nonpositive']:.2f} %",
+                     f"{100 * u['fraction_claim_holds']:.2f} %",
+                     f"{u['worst_claim_margin']:.3g}", f"{r['certified_level']:.4g}"])
     # Histogram of the claim margin: re-evaluate the samples of each setting (cheap).
     margins = {}
     for k, kw in (("exact-observer", {}), ("full", {})):
@@ -478,26 +482,35 @@ def section_lyapunov(ctx: ReportContext) -> Section:
                   "setting (observer states equal the plant states, disturbance cancelled); "
                   "`full` is the loop as simulated (plant + LESO + network + adaptive states, "
                   "σ from the observer's estimates). Samples: uniform in a box around hover "
-                  "(errors ±1 m, ±20°, rates ±1 m/s, ±1 rad/s; full setting also observer "
-                  "errors ±0.02, ±0.2, ±2 in z1, z2, z3), adapted gains anywhere in [0.5, 2] × "
-                  "nominal, mass estimate and true mass in [5, 11] kg. All results are sampled, "
-                  f"not certified; {ly.samples_needed(1e-3, 1e-3)} passing samples bound the "
-                  "violation probability by 1e-3 at confidence 0.999."),
-        Table(["setting", "samples", "V' ≤ 0", "claim holds", "worst margin", "V' there",
-               "all pass below V ="], rows),
-        Paragraph("In the proof's setting the claim holds on every sample (margins at round-off). "
-                  "With the observer in the loop it fails on about half of the samples, at the "
-                  "nominal and at a low observer bandwidth alike: the proof's neglect of the "
-                  "observer error is not a small print — an estimation error of the sampled size "
-                  "enters σ' directly. The sublevel sets are dominated by the gain-error terms "
-                  "(k̃²/(2φ) with small φ), so 'all pass below V = c' is a weak statement."),
+                  "(errors ±0.5 m, ±10°, rates ±0.5 m/s, ±0.5 rad/s; in the full setting the "
+                  "observer errors ±0.02, ±0.2, ±2 in z1, z2, z3 around the values they estimate, "
+                  "z3 around the true total disturbance at that state), adapted gains anywhere "
+                  "in [0.5, 2] × nominal, mass estimate and true mass in [5, 11] kg. The proof "
+                  "assumes the command reaches the plant; samples whose lifts leave [0, 60] N "
+                  "are counted apart. Sampled, not certified; "
+                  f"{ly.samples_needed(1e-3, 1e-3)} passing samples bound the violation "
+                  "probability by 1e-3 at confidence 0.999."),
+        Table(["setting", "samples", "saturated", "claim holds (all)", "V' ≤ 0 (unsaturated)",
+               "claim holds (unsaturated)", "worst margin (unsat.)", "all pass below V ="],
+              rows),
+        Paragraph("In the proof's setting the claim holds on every sample (margins at round-off) — "
+                  "including the half whose lifts leave the rotor range, which the proof's "
+                  "algebra does not see. The full loop with zero observer error reproduces it "
+                  "(a cross-check of the two graphs). With observer errors of the stated size the "
+                  "claim fails on about half of the unsaturated samples: the proof's neglect of "
+                  "the observer error is not harmless. The observer-correction terms in σ' grow "
+                  "with the gains β, so for the same error box a lower ω0 violates V' ≤ 0 less "
+                  "often (in practice a higher ω0 also makes the errors smaller). The sublevel "
+                  "sets are dominated by the gain-error terms (k̃²/(2φ) with small φ), so 'all "
+                  "pass below V = c' is a weak statement."),
         Figure(f"{d}/margin_hist.png", "Distribution of V' + Σμσ² (5000 samples each; the "
                "exact-observer samples all sit in the bin at 0, within round-off)."),
         Figure(f"{d}/V_t.png", "V(t) along the three case studies (full setting) and along an "
                "exact-observer trajectory. Largest one-step increase: " + ", ".join(
                    f"{k} {v:.3g}" for k, v in incr.items()) + "."),
-        Paragraph(f"Quadratic Lyapunov function of the linearised full loop at hover (adaptive "
-                  f"and network states frozen): P from `control.lyap`, min eigenvalue "
+        Paragraph(f"Quadratic Lyapunov function of the linearised full loop at hover (network "
+                  f"weights and adapted gains set aside: they do not act on the loop there; the "
+                  f"mass estimate kept, it does): P from `control.lyap`, min eigenvalue "
                   f"{q['P_min_eig']:.3g} > 0, relative residual {q['lyap_residual_relative']:.1e}. "
                   f"Largest level of xᵀPx on which the nonlinear V_P' < 0 on {q['roa_samples']} "
                   f"samples: {q['roa_level']:.3g}, i.e. an error in one output alone (every other "

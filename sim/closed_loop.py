@@ -100,7 +100,11 @@ def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference:
     closed = ca.SX.sym("closed", len(CHANNELS))
     law = controller.law(ControllerInputs(t=t, xc=xc, y=y, ref=ref))
     u_plant = closed * law.u + du
-    lifts_cmd, lifts, u_app = allocate(u_plant, law.mass, y, vehicle,
+    # Opening the altitude channel cuts the controller's mass estimate out of the plant too:
+    # the plant input is then the total lift for the nominal mass value.
+    nominal_mass = getattr(getattr(controller, "params", None), "mass", vehicle.total_mass)
+    mass_alloc = closed[0] * law.mass + (1 - closed[0]) * nominal_mass
+    lifts_cmd, lifts, u_app = allocate(u_plant, mass_alloc, y, vehicle,
                                        controller.tilt_compensation, controller.tilt_floor)
     # Closed: the observers see the control the plant received (saturated). Opened at the plant
     # input: the controller is whole, its observer sees its own command (the classic break).

@@ -96,7 +96,10 @@ def controller_sample(cl: ClosedLoop, ts: float, discretization: str = "euler") 
         xc_used = xc
     law = ctrl.law(ControllerInputs(t=t, xc=xc_used, y=y, ref=ref))
     u_plant = closed * law.u + du
-    _, lifts, u_app = allocate(u_plant, law.mass, y, v, ctrl.tilt_compensation, ctrl.tilt_floor)
+    nominal_mass = getattr(getattr(ctrl, "params", None), "mass", v.total_mass)
+    mass_alloc = closed[0] * law.mass + (1 - closed[0]) * nominal_mass   # as in closed_loop
+    _, lifts, u_app = allocate(u_plant, mass_alloc, y, v, ctrl.tilt_compensation,
+                               ctrl.tilt_floor)
     u_obs = closed * u_app + (1 - closed) * law.u
     rate = law.xc_dot(u_obs)
     xc_next = xc_used + ts * rate

@@ -50,10 +50,22 @@ def test_plant_is_b_over_s_s_plus_a(hover):
     v = VehicleParams()
     expected_a = {"z": v.drag / v.total_mass, "phi": v.arm * v.drag / v.Ix,
                   "theta": v.arm * v.drag / v.Iy, "psi": v.drag / v.Iz}
+    # Eq. 14's input gains in the U units of Eq. 12 (tilt compensation, mass value = mass)
+    expected_b = {"z": 1.0, "phi": v.lift_coeff * v.arm, "theta": v.lift_coeff * v.arm,
+                  "psi": 1.0}
     for ch in CHANNELS:
         a = analyse_channel(hover, ch)
         np.testing.assert_allclose(a.plant_den, [1.0, expected_a[ch], 0.0], atol=1e-12)
-        np.testing.assert_allclose(a.plant_num, [a.b], rtol=1e-12)
+        np.testing.assert_allclose(a.plant_num, [expected_b[ch]], rtol=1e-12)
+
+
+def test_load_mass_shows_as_an_altitude_gain_error():
+    lm = linear_model("ladrc", "hover", load_mass=0.0, mass=8.0)
+    a = analyse_channel(lm, "z")
+    assert a.b == pytest.approx(8.0 / 5.0, rel=1e-12)
+    lo, hi = a.b_ratio_stable_band
+    base = analyse_channel(linear_model("ladrc", "hover"), "z").b_ratio_stable_band
+    assert lo == pytest.approx(base[0], rel=0.05) and hi == pytest.approx(base[1], rel=0.05)
 
 
 def test_sympy_closed_form_characteristic_polynomial():

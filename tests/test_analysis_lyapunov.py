@@ -21,11 +21,22 @@ def test_exact_observer_V_is_non_increasing_along_a_trajectory():
         assert V[-1] < V[0]
 
 
+def test_full_setting_without_observer_error_is_the_exact_setting():
+    # Cross-check of the two graphs: with z1 = y, z2 = y', z3 = the true disturbance, the full
+    # loop's V' obeys the claim wherever the rotors do not saturate.
+    res = ly.check("full", samples=4000, seed=1,
+                   region=ly.Region(obs_pos=0.0, obs_rate=0.0, obs_dist=0.0))
+    assert res["unsaturated"]["samples"] > 1000
+    assert res["unsaturated"]["fraction_claim_holds"] == 1.0
+
+
 def test_full_setting_finds_violations_with_a_slow_observer():
     res = ly.check("full", samples=4000, seed=1, w0_scale=0.2)
-    assert res["fraction_claim_holds"] < 1.0
-    w = res["worst"]
-    assert w["claim_margin"] > 0 and set(w["state"]) >= {"z1_phi", "z3_z", "kp_state_phi"}
+    u = res["unsaturated"]
+    assert u["fraction_claim_holds"] < 1.0 and u["worst_claim_margin"] > 0
+    w = res["worst"]["state"]
+    # the worst sample carries an observer error (z1 differs from the output it estimates)
+    assert max(abs(w[f"z1_{c}"] - w[c]) for c in ("z", "phi", "theta", "psi")) > 0
 
 
 def test_claim_margin_is_independent_of_the_sampler_shape():
@@ -40,6 +51,27 @@ def test_quadratic_lyapunov_function():
     assert np.abs(A.T @ P + P @ A + Q).max() <= 1e-9 * np.abs(Q).max()
     assert np.all(np.linalg.eigvals(A).real < 0)
     assert 0 < q["roa_level"] and 0 < q["roa_largest_error_deg"]["phi"] < 90
+    assert "mass_state" in q["state_names"] and not any(n.startswith("kp_state")
+                                                         for n in q["state_names"])
+
+
+def test_region_estimate_is_recovered_in_simulation():
+    # Independent check of the estimate: start the full nonlinear loop at hover with a roll
+    # error of 90 % of the estimated extent and see it return.
+    import math
+    from quadadrc.sim.references import ReferenceSet, Step
+    q = ly.quadratic(samples=1000)
+    phi0 = 0.9 * q["roa_largest_error"]["phi"]
+    hover = ReferenceSet(z=Step(6.0), phi=Step(0.0), theta=Step(0.0), psi=Step(0.0))
+    from quadadrc.sim.api import prepare
+    import dataclasses
+    from quadadrc.analysis.linear import linear_model
+    lm = linear_model("bp-aladrc", "hover", reference=hover)
+    x0 = lm.trim.x.copy()
+    x0[lm.closed_loop.state_names.index("phi")] += phi0
+    from quadadrc.sim.simulator import SimSettings, run
+    r = run(dataclasses.replace(lm.closed_loop, x0=x0), SimSettings(t_final=6.0))
+    assert r.ok and abs(r["phi"][-1]) < 1e-3 * max(1.0, math.degrees(phi0))
 
 
 def test_samples_needed():

@@ -65,4 +65,14 @@ def test_discrete_limit_is_where_the_simulation_starts_to_diverge():
 def test_zoh_observer_outlasts_euler():
     e = max_stable_w0_ts("ladrc", "phi", 0.01, "euler", reference=HOVER, iters=12)
     z = max_stable_w0_ts("ladrc", "phi", 0.01, "zoh", reference=HOVER, iters=12)
-    assert z is None or z > 2 * e
+    assert z is not None and z > 2 * e
+    # with the ZOH current estimator the PD loop sets the limit: wc Ts ~ 1 (ratio w0/wc = 5)
+    assert z == pytest.approx(5.0, rel=0.01)
+
+
+def test_bp_controllers_have_a_finite_discrete_limit():
+    # The network weights and adapted gains are neutral at the equilibrium; the limit must
+    # come from the loop, not collapse to 0 or run off to the search bound.
+    lim = max_stable_w0_ts("bp-aladrc", "phi", 0.01, "euler", reference=HOVER, iters=12)
+    ref = max_stable_w0_ts("ladrc", "phi", 0.01, "euler", reference=HOVER, iters=12)
+    assert lim is not None and lim == pytest.approx(ref, rel=0.02)

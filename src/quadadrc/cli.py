@@ -78,15 +78,19 @@ def _parser() -> argparse.ArgumentParser:
     lin.add_argument("--controller", choices=sorted(CONTROLLERS), default="ladrc")
     lin.add_argument("--op", choices=["hover", "case1-final", "custom"], default="hover",
                      help="operating point; 'custom' takes --altitude, --roll-deg, ...")
-    lin.add_argument("--altitude", type=_number("--altitude", -1e4, 1e4, unit="m"), default=6.0,
-                     help="custom op: altitude [m]")
+    lin.add_argument("--altitude", type=_number("--altitude", -1e4, 1e4, unit="m"),
+                     help="custom op: altitude [m] (default 6)")
     for name in ("roll", "pitch"):
         lin.add_argument(f"--{name}-deg", type=_number(f"--{name}-deg", -68.0, 68.0, unit="deg"),
-                         default=0.0, help=f"custom op: {name} angle [deg]")
+                         help=f"custom op: {name} angle [deg] (default 0)")
     lin.add_argument("--yaw-deg", type=_number("--yaw-deg", -180.0, 180.0, unit="deg"),
-                     default=0.0, help="custom op: yaw angle [deg]")
+                     help="custom op: yaw angle [deg] (default 0)")
     lin.add_argument("--load-mass", type=_number("--load-mass", 0.0, VehicleParams().max_load,
-                                                 unit="kg"), help="load mass [kg] (default 3)")
+                                                 unit="kg"),
+                     help="true load mass [kg] (default 3); the controller keeps its mass value")
+    lin.add_argument("--controller-mass", type=_number("--controller-mass", 0.0, 100.0,
+                                                       lo_open=True, unit="kg"),
+                     help="the controller's mass value [kg] (default: the 8 kg take-off mass)")
     lin.add_argument("--w0", type=_number("--w0", 0.0, 1e5, lo_open=True, unit="rad/s"),
                      help="observer bandwidth of every channel [rad/s]")
     lin.add_argument("--wc", type=_number("--wc", 0.0, 1e4, lo_open=True, unit="rad/s"),
@@ -242,12 +246,20 @@ def _cmd_linearize(a) -> int:
     from .controllers import ChannelTuning, default_tuning
     from .model.params import VehicleParams
 
+    custom = {"--altitude": a.altitude, "--roll-deg": a.roll_deg, "--pitch-deg": a.pitch_deg,
+              "--yaw-deg": a.yaw_deg}
+    given = [k for k, v in custom.items() if v is not None]
     if a.op == "custom":
-        op = OperatingPoint("custom", a.altitude, math.radians(a.roll_deg),
-                            math.radians(a.pitch_deg), math.radians(a.yaw_deg), a.load_mass)
+        op = OperatingPoint("custom", 6.0 if a.altitude is None else a.altitude,
+                            math.radians(a.roll_deg or 0.0), math.radians(a.pitch_deg or 0.0),
+                            math.radians(a.yaw_deg or 0.0), a.load_mass)
+    elif given:
+        raise ValueError(f"{given[0]} needs --op custom (the op {a.op!r} fixes the attitude)")
     else:
         op = operating_point(a.op)
-    kw = {}
+    # The controller keeps its own mass value (tuned for take-off with 3 kg) so that a
+    # different true load shows as b/b0 != 1 in the altitude channel.
+    kw = {"mass": a.controller_mass or VehicleParams().total_mass}
     if a.load_mass is not None:
         kw["load_mass"] = a.load_mass
     if a.w0 is not None or a.wc is not None:
@@ -273,7 +285,7 @@ def _cmd_linearize(a) -> int:
               f"{f(c['disk_margin']):>7}{'[' + f(band[0]) + ', ' + f(band[1]) + ']':>18}"
               + (f"{f(c['discrete']['phase_margin_deg']):>13}"
                  f"{f(c['discrete']['gain_margin_db']):>12}"
-                 f"{f(c['max_stable_w0_ts']) if c['max_stable_w0_ts'] else '> 6':>11}"
+                 f"{'> 6' if c['max_stable_w0_ts'] is None else f(c['max_stable_w0_ts']):>11}"
                  if a.ts else ""))
     if a.ts:
         print(f"sampled at Ts = {a.ts:g} s ({a.discretization}): spectral radius "
