@@ -29,6 +29,7 @@ from scipy.integrate import solve_ivp
 from quadadrc.sim.api import prepare
 from quadadrc.sim.simulator import SimSettings, integrate, run
 
+EVAL_BUDGET = 200_000    # a peer run needing more right-hand-side calls counts as failed
 ROLL = np.array([-1.0, 1.0, 1.0, -1.0])
 PITCH = np.array([-1.0, -1.0, 1.0, 1.0])
 YAW = np.array([1.0, -1.0, 1.0, -1.0])
@@ -142,13 +143,25 @@ def bench_case1(name, repeat, quick):
     methods = ("LSODA",) if quick or name != "ladrc" else ("LSODA", "RK45")
     for method in methods:
         def at(rtol, method=method):
-            return solve_ivp(peer_rhs, (0, 10.0), cl.x0, method=method, t_eval=grid, rtol=rtol,
-                             atol=rtol * 1e-2).y[:, -1]
-        rt, err = _equal_accuracy(at, target, ref, 11 if name == "ladrc" else 9)
+            calls = [0]
+
+            def budgeted(t, x):     # at tight tolerances LSODA can crawl over the switches
+                calls[0] += 1
+                if calls[0] > EVAL_BUDGET:
+                    raise RuntimeError(f"more than {EVAL_BUDGET} right-hand-side calls")
+                return peer_rhs(t, x)
+            return solve_ivp(budgeted, (0, 10.0), cl.x0, method=method, t_eval=grid,
+                             rtol=rtol, atol=rtol * 1e-2).y[:, -1]
+        found = _equal_accuracy(at, target, ref, 11 if name == "ladrc" else 9)
+        if found is None:
+            rows.append({"case": f"Case 1, {name}", "method": f"solve_ivp {method}, {label}",
+                         "wall_ms": float("nan"), "note": "no tolerance finished"})
+            continue
+        rt, err = found
         tp, _ = _median_time(lambda: at(rt), 1 if quick else 3)
         rows.append({"case": f"Case 1, {name}", "method": f"solve_ivp {method}, {label}",
                      "wall_ms": 1e3 * tp, "rtol": rt, "error": err, "rtf": 10.0 / tp,
-                     "speedup": tp / tq})
+                     "speedup": tp / tq, "reached": err <= target})
     if name == "ladrc":
         import control as ct
         f = numpy_ladrc_rhs(cl)
@@ -224,7 +237,8 @@ def main() -> None:
         print(f"{r['case']:<40}{r['method']:<58}{r['wall_ms']:>9.2f}"
               f"{r.get('rtf', float('nan')):>9.0f}{sp:>10}{err:>10}{extra}{bf}")
     print("RTF = 10 s / wall time; speed-up = peer / quadadrc; error = final state against "
-          "CVODES at rtol 1e-12, scaled by max(1, |x|)")
+          "CVODES at rtol 1e-12, scaled by max(1, |x|); a peer row whose error is above "
+          "quadadrc's did not reach equal accuracy within its tolerance search")
     if a.json:
         with open(a.json, "w") as fh:
             json.dump({"machine": platform.platform(), "rows": rows}, fh, indent=1)

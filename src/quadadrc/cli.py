@@ -43,6 +43,12 @@ def _seed(text: str) -> int:
     return v
 
 
+def _add_sampled(p, ts_help: str) -> None:
+    p.add_argument("--ts", type=_number("--ts", 1e-5, 1.0, unit="s"), help=ts_help)
+    p.add_argument("--discretization", choices=["euler", "zoh"], default="euler",
+                   help="observer discretisation in the sampled-data mode")
+
+
 def _parser() -> argparse.ArgumentParser:
     from .controllers import CONTROLLERS
     from .model.params import VehicleParams
@@ -68,10 +74,7 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=_seed, default=None,
                    help="seed of every random draw: noise and network weights (default 0)")
     s.add_argument("--force", action="store_true", help="overwrite files quadadrc did not write")
-    s.add_argument("--ts", type=_number("--ts", 1e-5, 1.0, unit="s"),
-                   help="sampled-data mode: controller sample time [s]")
-    s.add_argument("--discretization", choices=["euler", "zoh"], default="euler",
-                   help="observer discretisation in the sampled-data mode")
+    _add_sampled(s, "sampled-data mode: controller sample time [s]")
     s.add_argument("--json", action="store_true", help="print the metrics as JSON")
 
     lin = sub.add_parser("linearize", help="linearise at an operating point: margins, bandwidth")
@@ -95,10 +98,7 @@ def _parser() -> argparse.ArgumentParser:
                      help="observer bandwidth of every channel [rad/s]")
     lin.add_argument("--wc", type=_number("--wc", 0.0, 1e4, lo_open=True, unit="rad/s"),
                      help="controller bandwidth of every channel [rad/s]")
-    lin.add_argument("--ts", type=_number("--ts", 1e-5, 1.0, unit="s"),
-                     help="controller sample time [s]: adds the sampled-data analysis")
-    lin.add_argument("--discretization", choices=["euler", "zoh"], default="euler",
-                     help="observer discretisation in the sampled-data mode")
+    _add_sampled(lin, "controller sample time [s]: adds the sampled-data analysis")
     lin.add_argument("--json", action="store_true", help="print the analysis as JSON")
 
     ly = sub.add_parser("lyapunov", help="sample the paper's Lyapunov claim (bp-aladrc laws)")
