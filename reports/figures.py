@@ -24,14 +24,18 @@ def _grid(title: str):
     return fig, axes.ravel()
 
 
+def _save(fig, path: Path, dpi: int = 110) -> Path:
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
 def _finish(fig, axes, path: Path) -> Path:
     for ax in axes[2:]:
         ax.set_xlabel("time t [s]")
     for ax in axes:
         ax.grid(True, alpha=0.3)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_outputs(results: dict, path: Path, title: str) -> Path:
@@ -79,9 +83,7 @@ def plot_lifts(result, path: Path, title: str, lift_max: float) -> Path:
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="upper right", fontsize=8, ncol=2)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_noise(result, path: Path, title: str) -> Path:
@@ -108,9 +110,7 @@ def plot_gains(result, path: Path, title: str) -> Path:
         ax.set_xlabel("time t [s]")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_leso_gains(results: dict, path: Path, title: str) -> Path:
@@ -138,9 +138,7 @@ def plot_mass(results: dict, path: Path, title: str) -> Path:
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_bode(loops: dict, margins: dict, path: Path, title: str) -> Path:
@@ -178,9 +176,7 @@ def plot_bode(loops: dict, margins: dict, path: Path, title: str) -> Path:
         a1.set_xlabel("frequency ω [rad/s]")
         for ax in (a0, a1):
             ax.grid(True, which="both", alpha=0.3)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return _save(fig, path, dpi=100)
 
 
 def plot_margin_vs_ratio(curves: dict, path: Path, title: str, xlabel: str,
@@ -199,9 +195,7 @@ def plot_margin_vs_ratio(curves: dict, path: Path, title: str, xlabel: str,
     ax.set_title(title)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_maps(maps: dict, w0s, wcs, path: Path, title: str) -> Path:
@@ -218,9 +212,7 @@ def plot_maps(maps: dict, w0s, wcs, path: Path, title: str) -> Path:
         ax.set_ylim(min(w0s), max(w0s))
         ax.set_title(name)
         ax.legend(fontsize=8, loc="upper left")
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return _save(fig, path, dpi=100)
 
 
 def plot_discrete_limits(ratios, limits: dict, path: Path, title: str, hi: float) -> Path:
@@ -240,9 +232,7 @@ def plot_discrete_limits(ratios, limits: dict, path: Path, title: str, hi: float
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_hist(values: dict, path: Path, title: str, xlabel: str) -> Path:
@@ -259,9 +249,7 @@ def plot_hist(values: dict, path: Path, title: str, xlabel: str) -> Path:
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_V(series: dict, path: Path, title: str) -> Path:
@@ -274,9 +262,7 @@ def plot_V(series: dict, path: Path, title: str) -> Path:
     ax.set_title(title)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_roa(plane, level: float, path: Path, title: str) -> Path:
@@ -296,9 +282,7 @@ def plot_roa(plane, level: float, path: Path, title: str) -> Path:
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="upper right")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_robustness(rows: list, xkey: str, ykey: str, metrics: dict, path: Path,
@@ -330,6 +314,4 @@ def plot_robustness(rows: list, xkey: str, ykey: str, metrics: dict, path: Path,
         ax.set_ylabel(ylabel or ykey)
         ax.set_title(label)
         fig.colorbar(im, ax=ax, label=unit)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
