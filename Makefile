@@ -25,8 +25,10 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
 bench: $(STAMP)
+	mkdir -p out
 	$(BIN)/python benchmarks/simulate_case1.py
 	$(BIN)/python benchmarks/codegen_step.py
+	$(BIN)/python benchmarks/peers.py --json out/bench_peers.json
 
 clean:
 	rm -rf $(VENV) out build *.egg-info .pytest_cache
