@@ -126,6 +126,15 @@ def bench_case1(name, repeat, quick):
     rows = [{"case": f"Case 1, {name}", "method": "quadadrc CVODES (adams, one call)",
              "wall_ms": 1e3 * tq, "build_plus_first_ms": 1e3 * build, "error": target,
              "rtf": 10.0 / tq}]
+    # The same with the right-hand side compiled to C (cached on disk after the first build).
+    t0 = time.perf_counter()
+    scc = prepare(1, name, compiled=True)
+    integrate(scc.closed_loop, scc.settings)
+    build_c = time.perf_counter() - t0
+    tc, resc = _median_time(lambda: integrate(scc.closed_loop, scc.settings).X[-1], repeat)
+    rows.append({"case": f"Case 1, {name}", "method": "quadadrc CVODES, compiled RHS (disk cache)",
+                 "wall_ms": 1e3 * tc, "build_plus_first_ms": 1e3 * build_c,
+                 "error": _err(resc, ref), "rtf": 10.0 / tc})
     if name == "ladrc":
         f = numpy_ladrc_rhs(cl)
         xt = cl.x0 + 0.01 * np.arange(cl.n_states)

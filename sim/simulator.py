@@ -13,7 +13,7 @@ from ..model.params import check_range
 from .closed_loop import ClosedLoop
 from .result import SimResult
 
-__all__ = ["SimSettings", "integrate", "run", "METHODS"]
+__all__ = ["SimSettings", "integrate", "run", "METHODS", "numpy_call"]
 
 METHODS = {
     "adams": {"linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional"},
@@ -47,6 +47,9 @@ class SimSettings:
     # discretisation, "euler" or "zoh" (current estimator); None runs the continuous loop.
     ts: float | None = None
     discretization: str = "euler"
+    # Compile the right-hand side to C once and cache it on disk (sim/compiled.py): about 2x
+    # faster integration for the large BP loops, at a one-off compile of a few seconds [False]
+    compiled: bool = False
 
     def __post_init__(self) -> None:
         check_range("t_final", self.t_final, 0.0, None, lo_open=True)
@@ -80,18 +83,57 @@ class SimSettings:
         return np.linspace(0.0, self.t_final, self.n_out)
 
 
+def numpy_call(F: ca.Function, args: dict, out, cache: dict | None = None) -> np.ndarray:
+    """Evaluate ``F`` on NumPy inputs into a NumPy output through a CasADi function buffer.
+
+    Converting a large DM result to NumPy costs more than integrating it (about 20 ms for a
+    201-state loop on a 2001-point grid); the buffer writes the result in place instead.
+    ``args`` maps input names or indices to arrays (missing inputs are zero); ``out`` is the
+    output name or index. Returns the output as an (rows, cols) array. A buffer owns solver
+    memory (CVODES is set up once per buffer), so pass ``cache`` to reuse it across calls.
+    """
+    if cache is not None:
+        if ("buffer", id(F)) not in cache:
+            cache[("buffer", id(F))] = (F, *F.buffer())
+        _, buf, trigger = cache[("buffer", id(F))]
+    else:
+        buf, trigger = F.buffer()
+    keep = []
+    for k, v in args.items():
+        a = np.asfortranarray(np.asarray(v, dtype=float)).ravel(order="F")
+        keep.append(a)
+        buf.set_arg(F.index_in(k) if isinstance(k, str) else k, memoryview(a))
+    j = F.index_out(out) if isinstance(out, str) else out
+    n, m = F.size_out(j)
+    res = np.empty(n * m)
+    buf.set_res(j, memoryview(res))
+    trigger()
+    return res.reshape((n, m), order="F")
+
+
 def _opts(rtol: float, atol: float, max_steps: int, method: str) -> dict:
     return {"reltol": rtol, "abstol": atol, "max_num_steps": max_steps} | METHODS[method]
 
 
 def _integrator(cl: ClosedLoop, grid: np.ndarray, rtol: float, atol: float, max_steps: int,
-                method: str):
-    key = ("grid", float(grid[0]), float(grid[-1]), len(grid), rtol, atol, max_steps, method)
+                method: str, compiled: bool = False):
+    key = ("grid", float(grid[0]), float(grid[-1]), len(grid), rtol, atol, max_steps, method,
+           compiled)
     if key not in cl.cache:
         opts = _opts(rtol, atol, max_steps, method)
-        cl.cache[key] = ca.integrator("closed_loop_cvodes", "cvodes", cl.dae, float(grid[0]),
+        dae = _dae(cl.dae, compiled, cl)
+        cl.cache[key] = ca.integrator("closed_loop_cvodes", "cvodes", dae, float(grid[0]),
                                       grid[1:], opts)
     return cl.cache[key]
+
+
+def _dae(dae: dict, compiled: bool, cl):
+    if not compiled:
+        return dae
+    if ("compiled_dae", id(dae["ode"])) not in cl.cache:
+        from .compiled import compiled_dae
+        cl.cache[("compiled_dae", id(dae["ode"]))] = compiled_dae(dae)
+    return cl.cache[("compiled_dae", id(dae["ode"]))]
 
 
 def _step_integrator(cl: ClosedLoop, h: float, rtol: float, atol: float, max_steps: int,
@@ -159,12 +201,13 @@ def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None
             F = _hold_integrator(cl, h, len(grid) - 1, rtol, atol, settings.max_num_steps,
                                  settings.method)
             Q = np.vstack([P.T, grid[:-1][None, :]])
-            xf = np.asarray(F(cl.x0, Q))
+            xf = numpy_call(F, {0: cl.x0, 1: Q}, 0, cl.cache)
             stats = {"intervals": len(grid) - 1}
         else:
-            F = _integrator(cl, grid, rtol, atol, settings.max_num_steps, settings.method)
-            xf = np.asarray(F(x0=cl.x0, p=P[0])["xf"])
-            stats = _stats(F)
+            F = _integrator(cl, grid, rtol, atol, settings.max_num_steps, settings.method,
+                            settings.compiled)
+            xf = numpy_call(F, {"x0": cl.x0, "p": P[0]}, "xf", cl.cache)
+            stats = _stats_of(cl.cache[("buffer", id(F))][1].stats())
         wall = time.perf_counter() - t0
         return _Run(X=np.vstack([cl.x0[None, :], xf.T]), stats=stats, failure=None, wall_s=wall)
     except RuntimeError as exc:
@@ -187,7 +230,10 @@ def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None
 
 
 def _stats(F: ca.Function) -> dict:
-    s = F.stats()
+    return _stats_of(F.stats())
+
+
+def _stats_of(s: dict) -> dict:
     keep = ("nsteps", "nfevals", "nlinsetups", "netfails", "nniters", "nncfails", "njevals")
     return {k: int(s[k]) for k in keep if k in s}
 
