@@ -18,7 +18,7 @@ from ..model import dynamics as dyn
 from ..model.params import VehicleParams, check_range
 
 __all__ = ["Region", "SETTINGS", "LyapunovGraph", "exact_observer_graph", "full_graph",
-           "check", "quadratic", "samples_needed", "printed_law_terms"]
+           "check", "evaluate", "quadratic", "samples_needed", "printed_law_terms"]
 
 SETTINGS = ("exact-observer", "full")
 TOLERANCE = 1e-9          # absolute + relative slack of the claimed bound (round-off)
@@ -310,6 +310,25 @@ def _beta2(g: LyapunovGraph):
     return g.beta2
 
 
+def evaluate(g: LyapunovGraph, X: np.ndarray, m_true: float, threads: int = 2):
+    """V, V', the claimed bound and the commanded lifts on the rows of ``X`` (one mapped,
+    threaded CasADi call each, results written straight into NumPy through function
+    buffers)."""
+    from ..sim.simulator import numpy_call
+    n = X.shape[0]
+    if not hasattr(g, "_maps"):
+        object.__setattr__(g, "_maps", {})
+    if n not in g._maps:
+        g._maps[n] = ({k: getattr(g, k).map(n, "thread", threads)
+                       for k in ("V", "Vdot", "bound", "lifts")}, {})
+    maps, cache = g._maps[n]
+    R = np.tile(g.ref.reshape(-1, 1, order="F"), (1, n)).reshape(4, 3 * n, order="F")
+    args = {0: X.T, 1: R, 2: np.full(n, float(m_true))}
+    V, D, B = (numpy_call(maps[k], args, 0, cache).ravel() for k in ("V", "Vdot", "bound"))
+    L = numpy_call(maps["lifts"], args, 0, cache).T
+    return V, D, B, L
+
+
 def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
           region: Region | None = None, masses=(5.0, 6.5, 8.0, 9.5, 11.0), w0_scale: float = 1.0,
           tolerance: float = TOLERANCE, **params) -> dict:
@@ -337,13 +356,7 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
              else full_graph(m_true, w0_scale, **params))
         names = g.state_names
         X, rad = _sample(g, region, n, rng, m_true, mass_bounds, (p.pd_lower, p.pd_upper))
-        fV, fD, fB = (f.map(n) for f in (g.V, g.Vdot, g.bound))
-        R = np.tile(g.ref.reshape(-1, 1, order="F"), (1, n))
-        R = ca.repmat(ca.DM(g.ref), 1, n)
-        Vs = np.asarray(fV(X.T, R, m_true)).ravel()
-        Ds = np.asarray(fD(X.T, R, m_true)).ravel()
-        Bs = np.asarray(fB(X.T, R, m_true)).ravel()
-        Ls = np.asarray(g.lifts.map(n)(X.T, R, m_true)).T
+        Vs, Ds, Bs, Ls = evaluate(g, X, m_true)
         sat = (Ls < 0).any(axis=1) | (Ls > g.lift_max).any(axis=1)
         rows.append((X, rad, Vs, Ds, Bs, np.full(n, m_true), sat))
     X, rad, Vs, Ds, Bs, Ms, Sat = (np.concatenate(c) for c in zip(*rows))

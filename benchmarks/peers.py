@@ -217,14 +217,22 @@ def bench_lyapunov():
     g = ly.exact_observer_graph(8.0)
     n = 100_000
     X, _ = ly._sample(g, ly.Region(), n, np.random.default_rng(0), 8.0, (5, 11), (0.5, 2.0))
-    import casadi as ca
-    F = g.Vdot.map(n, "thread", 2)
-    R = ca.repmat(ca.DM(g.ref), 1, n)
-    F(X.T, R, 8.0)
+    ly.evaluate(g, X, 8.0)                          # build the mapped functions once
     t0 = time.perf_counter()
-    F(X.T, R, 8.0)
+    ly.evaluate(g, X, 8.0)
     dt = time.perf_counter() - t0
-    return [{"case": "Lyapunov V' samples (exact observer)", "method": "CasADi map, 2 threads",
+    # V' alone: the mapped function check() uses, through its buffer
+    from quadadrc.sim.simulator import numpy_call
+    maps, cache = g._maps[n]
+    R = np.tile(g.ref.reshape(-1, 1, order="F"), (1, n)).reshape(4, 3 * n, order="F")
+    args = {0: X.T, 1: R, 2: np.full(n, 8.0)}
+    numpy_call(maps["Vdot"], args, 0, cache)
+    t0 = time.perf_counter()
+    numpy_call(maps["Vdot"], args, 0, cache)
+    dv = time.perf_counter() - t0
+    return [{"case": "Lyapunov V' (exact observer)", "method": "CasADi map, 2 threads, buffer",
+             "wall_ms": 1e3 * dv, "evaluations_per_s": n / dv},
+            {"case": "Lyapunov V, V', bound, lifts", "method": "lyapunov.evaluate (4 maps)",
              "wall_ms": 1e3 * dt, "evaluations_per_s": n / dt}]
 
 
