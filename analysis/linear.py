@@ -143,12 +143,16 @@ INPUT_NAMES = tuple(f"r_{ch}" for ch in CHANNELS) + tuple(f"d_{ch}" for ch in CH
 OUT_NAMES = tuple(CHANNELS) + tuple(f"u_{ch}" for ch in CHANNELS)
 
 
-def _matrices(cl, tr: Trim, closed) -> tuple[np.ndarray, ...]:
-    # An opened channel keeps its operating input: the injection du carries the trim value of
-    # the controller output, so the plant stays at the operating point (and off the lift limits).
-    closed = np.asarray(closed, float)
+def _held_input(cl, tr: Trim, closed: np.ndarray) -> np.ndarray:
+    """An opened channel keeps its operating input: the injection du carries the trim value
+    of the controller output, so the plant stays at the operating point (off the lift limits)."""
     u_star = np.asarray(cl.core(*_core_args(cl, tr.x, tr.ref, np.ones(4)))[2]).ravel()
-    du = (1.0 - closed) * u_star
+    return (1.0 - closed) * u_star
+
+
+def _matrices(cl, tr: Trim, closed) -> tuple[np.ndarray, ...]:
+    closed = np.asarray(closed, float)
+    du = _held_input(cl, tr, closed)
     A, B, C, D = (np.asarray(M) for M in _jacobians(cl)(0.0, tr.x, tr.ref, np.zeros(4), du,
                                                          closed))
     k = list(tr.kept)
@@ -458,9 +462,7 @@ class DiscreteModel:
         cl = self.linear.closed_loop
         S = sampled_step(cl, self.ts, self.discretization)
         closed = np.asarray(closed, float)
-        u_star = np.asarray(cl.core(*_core_args(cl, self.linear.trim.x, self.linear.trim.ref,
-                                                 np.ones(4)))[2]).ravel()
-        q0 = S.q(np.zeros(4), 0.0, (1.0 - closed) * u_star, closed)
+        q0 = S.q(np.zeros(4), 0.0, _held_input(cl, self.linear.trim, closed), closed)
         key = ("sampled_jac", self.ts, self.discretization)
         if key not in cl.cache:
             x = ca.MX.sym("x", cl.n_states)

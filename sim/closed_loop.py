@@ -13,7 +13,7 @@ from ..model import dynamics as dyn
 from ..model.params import VehicleParams
 from .references import ReferenceSet
 
-__all__ = ["ClosedLoop", "build_closed_loop", "allocate"]
+__all__ = ["ClosedLoop", "build_closed_loop", "allocate", "plant_input"]
 
 
 def allocate(u, mass, y, vehicle: VehicleParams, tilt_compensation: bool, tilt_floor: float = 0.2):
@@ -39,6 +39,23 @@ def allocate(u, mass, y, vehicle: VehicleParams, tilt_compensation: bool, tilt_f
     U_app = ca.mtimes(Mx, lifts_sat)
     u_applied = ca.vertcat(U_app[0] * c, U_app[1], U_app[2], U_app[3])
     return lifts_cmd, lifts_sat, u_applied
+
+
+def plant_input(law, controller: Controller, vehicle: VehicleParams, y, du, closed):
+    """The plant input of a control law with the loop switch: (lifts_cmd, lifts, u_obs).
+
+    ``closed = 1, du = 0``: the controller's command through allocation and saturation, and
+    its observers see what the plant received. ``closed_i = 0`` breaks channel i at the plant
+    input: the plant gets ``du_i`` and the observer its own command (the classic LADRC break);
+    opening the altitude channel also takes the mass estimate out of the lift conversion (the
+    nominal mass value converts ``du_z``). The continuous loop and the sampled step both use it.
+    """
+    u_plant = closed * law.u + du
+    nominal_mass = getattr(getattr(controller, "params", None), "mass", vehicle.total_mass)
+    mass_alloc = closed[0] * law.mass + (1 - closed[0]) * nominal_mass
+    lifts_cmd, lifts, u_app = allocate(u_plant, mass_alloc, y, vehicle,
+                                       controller.tilt_compensation, controller.tilt_floor)
+    return lifts_cmd, lifts, closed * u_app + (1 - closed) * law.u
 
 
 @dataclass(frozen=True)
@@ -99,16 +116,7 @@ def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference:
     du = ca.SX.sym("du", len(CHANNELS))
     closed = ca.SX.sym("closed", len(CHANNELS))
     law = controller.law(ControllerInputs(t=t, xc=xc, y=y, ref=ref))
-    u_plant = closed * law.u + du
-    # Opening the altitude channel cuts the controller's mass estimate out of the plant too:
-    # the plant input is then the total lift for the nominal mass value.
-    nominal_mass = getattr(getattr(controller, "params", None), "mass", vehicle.total_mass)
-    mass_alloc = closed[0] * law.mass + (1 - closed[0]) * nominal_mass
-    lifts_cmd, lifts, u_app = allocate(u_plant, mass_alloc, y, vehicle,
-                                       controller.tilt_compensation, controller.tilt_floor)
-    # Closed: the observers see the control the plant received (saturated). Opened at the plant
-    # input: the controller is whole, its observer sees its own command (the classic break).
-    u_obs = closed * u_app + (1 - closed) * law.u
+    lifts_cmd, lifts, u_obs = plant_input(law, controller, vehicle, y, du, closed)
     xdot = ca.vertcat(dyn.plant_rhs(t, xp, lifts, d, vehicle), law.xc_dot(u_obs))
     core = ca.Function("closed_loop_core", [t, x, d, ref, du, closed], [xdot, y, law.u],
                        ["t", "x", "d", "ref", "du", "closed"], ["xdot", "y", "u"])

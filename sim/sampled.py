@@ -12,7 +12,7 @@ import numpy as np
 
 from ..controllers.base import CHANNELS, ControllerInputs
 from ..model import dynamics as dyn
-from .closed_loop import ClosedLoop, allocate
+from .closed_loop import ClosedLoop, plant_input
 
 __all__ = ["DISCRETIZATIONS", "zoh_current_gains", "zoh_matrices", "controller_sample",
            "sampled_step", "SampledStep", "integrate_sampled"]
@@ -95,12 +95,7 @@ def controller_sample(cl: ClosedLoop, ts: float, discretization: str = "euler") 
     else:
         xc_used = xc
     law = ctrl.law(ControllerInputs(t=t, xc=xc_used, y=y, ref=ref))
-    u_plant = closed * law.u + du
-    nominal_mass = getattr(getattr(ctrl, "params", None), "mass", v.total_mass)
-    mass_alloc = closed[0] * law.mass + (1 - closed[0]) * nominal_mass   # as in closed_loop
-    _, lifts, u_app = allocate(u_plant, mass_alloc, y, v, ctrl.tilt_compensation,
-                               ctrl.tilt_floor)
-    u_obs = closed * u_app + (1 - closed) * law.u
+    _, lifts, u_obs = plant_input(law, ctrl, v, y, du, closed)
     rate = law.xc_dot(u_obs)
     xc_next = xc_used + ts * rate
     if discretization == "zoh":
