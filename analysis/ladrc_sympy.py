@@ -54,12 +54,14 @@ def ladrc_channel() -> dict:
 
 def numeric(name: str, **values) -> control.TransferFunction:
     """``ladrc_channel()[name]`` as a python-control transfer function for numeric values
-    of w0, wc, b0, b, a (keywords)."""
-    subs = {SYMBOLS[k]: v for k, v in values.items()}
-    num, den = sp.fraction(sp.together(ladrc_channel()[name].subs(subs)))
-    pn = sp.Poly(sp.expand(num), s).all_coeffs()
-    pd = sp.Poly(sp.expand(den), s).all_coeffs()
-    return control.tf([float(c) for c in pn], [float(c) for c in pd])
+    of the symbols it contains (keywords w0, wc, b0, b, a)."""
+    free = {k for k, sym in SYMBOLS.items() if sym in ladrc_channel()[name].free_symbols
+            and k != "s"}
+    missing = sorted(free - set(values))
+    if missing:
+        raise ValueError(f"{name} needs values for: " + ", ".join(missing))
+    v = {k: 0.0 for k in ("w0", "wc", "b0", "b", "a")} | values
+    return fast_tf(name, v["w0"], v["wc"], v["b0"], v["b"], v["a"])
 
 
 def latex() -> dict[str, str]:

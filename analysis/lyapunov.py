@@ -80,6 +80,7 @@ class LyapunovGraph:
     lifts: ca.Function | None = None  # (x, ref, m) -> commanded lifts (saturation check)
     lift_max: float = 60.0
     beta2: tuple = ()                 # nominal LESO beta2 per channel (full setting)
+    cache: dict = field(default_factory=dict, compare=False, repr=False)   # mapped functions
 
 
 def _V_terms(ctrl, e1, e1dot, khat_p, khat_d, m_hat, m_true):
@@ -106,10 +107,9 @@ def _vehicle(m_true: float) -> VehicleParams:
 
 
 def _controller(w0_scale: float = 1.0, vehicle=None, **params):
+    from ..controllers import scaled_tuning
     v = vehicle or VehicleParams()
-    from ..controllers import ChannelTuning, default_tuning
-    tun = {ch: ChannelTuning(w0=t.w0 * w0_scale, wc=t.wc, b0=t.b0)
-           for ch, t in default_tuning(v).items()}
+    tun = scaled_tuning(v, w0_scale=w0_scale)
     return v, make_controller("bp-aladrc", v, default_params("bp-aladrc", **(tun | params)))
 
 
@@ -195,7 +195,6 @@ def _plant_spec() -> list:
 def full_graph(m_true: float | None = None, w0_scale: float = 1.0, **params) -> LyapunovGraph:
     """The full closed loop as simulated (plant + LESO + network + adaptive states), with V
     built from the observer-based errors the laws use (e1 = r - z1, e1' = r' - z2)."""
-    from ..controllers import ChannelTuning, default_tuning
     from ..sim.closed_loop import build_closed_loop
     from ..sim.references import ReferenceSet, Step
     v0 = VehicleParams()
@@ -290,7 +289,7 @@ def _consistent_observer(g: LyapunovGraph, X: np.ndarray, m_true: float) -> np.n
         X[:, idx[f"z2_{ch}"]] = X[:, idx[yd]] + d[ch][1]
     F = g.rhs.map(n)
     R = ca.repmat(ca.DM(g.ref), 1, n)
-    beta2 = {ch: float(b) for ch, b in zip(CHANNELS, _beta2(g))}
+    beta2 = dict(zip(CHANNELS, g.beta2))
     for _ in range(60):
         Xd = np.asarray(F(X.T, R, m_true)).T
         step = 0.0
@@ -306,9 +305,6 @@ def _consistent_observer(g: LyapunovGraph, X: np.ndarray, m_true: float) -> np.n
     return X
 
 
-def _beta2(g: LyapunovGraph):
-    return g.beta2
-
 
 def evaluate(g: LyapunovGraph, X: np.ndarray, m_true: float, threads: int = 2):
     """V, V', the claimed bound and the commanded lifts on the rows of ``X`` (one mapped,
@@ -316,12 +312,10 @@ def evaluate(g: LyapunovGraph, X: np.ndarray, m_true: float, threads: int = 2):
     buffers)."""
     from ..sim.simulator import numpy_call
     n = X.shape[0]
-    if not hasattr(g, "_maps"):
-        object.__setattr__(g, "_maps", {})
-    if n not in g._maps:
-        g._maps[n] = ({k: getattr(g, k).map(n, "thread", threads)
+    if n not in g.cache:
+        g.cache[n] = ({k: getattr(g, k).map(n, "thread", threads)
                        for k in ("V", "Vdot", "bound", "lifts")}, {})
-    maps, cache = g._maps[n]
+    maps, cache = g.cache[n]
     R = np.tile(g.ref.reshape(-1, 1, order="F"), (1, n)).reshape(4, 3 * n, order="F")
     args = {0: X.T, 1: R, 2: np.full(n, float(m_true))}
     V, D, B = (numpy_call(maps[k], args, 0, cache).ravel() for k in ("V", "Vdot", "bound"))

@@ -5,10 +5,10 @@ from __future__ import annotations
 from .base import CHANNELS, ChannelTuning, Controller, ControlLaw, ControllerInputs
 from .aladrc import BPALADRC, BPALADRCParams, VARIANTS
 from .dsadrc import DSADRC, DSADRCParams
-from .ladrc import LADRC, LADRCParams, default_tuning
+from .ladrc import LADRC, LADRCParams, default_tuning, scaled_tuning
 
 __all__ = ["CHANNELS", "ChannelTuning", "Controller", "ControlLaw", "ControllerInputs",
-           "LADRC", "LADRCParams", "default_tuning", "BPALADRC", "BPALADRCParams",
+           "LADRC", "LADRCParams", "default_tuning", "scaled_tuning", "BPALADRC", "BPALADRCParams",
            "DSADRC", "DSADRCParams", "CONTROLLERS", "make_controller", "default_params"]
 
 # CLI name -> (class, parameter class, configuration defaults of that name)

@@ -13,7 +13,7 @@ from ..model.params import VehicleParams, check_range
 from .base import CHANNELS, ChannelTuning, ControlLaw, ControllerInputs
 from .leso import leso_rhs
 
-__all__ = ["LADRCParams", "LADRC", "default_tuning"]
+__all__ = ["LADRCParams", "LADRC", "default_tuning", "scaled_tuning"]
 
 
 def default_tuning(vehicle: VehicleParams) -> dict[str, ChannelTuning]:
@@ -30,6 +30,21 @@ def default_tuning(vehicle: VehicleParams) -> dict[str, ChannelTuning]:
         "theta": ChannelTuning(w0=20.0, wc=4.0, b0=vehicle.lift_coeff * vehicle.arm),
         "psi": ChannelTuning(w0=15.0, wc=3.0, b0=1.0),
     }
+
+
+def scaled_tuning(vehicle: VehicleParams, w0_scale: float = 1.0, wc_scale: float = 1.0,
+                  w0: float | None = None, wc: float | None = None) -> dict[str, ChannelTuning]:
+    """The default tuning with every channel's w0 and wc scaled, or set (``w0``, ``wc``);
+    b0 unchanged. The form the CLI, the campaigns and the Lyapunov sweeps override with.
+
+    Examples
+    --------
+    >>> scaled_tuning(VehicleParams(), w0_scale=2.0)["phi"].w0
+    40.0
+    """
+    return {ch: ChannelTuning(w0=(t.w0 * w0_scale) if w0 is None else w0,
+                              wc=(t.wc * wc_scale) if wc is None else wc, b0=t.b0)
+            for ch, t in default_tuning(vehicle).items()}
 
 
 @dataclass(frozen=True)

@@ -449,13 +449,11 @@ def section_lyapunov(ctx: ReportContext) -> Section:
                      f"{u['worst_claim_margin']:.3g}", f"{r['certified_level']:.4g}"])
     # Histogram of the claim margin: re-evaluate the samples of each setting (cheap).
     margins = {}
-    for k, kw in (("exact-observer", {}), ("full", {})):
+    for k in ("exact-observer", "full"):
         g = ly.exact_observer_graph(8.0) if k == "exact-observer" else ly.full_graph(8.0)
         X, _ = ly._sample(g, ly.Region(), 5000, np.random.default_rng(1), 8.0, (5.0, 11.0),
                           (0.5, 2.0))
-        R = __import__("casadi").repmat(__import__("casadi").DM(g.ref), 1, 5000)
-        Dv = np.asarray(g.Vdot.map(5000)(X.T, R, 8.0)).ravel()
-        Bv = np.asarray(g.bound.map(5000)(X.T, R, 8.0)).ravel()
+        _, Dv, Bv, _ = ly.evaluate(g, X, 8.0)
         margins[k] = Dv - Bv
     plot_hist(margins, ctx.out.path(f"{d}/margin_hist.png"),
               "V' minus the claimed bound −Σμσ² over samples (≤ 0: the claim holds)",

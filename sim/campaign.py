@@ -110,7 +110,7 @@ def scenarios(c: Campaign) -> list[Scenario]:
 
 
 def _overrides(c: Campaign, params: dict) -> dict:
-    from ..controllers import ChannelTuning, default_tuning
+    from ..controllers import scaled_tuning
     from ..model.params import VehicleParams
     kw = dict(c.fixed) | {k: v for k, v in params.items() if k not in SCALE_PARAMS}
     w0s = params.get("w0_scale", c.fixed.get("w0_scale", 1.0))
@@ -118,8 +118,7 @@ def _overrides(c: Campaign, params: dict) -> dict:
     kw.pop("w0_scale", None)
     kw.pop("wc_scale", None)
     if w0s != 1.0 or wcs != 1.0:
-        for ch, t in default_tuning(VehicleParams()).items():
-            kw[ch] = ChannelTuning(w0=t.w0 * w0s, wc=t.wc * wcs, b0=t.b0)
+        kw |= scaled_tuning(VehicleParams(), w0_scale=w0s, wc_scale=wcs)
     return kw
 
 

@@ -157,24 +157,6 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
     return out
 
 
-def _call2(F: ca.Function, x0, Q, cache: dict):
-    """Both outputs of the mapped step from one buffered evaluation (buffer reused)."""
-    if ("buffer", id(F)) not in cache:
-        cache[("buffer", id(F))] = (F, *F.buffer())
-    _, buf, trigger = cache[("buffer", id(F))]
-    a, b = (np.asfortranarray(np.asarray(v, float)).ravel(order="F") for v in (x0, Q))
-    buf.set_arg(0, memoryview(a))
-    buf.set_arg(1, memoryview(b))
-    outs = []
-    for j in (0, 1):
-        n, m = F.size_out(j)
-        r = np.empty(n * m)
-        buf.set_res(j, memoryview(r))
-        outs.append((r, n, m))
-    trigger()
-    return tuple(r.reshape((n, m), order="F") for r, n, m in outs)
-
-
 def integrate_sampled(cl: ClosedLoop, settings, P: np.ndarray | None = None,
                       rtol: float | None = None, atol: float | None = None):
     """Run the sampled-data loop over ``settings.grid()`` (its step is ``settings.ts``).
@@ -197,7 +179,8 @@ def integrate_sampled(cl: ClosedLoop, settings, P: np.ndarray | None = None,
         cl.cache[key] = S.step.mapaccum("sampled_run", n)
     t0 = time.perf_counter()
     try:
-        Xn, OUT = _call2(cl.cache[key], cl.x0, Q, cl.cache)   # both outputs, one evaluation
+        from .simulator import numpy_call
+        Xn, OUT = numpy_call(cl.cache[key], {0: cl.x0, 1: Q}, [0, 1], cl.cache)
         X = np.vstack([cl.x0[None, :], Xn.T])
         return X, OUT.T, {"samples": n}, None, time.perf_counter() - t0
     except RuntimeError as exc:

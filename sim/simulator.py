@@ -10,8 +10,9 @@ import casadi as ca
 import numpy as np
 
 from ..model.params import check_range
+from ..model.dynamics import LIFT_NAMES
 from .closed_loop import ClosedLoop
-from .result import SimResult
+from .result import LEADING_COLUMNS, SimResult
 
 __all__ = ["SimSettings", "integrate", "run", "METHODS", "numpy_call"]
 
@@ -83,14 +84,15 @@ class SimSettings:
         return np.linspace(0.0, self.t_final, self.n_out)
 
 
-def numpy_call(F: ca.Function, args: dict, out, cache: dict | None = None) -> np.ndarray:
-    """Evaluate ``F`` on NumPy inputs into a NumPy output through a CasADi function buffer.
+def numpy_call(F: ca.Function, args: dict, out, cache: dict | None = None):
+    """Evaluate ``F`` on NumPy inputs into NumPy outputs through a CasADi function buffer.
 
     Converting a large DM result to NumPy costs more than integrating it (about 20 ms for a
     201-state loop on a 2001-point grid); the buffer writes the result in place instead.
-    ``args`` maps input names or indices to arrays (missing inputs are zero); ``out`` is the
-    output name or index. Returns the output as an (rows, cols) array. A buffer owns solver
-    memory (CVODES is set up once per buffer), so pass ``cache`` to reuse it across calls.
+    ``args`` maps input names or indices to arrays (missing inputs are zero); ``out`` is an
+    output name or index (returns one (rows, cols) array) or a list of them (returns a tuple,
+    all from one evaluation). A buffer owns solver memory (CVODES is set up once per buffer),
+    so pass ``cache`` to reuse it across calls.
     """
     if cache is not None:
         if ("buffer", id(F)) not in cache:
@@ -103,12 +105,16 @@ def numpy_call(F: ca.Function, args: dict, out, cache: dict | None = None) -> np
         a = np.asfortranarray(np.asarray(v, dtype=float)).ravel(order="F")
         keep.append(a)
         buf.set_arg(F.index_in(k) if isinstance(k, str) else k, memoryview(a))
-    j = F.index_out(out) if isinstance(out, str) else out
-    n, m = F.size_out(j)
-    res = np.empty(n * m)
-    buf.set_res(j, memoryview(res))
+    outs = out if isinstance(out, (list, tuple)) else [out]
+    res = []
+    for o in outs:
+        j = F.index_out(o) if isinstance(o, str) else o
+        n, m = F.size_out(j)
+        r = np.empty(n * m)
+        buf.set_res(j, memoryview(r))
+        res.append(r.reshape((n, m), order="F"))
     trigger()
-    return res.reshape((n, m), order="F")
+    return tuple(res) if isinstance(out, (list, tuple)) else res[0]
 
 
 def _opts(rtol: float, atol: float, max_steps: int, method: str) -> dict:
@@ -288,12 +294,11 @@ def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
         # (the last sample repeats); the continuous-law columns L*_cmd do not apply.
         H = np.vstack([held_out, held_out[-1:]])[: len(grid)] if len(held_out) else \
             np.full((len(grid), 8), np.nan)
-        for i, n in enumerate(dyn_lifts()):
+        for i, n in enumerate(LIFT_NAMES):
             columns[n] = H[:, i]
             columns.pop(f"{n}_cmd", None)
         for i, ch in enumerate(("z", "phi", "theta", "psi")):
             columns[f"u_{ch}"] = H[:, 4 + i]
-    from .result import LEADING_COLUMNS
     ordered = {n: columns[n] for n in LEADING_COLUMNS}
     ordered |= {n: v for n, v in columns.items() if n not in ordered}
 
@@ -306,7 +311,7 @@ def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
                        "rtol": settings.rtol, "atol": settings.atol,
                        "stats": main.stats, "wall_time_s": main.wall_s},
         "controller": cl.controller.describe(),
-        "vehicle": _vehicle_dict(cl),
+        "vehicle": asdict(cl.vehicle),
         "versions": versions(),
     }
     if settings.verify and status == "ok":
@@ -320,11 +325,6 @@ def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
             tight = integrate(cl, settings, p, rtol=settings.rtol / f, atol=settings.atol / f)
         meta["verification"] = _deviation(X, tight.X, cl.state_names, cl.n_plant, settings, tight)
     return SimResult(columns=ordered, metadata=meta)
-
-
-def dyn_lifts():
-    from ..model.dynamics import LIFT_NAMES
-    return LIFT_NAMES
 
 
 def _deviation(X, Xt, names, n_plant, settings, tight) -> dict:
@@ -343,10 +343,6 @@ def _deviation(X, Xt, names, n_plant, settings, tight) -> dict:
         "max_abs_deviation_plant_state": names[jp],
         "stats": tight.stats,
     }
-
-
-def _vehicle_dict(cl: ClosedLoop) -> dict:
-    return asdict(cl.vehicle)
 
 
 def versions() -> dict:

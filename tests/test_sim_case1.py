@@ -1,3 +1,4 @@
+import json
 import math
 
 import numpy as np
@@ -63,8 +64,7 @@ def test_save_load_round_trip_is_lossless(case1_ladrc, tmp_path):
     assert list(back.columns) == list(case1_ladrc.columns)
     for n, v in case1_ladrc.columns.items():
         np.testing.assert_array_equal(back[n], v)
-    assert back.metadata == __import__("json").loads(__import__("json").dumps(
-        case1_ladrc.metadata))
+    assert back.metadata == json.loads(json.dumps(case1_ladrc.metadata))
 
 
 def test_load_mass_override_changes_final_lift():

@@ -243,7 +243,7 @@ def _cmd_simulate(a) -> int:
 
 def _cmd_linearize(a) -> int:
     from .analysis.linear import OperatingPoint, analyse, operating_point
-    from .controllers import ChannelTuning, default_tuning
+    from .controllers import scaled_tuning
     from .model.params import VehicleParams
 
     custom = {"--altitude": a.altitude, "--roll-deg": a.roll_deg, "--pitch-deg": a.pitch_deg,
@@ -263,8 +263,7 @@ def _cmd_linearize(a) -> int:
     if a.load_mass is not None:
         kw["load_mass"] = a.load_mass
     if a.w0 is not None or a.wc is not None:
-        for ch, t in default_tuning(VehicleParams()).items():
-            kw[ch] = ChannelTuning(w0=a.w0 or t.w0, wc=a.wc or t.wc, b0=t.b0)
+        kw |= scaled_tuning(VehicleParams(), w0=a.w0, wc=a.wc)
     res = analyse(a.controller, op, ts=a.ts, discretization=a.discretization, **kw)
     if a.json:
         print(json.dumps(res, indent=2))
