@@ -7,7 +7,6 @@ from __future__ import annotations
 from functools import lru_cache
 
 import control
-import numpy as np
 import sympy as sp
 
 __all__ = ["SYMBOLS", "ladrc_channel", "numeric", "fast_tf", "latex"]

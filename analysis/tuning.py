@@ -15,7 +15,6 @@ import json
 import math
 import time
 
-import numpy as np
 
 __all__ = ["GRID", "cost", "grid_search"]
 

@@ -27,7 +27,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from quadadrc.sim.api import prepare
-from quadadrc.sim.simulator import SimSettings, integrate, run
+from quadadrc.sim.simulator import integrate
 
 EVAL_BUDGET = 200_000    # a peer run needing more right-hand-side calls counts as failed
 ROLL = np.array([-1.0, 1.0, 1.0, -1.0])
@@ -118,7 +118,7 @@ def bench_case1(name, repeat, quick):
     grid = settings.grid()
     t0 = time.perf_counter()
     sc2 = prepare(1, name)
-    first = integrate(sc2.closed_loop, settings)
+    integrate(sc2.closed_loop, settings)          # build plus first call
     build = time.perf_counter() - t0
     ref = integrate(cl, settings, rtol=1e-12, atol=1e-14).X[-1]
     tq, res = _median_time(lambda: integrate(cl, settings).X[-1], repeat)

@@ -441,7 +441,7 @@ def section_lyapunov(ctx: ReportContext) -> Section:
            "full, ω0 × 0.2": ly.check("full", 20000, 0, w0_scale=0.2)}
     rows = []
     for k, r in res.items():
-        w, u = r["worst"], r["unsaturated"]
+        u = r["unsaturated"]
         rows.append([k, str(r["samples"]), f"{100 * r['fraction_saturated']:.1f} %",
                      f"{100 * r['fraction_claim_holds']:.2f} %",
                      f"{100 * u['fraction_vdot_nonpositive']:.2f} %",

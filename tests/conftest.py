@@ -7,3 +7,40 @@ from quadadrc.sim.api import simulate
 def case1_ladrc():
     """Case Study 1 with LADRC, verified (shared: the suite simulates it once)."""
     return simulate(case=1, controller="ladrc", verify=True)
+
+
+@pytest.fixture
+def hover_channel_blocks():
+    """Linearise a controller's closed loop at hover (no drag, so b0 = b exactly) and return
+    (controller, {channel: (A block of the channel's states, largest coupling to the rest)}).
+
+    The channel's states are its output, rate, LESO and any ``<prefix>_<ch>`` extras."""
+    import numpy as np
+
+    from quadadrc.analysis.jacobian import state_jacobian
+    from quadadrc.controllers import CHANNELS
+    from quadadrc.model.params import VehicleParams
+    from quadadrc.sim.closed_loop import build_closed_loop
+    from quadadrc.sim.references import ReferenceSet, Step
+
+    def build(cls, extra=()):
+        v = VehicleParams(drag=0.0)
+        c = cls(v)
+        ref = ReferenceSet(z=Step(6.0), phi=Step(0.0), theta=Step(0.0), psi=Step(0.0))
+        xp = np.zeros(12)
+        xp[2] = 6.0
+        cl = build_closed_loop(v, c, ref, x0_plant=xp)
+        x = cl.x0.copy()
+        x[cl.state_names.index("z3_z")] = -v.g     # observer at the equilibrium: f_z = -g
+        assert np.abs(np.asarray(cl.rhs(0.0, x, np.zeros(4)))).max() < 1e-12
+        A = np.asarray(state_jacobian(cl)(0.0, x, np.zeros(4)))
+        blocks = {}
+        for ch in CHANNELS:
+            dot = {"z": "vz"}.get(ch, f"{ch}_dot")
+            names = (ch, dot, f"z1_{ch}", f"z2_{ch}", f"z3_{ch}") + tuple(f"{e}_{ch}" for e in extra)
+            idx = [cl.state_names.index(n) for n in names]
+            rest = [k for k in range(A.shape[0]) if k not in idx]
+            blocks[ch] = (A[np.ix_(idx, idx)], np.abs(A[np.ix_(idx, rest)]).max())
+        return c, blocks
+
+    return build

@@ -9,7 +9,7 @@ from quadadrc.analysis import ladrc_sympy as ls
 from quadadrc.analysis.linear import (OperatingPoint, analyse_channel, linear_model, linearize,
                                       loop_transfer, operating_point, plant_transfer,
                                       stable_gain_band)
-from quadadrc.controllers import CHANNELS, ChannelTuning
+from quadadrc.controllers import CHANNELS
 from quadadrc.model.params import VehicleParams
 
 

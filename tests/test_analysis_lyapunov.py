@@ -63,7 +63,6 @@ def test_region_estimate_is_recovered_in_simulation():
     q = ly.quadratic(samples=1000)
     phi0 = 0.9 * q["roa_largest_error"]["phi"]
     hover = ReferenceSet(z=Step(6.0), phi=Step(0.0), theta=Step(0.0), psi=Step(0.0))
-    from quadadrc.sim.api import prepare
     import dataclasses
     from quadadrc.analysis.linear import linear_model
     lm = linear_model("bp-aladrc", "hover", reference=hover)

@@ -4,13 +4,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from quadadrc.analysis.jacobian import state_jacobian
 from quadadrc.controllers import CHANNELS, CONTROLLERS, default_params
 from quadadrc.controllers import bp_network as bp
 from quadadrc.model.params import VehicleParams
 from quadadrc.sim.api import prepare, simulate
-from quadadrc.sim.closed_loop import build_closed_loop
-from quadadrc.sim.references import ReferenceSet, Step
 
 FINAL = {"z": 6.0, "phi": math.radians(45), "theta": math.radians(35), "psi": math.radians(55)}
 
@@ -139,25 +136,13 @@ def test_case2_noise_has_the_stated_statistics():
     np.testing.assert_array_equal(r["d_z"][:-1], d[:, 0])   # each sample labels its interval
 
 
-def test_dsadrc_linear_poles():
+def test_dsadrc_linear_poles(hover_channel_blocks):
     # With no drag and b0 = b, a channel's linearised closed loop has the characteristic
     # polynomial (s + w0)^3 (s + c2) (s^2 + s / tau + c1 / tau) (derivation: DSADRC docstring).
-    v = VehicleParams(drag=0.0)
     from quadadrc.controllers.dsadrc import DSADRC
-    c = DSADRC(v)
-    ref = ReferenceSet(z=Step(6.0), phi=Step(0.0), theta=Step(0.0), psi=Step(0.0))
-    xp = np.zeros(12)
-    xp[2] = 6.0
-    cl = build_closed_loop(v, c, ref, x0_plant=xp)
-    x = cl.x0.copy()
-    x[cl.state_names.index("z3_z")] = -v.g
-    assert np.abs(np.asarray(cl.rhs(0.0, x, np.zeros(4)))).max() < 1e-12
-    A = np.asarray(state_jacobian(cl)(0.0, x, np.zeros(4)))
+    c, blocks = hover_channel_blocks(DSADRC, extra=("xf",))
     tau = c.params.filter_tau
-    for ch in CHANNELS:
-        dot = {"z": "vz"}.get(ch, f"{ch}_dot")
-        idx = [cl.state_names.index(n) for n in (ch, dot, f"z1_{ch}", f"z2_{ch}", f"z3_{ch}",
-                                                 f"xf_{ch}")]
+    for ch, (A, _) in blocks.items():
         t = c.tuning(ch)
         expected = np.polymul(np.poly([-t.w0] * 3 + [-t.wc]), [1.0, 1 / tau, t.wc / tau])
-        np.testing.assert_allclose(np.poly(A[np.ix_(idx, idx)]), expected, rtol=1e-8)
+        np.testing.assert_allclose(np.poly(A), expected, rtol=1e-8)

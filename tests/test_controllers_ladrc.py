@@ -2,12 +2,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from quadadrc.analysis.jacobian import state_jacobian
 from quadadrc.controllers import CHANNELS, ChannelTuning, ControllerInputs, LADRC, make_controller
 from quadadrc.model.dynamics import STATE_NAMES
 from quadadrc.model.params import VehicleParams
-from quadadrc.sim.closed_loop import build_closed_loop
-from quadadrc.sim.references import ReferenceSet, Step
 
 
 def _poly(roots):
@@ -30,28 +27,14 @@ def test_leso_error_poles_are_triple_minus_w0():
         assert not off.any()
 
 
-def test_closed_loop_poles_at_hover_are_w0_cubed_wc_squared():
+def test_closed_loop_poles_at_hover_are_w0_cubed_wc_squared(hover_channel_blocks):
     # With no drag and b0 equal to the true input gain, each channel's linearised closed loop
     # has the characteristic polynomial (s + w0)^3 (s + wc)^2 (separation of LADRC).
-    v = VehicleParams(drag=0.0)
-    c = LADRC(v)
-    ref = ReferenceSet(z=Step(6.0), phi=Step(0.0), theta=Step(0.0), psi=Step(0.0))
-    xp = np.zeros(12)
-    xp[2] = 6.0
-    cl = build_closed_loop(v, c, ref, x0_plant=xp)
-    x = cl.x0.copy()
-    x[cl.state_names.index("z3_z")] = -v.g    # observer at the equilibrium: f_z = -g
-    xdot = np.asarray(cl.rhs(0.0, x, np.zeros(4))).ravel()
-    assert np.max(np.abs(xdot)) < 1e-12
-    A = np.asarray(state_jacobian(cl)(0.0, x, np.zeros(4)))
-    for ch in CHANNELS:
-        dot = {"z": "vz"}.get(ch, f"{ch}_dot")
-        idx = [cl.state_names.index(n) for n in (ch, dot, f"z1_{ch}", f"z2_{ch}", f"z3_{ch}")]
-        rest = [k for k in range(A.shape[0]) if k not in idx]
-        assert np.abs(A[np.ix_(idx, rest)]).max() < 1e-12   # the channel is decoupled at hover
+    c, blocks = hover_channel_blocks(LADRC)
+    for ch, (A, coupling) in blocks.items():
+        assert coupling < 1e-12                   # the channel is decoupled at hover
         t = c.tuning(ch)
-        np.testing.assert_allclose(np.poly(A[np.ix_(idx, idx)]),
-                                   _poly([-t.w0] * 3 + [-t.wc] * 2), rtol=1e-9)
+        np.testing.assert_allclose(np.poly(A), _poly([-t.w0] * 3 + [-t.wc] * 2), rtol=1e-9)
 
 
 def test_unknown_controller_lists_valid_names():
