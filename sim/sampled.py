@@ -177,14 +177,15 @@ def integrate_sampled(cl: ClosedLoop, settings, P: np.ndarray | None = None,
     key = ("sampled_run", settings.ts, settings.discretization, rtol, atol, settings.method, n)
     if key not in cl.cache:
         cl.cache[key] = S.step.mapaccum("sampled_run", n)
+    from .simulator import numpy_call
     t0 = time.perf_counter()
-    try:
-        from .simulator import numpy_call
+    try:        # only the solver call: a failure here means CVODES stopped
         Xn, OUT = numpy_call(cl.cache[key], {0: cl.x0, 1: Q}, [0, 1], cl.cache)
-        X = np.vstack([cl.x0[None, :], Xn.T])
-        return X, OUT.T, {"samples": n}, None, time.perf_counter() - t0
     except RuntimeError as exc:
         first = str(exc).strip().splitlines()[-1]
+    else:
+        X = np.vstack([cl.x0[None, :], Xn.T])
+        return X, OUT.T, {"samples": n}, None, time.perf_counter() - t0
     rows, outs, failure = [cl.x0], [], None
     for k in range(n):      # failure path only: keep the samples that were reached
         try:

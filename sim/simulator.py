@@ -200,24 +200,25 @@ def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None
     if P.shape != (len(grid) - 1, n_p):
         raise ValueError(f"disturbance sequence has shape {P.shape}; expected "
                          f"({len(grid) - 1}, {n_p})")
+    if held:
+        h = float(grid[1] - grid[0])
+        F = _hold_integrator(cl, h, len(grid) - 1, rtol, atol, settings.max_num_steps,
+                             settings.method)
+        args, out = {0: cl.x0, 1: np.vstack([P.T, grid[:-1][None, :]])}, 0
+    else:
+        F = _integrator(cl, grid, rtol, atol, settings.max_num_steps, settings.method,
+                        settings.compiled)
+        args, out = {"x0": cl.x0, "p": P[0]}, "xf"
     t0 = time.perf_counter()
-    try:
-        if held:
-            h = float(grid[1] - grid[0])
-            F = _hold_integrator(cl, h, len(grid) - 1, rtol, atol, settings.max_num_steps,
-                                 settings.method)
-            Q = np.vstack([P.T, grid[:-1][None, :]])
-            xf = numpy_call(F, {0: cl.x0, 1: Q}, 0, cl.cache)
-            stats = {"intervals": len(grid) - 1}
-        else:
-            F = _integrator(cl, grid, rtol, atol, settings.max_num_steps, settings.method,
-                            settings.compiled)
-            xf = numpy_call(F, {"x0": cl.x0, "p": P[0]}, "xf", cl.cache)
-            stats = _stats_of(cl.cache[("buffer", id(F))][1].stats())
-        wall = time.perf_counter() - t0
-        return _Run(X=np.vstack([cl.x0[None, :], xf.T]), stats=stats, failure=None, wall_s=wall)
+    try:        # only the solver call: a failure here means CVODES stopped
+        xf = numpy_call(F, args, out, cl.cache)
     except RuntimeError as exc:
         first_error = str(exc).strip().splitlines()[-1]
+    else:
+        wall = time.perf_counter() - t0
+        stats = ({"intervals": len(grid) - 1} if held
+                 else _stats_of(cl.cache[("buffer", id(F))][1].stats()))
+        return _Run(X=np.vstack([cl.x0[None, :], xf.T]), stats=stats, failure=None, wall_s=wall)
     # Failure path only: walk the grid one interval at a time to keep the trajectory.
     G = _step_integrator(cl, float(grid[1] - grid[0]), rtol, atol, settings.max_num_steps,
                          settings.method)
