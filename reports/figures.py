@@ -180,7 +180,7 @@ def plot_bode(loops: dict, margins: dict, path: Path, title: str) -> Path:
 
 
 def plot_margin_vs_ratio(curves: dict, path: Path, title: str, xlabel: str,
-                         marks: dict | None = None) -> Path:
+                         marks: dict | None = None, logx: bool = False) -> Path:
     """Phase margin against the input-gain ratio b/b0 (or a physical parameter)."""
     fig, ax = plt.subplots(figsize=(10, 4), constrained_layout=True)
     for label, (x, pm) in curves.items():
@@ -190,6 +190,8 @@ def plot_margin_vs_ratio(curves: dict, path: Path, title: str, xlabel: str,
         ax.annotate(label, (xv, ax.get_ylim()[1]), xytext=(3, -12), textcoords="offset points",
                     fontsize=8)
     ax.axhline(0, color="r", lw=0.8)
+    if logx:
+        ax.set_xscale("log")
     ax.set_xlabel(xlabel)
     ax.set_ylabel("phase margin [deg]")
     ax.set_title(title)

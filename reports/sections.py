@@ -319,7 +319,7 @@ def section_linear(ctx: ReportContext) -> Section:
                                               for k in ks])
     plot_margin_vs_ratio(curves, ctx.out.path(f"{d}/pm_vs_ratio.png"),
                          "LADRC at hover: phase margin against the input-gain ratio",
-                         "b / b0 [-] (log scale)", marks={"b = b0": 1.0})
+                         "b / b0 [-] (log scale)", marks={"b = b0": 1.0}, logx=True)
     import matplotlib.pyplot as plt  # noqa: F401 (log axis set below through the figure file)
     loads = np.linspace(0.0, v.max_load, 61)
     k_z = v.total_mass / (v.vehicle_mass + loads)            # mass value 8 kg, true mass varies
@@ -392,7 +392,8 @@ def section_linear(ctx: ReportContext) -> Section:
         Figure(f"{d}/bode_ladrc.png", "LADRC at hover: Bode plots of the four loops, phase "
                "margin (green) at the gain crossover and gain margin (red) at the phase crossover."),
         Figure(f"{d}/pm_vs_ratio.png", "Phase margin of each LADRC loop across its stable band of "
-               "b/b0 (b = b0 marked)."),
+               "b/b0 (b = b0 marked). Altitude, roll and pitch lie on one curve: with b = b0 and "
+               "ω0 = 5 ωc their normalised loops are the same up to the small drag term."),
         Figure(f"{d}/pm_vs_load.png", "Phase margin against the load on board: the altitude "
                "loop sees b/b0 = 8 kg / m; the roll loop sees the arm grow as the hanging load "
                "is released (the paper's arm reading). Controllers tuned for the 3 kg load."),
