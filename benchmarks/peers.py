@@ -7,7 +7,9 @@ Rows (10 s each):
   scipy's solve_ivp (LSODA, RK45) and with python-control's nlsys + input_output_response;
 - Case 1, bp-aladrc: quadadrc vs solve_ivp calling the CasADi right-hand side from Python
   (nobody writes the 201-state network and adaptive laws by hand; this is the fair peer);
-- Case 2 with a 1 kHz noise hold, bp-aladrc, and the 1 kHz sampled-data loop, ladrc: quadadrc.
+- Case 2 with a 1 kHz noise hold (bp-aladrc, ladrc) and the 1 kHz sampled-data loop (ladrc,
+  bp-aladrc): CVODES restarted at every interval (the default) against the one-step dopri
+  solver, interpreted and compiled; the error there is over the whole trajectory.
 Equal accuracy: every method's final state is compared with a CVODES run at rtol 1e-12; a peer's
 tolerance is the loosest of 1e-6 .. 1e-11 that reaches quadadrc's error. No assertion on time.
 """
@@ -193,22 +195,61 @@ def bench_case1(name, repeat, quick):
 
 
 def bench_other(repeat):
+    """Held inputs and sampled data at 1 kHz: CVODES (the default, restarted at every
+    interval) against the one-step dopri solver, interpreted and compiled. Build plus first
+    call is timed twice for compiled rows: with an empty disk cache (cold: includes the C
+    compile) and again in a fresh scenario (warm: the library is loaded from the cache)."""
+    import os
+    import tempfile
+    from quadadrc.sim.sampled import integrate_sampled
     rows = []
-    for label, case, name, kw in (("Case 2 (1 kHz noise hold), bp-aladrc", 2, "bp-aladrc",
-                                   {"noise_hold": 0.001}),
-                                  ("sampled data 1 kHz, ladrc", 1, "ladrc",
-                                   {"ts": 0.001, "discretization": "zoh"}),
-                                  ("sampled data 1 kHz, bp-aladrc", 1, "bp-aladrc",
-                                   {"ts": 0.001})):
-        t0 = time.perf_counter()
-        sc = prepare(case, name, **kw)
-        sc.run()
-        build = time.perf_counter() - t0
-        tq, r = _median_time(sc.run, repeat)
-        rows.append({"case": label, "method": "quadadrc (mapaccum over the holds/samples)",
-                     "wall_ms": 1e3 * r.metadata["integrator"]["wall_time_s"],
-                     "wall_ms_with_signals": 1e3 * tq, "build_plus_first_ms": 1e3 * build,
-                     "rtf": 10.0 / r.metadata["integrator"]["wall_time_s"]})
+    cases = (("Case 2 (1 kHz noise hold), bp-aladrc", 2, "bp-aladrc", {"noise_hold": 0.001}),
+             ("Case 2 (1 kHz noise hold), ladrc", 2, "ladrc", {"noise_hold": 0.001}),
+             ("sampled data 1 kHz, ladrc (zoh)", 1, "ladrc",
+              {"ts": 0.001, "discretization": "zoh"}),
+             ("sampled data 1 kHz, bp-aladrc", 1, "bp-aladrc", {"ts": 0.001}))
+    configs = (("quadadrc CVODES adams (default), restarted per interval", "adams", False),
+               ("quadadrc dopri 5(4), one-step", "dopri", False),
+               ("quadadrc dopri 5(4), compiled step (disk cache)", "dopri", True))
+    old_cache = os.environ.get("QUADADRC_CACHE")
+    with tempfile.TemporaryDirectory() as cache:
+        os.environ["QUADADRC_CACHE"] = cache
+        try:
+            for label, case, name, kw in cases:
+                sr = prepare(case, name, **kw)
+                if "ts" in kw:
+                    ref = integrate_sampled(sr.closed_loop, sr.settings, sr.disturbance,
+                                            rtol=1e-12, atol=1e-14)[0]
+                else:
+                    ref = integrate(sr.closed_loop, sr.settings, sr.disturbance, rtol=1e-12,
+                                    atol=1e-14).X
+                for mlabel, method, compiled in configs:
+                    t0 = time.perf_counter()
+                    sc = prepare(case, name, method=method, compiled=compiled, **kw)
+                    sc.run()
+                    build = time.perf_counter() - t0
+                    row = {"case": label, "method": mlabel, "build_plus_first_ms": 1e3 * build}
+                    if compiled:
+                        t0 = time.perf_counter()
+                        prepare(case, name, method=method, compiled=compiled, **kw).run()
+                        row["build_plus_first_cold_ms"] = row["build_plus_first_ms"]
+                        row["build_plus_first_ms"] = 1e3 * (time.perf_counter() - t0)
+                    walls, r = [], None
+                    for _ in range(repeat):
+                        r = sc.run()
+                        walls.append(r.metadata["integrator"]["wall_time_s"])
+                    w = float(np.median(walls))
+                    X = np.column_stack([r[n] for n in sc.closed_loop.state_names])
+                    row |= {"wall_ms": 1e3 * w, "rtf": 10.0 / w,
+                            "error": float(np.max(np.abs(X - ref) / np.maximum(
+                                1.0, np.abs(ref).max(axis=0)))),
+                            "stats": r.metadata["integrator"]["stats"]}
+                    rows.append(row)
+        finally:
+            if old_cache is None:
+                os.environ.pop("QUADADRC_CACHE", None)
+            else:
+                os.environ["QUADADRC_CACHE"] = old_cache
     return rows
 
 
@@ -249,8 +290,11 @@ def main() -> None:
         sp = f"{r['speedup']:.1f}x" if "speedup" in r else ""
         err = f"{r['error']:.1e}" if "error" in r else ""
         extra = (f"  ({r['evaluations_per_s']:.2e} V'/s)" if "evaluations_per_s" in r else "")
-        bf = f"  [build+first {r['build_plus_first_ms']:.0f} ms]" if "build_plus_first_ms" in r \
+        bf = f"  [build+first {r['build_plus_first_ms']:.0f} ms" if "build_plus_first_ms" in r \
             else ""
+        if "build_plus_first_cold_ms" in r:
+            bf += f", cold cache {r['build_plus_first_cold_ms']:.0f} ms"
+        bf += "]" if bf else ""
         print(f"{r['case']:<40}{r['method']:<58}{r['wall_ms']:>9.2f}"
               f"{r.get('rtf', float('nan')):>9.0f}{sp:>10}{err:>10}{extra}{bf}")
     print("RTF = 10 s / wall time; speed-up = peer / quadadrc; error = final state against "

@@ -118,7 +118,11 @@ def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference:
     law = controller.law(ControllerInputs(t=t, xc=xc, y=y, ref=ref))
     lifts_cmd, lifts, u_obs = plant_input(law, controller, vehicle, y, du, closed)
     xdot = ca.vertcat(dyn.plant_rhs(t, xp, lifts, d, vehicle), law.xc_dot(u_obs))
-    core = ca.Function("closed_loop_core", [t, x, d, ref, du, closed], [xdot, y, law.u],
+    # The law and the adaptation laws rebuild shared terms (the BP network is evaluated in
+    # both); common-subexpression elimination halves the bp-aladrc right-hand side (72 -> 36
+    # tanh, 2083 -> 1773 instructions), with bit-identical results.
+    core = ca.Function("closed_loop_core", [t, x, d, ref, du, closed],
+                       ca.cse([xdot, y, law.u]),
                        ["t", "x", "d", "ref", "du", "closed"], ["xdot", "y", "u"])
 
     dm = dyn.released_mass(t, vehicle)
@@ -141,7 +145,7 @@ def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference:
     open_syms = ca.vertcat(ca.vec(ref), du, closed)
     sim_vals = ca.vertcat(ca.vec(reference.expr(t)), ca.DM.zeros(len(CHANNELS)),
                           ca.DM.ones(len(CHANNELS)))
-    xdot, sig_vec = ca.substitute([xdot, sig_vec], [open_syms], [sim_vals])
+    xdot, sig_vec = ca.cse(ca.substitute([xdot, sig_vec], [open_syms], [sim_vals]))
 
     rhs = ca.Function("closed_loop", [t, x, d], [xdot], ["t", "x", "p"], ["xdot"])
     signals = ca.Function("signals", [t, x, d], [sig_vec], ["t", "x", "p"], ["s"])

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import casadi as ca
 
-__all__ = ["cache_dir", "compiled_dae"]
+__all__ = ["cache_dir", "compiled_dae", "compiled_function"]
 
 FLAGS = ("-O2", "-fPIC", "-shared")
 
@@ -27,16 +27,27 @@ def cache_dir() -> Path:
 def compiled_dae(dae: dict, name: str = "qa_dae") -> ca.Function:
     """A DAE Function (``ca.dyn_in()`` -> ``ca.dyn_out()``) for ``ca.integrator``, loaded
     from a compiled library (built on the first call, then taken from the cache)."""
-    cc = shutil.which("cc") or shutil.which("gcc")
-    if cc is None:
-        raise ValueError("compiled = True needs a C compiler (cc or gcc) on the PATH")
     x, p, t = dae["x"], dae.get("p", ca.SX(0, 1)), dae.get("t", ca.SX.sym("t"))
     z, u = ca.SX.sym("z", 0), ca.SX.sym("u", 0)
     empty = ca.SX(0, 1)
     f = ca.Function(name, [t, x, z, p, u], [dae["ode"], empty, empty, empty],
                     ca.dyn_in(), ca.dyn_out())
+    return _load(f, (f, f.jacobian(), f.forward(1)))    # CVODES asks for these at init
+
+
+def compiled_function(f: ca.Function) -> ca.Function:
+    """``f`` (SX or MX, including maps and conditionals) loaded from a compiled library with
+    the same name and signature; built on the first call, then taken from the cache."""
+    return _load(f, (f,))
+
+
+def _load(f: ca.Function, functions) -> ca.Function:
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        raise ValueError("compiled = True needs a C compiler (cc or gcc) on the PATH")
+    name = f.name()
     cg = ca.CodeGenerator(f"{name}.c")
-    for g in (f, f.jacobian(), f.forward(1)):    # CVODES asks for these at init
+    for g in functions:
         cg.add(g)
     src = cg.dump()
     key = hashlib.sha1((src + " ".join(FLAGS) + ca.__version__).encode()).hexdigest()[:20]

@@ -1,7 +1,7 @@
 # The sampled-data closed loop (the paper's Remark 3): the controller runs at a sample time Ts
 # with its observer discretised, the plant is integrated by CVODES between samples with the
 # lifts held. One step of the loop is a CasADi Function; a run is that step mapped over the
-# samples with ``mapaccum`` (one call), and its exact Jacobian gives the discrete closed loop.
+# samples with ``mapaccum`` (blocks of samples per call), and its exact Jacobian gives the discrete closed loop.
 
 from __future__ import annotations
 
@@ -105,40 +105,60 @@ def controller_sample(cl: ClosedLoop, ts: float, discretization: str = "euler") 
             pred.append(ca.mtimes(ca.DM(Phi), corrected[i]) + ca.DM(Gam) * u_obs[i])
         xc_next = ca.vertcat(*pred, xc_next[3 * len(CHANNELS):])
     ctrl_fn = ca.Function("controller_sample", [t, xc, y, ref, du, closed],
-                          [lifts, law.u, xc_next])
+                          ca.cse([lifts, law.u, xc_next]))     # shared terms once (closed_loop)
     return ctrl_fn
 
 
 def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol: float = 1e-10,
-                 atol: float = 1e-12, method: str = "adams") -> SampledStep:
+                 atol: float = 1e-12, method: str = "adams", compiled: bool = False
+                 ) -> SampledStep:
     """One sample of the sampled-data loop of ``cl`` (cached on ``cl``).
 
     ``euler``: every controller state advances by forward Euler of its own ODE. ``zoh``: the
     four LESOs are the exact-discretised current estimators of :func:`zoh_current_gains`
     (fixed gains: for controllers whose observer gains do not move); any other controller state
-    (filters, adaptive gains) advances by forward Euler.
+    (filters, adaptive gains) advances by forward Euler. The plant between samples is
+    integrated by CVODES (``method`` "adams" or "bdf", restarted at every sample) or by the
+    one-step Dormand-Prince solver ("dopri", sim/onestep.py). ``compiled`` compiles the
+    controller and the plant's right-hand side (CVODES) or the whole step (dopri) to C.
     """
     from ..model.params import check_range
-    from .simulator import METHODS
+    from .simulator import CVODES_METHODS
     check_range("ts", ts, 0.0, 1.0, lo_open=True)
-    key = ("sampled", ts, discretization, rtol, atol, method)
+    key = ("sampled", ts, discretization, rtol, atol, method, compiled)
     if key in cl.cache:
         return cl.cache[key]
     ctrl_fn = controller_sample(cl, ts, discretization)    # validates the discretisation
     v = cl.vehicle
     n_p = cl.n_plant
-    # The plant over one sample with the lifts held (CVODES, restarted at every sample).
+    # The plant over one sample with the lifts held, restarted at every sample.
     xp = ca.SX.sym("xp", n_p)
-    tau, t0 = ca.SX.sym("tau"), ca.SX.sym("t0")
-    L, d = ca.SX.sym("L", 4), ca.SX.sym("d", 4)
-    plant = ca.integrator("plant_hold", "cvodes",
-                          {"x": xp, "t": tau, "p": ca.vertcat(L, d, t0),
-                           "ode": dyn.plant_rhs(t0 + tau, xp, L, d, v)}, 0.0, ts,
-                          {"reltol": rtol, "abstol": atol} | METHODS[method])
     t = ca.SX.sym("t")
+    L, d = ca.SX.sym("L", 4), ca.SX.sym("d", 4)
+    if method == "dopri":
+        from .onestep import interval_solver
+        f = ca.Function("plant", [t, xp, ca.vertcat(L, d)], [dyn.plant_rhs(t, xp, L, d, v)])
+        hold = interval_solver(f, ts, rtol, atol, name="plant_hold")
+
+        def plant(xk, Lk, dk, tk):
+            return hold(xk, ca.vertcat(Lk, dk, tk))
+    else:
+        tau, t0 = ca.SX.sym("tau"), ca.SX.sym("t0")
+        dae = {"x": xp, "t": tau, "p": ca.vertcat(L, d, t0),
+               "ode": dyn.plant_rhs(t0 + tau, xp, L, d, v)}
+        if compiled:
+            from .compiled import compiled_dae, compiled_function
+            dae = compiled_dae(dae, "qa_plant_dae")
+            ctrl_fn = compiled_function(ctrl_fn)
+        cvodes = ca.integrator("plant_hold", "cvodes", dae, 0.0, ts,
+                               {"reltol": rtol, "abstol": atol} | CVODES_METHODS[method])
+
+        def plant(xk, Lk, dk, tk):
+            return cvodes(x0=xk, p=ca.vertcat(Lk, dk, tk))["xf"], ca.DM.nan(2, 1)
     ref_fn = ca.Function("reference", [t], [cl.reference.expr(t)])
     # The step in MX: controller at t_k, plant over [t_k, t_k + ts]. ``core`` takes the
-    # references as an input (analysis); ``step`` evaluates the case's references at t_k.
+    # references as an input (analysis); ``step`` evaluates the case's references at t_k and
+    # also returns the plant solver's statistics.
     x = ca.MX.sym("x", cl.n_states)
     q = ca.MX.sym("q", 13)
     R = ca.MX.sym("ref", len(CHANNELS), 3)
@@ -146,55 +166,47 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
     xpk, xck = x[:n_p], x[n_p:]
     yk = ca.vertcat(*[xpk[i] for i in dyn.OUTPUT_INDEX])
     lifts_k, u_k, xc_k1 = ctrl_fn(tk, xck, yk, R, duk, clk)
-    xp_k1 = plant(x0=xpk, p=ca.vertcat(lifts_k, dk, tk))["xf"]
-    core = ca.Function("sampled_core", [x, q, R], [ca.vertcat(xp_k1, xc_k1),
-                                                  ca.vertcat(lifts_k, u_k)],
+    xp_k1, st = plant(xpk, lifts_k, dk, tk)
+    core_st = ca.Function("sampled_core_stats", [x, q, R],
+                          [ca.vertcat(xp_k1, xc_k1), ca.vertcat(lifts_k, u_k), st])
+    core = ca.Function("sampled_core", [x, q, R], core_st(x, q, R)[:2],
                        ["x", "q", "ref"], ["x_next", "out"])
-    xn, o = core(x, q, ref_fn(q[4]))
-    step = ca.Function("sampled_step", [x, q], [xn, o], ["x", "q"], ["x_next", "out"])
+    step = ca.Function("sampled_step", [x, q], core_st(x, q, ref_fn(q[4])),
+                       ["x", "q"], ["x_next", "out", "stats"])
+    if compiled and method == "dopri":
+        from .compiled import compiled_function
+        step = compiled_function(step)
     out = SampledStep(step=step, core=core, ts=ts, discretization=discretization)
     cl.cache[key] = out
     return out
 
 
 def integrate_sampled(cl: ClosedLoop, settings, P: np.ndarray | None = None,
-                      rtol: float | None = None, atol: float | None = None):
+                      rtol: float | None = None, atol: float | None = None,
+                      method: str | None = None):
     """Run the sampled-data loop over ``settings.grid()`` (its step is ``settings.ts``).
 
-    Returns (X (n_out, nx), OUT (n_out - 1, 8): lifts and u held over each sample, stats,
-    failure or None, wall time).
+    Returns (X (k + 1, nx), OUT (k, 8): lifts and u held over each sample, stats, failure or
+    None, wall time), k the number of samples completed.
     """
     import time
+    from .simulator import accumulate
     rtol = settings.rtol if rtol is None else rtol
     atol = settings.atol if atol is None else atol
-    S = sampled_step(cl, settings.ts, settings.discretization, rtol, atol, settings.method)
+    method = settings.method if method is None else method
+    S = sampled_step(cl, settings.ts, settings.discretization, rtol, atol, method,
+                     settings.compiled)
     grid = settings.grid()
     n = len(grid) - 1
     P = np.zeros((n, 4)) if P is None else np.asarray(P, float)
     if P.ndim == 1:
         P = np.tile(P, (n, 1))
     Q = np.vstack([P.T, grid[:-1][None, :], np.zeros((4, n)), np.ones((4, n))])
-    key = ("sampled_run", settings.ts, settings.discretization, rtol, atol, settings.method, n)
-    if key not in cl.cache:
-        cl.cache[key] = S.step.mapaccum("sampled_run", n)
-    from .simulator import numpy_call
     t0 = time.perf_counter()
-    try:        # only the solver call: a failure here means CVODES stopped
-        Xn, OUT = numpy_call(cl.cache[key], {0: cl.x0, 1: Q}, [0, 1], cl.cache)
-    except RuntimeError as exc:
-        first = str(exc).strip().splitlines()[-1]
-    else:
-        X = np.vstack([cl.x0[None, :], Xn.T])
-        return X, OUT.T, {"samples": n}, None, time.perf_counter() - t0
-    rows, outs, failure = [cl.x0], [], None
-    for k in range(n):      # failure path only: keep the samples that were reached
-        try:
-            xn, o = S.step(rows[-1], Q[:, k])
-        except RuntimeError as exc:
-            failure = {"t": float(grid[k]), "reason": str(exc).strip().splitlines()[-1],
-                       "first_error": first}
-            break
-        rows.append(np.asarray(xn).ravel())
-        outs.append(np.asarray(o).ravel())
-    return (np.array(rows), np.array(outs).reshape(-1, 8), {"samples": len(outs)},
-            failure or {"t": float(grid[-1]), "reason": first}, time.perf_counter() - t0)
+    Xn, (OUT, ST), k_fail, msg = accumulate(S.step, cl.x0, Q, cl.cache)
+    wall = time.perf_counter() - t0
+    stats = {"samples": OUT.shape[1]}
+    if method == "dopri":
+        stats |= {"plant_steps": int(ST[0].sum()), "unmet_steps": int(ST[1].sum())}
+    failure = None if k_fail is None else {"t": float(grid[k_fail]), "reason": msg}
+    return np.vstack([cl.x0[None, :], Xn.T]), OUT.T, stats, failure, wall

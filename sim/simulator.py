@@ -14,12 +14,19 @@ from ..model.dynamics import LIFT_NAMES
 from .closed_loop import ClosedLoop
 from .result import LEADING_COLUMNS, SimResult
 
-__all__ = ["SimSettings", "integrate", "run", "METHODS", "numpy_call"]
+__all__ = ["SimSettings", "integrate", "run", "METHODS", "CVODES_METHODS", "numpy_call",
+           "accumulate"]
 
-METHODS = {
+CVODES_METHODS = {
     "adams": {"linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional"},
     "bdf": {"linear_multistep_method": "bdf", "nonlinear_solver_iteration": "newton"},
 }
+METHODS = (*CVODES_METHODS, "dopri")
+
+# Intervals per mapaccum call. CasADi 3.8 builds mapaccum(n) in time that grows faster than n
+# (measured: 7.5 ms at n = 316, 0.13 s at 1000, 1.5 s at 10 000, for a trivial step), so a
+# long run is a few calls of one mapped block (40 calls for 10 000 holds), never one per step.
+BLOCK = 250
 
 
 @dataclass(frozen=True)
@@ -40,16 +47,20 @@ class SimSettings:
     verify: bool = False           # re-integrate with tolerances verify_factor tighter
     verify_factor: float = 100.0   # tightening of both tolerances for --verify [100]
     divergence_bound: float = 1e6  # |state| beyond this counts as diverged [1e6]
-    # CVODES scheme: "adams" (Adams-Moulton with functional iteration: no Jacobian, fastest for
-    # this non-stiff loop) or "bdf" (BDF with Newton iteration and a dense Jacobian: for stiff
-    # settings such as very high observer bandwidths) ["adams"]
+    # Integrator: "adams" (CVODES Adams-Moulton with functional iteration: no Jacobian, fastest
+    # for this non-stiff loop), "bdf" (CVODES BDF with Newton iteration and a dense Jacobian:
+    # for stiff settings such as very high observer bandwidths) or "dopri" (Dormand-Prince 5(4)
+    # restarted at every output interval, which bisects itself to meet rtol/atol in the max
+    # norm: sim/onestep.py; for fast holds and samples, around 1 kHz, where CVODES spends its
+    # time restarting; a --verify of a dopri run re-integrates with CVODES) ["adams"]
     method: str = "adams"
     # Sampled-data mode (Remark 3): controller sample time [s] and the observer's
     # discretisation, "euler" or "zoh" (current estimator); None runs the continuous loop.
     ts: float | None = None
     discretization: str = "euler"
-    # Compile the right-hand side to C once and cache it on disk (sim/compiled.py): about 2x
-    # faster integration for the large BP loops, at a one-off compile of a few seconds [False]
+    # Compile the right-hand side (CVODES) or the whole interval step (dopri, sampled data) to C
+    # once and cache it on disk (sim/compiled.py): 2-9x faster for the large BP loops, at a
+    # one-off compile of a few seconds per model and controller parameter set [False]
     compiled: bool = False
 
     def __post_init__(self) -> None:
@@ -118,7 +129,7 @@ def numpy_call(F: ca.Function, args: dict, out, cache: dict | None = None):
 
 
 def _opts(rtol: float, atol: float, max_steps: int, method: str) -> dict:
-    return {"reltol": rtol, "abstol": atol, "max_num_steps": max_steps} | METHODS[method]
+    return {"reltol": rtol, "abstol": atol, "max_num_steps": max_steps} | CVODES_METHODS[method]
 
 
 def _integrator(cl: ClosedLoop, grid: np.ndarray, rtol: float, atol: float, max_steps: int,
@@ -143,34 +154,85 @@ def _dae(dae: dict, compiled: bool, cl):
 
 
 def _step_integrator(cl: ClosedLoop, h: float, rtol: float, atol: float, max_steps: int,
-                     method: str):
+                     method: str, compiled: bool = False):
     """One interval [t0, t0 + h] with the disturbance and t0 as parameters."""
-    key = ("step", h, rtol, atol, max_steps, method)
+    key = ("step", h, rtol, atol, max_steps, method, compiled)
     if key not in cl.cache:
         tau = ca.SX.sym("tau")
         t0 = ca.SX.sym("t0")
         ode = ca.substitute(cl.dae["ode"], cl.dae["t"], t0 + tau)
         dae = {"x": cl.dae["x"], "t": tau, "p": ca.vertcat(cl.dae["p"], t0), "ode": ode}
+        if compiled:
+            from .compiled import compiled_dae
+            dae = compiled_dae(dae, "qa_hold_dae")
         cl.cache[key] = ca.integrator("closed_loop_step", "cvodes", dae, 0.0, h,
                                       _opts(rtol, atol, max_steps, method))
     return cl.cache[key]
 
 
-def _hold_integrator(cl: ClosedLoop, h: float, n: int, rtol: float, atol: float, max_steps: int,
-                     method: str):
-    """n hold intervals in one call: the one-interval integrator mapped with ``mapaccum``.
+def _hold_step(cl: ClosedLoop, h: float, rtol: float, atol: float, max_steps: int,
+               method: str, compiled: bool) -> ca.Function:
+    """``(x, q) -> (x_next, stats)`` over one hold interval, q = [d; t0].
 
-    CVODES restarts at every interval, so a zero-order-hold input never makes it step over a
-    discontinuity.
+    CVODES restarts at every interval (stats are NaN: its counters are not visible through
+    the map); dopri reports [steps taken, steps above tolerance].
     """
-    key = ("hold", h, n, rtol, atol, max_steps, method)
+    key = ("hold_step", h, rtol, atol, max_steps, method, compiled)
     if key not in cl.cache:
-        G = _step_integrator(cl, h, rtol, atol, max_steps, method)
-        x = ca.MX.sym("x", cl.n_states)
-        q = ca.MX.sym("q", G.size1_in("p"))
-        step = ca.Function("hold_step", [x, q], [G(x0=x, p=q)["xf"]])
-        cl.cache[key] = step.mapaccum("hold_sequence", n)
+        if method == "dopri":
+            from .onestep import interval_solver
+            step = interval_solver(cl.rhs, h, rtol, atol)
+            if compiled:
+                from .compiled import compiled_function
+                step = compiled_function(step)
+        else:
+            G = _step_integrator(cl, h, rtol, atol, max_steps, method, compiled)
+            x = ca.MX.sym("x", cl.n_states)
+            q = ca.MX.sym("q", G.size1_in("p"))
+            step = ca.Function("hold_step", [x, q], [G(x0=x, p=q)["xf"], ca.DM.nan(2, 1)],
+                               ["x", "q"], ["x_next", "stats"])
+        cl.cache[key] = step
     return cl.cache[key]
+
+
+def accumulate(step: ca.Function, x0: np.ndarray, Q: np.ndarray, cache: dict,
+               block: int = BLOCK):
+    """Run ``step(x, q) -> (x_next, *outs)`` over the columns of ``Q``, feeding x back.
+
+    Blocks of ``block`` steps are one ``mapaccum`` call each (through function buffers).
+    A solver error inside a block is located by walking that block alone, one step at a
+    time. Returns (X (nx, k), [outs (m, k)], k_failed or None, message or None), with k the
+    number of steps completed.
+    """
+    n = Q.shape[1]
+    X = np.empty((step.size1_out(0), n))
+    outs = [np.empty((step.size1_out(j), n)) for j in range(1, step.n_out())]
+    maps = cache.setdefault(("blocks", step.name(), id(step)), {"step": step})
+    x = np.asarray(x0, float)
+    for k0 in range(0, n, block):
+        nb = min(block, n - k0)
+        if nb not in maps:
+            maps[nb] = step.mapaccum(f"{step.name()}_block", nb)
+        try:        # only the solver call: a failure here means the integrator stopped
+            res = numpy_call(maps[nb], {0: x, 1: Q[:, k0:k0 + nb]}, list(range(step.n_out())),
+                             cache)
+        except RuntimeError:
+            for k in range(k0, k0 + nb):
+                try:
+                    res = step(x, Q[:, k])
+                except RuntimeError as exc:
+                    msg = str(exc).strip().splitlines()[-1]
+                    return X[:, :k], [o[:, :k] for o in outs], k, msg
+                x = np.asarray(res[0] if step.n_out() > 1 else res).ravel()
+                X[:, k] = x
+                for o, r in zip(outs, res[1:] if step.n_out() > 1 else ()):
+                    o[:, k] = np.asarray(r).ravel()
+            return X[:, :k0 + nb], [o[:, :k0 + nb] for o in outs], None, None
+        X[:, k0:k0 + nb] = res[0]
+        for o, r in zip(outs, res[1:]):
+            o[:, k0:k0 + nb] = r
+        x = res[0][:, -1]
+    return X, outs, None, None
 
 
 @dataclass(frozen=True)
@@ -182,62 +244,61 @@ class _Run:
 
 
 def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
-              rtol: float | None = None, atol: float | None = None) -> _Run:
-    """Integrate ``cl`` over ``settings.grid()``; on a CVODES failure keep what was reached.
+              rtol: float | None = None, atol: float | None = None,
+              method: str | None = None) -> _Run:
+    """Integrate ``cl`` over ``settings.grid()``; on a solver failure keep what was reached.
 
-    ``p`` is either one disturbance vector (held over the whole run: one CVODES call over the
-    output grid) or an (n_out - 1, 4) sequence held over each output interval (zero-order
-    hold: a one-interval integrator mapped over the grid, still one call).
+    ``p`` is either one disturbance vector (held over the whole run: with CVODES, one call over
+    the output grid) or an (n_out - 1, 4) sequence held over each output interval (zero-order
+    hold: the solver restarts at every interval, blocks of intervals per call). ``method``
+    overrides ``settings.method`` (the verification of a dopri run uses CVODES).
     """
     grid = settings.grid()
     rtol = settings.rtol if rtol is None else rtol
     atol = settings.atol if atol is None else atol
+    method = settings.method if method is None else method
     n_p = cl.dae["p"].numel()
     P = np.zeros(n_p) if p is None else np.asarray(p, float)
-    held = P.ndim == 2
+    held = P.ndim == 2 or method == "dopri"
     if P.ndim == 1:
         P = np.tile(P, (len(grid) - 1, 1))
     if P.shape != (len(grid) - 1, n_p):
         raise ValueError(f"disturbance sequence has shape {P.shape}; expected "
                          f"({len(grid) - 1}, {n_p})")
-    if held:
-        h = float(grid[1] - grid[0])
-        F = _hold_integrator(cl, h, len(grid) - 1, rtol, atol, settings.max_num_steps,
-                             settings.method)
-        args, out = {0: cl.x0, 1: np.vstack([P.T, grid[:-1][None, :]])}, 0
-    else:
-        F = _integrator(cl, grid, rtol, atol, settings.max_num_steps, settings.method,
-                        settings.compiled)
-        args, out = {"x0": cl.x0, "p": P[0]}, "xf"
     t0 = time.perf_counter()
-    try:        # only the solver call: a failure here means CVODES stopped
-        xf = numpy_call(F, args, out, cl.cache)
-    except RuntimeError as exc:
-        first_error = str(exc).strip().splitlines()[-1]
-    else:
-        wall = time.perf_counter() - t0
-        stats = ({"intervals": len(grid) - 1} if held
-                 else _stats_of(cl.cache[("buffer", id(F))][1].stats()))
-        return _Run(X=np.vstack([cl.x0[None, :], xf.T]), stats=stats, failure=None, wall_s=wall)
-    # Failure path only: walk the grid one interval at a time to keep the trajectory.
-    G = _step_integrator(cl, float(grid[1] - grid[0]), rtol, atol, settings.max_num_steps,
-                         settings.method)
-    rows = [cl.x0]
-    failure = None
-    for k in range(len(grid) - 1):
-        try:
-            rows.append(np.asarray(G(x0=rows[-1], p=np.append(P[k], grid[k]))["xf"]).ravel())
+    first_error = None
+    if not held:
+        F = _integrator(cl, grid, rtol, atol, settings.max_num_steps, method, settings.compiled)
+        try:        # only the solver call: a failure here means CVODES stopped
+            xf = numpy_call(F, {"x0": cl.x0, "p": P[0]}, "xf", cl.cache)
         except RuntimeError as exc:
-            msg = str(exc).strip().splitlines()[-1]
-            failure = {"t": float(grid[k]), "reason": msg, "first_error": first_error}
-            break
+            first_error = str(exc).strip().splitlines()[-1]
+        else:
+            return _Run(X=np.vstack([cl.x0[None, :], xf.T]),
+                        stats=_stats_of(cl.cache[("buffer", id(F))][1].stats()), failure=None,
+                        wall_s=time.perf_counter() - t0)
+    # Held inputs (or, after a failed one-call run, to find where it failed): interval steps.
+    step = _hold_step(cl, float(grid[1] - grid[0]), rtol, atol, settings.max_num_steps, method,
+                      settings.compiled)
+    Q = np.vstack([P.T, grid[:-1][None, :]])
+    X, (S,), k_fail, msg = accumulate(step, cl.x0, Q, cl.cache)
     wall = time.perf_counter() - t0
-    return _Run(X=np.array(rows), stats=_stats(G), failure=failure or
-                {"t": float(grid[-1]), "reason": first_error}, wall_s=wall)
-
-
-def _stats(F: ca.Function) -> dict:
-    return _stats_of(F.stats())
+    X = np.vstack([cl.x0[None, :], X.T])
+    if method == "dopri":
+        unmet = np.flatnonzero(S[1] > 0)
+        stats = {"intervals": S.shape[1], "nsteps": int(S[0].sum()),
+                 "nfevals": 7 * int(S[0].sum()), "unmet_steps": int(S[1].sum()),
+                 "first_unmet_t": float(grid[unmet[0]]) if len(unmet) else None}
+    else:
+        stats = {"intervals": S.shape[1]}
+    failure = None
+    if k_fail is not None:
+        failure = {"t": float(grid[k_fail]), "reason": msg}
+    elif first_error is not None:   # the one call failed, the interval walk did not
+        failure = {"t": float(grid[-1]), "reason": first_error}
+    if failure is not None and first_error is not None:
+        failure["first_error"] = first_error
+    return _Run(X=X, stats=stats, failure=failure, wall_s=wall)
 
 
 def _stats_of(s: dict) -> dict:
@@ -285,7 +346,10 @@ def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
         P = np.tile(P, (len(grid), 1))
     else:  # sample k carries the value held on [t_k, t_k+1); the last sample repeats it
         P = np.vstack([P, P[-1:]])[: len(grid)]
-    S = np.asarray(cl.signals.map(len(grid))(grid, X.T, P.T)).T
+    key = ("signals", len(grid))
+    if key not in cl.cache:
+        cl.cache[key] = cl.signals.map(len(grid), "thread", 2)
+    S = numpy_call(cl.cache[key], {0: grid, 1: X.T, 2: P.T}, 0, cl.cache).T
 
     columns = {"t": grid}
     columns |= {n: X[:, i] for i, n in enumerate(cl.state_names)}
@@ -308,7 +372,9 @@ def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
         "status": status,
         "failure": failure,
         "settings": asdict(settings),
-        "integrator": {"plugin": "cvodes", "method": settings.method, **METHODS[settings.method],
+        "integrator": {"plugin": "cvodes" if settings.method in CVODES_METHODS else
+                       "quadadrc.sim.onestep (Dormand-Prince 5(4), bisection, max norm)",
+                       "method": settings.method, **CVODES_METHODS.get(settings.method, {}),
                        "rtol": settings.rtol, "atol": settings.atol,
                        "stats": main.stats, "wall_time_s": main.wall_s},
         "controller": cl.controller.describe(),
@@ -317,18 +383,22 @@ def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
     }
     if settings.verify and status == "ok":
         f = settings.verify_factor
+        # A dopri run is checked against CVODES: a second, independent integrator.
+        vm = "adams" if settings.method == "dopri" else settings.method
         if settings.ts is not None:
             from .sampled import integrate_sampled
             Xt, _, st, fl, wt = integrate_sampled(cl, settings, p, rtol=settings.rtol / f,
-                                                  atol=settings.atol / f)
+                                                  atol=settings.atol / f, method=vm)
             tight = _Run(X=Xt, stats=st, failure=fl, wall_s=wt)
         else:
-            tight = integrate(cl, settings, p, rtol=settings.rtol / f, atol=settings.atol / f)
-        meta["verification"] = _deviation(X, tight.X, cl.state_names, cl.n_plant, settings, tight)
+            tight = integrate(cl, settings, p, rtol=settings.rtol / f, atol=settings.atol / f,
+                              method=vm)
+        meta["verification"] = _deviation(X, tight.X, cl.state_names, cl.n_plant, settings, tight,
+                                          vm)
     return SimResult(columns=ordered, metadata=meta)
 
 
-def _deviation(X, Xt, names, n_plant, settings, tight) -> dict:
+def _deviation(X, Xt, names, n_plant, settings, tight, method) -> dict:
     if tight.failure is not None:
         return {"ok": False, "reason": f"tight re-integration failed: {tight.failure['reason']}"}
     D = np.abs(X - Xt)
@@ -337,6 +407,7 @@ def _deviation(X, Xt, names, n_plant, settings, tight) -> dict:
     k, j = np.unravel_index(np.argmax(rel), rel.shape)
     jp = int(np.argmax(D[:, :n_plant].max(axis=0)))
     return {
+        "method": method,
         "rtol": settings.rtol / settings.verify_factor, "atol": settings.atol / settings.verify_factor,
         "max_deviation": float(rel.max()),          # max |x - x_tight| / max(1, max|x_tight|)
         "max_deviation_state": names[j], "max_deviation_t": float(settings.grid()[k]),

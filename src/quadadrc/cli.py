@@ -75,6 +75,13 @@ def _parser() -> argparse.ArgumentParser:
                    help="seed of every random draw: noise and network weights (default 0)")
     s.add_argument("--force", action="store_true", help="overwrite files quadadrc did not write")
     _add_sampled(s, "sampled-data mode: controller sample time [s]")
+    s.add_argument("--noise-hold", type=_number("--noise-hold", 1e-5, 1.0, unit="s"),
+                   help="Case 2: hold time of each noise value [s] (default 0.01)")
+    s.add_argument("--method", choices=["adams", "bdf", "dopri"], default="adams",
+                   help="integrator: CVODES adams (default) or bdf, or the one-step dopri for "
+                        "fast holds and samples (docs/performance.md)")
+    s.add_argument("--compiled", action="store_true",
+                   help="compile the right-hand side or step to C (cached on disk)")
     s.add_argument("--json", action="store_true", help="print the metrics as JSON")
 
     lin = sub.add_parser("linearize", help="linearise at an operating point: margins, bandwidth")
@@ -179,7 +186,11 @@ def _cmd_simulate(a) -> int:
     from .sim.cases import get_case
 
     out = OutputDir(a.out, force=a.force)
-    kw = {"verify": a.verify, "seed": a.seed}
+    kw = {"verify": a.verify, "seed": a.seed, "method": a.method, "compiled": a.compiled}
+    if a.noise_hold is not None:
+        if a.case != 2:
+            raise ValueError(f"--noise-hold applies to Case 2 (the noise case), not Case {a.case}")
+        kw["noise_hold"] = a.noise_hold
     if a.ts is not None:
         kw |= {"ts": a.ts, "discretization": a.discretization}
     if a.load_mass is not None:

@@ -1,0 +1,105 @@
+# A one-step integrator for held inputs: Dormand-Prince 5(4) over each hold interval (or
+# controller sample), with the interval bisected until the embedded error estimate meets
+# rtol/atol. CVODES is a multistep method, so a zero-order-hold input makes it restart at every
+# interval (order 1, tiny first step): measured on the 2-core machine, a restart of CasADi's
+# CVODES costs about 10 us even for a one-state ODE, which alone caps a 10 s run at a 1 kHz hold
+# at 100x real time. A one-step method has no history to lose at an input jump. It is built as
+# CasADi Functions from the same right-hand side the CVODES path integrates (the closed loop's
+# ``rhs`` or the plant's), so it can be mapped over the holds and compiled to C in one piece.
+
+from __future__ import annotations
+
+import casadi as ca
+
+__all__ = ["MAX_HALVINGS", "dopri_step", "interval_solver"]
+
+# An interval of length h is split down to h / 2**MAX_HALVINGS at most (1 ms -> 6e-11 s); a
+# step that still misses the tolerance there (a jump of the right-hand side in the state, such
+# as a projection switching on) is accepted and counted as "unmet" in the run's statistics.
+MAX_HALVINGS = 24
+
+# Dormand & Prince (1980), "A family of embedded Runge-Kutta formulae", Table 2 (RK5(4)7M).
+_C = (0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0)
+_A = ((),
+      (1 / 5,),
+      (3 / 40, 9 / 40),
+      (44 / 45, -56 / 15, 32 / 9),
+      (19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729),
+      (9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656),
+      (35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84))
+_B5 = (35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0.0)
+_B4 = (5179 / 57600, 0.0, 7571 / 16695, 393 / 640, -92097 / 339200, 187 / 2100, 1 / 40)
+
+
+def dopri_step(f: ca.Function, rtol: float, atol: float) -> ca.Function:
+    """One Dormand-Prince 5(4) step of ``f(t, x, p) -> xdot`` as an SX Function
+    ``(x, p, t, h) -> (x5, err)``; ``err`` is the largest weighted component of the embedded
+    error estimate (weights 1 / (rtol |x| + atol)), so a step is good when err <= 1. The max
+    norm rather than CVODES' RMS norm: in a 213-state loop the RMS hides an error confined to
+    one state (the mass estimate at its projection bound) by a factor sqrt(213).
+
+    Examples
+    --------
+    >>> import casadi as ca, numpy as np
+    >>> x, t, p = ca.SX.sym("x"), ca.SX.sym("t"), ca.SX.sym("p")
+    >>> step = dopri_step(ca.Function("f", [t, x, p], [-p * x]), 1e-8, 1e-10)
+    >>> x5, err = step(1.0, 2.0, 0.0, 0.01)
+    >>> bool(abs(float(x5) - np.exp(-0.02)) < 1e-12)
+    True
+    """
+    nx, n_p = f.size1_in(1), f.size1_in(2)
+    x, p = ca.SX.sym("x", nx), ca.SX.sym("p", n_p)
+    t, h = ca.SX.sym("t"), ca.SX.sym("h")
+    k = []
+    for i in range(7):
+        xi = x + h * sum((a * kj for a, kj in zip(_A[i], k) if a != 0.0), ca.SX.zeros(nx))
+        k.append(f(t + _C[i] * h, xi, p))
+    x5 = x + h * sum((b * kj for b, kj in zip(_B5, k) if b != 0.0), ca.SX.zeros(nx))
+    e = h * sum(((b5 - b4) * kj for b5, b4, kj in zip(_B5, _B4, k) if b5 != b4), ca.SX.zeros(nx))
+    w = rtol * ca.fmax(ca.fabs(x), ca.fabs(x5)) + atol
+    err = ca.mmax(ca.fabs(e / w))
+    return ca.Function("dopri_step", [x, p, t, h], [x5, err], ["x", "p", "t", "h"],
+                       ["x5", "err"])
+
+
+def interval_solver(f: ca.Function, h: float, rtol: float, atol: float,
+                    max_halvings: int = MAX_HALVINGS, name: str = "hold_interval"
+                    ) -> ca.Function:
+    """``(x, q) -> (x_next, stats)`` over one interval [t0, t0 + h] with q = [p; t0]:
+    ``f(t, x, p)`` integrated by Dormand-Prince 5(4), the interval bisected recursively where
+    the error estimate is above 1 (only the halves that need it are evaluated: CasADi
+    conditionals). ``stats`` = [steps taken (accepted and rejected), steps accepted above the
+    tolerance at the smallest size].
+
+    Examples
+    --------
+    >>> import casadi as ca, numpy as np
+    >>> x, t, p = ca.SX.sym("x"), ca.SX.sym("t"), ca.SX.sym("p")
+    >>> F = interval_solver(ca.Function("f", [t, x, p], [-p * x]), 1.0, 1e-8, 1e-10)
+    >>> xn, st = F(1.0, ca.vertcat(5.0, 0.0))
+    >>> bool(abs(float(xn) - np.exp(-5.0)) < 1e-7 and float(st[0]) > 1)
+    True
+    """
+    step = dopri_step(f, rtol, atol)
+    nx, n_p = f.size1_in(1), f.size1_in(2)
+    x, y = ca.MX.sym("x", nx), ca.MX.sym("y", nx)
+    p, t, hh = ca.MX.sym("p", n_p), ca.MX.sym("t"), ca.MX.sym("h")
+    # The deepest level always accepts its step and counts whether it met the tolerance.
+    y5, err = step(x, p, t, hh)
+    level = ca.Function(f"{name}_L{max_halvings}", [x, p, t, hh],
+                        [y5, ca.vertcat(1, err > 1)])
+    for depth in range(max_halvings - 1, -1, -1):
+        accept = ca.Function(f"{name}_accept{depth}", [x, y, p, t, hh],
+                             [y, ca.DM([1, 0])])
+        xa, sa = level(x, p, t, hh / 2)
+        xb, sb = level(xa, p, t + hh / 2, hh / 2)
+        refine = ca.Function(f"{name}_refine{depth}", [x, y, p, t, hh], [xb, sa + sb + ca.DM([1, 0])])
+        choose = ca.Function.conditional(f"{name}_choose{depth}", [accept], refine)
+        y5, err = step(x, p, t, hh)
+        xn, st = choose(err > 1, x, y5, p, t, hh)
+        # NaN compares false with everything: a NaN error refines down to the deepest level,
+        # which keeps it (the simulator reports it as divergence).
+        level = ca.Function(f"{name}_L{depth}", [x, p, t, hh], [xn, st])
+    q = ca.MX.sym("q", n_p + 1)
+    xn, st = level(x, q[:n_p], q[n_p], h)
+    return ca.Function(name, [x, q], [xn, st], ["x", "q"], ["x_next", "stats"])
