@@ -33,43 +33,78 @@ _B4 = (5179 / 57600, 0.0, 7571 / 16695, 393 / 640, -92097 / 339200, 187 / 2100, 
 
 def dopri_step(f: ca.Function, rtol: float, atol: float) -> ca.Function:
     """One Dormand-Prince 5(4) step of ``f(t, x, p) -> xdot`` as an SX Function
-    ``(x, p, t, h) -> (x5, err)``; ``err`` is the largest weighted component of the embedded
-    error estimate (weights 1 / (rtol |x| + atol)), so a step is good when err <= 1. The max
-    norm rather than CVODES' RMS norm: in a 213-state loop the RMS hides an error confined to
-    one state (the mass estimate at its projection bound) by a factor sqrt(213).
+    ``(x, k1, p, t, h) -> (x5, k7, err)``, with ``k1 = f(t, x, p)`` given (first same as last:
+    ``k7 = f(t + h, x5, p)`` is the next step's ``k1``, so a step costs six evaluations).
+    ``err`` is the largest weighted component of the embedded error estimate (weights
+    1 / (rtol |x| + atol)), so a step is good when err <= 1. The max norm rather than CVODES'
+    RMS norm: in a 213-state loop the RMS hides an error confined to one state (the mass
+    estimate at its projection bound) by a factor sqrt(213).
 
     Examples
     --------
     >>> import casadi as ca, numpy as np
     >>> x, t, p = ca.SX.sym("x"), ca.SX.sym("t"), ca.SX.sym("p")
     >>> step = dopri_step(ca.Function("f", [t, x, p], [-p * x]), 1e-8, 1e-10)
-    >>> x5, err = step(1.0, 2.0, 0.0, 0.01)
-    >>> bool(abs(float(x5) - np.exp(-0.02)) < 1e-12)
+    >>> x5, k7, err = step(1.0, -2.0, 2.0, 0.0, 0.01)
+    >>> bool(abs(float(x5) - np.exp(-0.02)) < 1e-12 and abs(float(k7) + 2 * float(x5)) < 1e-15)
     True
     """
     nx, n_p = f.size1_in(1), f.size1_in(2)
-    x, p = ca.SX.sym("x", nx), ca.SX.sym("p", n_p)
+    x, k1, p = ca.SX.sym("x", nx), ca.SX.sym("k1", nx), ca.SX.sym("p", n_p)
     t, h = ca.SX.sym("t"), ca.SX.sym("h")
-    k = []
-    for i in range(7):
-        xi = x + h * sum((a * kj for a, kj in zip(_A[i], k) if a != 0.0), ca.SX.zeros(nx))
+    # The stage sums over 213 states cost more than the six right-hand sides: the step sizes
+    # go into the scalar coefficients, and the last stage's argument is the fifth-order
+    # solution itself (row 7 of A is b5), so it is not summed twice.
+    k, xi = [k1], x
+    for i in range(1, 7):
+        xi = x + sum(((a * h) * kj for a, kj in zip(_A[i], k) if a != 0.0), ca.SX.zeros(nx))
         k.append(f(t + _C[i] * h, xi, p))
-    x5 = x + h * sum((b * kj for b, kj in zip(_B5, k) if b != 0.0), ca.SX.zeros(nx))
-    e = h * sum(((b5 - b4) * kj for b5, b4, kj in zip(_B5, _B4, k) if b5 != b4), ca.SX.zeros(nx))
+    x5 = xi
+    e = sum((((b5 - b4) * h) * kj for b5, b4, kj in zip(_B5, _B4, k) if b5 != b4),
+            ca.SX.zeros(nx))
     w = rtol * ca.fmax(ca.fabs(x), ca.fabs(x5)) + atol
     err = ca.mmax(ca.fabs(e / w))
-    return ca.Function("dopri_step", [x, p, t, h], [x5, err], ["x", "p", "t", "h"],
-                       ["x5", "err"])
+    return ca.Function("dopri_step", [x, k1, p, t, h], [x5, k[6], err],
+                       ["x", "k1", "p", "t", "h"], ["x5", "k7", "err"])
+
+
+def _levels(f: ca.Function, rtol: float, atol: float, max_halvings: int, name: str
+            ) -> ca.Function:
+    """``(x, k1, p, t, h) -> (x_next, k_end, stats)``: one step over h, or (where its error
+    is above 1) the two halves recursively; only the branch taken is evaluated (CasADi
+    conditionals). ``stats`` = [steps taken (accepted and rejected), steps accepted above the
+    tolerance at the smallest size]."""
+    step = dopri_step(f, rtol, atol)
+    nx, n_p = f.size1_in(1), f.size1_in(2)
+    x, k1, y, ky = (ca.MX.sym(n, nx) for n in ("x", "k1", "y", "ky"))
+    p, t, hh = ca.MX.sym("p", n_p), ca.MX.sym("t"), ca.MX.sym("h")
+    # The deepest level always accepts its step and counts whether it met the tolerance.
+    y5, k7, err = step(x, k1, p, t, hh)
+    level = ca.Function(f"{name}_L{max_halvings}", [x, k1, p, t, hh],
+                        [y5, k7, ca.vertcat(1, err > 1)])
+    for depth in range(max_halvings - 1, -1, -1):
+        accept = ca.Function(f"{name}_accept{depth}", [x, k1, y, ky, p, t, hh],
+                             [y, ky, ca.DM([1, 0])])
+        xa, ka, sa = level(x, k1, p, t, hh / 2)
+        xb, kb, sb = level(xa, ka, p, t + hh / 2, hh / 2)
+        refine = ca.Function(f"{name}_refine{depth}", [x, k1, y, ky, p, t, hh],
+                             [xb, kb, sa + sb + ca.DM([1, 0])])
+        choose = ca.Function.conditional(f"{name}_choose{depth}", [accept], refine)
+        y5, k7, err = step(x, k1, p, t, hh)
+        # NaN compares false with everything: a NaN error refines down to the deepest level,
+        # which keeps it (the simulator reports it as divergence).
+        xn, kn, st = choose(err > 1, x, k1, y5, k7, p, t, hh)
+        level = ca.Function(f"{name}_L{depth}", [x, k1, p, t, hh], [xn, kn, st])
+    return level
 
 
 def interval_solver(f: ca.Function, h: float, rtol: float, atol: float,
                     max_halvings: int = MAX_HALVINGS, name: str = "hold_interval"
                     ) -> ca.Function:
     """``(x, q) -> (x_next, stats)`` over one interval [t0, t0 + h] with q = [p; t0]:
-    ``f(t, x, p)`` integrated by Dormand-Prince 5(4), the interval bisected recursively where
-    the error estimate is above 1 (only the halves that need it are evaluated: CasADi
-    conditionals). ``stats`` = [steps taken (accepted and rejected), steps accepted above the
-    tolerance at the smallest size].
+    ``f(t, x, p)`` integrated by Dormand-Prince 5(4) with first-same-as-last stages, the
+    interval bisected recursively where the error estimate is above 1. ``stats`` = [steps
+    taken (accepted and rejected), steps accepted above the tolerance at the smallest size].
 
     Examples
     --------
@@ -80,26 +115,8 @@ def interval_solver(f: ca.Function, h: float, rtol: float, atol: float,
     >>> bool(abs(float(xn) - np.exp(-5.0)) < 1e-7 and float(st[0]) > 1)
     True
     """
-    step = dopri_step(f, rtol, atol)
-    nx, n_p = f.size1_in(1), f.size1_in(2)
-    x, y = ca.MX.sym("x", nx), ca.MX.sym("y", nx)
-    p, t, hh = ca.MX.sym("p", n_p), ca.MX.sym("t"), ca.MX.sym("h")
-    # The deepest level always accepts its step and counts whether it met the tolerance.
-    y5, err = step(x, p, t, hh)
-    level = ca.Function(f"{name}_L{max_halvings}", [x, p, t, hh],
-                        [y5, ca.vertcat(1, err > 1)])
-    for depth in range(max_halvings - 1, -1, -1):
-        accept = ca.Function(f"{name}_accept{depth}", [x, y, p, t, hh],
-                             [y, ca.DM([1, 0])])
-        xa, sa = level(x, p, t, hh / 2)
-        xb, sb = level(xa, p, t + hh / 2, hh / 2)
-        refine = ca.Function(f"{name}_refine{depth}", [x, y, p, t, hh], [xb, sa + sb + ca.DM([1, 0])])
-        choose = ca.Function.conditional(f"{name}_choose{depth}", [accept], refine)
-        y5, err = step(x, p, t, hh)
-        xn, st = choose(err > 1, x, y5, p, t, hh)
-        # NaN compares false with everything: a NaN error refines down to the deepest level,
-        # which keeps it (the simulator reports it as divergence).
-        level = ca.Function(f"{name}_L{depth}", [x, p, t, hh], [xn, st])
-    q = ca.MX.sym("q", n_p + 1)
-    xn, st = level(x, q[:n_p], q[n_p], h)
+    level = _levels(f, rtol, atol, max_halvings, name)
+    n_p = f.size1_in(2)
+    x, q = ca.MX.sym("x", f.size1_in(1)), ca.MX.sym("q", n_p + 1)
+    xn, _, st = level(x, f(q[n_p], x, q[:n_p]), q[:n_p], q[n_p], h)
     return ca.Function(name, [x, q], [xn, st], ["x", "q"], ["x_next", "stats"])

@@ -223,10 +223,10 @@ def accumulate(step: ca.Function, x0: np.ndarray, Q: np.ndarray, cache: dict,
                 except RuntimeError as exc:
                     msg = str(exc).strip().splitlines()[-1]
                     return X[:, :k], [o[:, :k] for o in outs], k, msg
-                x = np.asarray(res[0] if step.n_out() > 1 else res).ravel()
-                X[:, k] = x
-                for o, r in zip(outs, res[1:] if step.n_out() > 1 else ()):
-                    o[:, k] = np.asarray(r).ravel()
+                res = [np.asarray(r).ravel() for r in res]
+                x = X[:, k] = res[0]
+                for o, r in zip(outs, res[1:]):
+                    o[:, k] = r
             return X[:, :k0 + nb], [o[:, :k0 + nb] for o in outs], None, None
         X[:, k0:k0 + nb] = res[0]
         for o, r in zip(outs, res[1:]):
@@ -287,7 +287,8 @@ def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None
     if method == "dopri":
         unmet = np.flatnonzero(S[1] > 0)
         stats = {"intervals": S.shape[1], "nsteps": int(S[0].sum()),
-                 "nfevals": 7 * int(S[0].sum()), "unmet_steps": int(S[1].sum()),
+                 "nfevals": 6 * int(S[0].sum()) + S.shape[1],      # + each first stage
+                 "unmet_steps": int(S[1].sum()),
                  "first_unmet_t": float(grid[unmet[0]]) if len(unmet) else None}
     else:
         stats = {"intervals": S.shape[1]}

@@ -27,7 +27,7 @@ def test_dopri_step_is_fifth_order_with_a_fourth_order_estimate():
     hs = (0.2, 0.1, 0.05)
     err, est = [], []
     for h in hs:
-        x5, e = step(1.0, 2.0, 0.0, h)
+        x5, _, e = step(1.0, -2.0 + np.sin(0.0), 2.0, 0.0, h)
         err.append(abs(float(x5) - exact(h)))
         est.append(float(e) * (1e-8 * 1.0 + 1e-10))     # back from the weighted norm
     # local error of an order-5 step ~ h^6 (ratio 64 per halving); the embedded estimate is
@@ -103,3 +103,4 @@ def test_compiled_dopri_step_gives_the_same_run(tmp_path, monkeypatch):
     assert len(list(tmp_path.glob("*.so"))) == 1
     np.testing.assert_allclose(ra.X, rb.X, rtol=1e-12, atol=1e-12)
     assert ra.stats["nsteps"] == rb.stats["nsteps"]
+
