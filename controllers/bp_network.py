@@ -7,7 +7,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-__all__ = ["N_IN", "N_HIDDEN", "N_OUT", "n_weights", "forward", "init_weights",
+__all__ = ["N_IN", "N_HIDDEN", "N_OUT", "n_weights", "forward", "tansig", "init_weights",
            "sensitivity_rhs", "weight_rhs"]
 
 N_IN = 3       # [e2, e2', bias] (Eq. 30 and the text below Eq. 34)
@@ -28,11 +28,19 @@ def _unpack(w):
 def forward(w, v):
     """Network outputs O in (-1, 1)^3 for weights ``w`` and input ``v`` = [e2, e2', 1] (scaled).
 
-    tansig(k) = 2 / (1 + exp(-2k)) - 1 = tanh(k) (Eq. 32) on both layers (Eq. 34).
+    tansig(k) = 2 / (1 + exp(-2k)) - 1 (Eq. 32, equal to tanh k) on both layers (Eq. 34).
     """
     W1, W2 = _unpack(w)
-    H = ca.tanh(ca.mtimes(W1, v))
-    return ca.tanh(ca.mtimes(W2, H))
+    H = tansig(ca.mtimes(W1, v))
+    return tansig(ca.mtimes(W2, H))
+
+
+def tansig(k):
+    """Eq. 32 as printed. Equal to tanh(k) to rounding (|difference| < 3e-16), and cheaper to
+    evaluate: one exp instead of libm's tanh (expm1 and a division), which was 45 % of a
+    compiled bp-aladrc hold step (perf, 36 tansig per right-hand side). Saturates to -1 and 1
+    without overflow (exp(-2k) = inf gives -1)."""
+    return 2 / (1 + ca.exp(-2 * k)) - 1
 
 
 def init_weights(rng: np.random.Generator) -> np.ndarray:

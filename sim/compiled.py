@@ -16,7 +16,7 @@ import casadi as ca
 
 __all__ = ["cache_dir", "compiled_dae", "compiled_function"]
 
-FLAGS = ("-O2", "-fPIC", "-shared")
+FLAGS = ("-O2", "-fPIC", "-shared", "-fno-semantic-interposition")
 
 
 def cache_dir() -> Path:

@@ -36,7 +36,7 @@ def dopri_step(f: ca.Function, rtol: float, atol: float) -> ca.Function:
     ``(x, k1, p, t, h) -> (x5, k7, err)``, with ``k1 = f(t, x, p)`` given (first same as last:
     ``k7 = f(t + h, x5, p)`` is the next step's ``k1``, so a step costs six evaluations).
     ``err`` is the largest weighted component of the embedded error estimate (weights
-    1 / (rtol |x| + atol)), so a step is good when err <= 1. The max norm rather than CVODES'
+    1 / (rtol |x| + atol) at the step start), so a step is good when err <= 1. The max norm rather than CVODES'
     RMS norm: in a 213-state loop the RMS hides an error confined to one state (the mass
     estimate at its projection bound) by a factor sqrt(213).
 
@@ -62,10 +62,20 @@ def dopri_step(f: ca.Function, rtol: float, atol: float) -> ca.Function:
     x5 = xi
     e = sum((((b5 - b4) * h) * kj for b5, b4, kj in zip(_B5, _B4, k) if b5 != b4),
             ca.SX.zeros(nx))
-    w = rtol * ca.fmax(ca.fabs(x), ca.fabs(x5)) + atol
-    err = ca.mmax(ca.fabs(e / w))
+    err = _max_abs(e / (rtol * ca.fabs(x) + atol))    # weights at the step start (CVODES)
     return ca.Function("dopri_step", [x, k1, p, t, h], [x5, k[6], err],
                        ["x", "k1", "p", "t", "h"], ["x5", "k7", "err"])
+
+
+def _max_abs(v: ca.SX) -> ca.SX:
+    """max_i |v_i| as a pairwise tree of (a + b + |a - b|) / 2: no libm fmax calls (213 per
+    step otherwise, compiled code cannot inline them), exact to rounding, and a NaN anywhere
+    gives NaN (fmax would drop it)."""
+    terms = [ca.fabs(v[i]) for i in range(v.numel())]
+    while len(terms) > 1:
+        pairs = [0.5 * (a + b + ca.fabs(a - b)) for a, b in zip(terms[::2], terms[1::2])]
+        terms = pairs + ([terms[-1]] if len(terms) % 2 else [])
+    return terms[0]
 
 
 def _levels(f: ca.Function, rtol: float, atol: float, max_halvings: int, name: str
@@ -91,8 +101,8 @@ def _levels(f: ca.Function, rtol: float, atol: float, max_halvings: int, name: s
                              [xb, kb, sa + sb + ca.DM([1, 0])])
         choose = ca.Function.conditional(f"{name}_choose{depth}", [accept], refine)
         y5, k7, err = step(x, k1, p, t, hh)
-        # NaN compares false with everything: a NaN error refines down to the deepest level,
-        # which keeps it (the simulator reports it as divergence).
+        # A NaN error compares false, so the step is kept as it is: the simulator reports the
+        # non-finite state as divergence (no pointless bisection down to the deepest level).
         xn, kn, st = choose(err > 1, x, k1, y5, k7, p, t, hh)
         level = ca.Function(f"{name}_L{depth}", [x, k1, p, t, hh], [xn, kn, st])
     return level
