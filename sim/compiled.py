@@ -24,15 +24,20 @@ def cache_dir() -> Path:
     return Path(os.environ.get("QUADADRC_CACHE", Path.home() / ".cache" / "quadadrc"))
 
 
-def compiled_dae(dae: dict, name: str = "qa_dae") -> ca.Function:
+def compiled_dae(dae: dict, name: str = "qa_dae", jacobian: bool = False) -> ca.Function:
     """A DAE Function (``ca.dyn_in()`` -> ``ca.dyn_out()``) for ``ca.integrator``, loaded
-    from a compiled library (built on the first call, then taken from the cache)."""
+    from a compiled library (built on the first call, then taken from the cache).
+
+    CVODES' set-up asks for forward derivatives; the Jacobian is only needed by BDF's Newton
+    iteration (``jacobian=True``). For bp-aladrc the Jacobian is 90 % of the source and
+    25 of the 27 s of a cold compile.
+    """
     x, p, t = dae["x"], dae.get("p", ca.SX(0, 1)), dae.get("t", ca.SX.sym("t"))
     z, u = ca.SX.sym("z", 0), ca.SX.sym("u", 0)
     empty = ca.SX(0, 1)
     f = ca.Function(name, [t, x, z, p, u], [dae["ode"], empty, empty, empty],
                     ca.dyn_in(), ca.dyn_out())
-    return _load(f, (f, f.jacobian(), f.forward(1)))    # CVODES asks for these at init
+    return _load(f, (f, f.forward(1)) + ((f.jacobian(),) if jacobian else ()))
 
 
 def compiled_function(f: ca.Function) -> ca.Function:

@@ -148,7 +148,7 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
                "ode": dyn.plant_rhs(t0 + tau, xp, L, d, v)}
         if compiled:
             from .compiled import compiled_dae, compiled_function
-            dae = compiled_dae(dae, "qa_plant_dae")
+            dae = compiled_dae(dae, "qa_plant_dae", jacobian=method == "bdf")
             ctrl_fn = compiled_function(ctrl_fn)
         cvodes = ca.integrator("plant_hold", "cvodes", dae, 0.0, ts,
                                {"reltol": rtol, "abstol": atol} | CVODES_METHODS[method])

@@ -138,19 +138,20 @@ def _integrator(cl: ClosedLoop, grid: np.ndarray, rtol: float, atol: float, max_
            compiled)
     if key not in cl.cache:
         opts = _opts(rtol, atol, max_steps, method)
-        dae = _dae(cl.dae, compiled, cl)
+        dae = _dae(cl.dae, compiled, cl, method)
         cl.cache[key] = ca.integrator("closed_loop_cvodes", "cvodes", dae, float(grid[0]),
                                       grid[1:], opts)
     return cl.cache[key]
 
 
-def _dae(dae: dict, compiled: bool, cl):
+def _dae(dae: dict, compiled: bool, cl, method: str):
     if not compiled:
         return dae
-    if ("compiled_dae", id(dae["ode"])) not in cl.cache:
+    if ("compiled_dae", id(dae["ode"]), method) not in cl.cache:
         from .compiled import compiled_dae
-        cl.cache[("compiled_dae", id(dae["ode"]))] = compiled_dae(dae)
-    return cl.cache[("compiled_dae", id(dae["ode"]))]
+        cl.cache[("compiled_dae", id(dae["ode"]), method)] = compiled_dae(
+            dae, jacobian=method == "bdf")
+    return cl.cache[("compiled_dae", id(dae["ode"]), method)]
 
 
 def _step_integrator(cl: ClosedLoop, h: float, rtol: float, atol: float, max_steps: int,
@@ -164,7 +165,7 @@ def _step_integrator(cl: ClosedLoop, h: float, rtol: float, atol: float, max_ste
         dae = {"x": cl.dae["x"], "t": tau, "p": ca.vertcat(cl.dae["p"], t0), "ode": ode}
         if compiled:
             from .compiled import compiled_dae
-            dae = compiled_dae(dae, "qa_hold_dae")
+            dae = compiled_dae(dae, "qa_hold_dae", jacobian=method == "bdf")
         cl.cache[key] = ca.integrator("closed_loop_step", "cvodes", dae, 0.0, h,
                                       _opts(rtol, atol, max_steps, method))
     return cl.cache[key]

@@ -23,3 +23,17 @@ def test_compiled_rhs_gives_the_same_trajectory_and_is_cached(tmp_path, monkeypa
     mtime = libs[0].stat().st_mtime
     integrate(prepare(1, "ladrc", compiled=True).closed_loop, sc.settings.__class__(compiled=True))
     assert list(tmp_path.glob("*.so")) == libs and libs[0].stat().st_mtime == mtime   # reused
+
+
+def test_compiled_bdf_carries_its_jacobian(tmp_path, monkeypatch):
+    # Adams needs only forward derivatives in the library; BDF's Newton iteration needs the
+    # Jacobian as well. The library's Jacobian is not the one CVODES builds itself from the
+    # graph (its Newton matrices differ in rounding), so the runs agree to the tolerance.
+    monkeypatch.setenv("QUADADRC_CACHE", str(tmp_path))
+    kw = {"t_final": 1.0, "method": "bdf"}
+    a = prepare(1, "ladrc", compiled=True, **kw)
+    b = prepare(1, "ladrc", **kw)
+    ra, rb = integrate(a.closed_loop, a.settings), integrate(b.closed_loop, b.settings)
+    assert ra.stats["nlinsetups"] > 0 and rb.stats["nlinsetups"] > 0
+    np.testing.assert_allclose(ra.X, rb.X, rtol=1e-6, atol=1e-8)
+    assert len(list(tmp_path.glob("*.so"))) == 1
