@@ -123,7 +123,7 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
     controller and the plant's right-hand side (CVODES) or the whole step (dopri) to C.
     """
     from ..model.params import check_range
-    from .simulator import CVODES_METHODS
+    from .simulator import interval_step
     check_range("ts", ts, 0.0, 1.0, lo_open=True)
     key = ("sampled", ts, discretization, rtol, atol, method, compiled)
     if key in cl.cache:
@@ -131,30 +131,16 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
     ctrl_fn = controller_sample(cl, ts, discretization)    # validates the discretisation
     v = cl.vehicle
     n_p = cl.n_plant
-    # The plant over one sample with the lifts held, restarted at every sample.
-    xp = ca.SX.sym("xp", n_p)
-    t = ca.SX.sym("t")
+    # The plant over one sample with the lifts held, restarted at every sample. With dopri
+    # and compiled, the whole step is compiled below instead.
+    xp, t = ca.SX.sym("xp", n_p), ca.SX.sym("t")
     L, d = ca.SX.sym("L", 4), ca.SX.sym("d", 4)
-    if method == "dopri":
-        from .onestep import interval_solver
-        f = ca.Function("plant", [t, xp, ca.vertcat(L, d)], [dyn.plant_rhs(t, xp, L, d, v)])
-        hold = interval_solver(f, ts, rtol, atol, name="plant_hold")
-
-        def plant(xk, Lk, dk, tk):
-            return hold(xk, ca.vertcat(Lk, dk, tk))
-    else:
-        tau, t0 = ca.SX.sym("tau"), ca.SX.sym("t0")
-        dae = {"x": xp, "t": tau, "p": ca.vertcat(L, d, t0),
-               "ode": dyn.plant_rhs(t0 + tau, xp, L, d, v)}
-        if compiled:
-            from .compiled import compiled_dae, compiled_function
-            dae = compiled_dae(dae, "qa_plant_dae", jacobian=method == "bdf")
-            ctrl_fn = compiled_function(ctrl_fn)
-        cvodes = ca.integrator("plant_hold", "cvodes", dae, 0.0, ts,
-                               {"reltol": rtol, "abstol": atol} | CVODES_METHODS[method])
-
-        def plant(xk, Lk, dk, tk):
-            return cvodes(x0=xk, p=ca.vertcat(Lk, dk, tk))["xf"], ca.DM.nan(2, 1)
+    f = ca.Function("plant", [t, xp, ca.vertcat(L, d)], [dyn.plant_rhs(t, xp, L, d, v)])
+    plant = interval_step(f, ts, rtol, atol, method, compiled and method != "dopri",
+                          name="plant_hold")
+    if compiled and method != "dopri":
+        from .compiled import compiled_function
+        ctrl_fn = compiled_function(ctrl_fn)
     ref_fn = ca.Function("reference", [t], [cl.reference.expr(t)])
     # The step in MX: controller at t_k, plant over [t_k, t_k + ts]. ``core`` takes the
     # references as an input (analysis); ``step`` evaluates the case's references at t_k and
@@ -166,7 +152,7 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
     xpk, xck = x[:n_p], x[n_p:]
     yk = ca.vertcat(*[xpk[i] for i in dyn.OUTPUT_INDEX])
     lifts_k, u_k, xc_k1 = ctrl_fn(tk, xck, yk, R, duk, clk)
-    xp_k1, st = plant(xpk, lifts_k, dk, tk)
+    xp_k1, st = plant(xpk, ca.vertcat(lifts_k, dk, tk))
     core_st = ca.Function("sampled_core_stats", [x, q, R],
                           [ca.vertcat(xp_k1, xc_k1), ca.vertcat(lifts_k, u_k), st])
     core = ca.Function("sampled_core", [x, q, R], core_st(x, q, R)[:2],

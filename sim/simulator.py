@@ -15,7 +15,7 @@ from .closed_loop import ClosedLoop
 from .result import LEADING_COLUMNS, SimResult
 
 __all__ = ["SimSettings", "integrate", "run", "METHODS", "CVODES_METHODS", "numpy_call",
-           "accumulate"]
+           "interval_step", "accumulate"]
 
 CVODES_METHODS = {
     "adams": {"linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional"},
@@ -154,45 +154,43 @@ def _dae(dae: dict, compiled: bool, cl, method: str):
     return cl.cache[("compiled_dae", id(dae["ode"]), method)]
 
 
-def _step_integrator(cl: ClosedLoop, h: float, rtol: float, atol: float, max_steps: int,
-                     method: str, compiled: bool = False):
-    """One interval [t0, t0 + h] with the disturbance and t0 as parameters."""
-    key = ("step", h, rtol, atol, max_steps, method, compiled)
-    if key not in cl.cache:
-        tau = ca.SX.sym("tau")
-        t0 = ca.SX.sym("t0")
-        ode = ca.substitute(cl.dae["ode"], cl.dae["t"], t0 + tau)
-        dae = {"x": cl.dae["x"], "t": tau, "p": ca.vertcat(cl.dae["p"], t0), "ode": ode}
+def interval_step(f: ca.Function, h: float, rtol: float, atol: float, method: str,
+                  compiled: bool = False, max_steps: int = 100_000, name: str = "hold"
+                  ) -> ca.Function:
+    """``(x, q) -> (x_next, stats)`` over one interval [t0, t0 + h] of ``f(t, x, p)`` with p
+    held, q = [p; t0]: the solver restarts at every interval, so a zero-order-hold input never
+    makes it step over a jump.
+
+    CVODES (``adams``, ``bdf``; stats are NaN, its counters are not visible through a map) or
+    the one-step ``dopri`` (stats = [steps taken, steps above tolerance], sim/onestep.py).
+    ``compiled``: the ODE (CVODES) or the whole step (dopri) compiled to C, cached on disk.
+    Used for the closed loop's noise holds and for the plant between controller samples.
+    """
+    if method == "dopri":
+        from .onestep import interval_solver
+        step = interval_solver(f, h, rtol, atol, name=name)
         if compiled:
-            from .compiled import compiled_dae
-            dae = compiled_dae(dae, "qa_hold_dae", jacobian=method == "bdf")
-        cl.cache[key] = ca.integrator("closed_loop_step", "cvodes", dae, 0.0, h,
-                                      _opts(rtol, atol, max_steps, method))
-    return cl.cache[key]
+            from .compiled import compiled_function
+            step = compiled_function(step)
+        return step
+    t, x, p = f.sx_in()
+    tau, t0 = ca.SX.sym("tau"), ca.SX.sym("t0")
+    dae = {"x": x, "t": tau, "p": ca.vertcat(p, t0), "ode": f(t0 + tau, x, p)}
+    if compiled:
+        from .compiled import compiled_dae
+        dae = compiled_dae(dae, f"qa_{name}_dae", jacobian=method == "bdf")
+    G = ca.integrator(f"{name}_cvodes", "cvodes", dae, 0.0, h, _opts(rtol, atol, max_steps, method))
+    xm, qm = ca.MX.sym("x", x.numel()), ca.MX.sym("q", p.numel() + 1)
+    return ca.Function(name, [xm, qm], [G(x0=xm, p=qm)["xf"], ca.DM.nan(2, 1)],
+                       ["x", "q"], ["x_next", "stats"])
 
 
 def _hold_step(cl: ClosedLoop, h: float, rtol: float, atol: float, max_steps: int,
                method: str, compiled: bool) -> ca.Function:
-    """``(x, q) -> (x_next, stats)`` over one hold interval, q = [d; t0].
-
-    CVODES restarts at every interval (stats are NaN: its counters are not visible through
-    the map); dopri reports [steps taken, steps above tolerance].
-    """
     key = ("hold_step", h, rtol, atol, max_steps, method, compiled)
     if key not in cl.cache:
-        if method == "dopri":
-            from .onestep import interval_solver
-            step = interval_solver(cl.rhs, h, rtol, atol)
-            if compiled:
-                from .compiled import compiled_function
-                step = compiled_function(step)
-        else:
-            G = _step_integrator(cl, h, rtol, atol, max_steps, method, compiled)
-            x = ca.MX.sym("x", cl.n_states)
-            q = ca.MX.sym("q", G.size1_in("p"))
-            step = ca.Function("hold_step", [x, q], [G(x0=x, p=q)["xf"], ca.DM.nan(2, 1)],
-                               ["x", "q"], ["x_next", "stats"])
-        cl.cache[key] = step
+        cl.cache[key] = interval_step(cl.rhs, h, rtol, atol, method, compiled, max_steps,
+                                      name="hold_interval")
     return cl.cache[key]
 
 
