@@ -107,10 +107,9 @@ def _vehicle(m_true: float) -> VehicleParams:
 
 
 def _controller(w0_scale: float = 1.0, vehicle=None, **params):
-    from ..controllers import scaled_tuning
     v = vehicle or VehicleParams()
-    tun = scaled_tuning(v, w0_scale=w0_scale)
-    return v, make_controller("bp-aladrc", v, default_params("bp-aladrc", **(tun | params)))
+    return v, make_controller("bp-aladrc", v,
+                              default_params("bp-aladrc", w0_scale=w0_scale, **params))
 
 
 def exact_observer_graph(m_true: float, **params) -> LyapunovGraph:

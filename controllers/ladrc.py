@@ -35,7 +35,7 @@ def default_tuning(vehicle: VehicleParams) -> dict[str, ChannelTuning]:
 def scaled_tuning(vehicle: VehicleParams, w0_scale: float = 1.0, wc_scale: float = 1.0,
                   w0: float | None = None, wc: float | None = None) -> dict[str, ChannelTuning]:
     """The default tuning with every channel's w0 and wc scaled, or set (``w0``, ``wc``);
-    b0 unchanged. The form the CLI, the campaigns and the Lyapunov sweeps override with.
+    b0 unchanged (``LADRCParams.w0_scale``/``wc_scale`` apply it to the vehicle being built).
 
     Examples
     --------
@@ -58,9 +58,15 @@ class LADRCParams:
     mass: float | None = None          # kg, mass value converting U1 to lift; None: take-off mass
     tilt_compensation: bool = True     # divide U1 by cos(phi)cos(theta) (clamped below)
     tilt_floor: float = 0.2            # -, lower clamp of cos(phi)cos(theta)
+    # -, scale the default w0 and wc of the channels not given; b0 stays the vehicle's own
+    # (campaigns and sweeps over bandwidth)
+    w0_scale: float = 1.0
+    wc_scale: float = 1.0
 
     def resolved(self, vehicle: VehicleParams) -> "LADRCParams":
-        d = default_tuning(vehicle)
+        check_range("w0_scale", self.w0_scale, 0.0, None, lo_open=True)
+        check_range("wc_scale", self.wc_scale, 0.0, None, lo_open=True)
+        d = scaled_tuning(vehicle, self.w0_scale, self.wc_scale)
         kw = {ch: getattr(self, ch) or d[ch] for ch in CHANNELS}
         mass = vehicle.total_mass if self.mass is None else self.mass
         check_range("mass", mass, 0.0, None, lo_open=True)

@@ -17,9 +17,6 @@ import numpy as np
 __all__ = ["Campaign", "Scenario", "load_campaign", "scenarios", "run_scenario", "run_campaign",
            "read_rows", "summary"]
 
-# Scenario parameters that are not simulate() overrides: they scale every channel's default
-# observer or controller bandwidth.
-SCALE_PARAMS = ("w0_scale", "wc_scale")
 DISTRIBUTIONS = ("uniform", "normal", "choice")
 
 
@@ -108,26 +105,13 @@ def scenarios(c: Campaign) -> list[Scenario]:
     return out
 
 
-def _overrides(c: Campaign, params: dict) -> dict:
-    from ..controllers import scaled_tuning
-    from ..model.params import VehicleParams
-    kw = dict(c.fixed) | {k: v for k, v in params.items() if k not in SCALE_PARAMS}
-    w0s = params.get("w0_scale", c.fixed.get("w0_scale", 1.0))
-    wcs = params.get("wc_scale", c.fixed.get("wc_scale", 1.0))
-    kw.pop("w0_scale", None)
-    kw.pop("wc_scale", None)
-    if w0s != 1.0 or wcs != 1.0:
-        kw |= scaled_tuning(VehicleParams(), w0_scale=w0s, wc_scale=wcs)
-    return kw
-
-
 def run_scenario(c: Campaign, sc: Scenario) -> dict:
     """One row: parameters, seed, metrics and exit status; a failure is a row with its reason."""
     from ..analysis.metrics import trajectory_metrics
     from .api import simulate
     row = {"id": sc.id, "params": sc.params, "seed": sc.seed}
     try:
-        r = simulate(c.case, c.controller, seed=sc.seed, **_overrides(c, sc.params))
+        r = simulate(c.case, c.controller, seed=sc.seed, **(c.fixed | sc.params))
     except Exception as exc:   # recorded, never dropped: a bad scenario must not stop the rest
         return row | {"status": "error", "reason": f"{type(exc).__name__}: {exc}"}
     m = trajectory_metrics(r)
