@@ -150,7 +150,9 @@ def generate(controller: str, out, ts: float = 0.001, discretization: str = "eul
     from ..sim.api import prepare
     cl = prepare(1, controller, **overrides).closed_loop
     g = step_function(cl, ts, discretization)
-    paths = {f: out.path(f) for f in FILES}          # checks every target before writing
+    for f in FILES:                                  # every target checked before writing
+        out.check(f)
+    paths = {f: out.path(f) for f in FILES}
     cg = ca.CodeGenerator("quadadrc_controller.c", {"with_header": True})
     cg.add(g)
     cg.generate(str(Path(paths["quadadrc_controller.c"]).parent) + "/")
@@ -159,6 +161,5 @@ def generate(controller: str, out, ts: float = 0.001, discretization: str = "eul
     paths["replay.c"].write_text(_REPLAY)
     nxc = cl.n_states - cl.n_plant
     paths["README.md"].write_text(_readme(controller, ts, discretization, nxc))
-    out.save_manifest()
     return {"files": [str(p) for p in paths.values()], "n_states": nxc,
             "n_instructions": g.n_instructions()}

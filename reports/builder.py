@@ -141,6 +141,5 @@ def build_report(out_dir: str | Path, force: bool = False, verify: bool = True,
     md_path, html_path = out.path("report.md"), out.path("index.html")
     md_path.write_text(md)
     html_path.write_text(page)
-    out.save_manifest()
     return {"markdown": md_path, "html": html_path, "sections": [s.title for s in built],
             "overwritten": out.overwritten}

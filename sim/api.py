@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from typing import Any
 
 import numpy as np
@@ -15,7 +15,7 @@ from .disturbances import WhiteNoise, noise_sequence
 from .result import SimResult
 from .simulator import SimSettings, run
 
-__all__ = ["simulate", "prepare", "Scenario"]
+__all__ = ["simulate", "prepare", "Scenario", "check_overrides"]
 
 DEFAULT_SEED = 0
 _CASE_OVERRIDES = {"noise_variance", "noise_hold"}
@@ -53,6 +53,13 @@ def _split_overrides(controller: str, overrides: dict[str, Any]):
     return out
 
 
+def check_overrides(controller: str, names) -> None:
+    """``ValueError`` naming the first of ``names`` that :func:`simulate` would not accept
+    (campaigns check their parameter names before running anything)."""
+    special = {"vehicle", "reference", "seed"} | _CASE_OVERRIDES
+    _split_overrides(controller, {n: None for n in names if n not in special})
+
+
 def prepare(case: int = 1, controller: str = "ladrc", **overrides: Any) -> Scenario:
     """Build the :class:`Scenario` of a case without integrating it.
 
@@ -67,10 +74,9 @@ def prepare(case: int = 1, controller: str = "ladrc", **overrides: Any) -> Scena
     seed = DEFAULT_SEED if seed is None else int(seed)
     noise = cs.noise
     noise_kw = {k: overrides.pop(k) for k in list(overrides) if k in _CASE_OVERRIDES}
-    if noise_kw:
-        noise = WhiteNoise(**({} if noise is None else {"variance": noise.variance,
-                                                        "hold": noise.hold})
-                           | {k.removeprefix("noise_"): v for k, v in noise_kw.items()})
+    if noise_kw:    # the case's own noise (mean, channels kept), or the default one
+        noise = replace(noise or WhiteNoise(),
+                        **{k.removeprefix("noise_"): v for k, v in noise_kw.items()})
     g = _split_overrides(controller, overrides)
     load = g["vehicle"].get("load_mass", base.load_mass)
     if cs.release.kind != "none" and load < cs.release.final_load:

@@ -55,6 +55,9 @@ class Campaign:
                 raise ValueError(f"random.{k}.dist must be one of " + ", ".join(DISTRIBUTIONS))
         if self.random and self.samples < 1:
             raise ValueError("samples must be >= 1 when random parameters are given")
+        # A misspelt name would make every scenario an error row (and a rerun skip them).
+        from .api import check_overrides
+        check_overrides(self.controller, [*self.fixed, *self.grid, *self.random])
 
 
 @dataclass(frozen=True)

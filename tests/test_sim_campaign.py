@@ -71,3 +71,8 @@ def test_toml_campaign_and_bad_keys(tmp_path):
         load_campaign(f)
     with pytest.raises(ValueError, match="controller = 'pid'"):
         Campaign(name="x", controller="pid")
+
+
+def test_a_misspelt_parameter_is_refused_before_anything_runs():
+    with pytest.raises(ValueError, match="unknown override 'load_mas'"):
+        Campaign(name="typo", grid={"load_mas": [1.0, 2.0]})

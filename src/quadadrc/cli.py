@@ -204,7 +204,7 @@ def _cmd_simulate(a) -> int:
     if a.controller == "all":
         targets += [f"case{a.case}/comparison.json", f"case{a.case}/comparison.md"]
     for rel in targets:
-        out.path(rel)
+        out.check(rel)
     results = {}
     for name in names:
         try:
@@ -230,7 +230,6 @@ def _cmd_simulate(a) -> int:
             {"case": a.case, "metrics": metrics, "claims": [c.as_dict() for c in claims]},
             indent=2))
         out.path(f"case{a.case}/comparison.md").write_text(_comparison_md(a.case, metrics, claims))
-    out.save_manifest()
     for name in names:
         if a.json:
             print(json.dumps({name: metrics_all[name]}, indent=2))
@@ -356,11 +355,8 @@ def _cmd_campaign(a) -> int:
         raise ValueError(f"--workers = {a.workers} is out of range; allowed: 1 or more")
     out = OutputDir(a.out)
     res_rel, sum_rel = f"{c.name}.jsonl", f"{c.name}_summary.json"
-    res_path = out.root / res_rel
-    if res_path.exists() and res_rel not in out.known:
-        raise ValueError(f"{res_path} exists and was not written by quadadrc")
-    out.path(res_rel)
-    info = run_campaign(c, res_path, workers=a.workers, scheduler=a.scheduler)
+    res_path = out.path(res_rel)
+    info = run_campaign(c, res_path, workers=a.workers, scheduler=a.scheduler, limit=a.limit)
     rows = read_rows(res_path)
     s = summary(rows)
     out.path(sum_rel).write_text(json.dumps(s, indent=2))

@@ -21,7 +21,7 @@ class OutputDir:
     --------
     >>> import tempfile
     >>> d = OutputDir(tempfile.mkdtemp())
-    >>> p = d.path("case1/ladrc.csv"); _ = p.write_text("t\\n"); d.save_manifest()
+    >>> p = d.path("case1/ladrc.csv"); _ = p.write_text("t\\n")
     >>> OutputDir(d.root).path("case1/ladrc.csv").name
     'ladrc.csv'
     """
@@ -36,12 +36,19 @@ class OutputDir:
         self.written: list[str] = []
         self.overwritten: list[str] = []
 
-    def path(self, rel: str) -> Path:
+    def check(self, rel: str) -> Path:
+        """The target path of ``rel``; ``ValueError`` if a file of the user's is there (unless
+        ``force``). Records nothing: for checking every target before anything runs."""
         p = self.root / rel
+        if p.exists() and rel not in self.known and not self.force:
+            raise ValueError(f"{p} exists and was not written by quadadrc; "
+                             "pass --force to overwrite it or choose another --out")
+        return p
+
+    def path(self, rel: str) -> Path:
+        """:meth:`check`, then record ``rel`` as quadadrc's in the manifest (saved now)."""
+        p = self.check(rel)
         if p.exists():
-            if rel not in self.known and not self.force:
-                raise ValueError(f"{p} exists and was not written by quadadrc; "
-                                 "pass --force to overwrite it or choose another --out")
             self.overwritten.append(rel)
         p.parent.mkdir(parents=True, exist_ok=True)
         if rel not in self.written:
