@@ -16,6 +16,7 @@ from ..controllers import ControllerInputs, default_params, make_controller
 from ..controllers.base import CHANNELS
 from ..model import dynamics as dyn
 from ..model.params import VehicleParams, check_range
+from ..sim.simulator import numpy_call
 
 __all__ = ["Region", "SETTINGS", "LyapunovGraph", "exact_observer_graph", "full_graph",
            "check", "evaluate", "quadratic", "samples_needed", "printed_law_terms"]
@@ -286,11 +287,11 @@ def _consistent_observer(g: LyapunovGraph, X: np.ndarray, m_true: float) -> np.n
     for ch, y, yd in chans:
         X[:, idx[f"z1_{ch}"]] = X[:, idx[y]] + d[ch][0]
         X[:, idx[f"z2_{ch}"]] = X[:, idx[yd]] + d[ch][1]
-    F = g.rhs.map(n)
-    R = ca.repmat(ca.DM(g.ref), 1, n)
+    maps, cache = _maps(g, n)
+    args = {1: _refs(g, n), 2: np.full(n, float(m_true))}
     beta2 = dict(zip(CHANNELS, g.beta2))
     for _ in range(60):
-        Xd = np.asarray(F(X.T, R, m_true)).T
+        Xd = numpy_call(maps["rhs"], args | {0: X.T}, 0, cache).T
         step = 0.0
         for ch, y, yd in chans:
             i3 = idx[f"z3_{ch}"]
@@ -305,18 +306,27 @@ def _consistent_observer(g: LyapunovGraph, X: np.ndarray, m_true: float) -> np.n
 
 
 
+def _maps(g: LyapunovGraph, n: int, threads: int = 2):
+    """The graph's functions mapped over n samples (threaded, built once per n) and the
+    buffer cache they are called through."""
+    if n not in g.cache:
+        g.cache[n] = ({k: getattr(g, k).map(n, "thread", threads)
+                       for k in ("V", "Vdot", "bound", "lifts", "rhs")
+                       if getattr(g, k) is not None}, {})
+    return g.cache[n]
+
+
+def _refs(g: LyapunovGraph, n: int) -> np.ndarray:
+    """The 4 x 3 reference repeated n times side by side (the maps' second input)."""
+    return np.tile(g.ref.reshape(-1, 1, order="F"), (1, n)).reshape(4, 3 * n, order="F")
+
+
 def evaluate(g: LyapunovGraph, X: np.ndarray, m_true: float, threads: int = 2):
     """V, V', the claimed bound and the commanded lifts on the rows of ``X`` (one mapped,
     threaded CasADi call each, results written straight into NumPy through function
     buffers)."""
-    from ..sim.simulator import numpy_call
-    n = X.shape[0]
-    if n not in g.cache:
-        g.cache[n] = ({k: getattr(g, k).map(n, "thread", threads)
-                       for k in ("V", "Vdot", "bound", "lifts")}, {})
-    maps, cache = g.cache[n]
-    R = np.tile(g.ref.reshape(-1, 1, order="F"), (1, n)).reshape(4, 3 * n, order="F")
-    args = {0: X.T, 1: R, 2: np.full(n, float(m_true))}
+    maps, cache = _maps(g, n := X.shape[0], threads)
+    args = {0: X.T, 1: _refs(g, n), 2: np.full(n, float(m_true))}
     V, D, B = (numpy_call(maps[k], args, 0, cache).ravel() for k in ("V", "Vdot", "bound"))
     L = numpy_call(maps["lifts"], args, 0, cache).T
     return V, D, B, L

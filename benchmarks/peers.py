@@ -264,9 +264,8 @@ def bench_lyapunov():
     dt = time.perf_counter() - t0
     # V' alone: the mapped function check() uses, through its buffer
     from quadadrc.sim.simulator import numpy_call
-    maps, cache = g.cache[n]
-    R = np.tile(g.ref.reshape(-1, 1, order="F"), (1, n)).reshape(4, 3 * n, order="F")
-    args = {0: X.T, 1: R, 2: np.full(n, 8.0)}
+    maps, cache = ly._maps(g, n)
+    args = {0: X.T, 1: ly._refs(g, n), 2: np.full(n, 8.0)}
     numpy_call(maps["Vdot"], args, 0, cache)
     t0 = time.perf_counter()
     numpy_call(maps["Vdot"], args, 0, cache)
