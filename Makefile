@@ -26,7 +26,6 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	mkdir -p out
-	$(BIN)/python benchmarks/simulate_case1.py
 	$(BIN)/python benchmarks/codegen_step.py
 	$(BIN)/python benchmarks/peers.py --json out/bench_peers.json
 

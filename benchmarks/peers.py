@@ -175,7 +175,6 @@ def bench_case1(name, repeat, quick):
                      "speedup": tp / tq, "reached": err <= target})
     if name == "ladrc":
         import control as ct
-        f = numpy_ladrc_rhs(cl)
         sys = ct.nlsys(lambda t, x, u, params: f(t, x), None, states=cl.n_states, inputs=0,
                        outputs=cl.n_states, name="ladrc_numpy")
 
@@ -201,7 +200,7 @@ def bench_other(repeat):
     compile) and again in a fresh scenario (warm: the library is loaded from the cache)."""
     import os
     import tempfile
-    from quadadrc.sim.sampled import integrate_sampled
+    from quadadrc.sim.simulator import scaled_deviation
     rows = []
     cases = (("Case 2 (1 kHz noise hold), bp-aladrc", 2, "bp-aladrc", {"noise_hold": 0.001}),
              ("Case 2 (1 kHz noise hold), ladrc", 2, "ladrc", {"noise_hold": 0.001}),
@@ -216,13 +215,10 @@ def bench_other(repeat):
         os.environ["QUADADRC_CACHE"] = cache
         try:
             for label, case, name, kw in cases:
-                sr = prepare(case, name, **kw)
-                if "ts" in kw:
-                    ref = integrate_sampled(sr.closed_loop, sr.settings, sr.disturbance,
-                                            rtol=1e-12, atol=1e-14)[0]
-                else:
-                    ref = integrate(sr.closed_loop, sr.settings, sr.disturbance, rtol=1e-12,
-                                    atol=1e-14).X
+                sr = prepare(case, name, rtol=1e-12, atol=1e-14, **kw)
+                names = sr.closed_loop.state_names
+                rr = sr.run()
+                ref = np.column_stack([rr[n] for n in names])
                 for mlabel, method, compiled in configs:
                     t0 = time.perf_counter()
                     sc = prepare(case, name, method=method, compiled=compiled, **kw)
@@ -239,10 +235,9 @@ def bench_other(repeat):
                         r = sc.run()
                         walls.append(r.metadata["integrator"]["wall_time_s"])
                     w = float(np.median(walls))
-                    X = np.column_stack([r[n] for n in sc.closed_loop.state_names])
+                    X = np.column_stack([r[n] for n in names])
                     row |= {"wall_ms": 1e3 * w, "rtf": 10.0 / w,
-                            "error": float(np.max(np.abs(X - ref) / np.maximum(
-                                1.0, np.abs(ref).max(axis=0)))),
+                            "error": float(scaled_deviation(X, ref).max()),
                             "stats": r.metadata["integrator"]["stats"]}
                     rows.append(row)
         finally:

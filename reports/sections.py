@@ -294,15 +294,14 @@ def _integrator_rows(ctx: ReportContext) -> list[list[str]]:
     import numpy as np
 
     from ..sim.api import prepare
+    from ..sim.simulator import scaled_deviation
     rows = []
     for hold in (None, 0.001):
         kw = {} if hold is None else {"noise_hold": hold}
         cv = ctx.result(2, "bp-aladrc") if hold is None else prepare(2, "bp-aladrc", **kw).run()
         sc = prepare(2, "bp-aladrc", method="dopri", **kw)
         dp, states = sc.run(), sc.closed_loop.state_names
-        A = np.column_stack([cv[n] for n in states])
-        B = np.column_stack([dp[n] for n in states])
-        dev = np.max(np.abs(A - B) / np.maximum(1.0, np.abs(A).max(axis=0)))
+        dev = scaled_deviation(*(np.column_stack([r[n] for n in states]) for r in (dp, cv))).max()
         st = dp.metadata["integrator"]["stats"]
         rows.append([f"{dp.metadata['settings']['dt_out'] * 1e3:g} ms",
                      fmt(cv.metadata["integrator"]["wall_time_s"]),

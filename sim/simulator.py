@@ -15,7 +15,7 @@ from .closed_loop import ClosedLoop
 from .result import LEADING_COLUMNS, SimResult
 
 __all__ = ["SimSettings", "integrate", "run", "METHODS", "CVODES_METHODS", "numpy_call",
-           "interval_step", "accumulate"]
+           "interval_step", "accumulate", "scaled_deviation"]
 
 CVODES_METHODS = {
     "adams": {"linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional"},
@@ -398,12 +398,18 @@ def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
     return SimResult(columns=ordered, metadata=meta)
 
 
+def scaled_deviation(X: np.ndarray, X_ref: np.ndarray) -> np.ndarray:
+    """|X - X_ref| / max(1, max over time of |X_ref|), per sample (rows) and state (columns):
+    the measure ``--verify``, the benchmarks and the report's integrator check quote (its
+    maximum)."""
+    return np.abs(X - X_ref) / np.maximum(1.0, np.abs(X_ref).max(axis=0))
+
+
 def _deviation(X, Xt, names, n_plant, settings, tight, method) -> dict:
     if tight.failure is not None:
         return {"ok": False, "reason": f"tight re-integration failed: {tight.failure['reason']}"}
     D = np.abs(X - Xt)
-    scale = np.maximum(1.0, np.abs(Xt).max(axis=0))
-    rel = D / scale
+    rel = scaled_deviation(X, Xt)
     k, j = np.unravel_index(np.argmax(rel), rel.shape)
     jp = int(np.argmax(D[:, :n_plant].max(axis=0)))
     return {
