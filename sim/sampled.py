@@ -170,13 +170,14 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
 def integrate_sampled(cl: ClosedLoop, settings, P: np.ndarray | None = None,
                       rtol: float | None = None, atol: float | None = None,
                       method: str | None = None):
-    """Run the sampled-data loop over ``settings.grid()`` (its step is ``settings.ts``).
+    """Run the sampled-data loop over ``settings.grid()`` (its step is ``settings.ts``);
+    ``simulator.integrate`` calls this when ``settings.ts`` is set.
 
-    Returns (X (k + 1, nx), OUT (k, 8): lifts and u held over each sample, stats, failure or
-    None, wall time), k the number of samples completed.
+    Returns the simulator's run record: X (k + 1, nx), ``held`` (k, 8) the lifts and u held
+    over each sample, stats, failure or None and wall time, k the samples completed.
     """
     import time
-    from .simulator import accumulate
+    from .simulator import _Run, accumulate, onestep_stats
     rtol = settings.rtol if rtol is None else rtol
     atol = settings.atol if atol is None else atol
     method = settings.method if method is None else method
@@ -191,8 +192,6 @@ def integrate_sampled(cl: ClosedLoop, settings, P: np.ndarray | None = None,
     t0 = time.perf_counter()
     Xn, (OUT, ST), k_fail, msg = accumulate(S.step, cl.x0, Q, cl.cache)
     wall = time.perf_counter() - t0
-    stats = {"samples": OUT.shape[1]}
-    if method == "dopri":
-        stats |= {"plant_steps": int(ST[0].sum()), "unmet_steps": int(ST[1].sum())}
     failure = None if k_fail is None else {"t": float(grid[k_fail]), "reason": msg}
-    return np.vstack([cl.x0[None, :], Xn.T]), OUT.T, stats, failure, wall
+    return _Run(X=np.vstack([cl.x0[None, :], Xn.T]), held=OUT.T, failure=failure, wall_s=wall,
+                stats={"samples": OUT.shape[1]} | onestep_stats(ST, grid, method))

@@ -15,7 +15,7 @@ from .closed_loop import ClosedLoop
 from .result import LEADING_COLUMNS, SimResult
 
 __all__ = ["SimSettings", "integrate", "run", "METHODS", "CVODES_METHODS", "numpy_call",
-           "interval_step", "accumulate", "scaled_deviation"]
+           "interval_step", "accumulate", "scaled_deviation", "onestep_stats"]
 
 CVODES_METHODS = {
     "adams": {"linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional"},
@@ -240,6 +240,7 @@ class _Run:
     stats: dict
     failure: dict | None
     wall_s: float
+    held: np.ndarray | None = None   # sampled data: (k, 8) lifts and u held over each sample
 
 
 def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
@@ -250,8 +251,12 @@ def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None
     ``p`` is either one disturbance vector (held over the whole run: with CVODES, one call over
     the output grid) or an (n_out - 1, 4) sequence held over each output interval (zero-order
     hold: the solver restarts at every interval, blocks of intervals per call). ``method``
-    overrides ``settings.method`` (the verification of a dopri run uses CVODES).
+    overrides ``settings.method`` (the verification of a dopri run uses CVODES). With
+    ``settings.ts`` the sampled-data loop runs instead (sim/sampled.py).
     """
+    if settings.ts is not None:
+        from .sampled import integrate_sampled
+        return integrate_sampled(cl, settings, p, rtol, atol, method)
     grid = settings.grid()
     rtol = settings.rtol if rtol is None else rtol
     atol = settings.atol if atol is None else atol
@@ -283,14 +288,7 @@ def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None
     X, (S,), k_fail, msg = accumulate(step, cl.x0, Q, cl.cache)
     wall = time.perf_counter() - t0
     X = np.vstack([cl.x0[None, :], X.T])
-    if method == "dopri":
-        unmet = np.flatnonzero(S[1] > 0)
-        stats = {"intervals": S.shape[1], "nsteps": int(S[0].sum()),
-                 "nfevals": 6 * int(S[0].sum()) + S.shape[1],      # + each first stage
-                 "unmet_steps": int(S[1].sum()),
-                 "first_unmet_t": float(grid[unmet[0]]) if len(unmet) else None}
-    else:
-        stats = {"intervals": S.shape[1]}
+    stats = {"intervals": S.shape[1]} | onestep_stats(S, grid, method)
     failure = None
     if k_fail is not None:
         failure = {"t": float(grid[k_fail]), "reason": msg}
@@ -299,6 +297,17 @@ def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None
     if failure is not None and first_error is not None:
         failure["first_error"] = first_error
     return _Run(X=X, stats=stats, failure=failure, wall_s=wall)
+
+
+def onestep_stats(S: np.ndarray, grid: np.ndarray, method: str) -> dict:
+    """The counters of a held or sampled run from the steps' ``stats`` rows (dopri only:
+    CVODES' counters are not visible through the map)."""
+    if method != "dopri":
+        return {}
+    unmet = np.flatnonzero(S[1] > 0)
+    return {"nsteps": int(S[0].sum()), "nfevals": 6 * int(S[0].sum()) + S.shape[1],
+            "unmet_steps": int(S[1].sum()),      # nfevals: 6 per step + each first stage
+            "first_unmet_t": float(grid[unmet[0]]) if len(unmet) else None}
 
 
 def _stats_of(s: dict) -> dict:
@@ -323,13 +332,8 @@ def _divergence(X: np.ndarray, grid: np.ndarray, names, bound: float) -> dict | 
 def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
         metadata: dict | None = None) -> SimResult:
     """Simulate and return a :class:`SimResult` with states, signals and metadata."""
-    held_out = None
-    if settings.ts is not None:
-        from .sampled import integrate_sampled
-        X, held_out, stats, failure0, wall = integrate_sampled(cl, settings, p)
-        main = _Run(X=X, stats=stats, failure=failure0, wall_s=wall)
-    else:
-        main = integrate(cl, settings, p)
+    main = integrate(cl, settings, p)
+    held_out = main.held
     grid = settings.grid()[: main.X.shape[0]]
     X = main.X
     status, failure = "ok", None
@@ -385,14 +389,8 @@ def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
         f = settings.verify_factor
         # A dopri run is checked against CVODES: a second, independent integrator.
         vm = "adams" if settings.method == "dopri" else settings.method
-        if settings.ts is not None:
-            from .sampled import integrate_sampled
-            Xt, _, st, fl, wt = integrate_sampled(cl, settings, p, rtol=settings.rtol / f,
-                                                  atol=settings.atol / f, method=vm)
-            tight = _Run(X=Xt, stats=st, failure=fl, wall_s=wt)
-        else:
-            tight = integrate(cl, settings, p, rtol=settings.rtol / f, atol=settings.atol / f,
-                              method=vm)
+        tight = integrate(cl, settings, p, rtol=settings.rtol / f, atol=settings.atol / f,
+                          method=vm)
         meta["verification"] = _deviation(X, tight.X, cl.state_names, cl.n_plant, settings, tight,
                                           vm)
     return SimResult(columns=ordered, metadata=meta)

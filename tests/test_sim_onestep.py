@@ -79,9 +79,10 @@ def test_block_size_does_not_change_the_run():
 def test_sampled_data_plant_by_dopri_matches_cvodes():
     sc = prepare(1, "ladrc", ts=0.001, discretization="zoh", t_final=1.0)
     s = sc.settings
-    X, out, st, fail, _ = integrate_sampled(sc.closed_loop, s, method="dopri")
-    Xr, outr, _, _, _ = integrate_sampled(sc.closed_loop, s, rtol=1e-12, atol=1e-14)
-    assert fail is None and st["unmet_steps"] == 0 and st["plant_steps"] >= 1000
+    a = integrate_sampled(sc.closed_loop, s, method="dopri")
+    r = integrate_sampled(sc.closed_loop, s, rtol=1e-12, atol=1e-14)
+    X, out, st, fail, Xr, outr = a.X, a.held, a.stats, a.failure, r.X, r.held
+    assert fail is None and st["unmet_steps"] == 0 and st["nsteps"] >= 1000
     assert _scaled(X, Xr) < 1e-8 and _scaled(out, outr) < 1e-8
 
 
