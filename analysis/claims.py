@@ -10,9 +10,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .metrics import _trapz, step_metrics
+from .metrics import iae_after, step_metrics
 
-__all__ = ["Claim", "SIGNIFICANT", "claims_for_case", "comparison_table", "LABELS"]
+__all__ = ["Claim", "SIGNIFICANT", "claims_for_case", "LABELS"]
 
 SIGNIFICANT = 0.10
 CHANNELS = ("z", "phi", "theta", "psi")
@@ -163,11 +163,7 @@ def _case3(res) -> list[Claim]:
                      "holds" if _better(ra, [rb]) else "does not hold",
                      "the steps are over before the release starts at 2 s, so this measures "
                      "Case 1's transient" + (f"; {fail}" if fail else "")))
-    iae = {}
-    for n in names:
-        r = res[n]
-        sel = r.t >= 2.0
-        iae[n] = _trapz(np.abs(r["z_ref"][sel] - r["z"][sel]), r.t[sel])
+    iae = {n: iae_after(res[n], 2.0) for n in names}
     out.append(Claim(3, "The mass adaptive law effectively reduces the error caused by the load "
                         "mass change", f"altitude IAE from the start of the release (2 s): with "
                         f"{iae['bp-aladrc']:.3f} m s, without {iae['bp-aladrc-nomass']:.3f} m s",
@@ -185,8 +181,3 @@ def claims_for_case(case: int, results: dict) -> list[Claim]:
     return [Claim(c.case, c.paper, c.measured, "not comparable", c.note) if "run failed" in c.note
             else c for c in claims]
 
-
-def comparison_table(results: dict) -> dict:
-    """Metrics of every controller of a case, keyed by controller name."""
-    from .metrics import trajectory_metrics
-    return {name: trajectory_metrics(r) for name, r in results.items()}

@@ -377,7 +377,6 @@ def analyse_channel(lm: LinearModel, ch: str) -> ChannelAnalysis:
     L = loop_transfer(lm, ch)
     P = plant_transfer(lm, ch)
     T = closed_loop_transfer(lm, ch)
-    gm, pm, sm, wpc, wgc, _ = control.stability_margins(L)
     dm, _, _ = control.disk_margins(L, OMEGA)
     Ptf = control.ss2tf(P)
     num = np.trim_zeros(np.atleast_1d(np.squeeze(Ptf.num[0][0])), "f")
@@ -395,14 +394,10 @@ def analyse_channel(lm: LinearModel, ch: str) -> ChannelAnalysis:
     except Exception:  # python-control raises when |T| never falls 3 dB below DC
         bw = None
     poles = np.linalg.eigvals(T.A)
-    gm = _finite(gm)
     return ChannelAnalysis(
         w0=tune.w0, wc=tune.wc, b0=tune.b0, b=b, kp=kp_, kd=kd_,
         plant_num=[float(c) for c in num], plant_den=[float(c) for c in den],
-        gain_margin=gm, gain_margin_db=None if gm is None else 20 * math.log10(gm),
-        phase_margin_deg=_finite(pm), gain_crossover_rad_s=_finite(wgc),
-        phase_crossover_rad_s=_finite(wpc), bandwidth_rad_s=bw, ms=float(1.0 / sm),
-        disk_margin=float(dm),
+        **_margins_of(L), bandwidth_rad_s=bw, disk_margin=float(dm),
         closed_loop_poles=[[float(p.real), float(p.imag)] for p in sorted(poles, key=lambda p: (p.real, p.imag))],
         b_ratio_stable_band=[band[0], band[1]])
 

@@ -7,7 +7,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-__all__ = ["StepMetrics", "step_metrics", "trajectory_metrics", "METRIC_UNITS"]
+__all__ = ["StepMetrics", "step_metrics", "trajectory_metrics", "iae_after", "METRIC_UNITS"]
 
 CHANNELS = ("z", "phi", "theta", "psi")
 METRIC_UNITS = {
@@ -31,6 +31,12 @@ def _trapz(y, t) -> float:
     """Trapezoidal integral (0 for fewer than two samples, e.g. a run that failed at once)."""
     y, t = np.asarray(y, float), np.asarray(t, float)
     return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t))) if len(t) > 1 else 0.0
+
+
+def iae_after(r, t0: float, channel: str = "z") -> float:
+    """IAE of ``channel`` from ``t0`` to the end of result ``r`` (SI units times s)."""
+    sel = r.t >= t0
+    return _trapz(np.abs(r[f"{channel}_ref"][sel] - r[channel][sel]), r.t[sel])
 
 
 def _crossing(t, s, level):

@@ -10,7 +10,10 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from string import Template
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
+
+if TYPE_CHECKING:
+    from ..outdir import OutputDir
 
 __all__ = ["Paragraph", "Table", "Figure", "Code", "Section", "ReportContext", "build_report"]
 
@@ -24,6 +27,11 @@ class Paragraph:
 class Table:
     header: list[str]
     rows: list[list[str]]
+
+    def markdown(self) -> str:
+        return "\n".join(["| " + " | ".join(self.header) + " |",
+                          "|" + "|".join(["---"] * len(self.header)) + "|",
+                          *("| " + " | ".join(r) + " |" for r in self.rows)])
 
 
 @dataclass(frozen=True)
@@ -82,10 +90,7 @@ def _md(sections: list[Section]) -> str:
             if isinstance(b, Paragraph):
                 out.append(b.text + "\n")
             elif isinstance(b, Table):
-                out.append("| " + " | ".join(b.header) + " |")
-                out.append("|" + "|".join(["---"] * len(b.header)) + "|")
-                out.extend("| " + " | ".join(r) + " |" for r in b.rows)
-                out.append("")
+                out += [b.markdown(), ""]
             elif isinstance(b, Figure):
                 out.append(f"![{b.caption}]({b.path})\n\n*{b.caption}*\n")
             elif isinstance(b, Code):

@@ -13,6 +13,7 @@ from ..controllers import default_params
 from ..controllers.aladrc import ERROR_SCALES
 from ..controllers.base import CHANNELS
 from ..model.params import VehicleParams
+from ..analysis.tuning import MASS_TOLERANCE
 from ..sim.cases import CASES
 from .builder import Code, Figure, Paragraph, ReportContext, Section, Table, fmt
 from .figures import (CHANNEL_LABELS, plot_errors, plot_gains, plot_leso_gains, plot_lifts,
@@ -111,7 +112,7 @@ def section_tuning(ctx: ReportContext) -> Section:
             f"γ = {best['pd_rate']:g}, γm = {best['mass_rate']:g} (cost {best['cost']:.3f})."))
         if best["bp_learning_rate"] == 0.0:
             alt = min((r for r in tune["rows"] if r["bp_learning_rate"] > 0
-                       and r.get("mass_error_case3", 0) <= 0.01), key=lambda r: r["cost"])
+                       and r.get("mass_error_case3", 0) <= MASS_TOLERANCE), key=lambda r: r["cost"])
             blocks.append(Paragraph(
                 "Finding: the best admissible cost has the network switched off (η = 0). The "
                 "defaults keep it on at the best non-zero rate, η = "
@@ -134,8 +135,15 @@ def section_tuning(ctx: ReportContext) -> Section:
             [[fmt(r["bp_learning_rate"]), fmt(r["pd_rate"]), fmt(r["mass_rate"]),
               fmt(r["cost_case1"]), fmt(r["cost_case2"]), fmt(r["cost_case3"]), fmt(r["cost"]),
               f"{100 * r.get('mass_error_case3', 0):.2f} %",
-              "yes" if r.get("mass_error_case3", 0) <= 0.01 else "no"] for r in rows]))
+              "yes" if r.get("mass_error_case3", 0) <= MASS_TOLERANCE else "no"] for r in rows]))
     return Section("Controller tuning", blocks)
+
+
+def metrics_table(metrics: dict) -> Table:
+    """Per controller and channel: rise, settling, overshoot, steady-state error, IAE (angles
+    in degrees), and a status/energy row; ``metrics`` as from ``trajectory_metrics``."""
+    return Table(["controller", "channel", "rise 10-90 % [s]", "settling 2 % [s]",
+                  "overshoot [%]", "steady-state error", "IAE"], _metrics_rows(metrics))
 
 
 def _metrics_rows(metrics: dict) -> list[list[str]]:
@@ -209,12 +217,8 @@ def section_case(case: int):
                       "Case Study 3: load release and mass estimate")
             r = by_name["bp-aladrc"]
             err = abs(r["mass_hat"][-1] - r["total_mass"][-1])
-            from ..analysis.metrics import _trapz
+            from ..analysis.metrics import iae_after
             from ..sim.api import simulate
-
-            def iae_after(rr, t0=2.0):
-                sel = rr.t >= t0
-                return _trapz(abs(rr["z_ref"][sel] - rr["z"][sel]), rr.t[sel])
             ctx_runs = {"LADRC": ctx.result(3, "ladrc"),
                         "BP-ALADRC without mass law, LESO altitude law":
                             simulate(3, "bp-aladrc-nomass", altitude_law="leso")}
@@ -222,8 +226,8 @@ def section_case(case: int):
                 "Context for the mass-law claim: the ablation `bp-aladrc-nomass` keeps Eq. 37's "
                 "altitude law, which has no disturbance estimate, so freezing the mass also "
                 "removes the altitude channel's only integral action. Altitude IAE from 2 s: "
-                + ", ".join(f"{LABELS[n]} {iae_after(by_name[n]):.3f} m·s" for n in by_name)
-                + ", " + ", ".join(f"{k} {iae_after(v):.3f} m·s" for k, v in ctx_runs.items())
+                + ", ".join(f"{LABELS[n]} {iae_after(by_name[n], 2.0):.3f} m·s" for n in by_name)
+                + ", " + ", ".join(f"{k} {iae_after(v, 2.0):.3f} m·s" for k, v in ctx_runs.items())
                 + ". The plain LESO rejects the load change at least as well as the mass law."))
             blocks += [Figure(f"{d}/mass.png", "Case 3: the true total mass (the paper's Figure "
                               "10) and each controller's mass value."),
@@ -231,9 +235,7 @@ def section_case(case: int):
                                  f"{r['mass_hat'][-1]:.3f} kg against {r['total_mass'][-1]:.3f} kg "
                                  f"(error {err:.3f} kg).")]
         metrics = {n: trajectory_metrics(r) for n, r in by_name.items()}
-        blocks.append(Table(["controller", "channel", "rise 10-90 % [s]", "settling 2 % [s]",
-                             "overshoot [%]", "steady-state error", "IAE"],
-                            _metrics_rows(metrics)))
+        blocks.append(metrics_table(metrics))
         ver = [f"{LABELS[n]} {fmt(r.metadata['verification']['max_deviation'])}"
                for n, r in by_name.items() if r.metadata.get("verification", {}).get("max_deviation") is not None]
         if ver:
@@ -325,12 +327,14 @@ def section_linear(ctx: ReportContext) -> Section:
 
     d = "figures/linear"
     v = VehicleParams()
-    rows, lms = [], {}
+    rows, lms, margins = [], {}, {}
     for name in ("ladrc", "dsadrc", "bp-aladrc"):
         lm = linear_model(name, "hover")
         lms[name] = lm
         for ch in CHANNELS:
             a = analyse_channel(lm, ch)
+            if name == "ladrc":
+                margins[ch] = a.as_dict()
             band = a.b_ratio_stable_band
             rows.append([LABELS[name], ch, fmt(a.b), fmt(a.gain_margin),
                          fmt(a.gain_margin_db), fmt(a.phase_margin_deg),
@@ -338,7 +342,6 @@ def section_linear(ctx: ReportContext) -> Section:
                          fmt(a.disk_margin), f"[{fmt(band[0])}, {fmt(band[1])}]"])
     lm = lms["ladrc"]
     loops = {ch: loop_transfer(lm, ch) for ch in CHANNELS}
-    margins = {ch: analyse_channel(lm, ch).as_dict() for ch in CHANNELS}
     plot_bode(loops, margins, ctx.out.path(f"{d}/bode_ladrc.png"),
               "LADRC at hover: loop L(jω) of each channel broken at the plant input")
     curves = {}
@@ -350,7 +353,6 @@ def section_linear(ctx: ReportContext) -> Section:
     plot_margin_vs_ratio(curves, ctx.out.path(f"{d}/pm_vs_ratio.png"),
                          "LADRC at hover: phase margin against the input-gain ratio",
                          "b / b0 [-] (log scale)", marks={"b = b0": 1.0}, logx=True)
-    import matplotlib.pyplot as plt  # noqa: F401 (log axis set below through the figure file)
     loads = np.linspace(0.0, v.max_load, 61)
     k_z = v.total_mass / (v.vehicle_mass + loads)            # mass value 8 kg, true mass varies
     released = v.load_mass - np.minimum(loads, v.load_mass)   # load gone from the 3 kg on board
@@ -381,12 +383,9 @@ def section_linear(ctx: ReportContext) -> Section:
                   f"LADRC {CHANNEL_LABELS[ch][0]}: margins over (ω0, ωc), b = b0, at hover")
     # Sampled data (Remark 3): the discrete loop's limit and margins.
     from ..analysis.linear import _margins_of, discrete_model, max_stable_w0_ts
-    from ..sim.references import ReferenceSet, Step
     from .figures import plot_discrete_limits
-    hover = ReferenceSet(z=Step(6.0), phi=Step(0.0), theta=Step(0.0), psi=Step(0.0))
     ratios = [2.0, 3.0, 5.0, 8.0, 12.0]
-    limits = {disc: [max_stable_w0_ts("ladrc", "phi", 0.01, disc, ratio=k, reference=hover,
-                                      iters=16) for k in ratios] for disc in ("euler", "zoh")}
+    limits = {disc: [max_stable_w0_ts("ladrc", "phi", 0.01, disc, ratio=k, iters=16) for k in ratios] for disc in ("euler", "zoh")}
     plot_discrete_limits(ratios, {"forward Euler LESO": limits["euler"],
                                   "ZOH current-estimator LESO": limits["zoh"]},
                          ctx.out.path(f"{d}/discrete_limit.png"),
@@ -396,7 +395,7 @@ def section_linear(ctx: ReportContext) -> Section:
               fmt(margins["phi"]["gain_margin_db"]), "—"]]
     for ts in (0.001, 0.01):
         for disc in ("euler", "zoh"):
-            dm = discrete_model("ladrc", "hover", ts, disc, reference=hover)
+            dm = discrete_model("ladrc", "hover", ts, disc)
             mm = _margins_of(dm.loop("phi"))
             drows.append([f"Ts = {ts:g} s", disc, fmt(mm["phase_margin_deg"]),
                           fmt(mm["gain_margin_db"]), f"{dm.spectral_radius():.5f}"])

@@ -43,8 +43,9 @@ def _seed(text: str) -> int:
     return v
 
 
-def _add_sampled(p, ts_help: str) -> None:
-    p.add_argument("--ts", type=_number("--ts", 1e-5, 1.0, unit="s"), help=ts_help)
+def _add_sampled(p, ts_help: str, ts_default: float | None = None) -> None:
+    p.add_argument("--ts", type=_number("--ts", 1e-5, 1.0, unit="s"), default=ts_default,
+                   help=ts_help)
     p.add_argument("--discretization", choices=["euler", "zoh"], default="euler",
                    help="observer discretisation in the sampled-data mode")
 
@@ -124,9 +125,7 @@ def _parser() -> argparse.ArgumentParser:
     cg = sub.add_parser("codegen", help="C code of a controller's discrete-time step")
     cg.add_argument("--controller", choices=sorted(CONTROLLERS), default="ladrc")
     cg.add_argument("--out", required=True, help="output folder")
-    cg.add_argument("--ts", type=_number("--ts", 1e-5, 1.0, unit="s"), default=0.001,
-                    help="sample time [s] (default 0.001)")
-    cg.add_argument("--discretization", choices=["euler", "zoh"], default="euler")
+    _add_sampled(cg, "sample time [s] (default 0.001)", 0.001)
     cg.add_argument("--force", action="store_true", help="overwrite files quadadrc did not write")
 
     cp = sub.add_parser("campaign", help="run a Monte-Carlo / grid campaign from a TOML file")
@@ -160,22 +159,12 @@ def _print_metrics(metrics: dict) -> None:
 
 
 def _comparison_md(case: int, metrics: dict, claims: list) -> str:
-    from .analysis.claims import LABELS
-    from .reports.figures import CHANNEL_LABELS
-    lines = [f"# Case Study {case}: comparison", "",
-             "| controller | channel | rise 10-90 % [s] | settling 2 % [s] | overshoot [%] | IAE |",
-             "|---|---|---|---|---|---|"]
-    f = lambda v: "—" if v is None else f"{v:.3f}"  # noqa: E731
-    for name, mm in metrics.items():
-        for ch in ("z", "phi", "theta", "psi"):
-            m = mm[ch]
-            label, unit, k = CHANNEL_LABELS[ch]
-            lines.append(f"| {LABELS.get(name, name)} | {label} | {f(m['rise_time'])} | "
-                         f"{f(m['settling_time'])} | {m['overshoot']:.2f} | "
-                         f"{m['iae'] * k:.4f} {unit} s |")
-    lines += ["", "| the paper says | measured | verdict |", "|---|---|---|"]
-    lines += [f"| {c.paper} | {c.measured} | {c.verdict} |" for c in claims]
-    return "\n".join(lines) + "\n"
+    from .reports.builder import Table
+    from .reports.sections import metrics_table
+    verdicts = Table(["the paper says", "measured", "verdict"],
+                     [[c.paper, c.measured, c.verdict] for c in claims])
+    return (f"# Case Study {case}: comparison\n\n{metrics_table(metrics).markdown()}\n\n"
+            f"{verdicts.markdown()}\n")
 
 
 def _cmd_simulate(a) -> int:
