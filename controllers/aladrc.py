@@ -178,12 +178,14 @@ class BPALADRC(LADRC):
     def pd_gains(self, inp: ControllerInputs, xs: dict):
         if not self.params.adaptive_pd:
             return super().pd_gains(inp, xs)
-        p = self.params
-        kp = [_clamp(xs[f"k_{ch}"][0], p.pd_lower * self.tuning(ch).kp, p.pd_upper * self.tuning(ch).kp)
-              for ch in CHANNELS]
-        kd = [_clamp(xs[f"k_{ch}"][1], p.pd_lower * self.tuning(ch).kd, p.pd_upper * self.tuning(ch).kd)
-              for ch in CHANNELS]
+        kp = [_clamp(xs[f"k_{ch}"][0], *self._pd_bounds(ch)[0]) for ch in CHANNELS]
+        kd = [_clamp(xs[f"k_{ch}"][1], *self._pd_bounds(ch)[1]) for ch in CHANNELS]
         return kp, kd
+
+    def _pd_bounds(self, ch: str):
+        """((kp_lo, kp_hi), (kd_lo, kd_hi)): the projection box around the nominal gains."""
+        p, t = self.params, self.tuning(ch)
+        return ((p.pd_lower * t.kp, p.pd_upper * t.kp), (p.pd_lower * t.kd, p.pd_upper * t.kd))
 
     def _mass_bounds(self) -> tuple[float, float]:
         return self.vehicle.vehicle_mass, self.vehicle.vehicle_mass + self.vehicle.max_load
@@ -251,14 +253,12 @@ class BPALADRC(LADRC):
             parts += dw + dS
         if p.adaptive_pd:
             for i, ch in enumerate(CHANNELS):
-                t = self.tuning(ch)
                 e1, e1_dot, sigma = self._errors(i, inp, xs)
                 phi_rate, zeta_rate = self.adaptation_gains(ch)
                 k = xs[f"k_{ch}"]
-                dkp = _project(live[i] * phi_rate * sigma * e1, k[0], p.pd_lower * t.kp,
-                               p.pd_upper * t.kp)
-                dkd = _project(live[i] * zeta_rate * sigma * e1_dot, k[1], p.pd_lower * t.kd,
-                               p.pd_upper * t.kd)
+                kp_box, kd_box = self._pd_bounds(ch)
+                dkp = _project(live[i] * phi_rate * sigma * e1, k[0], *kp_box)
+                dkd = _project(live[i] * zeta_rate * sigma * e1_dot, k[1], *kd_box)
                 parts.append(ca.vertcat(dkp, dkd))
         if self.adapt_mass:
             _, _, chi = self._errors(0, inp, xs)
@@ -278,6 +278,4 @@ class BPALADRC(LADRC):
         return sig
 
     def describe(self) -> dict[str, Any]:
-        out = super().describe() | {"seed": self.seed, "error_scales": ERROR_SCALES}
-        out["name"] = self.name
-        return out
+        return super().describe() | {"seed": self.seed, "error_scales": ERROR_SCALES}

@@ -12,8 +12,8 @@ pytestmark = pytest.mark.skipif(not (shutil.which("cc") or shutil.which("gcc")),
 
 def test_compiled_rhs_gives_the_same_trajectory_and_is_cached(tmp_path, monkeypatch):
     monkeypatch.setenv("QUADADRC_CACHE", str(tmp_path))
-    a = integrate(prepare(1, "ladrc", compiled=True).closed_loop,
-                  prepare(1, "ladrc", compiled=True).settings)
+    c = prepare(1, "ladrc", compiled=True)
+    a = integrate(c.closed_loop, c.settings)
     libs = list(tmp_path.glob("*.so"))
     assert len(libs) == 1
     sc = prepare(1, "ladrc")
@@ -21,7 +21,7 @@ def test_compiled_rhs_gives_the_same_trajectory_and_is_cached(tmp_path, monkeypa
     np.testing.assert_allclose(a.X, b.X, rtol=1e-12, atol=1e-12)
     assert a.stats["nfevals"] == b.stats["nfevals"]
     mtime = libs[0].stat().st_mtime
-    integrate(prepare(1, "ladrc", compiled=True).closed_loop, sc.settings.__class__(compiled=True))
+    integrate(prepare(1, "ladrc", compiled=True).closed_loop, c.settings)
     assert list(tmp_path.glob("*.so")) == libs and libs[0].stat().st_mtime == mtime   # reused
 
 
