@@ -14,11 +14,12 @@ import control
 import numpy as np
 
 from ..controllers.base import CHANNELS
-from ..model.dynamics import OUTPUT_NAMES, STATE_NAMES
+from ..model.dynamics import OUTPUT_INDEX, OUTPUT_NAMES, PITCH_LIMIT
 
 __all__ = ["OperatingPoint", "OPERATING_POINTS", "operating_point", "Trim", "trim",
            "LinearModel", "linear_model", "linearize", "ChannelAnalysis", "analyse_channel",
-           "analyse", "loop_transfer", "plant_transfer", "closed_loop_transfer",
+           "analyse", "loop_transfer", "plant_transfer", "closed_loop_transfer", "LoopPoles",
+           "loop_poles", "loop_matrix", "ADMISSIBLE_RESIDUAL", "hold_lift",
            "controller_transfer", "discrete_model", "max_stable_w0_ts", "DiscreteModel",
            "stable_gain_band", "OMEGA"]
 
@@ -49,8 +50,13 @@ class OperatingPoint:
     def __post_init__(self) -> None:
         from ..model.params import check_range
         check_range("op.z", self.z)
-        for n in ("phi", "theta"):
-            check_range(f"op.{n}", getattr(self, n), -1.2, 1.2)
+        check_range("op.phi", self.phi, -math.pi / 2, math.pi / 2)
+        theta = check_range("op.theta", self.theta)
+        if abs(theta) >= PITCH_LIMIT:
+            raise ValueError(
+                f"op.theta = {theta:g} rad ({math.degrees(theta):g} deg) is at the Euler-angle "
+                f"singularity (theta = +-90 deg); allowed range (-{PITCH_LIMIT:.4f}, "
+                f"{PITCH_LIMIT:.4f}) rad, i.e. |theta| < {math.degrees(PITCH_LIMIT):g} deg")
         check_range("op.psi", self.psi, -math.pi, math.pi)
 
     def outputs(self) -> np.ndarray:
@@ -75,50 +81,176 @@ def operating_point(op) -> OperatingPoint:
                          + " (or an OperatingPoint)") from None
 
 
+# A trim counts as an equilibrium within the rotor limits when its residual is below this
+# (the Gauss-Newton reaches ~1e-13 where one exists) and every commanded lift is inside
+# (0, lift_max) (a saturated rotor cannot hold the attitude: no equilibrium there).
+ADMISSIBLE_RESIDUAL = 1e-8
+
+
 @dataclass(frozen=True)
 class Trim:
     x: np.ndarray            # full closed-loop state at the trim
     ref: np.ndarray          # 4 x 3 references (value, rate, acceleration)
     kept: tuple[int, ...]    # indices of the states in the linear model
     residual: float          # max |xdot| over the kept states at the trim
+    lifts: np.ndarray | None = None   # N, commanded (unsaturated) lifts at the trim
+    lift_max: float = math.inf        # N, the vehicle's rotor limit
+
+    @property
+    def admissible(self) -> bool:
+        """An equilibrium exists here with every rotor strictly inside its limits."""
+        return bool(self.residual <= ADMISSIBLE_RESIDUAL and self.lifts is not None
+                    and np.all(self.lifts > 0.0) and np.all(self.lifts < self.lift_max))
 
 
 def _core_args(cl, x, ref, closed, du=None):
     return (0.0, x, np.zeros(4), ref, np.zeros(4) if du is None else du, closed)
 
 
-def trim(cl, op: OperatingPoint, tol: float = 1e-12, max_iter: int = 50) -> Trim:
+def _newton(cl):
+    """The trim's Gauss-Newton data of closed loop ``cl``, built once (every operating point
+    of a map reuses it): ``(F, kept, pinned, unknown, held)`` with
+    ``F[all_unknowns](x, ref) -> (residual over the kept states, its Jacobian in the free
+    unknowns, commanded lifts)``; ``held`` are the positions in ``unknown`` of the parameter
+    states (network weights, adapted gains), which ``F[False]`` keeps fixed."""
+    if "trim_newton" not in cl.cache:
+        names = cl.state_names
+        free = [names.index(n) for n in FREE_STATES]
+        pinned = [names.index(n) for n in OUTPUT_NAMES]
+        kept = tuple(i for i in range(len(names)) if i not in free)
+        unknown = [i for i in kept if i not in pinned]
+        held = [k for k, i in enumerate(unknown) if PARAMETER_STATES.match(names[i])]
+        xs = ca.SX.sym("x", cl.n_states)
+        ref = ca.SX.sym("ref", 4, 3)
+        xdot, _, _, lifts = cl.core(0.0, xs, ca.DM.zeros(4), ref, ca.DM.zeros(4), ca.DM.ones(4))
+        r = xdot[list(kept)]
+        J = ca.jacobian(r, xs)
+        fast = [unknown[k] for k in range(len(unknown)) if k not in set(held)]
+        F = {flag: ca.Function("trim_newton", [xs, ref], [r, J[:, cols], lifts])
+             for flag, cols in ((True, unknown), (False, fast))}
+        cl.cache["trim_newton"] = (F, kept, pinned, unknown, held)
+    return cl.cache["trim_newton"]
+
+
+def _newton_solve(cl, x0: np.ndarray, ref: np.ndarray, tol: float, max_iter: int,
+                  all_unknowns: bool):
+    """Gauss-Newton from ``x0`` with the outputs pinned at ``ref[:, 0]``: (x, residual, lifts).
+
+    ``all_unknowns=False`` holds the parameter states (network weights, adapted gains): at an
+    equilibrium their laws are at rest anyway (zero errors and innovation), and the
+    least-squares steps are then over ~60 unknowns instead of ~200 for bp-aladrc.
+    """
+    from ..sim.simulator import numpy_call
+    Fs, _, _, unknown, held = _newton(cl)
+    F = Fs[all_unknowns or not held]
+    hs = set(held)
+    idx = unknown if all_unknowns else [i for k, i in enumerate(unknown) if k not in hs]
+    x = x0.copy()
+    best, stalled = (math.inf, x.copy()), 0
+    for _ in range(max_iter):
+        res, J = numpy_call(F, {0: x, 1: ref}, [0, 1], cl.cache)
+        r = float(np.abs(res).max()) if np.all(np.isfinite(res)) else math.inf
+        if not math.isfinite(r):
+            break
+        # Stop at the tolerance, or after ten iterations that did not halve the best residual:
+        # round-off (about 1e-13 relative to the observer terms w0^3 e) or no equilibrium
+        # nearby. (Saturated lifts can hold the residual on a plateau for a few iterations.)
+        stalled = stalled + 1 if r >= 0.5 * best[0] else 0
+        if r < best[0]:
+            best = (r, x.copy())
+        if r <= tol or stalled >= 10:
+            break
+        x[idx] += np.linalg.lstsq(J, -res.ravel(), rcond=None)[0]
+    x = best[1]
+    lifts = numpy_call(F, {0: x, 1: ref}, 2, cl.cache).ravel()
+    return x, best[0], lifts
+
+
+def trim(cl, op: OperatingPoint, tol: float = 1e-12, max_iter: int = 50,
+         near: Trim | None = None) -> Trim:
     """Find the equilibrium of the closed loop at ``op`` and check it.
 
     The outputs are pinned at ``op`` and the other kept states solve xdot = 0 by Gauss-Newton
     with minimum-norm steps (``lstsq``) on the exact CasADi Jacobian. The equilibrium
     equations are redundant (an observer's z2' = z3 + b0 u holds for any z3 at rest) and an
     adaptive controller has a manifold of equilibria; minimum-norm steps from the controller's
-    own initial state pick the equilibrium nearest to it. The residual is returned, not assumed.
+    own initial state pick the equilibrium nearest to it (``near``: the equilibrium of a
+    neighbouring operating point is tried first, moved to ``op``). Where that start sends
+    the lifts into saturation (the Jacobian then loses the rows that would bring them back),
+    the attitude is reached by continuation from hover in eighth steps, each from the last
+    equilibrium. The parameter states (network weights, adapted gains) are held first and
+    freed only if no equilibrium is found with them held. The residual and the commanded
+    lifts are returned, not assumed (``Trim.admissible``). Works for both kinematics: at rest
+    body and Euler rates are zero.
     """
-    names = cl.state_names
-    free = [names.index(n) for n in FREE_STATES]
-    pinned = [names.index(n) for n in OUTPUT_NAMES]
-    kept = tuple(i for i in range(len(names)) if i not in free)
-    unknown = [i for i in kept if i not in pinned]
-    ref = np.zeros((4, 3))
-    ref[:, 0] = op.outputs()
-    xp0 = np.zeros(len(STATE_NAMES))
-    xp0[pinned] = op.outputs()
-    x = np.concatenate([xp0, cl.controller.initial_state(op.outputs())])
-    xs = ca.SX.sym("x", cl.n_states)
-    xdot = cl.core(0.0, xs, ca.DM.zeros(4), ref, ca.DM.zeros(4), ca.DM.ones(4))[0]
-    r = xdot[list(kept)]
-    F = ca.Function("trim_newton", [xs], [r, ca.jacobian(r, xs)[:, unknown]])
-    for _ in range(max_iter):
-        res, J = (np.asarray(v) for v in F(x))
-        res = res.ravel()
-        if np.abs(res).max() <= tol:
+    _, kept, pinned, _, held = _newton(cl)
+
+    def start(outputs):
+        xp0 = np.zeros(cl.n_plant)
+        xp0[pinned] = outputs
+        return np.concatenate([xp0, cl.controller.initial_state(outputs)])
+
+    def ref_of(outputs):
+        ref = np.zeros((4, 3))
+        ref[:, 0] = outputs
+        return ref
+
+    target = op.outputs()
+    hover = target * np.array([1.0, 0.0, 0.0, 0.0])
+    if hold_lift(cl.vehicle, op.phi, op.theta) >= cl.vehicle.lift_max:
+        # At rest every moment vanishes and the lift balances gravity along body z, so all
+        # four rotors would need m g / (4 cos(phi) cos(theta)): no equilibrium to search for.
+        return Trim(x=start(target), ref=ref_of(target), kept=kept, residual=math.inf,
+                    lifts=np.full(4, hold_lift(cl.vehicle, op.phi, op.theta)),
+                    lift_max=cl.vehicle.lift_max)
+
+    def continuation(all_unknowns):
+        xc, prev = start(hover), hover
+        for s in np.linspace(0.0, 1.0, 9):
+            outs = hover + s * (target - hover)
+            # Move the pinned outputs and, with them, the controller states the way its own
+            # initial state moves (an observer's z1 follows its output), so the last
+            # equilibrium's lifts stay interior and the step does not start saturated.
+            xc = xc + start(outs) - start(prev)
+            xc, r, lf = _newton_solve(cl, xc, ref_of(outs), tol, max_iter, all_unknowns)
+            prev = outs
+            if r > ADMISSIBLE_RESIDUAL:
+                return xc, math.inf, lf      # stuck short of the target attitude
+        return xc, r, lf
+
+    def attempts(all_unknowns):
+        if near is not None:      # the neighbour's equilibrium, moved like the continuation
+            yield _newton_solve(cl, near.x + start(target) - start(near.ref[:, 0]),
+                                ref_of(target), tol, max_iter, all_unknowns)
+        yield _newton_solve(cl, start(target), ref_of(target), tol, max_iter, all_unknowns)
+        yield continuation(all_unknowns)
+
+    best = None
+    for all_unknowns in ((False, True) if held else (False,)):
+        for best in attempts(all_unknowns):
+            if best[1] <= ADMISSIBLE_RESIDUAL:
+                break
+        if best[1] <= ADMISSIBLE_RESIDUAL:
             break
-        step = np.linalg.lstsq(J, -res, rcond=None)[0]
-        x[unknown] += step
-    res = np.asarray(F(x)[0]).ravel()
-    return Trim(x=x, ref=ref, kept=kept, residual=float(np.abs(res).max()))
+    x, resid, lifts = best
+    return Trim(x=x, ref=ref_of(target), kept=kept, residual=resid, lifts=lifts,
+                lift_max=cl.vehicle.lift_max)
+
+
+def hold_lift(vehicle, phi: float, theta: float) -> float:
+    """Lift per rotor [N] that holds an attitude at rest: m g / (4 cos(phi) cos(theta)) (both
+    kinematics: at rest the moments vanish and the lift balances gravity along body z)."""
+    c = math.cos(phi) * math.cos(theta)
+    return vehicle.total_mass * vehicle.g / (4 * c) if c > 0 else math.inf
+
+
+def _inadmissible(cl, op: OperatingPoint, tr: Trim) -> str:
+    v = cl.vehicle
+    need = hold_lift(v, op.phi, op.theta)
+    return (f"op {op.name!r} (roll {math.degrees(op.phi):g} deg, pitch "
+            f"{math.degrees(op.theta):g} deg) has no equilibrium within the rotor limits: "
+            f"holding it needs m g / (4 cos(phi) cos(theta)) = {need:.1f} N per rotor, allowed "
+            f"(0, {v.lift_max:g}) N (trim residual {tr.residual:.1e})")
 
 
 def _jacobians(cl):
@@ -128,7 +260,7 @@ def _jacobians(cl):
         x = ca.SX.sym("x", cl.n_states)
         d, du, closed = ca.SX.sym("d", 4), ca.SX.sym("du", 4), ca.SX.sym("closed", 4)
         ref = ca.SX.sym("ref", 4, 3)
-        xdot, y, u = cl.core(t, x, d, ref, du, closed)
+        xdot, y, u, _ = cl.core(t, x, d, ref, du, closed)
         w = ca.vertcat(ref[:, 0], d, du)
         outs = ca.vertcat(y, u)
         cl.cache["linear_jac"] = ca.Function(
@@ -153,13 +285,33 @@ def _held_input(cl, tr: Trim, closed: np.ndarray) -> np.ndarray:
 def _matrices(cl, tr: Trim, closed) -> tuple[np.ndarray, ...]:
     closed = np.asarray(closed, float)
     du = _held_input(cl, tr, closed)
-    A, B, C, D = (np.asarray(M) for M in _jacobians(cl)(0.0, tr.x, tr.ref, np.zeros(4), du,
-                                                         closed))
+    from ..sim.simulator import numpy_call
+    A, B, C, D = numpy_call(_jacobians(cl), {0: 0.0, 1: tr.x, 2: tr.ref, 3: np.zeros(4), 4: du,
+                                             5: closed}, [0, 1, 2, 3], cl.cache)
     k = list(tr.kept)
-    free = [i for i in range(cl.n_states) if i not in k]
+    kept = set(k)
+    free = [i for i in range(cl.n_states) if i not in kept]
     if np.abs(A[np.ix_(k, free)]).max(initial=0.0) > 0 or np.abs(C[:, free]).max(initial=0.0) > 0:
         raise RuntimeError("a dropped state (x, y, vx, vy) feeds back; the reduced model is wrong")
     return A[np.ix_(k, k)], B[k], C[:, k], D
+
+
+def loop_matrix(cl, tr: Trim) -> np.ndarray:
+    """The state matrix of the closed loop (every channel closed) at trim ``tr``, kept states
+    only: what the stability map needs, without the input and output matrices."""
+    from ..sim.simulator import numpy_call
+    if "loop_A" not in cl.cache:
+        x, ref = ca.SX.sym("x", cl.n_states), ca.SX.sym("ref", 4, 3)
+        xdot = cl.core(0.0, x, ca.DM.zeros(4), ref, ca.DM.zeros(4), ca.DM.ones(4))[0]
+        k = list(tr.kept)
+        kept = set(k)
+        free = [i for i in range(cl.n_states) if i not in kept]
+        J = ca.jacobian(xdot, x)
+        cl.cache["loop_A"] = ca.Function("loop_A", [x, ref], [J[k, k], J[k, free]])
+    A, coupling = numpy_call(cl.cache["loop_A"], {0: tr.x, 1: tr.ref}, [0, 1], cl.cache)
+    if np.abs(coupling).max(initial=0.0) > 0:
+        raise RuntimeError("a dropped state (x, y, vx, vy) feeds back; the reduced model is wrong")
+    return A
 
 
 def _named(cl, tr, A, B, C, D, name) -> control.StateSpace:
@@ -182,6 +334,44 @@ class LinearModel:
         return _named(self.closed_loop, self.trim, *_matrices(self.closed_loop, self.trim, closed),
                       name=f"open_{'_'.join(channels)}")
 
+    def loop_poles(self) -> "LoopPoles":
+        """Poles of the whole closed loop (every channel closed, x, y, vx, vy left out)."""
+        return loop_poles(self.closed_loop, self.sys.A, self.trim.kept)
+
+
+@dataclass(frozen=True)
+class LoopPoles:
+    """Poles of the whole linearised closed loop, sorted by (real, imag) part.
+
+    The parameter states (network weights, adapted PD gains) are set aside: at an equilibrium
+    they do not act on the rest of the loop (checked) and their own modes are neutral (a
+    gradient law has no restoring force at zero error), so they say nothing about stability.
+    """
+
+    poles: np.ndarray                 # complex
+    parameter_states_set_aside: int
+
+    @property
+    def max_real(self) -> float:
+        return float(self.poles.real.max())
+
+    @property
+    def stable(self) -> bool:
+        return self.max_real < 0.0
+
+    def pairs(self) -> list[list[float]]:
+        """[re, im] per pole (JSON)."""
+        return [[float(p.real), float(p.imag)] for p in self.poles]
+
+
+def loop_poles(cl, A: np.ndarray, kept) -> LoopPoles:
+    """:class:`LoopPoles` of the kept-state matrix ``A`` of closed loop ``cl``."""
+    names = [cl.state_names[i] for i in kept]
+    core = _loop_states(names, A)
+    ev = np.linalg.eigvals(A[np.ix_(core, core)])
+    ev = np.array(sorted(ev, key=lambda p: (p.real, p.imag)))
+    return LoopPoles(poles=ev, parameter_states_set_aside=len(names) - len(core))
+
 
 def linear_model(controller: str = "ladrc", op="hover", **overrides) -> LinearModel:
     """Trim and linearise; overrides as in :func:`quadadrc.simulate` (vehicle, controller)."""
@@ -191,6 +381,8 @@ def linear_model(controller: str = "ladrc", op="hover", **overrides) -> LinearMo
         overrides.setdefault("load_mass", opp.load_mass)
     cl = prepare(1, controller, **overrides).closed_loop
     tr = trim(cl, opp)
+    if not tr.admissible:
+        raise ValueError(_inadmissible(cl, opp, tr))
     sys = _named(cl, tr, *_matrices(cl, tr, np.ones(4)), name=f"{controller}_{opp.name}")
     return LinearModel(closed_loop=cl, op=opp, trim=tr, sys=sys)
 
@@ -219,7 +411,7 @@ def _loop_states(names, A, tol=_TINY) -> list[int]:
     gains), after checking that those do not act on the loop at this point (their columns in
     the rows of the loop states vanish), so the loop's eigenvalues are its block's."""
     par = [j for j, n in enumerate(names) if PARAMETER_STATES.match(n)]
-    core = [j for j in range(len(names)) if j not in par]
+    core = [j for j, n in enumerate(names) if not PARAMETER_STATES.match(n)]
     scale = max(np.abs(A).max(), 1.0)
     if par and np.abs(A[np.ix_(core, par)]).max() > tol * scale:
         raise RuntimeError("a parameter state acts on the loop at this point; its modes "
@@ -289,7 +481,7 @@ def controller_transfer(lm: LinearModel, ch: str) -> control.StateSpace:
     xdot = law.xc_dot(law.u)
     F = ca.Function("ctrl_lin", [xc, y], [ca.jacobian(xdot, xc), ca.jacobian(xdot, y),
                                           ca.jacobian(law.u, xc), ca.jacobian(law.u, y)])
-    y0 = np.array([lm.trim.x[STATE_NAMES.index(n)] for n in OUTPUT_NAMES])
+    y0 = lm.trim.x[list(OUTPUT_INDEX)]
     A, B, C, D = (np.asarray(M) for M in F(lm.trim.x[n_p:], y0))
     i = CHANNELS.index(ch)
     A, B, C, D = _reduce(A, B[:, [i]], C[[i], :], D[[i]][:, [i]])
@@ -423,7 +615,14 @@ def analyse(controller: str = "ladrc", op="hover", ts: float | None = None,
     whole sampled loop).
     """
     lm = linear_model(controller, op, **overrides)
-    out = {"controller": controller, "op": asdict(lm.op), "trim_residual": lm.trim.residual,
+    lp = lm.loop_poles()
+    cl = lm.closed_loop
+    out = {"controller": controller, "kinematics": cl.vehicle.kinematics,
+           "allocation": cl.controller.allocation, "op": asdict(lm.op),
+           "trim_residual": lm.trim.residual,
+           "closed_loop_poles": lp.pairs(), "stable": lp.stable,
+           "max_real_part": lp.max_real,
+           "parameter_states_set_aside": lp.parameter_states_set_aside,
            "channels": {ch: analyse_channel(lm, ch).as_dict() for ch in CHANNELS}}
     if ts is not None:
         dm = discrete_model(controller, op, ts, discretization, **overrides)

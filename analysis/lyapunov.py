@@ -81,6 +81,10 @@ class LyapunovGraph:
     lifts: ca.Function | None = None  # (x, ref, m) -> commanded lifts (saturation check)
     lift_max: float = 60.0
     beta2: tuple = ()                 # nominal LESO beta2 per channel (full setting)
+    kinematics: str = "paper"
+    allocation: str = "paper"
+    rates: ca.Function | None = None  # (x, ref, m) -> true output rates [z', eta'] (full)
+    accel: ca.Function | None = None  # (x, ref, m) -> their derivative along the flow (full)
     cache: dict = field(default_factory=dict, compare=False, repr=False)   # mapped functions
 
 
@@ -100,9 +104,9 @@ def _V_terms(ctrl, e1, e1dot, khat_p, khat_d, m_hat, m_true):
     return V, bound
 
 
-def _vehicle(m_true: float) -> VehicleParams:
+def _vehicle(m_true: float, kinematics: str = "paper") -> VehicleParams:
     """The vehicle with its 5 kg frame and a load making the total ``m_true`` (5 to 11 kg)."""
-    v0 = VehicleParams()
+    v0 = VehicleParams(kinematics=kinematics)
     check_range("true mass", m_true, v0.vehicle_mass, v0.vehicle_mass + v0.max_load)
     return v0.with_overrides(load_mass=m_true - v0.vehicle_mass)
 
@@ -113,24 +117,37 @@ def _controller(w0_scale: float = 1.0, vehicle=None, **params):
                               default_params("bp-aladrc", w0_scale=w0_scale, **params))
 
 
-def exact_observer_graph(m_true: float, **params) -> LyapunovGraph:
-    """The proof's setting: the observer states are the plant states and the total
-    disturbance is cancelled exactly, so each attitude channel obeys y'' = u_p. The adaptive
-    laws, the altitude law (Eq. 37) and the mass law are the controller's own (its methods).
+def _euler_accelerations(xp, L, v: VehicleParams):
+    """The outputs' true rates [z', phi', theta', psi'] and the attitude's accelerations
+    eta'' (affine in the lifts L): the rates' derivative along the plant's flow, so the same
+    expression serves both kinematics (for the rigid body eta'' = d/dt (W^-1 omega))."""
+    rates = dyn.output_rates(xp, v)
+    xp_dot = dyn.plant_rhs(0.0, xp, L, ca.DM.zeros(4), v)
+    return rates, ca.jtimes(rates[1:4], xp, xp_dot)
 
-    States: the 12 plant states, then kp_state/kd_state per channel and mass_state.
+
+def exact_observer_graph(m_true: float, kinematics: str = "paper", **params) -> LyapunovGraph:
+    """The proof's setting: the observer states are the plant states and the total
+    disturbance is cancelled exactly, so each attitude channel obeys y'' = u_p (for the rigid
+    body: the Euler-angle accelerations, whatever the body rates do). The adaptive laws, the
+    altitude law (Eq. 37) and the mass law are the controller's own (its methods). The lifts
+    are solved for the demanded accelerations, so the allocation plays no part here.
+
+    States: the 12 plant states (``kinematics``), then kp_state/kd_state per channel and
+    mass_state.
     """
     v0 = VehicleParams()
-    v = _vehicle(m_true)
+    v = _vehicle(m_true, kinematics)
     _, ctrl = _controller(vehicle=v, bp_enabled=False, mass=v0.total_mass, **params)
-    n_p = len(dyn.STATE_NAMES)
+    plant_names = dyn.state_names(v)
+    n_p = len(plant_names)
     xp = ca.SX.sym("xp", n_p)
     k = ca.SX.sym("k", 8)
     mh = ca.SX.sym("mh")
     ref = ca.SX.sym("ref", 4, 3)
     y = dyn.outputs(xp)
-    ydot = ca.vertcat(*[xp[dyn.STATE_NAMES.index(n)] for n in ("vz", "phi_dot", "theta_dot",
-                                                             "psi_dot")])
+    L = ca.SX.sym("L", 4)
+    ydot, acc = _euler_accelerations(xp, L, v)
     # The controller's state view with exact estimates: z1 = y, z2 = y' (z3 unused here).
     xs = {"leso": [ca.vertcat(y[i], ydot[i], 0) for i in range(4)],
           **{f"k_{ch}": k[2 * i:2 * i + 2] for i, ch in enumerate(CHANNELS)}, "mass": mh}
@@ -141,8 +158,6 @@ def exact_observer_graph(m_true: float, **params) -> LyapunovGraph:
     u_p = [ctrl._accel_demand(i, inp, xs, kp[i], kd[i]) for i in (1, 2, 3)]
     # Exact cancellation: lifts that give the demanded angular accelerations (the plant is
     # affine in the lifts) and the Eq.-37 total lift m_hat u_z / (cos phi cos theta).
-    L = ca.SX.sym("L", 4)
-    acc = dyn.plant_rhs(0.0, xp, L, ca.DM.zeros(4), v)[9:12]
     Bm = ca.jacobian(acc, L)
     a0 = ca.substitute(acc, L, ca.DM.zeros(4))
     c = ca.fmax(ca.cos(y[1]) * ca.cos(y[2]), ctrl.tilt_floor)
@@ -158,8 +173,8 @@ def exact_observer_graph(m_true: float, **params) -> LyapunovGraph:
     m = ca.SX.sym("m")
     V, bound = _V_terms(ctrl, e1, e1dot, k[0::2], k[1::2], mh, m)
     Vdot = ca.dot(ca.gradient(V, x), xdot)
-    names = tuple(dyn.STATE_NAMES) + tuple(n for ch in CHANNELS
-                                           for n in (f"kp_state_{ch}", f"kd_state_{ch}")) + \
+    names = tuple(plant_names) + tuple(n for ch in CHANNELS
+                                       for n in (f"kp_state_{ch}", f"kd_state_{ch}")) + \
         ("mass_state",)
     refv = np.zeros((4, 3))
     refv[0, 0] = 6.0
@@ -167,18 +182,21 @@ def exact_observer_graph(m_true: float, **params) -> LyapunovGraph:
     x_eq[2] = 6.0
     x_eq[n_p:n_p + 8] = np.ravel([[ctrl.tuning(ch).kp, ctrl.tuning(ch).kd] for ch in CHANNELS])
     x_eq[-1] = m_true
-    spec = _plant_spec() + [("gain", ctrl.tuning(ch).kp if j == 0 else ctrl.tuning(ch).kd)
-                            for ch in CHANNELS for j in (0, 1)] + [("mass", None)]
+    spec = _plant_spec(plant_names) + [("gain", ctrl.tuning(ch).kp if j == 0 else
+                                        ctrl.tuning(ch).kd)
+                                       for ch in CHANNELS for j in (0, 1)] + [("mass", None)]
     args = [x, ref, m]
     return LyapunovGraph("exact-observer", names, ca.Function("V", args, [V]),
                          ca.Function("Vdot", args, [Vdot]), ca.Function("bound", args, [bound]),
                          x_eq, refv, spec, ca.Function("rhs", args, [xdot]),
-                         ca.Function("lifts", args, [lifts]), v.lift_max)
+                         ca.Function("lifts", args, [lifts]), v.lift_max,
+                         kinematics=v.kinematics, allocation=ctrl.allocation)
 
 
-def _plant_spec() -> list:
+def _plant_spec(names) -> list:
+    """Per plant state: what the sampler draws (rates: Euler or body rates alike)."""
     spec = []
-    for n in dyn.STATE_NAMES:
+    for n in names:
         if n in ("x", "y", "vx", "vy"):
             spec.append(("fixed", 0.0))
         elif n == "z":
@@ -192,13 +210,16 @@ def _plant_spec() -> list:
     return spec
 
 
-def full_graph(m_true: float | None = None, w0_scale: float = 1.0, **params) -> LyapunovGraph:
+def full_graph(m_true: float | None = None, w0_scale: float = 1.0, kinematics: str = "paper",
+               **params) -> LyapunovGraph:
     """The full closed loop as simulated (plant + LESO + network + adaptive states), with V
-    built from the observer-based errors the laws use (e1 = r - z1, e1' = r' - z2)."""
+    built from the observer-based errors the laws use (e1 = r - z1, e1' = r' - z2); the
+    plant's ``kinematics`` and the controller's ``allocation`` (in ``params``) as simulated."""
     from ..sim.closed_loop import build_closed_loop
     from ..sim.references import ReferenceSet, Step
     v0 = VehicleParams()
-    v = v0 if m_true is None else _vehicle(m_true)
+    v = v0.with_overrides(kinematics=kinematics) if m_true is None else \
+        _vehicle(m_true, kinematics)
     _, ctrl = _controller(w0_scale, vehicle=v, mass=v0.total_mass, **params)
     hover = ReferenceSet(z=Step(6.0), phi=Step(0.0), theta=Step(0.0), psi=Step(0.0))
     xp0 = np.zeros(12)
@@ -220,10 +241,12 @@ def full_graph(m_true: float | None = None, w0_scale: float = 1.0, **params) -> 
     x_eq = cl.x0.copy()
     x_eq[idx["z3_z"]] = -v.g
     x_eq[idx["mass_state"]] = v.total_mass
+    plant_names = dyn.state_names(v)
+    plant_spec = _plant_spec(plant_names)
     spec = []
     for n in names:
-        if n in idx and n in dyn.STATE_NAMES:
-            spec.append(_plant_spec()[dyn.STATE_NAMES.index(n)])
+        if n in plant_names:
+            spec.append(plant_spec[plant_names.index(n)])
         elif n.startswith(("z1_", "z2_", "z3_")):
             spec.append((f"obs{n[1]}", n))
         elif n.startswith(("kp_state_", "kd_state_")):
@@ -239,11 +262,19 @@ def full_graph(m_true: float | None = None, w0_scale: float = 1.0, **params) -> 
     args = [x, ref, m]
     sig = cl.signals(0.0, x, ca.DM.zeros(4))
     lifts = ca.vertcat(*[sig[cl.signal_names.index(f"L{i}_cmd")] for i in (1, 2, 3, 4)])
+    # The outputs' true rates and accelerations along the loop's own flow (the observer
+    # errors are sampled around them: _consistent_observer).
+    xp = x[:cl.n_plant]
+    rates = dyn.output_rates(xp, v)
+    accel = ca.jtimes(rates, xp, xdot[:cl.n_plant])
     return LyapunovGraph("full", names, ca.Function("V", args, [V]),
                          ca.Function("Vdot", args, [Vdot]), ca.Function("bound", args, [bound]),
                          x_eq, refv, spec, ca.Function("rhs", args, [xdot]),
                          ca.Function("lifts", args, [lifts]), v.lift_max,
-                         tuple(ctrl.tuning(ch).leso_gains[1] for ch in CHANNELS))
+                         tuple(ctrl.tuning(ch).leso_gains[1] for ch in CHANNELS),
+                         kinematics=v.kinematics, allocation=ctrl.allocation,
+                         rates=ca.Function("rates", args, [rates]),
+                         accel=ca.Function("accel", args, [accel]))
 
 
 def _sample(g: LyapunovGraph, region: Region, n: int, rng, m_true: float,
@@ -280,23 +311,23 @@ def _consistent_observer(g: LyapunovGraph, X: np.ndarray, m_true: float) -> np.n
     fixed point since u depends on z3: iterated to round-off)."""
     idx = {n: i for i, n in enumerate(g.state_names)}
     n = X.shape[0]
-    chans = list(zip(CHANNELS, ("z", "phi", "theta", "psi"), ("vz", "phi_dot", "theta_dot",
-                                                              "psi_dot")))
     d = {ch: [X[:, idx[f"z{k}_{ch}"]] - g.x_eq[idx[f"z{k}_{ch}"]] for k in (1, 2, 3)]
-         for ch, _, _ in chans}
-    for ch, y, yd in chans:
-        X[:, idx[f"z1_{ch}"]] = X[:, idx[y]] + d[ch][0]
-        X[:, idx[f"z2_{ch}"]] = X[:, idx[yd]] + d[ch][1]
+         for ch in CHANNELS}
     maps, cache = _maps(g, n)
     args = {1: _refs(g, n), 2: np.full(n, float(m_true))}
+    rates = numpy_call(maps["rates"], args | {0: X.T}, 0, cache).T   # plant part only
+    for i, ch in enumerate(CHANNELS):
+        X[:, idx[f"z1_{ch}"]] = X[:, idx[ch]] + d[ch][0]
+        X[:, idx[f"z2_{ch}"]] = rates[:, i] + d[ch][1]
     beta2 = dict(zip(CHANNELS, g.beta2))
     for _ in range(60):
-        Xd = numpy_call(maps["rhs"], args | {0: X.T}, 0, cache).T
+        Xd, acc = (v.T for v in (numpy_call(maps[k], args | {0: X.T}, 0, cache)
+                                 for k in ("rhs", "accel")))
         step = 0.0
-        for ch, y, yd in chans:
+        for i, ch in enumerate(CHANNELS):
             i3 = idx[f"z3_{ch}"]
-            e = X[:, idx[y]] - X[:, idx[f"z1_{ch}"]]
-            f_true = Xd[:, idx[yd]] - Xd[:, idx[f"z2_{ch}"]] + X[:, i3] + beta2[ch] * e
+            e = X[:, idx[ch]] - X[:, idx[f"z1_{ch}"]]
+            f_true = acc[:, i] - Xd[:, idx[f"z2_{ch}"]] + X[:, i3] + beta2[ch] * e
             new = f_true + d[ch][2]
             step = max(step, float(np.abs(new - X[:, i3]).max()))
             X[:, i3] = new
@@ -311,7 +342,7 @@ def _maps(g: LyapunovGraph, n: int, threads: int = 2):
     buffer cache they are called through."""
     if n not in g.cache:
         g.cache[n] = ({k: getattr(g, k).map(n, "thread", threads)
-                       for k in ("V", "Vdot", "bound", "lifts", "rhs")
+                       for k in ("V", "Vdot", "bound", "lifts", "rhs", "rates", "accel")
                        if getattr(g, k) is not None}, {})
     return g.cache[n]
 
@@ -334,11 +365,13 @@ def evaluate(g: LyapunovGraph, X: np.ndarray, m_true: float, threads: int = 2):
 
 def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
           region: Region | None = None, masses=(5.0, 6.5, 8.0, 9.5, 11.0), w0_scale: float = 1.0,
-          tolerance: float = TOLERANCE, **params) -> dict:
+          tolerance: float = TOLERANCE, kinematics: str = "paper", **params) -> dict:
     """Sample V' and the claimed bound; a plain-data result (the CLI's ``--json``).
 
     The true mass takes each of ``masses`` (kg) for an equal share of the samples (the graph
-    is built once per mass and evaluated in one mapped call).
+    is built once per mass and evaluated in one mapped call). ``kinematics`` is the plant's;
+    the controller's ``allocation`` is one of ``params``. The rates sampled are the plant's
+    rate states (Euler rates or body rates, within the same box).
     """
     if setting not in SETTINGS:
         raise ValueError(f"setting = {setting!r} is not known; allowed: " + ", ".join(SETTINGS))
@@ -355,8 +388,8 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
     for m_true, n in zip(masses, per):
         if n == 0:
             continue
-        g = (exact_observer_graph(m_true, **params) if setting == "exact-observer"
-             else full_graph(m_true, w0_scale, **params))
+        g = (exact_observer_graph(m_true, kinematics, **params) if setting == "exact-observer"
+             else full_graph(m_true, w0_scale, kinematics, **params))
         names = g.state_names
         X, rad = _sample(g, region, n, rng, m_true, mass_bounds, (p.pd_lower, p.pd_upper))
         Vs, Ds, Bs, Ls = evaluate(g, X, m_true)
@@ -379,6 +412,7 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
              "worst_claim_margin": float(margin[uns].max()) if uns.any() else None}
     return {
         "setting": setting, "samples": int(keep.sum()), "seed": seed,
+        "kinematics": kinematics, "allocation": p.allocation,
         "region": asdict(region) | {"true_mass_kg": list(masses),
                                     "gains": f"[{p.pd_lower:g}, {p.pd_upper:g}] x nominal",
                                     "mass_estimate_kg": list(mass_bounds)},
@@ -460,6 +494,7 @@ def quadratic(controller: str = "bp-aladrc", op="hover", samples: int = 4000, se
     fp = np.asarray(ca.Function("f", [x], [f[full_idx]]).map(len(G))(Xp.T)).T
     plane_ok = 2 * np.einsum("ij,jk,ik->i", dP, P, fp) < 0
     return {"controller": controller, "op": lm.op.name, "state_names": snames,
+            "kinematics": cl.vehicle.kinematics, "allocation": cl.controller.allocation,
             "_plane_phi_theta": (G, plane_ok, Ps),
             "A": A.tolist(), "P": P.tolist(), "Q": Q.tolist(),
             "lyap_residual_relative": float(resid), "P_min_eig": float(eigP.min()),
@@ -531,7 +566,8 @@ def trajectory(g: LyapunovGraph, x0: np.ndarray, t_final: float = 5.0, n: int = 
 def along_result(result) -> np.ndarray:
     """V(t) of the full setting along a simulated bp-aladrc trajectory (its own states)."""
     m = result["total_mass"]
-    g = full_graph(float(m[0]))
+    g = full_graph(float(m[0]), kinematics=result.metadata["vehicle"]["kinematics"],
+                   allocation=result.metadata["controller"]["allocation"])
     X = np.vstack([result[n] for n in g.state_names])
     n = X.shape[1]
     R = np.zeros((4, 3 * n))

@@ -15,9 +15,14 @@ import numpy as np
 
 from ..model.params import check_range
 
-__all__ = ["CHANNELS", "ChannelTuning", "ControllerInputs", "ControlLaw", "Controller"]
+__all__ = ["CHANNELS", "ALLOCATIONS", "ChannelTuning", "ControllerInputs", "ControlLaw",
+           "Controller"]
 
 CHANNELS = ("z", "phi", "theta", "psi")
+# How the attitude channels' virtual controls reach the mixer (sim/allocation.py): "paper" as
+# body angular accelerations (Eq. 12), "decoupled" as Euler-angle accelerations mapped
+# through W(eta).
+ALLOCATIONS = ("paper", "decoupled")
 
 
 @dataclass(frozen=True)
@@ -80,6 +85,9 @@ class ControlLaw:
     mass: ca.SX | float
     xc_dot: Callable[[ca.SX], ca.SX]
     signals: dict[str, ca.SX] = field(default_factory=dict)
+    # Estimated rates of the outputs [z', phi', theta', psi'] (the LESOs' z2), for the
+    # decoupled allocation's feed-forward; None if the controller has none.
+    rates: ca.SX | None = None
 
 
 @runtime_checkable
@@ -89,6 +97,7 @@ class Controller(Protocol):
     name: str
     tilt_compensation: bool   # divide the altitude command by cos(phi)cos(theta)
     tilt_floor: float         # lower clamp of cos(phi)cos(theta) for that division
+    allocation: str           # one of ALLOCATIONS
 
     def state_names(self) -> tuple[str, ...]:
         """Names of the controller states, in order."""

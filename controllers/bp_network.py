@@ -35,11 +35,20 @@ def forward(w, v):
     return tansig(ca.mtimes(W2, H))
 
 
+# |k| beyond which tansig is +-1 in double precision (1 - tanh(20) = 8.5e-18 < eps/2).
+_TANSIG_CLIP = 20.0
+
+
 def tansig(k):
     """Eq. 32 as printed. Equal to tanh(k) to rounding (|difference| < 3e-16), and cheaper to
     evaluate: one exp instead of libm's tanh (expm1 and a division), which was 45 % of a
-    compiled bp-aladrc hold step (perf, 36 tansig per right-hand side). Saturates to -1 and 1
-    without overflow (exp(-2k) = inf gives -1)."""
+    compiled bp-aladrc hold step (perf, 36 tansig per right-hand side).
+
+    The argument is clipped to +-20, where the value is already +-1 to rounding: unclipped,
+    exp(-2k) overflows for k < -355 and the derivative 4 e^(-2k) / (1 + e^(-2k))^2 the weight
+    law uses becomes inf/inf = NaN (seen when a tumbling vehicle drives the network's inputs
+    far out)."""
+    k = ca.fmin(ca.fmax(k, -_TANSIG_CLIP), _TANSIG_CLIP)
     return 2 / (1 + ca.exp(-2 * k)) - 1
 
 

@@ -9,8 +9,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ..model.params import VehicleParams, check_range
-from .base import CHANNELS, ChannelTuning, ControlLaw, ControllerInputs
+from ..model.params import VehicleParams, check_choice, check_range
+from .base import ALLOCATIONS, CHANNELS, ChannelTuning, ControlLaw, ControllerInputs
 from .leso import leso_rhs
 
 __all__ = ["LADRCParams", "LADRC", "default_tuning", "scaled_tuning"]
@@ -58,6 +58,11 @@ class LADRCParams:
     mass: float | None = None          # kg, mass value converting U1 to lift; None: take-off mass
     tilt_compensation: bool = True     # divide U1 by cos(phi)cos(theta) (clamped below)
     tilt_floor: float = 0.2            # -, lower clamp of cos(phi)cos(theta)
+    # How the attitude controls reach the mixer (sim/allocation.py): "paper" (Eq. 12, as body
+    # accelerations) or "decoupled" (as Euler-angle accelerations, mapped through W(eta))
+    allocation: str = "paper"
+    # decoupled only: add W' eta' and the gyroscopic term from the LESOs' rate estimates
+    allocation_feedforward: bool = False
     # -, scale the default w0 and wc of the channels not given; b0 stays the vehicle's own
     # (campaigns and sweeps over bandwidth)
     w0_scale: float = 1.0
@@ -71,6 +76,12 @@ class LADRCParams:
         mass = vehicle.total_mass if self.mass is None else self.mass
         check_range("mass", mass, 0.0, None, lo_open=True)
         check_range("tilt_floor", self.tilt_floor, 0.0, 1.0, lo_open=True)
+        check_choice("allocation", self.allocation, ALLOCATIONS)
+        if not isinstance(self.allocation_feedforward, bool):
+            raise ValueError(f"allocation_feedforward = {self.allocation_feedforward!r} is not "
+                             "allowed; allowed: True, False")
+        if self.allocation_feedforward and self.allocation != "decoupled":
+            raise ValueError("allocation_feedforward = True needs allocation = 'decoupled'")
         return replace(self, mass=mass, **kw)
 
 
@@ -104,6 +115,8 @@ class LADRC:
         self.params = (params or self.params_class()).resolved(vehicle)
         self.tilt_compensation = self.params.tilt_compensation
         self.tilt_floor = self.params.tilt_floor
+        self.allocation = self.params.allocation
+        self.allocation_feedforward = self.params.allocation_feedforward
 
     def tuning(self, ch: str) -> ChannelTuning:
         return getattr(self.params, ch)
@@ -163,7 +176,8 @@ class LADRC:
                                                          mass))
 
         return ControlLaw(u=u, mass=mass, xc_dot=xc_dot,
-                          signals=self.extra_signals(inp, xs, betas, kp, kd, mass))
+                          signals=self.extra_signals(inp, xs, betas, kp, kd, mass),
+                          rates=ca.vertcat(*[z[1] for z in xs["leso"]]))
 
     def describe(self) -> dict[str, Any]:
         out: dict[str, Any] = {"name": self.name}

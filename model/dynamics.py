@@ -1,4 +1,6 @@
-# Variable-mass 6-DOF quadrotor dynamics (paper Eqs. 1-13) as CasADi SX expressions.
+# Variable-mass 6-DOF quadrotor dynamics (paper Eqs. 1-13) as CasADi SX expressions, with the
+# paper's kinematics (Euler-angle rates as body rates) or the exact rigid body (body rates,
+# Euler's equations, Z-Y-X kinematics) selected by ``VehicleParams.kinematics``.
 #
 # This is the single symbolic plant: the simulator, the linearisation and the Lyapunov checks
 # all evaluate these expressions. Every reading of a garbled equation is written in
@@ -12,14 +14,22 @@ import numpy as np
 from .params import VehicleParams
 
 __all__ = [
-    "STATE_NAMES", "OUTPUT_NAMES", "LIFT_NAMES", "DISTURBANCE_NAMES",
-    "ROLL_SIGNS", "PITCH_SIGNS", "YAW_SIGNS",
+    "STATE_NAMES", "RIGID_BODY_STATE_NAMES", "state_names", "OUTPUT_NAMES", "LIFT_NAMES",
+    "DISTURBANCE_NAMES", "ROLL_SIGNS", "PITCH_SIGNS", "YAW_SIGNS", "PITCH_LIMIT",
     "released_mass", "current_mass", "centroid_offset", "moment_arm",
-    "mixer_matrix", "mixer_inverse", "plant_rhs", "plant_function", "outputs", "hover_lifts",
+    "mixer_matrix", "mixer_inverse", "euler_rate_matrix", "euler_rate_matrix_inverse",
+    "body_moments", "plant_rhs", "plant_function", "outputs", "output_rates", "hover_lifts",
 ]
 
+# The paper's model (Eqs. 8-11): the last three states are the Euler-angle rates.
 STATE_NAMES = ("x", "y", "z", "phi", "theta", "psi",
                "vx", "vy", "vz", "phi_dot", "theta_dot", "psi_dot")
+# The rigid body: the last three states are the body rates p, q, r [rad/s].
+RIGID_BODY_STATE_NAMES = STATE_NAMES[:9] + ("p", "q", "r")
+# |theta| beyond this [rad] is the Euler-angle singularity of the rigid body's kinematics
+# (1/cos(theta) > 11.5): operating points there are refused, and a simulation that gets there
+# ends with status "singular". 85 deg, a documented choice (docs/model.md).
+PITCH_LIMIT = 85.0 * np.pi / 180.0
 OUTPUT_NAMES = ("z", "phi", "theta", "psi")          # the four controlled outputs (Eq. 14)
 LIFT_NAMES = ("L1", "L2", "L3", "L4")
 DISTURBANCE_NAMES = ("d_z", "d_phi", "d_theta", "d_psi")  # m/s^2, rad/s^2 (additive)
@@ -93,20 +103,71 @@ def mixer_inverse(mass, p: VehicleParams, Ix=None, Iy=None, Iz=None):
     return ca.mtimes(H.T, ca.diag(scale)) / 4.0
 
 
+def state_names(p: "VehicleParams | str") -> tuple[str, ...]:
+    """The 12 plant state names of a vehicle (or of a ``kinematics`` name).
+
+    Examples
+    --------
+    >>> state_names("rigid-body")[9:]
+    ('p', 'q', 'r')
+    """
+    kin = p if isinstance(p, str) else p.kinematics
+    return RIGID_BODY_STATE_NAMES if kin == "rigid-body" else STATE_NAMES
+
+
+def euler_rate_matrix(phi, theta):
+    """W(eta) of the Z-Y-X Euler angles: body rates omega = W(eta) eta'.
+
+    p = phi' - sin(theta) psi', q = cos(phi) theta' + sin(phi) cos(theta) psi',
+    r = -sin(phi) theta' + cos(phi) cos(theta) psi'. Independent of psi; singular where
+    cos(theta) = 0 (det W = cos(theta)).
+    """
+    cphi, sphi = ca.cos(phi), ca.sin(phi)
+    cth, sth = ca.cos(theta), ca.sin(theta)
+    return ca.vertcat(ca.horzcat(1, 0, -sth),
+                      ca.horzcat(0, cphi, sphi * cth),
+                      ca.horzcat(0, -sphi, cphi * cth))
+
+
+def euler_rate_matrix_inverse(phi, theta):
+    """W(eta)^-1 in closed form: eta' = W^-1 omega (no factorisation in the graph)."""
+    cphi, sphi = ca.cos(phi), ca.sin(phi)
+    cth, tth = ca.cos(theta), ca.tan(theta)
+    return ca.vertcat(ca.horzcat(1, sphi * tth, cphi * tth),
+                      ca.horzcat(0, cphi, -sphi),
+                      ca.horzcat(0, sphi / cth, cphi / cth))
+
+
+def body_moments(t, lifts, p: VehicleParams):
+    """Rotor moments about the centroid, body axes [N m]: roll and pitch b1 * arm * (signed lift
+    sums), yaw b2 * (spin-signed lift sum). The same in both kinematics."""
+    dm = released_mass(t, p)
+    arm = moment_arm(centroid_offset(dm, p), p)
+    return ca.vertcat(p.lift_coeff * arm * ca.dot(ca.DM(ROLL_SIGNS), lifts),
+                      p.lift_coeff * arm * ca.dot(ca.DM(PITCH_SIGNS), lifts),
+                      p.yaw_coeff * ca.dot(ca.DM(YAW_SIGNS), lifts))
+
+
 def plant_rhs(t, x, lifts, d, p: VehicleParams):
     """Right-hand side of Eq. 13 with the full translational part of Eq. 4.
+
+    ``p.kinematics == "paper"``: the last three states are the Euler rates and obey Eq. 11
+    (Euler's equations written in the Euler rates). ``"rigid-body"``: they are the body rates
+    omega = (p, q, r), I omega' + omega x I omega = tau + drag, and eta' = W(eta)^-1 omega.
+    The moments, the drag coefficients (l k_f, l k_f, k_f on the rates), the disturbances
+    (added to the angular accelerations: body accelerations for the rigid body) and the
+    translational part are the same in both.
 
     Parameters
     ----------
     t : SX, time [s] (the load-release profile depends on it)
-    x : SX (12,), states in ``STATE_NAMES`` order, SI units and radians
+    x : SX (12,), states in ``state_names(p)`` order, SI units and radians
     lifts : SX (4,), rotor lifts L1..L4 [N]
-    d : SX (4,), additive disturbances on z'', phi'', theta'', psi''
+    d : SX (4,), additive disturbances on z'' and on the three angular accelerations
     """
-    _, _, _, phi, theta, psi, vx, vy, vz, dphi, dtheta, dpsi = ca.vertsplit(x)
+    _, _, _, phi, theta, psi, vx, vy, vz, w1, w2, w3 = ca.vertsplit(x)
     dm = released_mass(t, p)
     m = current_mass(dm, p)
-    arm = moment_arm(centroid_offset(dm, p), p)
     L = ca.sum1(lifts)
     cphi, sphi = ca.cos(phi), ca.sin(phi)
     cth, sth = ca.cos(theta), ca.sin(theta)
@@ -116,19 +177,30 @@ def plant_rhs(t, x, lifts, d, p: VehicleParams):
     ax = (-kf * vx + L * (cpsi * sth * cphi + spsi * sphi)) / m
     ay = (-kf * vy + L * (spsi * sth * cphi - cpsi * sphi)) / m
     az = (-kf * vz + L * cphi * cth) / m - p.g + d[0]
-    # Eqs. 8-11: Euler rates stand in for the body rates, as in the paper.
-    roll = p.lift_coeff * arm * ca.dot(ca.DM(ROLL_SIGNS), lifts)
-    pitch = p.lift_coeff * arm * ca.dot(ca.DM(PITCH_SIGNS), lifts)
-    yaw = p.yaw_coeff * ca.dot(ca.DM(YAW_SIGNS), lifts)
-    ddphi = (-p.arm * kf * dphi + roll + (p.Iy - p.Iz) * dtheta * dpsi) / p.Ix + d[1]
-    ddtheta = (-p.arm * kf * dtheta + pitch + (p.Iz - p.Ix) * dphi * dpsi) / p.Iy + d[2]
-    ddpsi = (-kf * dpsi + yaw + (p.Ix - p.Iy) * dphi * dtheta) / p.Iz + d[3]
-    return ca.vertcat(vx, vy, vz, dphi, dtheta, dpsi, ax, ay, az, ddphi, ddtheta, ddpsi)
+    # Euler's equations in the rates (w1, w2, w3): the Euler rates in the paper's model
+    # (Eqs. 8-11), the body rates of the rigid body.
+    roll, pitch, yaw = ca.vertsplit(body_moments(t, lifts, p))
+    dw1 = (-p.arm * kf * w1 + roll + (p.Iy - p.Iz) * w2 * w3) / p.Ix + d[1]
+    dw2 = (-p.arm * kf * w2 + pitch + (p.Iz - p.Ix) * w1 * w3) / p.Iy + d[2]
+    dw3 = (-kf * w3 + yaw + (p.Ix - p.Iy) * w1 * w2) / p.Iz + d[3]
+    if p.kinematics == "rigid-body":
+        eta_dot = ca.mtimes(euler_rate_matrix_inverse(phi, theta), ca.vertcat(w1, w2, w3))
+    else:
+        eta_dot = ca.vertcat(w1, w2, w3)
+    return ca.vertcat(vx, vy, vz, eta_dot, ax, ay, az, dw1, dw2, dw3)
 
 
 def outputs(x):
     """The controlled outputs [z, phi, theta, psi] of a state vector (Eq. 14)."""
     return ca.vertcat(*[x[i] for i in OUTPUT_INDEX])
+
+
+def output_rates(x, p: VehicleParams):
+    """The true rates [z', phi', theta', psi'] of the outputs of a plant state: the states
+    themselves in the paper's model, W(eta)^-1 omega for the rigid body."""
+    if p.kinematics == "rigid-body":
+        return ca.vertcat(x[8], ca.mtimes(euler_rate_matrix_inverse(x[3], x[4]), x[9:12]))
+    return ca.vertcat(x[8], x[9], x[10], x[11])
 
 
 def plant_function(p: VehicleParams) -> ca.Function:

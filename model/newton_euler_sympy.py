@@ -18,7 +18,8 @@ from .params import VehicleParams
 
 __all__ = [
     "PlantSymbols", "rot_x", "rot_y", "rot_z", "rotation_body_to_world",
-    "rotor_positions", "SPIN_SIGNS", "released_mass_expr", "derive", "rhs_numeric",
+    "rotor_positions", "SPIN_SIGNS", "released_mass_expr", "body_rates_from_rotation",
+    "derive", "rhs_numeric",
 ]
 
 # Rotor spin signs s_i of the yaw reaction torque yaw_coeff * s_i * L_i (rotors 1 and 3 alike).
@@ -33,7 +34,8 @@ class PlantSymbols(NamedTuple):
     t : sympy.Symbol
         Time [s].
     x : sympy.Matrix
-        (12, 1) states x, y, z, phi, theta, psi, vx, vy, vz, phi_dot, theta_dot, psi_dot.
+        (12, 1) states x, y, z, phi, theta, psi, vx, vy, vz and the three rates:
+        phi_dot, theta_dot, psi_dot (paper) or the body rates p, q, r (rigid body).
     L : sympy.Matrix
         (4, 1) rotor lifts L1..L4 [N].
     d : sympy.Matrix
@@ -202,7 +204,38 @@ def released_mass_expr(t, p: VehicleParams):
     return (sp.Float(p.load_mass) - sp.Float(r.final_load)) * smooth
 
 
-def derive(params: VehicleParams, arm_model: str | None = None) -> tuple[PlantSymbols, sp.Matrix]:
+def body_rates_from_rotation(phi, theta, psi, eta_dot) -> sp.Matrix:
+    """Body rates omega of the Z-Y-X Euler angles moving at ``eta_dot``, from the rotation
+    matrix alone: the skew matrix R^T R' = [omega]_x, with R' the chain rule along eta'.
+
+    Parameters
+    ----------
+    phi, theta, psi : sympy.Symbol
+        Roll, pitch and yaw [rad] (symbols: R is differentiated with respect to them).
+    eta_dot : sequence of three sympy expressions
+        Their rates [rad/s].
+
+    Returns
+    -------
+    sympy.Matrix
+        (3, 1) body rates (p, q, r) [rad/s], linear in ``eta_dot``.
+
+    Examples
+    --------
+    >>> a, b, c, da, db, dc = sp.symbols("a b c da db dc")
+    >>> w = body_rates_from_rotation(a, b, c, (da, db, dc))
+    >>> sp.simplify(w.subs({a: 0, b: 0})).T          # level: the body rates are eta'
+    Matrix([[da, db, dc]])
+    """
+    R = rotation_body_to_world(phi, theta, psi)
+    R_dot = sum((sp.diff(R, a) * ad for a, ad in zip((phi, theta, psi), eta_dot)),
+                sp.zeros(3, 3))
+    S = R.T * R_dot             # exact as is: the tests compare numbers, not forms
+    return sp.Matrix([S[2, 1], S[0, 2], S[1, 0]])
+
+
+def derive(params: VehicleParams, arm_model: str | None = None,
+           kinematics: str | None = None) -> tuple[PlantSymbols, sp.Matrix]:
     """Derive the 12-state right-hand side xdot = f(t, x, L, d) from Newton-Euler.
 
     Translation (world frame, variable mass, the load leaves with the vehicle's velocity so it
@@ -211,12 +244,18 @@ def derive(params: VehicleParams, arm_model: str | None = None) -> tuple[PlantSy
     ``I w' + w x (I w) = M_lift + M_yaw + M_drag`` with ``M_lift = b1 * sum_i r_i x (0, 0, L_i)``
     about the centroid; ``arm_model='paper'`` scales its x and y parts by sqrt(l^2 + z_a^2)/l.
 
+    ``kinematics='rigid-body'``: w are the body rates (p, q, r) and the Euler angles follow
+    eta' = W(eta)^-1 w, with W read off R^T R' (:func:`body_rates_from_rotation`) and inverted
+    by sympy, not taken from a closed form.
+
     Parameters
     ----------
     params : VehicleParams
         Vehicle parameters; their numbers are substituted into the expressions.
     arm_model : {'paper', 'rigid'}, optional
         Overrides ``params.arm_model`` when given.
+    kinematics : {'paper', 'rigid-body'}, optional
+        Overrides ``params.kinematics`` when given.
 
     Returns
     -------
@@ -233,12 +272,17 @@ def derive(params: VehicleParams, arm_model: str | None = None) -> tuple[PlantSy
     """
     p = params
     arm_model = p.arm_model if arm_model is None else arm_model
+    kinematics = p.kinematics if kinematics is None else kinematics
     if arm_model not in ("paper", "rigid"):
         raise ValueError(f"arm_model = {arm_model!r} is not known; allowed 'paper', 'rigid'")
+    if kinematics not in ("paper", "rigid-body"):
+        raise ValueError(f"kinematics = {kinematics!r} is not known; allowed 'paper', "
+                         "'rigid-body'")
 
     t = sp.Symbol("t", real=True)
-    names = ("x", "y", "z", "phi", "theta", "psi",
-             "vx", "vy", "vz", "phi_dot", "theta_dot", "psi_dot")
+    rate_names = ("p", "q", "r") if kinematics == "rigid-body" else \
+        ("phi_dot", "theta_dot", "psi_dot")
+    names = ("x", "y", "z", "phi", "theta", "psi", "vx", "vy", "vz") + rate_names
     x = sp.Matrix(sp.symbols(names, real=True))
     L = sp.Matrix(sp.symbols("L1:5", real=True))
     d = sp.Matrix(sp.symbols("d_z d_phi d_theta d_psi", real=True))
@@ -273,7 +317,14 @@ def derive(params: VehicleParams, arm_model: str | None = None) -> tuple[PlantSy
     I = sp.diag(Ix, Iy, Iz)
     w_dot = I.inv() * (M_lift + M_yaw + M_drag - w.cross(I * w)) + sp.Matrix(d[1:4])
 
-    xdot = sp.Matrix.vstack(v, w, acc, w_dot)
+    if kinematics == "rigid-body":
+        eta_dot = sp.Matrix(sp.symbols("phi_dot theta_dot psi_dot", real=True))
+        omega = body_rates_from_rotation(phi, theta, psi, eta_dot)
+        W = omega.jacobian(eta_dot)          # omega = W eta' (linear in eta')
+        angles_dot = W.LUsolve(w)
+    else:
+        angles_dot = w
+    xdot = sp.Matrix.vstack(v, angles_dot, acc, w_dot)
 
     values = {l: p.arm, drag: p.drag, g: p.g, b1: p.lift_coeff, b2: p.yaw_coeff,
               zc: p.load_centroid_z, M: p.total_mass, Ix: p.Ix, Iy: p.Iy, Iz: p.Iz}

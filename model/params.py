@@ -9,9 +9,13 @@ import math
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
-__all__ = ["LoadRelease", "VehicleParams", "check_range", "ARM_MODELS"]
+__all__ = ["LoadRelease", "VehicleParams", "check_range", "check_choice", "ARM_MODELS",
+           "KINEMATICS"]
 
 ARM_MODELS = ("paper", "rigid")
+# "paper": Euler-angle rates stand in for the body rates (Eqs. 8-11, the reproduction);
+# "rigid-body": body rates with Euler's equations and Z-Y-X kinematics (docs/model.md).
+KINEMATICS = ("paper", "rigid-body")
 
 
 def check_range(name: str, value: Any, lo: float | None = None, hi: float | None = None,
@@ -37,6 +41,20 @@ def check_range(name: str, value: Any, lo: float | None = None, hi: float | None
     if bad:
         raise ValueError(f"{name} = {v:g} is out of range; allowed range {allowed}")
     return v
+
+
+def check_choice(name: str, value: Any, allowed: tuple[str, ...]) -> str:
+    """Return ``value`` if it is one of ``allowed``, else raise ``ValueError`` naming ``name``.
+
+    Examples
+    --------
+    >>> check_choice("kinematics", "paper", KINEMATICS)
+    'paper'
+    """
+    if not isinstance(value, str) or value not in allowed:
+        raise ValueError(f"{name} = {value!r} is not known; allowed: "
+                         + ", ".join(repr(a) for a in allowed))
+    return value
 
 
 @dataclass(frozen=True)
@@ -102,6 +120,9 @@ class VehicleParams:
     yaw_coeff: float = 0.06       # m, b2 of Eqs. 10/12: rotor reaction torque per newton of lift
     lift_max: float = 60.0        # N, largest lift of one rotor (lower limit is 0 N)
     arm_model: str = "paper"      # "paper": arm sqrt(l^2 + z_a^2) (Eq. 9); "rigid": arm l
+    # "paper": Euler rates as body rates (Eqs. 8-11); "rigid-body": body rates p, q, r with
+    # Euler's equations and eta' = W(eta)^-1 omega (Z-Y-X)
+    kinematics: str = "paper"
     release: LoadRelease = field(default_factory=LoadRelease)
 
     def __post_init__(self) -> None:
@@ -118,9 +139,8 @@ class VehicleParams:
         # The rotors must at least hold the heaviest rated vehicle in hover.
         hover_min = (self.vehicle_mass + self.max_load) * self.g / 4.0
         check_range("lift_max", self.lift_max, hover_min, None, lo_open=True)
-        if self.arm_model not in ARM_MODELS:
-            raise ValueError(f"arm_model = {self.arm_model!r} is not known; allowed "
-                             + ", ".join(repr(a) for a in ARM_MODELS))
+        check_choice("arm_model", self.arm_model, ARM_MODELS)
+        check_choice("kinematics", self.kinematics, KINEMATICS)
         if not isinstance(self.release, LoadRelease):
             raise ValueError("release must be a LoadRelease")
         if self.release.kind == "ramp":

@@ -58,16 +58,25 @@ class ReportContext:
     out: "OutputDir"
     verify: bool = True
     cache: dict = field(default_factory=dict)
+    saved: set = field(default_factory=set)
 
-    def result(self, case: int, controller: str):
-        key = (case, controller)
+    def result(self, case: int, controller: str, kinematics: str = "paper",
+               allocation: str = "paper", save: bool = True):
+        """The run of ``controller`` on ``case`` (simulated once; saved under ``data/`` unless
+        ``save`` is False: writing a 250-column CSV costs more than simulating it)."""
+        key = (case, controller, kinematics, allocation)
         if key not in self.cache:
             from ..sim.api import simulate
-            r = simulate(case=case, controller=controller, verify=self.verify)
-            csv_path = self.out.path(f"data/case{case}/{controller}.csv")
-            self.out.path(f"data/case{case}/{controller}.json")
-            r.save(csv_path)
+            r = simulate(case=case, controller=controller, verify=self.verify,
+                         kinematics=kinematics, allocation=allocation)
             self.cache[key] = r
+        if save and key not in self.saved:
+            from ..sim.cases import run_folder
+            folder = run_folder(case, kinematics, allocation)
+            csv_path = self.out.path(f"data/{folder}/{controller}.csv")
+            self.out.path(f"data/{folder}/{controller}.json")
+            self.cache[key].save(csv_path)
+            self.saved.add(key)
         return self.cache[key]
 
 

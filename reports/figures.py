@@ -39,16 +39,21 @@ def _finish(fig, axes, path: Path) -> Path:
 
 
 def plot_outputs(results: dict, path: Path, title: str) -> Path:
-    """Outputs of every controller against the reference, one axes per channel."""
+    """Outputs of every controller against the reference, one axes per channel. A run that
+    ended early (status not ok) is marked with × where it ended and says so in the legend."""
     fig, axes = _grid(title)
+    longest = max(results.values(), key=lambda r: r.t[-1])
     for ax, ch in zip(axes, CHANNELS):
         name, unit, k = CHANNEL_LABELS[ch]
-        first = next(iter(results.values()))
-        ax.plot(first.t, first[f"{ch}_ref"] * k, "k--", lw=1.2, label="reference")
+        ax.plot(longest.t, longest[f"{ch}_ref"] * k, "k--", lw=1.2, label="reference")
         for label, r in results.items():
-            ax.plot(r.t, r[ch] * k, lw=1.5, label=label)
+            if not r.ok:
+                label = f"{label} ({r.status} at {r.t[-1]:.2f} s)"
+            line, = ax.plot(r.t, r[ch] * k, lw=1.5, label=label)
+            if not r.ok:
+                ax.plot(r.t[-1], r[ch][-1] * k, "x", color=line.get_color(), ms=9, mew=2)
         ax.set_ylabel(f"{name} [{unit}]")
-        ax.legend(loc="lower right", fontsize=8)
+        ax.legend(loc="best", fontsize=8)
     return _finish(fig, axes, path)
 
 
@@ -316,4 +321,59 @@ def plot_robustness(rows: list, xkey: str, ykey: str, metrics: dict, path: Path,
         ax.set_ylabel(ylabel or ykey)
         ax.set_title(label)
         fig.colorbar(im, ax=ax, label=unit)
+    return _save(fig, path)
+
+
+def plot_stability_maps(maps: dict, path: Path, title: str, mark=(45.0, 35.0)) -> Path:
+    """Largest real part of the closed-loop poles over held (roll, pitch), one panel per map.
+
+    ``maps``: label -> StabilityMap, or (row label, column label) -> StabilityMap for a grid
+    of panels. One colour scale centred at 0 (blue stable, red unstable); the stability
+    boundary (0 contour) in black; hatched grey where no equilibrium exists within the rotor
+    limits; ``mark`` (deg) is the Case-1 attitude.
+    """
+    from matplotlib.colors import TwoSlopeNorm
+    keys = list(maps)
+    if all(isinstance(k, tuple) for k in keys):
+        rows = list(dict.fromkeys(k[0] for k in keys))
+        cols = list(dict.fromkeys(k[1] for k in keys))
+    else:
+        rows, cols = [""], keys
+        maps = {("", k): v for k, v in maps.items()}
+    vals = np.concatenate([m.max_real[np.isfinite(m.max_real)] for m in maps.values()])
+    lo, hi = min(vals.min(), -0.1), max(vals.max(), 0.1)
+    norm = TwoSlopeNorm(vmin=lo, vcenter=0.0, vmax=hi)
+    fig, axes = plt.subplots(len(rows), len(cols), figsize=(3.3 * len(cols) + 1.3,
+                                                            3.0 * len(rows) + 0.8),
+                             squeeze=False, sharex=True, sharey=True, constrained_layout=True)
+    fig.suptitle(title)
+    im = None
+    for i, rlab in enumerate(rows):
+        for j, clab in enumerate(cols):
+            ax = axes[i, j]
+            m = maps.get((rlab, clab))
+            if m is None:
+                ax.set_visible(False)
+                continue
+            P, T = np.degrees(m.phi), np.degrees(m.theta)
+            im = ax.pcolormesh(P, T, np.ma.masked_invalid(m.max_real), cmap="RdBu_r", norm=norm,
+                               shading="nearest")
+            bad = ~m.admissible
+            if bad.any():
+                ax.contourf(P, T, bad.astype(float), levels=[0.5, 1.5], colors="none",
+                            hatches=["////"])
+                ax.contour(P, T, bad.astype(float), levels=[0.5], colors="0.4", linewidths=0.6)
+            if (m.max_real[m.admissible] > 0).any() and (m.max_real[m.admissible] < 0).any():
+                ax.contour(P, T, np.where(m.admissible, m.max_real, np.nan), levels=[0.0],
+                           colors="k", linewidths=1.6)
+            if mark is not None:
+                ax.plot(*mark, marker="*", color="gold", mec="k", ms=11, ls="none")
+            ax.set_title(clab if not rlab else f"{rlab}\n{clab}", fontsize=9)
+            if i == len(rows) - 1:
+                ax.set_xlabel("roll φ [deg]")
+            if j == 0:
+                ax.set_ylabel("pitch θ [deg]")
+            ax.set_aspect("equal")
+    fig.colorbar(im, ax=axes, shrink=0.8,
+                 label="largest real part of the closed-loop poles [1/s] (> 0: unstable)")
     return _save(fig, path)

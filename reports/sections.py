@@ -25,7 +25,7 @@ __all__ = ["SECTIONS", "section_overview", "section_vehicle", "section_tuning", 
 _VEHICLE_UNITS = {"vehicle_mass": "kg", "load_mass": "kg", "max_load": "kg", "Ix": "kg m²",
                   "Iy": "kg m²", "Iz": "kg m²", "arm": "m", "drag": "N s/m", "g": "m/s²",
                   "load_centroid_z": "m", "lift_coeff": "-", "yaw_coeff": "m", "lift_max": "N",
-                  "arm_model": "-"}
+                  "arm_model": "-", "kinematics": "-"}
 _VEHICLE_SOURCE = {"vehicle_mass": "Table 1 (M)", "load_mass": "Case Study 1", "Ix": "Table 1",
                    "Iy": "Table 1", "Iz": "Table 1", "arm": "Table 1 (l)", "drag": "Table 1 (k)",
                    "g": "Table 1"}
@@ -44,7 +44,12 @@ def section_overview(ctx: ReportContext) -> Section:
         "labelled. Modelling decisions the paper leaves open are in `docs/model.md`; controller "
         "structures, the laws the paper prints but that cannot be implemented, and the tuning "
         "rule are in `docs/controllers.md`. Each case ends with the paper's claims set beside "
-        "the measurements; the last section collects the verdicts.")])
+        "the measurements; the last section collects the verdicts. Unless a section says "
+        "otherwise, every number belongs to the paper's model (kinematics `paper`: Euler-angle "
+        "rates stand in for the body rates, Eqs. 8-11) with the paper's allocation; the "
+        "section 'The paper's model and the rigid body' repeats the case studies, the poles, "
+        "and the claims on the exact rigid body, where the paper's controllers lose the "
+        "Case-1 attitude.")])
 
 
 def section_vehicle(ctx: ReportContext) -> Section:
@@ -167,7 +172,7 @@ def section_case(case: int):
         results = {LABELS[n]: ctx.result(case, n) for n in cs.controllers}
         by_name = {n: ctx.result(case, n) for n in cs.controllers}
         d = f"figures/case{case}"
-        blocks = [Paragraph(cs.title + ".")]
+        blocks = [Paragraph(cs.title + ". Model: the paper's kinematics and allocation.")]
         failed = [LABELS[n] for n, r in by_name.items() if not r.ok]
         if failed:
             f = {n: r.metadata.get("failure") for n, r in by_name.items() if not r.ok}
@@ -259,7 +264,7 @@ def section_claims(ctx: ReportContext) -> Section:
     counts = {v: sum(c.verdict == v for c in claims)
               for v in ("holds", "does not hold", "not comparable")}
     return Section("The paper's claims: summary", [
-        Paragraph(f"{len(claims)} claims checked: {counts['holds']} hold, "
+        Paragraph(f"On the paper's model: {len(claims)} claims checked: {counts['holds']} hold, "
                   f"{counts['does not hold']} do not hold, {counts['not comparable']} are not "
                   f"comparable. 'Significantly' is read as at least 10 % better than every rival "
                   "named; settling uses the 2 % band. The paper gives no gains, so its absolute "
@@ -406,10 +411,13 @@ def section_linear(ctx: ReportContext) -> Section:
                   "and linearised with CasADi's exact Jacobians of the graph the simulator "
                   "integrates; x, y, vx, vy are left out (they never feed back). Each channel's "
                   "loop is broken at the plant input with the other channels closed; the "
-                  "controller stays whole (its observer sees its own command). At the Case-1 "
-                  "final attitude the figures are the same as at hover: tilt compensation makes "
-                  "the altitude gain exactly 1 at any tilt, and the gyroscopic couplings vanish "
-                  "at rest (`quadadrc linearize --op case1-final`)."),
+                  "controller stays whole (its observer sees its own command). On the paper's "
+                  "model the figures at the Case-1 final attitude are the same as at hover: tilt "
+                  "compensation makes the altitude gain exactly 1 at any tilt, and the "
+                  "gyroscopic couplings vanish at rest (`quadadrc linearize --op case1-final`). "
+                  "On the rigid body they are not: the loop held at the Case-1 attitude is "
+                  "unstable with the paper's allocation (section 'The paper's model and the "
+                  "rigid body')."),
         Table(["controller", "channel", "b", "GM (python-control)", "GM [dB]", "PM [deg]",
                "ω_gc [rad/s]", "bandwidth −3 dB [rad/s]", "Ms", "disk margin",
                "stable b/b0 band"], rows),
@@ -468,7 +476,14 @@ def section_lyapunov(ctx: ReportContext) -> Section:
            "full, observer exact (errors 0)": ly.check("full", 20000, 0, region=ly.Region(
                obs_pos=0.0, obs_rate=0.0, obs_dist=0.0)),
            "full": ly.check("full", 20000, 0),
-           "full, ω0 × 0.2": ly.check("full", 20000, 0, w0_scale=0.2)}
+           "full, ω0 × 0.2": ly.check("full", 20000, 0, w0_scale=0.2),
+           "exact-observer, rigid body": ly.check("exact-observer", 20000, 0,
+                                                  kinematics="rigid-body"),
+           "full, rigid body, paper allocation": ly.check("full", 20000, 0,
+                                                          kinematics="rigid-body"),
+           "full, rigid body, decoupled allocation": ly.check("full", 20000, 0,
+                                                              kinematics="rigid-body",
+                                                              allocation="decoupled")}
     rows = []
     for k, r in res.items():
         u = r["unsaturated"]
@@ -515,7 +530,9 @@ def section_lyapunov(ctx: ReportContext) -> Section:
                   "z3 around the true total disturbance at that state), adapted gains anywhere "
                   "in [0.5, 2] × nominal, mass estimate and true mass in [5, 11] kg. The proof "
                   "assumes the command reaches the plant; samples whose lifts leave [0, 60] N "
-                  "are counted apart. Sampled, not certified; "
+                  "are counted apart. Rows without 'rigid body' use the paper's model; on the "
+                  "rigid body the rates sampled are the body rates p, q, r in the same box. "
+                  "Sampled, not certified; "
                   f"{ly.samples_needed(1e-3, 1e-3)} passing samples bound the violation "
                   "probability by 1e-3 at confidence 0.999."),
         Table(["setting", "samples", "saturated", "claim holds (all)", "V' ≤ 0 (unsaturated)",
@@ -530,7 +547,13 @@ def section_lyapunov(ctx: ReportContext) -> Section:
                   "with the gains β, so for the same error box a lower ω0 violates V' ≤ 0 less "
                   "often (in practice a higher ω0 also makes the errors smaller). The sublevel "
                   "sets are dominated by the gain-error terms (k̃²/(2φ) with small φ), so 'all "
-                  "pass below V = c' is a weak statement."),
+                  "pass below V = c' is a weak statement. Near hover (errors within 10°) the "
+                  "rigid body changes little: the claim holds on "
+                  + ", ".join(f"{100 * res[k]['unsaturated']['fraction_claim_holds']:.2f} % "
+                              f"({k})" for k in ("full", "full, rigid body, paper allocation",
+                                                 "full, rigid body, decoupled allocation"))
+                  + " of the unsaturated samples; the rigid body's trouble is at large "
+                  "attitudes (previous section), outside this region."),
         Figure(f"{d}/margin_hist.png", "Distribution of V' + Σμσ² (5000 samples each; the "
                "exact-observer samples all sit in the bin at 0, within round-off)."),
         Figure(f"{d}/V_t.png", "V(t) along the three case studies (full setting) and along an "
@@ -595,3 +618,191 @@ def section_campaign(ctx: ReportContext) -> Section:
 
 SECTIONS.insert(SECTIONS.index(section_claims), section_campaign)
 __all__.append("section_campaign")
+
+
+def section_rigid_body(ctx: ReportContext) -> Section:
+    """The paper's model beside the exact rigid body: every controller on Cases 1-3 under
+    both kinematics and both allocations, the poles at the Case-1 attitude, the stability
+    maps, and the paper's claims judged again on the rigid body."""
+    import numpy as np
+
+    from ..analysis.linear import analyse, hold_lift, linear_model
+    from ..analysis.rigid_body import (PHYSICS, input_gain_eigenvalues, input_gain_phase_deg,
+                                       summarise)
+    from ..analysis.stability_map import CASE1_ATTITUDE, boundary_along, stability_map
+    from ..analysis.tuning import cost
+    from ..controllers import CONTROLLERS
+    from ..sim.api import prepare, simulate
+    from .figures import plot_outputs, plot_stability_maps
+
+    d = "figures/rigid_body"
+    names = list(CONTROLLERS)
+    phys_label = {("paper", "paper"): "paper model, paper allocation",
+                  ("rigid-body", "paper"): "rigid body, paper allocation",
+                  ("rigid-body", "decoupled"): "rigid body, decoupled allocation",
+                  ("paper", "decoupled"): "paper model, decoupled allocation"}
+    # Saved to data/ where plotted (Case 1 on the rigid body, the paper's comparison set);
+    # the rest is one `quadadrc simulate` away.
+    runs = {(c, n, k, a): ctx.result(c, n, k, a, save=(c == 1 and k == "rigid-body"
+                                                          and n in CASES[1].controllers))
+            for c in (1, 2, 3) for n in names for k, a in PHYSICS}
+    summ = {key: summarise(r) for key, r in runs.items()}
+
+    def settle_cell(s):
+        return " / ".join(fmt(s.settling[ch]) for ch in CHANNELS)
+
+    def status_cell(s):
+        if s.converged:
+            return "yes"
+        if s.status != "ok":
+            return f"no: {s.status} at {s.t_end:.2f} s"
+        return "no: not within 2 % at the end"
+
+    conv = {k: sum(summ[(c, n, *k)].converged for c in (1, 2, 3) for n in names) for k in PHYSICS}
+    total = 3 * len(names)
+    ver = [r.metadata["verification"]["max_deviation"] for r in runs.values()
+           if r.metadata.get("verification", {}).get("max_deviation") is not None]
+    blocks = [Paragraph(
+        "Every other section uses the paper's model (Eqs. 8-11), where the Euler-angle rates "
+        "stand in for the body rates. The rigid body obeys I ω̇ + ω × Iω = τ in the body rates "
+        "ω = (p, q, r), and the Euler angles follow η̇ = W(η)⁻¹ ω (Z-Y-X; `--kinematics "
+        "rigid-body`, docs/model.md); the moments, drag coefficients and the translational "
+        "and variable-mass parts are the same. The controllers are unchanged; `--allocation "
+        "decoupled` maps their attitude commands, read as Euler-angle accelerations, to body "
+        "accelerations through W(η) before the mixer and maps the applied control back "
+        "through W(η)⁻¹ for the observers (docs/controllers.md). Runs of the rigid body end "
+        "with status `singular` when |θ| reaches 85° (the Euler angles are singular at 90°). "
+        "Runs converged (every channel within 2 % of its step at the end), of "
+        f"{total} (5 controllers × Cases 1-3): " + "; ".join(
+            f"{phys_label[k]} {conv[k]}" for k in PHYSICS) + "."
+        + (f" Each of the {len(ver)} runs that reached its end was verified against a 100x "
+           f"tighter integration: largest scaled deviation {max(ver):.1e}." if ver else ""))]
+
+    # Case-1 outputs on the rigid body, both allocations, for the paper's comparison set.
+    for alloc in ("paper", "decoupled"):
+        plot_outputs({LABELS[n]: runs[(1, n, "rigid-body", alloc)]
+                      for n in CASES[1].controllers},
+                     ctx.out.path(f"{d}/case1_rigid_{alloc}.png"),
+                     f"Case Study 1 on the rigid body, {alloc} allocation")
+    blocks += [Figure(f"{d}/case1_rigid_paper.png", "Case 1 on the rigid body with the paper's "
+                      "allocation: outputs (solid) against the references (dashed); a run "
+                      "that reaches |θ| = 85° ends there (status singular)."),
+               Figure(f"{d}/case1_rigid_decoupled.png", "Case 1 on the rigid body with the "
+                      "decoupled allocation.")]
+    for case in (1, 2, 3):
+        rows = []
+        for n in names:
+            for k, a in PHYSICS:
+                s = summ[(case, n, k, a)]
+                rows.append([LABELS[n], phys_label[(k, a)], status_cell(s), settle_cell(s),
+                             fmt(s.iae["z"]),
+                             fmt(sum(s.iae[ch] for ch in CHANNELS[1:]) * 180 / math.pi)])
+        blocks.append(Paragraph(f"Case Study {case} on every model and allocation (settling "
+                                "times in the 2 % band, — where a channel never settles; IAE "
+                                "over the run as far as it got):"))
+        blocks.append(Table(["controller", "model, allocation", "converged",
+                             "settling z / φ / θ / ψ [s]", "IAE z [m·s]",
+                             "IAE φ + θ + ψ [deg·s]"], rows))
+
+    # The cause: the input gain rotation at the Case-1 attitude against the phase margin.
+    ph, th, ps = CASE1_ATTITUDE
+    ev = input_gain_eigenvalues(ph, th)
+    phase = input_gain_phase_deg(ph, th)
+    pm = {ch: a["phase_margin_deg"] for ch, a in analyse("ladrc", "hover")["channels"].items()}
+    pole_rows = []
+    for n in names:
+        for k, a in PHYSICS:
+            lp = linear_model(n, "case1-final", kinematics=k, allocation=a).loop_poles()
+            lead = lp.poles[np.lexsort((-np.abs(lp.poles.imag), lp.poles.real))[-1]]
+            pole_rows.append([LABELS[n], phys_label[(k, a)], "yes" if lp.stable else "NO",
+                              f"{lp.max_real:.3f}",
+                              f"{lead.real:.3f} ± {abs(lead.imag):.3f}j"])
+    blocks += [
+        Paragraph("Why: with the paper's allocation the attitude channels of the rigid body see "
+                  "their inputs multiplied by W(η)⁻¹ (relative to b0). At the Case-1 attitude "
+                  f"(φ 45°, θ 35°) its eigenvalues are {', '.join(_cplx(v) for v in ev)}: a "
+                  f"phase of {phase:.1f}°, against LADRC's phase margins at hover of "
+                  + ", ".join(f"{pm[ch]:.1f}° ({ch})" for ch in CHANNELS[1:]) + ". For a pure "
+                  "roll W⁻¹ rotates the pitch and yaw inputs by φ itself, so the loop is lost "
+                  "once |φ| exceeds the phase margin, whatever the pitch (maps below). The "
+                  "decoupled allocation makes that gain the identity. Poles of the whole "
+                  "linearised loop held at the Case-1 attitude (x, y, vx, vy left out; network "
+                  "weights and adapted gains set aside, their modes are neutral):"),
+        Table(["controller", "model, allocation", "stable", "largest real part [1/s]",
+               "dominant pole [1/s, rad/s]"], pole_rows)]
+
+    # Stability maps over held attitudes.
+    maps, map_rows = {}, []
+    for n in names:
+        for k, a in PHYSICS:
+            cl = prepare(1, n, kinematics=k, allocation=a).closed_loop
+            m = stability_map(cl, n=21)
+            maps[(LABELS[n], phys_label[(k, a)])] = m
+            sq = m.stable_square()
+            b = boundary_along(cl)
+            map_rows.append([LABELS[n], phys_label[(k, a)], f"{100 * m.stable_fraction:.1f} %",
+                             "all" if sq is None else f"{math.degrees(sq):.0f}°",
+                             "stable" if b is None else f"{b:.3f}"])
+    plot_stability_maps(maps, ctx.out.path(f"{d}/stability_maps.png"),
+                        "Largest real part of the closed-loop poles over held roll and pitch "
+                        "(yaw 0, z 6 m); ★ the Case-1 attitude")
+    lim = hold_lift(VehicleParams(), math.radians(60), math.radians(60))
+    blocks += [
+        Figure(f"{d}/stability_maps.png", "Stability maps: each panel one controller (rows) on "
+               "one model and allocation (columns), roll and pitch from −60° to 60° in 6° "
+               "steps. Black: the boundary where the loop loses stability; hatched: no "
+               f"equilibrium within the rotor limits (at ±60°/±60° a rotor would need "
+               f"{lim:.0f} N). BP-LADRC's maps equal LADRC's: at an equilibrium the network's "
+               "weights do not act and its sensitivities add only observer poles."),
+        Table(["controller", "model, allocation", "stable (share of admissible attitudes)",
+               "stable for |φ|, |θ| ≤", "unstable from × the Case-1 angles"], map_rows)]
+
+    # The paper's claims again, on the rigid body.
+    claim_rows = []
+    for case in (1, 2, 3):
+        cs = CASES[case]
+        verdicts = {k: claims_for_case(case, {n: runs[(case, n, *k)] for n in cs.controllers})
+                    for k in PHYSICS[:3]}
+        for i, c in enumerate(verdicts[PHYSICS[0]]):
+            claim_rows.append([str(case), c.paper] + [verdicts[k][i].verdict.upper()
+                                                      for k in PHYSICS[:3]])
+    counts = {k: sum(r[2 + i] == "HOLDS" for r in claim_rows) for i, k in enumerate(PHYSICS[:3])}
+    blocks += [
+        Paragraph("The paper's claims judged on each model (a claim about a run that did not "
+                  "reach the end is not comparable). Holds: " + "; ".join(
+                      f"{phys_label[k]} {counts[k]} of {len(claim_rows)}" for k in PHYSICS[:3])
+                  + "."),
+        Table(["case", "the paper says", "paper model", "rigid body, paper allocation",
+               "rigid body, decoupled allocation"], claim_rows)]
+
+    # Feed-forward of W' eta' and the gyroscopic term in the decoupled allocation.
+    ff_rows = []
+    for case in (1, 2, 3):
+        for n in names:
+            base = runs[(case, n, "rigid-body", "decoupled")]
+            ffr = simulate(case, n, kinematics="rigid-body", allocation="decoupled",
+                           allocation_feedforward=True)
+            c0, c1 = cost(base), cost(ffr)
+            ff_rows.append([str(case), LABELS[n], fmt(c0), fmt(c1),
+                            f"{100 * (c1 / c0 - 1):+.1f} %"])
+    changes = [float(r[-1].rstrip(" %")) for r in ff_rows]
+    blocks += [
+        Paragraph("The decoupled allocation can also feed forward W'(η) η̇ and the gyroscopic "
+                  "term ω × Iω from the observers' rate estimates (`allocation_feedforward="
+                  "True`). Summed ITAE / |step| over the channels (the tuning cost), rigid body, "
+                  f"without and with it: the change ranges from {min(changes):+.1f} % to "
+                  f"{max(changes):+.1f} %. The observers already estimate these terms as part "
+                  "of the total disturbance, so the default leaves them out "
+                  "(docs/controllers.md)."),
+        Table(["case", "controller", "cost without", "cost with", "change"], ff_rows)]
+    return Section("The paper's model and the rigid body", blocks)
+
+
+def _cplx(v: complex) -> str:
+    if abs(v.imag) < 1e-12:
+        return f"{v.real:.3f}"
+    return f"{v.real:.3f} {'+' if v.imag > 0 else '−'} {abs(v.imag):.3f}j"
+
+
+SECTIONS.insert(SECTIONS.index(section_lyapunov), section_rigid_body)
+__all__.append("section_rigid_body")

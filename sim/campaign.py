@@ -120,7 +120,9 @@ def run_scenario(c: Campaign, sc: Scenario) -> dict:
     m = trajectory_metrics(r)
     m.pop("units", None)
     f = r.metadata.get("failure")
-    return row | {"status": r.status, "reason": None if f is None else str(f), "metrics": m}
+    return row | {"status": r.status, "reason": None if f is None else str(f), "metrics": m,
+                  "kinematics": r.metadata["vehicle"]["kinematics"],
+                  "allocation": r.metadata["controller"]["allocation"]}
 
 
 def read_rows(path: str | Path) -> list[dict]:

@@ -8,7 +8,7 @@ from ..model.params import LoadRelease, VehicleParams
 from .disturbances import WhiteNoise
 from .references import ReferenceSet
 
-__all__ = ["CaseStudy", "CASES", "get_case"]
+__all__ = ["CaseStudy", "CASES", "get_case", "run_folder"]
 
 
 @dataclass(frozen=True)
@@ -46,3 +46,16 @@ def get_case(number) -> CaseStudy:
     except (KeyError, ValueError, TypeError):
         raise ValueError(f"case = {number!r} is not known; allowed: "
                          + ", ".join(str(k) for k in CASES)) from None
+
+
+def run_folder(case: int, kinematics: str = "paper", allocation: str = "paper") -> str:
+    """Output folder of a case's runs: ``case1`` for the paper's kinematics and allocation
+    (the reproduction), ``case1_rigid-body``, ``case1_rigid-body_decoupled``, ... otherwise,
+    so runs on different physics never overwrite each other.
+
+    Examples
+    --------
+    >>> run_folder(1, "rigid-body", "decoupled")
+    'case1_rigid-body_decoupled'
+    """
+    return f"case{case}" + "".join(f"_{v}" for v in (kinematics, allocation) if v != "paper")

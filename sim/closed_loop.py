@@ -11,34 +11,10 @@ import numpy as np
 from ..controllers.base import CHANNELS, Controller, ControllerInputs
 from ..model import dynamics as dyn
 from ..model.params import VehicleParams
+from .allocation import allocate, decoupling
 from .references import ReferenceSet
 
 __all__ = ["ClosedLoop", "build_closed_loop", "allocate", "plant_input"]
-
-
-def allocate(u, mass, y, vehicle: VehicleParams, tilt_compensation: bool, tilt_floor: float = 0.2):
-    """Virtual controls -> saturated rotor lifts, and the control the plant really received.
-
-    u_z is converted to U1 (dividing by the clamped cos(phi)cos(theta) when tilt compensation
-    is on); U = [U1, U2, U3, U4] goes through the inverse of the Eq.-12 mixer built with the
-    controller's mass value; each lift is clamped to [0, lift_max]; the clamped lifts are mapped
-    back through the same mixer, so ``u_applied`` is exactly what an observer must see.
-
-    Returns
-    -------
-    lifts_cmd, lifts_sat, u_applied : SX (4,)
-    """
-    if tilt_compensation:
-        c = ca.fmax(ca.cos(y[1]) * ca.cos(y[2]), tilt_floor)
-    else:
-        c = 1.0
-    Mx = dyn.mixer_matrix(mass, vehicle)
-    U = ca.vertcat(u[0] / c, u[1], u[2], u[3])
-    lifts_cmd = ca.mtimes(dyn.mixer_inverse(mass, vehicle), U)
-    lifts_sat = ca.fmin(ca.fmax(lifts_cmd, 0.0), vehicle.lift_max)
-    U_app = ca.mtimes(Mx, lifts_sat)
-    u_applied = ca.vertcat(U_app[0] * c, U_app[1], U_app[2], U_app[3])
-    return lifts_cmd, lifts_sat, u_applied
 
 
 def plant_input(law, controller: Controller, vehicle: VehicleParams, y, du, closed):
@@ -49,12 +25,15 @@ def plant_input(law, controller: Controller, vehicle: VehicleParams, y, du, clos
     input: the plant gets ``du_i`` and the observer its own command (the classic LADRC break);
     opening the altitude channel also takes the mass estimate out of the lift conversion (the
     nominal mass value converts ``du_z``). The continuous loop and the sampled step both use it.
+    The controller's ``allocation`` (sim/allocation.py) decides how the attitude controls
+    reach the mixer; ``du`` enters before it, in the units of the virtual controls.
     """
     u_plant = closed * law.u + du
     nominal_mass = getattr(getattr(controller, "params", None), "mass", vehicle.total_mass)
     mass_alloc = closed[0] * law.mass + (1 - closed[0]) * nominal_mass
     lifts_cmd, lifts, u_app = allocate(u_plant, mass_alloc, y, vehicle,
-                                       controller.tilt_compensation, controller.tilt_floor)
+                                       controller.tilt_compensation, controller.tilt_floor,
+                                       decoupling(controller, vehicle, y, law.rates))
     return lifts_cmd, lifts, closed * u_app + (1 - closed) * law.u
 
 
@@ -66,7 +45,8 @@ class ClosedLoop:
     additive disturbances. ``signals`` maps (t, x, p) to the named signals of a result.
 
     ``core`` is the same graph before the references are substituted and with the loop opened
-    up for analysis: ``core(t, x, d, ref[4x3], du[4], closed[4]) -> (xdot, y, u)``. The plant
+    up for analysis: ``core(t, x, d, ref[4x3], du[4], closed[4]) -> (xdot, y, u, lifts_cmd)``
+    (lifts_cmd: the lifts before saturation, for the trim's admissibility check). The plant
     receives ``closed * u + du`` as virtual control: ``closed = 1, du = 0`` is the closed loop
     that ``dae`` integrates; ``closed_i = 0`` breaks channel i at the plant input, where ``du_i``
     drives the plant, ``u_i`` is the controller's output and the channel's observer sees ``u_i``
@@ -78,7 +58,7 @@ class ClosedLoop:
     reference: ReferenceSet
     dae: dict
     rhs: ca.Function            # (t, x, p) -> xdot
-    core: ca.Function           # (t, x, d, ref, du, closed) -> (xdot, y, u), see above
+    core: ca.Function           # (t, x, d, ref, du, closed) -> (xdot, y, u, lifts_cmd)
     signals: ca.Function        # (t, x, p) -> signal vector
     signal_names: tuple[str, ...]
     state_names: tuple[str, ...]
@@ -105,7 +85,7 @@ def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference:
     >>> cl.n_states
     24
     """
-    n_p = len(dyn.STATE_NAMES)
+    n_p = len(dyn.state_names(vehicle))
     nc = len(controller.state_names())
     t = ca.SX.sym("t")
     x = ca.SX.sym("x", n_p + nc)
@@ -122,8 +102,8 @@ def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference:
     # both); common-subexpression elimination halves the bp-aladrc right-hand side (72 -> 36
     # tanh, 2083 -> 1773 instructions), with bit-identical results.
     core = ca.Function("closed_loop_core", [t, x, d, ref, du, closed],
-                       ca.cse([xdot, y, law.u]),
-                       ["t", "x", "d", "ref", "du", "closed"], ["xdot", "y", "u"])
+                       ca.cse([xdot, y, law.u, lifts_cmd]),
+                       ["t", "x", "d", "ref", "du", "closed"], ["xdot", "y", "u", "lifts_cmd"])
 
     dm = dyn.released_mass(t, vehicle)
     sig = {f"{ch}_ref": ref[i, 0] for i, ch in enumerate(CHANNELS)}
@@ -156,5 +136,5 @@ def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference:
     return ClosedLoop(vehicle=vehicle, controller=controller, reference=reference,
                       dae={"x": x, "t": t, "p": d, "ode": xdot}, rhs=rhs, core=core,
                       signals=signals,
-                      signal_names=names, state_names=tuple(dyn.STATE_NAMES) + controller.state_names(),
+                      signal_names=names, state_names=tuple(dyn.state_names(vehicle)) + controller.state_names(),
                       x0=x0, n_plant=n_p)

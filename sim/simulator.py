@@ -10,7 +10,7 @@ import casadi as ca
 import numpy as np
 
 from ..model.params import check_range
-from ..model.dynamics import LIFT_NAMES
+from ..model.dynamics import LIFT_NAMES, PITCH_LIMIT
 from .closed_loop import ClosedLoop
 from .result import LEADING_COLUMNS, SimResult
 
@@ -47,6 +47,9 @@ class SimSettings:
     verify: bool = False           # re-integrate with tolerances verify_factor tighter
     verify_factor: float = 100.0   # tightening of both tolerances for --verify [100]
     divergence_bound: float = 1e6  # |state| beyond this counts as diverged [1e6]
+    # rad, rigid-body kinematics only: |theta| reaching this ends the run with status
+    # "singular" (eta' = W^-1 omega divides by cos(theta)) [85 deg]
+    pitch_limit: float = PITCH_LIMIT
     # Integrator: "adams" (CVODES Adams-Moulton with functional iteration: no Jacobian, fastest
     # for this non-stiff loop), "bdf" (CVODES BDF with Newton iteration and a dense Jacobian:
     # for stiff settings such as very high observer bandwidths) or "dopri" (Dormand-Prince 5(4)
@@ -75,6 +78,7 @@ class SimSettings:
         check_range("max_num_steps", self.max_num_steps, 1, None)
         check_range("verify_factor", self.verify_factor, 1.0, 1e4)
         check_range("divergence_bound", self.divergence_bound, 0.0, None, lo_open=True)
+        check_range("pitch_limit", self.pitch_limit, 0.0, np.pi / 2, lo_open=True, hi_open=True)
         if self.ts is not None:
             check_range("ts", self.ts, 1e-5, 1.0)
             if abs(self.dt_out - self.ts) > 1e-12:
@@ -95,6 +99,20 @@ class SimSettings:
         return np.linspace(0.0, self.t_final, self.n_out)
 
 
+def _plan(F: ca.Function) -> dict:
+    """What :func:`numpy_call` needs to know of ``F`` (asked of CasADi once per function:
+    each query crosses the SWIG boundary)."""
+    outs = []
+    for j in range(F.n_out()):
+        sp = F.sparsity_out(j)
+        where = None if sp.is_dense() else tuple(np.array(v, dtype=np.intp)
+                                                  for v in sp.get_triplet())
+        outs.append((sp.nnz(), sp.shape, where))
+    return {"nnz_in": [F.nnz_in(i) for i in range(F.n_in())], "outs": outs,
+            "index_in": {F.name_in(i): i for i in range(F.n_in())},
+            "index_out": {F.name_out(j): j for j in range(F.n_out())}}
+
+
 def numpy_call(F: ca.Function, args: dict, out, cache: dict | None = None):
     """Evaluate ``F`` on NumPy inputs into NumPy outputs through a CasADi function buffer.
 
@@ -102,29 +120,42 @@ def numpy_call(F: ca.Function, args: dict, out, cache: dict | None = None):
     201-state loop on a 2001-point grid); the buffer writes the result in place instead.
     ``args`` maps input names or indices to arrays (missing inputs are zero); ``out`` is an
     output name or index (returns one (rows, cols) array) or a list of them (returns a tuple,
-    all from one evaluation). A buffer owns solver memory (CVODES is set up once per buffer),
-    so pass ``cache`` to reuse it across calls.
+    all from one evaluation). Sparse outputs (Jacobians) come back dense. A buffer owns solver
+    memory (CVODES is set up once per buffer), so pass ``cache`` to reuse it across calls.
     """
     if cache is not None:
         if ("buffer", id(F)) not in cache:
-            cache[("buffer", id(F))] = (F, *F.buffer())
-        _, buf, trigger = cache[("buffer", id(F))]
+            cache[("buffer", id(F))] = (F, *F.buffer(), _plan(F))
+        _, buf, trigger, plan = cache[("buffer", id(F))]
     else:
         buf, trigger = F.buffer()
+        plan = _plan(F)
+    # Every input and output pointer is set on every call: a reused buffer would otherwise
+    # read or write the arrays of an earlier call, long freed.
+    given = {(plan["index_in"][k] if isinstance(k, str) else k): v for k, v in args.items()}
     keep = []
-    for k, v in args.items():
-        a = np.asfortranarray(np.asarray(v, dtype=float)).ravel(order="F")
+    for i, nnz in enumerate(plan["nnz_in"]):
+        if i in given:
+            a = np.asfortranarray(np.asarray(given[i], dtype=float)).ravel(order="F")
+        else:
+            a = np.zeros(nnz)
         keep.append(a)
-        buf.set_arg(F.index_in(k) if isinstance(k, str) else k, memoryview(a))
+        buf.set_arg(i, memoryview(a))
     outs = out if isinstance(out, (list, tuple)) else [out]
-    res = []
-    for o in outs:
-        j = F.index_out(o) if isinstance(o, str) else o
-        n, m = F.size_out(j)
-        r = np.empty(n * m)
+    want = [plan["index_out"][o] if isinstance(o, str) else o for o in outs]
+    bufs = [np.empty(nnz) for nnz, _, _ in plan["outs"]]     # structural nonzeros only
+    for j, r in enumerate(bufs):
         buf.set_res(j, memoryview(r))
-        res.append(r.reshape((n, m), order="F"))
     trigger()
+    res = []
+    for j in want:
+        _, shape, where = plan["outs"][j]
+        if where is None:
+            res.append(bufs[j].reshape(shape, order="F"))
+        else:                         # a Jacobian: scatter its nonzeros into a dense array
+            dense = np.zeros(shape)
+            dense[where] = bufs[j]
+            res.append(dense)
     return tuple(res) if isinstance(out, (list, tuple)) else res[0]
 
 
@@ -329,20 +360,41 @@ def _divergence(X: np.ndarray, grid: np.ndarray, names, bound: float) -> dict | 
     return {"t": float(grid[k]), "state": names[j], "value": float(X[k, j]), "bound": bound}
 
 
+def _singular(X: np.ndarray, grid: np.ndarray, names, limit: float) -> dict | None:
+    """The first output sample whose pitch reached the Euler-angle singularity limit."""
+    j = list(names).index("theta")
+    bad = np.flatnonzero(np.abs(X[:, j]) >= limit)
+    if not len(bad):
+        return None
+    k = int(bad[0])
+    return {"t": float(grid[k]), "state": "theta", "value": float(X[k, j]), "bound": limit,
+            "reason": f"|theta| reached {np.degrees(limit):g} deg: the rigid body's Euler-angle "
+                      "kinematics are singular at +-90 deg"}
+
+
 def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
         metadata: dict | None = None) -> SimResult:
-    """Simulate and return a :class:`SimResult` with states, signals and metadata."""
+    """Simulate and return a :class:`SimResult` with states, signals and metadata.
+
+    The exit status is the first of: ``"singular"`` (rigid body: |theta| reached
+    ``settings.pitch_limit``), ``"diverged"`` (a state beyond the divergence bound or not
+    finite), ``"failed"`` (the integrator stopped); ``"ok"`` otherwise. The trajectory is kept
+    up to that point.
+    """
     main = integrate(cl, settings, p)
     held_out = main.held
     grid = settings.grid()[: main.X.shape[0]]
     X = main.X
     status, failure = "ok", None
-    div = _divergence(X, grid, cl.state_names, settings.divergence_bound)
     if main.failure is not None:
         status, failure = "failed", main.failure
-    if div is not None:
-        status, failure = "diverged", div
-        keep = max(int(np.searchsorted(grid, div["t"])), 1)
+    events = [("diverged", _divergence(X, grid, cl.state_names, settings.divergence_bound))]
+    if cl.vehicle.kinematics == "rigid-body":
+        events.insert(0, ("singular", _singular(X, grid, cl.state_names, settings.pitch_limit)))
+    events = [(e["t"], k, e) for k, e in events if e is not None]
+    if events:
+        _, status, failure = min(events, key=lambda e: e[0])   # earliest; singular on a tie
+        keep = max(int(np.searchsorted(grid, failure["t"])), 1)
         X, grid = X[:keep], grid[:keep]
     n_p = cl.dae["p"].numel()
     P = np.zeros((len(grid), n_p)) if p is None else np.asarray(p, float)

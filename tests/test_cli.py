@@ -123,7 +123,7 @@ def test_report_shows_a_failed_run_instead_of_crashing(tmp_path):
 
     ctx = ReportContext(out=OutputDir(tmp_path), verify=False)
     sc = prepare(3, "bp-aladrc-nomass")
-    ctx.cache[(3, "bp-aladrc-nomass")] = run(sc.closed_loop, SimSettings(t_final=12.0,
+    ctx.cache[(3, "bp-aladrc-nomass", "paper", "paper")] = run(sc.closed_loop, SimSettings(t_final=12.0,
                                                                          max_num_steps=2),
                                              metadata=sc.metadata)
     sec = section_case(3)(ctx)

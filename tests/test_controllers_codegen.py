@@ -14,15 +14,20 @@ CC = shutil.which("cc") or shutil.which("gcc")
 pytestmark = pytest.mark.skipif(CC is None, reason="no C compiler on this machine")
 
 
-@pytest.mark.parametrize("name, disc", [("bp-aladrc", "euler"), ("ladrc", "zoh")])
-def test_generated_c_reproduces_the_python_controller(tmp_path, name, disc):
+@pytest.mark.parametrize("name, disc, alloc", [("bp-aladrc", "euler", "paper"),
+                                               ("ladrc", "zoh", "paper"),
+                                               ("dsadrc", "euler", "decoupled")])
+def test_generated_c_reproduces_the_python_controller(tmp_path, name, disc, alloc):
     ts = 0.002
-    info = generate(name, OutputDir(tmp_path), ts, disc)
-    assert info["n_states"] > 0
+    info = generate(name, OutputDir(tmp_path), ts, disc, allocation=alloc)
+    assert info["n_states"] > 0 and info["allocation"] == alloc
     exe = tmp_path / "replay"
     subprocess.run([CC, "-O2", "-std=c99", "-o", str(exe), str(tmp_path / "replay.c"),
                     str(tmp_path / "quadadrc_controller.c"), "-lm"], check=True)
-    r = simulate(1, name, t_final=2.0, ts=ts, discretization=disc)
+    # the decoupled controller flies the rigid body (its step does not depend on the plant)
+    kin = "rigid-body" if alloc == "decoupled" else "paper"
+    r = simulate(1, name, t_final=2.0, ts=ts, discretization=disc, kinematics=kin,
+                 allocation=alloc)
     n = len(r.t) - 1
     chans = ("z", "phi", "theta", "psi")
     Y = np.column_stack([r[c][:n] for c in chans])

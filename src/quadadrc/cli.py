@@ -33,6 +33,20 @@ def _number(option: str, lo=None, hi=None, lo_open=False, unit=""):
     return parse
 
 
+def _count(option: str, lo: int, hi: int):
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            v = None
+        if v is None or not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"{text!r} is not allowed; a whole number in "
+                                             f"[{lo}, {hi}]")
+        return v
+    parse.__name__ = option
+    return parse
+
+
 def _seed(text: str) -> int:
     try:
         v = int(text)
@@ -48,6 +62,37 @@ def _add_sampled(p, ts_help: str, ts_default: float | None = None) -> None:
                    help=ts_help)
     p.add_argument("--discretization", choices=["euler", "zoh"], default="euler",
                    help="observer discretisation in the sampled-data mode")
+
+
+def _add_physics(p, kinematics: bool = True) -> None:
+    """--kinematics (the plant) and --allocation (the controllers), both default 'paper'."""
+    from .controllers.base import ALLOCATIONS
+    from .model.params import KINEMATICS
+    if kinematics:
+        p.add_argument("--kinematics", choices=KINEMATICS, default="paper",
+                       help="plant: 'paper' (Euler rates as body rates, the reproduction) or "
+                            "'rigid-body' (body rates, Z-Y-X kinematics)")
+    p.add_argument("--allocation", choices=ALLOCATIONS, default="paper",
+                   help="attitude commands to the mixer: 'paper' (as body accelerations) or "
+                        "'decoupled' (Euler accelerations mapped through W(eta))")
+
+
+def _physics(a) -> dict:
+    kw = {"allocation": a.allocation}
+    if hasattr(a, "kinematics"):
+        kw["kinematics"] = a.kinematics
+    return kw
+
+
+def _pitch_deg(text: str) -> float:
+    from .model.dynamics import PITCH_LIMIT
+    lim = math.degrees(PITCH_LIMIT)
+    v = _number("--pitch-deg", -90.0, 90.0, unit="deg")(text)
+    if abs(v) >= lim:
+        raise argparse.ArgumentTypeError(
+            f"{v:g} deg is at the Euler-angle singularity (pitch +-90 deg); allowed range "
+            f"(-{lim:g}, {lim:g}) deg")
+    return v
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -83,6 +128,7 @@ def _parser() -> argparse.ArgumentParser:
                         "fast holds and samples (docs/performance.md)")
     s.add_argument("--compiled", action="store_true",
                    help="compile the right-hand side or step to C (cached on disk)")
+    _add_physics(s)
     s.add_argument("--json", action="store_true", help="print the metrics as JSON")
 
     lin = sub.add_parser("linearize", help="linearise at an operating point: margins, bandwidth")
@@ -91,9 +137,11 @@ def _parser() -> argparse.ArgumentParser:
                      help="operating point; 'custom' takes --altitude, --roll-deg, ...")
     lin.add_argument("--altitude", type=_number("--altitude", -1e4, 1e4, unit="m"),
                      help="custom op: altitude [m] (default 6)")
-    for name in ("roll", "pitch"):
-        lin.add_argument(f"--{name}-deg", type=_number(f"--{name}-deg", -68.0, 68.0, unit="deg"),
-                         help=f"custom op: {name} angle [deg] (default 0)")
+    lin.add_argument("--roll-deg", type=_number("--roll-deg", -90.0, 90.0, unit="deg"),
+                     help="custom op: roll angle [deg] (default 0)")
+    lin.add_argument("--pitch-deg", type=_pitch_deg,
+                     help="custom op: pitch angle [deg] (default 0; |pitch| < 85: the Euler "
+                          "angles are singular at 90)")
     lin.add_argument("--yaw-deg", type=_number("--yaw-deg", -180.0, 180.0, unit="deg"),
                      help="custom op: yaw angle [deg] (default 0)")
     lin.add_argument("--load-mass", type=_number("--load-mass", 0.0, VehicleParams().max_load,
@@ -107,6 +155,19 @@ def _parser() -> argparse.ArgumentParser:
     lin.add_argument("--wc", type=_number("--wc", 0.0, 1e4, lo_open=True, unit="rad/s"),
                      help="controller bandwidth of every channel [rad/s]")
     _add_sampled(lin, "controller sample time [s]: adds the sampled-data analysis")
+    _add_physics(lin)
+    lin.add_argument("--map", action="store_true",
+                     help="stability map: largest real part of the closed-loop poles over "
+                          "held roll and pitch angles (with --map-limit-deg, --map-points)")
+    lin.add_argument("--map-limit-deg", type=_number("--map-limit-deg", 0.0, 80.0,
+                                                     lo_open=True, unit="deg"), default=60.0,
+                     help="map: roll and pitch from -limit to +limit [deg] (default 60)")
+    lin.add_argument("--map-points", type=_count("--map-points", 2, 401), default=25,
+                     help="map: grid points per axis (default 25: 5 deg steps)")
+    lin.add_argument("--out", default=None,
+                     help="map: also write the figure and the JSON into this folder")
+    lin.add_argument("--force", action="store_true",
+                     help="overwrite files quadadrc did not write (with --out)")
     lin.add_argument("--json", action="store_true", help="print the analysis as JSON")
 
     ly = sub.add_parser("lyapunov", help="sample the paper's Lyapunov claim (bp-aladrc laws)")
@@ -120,12 +181,14 @@ def _parser() -> argparse.ArgumentParser:
                     default=1.0, help="multiplies every half-width of the region")
     ly.add_argument("--w0-scale", type=_number("--w0-scale", 0.0, 100.0, lo_open=True),
                     default=1.0, help="full setting: observer bandwidths times this factor")
+    _add_physics(ly)
     ly.add_argument("--json", action="store_true", help="print the result as JSON")
 
     cg = sub.add_parser("codegen", help="C code of a controller's discrete-time step")
     cg.add_argument("--controller", choices=sorted(CONTROLLERS), default="ladrc")
     cg.add_argument("--out", required=True, help="output folder")
     _add_sampled(cg, "sample time [s] (default 0.001)", 0.001)
+    _add_physics(cg, kinematics=False)
     cg.add_argument("--force", action="store_true", help="overwrite files quadadrc did not write")
 
     cp = sub.add_parser("campaign", help="run a Monte-Carlo / grid campaign from a TOML file")
@@ -158,12 +221,14 @@ def _print_metrics(metrics: dict) -> None:
         print(f"verification: max scaled deviation {metrics['verification_deviation']:.2e}")
 
 
-def _comparison_md(case: int, metrics: dict, claims: list) -> str:
+def _comparison_md(case: int, metrics: dict, claims: list, kinematics: str = "paper",
+                   allocation: str = "paper") -> str:
     from .reports.builder import Table
     from .reports.sections import metrics_table
     verdicts = Table(["the paper says", "measured", "verdict"],
                      [[c.paper, c.measured, c.verdict] for c in claims])
-    return (f"# Case Study {case}: comparison\n\n{metrics_table(metrics).markdown()}\n\n"
+    return (f"# Case Study {case}: comparison\n\nKinematics `{kinematics}`, allocation "
+            f"`{allocation}`.\n\n{metrics_table(metrics).markdown()}\n\n"
             f"{verdicts.markdown()}\n")
 
 
@@ -172,10 +237,12 @@ def _cmd_simulate(a) -> int:
     from .analysis.metrics import trajectory_metrics
     from .outdir import OutputDir
     from .sim.api import simulate
-    from .sim.cases import get_case
+    from .sim.cases import get_case, run_folder
 
     out = OutputDir(a.out, force=a.force)
     kw = {"verify": a.verify, "seed": a.seed, "method": a.method, "compiled": a.compiled}
+    kw |= _physics(a)
+    folder = run_folder(a.case, a.kinematics, a.allocation)
     if a.noise_hold is not None:
         if a.case != 2:
             raise ValueError(f"--noise-hold applies to Case 2 (the noise case), not Case {a.case}")
@@ -188,10 +255,10 @@ def _cmd_simulate(a) -> int:
         kw["t_final"] = a.t_final
     names = list(get_case(a.case).controllers) if a.controller == "all" else [a.controller]
     # Every target is checked before anything is simulated or written.
-    targets = [f"case{a.case}/{n}.{ext}" for n in names for ext in ("csv", "json")]
-    targets += [f"case{a.case}/metrics.json"]
+    targets = [f"{folder}/{n}.{ext}" for n in names for ext in ("csv", "json")]
+    targets += [f"{folder}/metrics.json"]
     if a.controller == "all":
-        targets += [f"case{a.case}/comparison.json", f"case{a.case}/comparison.md"]
+        targets += [f"{folder}/comparison.json", f"{folder}/comparison.md"]
     for rel in targets:
         out.check(rel)
     results = {}
@@ -202,32 +269,36 @@ def _cmd_simulate(a) -> int:
             msg = (str(exc).replace("load_mass", "--load-mass").replace("t_final", "--t-final")
                    .replace("dt_out", "the output step"))
             raise ValueError(msg) from None
-    mpath = out.path(f"case{a.case}/metrics.json")
+    mpath = out.path(f"{folder}/metrics.json")
     metrics_all = json.loads(mpath.read_text()) if mpath.exists() else {}
     for name, res in results.items():
-        csv_path = out.path(f"case{a.case}/{name}.csv")
-        out.path(f"case{a.case}/{name}.json")
+        csv_path = out.path(f"{folder}/{name}.csv")
+        out.path(f"{folder}/{name}.json")
         res.save(csv_path)
         metrics_all[name] = trajectory_metrics(res) | {"run": {
             "seed": res.metadata["seed"], "load_mass": res.metadata["vehicle"]["load_mass"],
-            "t_final": res.metadata["settings"]["t_final"], "verify": a.verify}}
+            "t_final": res.metadata["settings"]["t_final"], "verify": a.verify,
+            "kinematics": res.metadata["vehicle"]["kinematics"],
+            "allocation": res.metadata["controller"]["allocation"]}}
     mpath.write_text(json.dumps(metrics_all, indent=2))
     if a.controller == "all":
         metrics = {n: metrics_all[n] for n in names}
         claims = claims_for_case(a.case, results)
-        out.path(f"case{a.case}/comparison.json").write_text(json.dumps(
-            {"case": a.case, "metrics": metrics, "claims": [c.as_dict() for c in claims]},
-            indent=2))
-        out.path(f"case{a.case}/comparison.md").write_text(_comparison_md(a.case, metrics, claims))
+        out.path(f"{folder}/comparison.json").write_text(json.dumps(
+            {"case": a.case, "kinematics": a.kinematics, "allocation": a.allocation,
+             "metrics": metrics, "claims": [c.as_dict() for c in claims]}, indent=2))
+        out.path(f"{folder}/comparison.md").write_text(
+            _comparison_md(a.case, metrics, claims, a.kinematics, a.allocation))
     for name in names:
         if a.json:
             print(json.dumps({name: metrics_all[name]}, indent=2))
         else:
-            print(f"-- {name} (case {a.case})")
+            print(f"-- {name} (case {a.case}; kinematics {a.kinematics}, allocation "
+                  f"{a.allocation})")
             _print_metrics(metrics_all[name])
     if not a.json:
         print(f"wrote {len(names)} run(s) and {mpath}" + (
-            f", {out.root / f'case{a.case}/comparison.md'}" if a.controller == "all" else ""))
+            f", {out.root / f'{folder}/comparison.md'}" if a.controller == "all" else ""))
     for rel in out.overwritten:
         print(f"overwrote {out.root / rel}")
     rc = 0
@@ -263,7 +334,15 @@ def _cmd_linearize(a) -> int:
         kw["load_mass"] = a.load_mass
     if a.w0 is not None or a.wc is not None:
         kw |= scaled_tuning(VehicleParams(), w0=a.w0, wc=a.wc)
-    res = analyse(a.controller, op, ts=a.ts, discretization=a.discretization, **kw)
+    if a.map:
+        if a.op != "hover" or given or a.ts is not None:
+            raise ValueError("--map scans held roll and pitch itself: it takes no --op, "
+                             "--roll-deg, --pitch-deg, --yaw-deg, --altitude or --ts")
+        return _linearize_map(a, kw)
+    if a.out is not None:
+        raise ValueError("--out applies to --map (the figure and JSON of the map)")
+    res = analyse(a.controller, op, ts=a.ts, discretization=a.discretization,
+                  **(kw | _physics(a)))
     if a.json:
         print(json.dumps(res, indent=2))
         return 0
@@ -271,6 +350,11 @@ def _cmd_linearize(a) -> int:
     print(f"{a.controller} at {o['name']}: z {o['z']:g} m, roll {math.degrees(o['phi']):.2f} deg, "
           f"pitch {math.degrees(o['theta']):.2f} deg, yaw {math.degrees(o['psi']):.2f} deg; "
           f"trim residual {res['trim_residual']:.2e}")
+    lead = max(res["closed_loop_poles"], key=lambda p: (p[0], abs(p[1])))
+    print(f"kinematics {res['kinematics']}, allocation {res['allocation']}: whole loop "
+          f"{'stable' if res['stable'] else 'UNSTABLE'}, largest real part "
+          f"{res['max_real_part']:.4g} 1/s (pole {lead[0]:.4g} {'+-' if lead[1] else '+'} "
+          f"{abs(lead[1]):.4g}j rad/s)")
     f = lambda v, p=3: "—" if v is None else f"{v:.{p}g}"  # noqa: E731
     print(f"{'channel':<8}{'b0':>7}{'b':>8}{'GM':>8}{'GM [dB]':>9}{'PM [deg]':>10}"
           f"{'wgc [rad/s]':>13}{'BW [rad/s]':>12}{'Ms':>7}{'disk':>7}{'stable b/b0':>18}"
@@ -292,18 +376,63 @@ def _cmd_linearize(a) -> int:
     return 0
 
 
+def _linearize_map(a, kw: dict) -> int:
+    from .analysis.stability_map import boundary_along, stability_map
+    from .outdir import OutputDir
+    name = f"stability_map_{a.controller}_{a.kinematics}_{a.allocation}"
+    out = None
+    if a.out is not None:                   # every target checked before the work
+        out = OutputDir(a.out, force=a.force)
+        for ext in ("png", "json"):
+            out.check(f"{name}.{ext}")
+    m = stability_map(a.controller, a.kinematics, a.allocation,
+                      limit=math.radians(a.map_limit_deg), n=a.map_points, **kw)
+    s = boundary_along(a.controller, a.kinematics, a.allocation, **kw)
+    res = m.as_dict() | {"case1_direction_boundary_scale": s}
+    if out is not None:
+        from .reports.figures import plot_stability_maps
+        plot_stability_maps({f"{a.controller}, {a.kinematics}, {a.allocation}": m},
+                            out.path(f"{name}.png"),
+                            f"{a.controller}: largest real part of the closed-loop poles")
+        out.path(f"{name}.json").write_text(json.dumps(res, indent=2))
+    if a.json:
+        print(json.dumps(res, indent=2))
+        return 0
+    deg = math.degrees
+    print(f"{a.controller}, kinematics {a.kinematics}, allocation {a.allocation}: held "
+          f"attitudes, roll (columns) and pitch (rows) from {-a.map_limit_deg:g} to "
+          f"{a.map_limit_deg:g} deg, yaw 0")
+    print("  '.' stable   '#' unstable   ' ' no equilibrium within the rotor limits")
+    for i in range(len(m.theta) - 1, -1, -1):
+        row = "".join(" " if not m.admissible[i, j] else ("." if m.stable[i, j] else "#")
+                      for j in range(len(m.phi)))
+        print(f"  {deg(m.theta[i]):6.1f} |{row}|")
+    sq = m.stable_square()
+    print(f"stable on {100 * m.stable_fraction:.1f} % of {int(m.admissible.sum())} admissible "
+          f"attitudes; " + ("stable on the whole grid" if sq is None else
+                            f"every attitude with |roll|, |pitch| <= {deg(sq):.1f} deg is stable"))
+    print("along the Case-1 direction (45, 35, 55 deg): " + (
+        "stable up to the last admissible scale" if s is None else
+        f"unstable from {s:.3f} x the Case-1 angles ({45 * s:.1f}, {35 * s:.1f}, "
+        f"{55 * s:.1f} deg)"))
+    if out is not None:
+        print(f"wrote {out.root / (name + '.png')} and {out.root / (name + '.json')}")
+    return 0
+
+
 def _cmd_lyapunov(a) -> int:
     from .analysis.lyapunov import Region, check, quadratic
     res = check(a.setting, int(a.samples), a.seed, Region(kind=a.region).scaled(a.region_scale),
-                w0_scale=a.w0_scale)
-    res["quadratic"] = {k: v for k, v in quadratic().items() if not k.startswith("_")}
+                w0_scale=a.w0_scale, **_physics(a))
+    res["quadratic"] = {k: v for k, v in quadratic(**_physics(a)).items()
+                        if not k.startswith("_")}
     if a.json:
         print(json.dumps(res, indent=2))
         return 0
     w = res["worst"]
     q = res["quadratic"]
     print(f"{res['setting']}: {res['samples']} samples ({res['sampler']}, seed {res['seed']}), "
-          f"{res['label']}")
+          f"{res['label']}; kinematics {res['kinematics']}, allocation {res['allocation']}")
     print(f"  V' <= 0 on {100 * res['fraction_vdot_nonpositive']:.2f} % of the samples; "
           f"V' <= -mu sigma^2 - alpha chi^2 (tolerance {res['tolerance']:g}) on "
           f"{100 * res['fraction_claim_holds']:.2f} %")
@@ -323,9 +452,11 @@ def _cmd_lyapunov(a) -> int:
 def _cmd_codegen(a) -> int:
     from .controllers.codegen import generate
     from .outdir import OutputDir
-    info = generate(a.controller, OutputDir(a.out, force=a.force), a.ts, a.discretization)
+    info = generate(a.controller, OutputDir(a.out, force=a.force), a.ts, a.discretization,
+                    **_physics(a))
     print(f"wrote {len(info['files'])} files to {a.out} ({info['n_states']} controller states, "
-          f"{info['n_instructions']} operations per step); see {a.out}/README.md")
+          f"{info['n_instructions']} operations per step, allocation {a.allocation}); see "
+          f"{a.out}/README.md")
     return 0
 
 

@@ -1,0 +1,91 @@
+# Control allocation: a controller's virtual controls -> saturated rotor lifts, and the control
+# the plant really received (what the observers must see).
+#
+# Two allocations (``LADRCParams.allocation``), docs/controllers.md "Allocation":
+# - "paper": u_phi, u_theta, u_psi go to the Eq.-12 mixer as U2..U4, i.e. as body angular
+#   accelerations (over b0). Right for the paper's model, where Euler rates are body rates.
+# - "decoupled": the attitude channels' virtual controls are desired Euler-angle accelerations
+#   a = b0 u, mapped to body angular accelerations omega' = W(eta) a (+ optional feed-forward
+#   of W' eta' and the gyroscopic term from the estimated rates) before the mixer; the applied
+#   control is mapped back through W(eta)^-1, so each observer sees its own channel.
+
+from __future__ import annotations
+
+import casadi as ca
+
+from ..controllers.base import ALLOCATIONS, CHANNELS
+from ..model import dynamics as dyn
+from ..model.params import VehicleParams
+
+__all__ = ["ALLOCATIONS", "allocate", "decoupling", "decoupling_feedforward"]
+
+
+def decoupling_feedforward(phi, theta, eta_dot, vehicle: VehicleParams):
+    """W'(eta) eta' + I^-1 (omega x I omega), omega = W(eta) eta', from (estimated) Euler rates.
+
+    With it, omega' = W a + (this) makes the rigid body's Euler accelerations eta'' = a up to
+    drag and disturbance (eta'' = W^-1 (omega' - W' eta'), I omega' = tau - omega x I omega).
+    """
+    ang = ca.SX.sym("ang", 2)
+    v = ca.SX.sym("v", 3)
+    W = dyn.euler_rate_matrix(ang[0], ang[1])
+    # W'(eta) eta' = d/dt (W(eta(t))) v at v = eta': the directional derivative along eta'.
+    wdot_v = ca.jtimes(ca.mtimes(W, v), ang, v[0:2])
+    w = ca.mtimes(W, v)
+    inertia = ca.DM([vehicle.Ix, vehicle.Iy, vehicle.Iz])
+    gyro = ca.cross(w, inertia * w) / inertia
+    f = ca.Function("decoupling_feedforward", [ang, v], [wdot_v + gyro])
+    return f(ca.vertcat(phi, theta), eta_dot)
+
+
+def decoupling(controller, vehicle: VehicleParams, y, rates=None):
+    """The decoupled allocation's data for ``controller``: (b0 of phi, theta, psi; feed-forward)
+    or None for the paper's allocation. ``rates`` are the law's estimated output rates."""
+    if getattr(controller, "allocation", "paper") != "decoupled":
+        return None
+    b0 = ca.DM([controller.tuning(ch).b0 for ch in CHANNELS[1:]])
+    ff = ca.DM.zeros(3)
+    if getattr(controller, "allocation_feedforward", False):
+        if rates is None:
+            raise ValueError(f"allocation_feedforward needs the estimated rates of the control "
+                             f"law (ControlLaw.rates), which {controller.name} does not give")
+        ff = decoupling_feedforward(y[1], y[2], rates[1:4], vehicle)
+    return b0, ff
+
+
+def allocate(u, mass, y, vehicle: VehicleParams, tilt_compensation: bool,
+             tilt_floor: float = 0.2, decouple=None):
+    """Virtual controls -> saturated rotor lifts, and the control the plant really received.
+
+    u_z is converted to U1 (dividing by the clamped cos(phi)cos(theta) when tilt compensation
+    is on). The attitude controls are U2..U4 as they are (``decouple=None``, the paper's
+    allocation) or, with ``decouple = (b0, ff)`` from :func:`decoupling`, desired Euler
+    accelerations b0 u mapped to body accelerations (W(eta) b0 u + ff) / b0. U goes through the
+    inverse of the Eq.-12 mixer built with the controller's mass value; each lift is clamped
+    to [0, lift_max]; the clamped lifts are mapped back through the same mixer (and W^-1), so
+    ``u_applied`` is exactly what an observer must see.
+
+    Returns
+    -------
+    lifts_cmd, lifts_sat, u_applied : SX (4,)
+    """
+    if tilt_compensation:
+        c = ca.fmax(ca.cos(y[1]) * ca.cos(y[2]), tilt_floor)
+    else:
+        c = 1.0
+    u_att = u[1:4]
+    if decouple is not None:
+        b0, ff = decouple
+        W = dyn.euler_rate_matrix(y[1], y[2])
+        u_att = (ca.mtimes(W, b0 * u_att) + ff) / b0
+    Mx = dyn.mixer_matrix(mass, vehicle)
+    U = ca.vertcat(u[0] / c, u_att)
+    lifts_cmd = ca.mtimes(dyn.mixer_inverse(mass, vehicle), U)
+    lifts_sat = ca.fmin(ca.fmax(lifts_cmd, 0.0), vehicle.lift_max)
+    U_app = ca.mtimes(Mx, lifts_sat)
+    u_app_att = U_app[1:4]
+    if decouple is not None:
+        Wi = dyn.euler_rate_matrix_inverse(y[1], y[2])
+        u_app_att = ca.mtimes(Wi, b0 * u_app_att - ff) / b0
+    u_applied = ca.vertcat(U_app[0] * c, u_app_att)
+    return lifts_cmd, lifts_sat, u_applied
