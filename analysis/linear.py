@@ -5,6 +5,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from dataclasses import asdict, dataclass, field
@@ -146,9 +147,9 @@ def _newton_solve(cl, x0: np.ndarray, ref: np.ndarray, tol: float, max_iter: int
     hs = set(held)
     idx = unknown if all_unknowns else [i for k, i in enumerate(unknown) if k not in hs]
     x = x0.copy()
-    best, stalled = (math.inf, x.copy()), 0
+    best, stalled = (math.inf, x.copy(), np.full(4, np.nan)), 0
     for _ in range(max_iter):
-        res, J = numpy_call(F, {0: x, 1: ref}, [0, 1], cl.cache)
+        res, J, lifts = numpy_call(F, {0: x, 1: ref}, [0, 1, 2], cl.cache)
         r = float(np.abs(res).max()) if np.all(np.isfinite(res)) else math.inf
         if not math.isfinite(r):
             break
@@ -157,13 +158,12 @@ def _newton_solve(cl, x0: np.ndarray, ref: np.ndarray, tol: float, max_iter: int
         # nearby. (Saturated lifts can hold the residual on a plateau for a few iterations.)
         stalled = stalled + 1 if r >= 0.5 * best[0] else 0
         if r < best[0]:
-            best = (r, x.copy())
+            best = (r, x.copy(), lifts.ravel())
         if r <= tol or stalled >= 10:
             break
         x[idx] += np.linalg.lstsq(J, -res.ravel(), rcond=None)[0]
-    x = best[1]
-    lifts = numpy_call(F, {0: x, 1: ref}, 2, cl.cache).ravel()
-    return x, best[0], lifts
+    r, x, lifts = best
+    return x, r, lifts
 
 
 def trim(cl, op: OperatingPoint, tol: float = 1e-12, max_iter: int = 50,
@@ -237,20 +237,40 @@ def trim(cl, op: OperatingPoint, tol: float = 1e-12, max_iter: int = 50,
                 lift_max=cl.vehicle.lift_max)
 
 
+@functools.lru_cache(maxsize=32)
+def _plant(vehicle) -> ca.Function:
+    from ..model.dynamics import plant_function
+    return plant_function(vehicle)
+
+
 def hold_lift(vehicle, phi: float, theta: float) -> float:
-    """Lift per rotor [N] that holds an attitude at rest: m g / (4 cos(phi) cos(theta)) (both
-    kinematics: at rest the moments vanish and the lift balances gravity along body z)."""
-    c = math.cos(phi) * math.cos(theta)
-    return vehicle.total_mass * vehicle.g / (4 * c) if c > 0 else math.inf
+    """Lift per rotor [N] that holds an attitude at rest, from the plant's vertical
+    acceleration (affine in equal lifts); m g / (4 cos(phi) cos(theta)) in both kinematics,
+    since at rest the moments vanish. ``inf`` where no lift can (cos(phi) cos(theta) <= 0).
+
+    Examples
+    --------
+    >>> from quadadrc.model.params import VehicleParams
+    >>> round(hold_lift(VehicleParams(), 0.0, 0.0), 6)      # m g / 4
+    19.6
+    """
+    x = np.zeros(12)
+    x[3], x[4] = phi, theta
+    az = [float(_plant(vehicle)(0.0, x, np.full(4, L), np.zeros(4))[8]) for L in (0.0, 1.0)]
+    slope = az[1] - az[0]
+    return -az[0] / slope if slope > 1e-12 else math.inf
 
 
 def _inadmissible(cl, op: OperatingPoint, tr: Trim) -> str:
     v = cl.vehicle
     need = hold_lift(v, op.phi, op.theta)
+    what = (f"{need:.1f} N per rotor" if need < 100 * v.lift_max else
+            f"more lift than any rotor gives (cos(phi) cos(theta) = "
+            f"{math.cos(op.phi) * math.cos(op.theta):.2g})")
     return (f"op {op.name!r} (roll {math.degrees(op.phi):g} deg, pitch "
             f"{math.degrees(op.theta):g} deg) has no equilibrium within the rotor limits: "
-            f"holding it needs m g / (4 cos(phi) cos(theta)) = {need:.1f} N per rotor, allowed "
-            f"(0, {v.lift_max:g}) N (trim residual {tr.residual:.1e})")
+            f"holding it needs {what}, allowed (0, {v.lift_max:g}) N (trim residual "
+            f"{tr.residual:.1e})")
 
 
 def _jacobians(cl):
@@ -298,7 +318,25 @@ def _matrices(cl, tr: Trim, closed) -> tuple[np.ndarray, ...]:
 
 def loop_matrix(cl, tr: Trim) -> np.ndarray:
     """The state matrix of the closed loop (every channel closed) at trim ``tr``, kept states
-    only: what the stability map needs, without the input and output matrices."""
+    only: what the stability map needs, without the input and output matrices.
+
+    Parameters
+    ----------
+    cl : ClosedLoop
+    tr : Trim
+        From :func:`trim` on ``cl``.
+
+    Returns
+    -------
+    numpy.ndarray
+        (len(tr.kept), len(tr.kept)) exact Jacobian of the closed loop's right-hand side.
+
+    Examples
+    --------
+    >>> lm = linear_model("ladrc", "hover")
+    >>> bool(np.allclose(loop_matrix(lm.closed_loop, lm.trim), lm.sys.A))
+    True
+    """
     from ..sim.simulator import numpy_call
     if "loop_A" not in cl.cache:
         x, ref = ca.SX.sym("x", cl.n_states), ca.SX.sym("ref", 4, 3)
@@ -341,36 +379,82 @@ class LinearModel:
 
 @dataclass(frozen=True)
 class LoopPoles:
-    """Poles of the whole linearised closed loop, sorted by (real, imag) part.
+    """Poles of the whole linearised closed loop (x, y, vx, vy left out), sorted by (real,
+    imag) part.
 
-    The parameter states (network weights, adapted PD gains) are set aside: at an equilibrium
-    they do not act on the rest of the loop (checked) and their own modes are neutral (a
-    gradient law has no restoring force at zero error), so they say nothing about stability.
+    The parameter states (network weights, adapted PD gains) are listed apart: at an
+    equilibrium they do not act on the rest of the loop (checked), so the loop's matrix is
+    block triangular and its eigenvalues are the loop block's (``poles``) and the parameter
+    block's (``parameter_poles``). A gradient law at rest has neutral or decaying modes
+    (real part <= 0: there is no restoring force at zero error); ``stable`` asks the loop's
+    poles to lie in the open left half-plane and the parameter poles not to lie right of the
+    axis (beyond round-off).
     """
 
-    poles: np.ndarray                 # complex
-    parameter_states_set_aside: int
+    poles: np.ndarray                 # complex, the loop without its parameter states
+    parameter_poles: np.ndarray       # complex, the parameter states' own modes
+
+    # Real part below which a parameter mode counts as neutral rather than growing [1/s].
+    NEUTRAL = 1e-9
+
+    @property
+    def parameter_states_set_aside(self) -> int:
+        return len(self.parameter_poles)
 
     @property
     def max_real(self) -> float:
         return float(self.poles.real.max())
 
     @property
+    def parameter_max_real(self) -> float | None:
+        return float(self.parameter_poles.real.max()) if len(self.parameter_poles) else None
+
+    @property
     def stable(self) -> bool:
-        return self.max_real < 0.0
+        return self.max_real < 0.0 and (self.parameter_max_real is None
+                                        or self.parameter_max_real <= self.NEUTRAL)
 
     def pairs(self) -> list[list[float]]:
-        """[re, im] per pole (JSON)."""
+        """[re, im] per pole of the loop (JSON)."""
         return [[float(p.real), float(p.imag)] for p in self.poles]
 
 
+def _block_eigenvalues(A: np.ndarray) -> np.ndarray:
+    """Eigenvalues of ``A`` from the diagonal blocks of its strongly connected components
+    (the parameter block of a bp-aladrc loop is 152 states in 92 components of at most 6:
+    exact, and ~50 times cheaper than one dense eigenvalue problem)."""
+    if A.size == 0:
+        return np.zeros(0, complex)
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+    n, label = connected_components(csr_matrix(A != 0), directed=True, connection="strong")
+    sizes = np.bincount(label, minlength=n)
+    single = sizes[label] == 1                    # a 1 x 1 block: its diagonal entry
+    parts = [np.diag(A)[single].astype(complex)]
+    order = np.argsort(label, kind="stable")
+    bounds = np.r_[0, np.cumsum(sizes)]
+    for k in np.flatnonzero(sizes > 1):
+        idx = order[bounds[k]:bounds[k + 1]]
+        parts.append(np.linalg.eigvals(A[np.ix_(idx, idx)]))
+    return np.concatenate(parts)
+
+
 def loop_poles(cl, A: np.ndarray, kept) -> LoopPoles:
-    """:class:`LoopPoles` of the kept-state matrix ``A`` of closed loop ``cl``."""
+    """:class:`LoopPoles` of the kept-state matrix ``A`` of closed loop ``cl``.
+
+    Examples
+    --------
+    >>> lm = linear_model("ladrc", "hover")
+    >>> lp = loop_poles(lm.closed_loop, lm.sys.A, lm.trim.kept)
+    >>> lp.stable, len(lp.poles), lp.parameter_states_set_aside
+    (True, 20, 0)
+    """
     names = [cl.state_names[i] for i in kept]
     core = _loop_states(names, A)
+    par = [j for j, n in enumerate(names) if PARAMETER_STATES.match(n)]
     ev = np.linalg.eigvals(A[np.ix_(core, core)])
     ev = np.array(sorted(ev, key=lambda p: (p.real, p.imag)))
-    return LoopPoles(poles=ev, parameter_states_set_aside=len(names) - len(core))
+    return LoopPoles(poles=ev, parameter_poles=_block_eigenvalues(A[np.ix_(par, par)]))
 
 
 def linear_model(controller: str = "ladrc", op="hover", **overrides) -> LinearModel:
@@ -623,6 +707,7 @@ def analyse(controller: str = "ladrc", op="hover", ts: float | None = None,
            "closed_loop_poles": lp.pairs(), "stable": lp.stable,
            "max_real_part": lp.max_real,
            "parameter_states_set_aside": lp.parameter_states_set_aside,
+           "parameter_modes_max_real_part": lp.parameter_max_real,
            "channels": {ch: analyse_channel(lm, ch).as_dict() for ch in CHANNELS}}
     if ts is not None:
         dm = discrete_model(controller, op, ts, discretization, **overrides)

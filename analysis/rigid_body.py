@@ -40,7 +40,9 @@ def input_gain_eigenvalues(phi: float, theta: float, allocation: str = "paper") 
     >>> round(max(abs(math.degrees(math.atan2(v.imag, v.real))) for v in ev), 6)
     30.0
     """
-    if allocation == "decoupled":
+    from ..model.params import check_choice
+    from ..controllers.base import ALLOCATIONS
+    if check_choice("allocation", allocation, ALLOCATIONS) == "decoupled":
         return np.ones(3, complex)
     Wi = np.asarray(ca.DM(dyn.euler_rate_matrix_inverse(phi, theta)))
     return np.linalg.eigvals(Wi)
@@ -72,7 +74,23 @@ class RunSummary:
 
 
 def summarise(result) -> RunSummary:
-    """:class:`RunSummary` of a :class:`~quadadrc.sim.result.SimResult`."""
+    """:class:`RunSummary` of a :class:`~quadadrc.sim.result.SimResult`.
+
+    Parameters
+    ----------
+    result : SimResult
+
+    Returns
+    -------
+    RunSummary
+
+    Examples
+    --------
+    >>> from quadadrc.sim.api import simulate
+    >>> s = summarise(simulate(1, "ladrc", t_final=4.0))
+    >>> s.converged, s.kinematics, s.allocation
+    (True, 'paper', 'paper')
+    """
     m = {ch: step_metrics(result.t, result[ch], result[f"{ch}_ref"]) for ch in CHANNELS}
     t_final = result.metadata["settings"]["t_final"]
     reached = result.ok and math.isclose(float(result.t[-1]), t_final)

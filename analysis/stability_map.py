@@ -40,12 +40,34 @@ def _held(cl, phi: float, theta: float, psi: float, z: float, near=None):
     tr = trim(cl, OperatingPoint("map", z, phi, theta, psi), near=near)
     if not tr.admissible:
         return math.nan, None
-    return loop_poles(cl, loop_matrix(cl, tr), tr.kept).max_real, tr
+    lp = loop_poles(cl, loop_matrix(cl, tr), tr.kept)
+    if not lp.stable and lp.max_real < 0.0:     # a growing parameter mode: report it
+        return lp.parameter_max_real, tr
+    return lp.max_real, tr
 
 
 def max_real_part(cl, phi: float, theta: float, psi: float = 0.0, z: float = 6.0) -> float:
     """Largest real part of the poles of closed loop ``cl`` held at (phi, theta, psi, z)
-    [1/s]; NaN where the attitude has no equilibrium within the rotor limits."""
+    [1/s]; NaN where the attitude has no equilibrium within the rotor limits.
+
+    Parameters
+    ----------
+    cl : ClosedLoop
+    phi, theta, psi : float
+        Held attitude [rad].
+    z : float
+        Held altitude [m].
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> cl = _closed_loop("ladrc", "rigid-body", "paper")
+    >>> max_real_part(cl, 0.0, 0.0) < 0 < max_real_part(cl, *CASE1_ATTITUDE)
+    True
+    """
     return _held(cl, phi, theta, psi, z)[0]
 
 
@@ -122,6 +144,8 @@ def stability_map(controller: str = "ladrc", kinematics: str = "paper",
     from ..model.params import check_range
     check_range("limit", limit, 0.0, PITCH_SAFE, lo_open=True)
     check_range("n", n, 2, 401)
+    if isinstance(n, bool) or int(n) != n:
+        raise ValueError(f"n = {n!r} is not a whole number; allowed range [2, 401]")
     cl = _closed_loop(controller, kinematics, allocation, **overrides)
     phis = np.linspace(-limit, limit, int(n))
     thetas = np.linspace(-limit, limit, int(n))
@@ -164,12 +188,16 @@ def boundary_along(controller: str = "ladrc", kinematics: str = "rigid-body",
     for s in np.arange(0.05, s_max + 1e-9, 0.05):
         a = alpha(float(s))
         if not math.isfinite(a):
-            return None
+            return None                  # the rotors cannot hold this scale or beyond
         if a >= 0.0:
             lo, hi = prev, float(s)
             for _ in range(iters):
                 mid = 0.5 * (lo + hi)
-                lo, hi = (mid, hi) if alpha(mid) < 0.0 else (lo, mid)
+                am = alpha(mid)
+                if not math.isfinite(am):    # between two held scales: cannot happen
+                    raise RuntimeError(f"no equilibrium found at {mid:g} x the direction, "
+                                       f"between the held scales {lo:g} and {hi:g}")
+                lo, hi = (mid, hi) if am < 0.0 else (lo, mid)
             return 0.5 * (lo + hi)
         prev = float(s)
     return None

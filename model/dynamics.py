@@ -19,6 +19,7 @@ __all__ = [
     "released_mass", "current_mass", "centroid_offset", "moment_arm",
     "mixer_matrix", "mixer_inverse", "euler_rate_matrix", "euler_rate_matrix_inverse",
     "body_moments", "plant_rhs", "plant_function", "outputs", "output_rates", "hover_lifts",
+    "singularity_excursion",
 ]
 
 # The paper's model (Eqs. 8-11): the last three states are the Euler-angle rates.
@@ -28,7 +29,8 @@ STATE_NAMES = ("x", "y", "z", "phi", "theta", "psi",
 RIGID_BODY_STATE_NAMES = STATE_NAMES[:9] + ("p", "q", "r")
 # |theta| beyond this [rad] is the Euler-angle singularity of the rigid body's kinematics
 # (1/cos(theta) > 11.5): operating points there are refused, and a simulation that gets there
-# ends with status "singular". 85 deg, a documented choice (docs/model.md).
+# (between output samples too: singularity_excursion) ends with status "singular". 85 deg, a
+# documented choice (docs/model.md).
 PITCH_LIMIT = 85.0 * np.pi / 180.0
 OUTPUT_NAMES = ("z", "phi", "theta", "psi")          # the four controlled outputs (Eq. 14)
 LIFT_NAMES = ("L1", "L2", "L3", "L4")
@@ -121,6 +123,24 @@ def euler_rate_matrix(phi, theta):
     p = phi' - sin(theta) psi', q = cos(phi) theta' + sin(phi) cos(theta) psi',
     r = -sin(phi) theta' + cos(phi) cos(theta) psi'. Independent of psi; singular where
     cos(theta) = 0 (det W = cos(theta)).
+
+    Parameters
+    ----------
+    phi, theta : float or SX
+        Roll and pitch [rad].
+
+    Returns
+    -------
+    SX or DM
+        (3, 3) matrix.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> W = np.asarray(ca.DM(euler_rate_matrix(0.3, 0.2)))
+    >>> Wi = np.asarray(ca.DM(euler_rate_matrix_inverse(0.3, 0.2)))
+    >>> bool(np.allclose(W @ Wi, np.eye(3)))
+    True
     """
     cphi, sphi = ca.cos(phi), ca.sin(phi)
     cth, sth = ca.cos(theta), ca.sin(theta)
@@ -130,7 +150,24 @@ def euler_rate_matrix(phi, theta):
 
 
 def euler_rate_matrix_inverse(phi, theta):
-    """W(eta)^-1 in closed form: eta' = W^-1 omega (no factorisation in the graph)."""
+    """W(eta)^-1 in closed form: eta' = W^-1 omega (no factorisation in the graph).
+
+    Parameters
+    ----------
+    phi, theta : float or SX
+        Roll and pitch [rad]; |theta| < 90 deg.
+
+    Returns
+    -------
+    SX or DM
+        (3, 3) matrix [[1, s(phi) t(theta), c(phi) t(theta)], [0, c(phi), -s(phi)],
+        [0, s(phi) / c(theta), c(phi) / c(theta)]].
+
+    Examples
+    --------
+    >>> float(ca.DM(euler_rate_matrix_inverse(0.0, 0.0))[1, 1])
+    1.0
+    """
     cphi, sphi = ca.cos(phi), ca.sin(phi)
     cth, tth = ca.cos(theta), ca.tan(theta)
     return ca.vertcat(ca.horzcat(1, sphi * tth, cphi * tth),
@@ -140,7 +177,27 @@ def euler_rate_matrix_inverse(phi, theta):
 
 def body_moments(t, lifts, p: VehicleParams):
     """Rotor moments about the centroid, body axes [N m]: roll and pitch b1 * arm * (signed lift
-    sums), yaw b2 * (spin-signed lift sum). The same in both kinematics."""
+    sums), yaw b2 * (spin-signed lift sum). The same in both kinematics.
+
+    Parameters
+    ----------
+    t : float or SX
+        Time [s] (the arm depends on the load released so far).
+    lifts : array-like or SX (4,)
+        Rotor lifts L1..L4 [N].
+    p : VehicleParams
+
+    Returns
+    -------
+    SX (3,)
+        Roll, pitch and yaw moments [N m].
+
+    Examples
+    --------
+    >>> v = VehicleParams()
+    >>> [round(float(m), 6) for m in ca.vertsplit(body_moments(0.0, ca.DM([1, 2, 2, 1]), v))]
+    [0.3, 0.0, 0.0]
+    """
     dm = released_mass(t, p)
     arm = moment_arm(centroid_offset(dm, p), p)
     return ca.vertcat(p.lift_coeff * arm * ca.dot(ca.DM(ROLL_SIGNS), lifts),
@@ -190,6 +247,33 @@ def plant_rhs(t, x, lifts, d, p: VehicleParams):
     return ca.vertcat(vx, vy, vz, eta_dot, ax, ay, az, dw1, dw2, dw3)
 
 
+def singularity_excursion(x, p: VehicleParams):
+    """max(0, |theta| - PITCH_LIMIT) [rad] for the rigid body, None for the paper's model.
+
+    Integrated as a quadrature over every output interval, hold and sample, so that a rigid
+    body passing the singularity limit between two output samples is caught (the time spent
+    beyond it is positive exactly when the limit was crossed).
+
+    Parameters
+    ----------
+    x : SX (12,)
+        Plant state.
+    p : VehicleParams
+
+    Returns
+    -------
+    SX or None
+
+    Examples
+    --------
+    >>> singularity_excursion(ca.SX.sym("x", 12), VehicleParams()) is None
+    True
+    """
+    if p.kinematics != "rigid-body":
+        return None
+    return ca.fmax(0.0, ca.fabs(x[4]) - PITCH_LIMIT)
+
+
 def outputs(x):
     """The controlled outputs [z, phi, theta, psi] of a state vector (Eq. 14)."""
     return ca.vertcat(*[x[i] for i in OUTPUT_INDEX])
@@ -197,7 +281,25 @@ def outputs(x):
 
 def output_rates(x, p: VehicleParams):
     """The true rates [z', phi', theta', psi'] of the outputs of a plant state: the states
-    themselves in the paper's model, W(eta)^-1 omega for the rigid body."""
+    themselves in the paper's model, W(eta)^-1 omega for the rigid body.
+
+    Parameters
+    ----------
+    x : array-like or SX (12,)
+        Plant state in ``state_names(p)`` order.
+    p : VehicleParams
+
+    Returns
+    -------
+    SX or DM (4,)
+
+    Examples
+    --------
+    >>> x = [0, 0, 0, 0.5, 0, 0, 0, 0, 0, 0, 1.0, 0]       # roll 0.5 rad, body rate q = 1
+    >>> [round(float(v), 4) for v in ca.vertsplit(output_rates(ca.DM(x),
+    ...                                           VehicleParams(kinematics="rigid-body")))]
+    [0.0, 0.0, 0.8776, 0.4794]
+    """
     if p.kinematics == "rigid-body":
         return ca.vertcat(x[8], ca.mtimes(euler_rate_matrix_inverse(x[3], x[4]), x[9:12]))
     return ca.vertcat(x[8], x[9], x[10], x[11])

@@ -343,8 +343,8 @@ def plot_stability_maps(maps: dict, path: Path, title: str, mark=(45.0, 35.0)) -
     vals = np.concatenate([m.max_real[np.isfinite(m.max_real)] for m in maps.values()])
     lo, hi = min(vals.min(), -0.1), max(vals.max(), 0.1)
     norm = TwoSlopeNorm(vmin=lo, vcenter=0.0, vmax=hi)
-    fig, axes = plt.subplots(len(rows), len(cols), figsize=(3.3 * len(cols) + 1.3,
-                                                            3.0 * len(rows) + 0.8),
+    fig, axes = plt.subplots(len(rows), len(cols), figsize=(max(3.3 * len(cols) + 1.6, 6.5),
+                                                            max(3.0 * len(rows) + 0.9, 5.2)),
                              squeeze=False, sharex=True, sharey=True, constrained_layout=True)
     fig.suptitle(title)
     im = None
@@ -375,5 +375,14 @@ def plot_stability_maps(maps: dict, path: Path, title: str, mark=(45.0, 35.0)) -
                 ax.set_ylabel("pitch θ [deg]")
             ax.set_aspect("equal")
     fig.colorbar(im, ax=axes, shrink=0.8,
-                 label="largest real part of the closed-loop poles [1/s] (> 0: unstable)")
+                 label="largest real part of the\nclosed-loop poles [1/s] (> 0: unstable)")
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+    handles = [Line2D([], [], color="k", lw=1.6, label="stability boundary"),
+               Patch(facecolor="none", edgecolor="0.4", hatch="////",
+                     label="no equilibrium within the rotor limits")]
+    if mark is not None:
+        handles.append(Line2D([], [], marker="*", color="gold", mec="k", ms=11, ls="none",
+                              label="Case-1 attitude"))
+    fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=8)
     return _save(fig, path)

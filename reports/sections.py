@@ -660,8 +660,10 @@ def section_rigid_body(ctx: ReportContext) -> Section:
 
     conv = {k: sum(summ[(c, n, *k)].converged for c in (1, 2, 3) for n in names) for k in PHYSICS}
     total = 3 * len(names)
-    ver = [r.metadata["verification"]["max_deviation"] for r in runs.values()
-           if r.metadata.get("verification", {}).get("max_deviation") is not None]
+    ver = {key: r.metadata["verification"]["max_deviation"] for key, r in runs.items()
+           if r.metadata.get("verification", {}).get("max_deviation") is not None}
+    ver_conv = [v for key, v in ver.items() if summ[key].converged]
+    ver_rest = [v for key, v in ver.items() if not summ[key].converged]
     blocks = [Paragraph(
         "Every other section uses the paper's model (Eqs. 8-11), where the Euler-angle rates "
         "stand in for the body rates. The rigid body obeys I ω̇ + ω × Iω = τ in the body rates "
@@ -671,12 +673,16 @@ def section_rigid_body(ctx: ReportContext) -> Section:
         "decoupled` maps their attitude commands, read as Euler-angle accelerations, to body "
         "accelerations through W(η) before the mixer and maps the applied control back "
         "through W(η)⁻¹ for the observers (docs/controllers.md). Runs of the rigid body end "
-        "with status `singular` when |θ| reaches 85° (the Euler angles are singular at 90°). "
+        "with status `singular` when |θ| passes 85° (the Euler angles are singular at 90°). "
         "Runs converged (every channel within 2 % of its step at the end), of "
         f"{total} (5 controllers × Cases 1-3): " + "; ".join(
             f"{phys_label[k]} {conv[k]}" for k in PHYSICS) + "."
         + (f" Each of the {len(ver)} runs that reached its end was verified against a 100x "
-           f"tighter integration: largest scaled deviation {max(ver):.1e}." if ver else ""))]
+           f"tighter integration: largest scaled deviation {max(ver_conv):.1e} among the "
+           f"{len(ver_conv)} that converged"
+           + (f", {max(ver_rest):.1e} among the {len(ver_rest)} that did not (a loop that "
+              "tumbles or oscillates without end amplifies the integration error)"
+              if ver_rest else "") + "." if ver_conv else ""))]
 
     # Case-1 outputs on the rigid body, both allocations, for the paper's comparison set.
     for alloc in ("paper", "decoupled"):
@@ -686,7 +692,7 @@ def section_rigid_body(ctx: ReportContext) -> Section:
                      f"Case Study 1 on the rigid body, {alloc} allocation")
     blocks += [Figure(f"{d}/case1_rigid_paper.png", "Case 1 on the rigid body with the paper's "
                       "allocation: outputs (solid) against the references (dashed); a run "
-                      "that reaches |θ| = 85° ends there (status singular)."),
+                      "whose pitch passes 85° ends just before (× , status singular)."),
                Figure(f"{d}/case1_rigid_decoupled.png", "Case 1 on the rigid body with the "
                       "decoupled allocation.")]
     for case in (1, 2, 3):

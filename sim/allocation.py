@@ -25,6 +25,25 @@ def decoupling_feedforward(phi, theta, eta_dot, vehicle: VehicleParams):
 
     With it, omega' = W a + (this) makes the rigid body's Euler accelerations eta'' = a up to
     drag and disturbance (eta'' = W^-1 (omega' - W' eta'), I omega' = tau - omega x I omega).
+
+    Parameters
+    ----------
+    phi, theta : float or SX
+        Roll and pitch [rad].
+    eta_dot : array-like or SX (3,)
+        Euler-angle rates [rad/s].
+    vehicle : VehicleParams
+        For the inertias.
+
+    Returns
+    -------
+    SX or DM (3,)
+        Body angular acceleration to add [rad/s^2].
+
+    Examples
+    --------
+    >>> float(ca.norm_inf(decoupling_feedforward(0.4, 0.2, [0, 0, 0], VehicleParams())))
+    0.0
     """
     ang = ca.SX.sym("ang", 2)
     v = ca.SX.sym("v", 3)
@@ -40,7 +59,29 @@ def decoupling_feedforward(phi, theta, eta_dot, vehicle: VehicleParams):
 
 def decoupling(controller, vehicle: VehicleParams, y, rates=None):
     """The decoupled allocation's data for ``controller``: (b0 of phi, theta, psi; feed-forward)
-    or None for the paper's allocation. ``rates`` are the law's estimated output rates."""
+    or None for the paper's allocation.
+
+    Parameters
+    ----------
+    controller : Controller
+        Its ``allocation``, ``allocation_feedforward`` and per-channel ``tuning(ch).b0``.
+    vehicle : VehicleParams
+    y : SX (4,)
+        Measured outputs [z, phi, theta, psi].
+    rates : SX (4,), optional
+        The law's estimated output rates (``ControlLaw.rates``), for the feed-forward.
+
+    Returns
+    -------
+    tuple (DM (3,), SX (3,)) or None
+        What :func:`allocate` takes as ``decouple``.
+
+    Examples
+    --------
+    >>> from quadadrc.controllers import LADRC
+    >>> decoupling(LADRC(VehicleParams()), VehicleParams(), ca.SX.sym("y", 4)) is None
+    True
+    """
     if getattr(controller, "allocation", "paper") != "decoupled":
         return None
     b0 = ca.DM([controller.tuning(ch).b0 for ch in CHANNELS[1:]])
@@ -65,9 +106,31 @@ def allocate(u, mass, y, vehicle: VehicleParams, tilt_compensation: bool,
     to [0, lift_max]; the clamped lifts are mapped back through the same mixer (and W^-1), so
     ``u_applied`` is exactly what an observer must see.
 
+    Parameters
+    ----------
+    u : SX (4,)
+        Virtual controls [u_z, u_phi, u_theta, u_psi] in the channels' b0 units.
+    mass : float or SX
+        The controller's mass value converting U1 into lift [kg].
+    y : SX (4,)
+        Measured outputs [z, phi, theta, psi].
+    vehicle : VehicleParams
+    tilt_compensation : bool
+    tilt_floor : float
+        Lower clamp of cos(phi) cos(theta) for the tilt division.
+    decouple : tuple, optional
+        From :func:`decoupling`; None is the paper's allocation.
+
     Returns
     -------
     lifts_cmd, lifts_sat, u_applied : SX (4,)
+
+    Examples
+    --------
+    >>> v = VehicleParams()
+    >>> cmd, sat, app = allocate(ca.DM([9.8, 0, 0, 0]), 8.0, ca.DM.zeros(4), v, True)
+    >>> [round(float(L), 6) for L in ca.vertsplit(sat)]            # hover: m g / 4 each
+    [19.6, 19.6, 19.6, 19.6]
     """
     if tilt_compensation:
         c = ca.fmax(ca.cos(y[1]) * ca.cos(y[2]), tilt_floor)

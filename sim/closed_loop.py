@@ -41,8 +41,8 @@ def plant_input(law, controller: Controller, vehicle: VehicleParams, y, du, clos
 class ClosedLoop:
     """The closed loop as CasADi objects and the names that go with them.
 
-    ``dae`` is the dict CasADi's ``integrator`` takes (x, t, p, ode); ``p`` holds the four
-    additive disturbances. ``signals`` maps (t, x, p) to the named signals of a result.
+    ``dae`` is the dict CasADi's ``integrator`` takes (x, t, p, ode, and for the rigid body the
+    singularity guard as ``quad``); ``p`` holds the four additive disturbances. ``signals`` maps (t, x, p) to the named signals of a result.
 
     ``core`` is the same graph before the references are substituted and with the loop opened
     up for analysis: ``core(t, x, d, ref[4x3], du[4], closed[4]) -> (xdot, y, u, lifts_cmd)``
@@ -64,6 +64,9 @@ class ClosedLoop:
     state_names: tuple[str, ...]
     x0: np.ndarray
     n_plant: int
+    # Rigid body: (t, x, p) -> max(0, |theta| - limit), also the dae's "quad" (the singularity
+    # guard, integrated over every interval); None for the paper's model.
+    guard: ca.Function | None = None
     # Integrators built for this graph, keyed by their settings (built once, called many times).
     cache: dict = field(default_factory=dict, compare=False, repr=False)
 
@@ -129,12 +132,17 @@ def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference:
 
     rhs = ca.Function("closed_loop", [t, x, d], [xdot], ["t", "x", "p"], ["xdot"])
     signals = ca.Function("signals", [t, x, d], [sig_vec], ["t", "x", "p"], ["s"])
+    dae = {"x": x, "t": t, "p": d, "ode": xdot}
+    excursion = dyn.singularity_excursion(xp, vehicle)
+    guard = None
+    if excursion is not None:
+        dae["quad"] = excursion
+        guard = ca.Function("guard", [t, x, d], [excursion], ["t", "x", "p"], ["excursion"])
 
     xp0 = np.zeros(n_p) if x0_plant is None else np.asarray(x0_plant, float)
     y0 = xp0[list(dyn.OUTPUT_INDEX)]
     x0 = np.concatenate([xp0, controller.initial_state(y0)])
     return ClosedLoop(vehicle=vehicle, controller=controller, reference=reference,
-                      dae={"x": x, "t": t, "p": d, "ode": xdot}, rhs=rhs, core=core,
-                      signals=signals,
+                      dae=dae, rhs=rhs, core=core, signals=signals, guard=guard,
                       signal_names=names, state_names=tuple(dyn.state_names(vehicle)) + controller.state_names(),
                       x0=x0, n_plant=n_p)

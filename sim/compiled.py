@@ -35,7 +35,7 @@ def compiled_dae(dae: dict, name: str = "qa_dae", jacobian: bool = False) -> ca.
     x, p, t = dae["x"], dae.get("p", ca.SX(0, 1)), dae.get("t", ca.SX.sym("t"))
     z, u = ca.SX.sym("z", 0), ca.SX.sym("u", 0)
     empty = ca.SX(0, 1)
-    f = ca.Function(name, [t, x, z, p, u], [dae["ode"], empty, empty, empty],
+    f = ca.Function(name, [t, x, z, p, u], [dae["ode"], empty, dae.get("quad", empty), empty],
                     ca.dyn_in(), ca.dyn_out())
     return _load(f, (f, f.forward(1)) + ((f.jacobian(),) if jacobian else ()))
 

@@ -14,7 +14,7 @@ __all__ = ["SimResult", "EXIT_STATUSES", "LEADING_COLUMNS"]
 
 # Exit status of a simulation: "ok"; "failed" (the integrator stopped, see metadata["failure"]);
 # "diverged" (a state left the divergence bound or became non-finite); "singular" (a rigid-body
-# run whose pitch reached the Euler-angle singularity limit, SimSettings.pitch_limit).
+# run whose pitch passed the Euler-angle singularity limit, model.dynamics.PITCH_LIMIT).
 EXIT_STATUSES = ("ok", "failed", "diverged", "singular")
 
 LEADING_COLUMNS = ("t", "z", "phi", "theta", "psi", "z_ref", "phi_ref", "theta_ref", "psi_ref",

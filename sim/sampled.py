@@ -136,8 +136,11 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
     xp, t = ca.SX.sym("xp", n_p), ca.SX.sym("t")
     L, d = ca.SX.sym("L", 4), ca.SX.sym("d", 4)
     f = ca.Function("plant", [t, xp, ca.vertcat(L, d)], [dyn.plant_rhs(t, xp, L, d, v)])
+    excursion = dyn.singularity_excursion(xp, v)
+    guard = None if excursion is None else \
+        ca.Function("guard", [t, xp, ca.vertcat(L, d)], [excursion])
     plant = interval_step(f, ts, rtol, atol, method, compiled and method != "dopri",
-                          name="plant_hold")
+                          name="plant_hold", guard=guard)
     if compiled and method != "dopri":
         from .compiled import compiled_function
         ctrl_fn = compiled_function(ctrl_fn)
@@ -152,13 +155,14 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
     xpk, xck = x[:n_p], x[n_p:]
     yk = ca.vertcat(*[xpk[i] for i in dyn.OUTPUT_INDEX])
     lifts_k, u_k, xc_k1 = ctrl_fn(tk, xck, yk, R, duk, clk)
-    xp_k1, st = plant(xpk, ca.vertcat(lifts_k, dk, tk))
+    xp_k1, st, *exc = plant(xpk, ca.vertcat(lifts_k, dk, tk))
     core_st = ca.Function("sampled_core_stats", [x, q, R],
-                          [ca.vertcat(xp_k1, xc_k1), ca.vertcat(lifts_k, u_k), st])
+                          [ca.vertcat(xp_k1, xc_k1), ca.vertcat(lifts_k, u_k), st, *exc])
     core = ca.Function("sampled_core", [x, q, R], core_st(x, q, R)[:2],
                        ["x", "q", "ref"], ["x_next", "out"])
+    # The rigid body's step also returns the singularity excursion over the sample.
     step = ca.Function("sampled_step", [x, q], core_st(x, q, ref_fn(q[4])),
-                       ["x", "q"], ["x_next", "out", "stats"])
+                       ["x", "q"], ["x_next", "out", "stats"] + ["excursion"] * len(exc))
     if compiled and method == "dopri":
         from .compiled import compiled_function
         step = compiled_function(step)
@@ -190,8 +194,9 @@ def integrate_sampled(cl: ClosedLoop, settings, P: np.ndarray | None = None,
         P = np.tile(P, (n, 1))
     Q = np.vstack([P.T, grid[:-1][None, :], np.zeros((4, n)), np.ones((4, n))])
     t0 = time.perf_counter()
-    Xn, (OUT, ST), k_fail, msg = accumulate(S.step, cl.x0, Q, cl.cache)
+    Xn, (OUT, ST, *EXC), k_fail, msg = accumulate(S.step, cl.x0, Q, cl.cache)
     wall = time.perf_counter() - t0
     failure = None if k_fail is None else {"t": float(grid[k_fail]), "reason": msg}
     return _Run(X=np.vstack([cl.x0[None, :], Xn.T]), held=OUT.T, failure=failure, wall_s=wall,
-                stats={"samples": OUT.shape[1]} | onestep_stats(ST, grid, method))
+                stats={"samples": OUT.shape[1]} | onestep_stats(ST, grid, method),
+                excursion=EXC[0].ravel() if EXC else None)

@@ -47,9 +47,6 @@ class SimSettings:
     verify: bool = False           # re-integrate with tolerances verify_factor tighter
     verify_factor: float = 100.0   # tightening of both tolerances for --verify [100]
     divergence_bound: float = 1e6  # |state| beyond this counts as diverged [1e6]
-    # rad, rigid-body kinematics only: |theta| reaching this ends the run with status
-    # "singular" (eta' = W^-1 omega divides by cos(theta)) [85 deg]
-    pitch_limit: float = PITCH_LIMIT
     # Integrator: "adams" (CVODES Adams-Moulton with functional iteration: no Jacobian, fastest
     # for this non-stiff loop), "bdf" (CVODES BDF with Newton iteration and a dense Jacobian:
     # for stiff settings such as very high observer bandwidths) or "dopri" (Dormand-Prince 5(4)
@@ -78,7 +75,6 @@ class SimSettings:
         check_range("max_num_steps", self.max_num_steps, 1, None)
         check_range("verify_factor", self.verify_factor, 1.0, 1e4)
         check_range("divergence_bound", self.divergence_bound, 0.0, None, lo_open=True)
-        check_range("pitch_limit", self.pitch_limit, 0.0, np.pi / 2, lo_open=True, hi_open=True)
         if self.ts is not None:
             check_range("ts", self.ts, 1e-5, 1.0)
             if abs(self.dt_out - self.ts) > 1e-12:
@@ -108,6 +104,10 @@ def _plan(F: ca.Function) -> dict:
         where = None if sp.is_dense() else tuple(np.array(v, dtype=np.intp)
                                                   for v in sp.get_triplet())
         outs.append((sp.nnz(), sp.shape, where))
+    for i in range(F.n_in()):
+        if not F.sparsity_in(i).is_dense():    # values would be taken for its nonzeros
+            raise RuntimeError(f"numpy_call: input {i} of {F.name()} is sparse; only dense "
+                               "inputs are supported")
     return {"nnz_in": [F.nnz_in(i) for i in range(F.n_in())], "outs": outs,
             "index_in": {F.name_in(i): i for i in range(F.n_in())},
             "index_out": {F.name_out(j): j for j in range(F.n_out())}}
@@ -137,6 +137,9 @@ def numpy_call(F: ca.Function, args: dict, out, cache: dict | None = None):
     for i, nnz in enumerate(plan["nnz_in"]):
         if i in given:
             a = np.asfortranarray(np.asarray(given[i], dtype=float)).ravel(order="F")
+            if a.size != nnz:                  # the buffer would read past it, or short
+                raise RuntimeError(f"numpy_call: input {i} of {F.name()} has {a.size} "
+                                   f"values; it takes {nnz}")
         else:
             a = np.zeros(nnz)
         keep.append(a)
@@ -186,8 +189,8 @@ def _dae(dae: dict, compiled: bool, cl, method: str):
 
 
 def interval_step(f: ca.Function, h: float, rtol: float, atol: float, method: str,
-                  compiled: bool = False, max_steps: int = 100_000, name: str = "hold"
-                  ) -> ca.Function:
+                  compiled: bool = False, max_steps: int = 100_000, name: str = "hold",
+                  guard: ca.Function | None = None) -> ca.Function:
     """``(x, q) -> (x_next, stats)`` over one interval [t0, t0 + h] of ``f(t, x, p)`` with p
     held, q = [p; t0]: the solver restarts at every interval, so a zero-order-hold input never
     makes it step over a jump.
@@ -195,25 +198,45 @@ def interval_step(f: ca.Function, h: float, rtol: float, atol: float, method: st
     CVODES (``adams``, ``bdf``; stats are NaN, its counters are not visible through a map) or
     the one-step ``dopri`` (stats = [steps taken, steps above tolerance], sim/onestep.py).
     ``compiled``: the ODE (CVODES) or the whole step (dopri) compiled to C, cached on disk.
+    ``guard(t, x, p)`` (the rigid body's singularity excursion) adds a third output, its
+    integral over the interval (a CVODES quadrature, or a state appended for dopri).
     Used for the closed loop's noise holds and for the plant between controller samples.
     """
+    t, x, p = f.sx_in()
+    nx = x.numel()
     if method == "dopri":
         from .onestep import interval_solver
-        step = interval_solver(f, h, rtol, atol, name=name)
+        if guard is None:
+            step = interval_solver(f, h, rtol, atol, name=name)
+        else:
+            s = ca.SX.sym("excursion")
+            xa = ca.vertcat(x, s)
+            fa = ca.Function(f"{name}_guarded", [t, xa, p],
+                             [ca.vertcat(f(t, x, p), guard(t, x, p))])
+            inner = interval_solver(fa, h, rtol, atol, name=name)
+            xm, qm = ca.MX.sym("x", nx), ca.MX.sym("q", p.numel() + 1)
+            xn, st = inner(ca.vertcat(xm, 0), qm)
+            step = ca.Function(name, [xm, qm], [xn[:nx], st, xn[nx]],
+                               ["x", "q"], ["x_next", "stats", "excursion"])
         if compiled:
             from .compiled import compiled_function
             step = compiled_function(step)
         return step
-    t, x, p = f.sx_in()
     tau, t0 = ca.SX.sym("tau"), ca.SX.sym("t0")
     dae = {"x": x, "t": tau, "p": ca.vertcat(p, t0), "ode": f(t0 + tau, x, p)}
+    if guard is not None:
+        dae["quad"] = guard(t0 + tau, x, p)
     if compiled:
         from .compiled import compiled_dae
         dae = compiled_dae(dae, f"qa_{name}_dae", jacobian=method == "bdf")
     G = ca.integrator(f"{name}_cvodes", "cvodes", dae, 0.0, h, _opts(rtol, atol, max_steps, method))
-    xm, qm = ca.MX.sym("x", x.numel()), ca.MX.sym("q", p.numel() + 1)
-    return ca.Function(name, [xm, qm], [G(x0=xm, p=qm)["xf"], ca.DM.nan(2, 1)],
-                       ["x", "q"], ["x_next", "stats"])
+    xm, qm = ca.MX.sym("x", nx), ca.MX.sym("q", p.numel() + 1)
+    sol = G(x0=xm, p=qm)
+    if guard is None:
+        return ca.Function(name, [xm, qm], [sol["xf"], ca.DM.nan(2, 1)],
+                           ["x", "q"], ["x_next", "stats"])
+    return ca.Function(name, [xm, qm], [sol["xf"], ca.DM.nan(2, 1), sol["qf"]],
+                       ["x", "q"], ["x_next", "stats", "excursion"])
 
 
 def _hold_step(cl: ClosedLoop, h: float, rtol: float, atol: float, max_steps: int,
@@ -221,7 +244,7 @@ def _hold_step(cl: ClosedLoop, h: float, rtol: float, atol: float, max_steps: in
     key = ("hold_step", h, rtol, atol, max_steps, method, compiled)
     if key not in cl.cache:
         cl.cache[key] = interval_step(cl.rhs, h, rtol, atol, method, compiled, max_steps,
-                                      name="hold_interval")
+                                      name="hold_interval", guard=cl.guard)
     return cl.cache[key]
 
 
@@ -272,6 +295,8 @@ class _Run:
     failure: dict | None
     wall_s: float
     held: np.ndarray | None = None   # sampled data: (k, 8) lifts and u held over each sample
+    # Rigid body: (k,) time integral of max(0, |theta| - limit) over each interval [rad s]
+    excursion: np.ndarray | None = None
 
 
 def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
@@ -305,18 +330,19 @@ def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None
     if not held:
         F = _integrator(cl, grid, rtol, atol, settings.max_num_steps, method, settings.compiled)
         try:        # only the solver call: a failure here means CVODES stopped
-            xf = numpy_call(F, {"x0": cl.x0, "p": P[0]}, "xf", cl.cache)
+            xf, qf = numpy_call(F, {"x0": cl.x0, "p": P[0]}, ["xf", "qf"], cl.cache)
         except RuntimeError as exc:
             first_error = str(exc).strip().splitlines()[-1]
         else:
+            exc = np.diff(np.r_[0.0, qf.ravel()]) if cl.guard is not None else None
             return _Run(X=np.vstack([cl.x0[None, :], xf.T]),
                         stats=_stats_of(cl.cache[("buffer", id(F))][1].stats()), failure=None,
-                        wall_s=time.perf_counter() - t0)
+                        wall_s=time.perf_counter() - t0, excursion=exc)
     # Held inputs (or, after a failed one-call run, to find where it failed): interval steps.
     step = _hold_step(cl, float(grid[1] - grid[0]), rtol, atol, settings.max_num_steps, method,
                       settings.compiled)
     Q = np.vstack([P.T, grid[:-1][None, :]])
-    X, (S,), k_fail, msg = accumulate(step, cl.x0, Q, cl.cache)
+    X, (S, *E), k_fail, msg = accumulate(step, cl.x0, Q, cl.cache)
     wall = time.perf_counter() - t0
     X = np.vstack([cl.x0[None, :], X.T])
     stats = {"intervals": S.shape[1]} | onestep_stats(S, grid, method)
@@ -327,7 +353,8 @@ def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None
         failure = {"t": float(grid[-1]), "reason": first_error}
     if failure is not None and first_error is not None:
         failure["first_error"] = first_error
-    return _Run(X=X, stats=stats, failure=failure, wall_s=wall)
+    return _Run(X=X, stats=stats, failure=failure, wall_s=wall,
+                excursion=E[0].ravel() if E else None)
 
 
 def onestep_stats(S: np.ndarray, grid: np.ndarray, method: str) -> dict:
@@ -360,15 +387,22 @@ def _divergence(X: np.ndarray, grid: np.ndarray, names, bound: float) -> dict | 
     return {"t": float(grid[k]), "state": names[j], "value": float(X[k, j]), "bound": bound}
 
 
-def _singular(X: np.ndarray, grid: np.ndarray, names, limit: float) -> dict | None:
-    """The first output sample whose pitch reached the Euler-angle singularity limit."""
-    j = list(names).index("theta")
-    bad = np.flatnonzero(np.abs(X[:, j]) >= limit)
+def _singular(excursion: np.ndarray | None, X: np.ndarray, grid: np.ndarray, names
+              ) -> dict | None:
+    """The first interval in which the pitch went beyond the singularity limit (its
+    excursion integral is positive exactly then, whether or not an output sample saw it)."""
+    if excursion is None:
+        return None
+    bad = np.flatnonzero(~(excursion[: len(grid) - 1] <= 0.0))     # NaN counts too
     if not len(bad):
         return None
-    k = int(bad[0])
-    return {"t": float(grid[k]), "state": "theta", "value": float(X[k, j]), "bound": limit,
-            "reason": f"|theta| reached {np.degrees(limit):g} deg: the rigid body's Euler-angle "
+    k = int(bad[0])                     # beyond the limit within [t_k, t_k+1]
+    j = list(names).index("theta")
+    return {"t": float(grid[k + 1]), "interval": [float(grid[k]), float(grid[k + 1])],
+            "state": "theta", "value": float(X[k + 1, j]) if k + 1 < len(X) else None,
+            "bound": PITCH_LIMIT,
+            "reason": f"|theta| passed {np.degrees(PITCH_LIMIT):g} deg between t = "
+                      f"{grid[k]:g} and {grid[k + 1]:g} s: the rigid body's Euler-angle "
                       "kinematics are singular at +-90 deg"}
 
 
@@ -376,10 +410,10 @@ def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
         metadata: dict | None = None) -> SimResult:
     """Simulate and return a :class:`SimResult` with states, signals and metadata.
 
-    The exit status is the first of: ``"singular"`` (rigid body: |theta| reached
-    ``settings.pitch_limit``), ``"diverged"`` (a state beyond the divergence bound or not
-    finite), ``"failed"`` (the integrator stopped); ``"ok"`` otherwise. The trajectory is kept
-    up to that point.
+    The exit status is the first of: ``"singular"`` (rigid body: |theta| passed
+    ``model.dynamics.PITCH_LIMIT``, 85 deg, within an output interval), ``"diverged"`` (a
+    state beyond the divergence bound or not finite), ``"failed"`` (the integrator stopped);
+    ``"ok"`` otherwise. The trajectory is kept up to that point.
     """
     main = integrate(cl, settings, p)
     held_out = main.held
@@ -388,9 +422,8 @@ def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
     status, failure = "ok", None
     if main.failure is not None:
         status, failure = "failed", main.failure
-    events = [("diverged", _divergence(X, grid, cl.state_names, settings.divergence_bound))]
-    if cl.vehicle.kinematics == "rigid-body":
-        events.insert(0, ("singular", _singular(X, grid, cl.state_names, settings.pitch_limit)))
+    events = [("singular", _singular(main.excursion, X, grid, cl.state_names)),
+              ("diverged", _divergence(X, grid, cl.state_names, settings.divergence_bound))]
     events = [(e["t"], k, e) for k, e in events if e is not None]
     if events:
         _, status, failure = min(events, key=lambda e: e[0])   # earliest; singular on a tie

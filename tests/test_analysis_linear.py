@@ -157,3 +157,17 @@ def test_discrete_mode_of_analyse():
         c = res["channels"][ch]
         assert c["ts"] == 0.01 and c["discrete"]["phase_margin_deg"] > 0
         assert c["max_stable_w0_ts"] is None or c["max_stable_w0_ts"] > c["w0"] * 0.01
+
+
+def test_block_eigenvalues_equal_the_dense_ones():
+    """The strongly-connected-component split used for the parameter modes against NumPy's
+    dense eigenvalues, on a permuted block-triangular matrix with blocks of 1, 2 and 5."""
+    from quadadrc.analysis.linear import _block_eigenvalues
+    rng = np.random.default_rng(4)
+    A = np.zeros((8, 8))
+    A[np.triu_indices(8)] = rng.normal(size=36)
+    A[2, 1], A[6, 3], A[7, 4], A[5, 3] = 0.7, -1.3, 0.4, 2.0    # couple 1-2 and 3..7
+    P = np.eye(8)[rng.permutation(8)]
+    B = P @ A @ P.T
+    np.testing.assert_allclose(np.sort_complex(_block_eigenvalues(B)),
+                               np.sort_complex(np.linalg.eigvals(B)), atol=1e-10)

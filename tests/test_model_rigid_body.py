@@ -94,7 +94,8 @@ def test_paper_model_does_not_conserve_them():
     assert np.abs(H - H[0]).max() / np.linalg.norm(H[0]) > 1e-3
 
 
-@pytest.mark.parametrize("controller", ["ladrc", "dsadrc", "bp-aladrc"])
+@pytest.mark.parametrize("controller", ["ladrc", "dsadrc", "bp-ladrc", "bp-aladrc",
+                                        "bp-aladrc-nomass"])
 @pytest.mark.parametrize("allocation", ["paper", "decoupled"])
 def test_both_models_linearise_alike_at_hover(controller, allocation):
     """At hover W(0) = I and the rates are zero: the two models' closed loops have the same

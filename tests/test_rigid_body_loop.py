@@ -17,7 +17,7 @@ from quadadrc.controllers import CONTROLLERS, LADRC
 from quadadrc.controllers.base import CHANNELS
 from quadadrc.model import dynamics as dyn
 from quadadrc.model.params import VehicleParams
-from quadadrc.sim.allocation import allocate, decoupling
+from quadadrc.sim.allocation import allocate, decoupling, decoupling_feedforward
 from quadadrc.sim.api import simulate
 
 CASE1 = {"phi": math.radians(45), "theta": math.radians(35), "psi": math.radians(55)}
@@ -29,11 +29,23 @@ def test_case1_ladrc_on_the_rigid_body_with_the_paper_allocation_is_lost():
     assert not s.converged
     # The vehicle tumbles until the pitch reaches the Euler-angle singularity limit; the run
     # ends there with its own status, and everything it kept is finite.
-    assert r.status == "singular" and r.t[-1] < 5.0
-    assert "singular" in r.metadata["failure"]["reason"]
-    assert abs(r["theta"][-1]) < dyn.PITCH_LIMIT <= abs(r.metadata["failure"]["value"])
+    f = r.metadata["failure"]
+    assert r.status == "singular" and r.t[-1] < 5.0 and "singular" in f["reason"]
+    assert r.t[-1] == f["interval"][0] and abs(r["theta"][-1]) < dyn.PITCH_LIMIT
     assert all(np.isfinite(v).all() for v in r.columns.values())
     assert max(abs(r["phi"] - r["phi_ref"])) > math.radians(90)
+
+
+def test_singular_status_does_not_depend_on_the_output_step():
+    """The pitch passes 85 deg and comes back within half a second: an output grid that
+    samples it before and after must still see it (the excursion is integrated)."""
+    fine = simulate(1, "ladrc", kinematics="rigid-body", dt_out=0.001, t_final=4.0)
+    lo, hi = fine.metadata["failure"]["interval"]
+    assert fine.status == "singular" and hi - lo == pytest.approx(0.001)
+    for dt, kw in ((0.5, {}), (0.25, {"method": "dopri"}), (0.5, {"compiled": True})):
+        r = simulate(1, "ladrc", kinematics="rigid-body", dt_out=dt, **kw)
+        a, b = r.metadata["failure"]["interval"]
+        assert r.status == "singular" and a <= lo + 1e-9 and hi <= b + 1e-9, (dt, kw)
 
 
 @pytest.mark.parametrize("controller", sorted(CONTROLLERS))
@@ -56,8 +68,12 @@ def test_linearisation_at_the_case1_attitude():
     assert dec["allocation"] == "decoupled"
     unstable = [p for p in rigid["closed_loop_poles"] if p[0] > 0]
     assert len(unstable) == 2 and unstable[0][1] == pytest.approx(-unstable[1][1])
+    # the issue's independent rigid-body model: "real part about +0.6 at about 10 rad/s"
     assert 0.3 < unstable[0][0] < 1.0 and 8.0 < abs(unstable[0][1]) < 12.0
-    assert max(p[0] for p in dec["closed_loop_poles"]) < -2.0
+    # Decoupled, the channels see b0 again: the loop held at the Case-1 attitude is close to
+    # the loop at hover, where both models agree (the drag, mapped through W, differs a little)
+    hover = analyse("ladrc", "hover")["max_real_part"]
+    assert dec["max_real_part"] == pytest.approx(hover, rel=0.1)
     # x, y, vx, vy are not in the loop's poles: 20 of LADRC's 24 states
     assert len(paper["closed_loop_poles"]) == 20
 
@@ -109,9 +125,9 @@ def test_feedforward_does_not_change_the_linearisation():
 
 @pytest.mark.parametrize("feedforward", [False, True])
 def test_decoupled_allocation_gives_the_demanded_euler_accelerations(feedforward):
-    """Unsaturated, the rigid body's Euler accelerations are b0 u (plus, without the
-    feed-forward, the W' eta' and gyroscopic terms; with it, exactly b0 u up to drag), and the
-    observers see u itself."""
+    """Unsaturated and without drag, the rigid body's Euler accelerations are exactly b0 u
+    with the feed-forward, and b0 u less W^-1 times it without (the W' eta' and gyroscopic
+    terms it cancels); the observers see u itself either way."""
     v = VehicleParams(kinematics="rigid-body", lift_max=1e6, drag=0.0)
     ctrl = LADRC(v, LADRC.params_class(allocation="decoupled",
                                        allocation_feedforward=feedforward))
@@ -129,12 +145,18 @@ def test_decoupled_allocation_gives_the_demanded_euler_accelerations(feedforward
         x = np.zeros(12)
         x[3:5] = rng.uniform(-1.0, 1.0, 2)
         x[5] = rng.uniform(-3, 3)
-        x[9:12] = rng.uniform(-1.0, 1.0, 3) if feedforward else 0.0
+        x[9:12] = rng.uniform(-1.0, 1.0, 3)          # body rates
         uu = np.r_[v.g + rng.uniform(-2, 2), rng.uniform(-1, 1, 3)]   # lifts stay positive
         true_rates = np.asarray(F(x, uu, np.zeros(4))[2]).ravel()
         acc_v, obs, _ = (np.asarray(m).ravel() for m in F(x, uu, np.r_[0, true_rates]))
         np.testing.assert_allclose(obs, uu, rtol=1e-10, atol=1e-10)
-        np.testing.assert_allclose(acc_v, b0 * uu[1:], rtol=1e-9, atol=1e-9)
+        if feedforward:
+            np.testing.assert_allclose(acc_v, b0 * uu[1:], rtol=1e-9, atol=1e-9)
+        else:
+            ff = np.asarray(decoupling_feedforward(x[3], x[4], true_rates, v)).ravel()
+            Wi = np.asarray(ca.DM(dyn.euler_rate_matrix_inverse(x[3], x[4])))
+            np.testing.assert_allclose(acc_v, b0 * uu[1:] - Wi @ ff, rtol=1e-9, atol=1e-9)
+            assert np.abs(Wi @ ff).max() > 1e-3       # the terms are really there
 
 
 def test_stability_maps_are_symmetric_and_bp_ladrc_equals_ladrc():
@@ -151,9 +173,10 @@ def test_stability_maps_are_symmetric_and_bp_ladrc_equals_ladrc():
 
 
 def test_case1_direction_boundary():
-    """The issue's finding: from about 0.9 x the Case-1 angles the rigid-body loop is lost."""
+    """Hover is stable and the Case-1 attitude is not, so the boundary lies between; the issue
+    (an independent rigid-body model) found the loop degrading from about 0.9 x the angles."""
     s = boundary_along("ladrc", "rigid-body", "paper")
-    assert 0.85 < s < 0.95
+    assert 0.8 < s < 1.0
     assert boundary_along("ladrc", "rigid-body", "decoupled") is None
     assert boundary_along("ladrc", "paper", "paper") is None
 

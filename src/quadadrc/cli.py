@@ -60,8 +60,8 @@ def _seed(text: str) -> int:
 def _add_sampled(p, ts_help: str, ts_default: float | None = None) -> None:
     p.add_argument("--ts", type=_number("--ts", 1e-5, 1.0, unit="s"), default=ts_default,
                    help=ts_help)
-    p.add_argument("--discretization", choices=["euler", "zoh"], default="euler",
-                   help="observer discretisation in the sampled-data mode")
+    p.add_argument("--discretization", choices=["euler", "zoh"], default=None,
+                   help="observer discretisation in the sampled-data mode (default euler)")
 
 
 def _add_physics(p, kinematics: bool = True) -> None:
@@ -85,14 +85,15 @@ def _physics(a) -> dict:
 
 
 def _pitch_deg(text: str) -> float:
+    """--pitch-deg: one allowed range, (-85, 85) deg, whatever is wrong with the value."""
     from .model.dynamics import PITCH_LIMIT
+    from .model.params import check_range
     lim = math.degrees(PITCH_LIMIT)
-    v = _number("--pitch-deg", -90.0, 90.0, unit="deg")(text)
-    if abs(v) >= lim:
-        raise argparse.ArgumentTypeError(
-            f"{v:g} deg is at the Euler-angle singularity (pitch +-90 deg); allowed range "
-            f"(-{lim:g}, {lim:g}) deg")
-    return v
+    note = " (the Euler angles are singular at pitch +-90 deg)"
+    try:
+        return check_range("--pitch-deg", text, -lim, lim, lo_open=True, hi_open=True)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).split(" = ", 1)[-1] + " deg" + note) from None
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -248,7 +249,9 @@ def _cmd_simulate(a) -> int:
             raise ValueError(f"--noise-hold applies to Case 2 (the noise case), not Case {a.case}")
         kw["noise_hold"] = a.noise_hold
     if a.ts is not None:
-        kw |= {"ts": a.ts, "discretization": a.discretization}
+        kw |= {"ts": a.ts, "discretization": a.discretization or "euler"}
+    elif a.discretization is not None:
+        raise ValueError("--discretization applies to the sampled-data mode: give --ts too")
     if a.load_mass is not None:
         kw["load_mass"] = a.load_mass
     if a.t_final is not None:
@@ -335,12 +338,18 @@ def _cmd_linearize(a) -> int:
     if a.w0 is not None or a.wc is not None:
         kw |= scaled_tuning(VehicleParams(), w0=a.w0, wc=a.wc)
     if a.map:
-        if a.op != "hover" or given or a.ts is not None:
+        if a.op != "hover" or given or a.ts is not None or a.discretization is not None:
             raise ValueError("--map scans held roll and pitch itself: it takes no --op, "
-                             "--roll-deg, --pitch-deg, --yaw-deg, --altitude or --ts")
+                             "--roll-deg, --pitch-deg, --yaw-deg, --altitude, --ts or "
+                             "--discretization")
+        if a.force and a.out is None:
+            raise ValueError("--force applies to --out (the files of the map)")
         return _linearize_map(a, kw)
-    if a.out is not None:
-        raise ValueError("--out applies to --map (the figure and JSON of the map)")
+    if a.out is not None or a.force:
+        raise ValueError("--out and --force apply to --map (the figure and JSON of the map)")
+    if a.discretization is not None and a.ts is None:
+        raise ValueError("--discretization applies to the sampled-data analysis: give --ts too")
+    a.discretization = a.discretization or "euler"
     res = analyse(a.controller, op, ts=a.ts, discretization=a.discretization,
                   **(kw | _physics(a)))
     if a.json:
@@ -407,6 +416,13 @@ def _linearize_map(a, kw: dict) -> int:
         row = "".join(" " if not m.admissible[i, j] else ("." if m.stable[i, j] else "#")
                       for j in range(len(m.phi)))
         print(f"  {deg(m.theta[i]):6.1f} |{row}|")
+    n = len(m.phi)                          # roll axis: first, middle and last column
+    ticks = [f"{deg(m.phi[0]):g}", f"{deg(m.phi[n // 2]):g}", f"{deg(m.phi[-1]):g}"]
+    axis = [" "] * (n + 12)
+    for pos, t in ((0, ticks[0]), (n // 2, ticks[1]), (n - 1, ticks[2])):
+        start = max(0, 10 + pos - len(t) // 2)
+        axis[start:start + len(t)] = t
+    print("".join(axis).rstrip() + "   roll [deg]; pitch [deg] on the left")
     sq = m.stable_square()
     print(f"stable on {100 * m.stable_fraction:.1f} % of {int(m.admissible.sum())} admissible "
           f"attitudes; " + ("stable on the whole grid" if sq is None else
@@ -452,7 +468,8 @@ def _cmd_lyapunov(a) -> int:
 def _cmd_codegen(a) -> int:
     from .controllers.codegen import generate
     from .outdir import OutputDir
-    info = generate(a.controller, OutputDir(a.out, force=a.force), a.ts, a.discretization,
+    info = generate(a.controller, OutputDir(a.out, force=a.force), a.ts,
+                    a.discretization or "euler",
                     **_physics(a))
     print(f"wrote {len(info['files'])} files to {a.out} ({info['n_states']} controller states, "
           f"{info['n_instructions']} operations per step, allocation {a.allocation}); see "
