@@ -21,13 +21,13 @@ def default_tuning(vehicle: VehicleParams) -> dict[str, ChannelTuning]:
 
     One rule for every channel: observer bandwidth w0 = 5 wc; wc as high as the rotor lift
     budget allows for the Case-1 steps without long saturation. b0 is the nominal input gain of
-    the channel at take-off (arm l for roll and pitch in the U2/U3 units of Eq. 12, 1 for
-    altitude with tilt compensation and for yaw).
+    the channel at take-off (arm l for roll and pitch in the U2/U3 units of Eq. 12, which
+    already carry b1, so phi'' = l U2; 1 for altitude with tilt compensation and for yaw).
     """
     return {
         "z": ChannelTuning(w0=15.0, wc=3.0, b0=1.0),
-        "phi": ChannelTuning(w0=20.0, wc=4.0, b0=vehicle.lift_coeff * vehicle.arm),
-        "theta": ChannelTuning(w0=20.0, wc=4.0, b0=vehicle.lift_coeff * vehicle.arm),
+        "phi": ChannelTuning(w0=20.0, wc=4.0, b0=vehicle.arm),
+        "theta": ChannelTuning(w0=20.0, wc=4.0, b0=vehicle.arm),
         "psi": ChannelTuning(w0=15.0, wc=3.0, b0=1.0),
     }
 

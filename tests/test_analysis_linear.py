@@ -50,9 +50,10 @@ def test_plant_is_b_over_s_s_plus_a(hover):
     v = VehicleParams()
     expected_a = {"z": v.drag / v.total_mass, "phi": v.arm * v.drag / v.Ix,
                   "theta": v.arm * v.drag / v.Iy, "psi": v.drag / v.Iz}
-    # Eq. 14's input gains in the U units of Eq. 12 (tilt compensation, mass value = mass)
-    expected_b = {"z": 1.0, "phi": v.lift_coeff * v.arm, "theta": v.lift_coeff * v.arm,
-                  "psi": 1.0}
+    # Eq. 14's input gains in the U units of Eq. 12 (tilt compensation, mass value = mass):
+    # U2 = b1 (lift difference) / Ix already carries b1, and the roll moment is b1 arm (lift
+    # difference), so phi'' = arm U2
+    expected_b = {"z": 1.0, "phi": v.arm, "theta": v.arm, "psi": 1.0}
     for ch in CHANNELS:
         a = analyse_channel(hover, ch)
         np.testing.assert_allclose(a.plant_den, [1.0, expected_a[ch], 0.0], atol=1e-12)
@@ -171,3 +172,11 @@ def test_block_eigenvalues_equal_the_dense_ones():
     B = P @ A @ P.T
     np.testing.assert_allclose(np.sort_complex(_block_eigenvalues(B)),
                                np.sort_complex(np.linalg.eigvals(B)), atol=1e-10)
+
+
+def test_default_b0_is_the_plant_gain_for_any_lift_coefficient():
+    """b0 must match the plant's gain whatever b1 is (it was b1 * l, twice the gain at b1 = 2)."""
+    lm = linear_model("ladrc", "hover", lift_coeff=2.0)
+    for ch in CHANNELS:
+        a = analyse_channel(lm, ch)
+        assert a.b == pytest.approx(a.b0, rel=1e-12), ch

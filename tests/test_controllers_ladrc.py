@@ -60,12 +60,12 @@ def test_state_names_and_initial_state():
 
 
 def test_bandwidth_scales_keep_the_vehicles_own_b0():
-    # A sweep over the arm and the bandwidth: b0 follows the vehicle being built (l * c_lift
+    # A sweep over the arm and the bandwidth: b0 follows the vehicle being built (its arm l
     # for roll and pitch), w0 and wc the scaled defaults (20 and 4 rad/s for roll).
     v = VehicleParams().with_overrides(arm=2 * VehicleParams().arm)
     from quadadrc.controllers import LADRCParams
     p = LADRC(v, LADRCParams(w0_scale=2.0, wc_scale=0.5)).params
-    assert p.phi.b0 == pytest.approx(v.lift_coeff * v.arm)
+    assert p.phi.b0 == pytest.approx(v.arm)
     assert (p.phi.w0, p.phi.wc, p.z.w0, p.z.wc) == (40.0, 2.0, 30.0, 1.5)
     with pytest.raises(ValueError, match="w0_scale"):
         LADRC(v, LADRCParams(w0_scale=0.0))
