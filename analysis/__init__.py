@@ -1,11 +1,30 @@
-# Analyses of the closed loop: step metrics, exact Jacobians, linearisation and margins,
-# stability maps over held attitudes, the paper's model against the rigid body, the paper's
-# claims, the adaptive-rate grid search.
+"""Analyses of the closed loop: step metrics, exact Jacobians, linearisation and margins,
+stability maps over held attitudes, the paper's model against the rigid body, the paper's
+claims, the adaptive-rate grid search.
 
-from .jacobian import state_jacobian
-from .linear import analyse, linear_model, linearize
-from .metrics import StepMetrics, step_metrics, trajectory_metrics
-from .stability_map import StabilityMap, boundary_along, stability_map
+The names below are loaded on first use: importing ``quadadrc.analysis.metrics`` (every
+simulate() result computes its metrics) must not import python-control and SciPy's signal
+package, which take two seconds.
+"""
+
+from __future__ import annotations
+
+import importlib
 
 __all__ = ["state_jacobian", "StepMetrics", "step_metrics", "trajectory_metrics", "linearize",
            "linear_model", "analyse", "StabilityMap", "stability_map", "boundary_along"]
+
+_WHERE = {"state_jacobian": "jacobian", "StepMetrics": "metrics", "step_metrics": "metrics",
+          "trajectory_metrics": "metrics", "linearize": "linear", "linear_model": "linear",
+          "analyse": "linear", "StabilityMap": "stability_map",
+          "stability_map": "stability_map", "boundary_along": "stability_map"}
+
+
+def __getattr__(name: str):
+    if name in _WHERE:
+        return getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(list(globals()) + __all__)

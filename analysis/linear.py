@@ -14,7 +14,7 @@ import casadi as ca
 import control
 import numpy as np
 
-from ..controllers.base import CHANNELS
+from ..controllers.base import CHANNELS, has_capability
 from ..model.dynamics import OUTPUT_INDEX, OUTPUT_NAMES, PITCH_LIMIT
 
 __all__ = ["OperatingPoint", "OPERATING_POINTS", "operating_point", "Trim", "trim",
@@ -114,7 +114,7 @@ def _newton(cl):
     ``F[all_unknowns](x, ref) -> (residual over the kept states, its Jacobian in the free
     unknowns, commanded lifts)``; ``held`` are the positions in ``unknown`` of the parameter
     states (network weights, adapted gains), which ``F[False]`` keeps fixed."""
-    if "trim_newton" not in cl.cache:
+    if cl.analysis.trim_newton is None:
         names = cl.state_names
         free = [names.index(n) for n in FREE_STATES]
         pinned = [names.index(n) for n in OUTPUT_NAMES]
@@ -129,8 +129,8 @@ def _newton(cl):
         fast = [unknown[k] for k in range(len(unknown)) if k not in set(held)]
         F = {flag: ca.Function("trim_newton", [xs, ref], [r, J[:, cols], lifts])
              for flag, cols in ((True, unknown), (False, fast))}
-        cl.cache["trim_newton"] = (F, kept, pinned, unknown, held)
-    return cl.cache["trim_newton"]
+        cl.analysis.trim_newton = (F, kept, pinned, unknown, held)
+    return cl.analysis.trim_newton
 
 
 def _newton_solve(cl, x0: np.ndarray, ref: np.ndarray, tol: float, max_iter: int,
@@ -149,7 +149,7 @@ def _newton_solve(cl, x0: np.ndarray, ref: np.ndarray, tol: float, max_iter: int
     x = x0.copy()
     best, stalled = (math.inf, x.copy(), np.full(4, np.nan)), 0
     for _ in range(max_iter):
-        res, J, lifts = numpy_call(F, {0: x, 1: ref}, [0, 1, 2], cl.cache)
+        res, J, lifts = numpy_call(F, {0: x, 1: ref}, [0, 1, 2], cl.analysis.buffers)
         r = float(np.abs(res).max()) if np.all(np.isfinite(res)) else math.inf
         if not math.isfinite(r):
             break
@@ -275,7 +275,7 @@ def _inadmissible(cl, op: OperatingPoint, tr: Trim) -> str:
 
 def _jacobians(cl):
     """Exact Jacobians of (xdot, y, u) w.r.t. x, the reference values, d and du."""
-    if "linear_jac" not in cl.cache:
+    if cl.analysis.linear_jac is None:
         t = ca.SX.sym("t")
         x = ca.SX.sym("x", cl.n_states)
         d, du, closed = ca.SX.sym("d", 4), ca.SX.sym("du", 4), ca.SX.sym("closed", 4)
@@ -283,11 +283,11 @@ def _jacobians(cl):
         xdot, y, u, _ = cl.core(t, x, d, ref, du, closed)
         w = ca.vertcat(ref[:, 0], d, du)
         outs = ca.vertcat(y, u)
-        cl.cache["linear_jac"] = ca.Function(
+        cl.analysis.linear_jac = ca.Function(
             "linear_jac", [t, x, ref, d, du, closed],
             [ca.jacobian(xdot, x), ca.jacobian(xdot, w), ca.jacobian(outs, x),
              ca.jacobian(outs, w)])
-    return cl.cache["linear_jac"]
+    return cl.analysis.linear_jac
 
 
 INPUT_NAMES = tuple(f"r_{ch}" for ch in CHANNELS) + tuple(f"d_{ch}" for ch in CHANNELS) + \
@@ -307,7 +307,7 @@ def _matrices(cl, tr: Trim, closed) -> tuple[np.ndarray, ...]:
     du = _held_input(cl, tr, closed)
     from ..sim.simulator import numpy_call
     A, B, C, D = numpy_call(_jacobians(cl), {0: 0.0, 1: tr.x, 2: tr.ref, 3: np.zeros(4), 4: du,
-                                             5: closed}, [0, 1, 2, 3], cl.cache)
+                                             5: closed}, [0, 1, 2, 3], cl.analysis.buffers)
     k = list(tr.kept)
     kept = set(k)
     free = [i for i in range(cl.n_states) if i not in kept]
@@ -338,15 +338,16 @@ def loop_matrix(cl, tr: Trim) -> np.ndarray:
     True
     """
     from ..sim.simulator import numpy_call
-    if "loop_A" not in cl.cache:
+    if cl.analysis.loop_A is None:
         x, ref = ca.SX.sym("x", cl.n_states), ca.SX.sym("ref", 4, 3)
         xdot = cl.core(0.0, x, ca.DM.zeros(4), ref, ca.DM.zeros(4), ca.DM.ones(4))[0]
         k = list(tr.kept)
         kept = set(k)
         free = [i for i in range(cl.n_states) if i not in kept]
         J = ca.jacobian(xdot, x)
-        cl.cache["loop_A"] = ca.Function("loop_A", [x, ref], [J[k, k], J[k, free]])
-    A, coupling = numpy_call(cl.cache["loop_A"], {0: tr.x, 1: tr.ref}, [0, 1], cl.cache)
+        cl.analysis.loop_A = ca.Function("loop_A", [x, ref], [J[k, k], J[k, free]])
+    A, coupling = numpy_call(cl.analysis.loop_A, {0: tr.x, 1: tr.ref}, [0, 1],
+                             cl.analysis.buffers)
     if np.abs(coupling).max(initial=0.0) > 0:
         raise RuntimeError("a dropped state (x, y, vx, vy) feeds back; the reduced model is wrong")
     return A
@@ -457,8 +458,9 @@ def loop_poles(cl, A: np.ndarray, kept) -> LoopPoles:
     return LoopPoles(poles=ev, parameter_poles=_block_eigenvalues(A[np.ix_(par, par)]))
 
 
-def linear_model(controller: str = "ladrc", op="hover", **overrides) -> LinearModel:
-    """Trim and linearise; overrides as in :func:`quadadrc.simulate` (vehicle, controller)."""
+def linear_model(controller="ladrc", op="hover", **overrides) -> LinearModel:
+    """Trim and linearise; ``controller`` a name or an object, overrides as in
+    :func:`quadadrc.simulate` (vehicle, controller)."""
     from ..sim.api import prepare
     opp = operating_point(op)
     if opp.load_mass is not None:
@@ -467,22 +469,43 @@ def linear_model(controller: str = "ladrc", op="hover", **overrides) -> LinearMo
     tr = trim(cl, opp)
     if not tr.admissible:
         raise ValueError(_inadmissible(cl, opp, tr))
-    sys = _named(cl, tr, *_matrices(cl, tr, np.ones(4)), name=f"{controller}_{opp.name}")
+    sys = _named(cl, tr, *_matrices(cl, tr, np.ones(4)),
+                 name=f"{cl.controller.name}_{opp.name}")
     return LinearModel(closed_loop=cl, op=opp, trim=tr, sys=sys)
 
 
-def linearize(controller: str = "ladrc", op="hover", **overrides) -> control.StateSpace:
-    """The closed loop linearised at ``op`` as a named ``control.StateSpace``.
+def linearize(controller="ladrc", op="hover", **overrides) -> control.StateSpace:
+    """The closed loop trimmed at an operating point and linearised with exact Jacobians.
 
-    Inputs: ``r_<ch>`` (reference values), ``d_<ch>`` (additive disturbances), ``du_<ch>``
-    (an injection at the plant input); outputs: the four channels and the controller outputs
-    ``u_<ch>``; states: the closed-loop states without x, y, vx, vy (they never feed back).
+    Parameters
+    ----------
+    controller : str or Controller
+        A registered name or a controller object (``quadadrc.controller``, a user's class).
+    op : str or OperatingPoint
+        ``"hover"``, ``"case1-final"`` or an :class:`OperatingPoint` (altitude, attitude,
+        load); an attitude the rotors cannot hold, or at the Euler-angle singularity, raises
+        ``ValueError``.
+    **overrides
+        As in ``quadadrc.simulate``: vehicle (``kinematics``, ``load_mass``, ...) and
+        controller parameters (``allocation``, ``phi``, ...).
+
+    Returns
+    -------
+    control.StateSpace
+        Inputs ``r_<ch>`` (reference values), ``d_<ch>`` (additive disturbances), ``du_<ch>``
+        (an injection at the plant input); outputs the four channels and the controller
+        outputs ``u_<ch>``; states the closed-loop states without x, y, vx, vy (they never
+        feed back).
 
     Examples
     --------
     >>> sys = linearize("ladrc", "hover")
     >>> sys.ninputs, sys.noutputs, sys.nstates
     (12, 8, 20)
+    >>> import numpy as np
+    >>> bool(np.linalg.eigvals(linearize("ladrc", "case1-final",
+    ...                                  kinematics="rigid-body").A).real.max() > 0)
+    True
     """
     return linear_model(controller, op, **overrides).sys
 
@@ -618,14 +641,16 @@ def stable_gain_band(L: control.StateSpace, lo: float = 1e-3, hi: float = 1e3,
 
 @dataclass(frozen=True)
 class ChannelAnalysis:
-    """Frequency-domain figures of one channel (rad/s, degrees where the name says so)."""
+    """Frequency-domain figures of one channel (rad/s, degrees where the name says so); the
+    tuning fields (w0, wc, b0, kp, kd) are None for a controller without the ``tuning``
+    capability, and the stable band is then in loop-gain factors rather than b/b0."""
 
-    w0: float
-    wc: float
-    b0: float
+    w0: float | None
+    wc: float | None
+    b0: float | None
     b: float
-    kp: float
-    kd: float
+    kp: float | None
+    kd: float | None
     plant_num: list
     plant_den: list
     gain_margin: float | None
@@ -660,18 +685,22 @@ def analyse_channel(lm: LinearModel, ch: str) -> ChannelAnalysis:
     num, den = num / den[0], den / den[0]
     num = np.trim_zeros(np.where(np.abs(num) < 1e-12 * np.abs(num).max(), 0.0, num), "f")
     b = float((P.C @ P.A @ P.B)[0, 0]) if np.abs(P.C @ P.B).max() < 1e-12 else float((P.C @ P.B)[0, 0])
-    tune = lm.closed_loop.controller.tuning(ch)
-    kp_, kd_ = tune.kp, tune.kd
+    ctrl = lm.closed_loop.controller
+    # The tuning summary (w0, wc, b0, kp, kd) is an optional capability: without it the band
+    # is in loop-gain factors k (b/b0 unknown) and the tuning fields are None.
+    tune = ctrl.tuning(ch) if has_capability(ctrl, "tuning") else None
+    ratio = 1.0 if tune is None else b / tune.b0
     # The band of loop-gain factors k around this point, expressed as b/b0 = k (b/b0 here).
-    ratio = b / tune.b0
     band = tuple(None if k is None else k * ratio for k in stable_gain_band(L))
     try:
         bw = _finite(control.bandwidth(T))
     except Exception:  # python-control raises when |T| never falls 3 dB below DC
         bw = None
     poles = np.linalg.eigvals(T.A)
+    t = {k: (None if tune is None else float(getattr(tune, k)))
+         for k in ("w0", "wc", "b0", "kp", "kd")}
     return ChannelAnalysis(
-        w0=tune.w0, wc=tune.wc, b0=tune.b0, b=b, kp=kp_, kd=kd_,
+        **t, b=b,
         plant_num=[float(c) for c in num], plant_den=[float(c) for c in den],
         **_margins_of(L), bandwidth_rad_s=bw, disk_margin=float(dm),
         closed_loop_poles=[[float(p.real), float(p.imag)] for p in sorted(poles, key=lambda p: (p.real, p.imag))],
@@ -689,7 +718,7 @@ def _margins_of(L) -> dict:
             "phase_crossover_rad_s": _finite(wpc), "ms": float(1.0 / sm) if sm else None}
 
 
-def analyse(controller: str = "ladrc", op="hover", ts: float | None = None,
+def analyse(controller="ladrc", op="hover", ts: float | None = None,
             discretization: str = "euler", **overrides) -> dict:
     """Linearise and analyse every channel; a plain-data dict (the CLI's ``--json``).
 
@@ -701,7 +730,7 @@ def analyse(controller: str = "ladrc", op="hover", ts: float | None = None,
     lm = linear_model(controller, op, **overrides)
     lp = lm.loop_poles()
     cl = lm.closed_loop
-    out = {"controller": controller, "kinematics": cl.vehicle.kinematics,
+    out = {"controller": cl.controller.name, "kinematics": cl.vehicle.kinematics,
            "allocation": cl.controller.allocation, "op": asdict(lm.op),
            "trim_residual": lm.trim.residual,
            "closed_loop_poles": lp.pairs(), "stable": lp.stable,
@@ -741,17 +770,18 @@ class DiscreteModel:
         cl = self.linear.closed_loop
         S = sampled_step(cl, self.ts, self.discretization)
         closed = np.asarray(closed, float)
-        q0 = S.q(np.zeros(4), 0.0, _held_input(cl, self.linear.trim, closed), closed)
-        key = ("sampled_jac", self.ts, self.discretization)
-        if key not in cl.cache:
+        q0 = S.q(np.zeros(4), 0.0, cl.theta, _held_input(cl, self.linear.trim, closed), closed)
+        key = (self.ts, self.discretization)
+        if key not in cl.analysis.sampled_jac:
             x = ca.MX.sym("x", cl.n_states)
-            q = ca.MX.sym("q", 13)
+            q = ca.MX.sym("q", 13 + cl.graph.n_theta)
             R = ca.MX.sym("ref", 4, 3)
             xn, out = S.core(x, q, R)
-            cl.cache[key] = ca.Function("sampled_jac", [x, q, R],
+            cl.analysis.sampled_jac[key] = ca.Function("sampled_jac", [x, q, R],
                                         [ca.jacobian(xn, x), ca.jacobian(xn, q),
                                          ca.jacobian(out, x)])
-        Jx, Jq, Cx = (np.asarray(M) for M in cl.cache[key](self.x, q0, self.linear.trim.ref))
+        Jx, Jq, Cx = (np.asarray(M) for M in
+                      cl.analysis.sampled_jac[key](self.x, q0, self.linear.trim.ref))
         k = list(self.kept)
         return Jx[np.ix_(k, k)], Jq[k][:, 5:9], Cx[4:8][:, k]
 
@@ -777,7 +807,7 @@ class DiscreteModel:
         return -control.ss(Ar + np.eye(len(Ar)), Br, Cr, Dr, dt=self.ts)
 
 
-def discrete_model(controller: str = "ladrc", op="hover", ts: float = 0.01,
+def discrete_model(controller="ladrc", op="hover", ts: float = 0.01,
                    discretization: str = "euler", **overrides) -> DiscreteModel:
     """Trim, then find the fixed point of the sampled-data step and linearise it."""
     from ..sim.sampled import sampled_step
@@ -786,7 +816,7 @@ def discrete_model(controller: str = "ladrc", op="hover", ts: float = 0.01,
     S = sampled_step(cl, ts, discretization)
     x = lm.trim.x.copy()
     kept = lm.trim.kept
-    q = S.q(np.zeros(4), 0.0)
+    q = S.q(np.zeros(4), 0.0, cl.theta)
     xn = np.asarray(S.core(x, q, lm.trim.ref)[0]).ravel()
     res = float(np.abs(xn - x)[list(kept)].max())
     return DiscreteModel(linear=lm, ts=ts, discretization=discretization, x=x, residual=res,

@@ -12,14 +12,15 @@ import casadi as ca
 import control
 import numpy as np
 
-from ..controllers import ControllerInputs, default_params, make_controller
+from ..controllers import ControllerInputs, require
+from ..controllers.ladrc import LawContext
 from ..controllers.base import CHANNELS
 from ..model import dynamics as dyn
 from ..model.params import VehicleParams, check_range
 from ..sim.simulator import numpy_call
 
 __all__ = ["Region", "SETTINGS", "LyapunovGraph", "exact_observer_graph", "full_graph",
-           "check", "evaluate", "quadratic", "samples_needed", "printed_law_terms"]
+           "check", "lyapunov", "evaluate", "quadratic", "samples_needed", "printed_law_terms"]
 
 SETTINGS = ("exact-observer", "full")
 TOLERANCE = 1e-9          # absolute + relative slack of the claimed bound (round-off)
@@ -111,10 +112,16 @@ def _vehicle(m_true: float, kinematics: str = "paper") -> VehicleParams:
     return v0.with_overrides(load_mass=m_true - v0.vehicle_mass)
 
 
-def _controller(w0_scale: float = 1.0, vehicle=None, **params):
+def _controller(w0_scale: float = 1.0, vehicle=None, controller="bp-aladrc", **params):
+    """The controller the check runs: a name or an object, for ``vehicle`` and ``params``;
+    it must have the adaptive laws of Eq. 46 (the ``lyapunov`` capability)."""
+    from ..sim.api import resolve_controller
     v = vehicle or VehicleParams()
-    return v, make_controller("bp-aladrc", v,
-                              default_params("bp-aladrc", w0_scale=w0_scale, **params))
+    if w0_scale != 1.0:
+        params = params | {"w0_scale": w0_scale}
+    ctrl = resolve_controller(controller, v, None, params)
+    require(ctrl, "lyapunov", "the Lyapunov check of Eq. 46")
+    return v, ctrl
 
 
 def _euler_accelerations(xp, L, v: VehicleParams):
@@ -126,7 +133,8 @@ def _euler_accelerations(xp, L, v: VehicleParams):
     return rates, ca.jtimes(rates[1:4], xp, xp_dot)
 
 
-def exact_observer_graph(m_true: float, kinematics: str = "paper", **params) -> LyapunovGraph:
+def exact_observer_graph(m_true: float, kinematics: str = "paper", controller="bp-aladrc",
+                         **params) -> LyapunovGraph:
     """The proof's setting: the observer states are the plant states and the total
     disturbance is cancelled exactly, so each attitude channel obeys y'' = u_p (for the rigid
     body: the Euler-angle accelerations, whatever the body rates do). The adaptive laws, the
@@ -138,7 +146,8 @@ def exact_observer_graph(m_true: float, kinematics: str = "paper", **params) -> 
     """
     v0 = VehicleParams()
     v = _vehicle(m_true, kinematics)
-    _, ctrl = _controller(vehicle=v, bp_enabled=False, mass=v0.total_mass, **params)
+    _, ctrl = _controller(vehicle=v, controller=controller, bp_enabled=False,
+                          mass=v0.total_mass, **params)
     plant_names = dyn.state_names(v)
     n_p = len(plant_names)
     xp = ca.SX.sym("xp", n_p)
@@ -154,7 +163,8 @@ def exact_observer_graph(m_true: float, kinematics: str = "paper", **params) -> 
     inp = ControllerInputs(t=ca.SX.sym("t"), xc=ca.SX.sym("unused", 0), y=y, ref=ref)
     kp, kd = ctrl.pd_gains(inp, xs)
     mass = ctrl.mass_value(inp, xs)
-    u_z = ctrl.channel_command(0, inp, xs, kp[0], kd[0], mass)       # Eq. 37
+    ctx = LawContext(inp=inp, xs=xs, betas=None, kp=kp, kd=kd, mass=mass)
+    u_z = ctrl.channel_command(0, ctx)                                # Eq. 37
     u_p = [ctrl._accel_demand(i, inp, xs, kp[i], kd[i]) for i in (1, 2, 3)]
     # Exact cancellation: lifts that give the demanded angular accelerations (the plant is
     # affine in the lifts) and the Eq.-37 total lift m_hat u_z / (cos phi cos theta).
@@ -165,7 +175,7 @@ def exact_observer_graph(m_true: float, kinematics: str = "paper", **params) -> 
     lifts = ca.solve(M, ca.vertcat(mass * u_z / c, ca.vertcat(*u_p) - a0))
     xp_dot = dyn.plant_rhs(0.0, xp, lifts, ca.DM.zeros(4), v)
     u = ca.vertcat(u_z, *u_p)
-    adapt = ctrl.extra_dynamics(inp, xs, u, u, None, kp, kd, mass)   # gates = 1: no saturation
+    adapt = ctrl.extra_dynamics(ctx, u, u)                           # gates = 1: no saturation
     x = ca.vertcat(xp, k, mh)
     xdot = ca.vertcat(xp_dot, adapt)
     e1 = ref[:, 0] - y
@@ -211,7 +221,7 @@ def _plant_spec(names) -> list:
 
 
 def full_graph(m_true: float | None = None, w0_scale: float = 1.0, kinematics: str = "paper",
-               **params) -> LyapunovGraph:
+               controller="bp-aladrc", **params) -> LyapunovGraph:
     """The full closed loop as simulated (plant + LESO + network + adaptive states), with V
     built from the observer-based errors the laws use (e1 = r - z1, e1' = r' - z2); the
     plant's ``kinematics`` and the controller's ``allocation`` (in ``params``) as simulated."""
@@ -220,7 +230,8 @@ def full_graph(m_true: float | None = None, w0_scale: float = 1.0, kinematics: s
     v0 = VehicleParams()
     v = v0.with_overrides(kinematics=kinematics) if m_true is None else \
         _vehicle(m_true, kinematics)
-    _, ctrl = _controller(w0_scale, vehicle=v, mass=v0.total_mass, **params)
+    _, ctrl = _controller(w0_scale, vehicle=v, controller=controller, mass=v0.total_mass,
+                          **params)
     hover = ReferenceSet(z=Step(6.0), phi=Step(0.0), theta=Step(0.0), psi=Step(0.0))
     xp0 = np.zeros(12)
     xp0[2] = 6.0
@@ -365,7 +376,8 @@ def evaluate(g: LyapunovGraph, X: np.ndarray, m_true: float, threads: int = 2):
 
 def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
           region: Region | None = None, masses=(5.0, 6.5, 8.0, 9.5, 11.0), w0_scale: float = 1.0,
-          tolerance: float = TOLERANCE, kinematics: str = "paper", **params) -> dict:
+          tolerance: float = TOLERANCE, kinematics: str = "paper", controller="bp-aladrc",
+          **params) -> dict:
     """Sample V' and the claimed bound; a plain-data result (the CLI's ``--json``).
 
     The true mass takes each of ``masses`` (kg) for an equal share of the samples (the graph
@@ -379,7 +391,8 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
     region = region or Region()
     v = VehicleParams()
     mass_bounds = (v.vehicle_mass, v.vehicle_mass + v.max_load)
-    p = default_params("bp-aladrc", **params)
+    _, ctrl0 = _controller(w0_scale, VehicleParams(kinematics=kinematics), controller, **params)
+    p = ctrl0.params
     rng = np.random.default_rng(seed)
     per = [samples // len(masses) + (1 if i < samples % len(masses) else 0)
            for i in range(len(masses))]
@@ -388,8 +401,9 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
     for m_true, n in zip(masses, per):
         if n == 0:
             continue
-        g = (exact_observer_graph(m_true, kinematics, **params) if setting == "exact-observer"
-             else full_graph(m_true, w0_scale, kinematics, **params))
+        g = (exact_observer_graph(m_true, kinematics, controller, **params)
+             if setting == "exact-observer"
+             else full_graph(m_true, w0_scale, kinematics, controller, **params))
         names = g.state_names
         X, rad = _sample(g, region, n, rng, m_true, mass_bounds, (p.pd_lower, p.pd_upper))
         Vs, Ds, Bs, Ls = evaluate(g, X, m_true)
@@ -412,7 +426,7 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
              "worst_claim_margin": float(margin[uns].max()) if uns.any() else None}
     return {
         "setting": setting, "samples": int(keep.sum()), "seed": seed,
-        "kinematics": kinematics, "allocation": p.allocation,
+        "controller": ctrl0.name, "kinematics": kinematics, "allocation": p.allocation,
         "region": asdict(region) | {"true_mass_kg": list(masses),
                                     "gains": f"[{p.pd_lower:g}, {p.pd_upper:g}] x nominal",
                                     "mass_estimate_kg": list(mass_bounds)},
@@ -434,7 +448,7 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
     }
 
 
-def quadratic(controller: str = "bp-aladrc", op="hover", samples: int = 4000, seed: int = 0,
+def quadratic(controller="bp-aladrc", op="hover", samples: int = 4000, seed: int = 0,
               **overrides) -> dict:
     """Quadratic Lyapunov function of the linearised loop and a sampled region of attraction.
 
@@ -493,7 +507,7 @@ def quadratic(controller: str = "bp-aladrc", op="hover", samples: int = 4000, se
     Xp[:, full_idx] += dP
     fp = np.asarray(ca.Function("f", [x], [f[full_idx]]).map(len(G))(Xp.T)).T
     plane_ok = 2 * np.einsum("ij,jk,ik->i", dP, P, fp) < 0
-    return {"controller": controller, "op": lm.op.name, "state_names": snames,
+    return {"controller": cl.controller.name, "op": lm.op.name, "state_names": snames,
             "kinematics": cl.vehicle.kinematics, "allocation": cl.controller.allocation,
             "_plane_phi_theta": (G, plane_ok, Ps),
             "A": A.tolist(), "P": P.tolist(), "Q": Q.tolist(),
@@ -576,3 +590,43 @@ def along_result(result) -> np.ndarray:
         R[i, 1::3] = result[f"{ch}_ref_dot"]
         R[i, 2::3] = result[f"{ch}_ref_ddot"]
     return np.asarray(g.V.map(n)(X, R, m)).ravel()
+
+
+def lyapunov(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
+             controller="bp-aladrc", kinematics: str = "paper", **options) -> dict:
+    """Sample the paper's Lyapunov claim (Eq. 46-50: V' <= -sum mu sigma^2) for the adaptive
+    laws as implemented.
+
+    Parameters
+    ----------
+    setting : {"exact-observer", "full"}
+        The proof's setting (observer states equal the plant's, disturbance cancelled) or the
+        loop as simulated (plant, observers, network and adaptive states).
+    samples : int
+        Number of samples, drawn uniformly in a box (or ball) around hover.
+    seed : int
+        Seeds the draws.
+    controller : str or Controller
+        A controller with the adaptive laws of Eq. 46 (the ``lyapunov`` capability: the
+        BP-ALADRC family), by name or as an object.
+    kinematics : {"paper", "rigid-body"}
+        The plant's.
+    **options
+        ``region``, ``masses``, ``w0_scale``, ``tolerance`` of :func:`check`, or the
+        controller's parameters (``allocation``, ``pd_rate``, ...).
+
+    Returns
+    -------
+    dict
+        The fractions of samples where V' <= 0 and where the claim holds (all and
+        unsaturated), the worst sample, a certified sublevel, ... (``quadadrc lyapunov
+        --json`` prints it). Sampled, not certified.
+
+    Examples
+    --------
+    >>> r = lyapunov("exact-observer", samples=500)
+    >>> r["fraction_claim_holds"], r["controller"]
+    (1.0, 'bp-aladrc')
+    """
+    return check(setting, samples, seed, kinematics=kinematics, controller=controller,
+                 **options)

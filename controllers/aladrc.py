@@ -71,6 +71,11 @@ VARIANTS = {
 }
 
 
+def _column(v):
+    """A NumPy vector or an SX column (the gains as parameters) as a CasADi column."""
+    return v if isinstance(v, ca.SX) else ca.DM(v)
+
+
 def _clamp(value, lo, hi):
     return ca.fmin(ca.fmax(value, lo), hi)
 
@@ -104,7 +109,7 @@ class BPALADRC(LADRC):
     def __init__(self, vehicle: VehicleParams, params: BPALADRCParams | None = None,
                  seed: int | None = None, name: str = "bp-aladrc"):
         if params is None:
-            params = BPALADRCParams(**VARIANTS[name][1])
+            params = BPALADRCParams(**VARIANTS.get(name, VARIANTS["bp-aladrc"])[1])
         super().__init__(vehicle, params, seed)
         self.name = name
         p = self.params
@@ -170,7 +175,7 @@ class BPALADRC(LADRC):
         if not self.nw:
             return base
         d = self.params.bp_gain_range
-        return [ca.DM(base[i]) * (1 + d * bp.forward(xs[f"w_{ch}"], self._net_input(i, inp, xs)))
+        return [_column(base[i]) * (1 + d * bp.forward(xs[f"w_{ch}"], self._net_input(i, inp, xs)))
                 for i, ch in enumerate(CHANNELS)]
 
     # The projection stops a bound-crossing rate, but an integration step can still carry a
@@ -222,14 +227,18 @@ class BPALADRC(LADRC):
         e1, e1_dot, _ = self._errors(i, inp, xs)
         return inp.ref[i, 2] + kp * e1 + kd * e1_dot
 
-    def channel_command(self, i: int, inp: ControllerInputs, xs: dict, kp, kd, mass):
+    def _make(self, vehicle, spec, seed):
+        return type(self)(vehicle, spec, seed, name=self.name)
+
+    def channel_command(self, i: int, ctx):
         if i == 0 and self.eq37:
             # Eq. 37: U1 cos(phi)cos(theta) = a + g + k_f z' / m_hat (tilt division in allocate)
-            a = self._accel_demand(i, inp, xs, kp, kd)
-            return a + self.vehicle.g + self.vehicle.drag * xs["leso"][0][1] / mass
-        return super().channel_command(i, inp, xs, kp, kd, mass)
+            a = self._accel_demand(i, ctx.inp, ctx.xs, ctx.kp[i], ctx.kd[i])
+            return a + self.vehicle.g + self.vehicle.drag * ctx.xs["leso"][0][1] / ctx.mass
+        return super().channel_command(i, ctx)
 
-    def extra_dynamics(self, inp, xs, u, u_applied, betas, kp, kd, mass):
+    def extra_dynamics(self, ctx, u, u_applied):
+        inp, xs, betas, kp, kd = ctx.inp, ctx.xs, ctx.betas, ctx.kp, ctx.kd
         p = self.params
         parts = []
         # Adaptation runs only while the channel's command reaches the plant: the Lyapunov
@@ -245,7 +254,7 @@ class BPALADRC(LADRC):
             for i, ch in enumerate(CHANNELS):
                 S = ca.reshape(xs[f"S_{ch}"], 3, 3)
                 innov = inp.y[i] - xs["leso"][i][0]
-                beta0 = ca.DM(self.tuning(ch).leso_gains)
+                beta0 = _column(self.tuning(ch).leso_gains)
                 dw.append(bp.weight_rhs(xs[f"w_{ch}"], self._net_input(i, inp, xs), S, innov,
                                         beta0, p.bp_gain_range, p.bp_learning_rate,
                                         p.bp_regularization, ERROR_SCALES[ch][2]))
@@ -268,7 +277,8 @@ class BPALADRC(LADRC):
                                   *self._mass_bounds()))
         return ca.vertcat(*parts) if parts else ca.SX(0, 1)
 
-    def extra_signals(self, inp, xs, betas, kp, kd, mass) -> dict:
+    def extra_signals(self, ctx) -> dict:
+        betas, kp, kd = ctx.betas, ctx.kp, ctx.kd
         sig = {}
         for i, ch in enumerate(CHANNELS):
             for k in range(3):

@@ -16,7 +16,7 @@ import numpy as np
 from ..model.params import check_range
 
 __all__ = ["CHANNELS", "ALLOCATIONS", "ChannelTuning", "ControllerInputs", "ControlLaw",
-           "Controller"]
+           "Controller", "CAPABILITIES", "has_capability", "require"]
 
 CHANNELS = ("z", "phi", "theta", "psi")
 # How the attitude channels' virtual controls reach the mixer (sim/allocation.py): "paper" as
@@ -56,9 +56,11 @@ class ChannelTuning:
         return 2.0 * self.wc
 
     @property
-    def leso_gains(self) -> np.ndarray:
-        """[beta1, beta2, beta3] = [3 w0, 3 w0^2, w0^3] (Eq. 18)."""
-        return np.array([3.0 * self.w0, 3.0 * self.w0 ** 2, self.w0 ** 3])
+    def leso_gains(self):
+        """[beta1, beta2, beta3] = [3 w0, 3 w0^2, w0^3] (Eq. 18): a NumPy array, or an SX
+        column when w0 is a symbol (the graph's parameter)."""
+        g = (3.0 * self.w0, 3.0 * self.w0 ** 2, self.w0 ** 3)
+        return ca.vertcat(*g) if isinstance(self.w0, ca.SX) else np.array(g)
 
 
 @dataclass(frozen=True)
@@ -92,7 +94,25 @@ class ControlLaw:
 
 @runtime_checkable
 class Controller(Protocol):
-    """Interface of every controller (see ``quadadrc.controllers.ladrc.LADRC``)."""
+    """What the engine needs of every controller (``quadadrc.controllers.ladrc.LADRC`` is the
+    reference implementation; ``examples/custom_controller.py`` a user's own in one file).
+
+    Required:
+
+    - ``name``; ``tilt_compensation`` (divide the altitude command by cos(phi) cos(theta)),
+      ``tilt_floor`` (the clamp of that cosine product) and ``allocation`` (one of
+      ``ALLOCATIONS``; ``allocation_feedforward`` defaults to False when absent);
+    - ``state_names()``, ``initial_state(y0)``, ``law(inputs) -> ControlLaw``,
+      ``describe()`` (plain data for the result's metadata).
+
+    Parameters: a controller that keeps its numbers in a frozen dataclass ``params`` (and
+    reads its vehicle from ``vehicle``) has its graph built once per structure, with every
+    number of ``params`` a parameter of the graph (model/parameters.py); the law must read
+    its numbers from there, never from copies (a number kept elsewhere in the object becomes
+    part of the structure: correct, but not shared between scenarios). The optional
+    capabilities are listed in ``CAPABILITIES``; a function that needs one a controller lacks
+    says so, naming it (:func:`require`).
+    """
 
     name: str
     tilt_compensation: bool   # divide the altitude command by cos(phi)cos(theta)
@@ -110,3 +130,52 @@ class Controller(Protocol):
 
     def describe(self) -> dict[str, Any]:
         """Plain-data description of the parameters (for result metadata and reports)."""
+
+
+# The optional capabilities: name -> (what the controller provides, what needs it).
+CAPABILITIES = {
+    "rebuild": ("rebuild(vehicle=None, seed=None, **params) -> a controller of the same kind "
+                "for another vehicle, seed or parameter values",
+                "a case that changes the vehicle, overrides of the controller's parameters, a "
+                "seed, campaigns"),
+    "tuning": ("tuning(ch) -> ChannelTuning (w0, wc, b0, kp, kd) of each channel",
+               "the decoupled allocation (its b0) and linearize's per-channel tuning summary"),
+    "leso": ("split_states(xc)['leso'] -> the four 3-state LESOs, their gains fixed by "
+             "tuning(ch).w0",
+             "the sampled-data 'zoh' discretisation"),
+    "lyapunov": ("the adaptive laws of Eq. 46: adaptation_gains(ch), mass_gain(), "
+                 "pd_gains, mass_value, channel_command, extra_dynamics, _accel_demand, _xi",
+                 "the Lyapunov check of the paper's claim (analysis/lyapunov.py)"),
+}
+_NEEDS = {"rebuild": ("rebuild",), "tuning": ("tuning",), "leso": ("split_states", "tuning"),
+          "lyapunov": ("adaptation_gains", "mass_gain", "pd_gains", "mass_value",
+                       "channel_command", "extra_dynamics", "_accel_demand", "_xi")}
+
+
+def has_capability(controller, capability: str) -> bool:
+    """Whether ``controller`` provides ``capability`` (a key of ``CAPABILITIES``).
+
+    Examples
+    --------
+    >>> from quadadrc.model.params import VehicleParams
+    >>> from quadadrc.controllers import LADRC
+    >>> c = LADRC(VehicleParams())
+    >>> has_capability(c, "leso"), has_capability(c, "lyapunov")
+    (True, False)
+    """
+    if capability not in CAPABILITIES:
+        raise ValueError(f"capability = {capability!r} is not known; allowed: "
+                         + ", ".join(CAPABILITIES))
+    ok = all(callable(getattr(controller, m, None)) for m in _NEEDS[capability])
+    if capability == "leso":     # observer gains retuned online are not fixed
+        ok = ok and not getattr(controller, "nw", 0)
+    return ok
+
+
+def require(controller, capability: str, needed_by: str) -> None:
+    """``ValueError`` naming the missing capability, what it is, and what needs it."""
+    if not has_capability(controller, capability):
+        what, _ = CAPABILITIES[capability]
+        name = getattr(controller, "name", type(controller).__name__)
+        raise ValueError(f"controller {name!r} has no {capability!r} capability ({what}); "
+                         f"{needed_by} needs it")

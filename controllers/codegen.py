@@ -16,7 +16,8 @@ FILES = ("quadadrc_controller.c", "quadadrc_controller.h", "quadadrc_data.h", "m
 
 
 def step_function(cl, ts: float, discretization: str = "euler") -> ca.Function:
-    """``quadadrc_step(xc, y, ref, t) -> (lifts, xc_next, u)`` for normal operation."""
+    """``quadadrc_step(xc, y, ref, t) -> (lifts, xc_next, u)`` for normal operation, with the
+    scenario's numbers (``cl.theta``) written into the step as constants."""
     from ..sim.sampled import controller_sample
     f = controller_sample(cl, ts, discretization)
     nc = cl.n_states - cl.n_plant
@@ -24,7 +25,7 @@ def step_function(cl, ts: float, discretization: str = "euler") -> ca.Function:
     y = ca.SX.sym("y", 4)
     ref = ca.SX.sym("ref", 4, 3)
     t = ca.SX.sym("t")
-    lifts, u, xn = f(t, xc, y, ref, ca.DM.zeros(4), ca.DM.ones(4))
+    lifts, u, xn = f(t, xc, y, ref, ca.DM.zeros(4), ca.DM.ones(4), ca.DM(cl.theta))
     return ca.Function("quadadrc_step", [xc, y, ref, t], [lifts, xn, u],
                        ["xc", "y", "ref", "t"], ["lifts", "xc_next", "u"])
 
@@ -156,9 +157,12 @@ on recorded inputs from stdin (used by quadadrc's test that compares it with Pyt
 """
 
 
-def generate(controller: str, out, ts: float = 0.001, discretization: str = "euler",
+def generate(controller, out, ts: float = 0.001, discretization: str = "euler",
              **overrides) -> dict:
-    """Write the C files of ``FILES`` into the :class:`~quadadrc.outdir.OutputDir` ``out``."""
+    """Write the C files of ``FILES`` into the :class:`~quadadrc.outdir.OutputDir` ``out``.
+
+    ``controller`` is a registered name or a controller object; ``overrides`` as in
+    ``quadadrc.simulate`` (its numbers are written into the step as constants)."""
     from ..sim.api import prepare
     cl = prepare(1, controller, **overrides).closed_loop
     g = step_function(cl, ts, discretization)
@@ -168,11 +172,12 @@ def generate(controller: str, out, ts: float = 0.001, discretization: str = "eul
     cg = ca.CodeGenerator("quadadrc_controller.c", {"with_header": True})
     cg.add(g)
     cg.generate(str(Path(paths["quadadrc_controller.c"]).parent) + "/")
-    paths["quadadrc_data.h"].write_text(_data_header(g, cl, ts, discretization, controller))
+    name = cl.controller.name
+    paths["quadadrc_data.h"].write_text(_data_header(g, cl, ts, discretization, name))
     paths["main.c"].write_text(_MAIN)
     paths["replay.c"].write_text(_REPLAY)
     nxc = cl.n_states - cl.n_plant
-    paths["README.md"].write_text(_readme(controller, ts, discretization, nxc,
+    paths["README.md"].write_text(_readme(name, ts, discretization, nxc,
                                           cl.controller.allocation))
     return {"files": [str(p) for p in paths.values()], "n_states": nxc,
             "n_instructions": g.n_instructions(), "allocation": cl.controller.allocation}

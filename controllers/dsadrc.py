@@ -73,15 +73,15 @@ class DSADRC(LADRC):
         xf = xs["xf"][i]
         return alpha1, xf, (alpha1 - xf) / self.params.filter_tau
 
-    def channel_command(self, i: int, inp: ControllerInputs, xs: dict, kp, kd, mass):
+    def channel_command(self, i: int, ctx):
         t = self.tuning(CHANNELS[i])
-        z = xs["leso"][i]
-        _, xf, xf_dot = self._surface(i, inp, xs)
+        z = ctx.xs["leso"][i]
+        _, xf, xf_dot = self._surface(i, ctx.inp, ctx.xs)
         s2 = z[1] - xf
         return (xf_dot - t.wc * s2 - z[2]) / t.b0
 
-    def extra_dynamics(self, inp, xs, u, u_applied, betas, kp, kd, mass):
-        return ca.vertcat(*[self._surface(i, inp, xs)[2] for i in range(len(CHANNELS))])
+    def extra_dynamics(self, ctx, u, u_applied):
+        return ca.vertcat(*[self._surface(i, ctx.inp, ctx.xs)[2] for i in range(len(CHANNELS))])
 
     def describe(self):
         return super().describe() | {"c1": "wc", "c2": "wc"}

@@ -13,7 +13,7 @@ from ..model.params import VehicleParams, check_choice, check_range
 from .base import ALLOCATIONS, CHANNELS, ChannelTuning, ControlLaw, ControllerInputs
 from .leso import leso_rhs
 
-__all__ = ["LADRCParams", "LADRC", "default_tuning", "scaled_tuning"]
+__all__ = ["LADRCParams", "LADRC", "LawContext", "default_tuning", "scaled_tuning"]
 
 
 def default_tuning(vehicle: VehicleParams) -> dict[str, ChannelTuning]:
@@ -45,6 +45,20 @@ def scaled_tuning(vehicle: VehicleParams, w0_scale: float = 1.0, wc_scale: float
     return {ch: ChannelTuning(w0=(t.w0 * w0_scale) if w0 is None else w0,
                               wc=(t.wc * wc_scale) if wc is None else wc, b0=t.b0)
             for ch, t in default_tuning(vehicle).items()}
+
+
+@dataclass(frozen=True)
+class LawContext:
+    """What the LADRC template's hooks see, in one argument: the law's inputs, the named
+    views of the controller state (``split_states``), and the observer gains, PD gains and
+    mass value the template resolved from the other hooks (per channel lists)."""
+
+    inp: ControllerInputs
+    xs: dict
+    betas: list
+    kp: list
+    kd: list
+    mass: Any
 
 
 @dataclass(frozen=True)
@@ -110,13 +124,47 @@ class LADRC:
 
     def __init__(self, vehicle: VehicleParams, params: LADRCParams | None = None,
                  seed: int | None = None):
+        if params is not None and not isinstance(params, self.params_class):
+            raise ValueError(f"params must be a {self.params_class.__name__}, not "
+                             f"{type(params).__name__}")
         self.vehicle = vehicle
         self.seed = seed
-        self.params = (params or self.params_class()).resolved(vehicle)
-        self.tilt_compensation = self.params.tilt_compensation
-        self.tilt_floor = self.params.tilt_floor
-        self.allocation = self.params.allocation
-        self.allocation_feedforward = self.params.allocation_feedforward
+        # What the user gave (channels left None follow the vehicle), kept for rebuild().
+        self.spec = params or self.params_class()
+        self.params = self.spec.resolved(vehicle)
+
+    def rebuild(self, vehicle: VehicleParams | None = None, seed: int | None = None,
+                **params) -> "LADRC":
+        """The same controller for another ``vehicle``, ``seed`` or parameter values (the
+        channels left to the defaults follow the new vehicle). Unknown names raise."""
+        names = {f.name for f in fields(self.spec)}
+        unknown = sorted(set(params) - names)
+        if unknown:
+            raise ValueError(f"unknown {self.name} parameter {unknown[0]!r}; allowed: "
+                             + ", ".join(sorted(names)))
+        return self._make(self.vehicle if vehicle is None else vehicle,
+                          replace(self.spec, **params), self.seed if seed is None else seed)
+
+    def _make(self, vehicle, spec, seed):
+        return type(self)(vehicle, spec, seed)
+
+    # Read through ``params``, never copied: the graph is built once with the parameters as
+    # symbols (model/parameters.py), so a number kept elsewhere would be baked into it.
+    @property
+    def tilt_compensation(self) -> bool:
+        return self.params.tilt_compensation
+
+    @property
+    def tilt_floor(self):
+        return self.params.tilt_floor
+
+    @property
+    def allocation(self) -> str:
+        return self.params.allocation
+
+    @property
+    def allocation_feedforward(self) -> bool:
+        return self.params.allocation_feedforward
 
     def tuning(self, ch: str) -> ChannelTuning:
         return getattr(self.params, ch)
@@ -147,36 +195,34 @@ class LADRC:
         """Mass [kg] converting U1 into total lift (constant here; mass-adaptive overrides)."""
         return self.params.mass
 
-    def channel_command(self, i: int, inp: ControllerInputs, xs: dict, kp, kd, mass):
+    def channel_command(self, i: int, ctx: LawContext):
         """Virtual control of channel i: u = (u_p - z3) / b0 (Eq. 20)."""
-        z = xs["leso"][i]
-        r, rd, rdd = inp.ref[i, 0], inp.ref[i, 1], inp.ref[i, 2]
-        u_p = kp * (r - z[0]) + kd * (rd - z[1]) + rdd
+        z = ctx.xs["leso"][i]
+        r, rd, rdd = ctx.inp.ref[i, 0], ctx.inp.ref[i, 1], ctx.inp.ref[i, 2]
+        u_p = ctx.kp[i] * (r - z[0]) + ctx.kd[i] * (rd - z[1]) + rdd
         return (u_p - z[2]) / self.tuning(CHANNELS[i]).b0
 
-    def extra_dynamics(self, inp: ControllerInputs, xs: dict, u, u_applied, betas, kp, kd, mass):
-        """Derivatives of the states after the LESOs (none here)."""
+    def extra_dynamics(self, ctx: LawContext, u, u_applied):
+        """Derivatives of the states after the LESOs (none here), given the commanded ``u``
+        and the applied ``u_applied`` controls."""
         return ca.SX(0, 1)
 
-    def extra_signals(self, inp: ControllerInputs, xs: dict, betas, kp, kd, mass) -> dict:
+    def extra_signals(self, ctx: LawContext) -> dict:
         return {}
 
     def law(self, inp: ControllerInputs) -> ControlLaw:
         xs = self.split_states(inp.xc)
-        betas = self.observer_gains(inp, xs)
         kp, kd = self.pd_gains(inp, xs)
-        mass = self.mass_value(inp, xs)
-        u = ca.vertcat(*[self.channel_command(i, inp, xs, kp[i], kd[i], mass)
-                         for i in range(len(CHANNELS))])
+        ctx = LawContext(inp=inp, xs=xs, betas=self.observer_gains(inp, xs), kp=kp, kd=kd,
+                         mass=self.mass_value(inp, xs))
+        u = ca.vertcat(*[self.channel_command(i, ctx) for i in range(len(CHANNELS))])
 
         def xc_dot(u_applied):
-            leso = [leso_rhs(xs["leso"][i], inp.y[i], u_applied[i], self.tuning(ch).b0, betas[i])
-                    for i, ch in enumerate(CHANNELS)]
-            return ca.vertcat(*leso, self.extra_dynamics(inp, xs, u, u_applied, betas, kp, kd,
-                                                         mass))
+            leso = [leso_rhs(xs["leso"][i], inp.y[i], u_applied[i], self.tuning(ch).b0,
+                             ctx.betas[i]) for i, ch in enumerate(CHANNELS)]
+            return ca.vertcat(*leso, self.extra_dynamics(ctx, u, u_applied))
 
-        return ControlLaw(u=u, mass=mass, xc_dot=xc_dot,
-                          signals=self.extra_signals(inp, xs, betas, kp, kd, mass),
+        return ControlLaw(u=u, mass=ctx.mass, xc_dot=xc_dot, signals=self.extra_signals(ctx),
                           rates=ca.vertcat(*[z[1] for z in xs["leso"]]))
 
     def describe(self) -> dict[str, Any]:

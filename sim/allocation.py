@@ -45,16 +45,14 @@ def decoupling_feedforward(phi, theta, eta_dot, vehicle: VehicleParams):
     >>> float(ca.norm_inf(decoupling_feedforward(0.4, 0.2, [0, 0, 0], VehicleParams())))
     0.0
     """
-    ang = ca.SX.sym("ang", 2)
-    v = ca.SX.sym("v", 3)
+    ang, v, inertia = ca.SX.sym("ang", 2), ca.SX.sym("v", 3), ca.SX.sym("I", 3)
     W = dyn.euler_rate_matrix(ang[0], ang[1])
     # W'(eta) eta' = d/dt (W(eta(t))) v at v = eta': the directional derivative along eta'.
     wdot_v = ca.jtimes(ca.mtimes(W, v), ang, v[0:2])
     w = ca.mtimes(W, v)
-    inertia = ca.DM([vehicle.Ix, vehicle.Iy, vehicle.Iz])
     gyro = ca.cross(w, inertia * w) / inertia
-    f = ca.Function("decoupling_feedforward", [ang, v], [wdot_v + gyro])
-    return f(ca.vertcat(phi, theta), eta_dot)
+    f = ca.Function("decoupling_feedforward", [ang, v, inertia], [wdot_v + gyro])
+    return f(ca.vertcat(phi, theta), eta_dot, ca.vertcat(vehicle.Ix, vehicle.Iy, vehicle.Iz))
 
 
 def decoupling(controller, vehicle: VehicleParams, y, rates=None):
@@ -84,7 +82,7 @@ def decoupling(controller, vehicle: VehicleParams, y, rates=None):
     """
     if getattr(controller, "allocation", "paper") != "decoupled":
         return None
-    b0 = ca.DM([controller.tuning(ch).b0 for ch in CHANNELS[1:]])
+    b0 = ca.vertcat(*[controller.tuning(ch).b0 for ch in CHANNELS[1:]])
     ff = ca.DM.zeros(3)
     if getattr(controller, "allocation_feedforward", False):
         if rates is None:

@@ -1,13 +1,14 @@
-# The one-call Python API: quadadrc.simulate(case=1, controller="ladrc", **overrides).
+"""The one-call Python API: ``quadadrc.simulate(case=1, controller="ladrc", **overrides)``."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields, is_dataclass, replace
 from typing import Any
 
 import numpy as np
 
-from ..controllers import CONTROLLERS, default_params, make_controller
+from ..controllers import (CONTROLLERS, Controller, default_params, make_controller,
+                           params_class, require)
 from ..model.params import VehicleParams
 from .cases import get_case
 from .closed_loop import ClosedLoop, build_closed_loop
@@ -15,7 +16,7 @@ from .disturbances import WhiteNoise, noise_sequence
 from .result import SimResult
 from .simulator import SimSettings, run
 
-__all__ = ["simulate", "prepare", "Scenario", "check_overrides"]
+__all__ = ["simulate", "prepare", "Scenario", "check_overrides", "resolve_controller"]
 
 DEFAULT_SEED = 0
 _CASE_OVERRIDES = {"noise_variance", "noise_hold"}
@@ -30,15 +31,27 @@ class Scenario:
     metadata: dict
     disturbance: np.ndarray | None   # (n_out - 1, 4) zero-order-hold sequence, or None
 
-    def run(self) -> SimResult:
-        return run(self.closed_loop, self.settings, p=self.disturbance, metadata=self.metadata)
+    def run(self, metrics_only: bool = False) -> SimResult:
+        """Integrate; ``metrics_only`` keeps only what ``SimResult.metrics`` reads."""
+        return run(self.closed_loop, self.settings, p=self.disturbance, metadata=self.metadata,
+                   metrics_only=metrics_only)
 
 
-def _split_overrides(controller: str, overrides: dict[str, Any]):
+def _controller_fields(controller) -> set[str]:
+    """The parameter names a controller (a registered name or an object) accepts."""
+    if isinstance(controller, str):
+        pcls = params_class(controller)
+    else:
+        p = getattr(controller, "params", None)
+        pcls = type(p) if is_dataclass(p) else None
+    return {f.name for f in fields(pcls)} if pcls is not None else set()
+
+
+def _split_overrides(controller, overrides: dict[str, Any]):
     groups = {
         "settings": {f.name for f in fields(SimSettings)},
         "vehicle": {f.name for f in fields(VehicleParams)},
-        "controller": {f.name for f in fields(CONTROLLERS[controller][1])},
+        "controller": _controller_fields(controller),
     }
     out: dict[str, dict[str, Any]] = {k: {} for k in groups}
     for key, val in overrides.items():
@@ -53,25 +66,50 @@ def _split_overrides(controller: str, overrides: dict[str, Any]):
     return out
 
 
-def check_overrides(controller: str, names) -> None:
+def check_overrides(controller, names) -> None:
     """``ValueError`` naming the first of ``names`` that :func:`simulate` would not accept
     (campaigns check their parameter names before running anything)."""
     special = {"vehicle", "reference", "seed"} | _CASE_OVERRIDES
     _split_overrides(controller, {n: None for n in names if n not in special})
 
 
-def prepare(case: int = 1, controller: str = "ladrc", **overrides: Any) -> Scenario:
+def resolve_controller(controller, vehicle: VehicleParams, seed: int | None,
+                       params: dict | None = None):
+    """The controller object a run uses: a registered name built for ``vehicle``, or a
+    controller object rebuilt for it when the vehicle, ``seed`` or ``params`` differ from
+    its own (which needs its ``rebuild`` capability)."""
+    params = params or {}
+    if isinstance(controller, str):
+        return make_controller(controller, vehicle, default_params(controller, **params),
+                               seed=seed)
+    if not isinstance(controller, Controller):
+        raise ValueError("controller must be a registered name ("
+                         + ", ".join(CONTROLLERS) + ") or a controller object, not "
+                         f"{type(controller).__name__}")
+    same_vehicle = getattr(controller, "vehicle", vehicle) == vehicle
+    same_seed = seed is None or getattr(controller, "seed", None) == seed
+    if same_vehicle and same_seed and not params:
+        return controller
+    require(controller, "rebuild", "running it on this case's vehicle or with these "
+                                   "parameters or seed")
+    return controller.rebuild(vehicle=vehicle, seed=seed, **params)
+
+
+def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
     """Build the :class:`Scenario` of a case without integrating it.
 
-    ``seed`` (default 0) seeds every random draw: the noise sequence and the network weights.
+    ``controller`` is a registered name or a controller object (``quadadrc.controller``, or
+    a user's class implementing ``quadadrc.controllers.Controller``). ``seed`` (default 0)
+    seeds every random draw: the noise sequence and the network weights (an object keeps its
+    own seed unless one is given).
     """
     cs = get_case(case)
-    if controller not in CONTROLLERS:
+    if isinstance(controller, str) and controller not in CONTROLLERS:
         raise ValueError(f"controller = {controller!r} is not known; allowed: " + ", ".join(CONTROLLERS))
     base = overrides.pop("vehicle", None) or VehicleParams()
     reference = overrides.pop("reference", None) or cs.reference
-    seed = overrides.pop("seed", None)
-    seed = DEFAULT_SEED if seed is None else int(seed)
+    seed_given = overrides.pop("seed", None)
+    seed = DEFAULT_SEED if seed_given is None else int(seed_given)
     noise = cs.noise
     noise_kw = {k: overrides.pop(k) for k in list(overrides) if k in _CASE_OVERRIDES}
     if noise_kw:    # the case's own noise (mean, channels kept), or the default one
@@ -103,10 +141,12 @@ def prepare(case: int = 1, controller: str = "ladrc", **overrides: Any) -> Scena
         raise ValueError(f"t_final = {set_kw['t_final']:g} is shorter than the output step "
                          f"{dt:g} s; allowed range [{dt:g}, 3600] s")
     settings = SimSettings(**set_kw)
-    ctrl = make_controller(controller, vehicle, default_params(controller, **g["controller"]),
-                           seed=seed)
+    ctrl = resolve_controller(controller, vehicle,
+                              seed if isinstance(controller, str) else seed_given,
+                              g["controller"])
     cl = build_closed_loop(vehicle, ctrl, reference)
-    meta = {"case": cs.number, "case_title": cs.title, "controller_name": controller, "seed": seed,
+    meta = {"case": cs.number, "case_title": cs.title, "controller_name": ctrl.name,
+            "seed": seed,
             "reference": {"final": reference.final_values(), "initial": reference.initial_values()},
             "noise": None if noise is None else {"variance": noise.variance, "mean": noise.mean,
                                                  "hold_s": noise.hold,
@@ -124,20 +164,42 @@ def prepare(case: int = 1, controller: str = "ladrc", **overrides: Any) -> Scena
     return Scenario(closed_loop=cl, settings=settings, metadata=meta, disturbance=dist)
 
 
-def simulate(case: int = 1, controller: str = "ladrc", **overrides: Any) -> SimResult:
-    """Simulate a case study with one controller and return the :class:`SimResult`.
+def simulate(case: int = 1, controller="ladrc", **overrides: Any) -> SimResult:
+    """Simulate a case study with one controller.
 
-    Overrides are routed by name to the simulator settings (``t_final``, ``rtol``, ``verify``,
-    ...), the vehicle (``load_mass``, ``arm_model``, ``lift_max``, ...), the controller
-    parameters (``z``, ``phi``, ``mass``, ``tilt_compensation``, ``bp_learning_rate``, ...) or
-    the case (``noise_variance``, ``noise_hold``); ``vehicle=`` and ``reference=`` replace the
-    whole object and ``seed=`` seeds every random draw. An unknown name raises ``ValueError``.
+    The closed loop's graph is built once per process for each structure (controller kind,
+    kinematics, allocation, ...); a call with new numbers (a load mass, a bandwidth) reuses
+    it, so a loop of calls costs about the integration.
+
+    Parameters
+    ----------
+    case : int
+        1, 2 or 3 (``quadadrc.sim.CASES``).
+    controller : str or Controller
+        A registered name (``"ladrc"``, ``"bp-aladrc"``, ...) or a controller object
+        (``quadadrc.controller(...)`` or a user's own class).
+    **overrides
+        Routed by name to the simulator settings (``t_final``, ``rtol``, ``verify``,
+        ``method``, ``compiled``, ``ts``, ...), the vehicle (``load_mass``, ``kinematics``,
+        ``arm_model``, ``lift_max``, ...), the controller parameters (``phi``, ``mass``,
+        ``allocation``, ``bp_learning_rate``, ...) or the case (``noise_variance``,
+        ``noise_hold``); ``vehicle=`` and ``reference=`` replace the whole object and
+        ``seed=`` seeds every random draw. An unknown name raises ``ValueError``.
+
+    Returns
+    -------
+    SimResult
+        States, signals and metadata; ``.status`` is ``"ok"``, ``"failed"``, ``"diverged"``
+        or ``"singular"``; ``.metrics`` the per-channel step metrics.
 
     Examples
     --------
     >>> import quadadrc
     >>> r = quadadrc.simulate(case=1, controller="ladrc", t_final=2.0)
-    >>> r.status
-    'ok'
+    >>> r.status, round(float(r["z"][-1]), 2)
+    ('ok', 5.84)
+    >>> c = quadadrc.controller("ladrc", wc_scale=1.2)
+    >>> quadadrc.simulate(1, c, t_final=2.0, load_mass=1.0).metadata["controller_name"]
+    'ladrc'
     """
     return prepare(case, controller, **overrides).run()

@@ -1,8 +1,18 @@
-# Assembly of the closed loop: plant + controller + lift allocation + rotor saturation, as one
-# CasADi ODE. Simulation, linearisation and the Lyapunov checks all take this one graph.
+"""Assembly of the closed loop: plant + controller + lift allocation + rotor saturation, as one
+CasADi ODE. Simulation, linearisation and the Lyapunov checks all take this one graph.
+
+The graph is built once per *structure* (controller class and its non-numeric options,
+kinematics, arm reading, release kind, references) with every number of the vehicle and the
+controller as a parameter symbol; a scenario is that graph and a vector of numbers
+(:class:`ClosedLoop`), so a new load mass or bandwidth costs microseconds, not a rebuild.
+"""
 
 from __future__ import annotations
 
+import copy
+import dataclasses
+import functools
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -10,11 +20,13 @@ import numpy as np
 
 from ..controllers.base import CHANNELS, Controller, ControllerInputs
 from ..model import dynamics as dyn
+from ..model import parameters
 from ..model.params import VehicleParams
 from .allocation import allocate, decoupling
 from .references import ReferenceSet
 
-__all__ = ["ClosedLoop", "build_closed_loop", "allocate", "plant_input"]
+__all__ = ["ClosedLoop", "ClosedLoopGraph", "GraphCache", "AnalysisCache", "build_closed_loop",
+           "graph_for", "structure_key", "theta_values", "allocate", "plant_input"]
 
 
 def plant_input(law, controller: Controller, vehicle: VehicleParams, y, du, closed):
@@ -37,47 +49,301 @@ def plant_input(law, controller: Controller, vehicle: VehicleParams, y, du, clos
     return lifts_cmd, lifts, closed * u_app + (1 - closed) * law.u
 
 
+@dataclass
+class GraphCache:
+    """What is built once per graph and reused by every scenario of its structure: CasADi
+    integrators, interval steps, maps and the function buffers ``numpy_call`` writes into."""
+
+    integrators: dict = field(default_factory=dict)   # (grid, tolerances, method) -> Function
+    compiled_dae: dict = field(default_factory=dict)  # method -> compiled DAE Function
+    hold_steps: dict = field(default_factory=dict)    # (h, tolerances, method) -> step
+    sampled: dict = field(default_factory=dict)       # (ts, discretisation, ...) -> SampledStep
+    signal_maps: dict = field(default_factory=dict)   # (samples, compiled) -> mapped signals
+    blocks: dict = field(default_factory=dict)        # step -> {block size: mapaccum}
+    batch_maps: dict = field(default_factory=dict)    # (function, scenarios, threads) -> map
+    buffers: dict = field(default_factory=dict)       # numpy_call's function buffers
+
+
 @dataclass(frozen=True)
-class ClosedLoop:
-    """The closed loop as CasADi objects and the names that go with them.
+class ClosedLoopGraph:
+    """The closed loop of one *structure*, built once per process: every number of the
+    vehicle and the controller is a symbol of ``theta`` (model/parameters.py).
 
     ``dae`` is the dict CasADi's ``integrator`` takes (x, t, p, ode, and for the rigid body the
-    singularity guard as ``quad``); ``p`` holds the four additive disturbances. ``signals`` maps (t, x, p) to the named signals of a result.
-
-    ``core`` is the same graph before the references are substituted and with the loop opened
-    up for analysis: ``core(t, x, d, ref[4x3], du[4], closed[4]) -> (xdot, y, u, lifts_cmd)``
-    (lifts_cmd: the lifts before saturation, for the trim's admissibility check). The plant
+    singularity guard as ``quad``) with ``p = [d (4 disturbances); theta]``; ``rhs``,
+    ``signals`` and ``guard`` take the same (t, x, p). ``core`` is the graph before the
+    references are substituted and with the loop opened up for analysis:
+    ``core(t, x, d, ref[4x3], du[4], closed[4], theta) -> (xdot, y, u, lifts_cmd)``. The plant
     receives ``closed * u + du`` as virtual control: ``closed = 1, du = 0`` is the closed loop
-    that ``dae`` integrates; ``closed_i = 0`` breaks channel i at the plant input, where ``du_i``
-    drives the plant, ``u_i`` is the controller's output and the channel's observer sees ``u_i``
-    (linearisation, margins: the loop transfer is L_i = -du_i -> u_i).
+    that ``dae`` integrates; ``closed_i = 0`` breaks channel i at the plant input, where
+    ``du_i`` drives the plant, ``u_i`` is the controller's output and the channel's observer
+    sees ``u_i`` (linearisation, margins: the loop transfer is L_i = -du_i -> u_i).
     """
 
+    structure: tuple
+    theta_names: tuple[str, ...]
+    controller: object           # the controller with its parameters as symbols
+    vehicle: object              # the vehicle with its parameters as symbols
+    reference: ReferenceSet
+    dae: dict
+    rhs: ca.Function             # (t, x, p) -> xdot
+    core: ca.Function            # (t, x, d, ref, du, closed, theta) -> (xdot, y, u, lifts_cmd)
+    signals: ca.Function         # (t, x, p) -> signal vector
+    metric_signals: ca.Function  # (t, x, p) -> METRIC_SIGNALS (a subset of signals)
+    guard: ca.Function | None    # rigid body: (t, x, p) -> max(0, |theta| - limit)
+    theta: ca.SX                 # the parameter symbols (for graphs built on this one)
+    signal_names: tuple[str, ...]
+    state_names: tuple[str, ...]
+    n_plant: int
+    cache: GraphCache = field(default_factory=GraphCache, compare=False, repr=False)
+
+    @property
+    def n_theta(self) -> int:
+        return len(self.theta_names)
+
+
+@dataclass
+class AnalysisCache:
+    """Per scenario: the analysis functions built on its numbers (linear/, lyapunov)."""
+
+    trim_newton: tuple | None = None
+    linear_jac: ca.Function | None = None
+    loop_A: ca.Function | None = None
+    sampled_jac: dict = field(default_factory=dict)
+    buffers: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ClosedLoop:
+    """One scenario: the shared :class:`ClosedLoopGraph` of its structure and its numbers.
+
+    The simulator calls the graph with ``p = [d; theta]`` (nothing is built per scenario).
+    For the analyses, ``rhs``, ``core``, ``signals``, ``guard`` and ``dae`` are the graph's
+    functions with this scenario's ``theta`` bound, built on first use: ``core(t, x, d,
+    ref[4x3], du[4], closed[4]) -> (xdot, y, u, lifts_cmd)``, ``rhs`` and ``signals`` of
+    (t, x, d).
+    """
+
+    graph: ClosedLoopGraph
+    theta: np.ndarray            # this scenario's parameter values (graph.theta_names)
     vehicle: VehicleParams
     controller: Controller
     reference: ReferenceSet
-    dae: dict
-    rhs: ca.Function            # (t, x, p) -> xdot
-    core: ca.Function           # (t, x, d, ref, du, closed) -> (xdot, y, u, lifts_cmd)
-    signals: ca.Function        # (t, x, p) -> signal vector
-    signal_names: tuple[str, ...]
-    state_names: tuple[str, ...]
     x0: np.ndarray
-    n_plant: int
-    # Rigid body: (t, x, p) -> max(0, |theta| - limit), also the dae's "quad" (the singularity
-    # guard, integrated over every interval); None for the paper's model.
-    guard: ca.Function | None = None
-    # Integrators built for this graph, keyed by their settings (built once, called many times).
-    cache: dict = field(default_factory=dict, compare=False, repr=False)
+    analysis: AnalysisCache = field(default_factory=AnalysisCache, compare=False, repr=False)
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        return self.graph.state_names
+
+    @property
+    def signal_names(self) -> tuple[str, ...]:
+        return self.graph.signal_names
+
+    @property
+    def n_plant(self) -> int:
+        return self.graph.n_plant
 
     @property
     def n_states(self) -> int:
-        return len(self.state_names)
+        return len(self.graph.state_names)
+
+    def p(self, d) -> np.ndarray:
+        """The graph's parameter input [d; theta] for disturbances ``d``: (4,) or (4, n)."""
+        d = np.asarray(d, float)
+        if d.ndim == 1:
+            return np.concatenate([d, self.theta])
+        return np.vstack([d, np.repeat(self.theta[:, None], d.shape[1], axis=1)])
+
+    @functools.cached_property
+    def _bound(self) -> dict:
+        g = self.graph
+        t, x, d = ca.SX.sym("t"), ca.SX.sym("x", self.n_states), ca.SX.sym("d", N_DIST)
+        ref, du, closed = ca.SX.sym("ref", 4, 3), ca.SX.sym("du", 4), ca.SX.sym("closed", 4)
+        th = ca.DM(self.theta)
+        p = ca.vertcat(d, th)
+        xdot = g.rhs(t, x, p)
+        out = {"rhs": ca.Function("closed_loop", [t, x, d], [xdot], ["t", "x", "p"], ["xdot"]),
+               "core": ca.Function("closed_loop_core", [t, x, d, ref, du, closed],
+                                   g.core(t, x, d, ref, du, closed, th),
+                                   ["t", "x", "d", "ref", "du", "closed"],
+                                   ["xdot", "y", "u", "lifts_cmd"]),
+               "signals": ca.Function("signals", [t, x, d], [g.signals(t, x, p)],
+                                      ["t", "x", "p"], ["s"]),
+               "dae": {"x": x, "t": t, "p": d, "ode": xdot},
+               "guard": None}
+        if g.guard is not None:
+            out["guard"] = ca.Function("guard", [t, x, d], [g.guard(t, x, p)],
+                                       ["t", "x", "p"], ["excursion"])
+            out["dae"]["quad"] = g.guard(t, x, p)
+        return out
+
+    @property
+    def rhs(self) -> ca.Function:
+        return self._bound["rhs"]
+
+    @property
+    def core(self) -> ca.Function:
+        return self._bound["core"]
+
+    @property
+    def signals(self) -> ca.Function:
+        return self._bound["signals"]
+
+    @property
+    def guard(self) -> ca.Function | None:
+        return self._bound["guard"]
+
+    @property
+    def dae(self) -> dict:
+        return self._bound["dae"]
+
+
+N_DIST = len(dyn.DISTURBANCE_NAMES)
+# The signals the step metrics need (analysis/metrics.py): references and rotor lifts.
+METRIC_SIGNALS = tuple(f"{ch}_ref" for ch in CHANNELS) + tuple(dyn.LIFT_NAMES)
+# Graphs by structure, most recent last; a process keeps at most this many.
+_GRAPHS: "OrderedDict[tuple, ClosedLoopGraph]" = OrderedDict()
+GRAPH_CACHE_SIZE = 64
+
+
+def _other_attributes(controller) -> tuple:
+    # Whatever else a controller keeps could be read by its law: it is part of the structure
+    # (a number kept there is then baked in, safely, not shared). The seed only sets the
+    # initial state.
+    skip = {"params", "vehicle", "seed"}
+    return tuple(sorted((k, repr(v)) for k, v in vars(controller).items() if k not in skip))
+
+
+def structure_key(vehicle: VehicleParams, controller: Controller,
+                  reference: ReferenceSet) -> tuple:
+    """What a closed loop's graph depends on besides its numbers: the controller's class, the
+    non-numeric fields of its parameters and of the vehicle, its other attributes, and the
+    references (baked into the graph as expressions of time)."""
+    cls = type(controller)
+    params = getattr(controller, "params", None)
+    pkey = parameters.structure(params) if dataclasses.is_dataclass(params) else repr(params)
+    return (f"{cls.__module__}.{cls.__qualname__}", pkey, _other_attributes(controller),
+            parameters.structure(vehicle), repr(reference))
+
+
+def theta_values(vehicle: VehicleParams, controller: Controller) -> np.ndarray:
+    """This scenario's parameter vector (the order of ``ClosedLoopGraph.theta_names``)."""
+    params = getattr(controller, "params", None)
+    parts = [parameters.values(vehicle)]
+    if dataclasses.is_dataclass(params):
+        parts.append(parameters.values(params))
+    return np.concatenate(parts)
+
+
+def graph_for(vehicle: VehicleParams, controller: Controller,
+              reference: ReferenceSet) -> ClosedLoopGraph:
+    """The graph of this structure: from the process's cache, or built and kept."""
+    key = structure_key(vehicle, controller, reference)
+    g = _GRAPHS.get(key)
+    if g is None:
+        g = _build_graph(vehicle, controller, reference, key)
+        _GRAPHS[key] = g
+        while len(_GRAPHS) > GRAPH_CACHE_SIZE:
+            _GRAPHS.popitem(last=False)
+    else:
+        _GRAPHS.move_to_end(key)
+    return g
+
+
+def _symbolic_twin(controller: Controller, vehicle_sym):
+    """The controller with its parameters (and its vehicle) as symbols: a shallow copy whose
+    ``params`` and ``vehicle`` are the symbolic stand-ins. Returns (twin, theta symbols)."""
+    twin = copy.copy(controller)
+    params = getattr(controller, "params", None)
+    theta = ca.SX(0, 1)
+    if dataclasses.is_dataclass(params):
+        psym, theta = parameters.symbolic(params, "controller")
+        twin.__dict__["params"] = psym
+    if "vehicle" in vars(controller):
+        twin.__dict__["vehicle"] = vehicle_sym
+    return twin, theta
+
+
+def _build_graph(vehicle: VehicleParams, controller: Controller, reference: ReferenceSet,
+                 key: tuple) -> ClosedLoopGraph:
+    v, vtheta = parameters.symbolic(vehicle, "vehicle")
+    ctrl, ctheta = _symbolic_twin(controller, v)
+    theta = ca.vertcat(vtheta, ctheta)
+    names = parameters.parameter_names(vehicle, "vehicle")
+    params = getattr(controller, "params", None)
+    if dataclasses.is_dataclass(params):
+        names += parameters.parameter_names(params, "controller")
+    n_p = len(dyn.state_names(vehicle))
+    nc = len(controller.state_names())
+    t = ca.SX.sym("t")
+    x = ca.SX.sym("x", n_p + nc)
+    d = ca.SX.sym("d", N_DIST)
+    xp, xc = x[:n_p], x[n_p:]
+    y = dyn.outputs(xp)
+    ref = ca.SX.sym("ref", len(CHANNELS), 3)
+    du = ca.SX.sym("du", len(CHANNELS))
+    closed = ca.SX.sym("closed", len(CHANNELS))
+    law = ctrl.law(ControllerInputs(t=t, xc=xc, y=y, ref=ref))
+    lifts_cmd, lifts, u_obs = plant_input(law, ctrl, v, y, du, closed)
+    xdot = ca.vertcat(dyn.plant_rhs(t, xp, lifts, d, v), law.xc_dot(u_obs))
+    # The law and the adaptation laws rebuild shared terms (the BP network is evaluated in
+    # both); common-subexpression elimination halves the bp-aladrc right-hand side (72 -> 36
+    # tanh, 2083 -> 1773 instructions), with bit-identical results.
+    core = ca.Function("closed_loop_core", [t, x, d, ref, du, closed, theta],
+                       ca.cse([xdot, y, law.u, lifts_cmd]),
+                       ["t", "x", "d", "ref", "du", "closed", "theta"],
+                       ["xdot", "y", "u", "lifts_cmd"])
+
+    dm = dyn.released_mass(t, v)
+    sig = {f"{ch}_ref": ref[i, 0] for i, ch in enumerate(CHANNELS)}
+    sig |= {f"{ch}_ref_dot": ref[i, 1] for i, ch in enumerate(CHANNELS)}
+    sig |= {f"{ch}_ref_ddot": ref[i, 2] for i, ch in enumerate(CHANNELS)}
+    sig |= {n: lifts[i] for i, n in enumerate(dyn.LIFT_NAMES)}
+    sig |= {f"{n}_cmd": lifts_cmd[i] for i, n in enumerate(dyn.LIFT_NAMES)}
+    sig |= {f"u_{ch}": law.u[i] for i, ch in enumerate(CHANNELS)}
+    sig |= {"load_mass": v.load_mass - dm,
+            "total_mass": dyn.current_mass(dm, v),
+            "z_a": dyn.centroid_offset(dm, v),
+            "mass_hat": law.mass}      # the controller's mass value (estimate if adaptive)
+    sig |= {n: d[i] for i, n in enumerate(dyn.DISTURBANCE_NAMES)}
+    sig |= dict(law.signals)
+    signal_names = tuple(sig)
+    sig_vec = ca.vertcat(*[ca.SX(val) if not isinstance(val, ca.SX) else val
+                           for val in sig.values()])
+
+    # The simulated loop: references of time substituted, loop closed, no injection.
+    open_syms = ca.vertcat(ca.vec(ref), du, closed)
+    sim_vals = ca.vertcat(ca.vec(reference.expr(t)), ca.DM.zeros(len(CHANNELS)),
+                          ca.DM.ones(len(CHANNELS)))
+    xdot, sig_vec = ca.cse(ca.substitute([xdot, sig_vec], [open_syms], [sim_vals]))
+    p = ca.vertcat(d, theta)
+    rhs = ca.Function("closed_loop", [t, x, p], [xdot], ["t", "x", "p"], ["xdot"])
+    signals = ca.Function("signals", [t, x, p], [sig_vec], ["t", "x", "p"], ["s"])
+    # What the step metrics read (references and lifts): the same nodes as ``signals``, so
+    # the values agree to the bit, without the rest of the law (for bp-aladrc the network's
+    # gains, a tenth of the cost).
+    idx = [signal_names.index(n) for n in METRIC_SIGNALS]
+    metric_signals = ca.Function("metric_signals", [t, x, p], [sig_vec[idx]],
+                                 ["t", "x", "p"], ["s"])
+    dae = {"x": x, "t": t, "p": p, "ode": xdot}
+    excursion = dyn.singularity_excursion(xp, v)
+    guard = None
+    if excursion is not None:
+        dae["quad"] = excursion
+        guard = ca.Function("guard", [t, x, p], [excursion], ["t", "x", "p"], ["excursion"])
+    return ClosedLoopGraph(structure=key, theta_names=tuple(names), controller=ctrl, vehicle=v,
+                           reference=reference, dae=dae, rhs=rhs, core=core, signals=signals,
+                           metric_signals=metric_signals,
+                           guard=guard, theta=theta, signal_names=signal_names,
+                           state_names=tuple(dyn.state_names(vehicle))
+                           + tuple(controller.state_names()), n_plant=n_p)
 
 
 def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference: ReferenceSet,
                       x0_plant: np.ndarray | None = None) -> ClosedLoop:
-    """Build the closed-loop ODE once.
+    """The closed loop of ``controller`` on ``vehicle`` tracking ``reference``: its structure's
+    graph (built on the first call of the process, then shared) with this scenario's numbers.
 
     Examples
     --------
@@ -87,62 +353,14 @@ def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference:
     >>> cl = build_closed_loop(v, LADRC(v), ReferenceSet.case1())
     >>> cl.n_states
     24
+    >>> v2 = v.with_overrides(load_mass=1.0)           # another number: the same graph
+    >>> build_closed_loop(v2, LADRC(v2), ReferenceSet.case1()).graph is cl.graph
+    True
     """
-    n_p = len(dyn.state_names(vehicle))
-    nc = len(controller.state_names())
-    t = ca.SX.sym("t")
-    x = ca.SX.sym("x", n_p + nc)
-    d = ca.SX.sym("d", len(dyn.DISTURBANCE_NAMES))
-    xp, xc = x[:n_p], x[n_p:]
-    y = dyn.outputs(xp)
-    ref = ca.SX.sym("ref", len(CHANNELS), 3)
-    du = ca.SX.sym("du", len(CHANNELS))
-    closed = ca.SX.sym("closed", len(CHANNELS))
-    law = controller.law(ControllerInputs(t=t, xc=xc, y=y, ref=ref))
-    lifts_cmd, lifts, u_obs = plant_input(law, controller, vehicle, y, du, closed)
-    xdot = ca.vertcat(dyn.plant_rhs(t, xp, lifts, d, vehicle), law.xc_dot(u_obs))
-    # The law and the adaptation laws rebuild shared terms (the BP network is evaluated in
-    # both); common-subexpression elimination halves the bp-aladrc right-hand side (72 -> 36
-    # tanh, 2083 -> 1773 instructions), with bit-identical results.
-    core = ca.Function("closed_loop_core", [t, x, d, ref, du, closed],
-                       ca.cse([xdot, y, law.u, lifts_cmd]),
-                       ["t", "x", "d", "ref", "du", "closed"], ["xdot", "y", "u", "lifts_cmd"])
-
-    dm = dyn.released_mass(t, vehicle)
-    sig = {f"{ch}_ref": ref[i, 0] for i, ch in enumerate(CHANNELS)}
-    sig |= {f"{ch}_ref_dot": ref[i, 1] for i, ch in enumerate(CHANNELS)}
-    sig |= {f"{ch}_ref_ddot": ref[i, 2] for i, ch in enumerate(CHANNELS)}
-    sig |= {n: lifts[i] for i, n in enumerate(dyn.LIFT_NAMES)}
-    sig |= {f"{n}_cmd": lifts_cmd[i] for i, n in enumerate(dyn.LIFT_NAMES)}
-    sig |= {f"u_{ch}": law.u[i] for i, ch in enumerate(CHANNELS)}
-    sig |= {"load_mass": vehicle.load_mass - dm,
-            "total_mass": dyn.current_mass(dm, vehicle),
-            "z_a": dyn.centroid_offset(dm, vehicle),
-            "mass_hat": law.mass}      # the controller's mass value (estimate if adaptive)
-    sig |= {n: d[i] for i, n in enumerate(dyn.DISTURBANCE_NAMES)}
-    sig |= dict(law.signals)
-    names = tuple(sig)
-    sig_vec = ca.vertcat(*[ca.SX(v) if not isinstance(v, ca.SX) else v for v in sig.values()])
-
-    # The simulated loop: references of time substituted, loop closed, no injection.
-    open_syms = ca.vertcat(ca.vec(ref), du, closed)
-    sim_vals = ca.vertcat(ca.vec(reference.expr(t)), ca.DM.zeros(len(CHANNELS)),
-                          ca.DM.ones(len(CHANNELS)))
-    xdot, sig_vec = ca.cse(ca.substitute([xdot, sig_vec], [open_syms], [sim_vals]))
-
-    rhs = ca.Function("closed_loop", [t, x, d], [xdot], ["t", "x", "p"], ["xdot"])
-    signals = ca.Function("signals", [t, x, d], [sig_vec], ["t", "x", "p"], ["s"])
-    dae = {"x": x, "t": t, "p": d, "ode": xdot}
-    excursion = dyn.singularity_excursion(xp, vehicle)
-    guard = None
-    if excursion is not None:
-        dae["quad"] = excursion
-        guard = ca.Function("guard", [t, x, d], [excursion], ["t", "x", "p"], ["excursion"])
-
+    graph = graph_for(vehicle, controller, reference)
+    n_p = graph.n_plant
     xp0 = np.zeros(n_p) if x0_plant is None else np.asarray(x0_plant, float)
     y0 = xp0[list(dyn.OUTPUT_INDEX)]
     x0 = np.concatenate([xp0, controller.initial_state(y0)])
-    return ClosedLoop(vehicle=vehicle, controller=controller, reference=reference,
-                      dae=dae, rhs=rhs, core=core, signals=signals, guard=guard,
-                      signal_names=names, state_names=tuple(dyn.state_names(vehicle)) + controller.state_names(),
-                      x0=x0, n_plant=n_p)
+    return ClosedLoop(graph=graph, theta=theta_values(vehicle, controller), vehicle=vehicle,
+                      controller=controller, reference=reference, x0=x0)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import functools
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -58,6 +59,13 @@ class SimResult:
     @property
     def ok(self) -> bool:
         return self.status == "ok"
+
+    @functools.cached_property
+    def metrics(self) -> dict:
+        """Per-channel step metrics, the control energy, the peak lift and the status: the
+        dict ``metrics.json`` and campaign rows hold (computed once, on first use)."""
+        from ..analysis.metrics import trajectory_metrics
+        return trajectory_metrics(self)
 
     def save(self, csv_path: str | Path) -> tuple[Path, Path]:
         """Write ``NAME.csv`` (17 significant digits: floats round-trip exactly) and ``NAME.json``."""

@@ -20,10 +20,16 @@ __all__ = ["DISCRETIZATIONS", "zoh_current_gains", "zoh_matrices", "controller_s
 DISCRETIZATIONS = ("euler", "zoh")
 
 
-def zoh_matrices(ts: float, b0: float) -> tuple[np.ndarray, np.ndarray]:
-    """Exact (ZOH) discretisation of the LESO model x' = A x + B b0 u over ``ts``."""
+def _column(v):
+    return v if isinstance(v, ca.SX) else ca.DM(v)
+
+
+def zoh_matrices(ts: float, b0) -> tuple[np.ndarray, np.ndarray]:
+    """Exact (ZOH) discretisation of the LESO model x' = A x + B b0 u over ``ts`` (b0 a number
+    or a symbol)."""
     Phi = np.array([[1.0, ts, ts ** 2 / 2], [0.0, 1.0, ts], [0.0, 0.0, 1.0]])
-    Gam = b0 * np.array([ts ** 2 / 2, ts, 0.0])
+    Gam = b0 * np.array([ts ** 2 / 2, ts, 0.0]) if not isinstance(b0, ca.SX) else \
+        ca.vertcat(b0 * ts ** 2 / 2, b0 * ts, 0.0)
     return Phi, Gam
 
 
@@ -44,40 +50,47 @@ def zoh_current_gains(w0: float, ts: float) -> np.ndarray:
     >>> bool(np.allclose(np.poly(E), np.poly([np.exp(-0.2)] * 3)))
     True
     """
-    beta = np.exp(-w0 * ts)
-    return np.array([1 - beta ** 3, 1.5 * (1 - beta) ** 2 * (1 + beta) / ts,
-                     (1 - beta) ** 3 / ts ** 2])
+    sym = isinstance(w0, ca.SX)               # the bandwidth as the graph's parameter
+    beta = ca.exp(-w0 * ts) if sym else np.exp(-w0 * ts)
+    g = (1 - beta ** 3, 1.5 * (1 - beta) ** 2 * (1 + beta) / ts, (1 - beta) ** 3 / ts ** 2)
+    return ca.vertcat(*g) if sym else np.array(g)
 
 
 @dataclass(frozen=True)
 class SampledStep:
-    """``step(x, q) -> (x_next, out)`` with q = [d (4); t_k; du (4); closed (4)] and
-    out = [lifts (4); u (4)]; ``ts`` and the discretisation it was built with."""
+    """``step(x, q) -> (x_next, out, stats[, excursion])`` with q = [d (4); t_k; du (4);
+    closed (4); theta] and out = [lifts (4); u (4)]; ``ts`` and the discretisation it was
+    built with. Built once per graph (structure): ``theta`` carries a scenario's numbers."""
 
     step: ca.Function
     core: ca.Function      # (x, q, ref[4x3]) -> (x_next, out): references as an input
     ts: float
     discretization: str
 
-    def q(self, d, t, du=None, closed=None) -> np.ndarray:
+    @staticmethod
+    def q(d, t, theta, du=None, closed=None) -> np.ndarray:
         return np.concatenate([np.asarray(d, float).ravel(), [t],
                                np.zeros(4) if du is None else du,
-                               np.ones(4) if closed is None else closed])
+                               np.ones(4) if closed is None else closed,
+                               np.asarray(theta, float)])
 
 
 def controller_sample(cl: ClosedLoop, ts: float, discretization: str = "euler") -> ca.Function:
     """The controller's discrete step as an SX Function (what runs on a flight computer):
-    ``(t, xc, y, ref[4x3], du, closed) -> (lifts, u, xc_next)``: observer correction (zoh),
-    control law, allocation and rotor saturation, then the observer/adaptation update with the
-    control the rotors really apply. ``du = 0, closed = 1`` is normal operation."""
+    ``(t, xc, y, ref[4x3], du, closed, theta) -> (lifts, u, xc_next)``: observer correction
+    (zoh), control law, allocation and rotor saturation, then the observer/adaptation update
+    with the control the rotors really apply. ``du = 0, closed = 1`` is normal operation;
+    ``theta`` is a scenario's parameter vector (``cl.theta``). Built on the graph of ``cl``'s
+    structure, with its parameters as symbols."""
     if discretization not in DISCRETIZATIONS:
         raise ValueError(f"discretization = {discretization!r} is not known; allowed: "
                          + ", ".join(DISCRETIZATIONS))
-    ctrl = cl.controller
+    g = cl.graph
+    ctrl = g.controller
     if discretization == "zoh" and getattr(ctrl, "nw", 0):
         raise ValueError(f"discretization 'zoh' needs fixed observer gains; {ctrl.name} retunes "
                          "them online: use 'euler'")
-    v = cl.vehicle
+    v = g.vehicle
     nc = cl.n_states - cl.n_plant
     t = ca.SX.sym("t")
     xc = ca.SX.sym("xc", nc)
@@ -90,7 +103,7 @@ def controller_sample(cl: ClosedLoop, ts: float, discretization: str = "euler") 
         for i, ch in enumerate(CHANNELS):
             zb = xs["leso"][i]
             Lc = zoh_current_gains(ctrl.tuning(ch).w0, ts)
-            corrected.append(zb + ca.DM(Lc) * (y[i] - zb[0]))
+            corrected.append(zb + _column(Lc) * (y[i] - zb[0]))
         xc_used = ca.vertcat(*corrected, xc[3 * len(CHANNELS):])
     else:
         xc_used = xc
@@ -102,9 +115,9 @@ def controller_sample(cl: ClosedLoop, ts: float, discretization: str = "euler") 
         pred = []
         for i, ch in enumerate(CHANNELS):
             Phi, Gam = zoh_matrices(ts, ctrl.tuning(ch).b0)
-            pred.append(ca.mtimes(ca.DM(Phi), corrected[i]) + ca.DM(Gam) * u_obs[i])
+            pred.append(ca.mtimes(ca.DM(Phi), corrected[i]) + _column(Gam) * u_obs[i])
         xc_next = ca.vertcat(*pred, xc_next[3 * len(CHANNELS):])
-    ctrl_fn = ca.Function("controller_sample", [t, xc, y, ref, du, closed],
+    ctrl_fn = ca.Function("controller_sample", [t, xc, y, ref, du, closed, g.theta],
                           ca.cse([lifts, law.u, xc_next]))     # shared terms once (closed_loop)
     return ctrl_fn
 
@@ -112,7 +125,7 @@ def controller_sample(cl: ClosedLoop, ts: float, discretization: str = "euler") 
 def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol: float = 1e-10,
                  atol: float = 1e-12, method: str = "adams", compiled: bool = False
                  ) -> SampledStep:
-    """One sample of the sampled-data loop of ``cl`` (cached on ``cl``).
+    """One sample of the sampled-data loop of ``cl``'s structure (cached on its graph).
 
     ``euler``: every controller state advances by forward Euler of its own ODE. ``zoh``: the
     four LESOs are the exact-discretised current estimators of :func:`zoh_current_gains`
@@ -125,37 +138,38 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
     from ..model.params import check_range
     from .simulator import interval_step
     check_range("ts", ts, 0.0, 1.0, lo_open=True)
-    key = ("sampled", ts, discretization, rtol, atol, method, compiled)
-    if key in cl.cache:
-        return cl.cache[key]
+    g = cl.graph
+    key = (ts, discretization, rtol, atol, method, compiled)
+    if key in g.cache.sampled:
+        return g.cache.sampled[key]
     ctrl_fn = controller_sample(cl, ts, discretization)    # validates the discretisation
-    v = cl.vehicle
+    v = g.vehicle
     n_p = cl.n_plant
     # The plant over one sample with the lifts held, restarted at every sample. With dopri
     # and compiled, the whole step is compiled below instead.
     xp, t = ca.SX.sym("xp", n_p), ca.SX.sym("t")
     L, d = ca.SX.sym("L", 4), ca.SX.sym("d", 4)
-    f = ca.Function("plant", [t, xp, ca.vertcat(L, d)], [dyn.plant_rhs(t, xp, L, d, v)])
+    pin = ca.vertcat(L, d, g.theta)
+    f = ca.Function("plant", [t, xp, pin], [dyn.plant_rhs(t, xp, L, d, v)])
     excursion = dyn.singularity_excursion(xp, v)
-    guard = None if excursion is None else \
-        ca.Function("guard", [t, xp, ca.vertcat(L, d)], [excursion])
+    guard = None if excursion is None else ca.Function("guard", [t, xp, pin], [excursion])
     plant = interval_step(f, ts, rtol, atol, method, compiled and method != "dopri",
                           name="plant_hold", guard=guard)
     if compiled and method != "dopri":
         from .compiled import compiled_function
         ctrl_fn = compiled_function(ctrl_fn)
-    ref_fn = ca.Function("reference", [t], [cl.reference.expr(t)])
+    ref_fn = ca.Function("reference", [t], [g.reference.expr(t)])
     # The step in MX: controller at t_k, plant over [t_k, t_k + ts]. ``core`` takes the
     # references as an input (analysis); ``step`` evaluates the case's references at t_k and
     # also returns the plant solver's statistics.
     x = ca.MX.sym("x", cl.n_states)
-    q = ca.MX.sym("q", 13)
+    q = ca.MX.sym("q", 13 + g.n_theta)
     R = ca.MX.sym("ref", len(CHANNELS), 3)
-    dk, tk, duk, clk = q[0:4], q[4], q[5:9], q[9:13]
+    dk, tk, duk, clk, thk = q[0:4], q[4], q[5:9], q[9:13], q[13:]
     xpk, xck = x[:n_p], x[n_p:]
     yk = ca.vertcat(*[xpk[i] for i in dyn.OUTPUT_INDEX])
-    lifts_k, u_k, xc_k1 = ctrl_fn(tk, xck, yk, R, duk, clk)
-    xp_k1, st, *exc = plant(xpk, ca.vertcat(lifts_k, dk, tk))
+    lifts_k, u_k, xc_k1 = ctrl_fn(tk, xck, yk, R, duk, clk, thk)
+    xp_k1, st, *exc = plant(xpk, ca.vertcat(lifts_k, dk, thk, tk))
     core_st = ca.Function("sampled_core_stats", [x, q, R],
                           [ca.vertcat(xp_k1, xc_k1), ca.vertcat(lifts_k, u_k), st, *exc])
     core = ca.Function("sampled_core", [x, q, R], core_st(x, q, R)[:2],
@@ -167,7 +181,7 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
         from .compiled import compiled_function
         step = compiled_function(step)
     out = SampledStep(step=step, core=core, ts=ts, discretization=discretization)
-    cl.cache[key] = out
+    g.cache.sampled[key] = out
     return out
 
 
@@ -181,7 +195,7 @@ def integrate_sampled(cl: ClosedLoop, settings, P: np.ndarray | None = None,
     over each sample, stats, failure or None and wall time, k the samples completed.
     """
     import time
-    from .simulator import _Run, accumulate, onestep_stats
+    from .simulator import _Run, _trajectory, accumulate, onestep_stats
     rtol = settings.rtol if rtol is None else rtol
     atol = settings.atol if atol is None else atol
     method = settings.method if method is None else method
@@ -192,11 +206,12 @@ def integrate_sampled(cl: ClosedLoop, settings, P: np.ndarray | None = None,
     P = np.zeros((n, 4)) if P is None else np.asarray(P, float)
     if P.ndim == 1:
         P = np.tile(P, (n, 1))
-    Q = np.vstack([P.T, grid[:-1][None, :], np.zeros((4, n)), np.ones((4, n))])
+    Q = np.vstack([P.T, grid[:-1][None, :], np.zeros((4, n)), np.ones((4, n)),
+                   np.repeat(cl.theta[:, None], n, axis=1)])
     t0 = time.perf_counter()
-    Xn, (OUT, ST, *EXC), k_fail, msg = accumulate(S.step, cl.x0, Q, cl.cache)
+    Xn, (OUT, ST, *EXC), k_fail, msg = accumulate(S.step, cl.x0, Q, cl.graph.cache)
     wall = time.perf_counter() - t0
     failure = None if k_fail is None else {"t": float(grid[k_fail]), "reason": msg}
-    return _Run(X=np.vstack([cl.x0[None, :], Xn.T]), held=OUT.T, failure=failure, wall_s=wall,
+    return _Run(X=_trajectory(cl.x0, Xn), held=OUT.T, failure=failure, wall_s=wall,
                 stats={"samples": OUT.shape[1]} | onestep_stats(ST, grid, method),
                 excursion=EXC[0].ravel() if EXC else None)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import platform
 import time
 from dataclasses import asdict, dataclass
@@ -11,10 +12,11 @@ import numpy as np
 
 from ..model.params import check_range
 from ..model.dynamics import LIFT_NAMES, PITCH_LIMIT
-from .closed_loop import ClosedLoop
+from .closed_loop import METRIC_SIGNALS, N_DIST, ClosedLoop, ClosedLoopGraph, GraphCache
 from .result import LEADING_COLUMNS, SimResult
 
-__all__ = ["SimSettings", "integrate", "run", "METHODS", "CVODES_METHODS", "numpy_call",
+__all__ = ["SimSettings", "integrate", "run", "assemble", "METHODS", "CVODES_METHODS",
+           "numpy_call",
            "interval_step", "accumulate", "scaled_deviation", "onestep_stats"]
 
 CVODES_METHODS = {
@@ -166,26 +168,25 @@ def _opts(rtol: float, atol: float, max_steps: int, method: str) -> dict:
     return {"reltol": rtol, "abstol": atol, "max_num_steps": max_steps} | CVODES_METHODS[method]
 
 
-def _integrator(cl: ClosedLoop, grid: np.ndarray, rtol: float, atol: float, max_steps: int,
-                method: str, compiled: bool = False):
-    key = ("grid", float(grid[0]), float(grid[-1]), len(grid), rtol, atol, max_steps, method,
-           compiled)
-    if key not in cl.cache:
+def _integrator(g: ClosedLoopGraph, grid: np.ndarray, rtol: float, atol: float,
+                max_steps: int, method: str, compiled: bool = False):
+    """CVODES over the output grid for graph ``g`` (built once per grid and settings)."""
+    key = (float(grid[0]), float(grid[-1]), len(grid), rtol, atol, max_steps, method, compiled)
+    if key not in g.cache.integrators:
         opts = _opts(rtol, atol, max_steps, method)
-        dae = _dae(cl.dae, compiled, cl, method)
-        cl.cache[key] = ca.integrator("closed_loop_cvodes", "cvodes", dae, float(grid[0]),
-                                      grid[1:], opts)
-    return cl.cache[key]
+        dae = _dae(g, compiled, method)
+        g.cache.integrators[key] = ca.integrator("closed_loop_cvodes", "cvodes", dae,
+                                                 float(grid[0]), grid[1:], opts)
+    return g.cache.integrators[key]
 
 
-def _dae(dae: dict, compiled: bool, cl, method: str):
+def _dae(g: ClosedLoopGraph, compiled: bool, method: str):
     if not compiled:
-        return dae
-    if ("compiled_dae", id(dae["ode"]), method) not in cl.cache:
+        return g.dae
+    if method not in g.cache.compiled_dae:
         from .compiled import compiled_dae
-        cl.cache[("compiled_dae", id(dae["ode"]), method)] = compiled_dae(
-            dae, jacobian=method == "bdf")
-    return cl.cache[("compiled_dae", id(dae["ode"]), method)]
+        g.cache.compiled_dae[method] = compiled_dae(g.dae, jacobian=method == "bdf")
+    return g.cache.compiled_dae[method]
 
 
 def interval_step(f: ca.Function, h: float, rtol: float, atol: float, method: str,
@@ -239,28 +240,28 @@ def interval_step(f: ca.Function, h: float, rtol: float, atol: float, method: st
                        ["x", "q"], ["x_next", "stats", "excursion"])
 
 
-def _hold_step(cl: ClosedLoop, h: float, rtol: float, atol: float, max_steps: int,
+def _hold_step(g: ClosedLoopGraph, h: float, rtol: float, atol: float, max_steps: int,
                method: str, compiled: bool) -> ca.Function:
-    key = ("hold_step", h, rtol, atol, max_steps, method, compiled)
-    if key not in cl.cache:
-        cl.cache[key] = interval_step(cl.rhs, h, rtol, atol, method, compiled, max_steps,
-                                      name="hold_interval", guard=cl.guard)
-    return cl.cache[key]
+    key = (h, rtol, atol, max_steps, method, compiled)
+    if key not in g.cache.hold_steps:
+        g.cache.hold_steps[key] = interval_step(g.rhs, h, rtol, atol, method, compiled,
+                                                max_steps, name="hold_interval", guard=g.guard)
+    return g.cache.hold_steps[key]
 
 
-def accumulate(step: ca.Function, x0: np.ndarray, Q: np.ndarray, cache: dict,
+def accumulate(step: ca.Function, x0: np.ndarray, Q: np.ndarray, cache: GraphCache,
                block: int = BLOCK):
     """Run ``step(x, q) -> (x_next, *outs)`` over the columns of ``Q``, feeding x back.
 
-    Blocks of ``block`` steps are one ``mapaccum`` call each (through function buffers).
-    A solver error inside a block is located by walking that block alone, one step at a
-    time. Returns (X (nx, k), [outs (m, k)], k_failed or None, message or None), with k the
-    number of steps completed.
+    Blocks of ``block`` steps are one ``mapaccum`` call each (through function buffers; the
+    maps and buffers are kept in ``cache``). A solver error inside a block is located by
+    walking that block alone, one step at a time. Returns (X (nx, k), [outs (m, k)],
+    k_failed or None, message or None), with k the number of steps completed.
     """
     n = Q.shape[1]
     X = np.empty((step.size1_out(0), n))
     outs = [np.empty((step.size1_out(j), n)) for j in range(1, step.n_out())]
-    maps = cache.setdefault(("blocks", step.name(), id(step)), {"step": step})
+    maps = cache.blocks.setdefault((step.name(), id(step)), {"step": step})
     x = np.asarray(x0, float)
     for k0 in range(0, n, block):
         nb = min(block, n - k0)
@@ -268,7 +269,7 @@ def accumulate(step: ca.Function, x0: np.ndarray, Q: np.ndarray, cache: dict,
             maps[nb] = step.mapaccum(f"{step.name()}_block", nb)
         try:        # only the solver call: a failure here means the integrator stopped
             res = numpy_call(maps[nb], {0: x, 1: Q[:, k0:k0 + nb]}, list(range(step.n_out())),
-                             cache)
+                             cache.buffers)
         except RuntimeError:
             for k in range(k0, k0 + nb):
                 try:
@@ -317,34 +318,35 @@ def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None
     rtol = settings.rtol if rtol is None else rtol
     atol = settings.atol if atol is None else atol
     method = settings.method if method is None else method
-    n_p = cl.dae["p"].numel()
-    P = np.zeros(n_p) if p is None else np.asarray(p, float)
+    g = cl.graph
+    P = np.zeros(N_DIST) if p is None else np.asarray(p, float)
     held = P.ndim == 2 or method == "dopri"
     if P.ndim == 1:
         P = np.tile(P, (len(grid) - 1, 1))
-    if P.shape != (len(grid) - 1, n_p):
+    if P.shape != (len(grid) - 1, N_DIST):
         raise ValueError(f"disturbance sequence has shape {P.shape}; expected "
-                         f"({len(grid) - 1}, {n_p})")
+                         f"({len(grid) - 1}, {N_DIST})")
     t0 = time.perf_counter()
     first_error = None
     if not held:
-        F = _integrator(cl, grid, rtol, atol, settings.max_num_steps, method, settings.compiled)
+        F = _integrator(g, grid, rtol, atol, settings.max_num_steps, method, settings.compiled)
         try:        # only the solver call: a failure here means CVODES stopped
-            xf, qf = numpy_call(F, {"x0": cl.x0, "p": P[0]}, ["xf", "qf"], cl.cache)
+            xf, qf = numpy_call(F, {"x0": cl.x0, "p": cl.p(P[0])}, ["xf", "qf"],
+                                g.cache.buffers)
         except RuntimeError as exc:
             first_error = str(exc).strip().splitlines()[-1]
         else:
-            exc = np.diff(np.r_[0.0, qf.ravel()]) if cl.guard is not None else None
-            return _Run(X=np.vstack([cl.x0[None, :], xf.T]),
-                        stats=_stats_of(cl.cache[("buffer", id(F))][1].stats()), failure=None,
-                        wall_s=time.perf_counter() - t0, excursion=exc)
+            exc = np.diff(np.r_[0.0, qf.ravel()]) if g.guard is not None else None
+            return _Run(X=_trajectory(cl.x0, xf),
+                        stats=_stats_of(g.cache.buffers[("buffer", id(F))][1].stats()),
+                        failure=None, wall_s=time.perf_counter() - t0, excursion=exc)
     # Held inputs (or, after a failed one-call run, to find where it failed): interval steps.
-    step = _hold_step(cl, float(grid[1] - grid[0]), rtol, atol, settings.max_num_steps, method,
+    step = _hold_step(g, float(grid[1] - grid[0]), rtol, atol, settings.max_num_steps, method,
                       settings.compiled)
-    Q = np.vstack([P.T, grid[:-1][None, :]])
-    X, (S, *E), k_fail, msg = accumulate(step, cl.x0, Q, cl.cache)
+    Q = np.vstack([cl.p(P.T), grid[:-1][None, :]])
+    X, (S, *E), k_fail, msg = accumulate(step, cl.x0, Q, g.cache)
     wall = time.perf_counter() - t0
-    X = np.vstack([cl.x0[None, :], X.T])
+    X = _trajectory(cl.x0, X)
     stats = {"intervals": S.shape[1]} | onestep_stats(S, grid, method)
     failure = None
     if k_fail is not None:
@@ -378,13 +380,39 @@ def _stats_of(s: dict) -> dict:
 _DRIFTING = ("x", "y", "vx", "vy")
 
 
+def _trajectory(x0: np.ndarray, XT: np.ndarray) -> np.ndarray:
+    """(n + 1, nx) trajectory from x0 and the solver's (nx, n) columns, as the transposed
+    view of one (nx, n + 1) array: each state's time series is contiguous (the result's
+    columns are views of it) and nothing is transposed in memory."""
+    out = np.empty((XT.shape[0], XT.shape[1] + 1))
+    out[:, 0] = x0
+    out[:, 1:] = XT
+    return out.T
+
+
 def _divergence(X: np.ndarray, grid: np.ndarray, names, bound: float) -> dict | None:
     bounded = np.array([n not in _DRIFTING for n in names])
-    bad = ~np.isfinite(X) | ((np.abs(X) > bound) & bounded[None, :])
-    if not bad.any():
+    peak = np.abs(X).max(axis=0)             # NaN propagates: one pass decides the usual case
+    if np.all(np.isfinite(peak)) and np.all(peak[bounded] <= bound):
         return None
+    bad = ~np.isfinite(X) | ((np.abs(X) > bound) & bounded[None, :])
     k, j = np.argwhere(bad)[0]
     return {"t": float(grid[k]), "state": names[j], "value": float(X[k, j]), "bound": bound}
+
+
+def _signal_map(g: ClosedLoopGraph, n: int, compiled: bool, metrics_only: bool = False
+                ) -> ca.Function:
+    """The graph's signals (or only the metrics' ones) mapped over n samples, serially (two
+    threads were slower for a few thousand samples: 1.6 against 0.9 ms for ladrc), compiled
+    with the graph when asked."""
+    key = (n, compiled, metrics_only)
+    if key not in g.cache.signal_maps:
+        f = g.metric_signals if metrics_only else g.signals
+        if compiled:
+            from .compiled import compiled_function
+            f = compiled_function(f)
+        g.cache.signal_maps[key] = f.map(n)
+    return g.cache.signal_maps[key]
 
 
 def _singular(excursion: np.ndarray | None, X: np.ndarray, grid: np.ndarray, names
@@ -407,7 +435,7 @@ def _singular(excursion: np.ndarray | None, X: np.ndarray, grid: np.ndarray, nam
 
 
 def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
-        metadata: dict | None = None) -> SimResult:
+        metadata: dict | None = None, metrics_only: bool = False) -> SimResult:
     """Simulate and return a :class:`SimResult` with states, signals and metadata.
 
     The exit status is the first of: ``"singular"`` (rigid body: |theta| passed
@@ -415,7 +443,19 @@ def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
     state beyond the divergence bound or not finite), ``"failed"`` (the integrator stopped);
     ``"ok"`` otherwise. The trajectory is kept up to that point.
     """
-    main = integrate(cl, settings, p)
+    return assemble(cl, settings, integrate(cl, settings, p), p, metadata,
+                    metrics_only=metrics_only)
+
+
+def assemble(cl: ClosedLoop, settings: SimSettings, main: _Run, p: np.ndarray | None = None,
+             metadata: dict | None = None, signals: np.ndarray | None = None,
+             metrics_only: bool = False) -> SimResult:
+    """The :class:`SimResult` of an integration ``main`` of ``cl``: exit status, the
+    trajectory kept up to it, the signals (``signals``: the (n_out, n_signals) values when the
+    caller evaluated them already, for a full-length run) and the metadata.
+
+    ``metrics_only``: only what ``SimResult.metrics`` reads (states, references, lifts, the
+    status): the campaigns' rows, computed from the same values as a full result's."""
     held_out = main.held
     grid = settings.grid()[: main.X.shape[0]]
     X = main.X
@@ -429,20 +469,21 @@ def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
         _, status, failure = min(events, key=lambda e: e[0])   # earliest; singular on a tie
         keep = max(int(np.searchsorted(grid, failure["t"])), 1)
         X, grid = X[:keep], grid[:keep]
-    n_p = cl.dae["p"].numel()
-    P = np.zeros((len(grid), n_p)) if p is None else np.asarray(p, float)
+    P = np.zeros((len(grid), N_DIST)) if p is None else np.asarray(p, float)
     if P.ndim == 1:
         P = np.tile(P, (len(grid), 1))
     else:  # sample k carries the value held on [t_k, t_k+1); the last sample repeats it
         P = np.vstack([P, P[-1:]])[: len(grid)]
-    key = ("signals", len(grid))
-    if key not in cl.cache:
-        cl.cache[key] = cl.signals.map(len(grid), "thread", 2)
-    S = numpy_call(cl.cache[key], {0: grid, 1: X.T, 2: P.T}, 0, cl.cache).T
+    names = METRIC_SIGNALS if metrics_only else cl.signal_names
+    if signals is not None and signals.shape[0] == len(grid):
+        S = signals
+    else:
+        S = numpy_call(_signal_map(cl.graph, len(grid), settings.compiled, metrics_only),
+                       {0: grid, 1: X.T, 2: cl.p(P.T)}, 0, cl.graph.cache.buffers).T
 
     columns = {"t": grid}
     columns |= {n: X[:, i] for i, n in enumerate(cl.state_names)}
-    columns |= {n: S[:, i] for i, n in enumerate(cl.signal_names)}
+    columns |= {n: S[:, i] for i, n in enumerate(names)}
     if held_out is not None:
         # Sampled data: lifts and controls are what the controller held over each sample
         # (the last sample repeats); the continuous-law columns L*_cmd do not apply.
@@ -453,6 +494,8 @@ def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
             columns.pop(f"{n}_cmd", None)
         for i, ch in enumerate(("z", "phi", "theta", "psi")):
             columns[f"u_{ch}"] = H[:, 4 + i]
+    if metrics_only:
+        return SimResult(columns=columns, metadata={"status": status, "failure": failure})
     ordered = {n: columns[n] for n in LEADING_COLUMNS}
     ordered |= {n: v for n, v in columns.items() if n not in ordered}
 
@@ -506,7 +549,8 @@ def _deviation(X, Xt, names, n_plant, settings, tight, method) -> dict:
     }
 
 
-def versions() -> dict:
+@functools.lru_cache(maxsize=1)
+def _versions() -> tuple:
     import importlib.metadata as md
     out = {"python": platform.python_version()}
     for pkg in ("quadadrc", "casadi", "numpy", "scipy", "control", "sympy"):
@@ -514,4 +558,10 @@ def versions() -> dict:
             out[pkg] = md.version(pkg)
         except md.PackageNotFoundError:
             out[pkg] = None
-    return out
+    return tuple(out.items())
+
+
+def versions() -> dict:
+    """Python and package versions (read once per process: importlib.metadata parses every
+    installed distribution's metadata, a third of a simulate() call when read each time)."""
+    return dict(_versions())

@@ -11,6 +11,7 @@ import pytest
 from quadadrc.sim.api import prepare
 from quadadrc.sim.onestep import dopri_step, interval_solver
 from quadadrc.sim.sampled import integrate_sampled
+from quadadrc.sim.closed_loop import GraphCache
 from quadadrc.sim.simulator import SimSettings, accumulate, integrate
 
 t, x, p = ca.SX.sym("t"), ca.SX.sym("x"), ca.SX.sym("p")
@@ -71,8 +72,8 @@ def test_block_size_does_not_change_the_run():
     cl, s = sc.closed_loop, sc.settings
     F = interval_solver(cl.rhs, 0.001, s.rtol, s.atol)
     Q = np.vstack([sc.disturbance.T, s.grid()[:-1][None, :]])
-    a = accumulate(F, cl.x0, Q, {}, block=7)
-    b = accumulate(F, cl.x0, Q, {}, block=250)
+    a = accumulate(F, cl.x0, Q, GraphCache(), block=7)
+    b = accumulate(F, cl.x0, Q, GraphCache(), block=250)
     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1][0], b[1][0])
 
 

@@ -1,23 +1,45 @@
-# quadadrc: CasADi symbolic modelling, simulation and analysis of ADRC-family controllers for a
-# quadrotor whose load mass changes in flight (reproduction and audit of BP-ALADRC, Gao et al.,
-# Appl. Sci. 2022, 12, 12698).
+"""quadadrc: CasADi symbolic modelling, simulation and analysis of ADRC-family controllers for
+a quadrotor whose load mass changes in flight (reproduction and audit of BP-ALADRC, Gao et al.,
+Appl. Sci. 2022, 12, 12698).
+
+The top level:
+
+- :func:`simulate` a case study with a controller (a name or an object);
+- :func:`linearize` the closed loop at an operating point (a ``control.StateSpace``);
+- :func:`lyapunov`: sample the paper's Lyapunov claim for the adaptive laws;
+- :func:`campaign`: many scenarios (a grid, Monte Carlo) in parallel, resumable;
+- :func:`controller` objects by name, :func:`register_controller` for a user's own class;
+- :class:`VehicleParams` (and :class:`LoadRelease`), :class:`SimResult`.
+
+Examples
+--------
+>>> import quadadrc
+>>> r = quadadrc.simulate(1, "ladrc", t_final=3.0)
+>>> r.status, r.metrics["z"]["settling_time"] < 3.0
+('ok', True)
+"""
 
 from __future__ import annotations
 
 __version__ = "0.1.0"
 
-__all__ = ["__version__", "simulate", "SimResult", "VehicleParams", "LoadRelease"]
+__all__ = ["__version__", "simulate", "linearize", "lyapunov", "campaign", "controller",
+           "register_controller", "VehicleParams", "LoadRelease", "SimResult"]
+
+# Loaded on first use: `import quadadrc` stays cheap and the CLI can report bad input before
+# CasADi loads.
+_WHERE = {"simulate": "sim.api", "SimResult": "sim.result", "VehicleParams": "model.params",
+          "LoadRelease": "model.params", "linearize": "analysis.linear",
+          "lyapunov": "analysis.lyapunov", "campaign": "sim.campaign",
+          "controller": "controllers", "register_controller": "controllers"}
 
 
 def __getattr__(name):
-    # Lazy: `import quadadrc` stays cheap and the CLI can report bad input before CasADi loads.
-    if name == "simulate":
-        from .sim.api import simulate
-        return simulate
-    if name == "SimResult":
-        from .sim.result import SimResult
-        return SimResult
-    if name in ("VehicleParams", "LoadRelease"):
-        from .model import params
-        return getattr(params, name)
+    if name in _WHERE:
+        import importlib
+        return getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
     raise AttributeError(f"module 'quadadrc' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(list(globals()) + __all__)

@@ -1,0 +1,117 @@
+"""The calls users make, timed as they make them, beside the integration alone.
+
+Usage: python benchmarks/user_calls.py [--repeat N] [--json PATH] [--quick]
+
+Rows:
+- ``simulate()`` in a loop, Case 1, a new load mass on every call (ladrc, bp-aladrc;
+  interpreted and compiled): the whole call (validation, graph lookup, integration, signals,
+  result assembly, metrics) and, beside it, the integration alone as ``integrate()`` reports it;
+- the first call of a fresh Python process (``import quadadrc`` included), with the compiled
+  cache warm;
+- campaigns of Case 1 over the load mass (ladrc, bp-aladrc): scenarios per second on the local
+  pool, start-up included, and on a 2-worker Dask ``LocalCluster``.
+Medians over ``--repeat`` runs. No assertion on time: this prints what it measures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+import quadadrc
+from quadadrc.sim.api import prepare
+from quadadrc.sim.simulator import integrate
+
+
+def _median(fn, repeat: int) -> float:
+    ts = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return float(np.median(ts))
+
+
+def bench_simulate(name: str, compiled: bool, repeat: int) -> dict:
+    loads = np.linspace(0.5, 5.5, repeat)
+    quadadrc.simulate(1, name, compiled=compiled)                  # structure built once
+    it = iter(np.tile(loads, 2))
+    call = _median(lambda: quadadrc.simulate(1, name, load_mass=float(next(it)),
+                                             compiled=compiled), repeat)
+    sc = prepare(1, name, compiled=compiled)
+    integrate(sc.closed_loop, sc.settings)
+    alone = _median(lambda: integrate(sc.closed_loop, sc.settings), repeat)
+    return {"row": f"simulate() loop, Case 1, {name}" + (", compiled" if compiled else ""),
+            "call_ms": 1e3 * call, "integration_ms": 1e3 * alone, "rtf_call": 10.0 / call,
+            "rtf_integration": 10.0 / alone}
+
+
+def bench_first_call(name: str) -> dict:
+    code = ("import time; t0 = time.perf_counter(); import quadadrc; "
+            f"quadadrc.simulate(1, {name!r}); print(time.perf_counter() - t0)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    return {"row": f"first call of a process, Case 1, {name} (import included)",
+            "call_ms": 1e3 * float(out.split()[-1])}
+
+
+def bench_campaign(name: str, n: int, scheduler: str | None = None) -> dict:
+    from quadadrc.sim.campaign import Campaign, run_campaign
+    c = Campaign(name=f"bench-{name}", case=1, controller=name,
+                 grid={"load_mass": [float(v) for v in np.linspace(0.0, 6.0, n)]})
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        if scheduler == "dask":
+            from distributed import Client, LocalCluster
+            with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                              dashboard_address=None) as lc, Client(lc) as cl:
+                t0 = time.perf_counter()
+                run_campaign(c, Path(d) / "r.jsonl", scheduler=cl, progress=False)
+        else:
+            run_campaign(c, Path(d) / "r.jsonl", progress=False)
+        dt = time.perf_counter() - t0
+    return {"row": f"campaign, Case 1, {name}, {n} scenarios, "
+                   + ("Dask LocalCluster (2 workers)" if scheduler else "local pool"),
+            "call_ms": 1e3 * dt, "scenarios_per_s": n / dt}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--repeat", type=int, default=20)
+    ap.add_argument("--json", default=None)
+    ap.add_argument("--quick", action="store_true", help="fewer repeats and scenarios")
+    a = ap.parse_args()
+    rep = 5 if a.quick else a.repeat
+    rows = [bench_simulate(n, c, rep) for n in ("ladrc", "bp-aladrc") for c in (False, True)]
+    rows += [bench_first_call(n) for n in ("ladrc", "bp-aladrc")]
+    sizes = {"ladrc": 200 if a.quick else 1000, "bp-aladrc": 40 if a.quick else 200}
+    rows += [bench_campaign(n, sizes[n]) for n in sizes]
+    try:
+        rows += [bench_campaign(n, sizes[n], "dask") for n in sizes]
+    except ImportError:
+        pass
+    print(f"{'what':<72}{'user call [ms]':>16}{'integration alone [ms]':>24}{'x real time':>13}"
+          f"{'scenarios/s':>13}")
+    for r in rows:
+        integ = f"{r['integration_ms']:.2f}" if "integration_ms" in r else ""
+        rtf = f"{r['rtf_call']:.0f}" if "rtf_call" in r else ""
+        sps = f"{r['scenarios_per_s']:.0f}" if "scenarios_per_s" in r else ""
+        print(f"{r['row']:<72}{r['call_ms']:>16.2f}{integ:>24}{rtf:>13}{sps:>13}")
+    print("user call: everything simulate() does (or the whole campaign, start-up included); "
+          "integration alone: the CVODES call only; x real time: 10 s / user call")
+    if a.json:
+        with open(a.json, "w") as fh:
+            json.dump({"machine": platform.platform(), "rows": rows}, fh, indent=1)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,140 @@
+"""Numeric parameters of frozen dataclasses as CasADi symbols.
+
+A closed loop's graph depends on two kinds of settings: its *structure* (the controller class,
+the kinematics, the allocation, which adaptive laws are on: strings, booleans, whole numbers)
+and its *numbers* (masses, inertias, bandwidths, rates, bounds). The graph is built once per
+structure with every number a symbol; a parameter set is then a vector of values, computed in
+microseconds. This module splits a parameter dataclass into the two:
+
+- :func:`structure` is a hashable signature of the non-numeric fields (the cache key);
+- :func:`values` flattens the numeric fields (floats, and ints that are not bools) into a
+  vector, in field order, nested dataclasses included;
+- :func:`symbolic` gives a stand-in object whose numeric fields are SX symbols and whose other
+  fields are the values themselves; the class's properties and methods run on it, so the code
+  that builds the graph reads ``p.Ix`` or ``tuning.kp`` whether it holds numbers or symbols.
+
+A dataclass may name fields that are whole numbers but structure (``__structural__ =
+("order",)``); everything else numeric is a parameter.
+
+Examples
+--------
+>>> from quadadrc.model.params import VehicleParams
+>>> p = VehicleParams()
+>>> names = parameter_names(p, "vehicle")
+>>> names[:3], len(names) == len(values(p))
+(('vehicle.vehicle_mass', 'vehicle.load_mass', 'vehicle.max_load'), True)
+>>> sym, theta = symbolic(p, "vehicle")
+>>> theta.numel() == len(names), float(ca.substitute(sym.total_mass, theta, values(p)))
+(True, 8.0)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+__all__ = ["is_parameter", "parameter_names", "values", "structure", "symbolic", "Symbolic"]
+
+
+def _structural(obj) -> tuple[str, ...]:
+    return tuple(getattr(type(obj), "__structural__", ()))
+
+
+def is_parameter(value: Any) -> bool:
+    """Numbers are parameters (floats, and ints that are not bools)."""
+    return isinstance(value, (float, int, np.floating, np.integer)) and \
+        not isinstance(value, (bool, np.bool_))
+
+
+def _walk(obj, prefix: str):
+    """(dotted name, value, is parameter) for every leaf field of a dataclass, in order."""
+    fixed = _structural(obj)
+    for f in dataclasses.fields(obj):
+        v = getattr(obj, f.name)
+        name = f"{prefix}.{f.name}" if prefix else f.name
+        if dataclasses.is_dataclass(v) and not isinstance(v, type):
+            yield from _walk(v, name)
+        else:
+            yield name, v, f.name not in fixed and is_parameter(v)
+
+
+def parameter_names(obj, prefix: str = "") -> tuple[str, ...]:
+    """Dotted names of the numeric parameters of ``obj``, in the order of :func:`values`."""
+    return tuple(n for n, _, par in _walk(obj, prefix) if par)
+
+
+def values(obj) -> np.ndarray:
+    """The numeric parameters of ``obj`` as a float vector."""
+    return np.array([float(v) for _, v, par in _walk(obj, "") if par], dtype=float)
+
+
+def structure(obj) -> tuple:
+    """Hashable signature of everything in ``obj`` that is not a numeric parameter: two
+    objects with the same signature share one graph (their numbers are its inputs)."""
+    out = [type(obj).__qualname__]
+    fixed = _structural(obj)
+    for f in dataclasses.fields(obj):
+        v = getattr(obj, f.name)
+        if dataclasses.is_dataclass(v) and not isinstance(v, type):
+            out.append((f.name, structure(v)))
+        elif f.name in fixed or not is_parameter(v):
+            out.append((f.name, repr(v)))
+    return tuple(out)
+
+
+class Symbolic:
+    """Read-only stand-in for a frozen dataclass: numeric fields are SX symbols, the others
+    their values, nested dataclasses stand-ins of their own. Properties and methods of the
+    class run on it (``total_mass``, ``kp``, ``leso_gains``)."""
+
+    __slots__ = ("_cls", "_fields")
+
+    def __init__(self, cls, fields: dict):
+        object.__setattr__(self, "_cls", cls)
+        object.__setattr__(self, "_fields", fields)
+
+    def __getattr__(self, name: str):
+        fields = object.__getattribute__(self, "_fields")
+        if name in fields:
+            return fields[name]
+        attr = getattr(object.__getattribute__(self, "_cls"), name)
+        if isinstance(attr, property):
+            return attr.fget(self)
+        if isinstance(attr, types.FunctionType):
+            return types.MethodType(attr, self)
+        return attr
+
+    def __setattr__(self, name, value):
+        raise AttributeError(f"{type(self).__name__} is read-only")
+
+    def __repr__(self) -> str:
+        return f"Symbolic({object.__getattribute__(self, '_cls').__name__})"
+
+
+def symbolic(obj, prefix: str = "") -> tuple[Symbolic, ca.SX]:
+    """A :class:`Symbolic` stand-in of ``obj`` and the vector of its parameter symbols (named
+    by :func:`parameter_names`, in the order of :func:`values`)."""
+    syms: list[ca.SX] = []
+
+    def build(o, pre):
+        fixed = _structural(o)
+        fields = {}
+        for f in dataclasses.fields(o):
+            v = getattr(o, f.name)
+            name = f"{pre}.{f.name}" if pre else f.name
+            if dataclasses.is_dataclass(v) and not isinstance(v, type):
+                fields[f.name] = build(v, name)
+            elif f.name not in fixed and is_parameter(v):
+                s = ca.SX.sym(name)
+                syms.append(s)
+                fields[f.name] = s
+            else:
+                fields[f.name] = v
+        return Symbolic(type(o), fields)
+
+    proxy = build(obj, prefix)
+    return proxy, (ca.vertcat(*syms) if syms else ca.SX(0, 1))
