@@ -434,9 +434,10 @@ def _block_eigenvalues(A: np.ndarray) -> np.ndarray:
     parts = [np.diag(A)[single].astype(complex)]
     order = np.argsort(label, kind="stable")
     bounds = np.r_[0, np.cumsum(sizes)]
-    for k in np.flatnonzero(sizes > 1):
-        idx = order[bounds[k]:bounds[k + 1]]
-        parts.append(np.linalg.eigvals(A[np.ix_(idx, idx)]))
+    for m in np.unique(sizes[sizes > 1]):       # blocks of one size: one stacked eigvals call
+        blocks = [order[bounds[k]:bounds[k + 1]] for k in np.flatnonzero(sizes == m)]
+        stack = np.stack([A[np.ix_(idx, idx)] for idx in blocks])
+        parts.append(np.linalg.eigvals(stack).ravel())
     return np.concatenate(parts)
 
 

@@ -82,6 +82,8 @@ def decoupling(controller, vehicle: VehicleParams, y, rates=None):
     """
     if getattr(controller, "allocation", "paper") != "decoupled":
         return None
+    from ..controllers.base import require
+    require(controller, "tuning", "the decoupled allocation (each channel's b0)")
     b0 = ca.vertcat(*[controller.tuning(ch).b0 for ch in CHANNELS[1:]])
     ff = ca.DM.zeros(3)
     if getattr(controller, "allocation_feedforward", False):

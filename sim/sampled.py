@@ -90,6 +90,9 @@ def controller_sample(cl: ClosedLoop, ts: float, discretization: str = "euler") 
     if discretization == "zoh" and getattr(ctrl, "nw", 0):
         raise ValueError(f"discretization 'zoh' needs fixed observer gains; {ctrl.name} retunes "
                          "them online: use 'euler'")
+    if discretization == "zoh":
+        from ..controllers.base import require
+        require(cl.controller, "leso", "the 'zoh' discretisation")
     v = g.vehicle
     nc = cl.n_states - cl.n_plant
     t = ca.SX.sym("t")
@@ -97,8 +100,8 @@ def controller_sample(cl: ClosedLoop, ts: float, discretization: str = "euler") 
     y = ca.SX.sym("y", 4)
     du, closed = ca.SX.sym("du", 4), ca.SX.sym("closed", 4)
     ref = ca.SX.sym("ref", len(CHANNELS), 3)
-    xs = ctrl.split_states(xc)
     if discretization == "zoh":
+        xs = ctrl.split_states(xc)
         corrected = []
         for i, ch in enumerate(CHANNELS):
             zb = xs["leso"][i]
@@ -136,7 +139,7 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
     controller and the plant's right-hand side (CVODES) or the whole step (dopri) to C.
     """
     from ..model.params import check_range
-    from .simulator import interval_step
+    from .stepping import interval_step
     check_range("ts", ts, 0.0, 1.0, lo_open=True)
     g = cl.graph
     key = (ts, discretization, rtol, atol, method, compiled)
@@ -195,7 +198,7 @@ def integrate_sampled(cl: ClosedLoop, settings, P: np.ndarray | None = None,
     over each sample, stats, failure or None and wall time, k the samples completed.
     """
     import time
-    from .simulator import _Run, _trajectory, accumulate, onestep_stats
+    from .stepping import Run, accumulate, onestep_stats, trajectory
     rtol = settings.rtol if rtol is None else rtol
     atol = settings.atol if atol is None else atol
     method = settings.method if method is None else method
@@ -212,6 +215,6 @@ def integrate_sampled(cl: ClosedLoop, settings, P: np.ndarray | None = None,
     Xn, (OUT, ST, *EXC), k_fail, msg = accumulate(S.step, cl.x0, Q, cl.graph.cache)
     wall = time.perf_counter() - t0
     failure = None if k_fail is None else {"t": float(grid[k_fail]), "reason": msg}
-    return _Run(X=_trajectory(cl.x0, Xn), held=OUT.T, failure=failure, wall_s=wall,
+    return Run(X=trajectory(cl.x0, Xn), held=OUT.T, failure=failure, wall_s=wall,
                 stats={"samples": OUT.shape[1]} | onestep_stats(ST, grid, method),
                 excursion=EXC[0].ravel() if EXC else None)

@@ -1,4 +1,6 @@
-# Integration of a closed loop with CasADi's CVODES: one integrator call over the output grid.
+"""Integration of a closed loop: CVODES in one call over the output grid, or interval by
+interval where an input is held (sim/stepping.py), the sampled-data loop (sim/sampled.py), and
+the result's assembly (exit status, signals, metadata, verification)."""
 
 from __future__ import annotations
 
@@ -12,23 +14,14 @@ import numpy as np
 
 from ..model.params import check_range
 from ..model.dynamics import LIFT_NAMES, PITCH_LIMIT
-from .closed_loop import METRIC_SIGNALS, N_DIST, ClosedLoop, ClosedLoopGraph, GraphCache
+from .closed_loop import METRIC_SIGNALS, N_DIST, ClosedLoop, ClosedLoopGraph
+from .stepping import (BLOCK, CVODES_METHODS, METHODS, Run, accumulate, cvodes_options,
+                       interval_step, numpy_call, onestep_stats, trajectory)
 from .result import LEADING_COLUMNS, SimResult
 
-__all__ = ["SimSettings", "integrate", "run", "assemble", "METHODS", "CVODES_METHODS",
-           "numpy_call",
-           "interval_step", "accumulate", "scaled_deviation", "onestep_stats"]
-
-CVODES_METHODS = {
-    "adams": {"linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional"},
-    "bdf": {"linear_multistep_method": "bdf", "nonlinear_solver_iteration": "newton"},
-}
-METHODS = (*CVODES_METHODS, "dopri")
-
-# Intervals per mapaccum call. CasADi 3.8 builds mapaccum(n) in time that grows faster than n
-# (measured: 7.5 ms at n = 316, 0.13 s at 1000, 1.5 s at 10 000, for a trivial step), so a
-# long run is a few calls of one mapped block (40 calls for 10 000 holds), never one per step.
-BLOCK = 250
+__all__ = ["SimSettings", "integrate", "run", "assemble", "scaled_deviation", "versions",
+           "METHODS", "CVODES_METHODS", "BLOCK", "numpy_call", "interval_step", "accumulate",
+           "onestep_stats", "Run"]
 
 
 @dataclass(frozen=True)
@@ -97,83 +90,12 @@ class SimSettings:
         return np.linspace(0.0, self.t_final, self.n_out)
 
 
-def _plan(F: ca.Function) -> dict:
-    """What :func:`numpy_call` needs to know of ``F`` (asked of CasADi once per function:
-    each query crosses the SWIG boundary)."""
-    outs = []
-    for j in range(F.n_out()):
-        sp = F.sparsity_out(j)
-        where = None if sp.is_dense() else tuple(np.array(v, dtype=np.intp)
-                                                  for v in sp.get_triplet())
-        outs.append((sp.nnz(), sp.shape, where))
-    for i in range(F.n_in()):
-        if not F.sparsity_in(i).is_dense():    # values would be taken for its nonzeros
-            raise RuntimeError(f"numpy_call: input {i} of {F.name()} is sparse; only dense "
-                               "inputs are supported")
-    return {"nnz_in": [F.nnz_in(i) for i in range(F.n_in())], "outs": outs,
-            "index_in": {F.name_in(i): i for i in range(F.n_in())},
-            "index_out": {F.name_out(j): j for j in range(F.n_out())}}
-
-
-def numpy_call(F: ca.Function, args: dict, out, cache: dict | None = None):
-    """Evaluate ``F`` on NumPy inputs into NumPy outputs through a CasADi function buffer.
-
-    Converting a large DM result to NumPy costs more than integrating it (about 20 ms for a
-    201-state loop on a 2001-point grid); the buffer writes the result in place instead.
-    ``args`` maps input names or indices to arrays (missing inputs are zero); ``out`` is an
-    output name or index (returns one (rows, cols) array) or a list of them (returns a tuple,
-    all from one evaluation). Sparse outputs (Jacobians) come back dense. A buffer owns solver
-    memory (CVODES is set up once per buffer), so pass ``cache`` to reuse it across calls.
-    """
-    if cache is not None:
-        if ("buffer", id(F)) not in cache:
-            cache[("buffer", id(F))] = (F, *F.buffer(), _plan(F))
-        _, buf, trigger, plan = cache[("buffer", id(F))]
-    else:
-        buf, trigger = F.buffer()
-        plan = _plan(F)
-    # Every input and output pointer is set on every call: a reused buffer would otherwise
-    # read or write the arrays of an earlier call, long freed.
-    given = {(plan["index_in"][k] if isinstance(k, str) else k): v for k, v in args.items()}
-    keep = []
-    for i, nnz in enumerate(plan["nnz_in"]):
-        if i in given:
-            a = np.asfortranarray(np.asarray(given[i], dtype=float)).ravel(order="F")
-            if a.size != nnz:                  # the buffer would read past it, or short
-                raise RuntimeError(f"numpy_call: input {i} of {F.name()} has {a.size} "
-                                   f"values; it takes {nnz}")
-        else:
-            a = np.zeros(nnz)
-        keep.append(a)
-        buf.set_arg(i, memoryview(a))
-    outs = out if isinstance(out, (list, tuple)) else [out]
-    want = [plan["index_out"][o] if isinstance(o, str) else o for o in outs]
-    bufs = [np.empty(nnz) for nnz, _, _ in plan["outs"]]     # structural nonzeros only
-    for j, r in enumerate(bufs):
-        buf.set_res(j, memoryview(r))
-    trigger()
-    res = []
-    for j in want:
-        _, shape, where = plan["outs"][j]
-        if where is None:
-            res.append(bufs[j].reshape(shape, order="F"))
-        else:                         # a Jacobian: scatter its nonzeros into a dense array
-            dense = np.zeros(shape)
-            dense[where] = bufs[j]
-            res.append(dense)
-    return tuple(res) if isinstance(out, (list, tuple)) else res[0]
-
-
-def _opts(rtol: float, atol: float, max_steps: int, method: str) -> dict:
-    return {"reltol": rtol, "abstol": atol, "max_num_steps": max_steps} | CVODES_METHODS[method]
-
-
 def _integrator(g: ClosedLoopGraph, grid: np.ndarray, rtol: float, atol: float,
                 max_steps: int, method: str, compiled: bool = False):
     """CVODES over the output grid for graph ``g`` (built once per grid and settings)."""
     key = (float(grid[0]), float(grid[-1]), len(grid), rtol, atol, max_steps, method, compiled)
     if key not in g.cache.integrators:
-        opts = _opts(rtol, atol, max_steps, method)
+        opts = cvodes_options(rtol, atol, max_steps, method)
         dae = _dae(g, compiled, method)
         g.cache.integrators[key] = ca.integrator("closed_loop_cvodes", "cvodes", dae,
                                                  float(grid[0]), grid[1:], opts)
@@ -189,57 +111,6 @@ def _dae(g: ClosedLoopGraph, compiled: bool, method: str):
     return g.cache.compiled_dae[method]
 
 
-def interval_step(f: ca.Function, h: float, rtol: float, atol: float, method: str,
-                  compiled: bool = False, max_steps: int = 100_000, name: str = "hold",
-                  guard: ca.Function | None = None) -> ca.Function:
-    """``(x, q) -> (x_next, stats)`` over one interval [t0, t0 + h] of ``f(t, x, p)`` with p
-    held, q = [p; t0]: the solver restarts at every interval, so a zero-order-hold input never
-    makes it step over a jump.
-
-    CVODES (``adams``, ``bdf``; stats are NaN, its counters are not visible through a map) or
-    the one-step ``dopri`` (stats = [steps taken, steps above tolerance], sim/onestep.py).
-    ``compiled``: the ODE (CVODES) or the whole step (dopri) compiled to C, cached on disk.
-    ``guard(t, x, p)`` (the rigid body's singularity excursion) adds a third output, its
-    integral over the interval (a CVODES quadrature, or a state appended for dopri).
-    Used for the closed loop's noise holds and for the plant between controller samples.
-    """
-    t, x, p = f.sx_in()
-    nx = x.numel()
-    if method == "dopri":
-        from .onestep import interval_solver
-        if guard is None:
-            step = interval_solver(f, h, rtol, atol, name=name)
-        else:
-            s = ca.SX.sym("excursion")
-            xa = ca.vertcat(x, s)
-            fa = ca.Function(f"{name}_guarded", [t, xa, p],
-                             [ca.vertcat(f(t, x, p), guard(t, x, p))])
-            inner = interval_solver(fa, h, rtol, atol, name=name)
-            xm, qm = ca.MX.sym("x", nx), ca.MX.sym("q", p.numel() + 1)
-            xn, st = inner(ca.vertcat(xm, 0), qm)
-            step = ca.Function(name, [xm, qm], [xn[:nx], st, xn[nx]],
-                               ["x", "q"], ["x_next", "stats", "excursion"])
-        if compiled:
-            from .compiled import compiled_function
-            step = compiled_function(step)
-        return step
-    tau, t0 = ca.SX.sym("tau"), ca.SX.sym("t0")
-    dae = {"x": x, "t": tau, "p": ca.vertcat(p, t0), "ode": f(t0 + tau, x, p)}
-    if guard is not None:
-        dae["quad"] = guard(t0 + tau, x, p)
-    if compiled:
-        from .compiled import compiled_dae
-        dae = compiled_dae(dae, f"qa_{name}_dae", jacobian=method == "bdf")
-    G = ca.integrator(f"{name}_cvodes", "cvodes", dae, 0.0, h, _opts(rtol, atol, max_steps, method))
-    xm, qm = ca.MX.sym("x", nx), ca.MX.sym("q", p.numel() + 1)
-    sol = G(x0=xm, p=qm)
-    if guard is None:
-        return ca.Function(name, [xm, qm], [sol["xf"], ca.DM.nan(2, 1)],
-                           ["x", "q"], ["x_next", "stats"])
-    return ca.Function(name, [xm, qm], [sol["xf"], ca.DM.nan(2, 1), sol["qf"]],
-                       ["x", "q"], ["x_next", "stats", "excursion"])
-
-
 def _hold_step(g: ClosedLoopGraph, h: float, rtol: float, atol: float, max_steps: int,
                method: str, compiled: bool) -> ca.Function:
     key = (h, rtol, atol, max_steps, method, compiled)
@@ -249,60 +120,9 @@ def _hold_step(g: ClosedLoopGraph, h: float, rtol: float, atol: float, max_steps
     return g.cache.hold_steps[key]
 
 
-def accumulate(step: ca.Function, x0: np.ndarray, Q: np.ndarray, cache: GraphCache,
-               block: int = BLOCK):
-    """Run ``step(x, q) -> (x_next, *outs)`` over the columns of ``Q``, feeding x back.
-
-    Blocks of ``block`` steps are one ``mapaccum`` call each (through function buffers; the
-    maps and buffers are kept in ``cache``). A solver error inside a block is located by
-    walking that block alone, one step at a time. Returns (X (nx, k), [outs (m, k)],
-    k_failed or None, message or None), with k the number of steps completed.
-    """
-    n = Q.shape[1]
-    X = np.empty((step.size1_out(0), n))
-    outs = [np.empty((step.size1_out(j), n)) for j in range(1, step.n_out())]
-    maps = cache.blocks.setdefault((step.name(), id(step)), {"step": step})
-    x = np.asarray(x0, float)
-    for k0 in range(0, n, block):
-        nb = min(block, n - k0)
-        if nb not in maps:
-            maps[nb] = step.mapaccum(f"{step.name()}_block", nb)
-        try:        # only the solver call: a failure here means the integrator stopped
-            res = numpy_call(maps[nb], {0: x, 1: Q[:, k0:k0 + nb]}, list(range(step.n_out())),
-                             cache.buffers)
-        except RuntimeError:
-            for k in range(k0, k0 + nb):
-                try:
-                    res = step(x, Q[:, k])
-                except RuntimeError as exc:
-                    msg = str(exc).strip().splitlines()[-1]
-                    return X[:, :k], [o[:, :k] for o in outs], k, msg
-                res = [np.asarray(r).ravel() for r in res]
-                x = X[:, k] = res[0]
-                for o, r in zip(outs, res[1:]):
-                    o[:, k] = r
-            return X[:, :k0 + nb], [o[:, :k0 + nb] for o in outs], None, None
-        X[:, k0:k0 + nb] = res[0]
-        for o, r in zip(outs, res[1:]):
-            o[:, k0:k0 + nb] = r
-        x = res[0][:, -1]
-    return X, outs, None, None
-
-
-@dataclass(frozen=True)
-class _Run:
-    X: np.ndarray          # (n_out, nx), trajectory up to the failure (if any)
-    stats: dict
-    failure: dict | None
-    wall_s: float
-    held: np.ndarray | None = None   # sampled data: (k, 8) lifts and u held over each sample
-    # Rigid body: (k,) time integral of max(0, |theta| - limit) over each interval [rad s]
-    excursion: np.ndarray | None = None
-
-
 def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
               rtol: float | None = None, atol: float | None = None,
-              method: str | None = None) -> _Run:
+              method: str | None = None) -> Run:
     """Integrate ``cl`` over ``settings.grid()``; on a solver failure keep what was reached.
 
     ``p`` is either one disturbance vector (held over the whole run: with CVODES, one call over
@@ -337,7 +157,7 @@ def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None
             first_error = str(exc).strip().splitlines()[-1]
         else:
             exc = np.diff(np.r_[0.0, qf.ravel()]) if g.guard is not None else None
-            return _Run(X=_trajectory(cl.x0, xf),
+            return Run(X=trajectory(cl.x0, xf),
                         stats=_stats_of(g.cache.buffers[("buffer", id(F))][1].stats()),
                         failure=None, wall_s=time.perf_counter() - t0, excursion=exc)
     # Held inputs (or, after a failed one-call run, to find where it failed): interval steps.
@@ -346,7 +166,7 @@ def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None
     Q = np.vstack([cl.p(P.T), grid[:-1][None, :]])
     X, (S, *E), k_fail, msg = accumulate(step, cl.x0, Q, g.cache)
     wall = time.perf_counter() - t0
-    X = _trajectory(cl.x0, X)
+    X = trajectory(cl.x0, X)
     stats = {"intervals": S.shape[1]} | onestep_stats(S, grid, method)
     failure = None
     if k_fail is not None:
@@ -355,19 +175,8 @@ def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None
         failure = {"t": float(grid[-1]), "reason": first_error}
     if failure is not None and first_error is not None:
         failure["first_error"] = first_error
-    return _Run(X=X, stats=stats, failure=failure, wall_s=wall,
+    return Run(X=X, stats=stats, failure=failure, wall_s=wall,
                 excursion=E[0].ravel() if E else None)
-
-
-def onestep_stats(S: np.ndarray, grid: np.ndarray, method: str) -> dict:
-    """The counters of a held or sampled run from the steps' ``stats`` rows (dopri only:
-    CVODES' counters are not visible through the map)."""
-    if method != "dopri":
-        return {}
-    unmet = np.flatnonzero(S[1] > 0)
-    return {"nsteps": int(S[0].sum()), "nfevals": 6 * int(S[0].sum()) + S.shape[1],
-            "unmet_steps": int(S[1].sum()),      # nfevals: 6 per step + each first stage
-            "first_unmet_t": float(grid[unmet[0]]) if len(unmet) else None}
 
 
 def _stats_of(s: dict) -> dict:
@@ -378,16 +187,6 @@ def _stats_of(s: dict) -> dict:
 # Horizontal position and velocity drift without bound whenever an attitude is held (they
 # never feed back): only non-finite values count as divergence for them.
 _DRIFTING = ("x", "y", "vx", "vy")
-
-
-def _trajectory(x0: np.ndarray, XT: np.ndarray) -> np.ndarray:
-    """(n + 1, nx) trajectory from x0 and the solver's (nx, n) columns, as the transposed
-    view of one (nx, n + 1) array: each state's time series is contiguous (the result's
-    columns are views of it) and nothing is transposed in memory."""
-    out = np.empty((XT.shape[0], XT.shape[1] + 1))
-    out[:, 0] = x0
-    out[:, 1:] = XT
-    return out.T
 
 
 def _divergence(X: np.ndarray, grid: np.ndarray, names, bound: float) -> dict | None:
@@ -447,7 +246,7 @@ def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
                     metrics_only=metrics_only)
 
 
-def assemble(cl: ClosedLoop, settings: SimSettings, main: _Run, p: np.ndarray | None = None,
+def assemble(cl: ClosedLoop, settings: SimSettings, main: Run, p: np.ndarray | None = None,
              metadata: dict | None = None, signals: np.ndarray | None = None,
              metrics_only: bool = False) -> SimResult:
     """The :class:`SimResult` of an integration ``main`` of ``cl``: exit status, the

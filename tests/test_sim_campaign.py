@@ -69,8 +69,8 @@ def test_toml_campaign_and_bad_keys(tmp_path):
     f.write_text('name = "x"\ncolour = 1\n')
     with pytest.raises(ValueError, match="campaign key 'colour'"):
         load_campaign(f)
-    with pytest.raises(ValueError, match="controller = 'pid'"):
-        Campaign(name="x", controller="pid")
+    with pytest.raises(ValueError, match="controller = 'no-such'"):
+        Campaign(name="x", controller="no-such")
 
 
 def test_a_misspelt_parameter_is_refused_before_anything_runs():

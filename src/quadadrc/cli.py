@@ -172,6 +172,8 @@ def _parser() -> argparse.ArgumentParser:
     lin.add_argument("--json", action="store_true", help="print the analysis as JSON")
 
     ly = sub.add_parser("lyapunov", help="sample the paper's Lyapunov claim (bp-aladrc laws)")
+    ly.add_argument("--controller", choices=sorted(CONTROLLERS), default="bp-aladrc",
+                    help="a controller with the adaptive laws of Eq. 46 (the BP-ALADRC family)")
     ly.add_argument("--setting", choices=["exact-observer", "full"], default="exact-observer")
     ly.add_argument("--samples", type=_number("--samples", 10, 1e7), default=20000.0,
                     help="number of samples (default 20000)")
@@ -198,6 +200,11 @@ def _parser() -> argparse.ArgumentParser:
     cp.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
     cp.add_argument("--scheduler", default=None, help="Dask scheduler address, tcp://host:port")
     cp.add_argument("--limit", type=int, default=None, help="stop after this many new rows")
+
+    for q in (s, lin, ly, cg, cp):
+        q.add_argument("--import", dest="imports", action="append", default=[], metavar="FILE",
+                       help="a Python file to load first (its register_controller calls make "
+                            "its controllers available by name); may be repeated")
 
     r = sub.add_parser("report", help="generate the analysis report")
     r.add_argument("--out", required=True, help="output folder")
@@ -439,8 +446,8 @@ def _linearize_map(a, kw: dict) -> int:
 def _cmd_lyapunov(a) -> int:
     from .analysis.lyapunov import Region, check, quadratic
     res = check(a.setting, int(a.samples), a.seed, Region(kind=a.region).scaled(a.region_scale),
-                w0_scale=a.w0_scale, **_physics(a))
-    res["quadratic"] = {k: v for k, v in quadratic(**_physics(a)).items()
+                w0_scale=a.w0_scale, controller=a.controller, **_physics(a))
+    res["quadratic"] = {k: v for k, v in quadratic(a.controller, **_physics(a)).items()
                         if not k.startswith("_")}
     if a.json:
         print(json.dumps(res, indent=2))
@@ -516,7 +523,31 @@ def _cmd_report(a) -> int:
     return 0
 
 
+def _pre_import(argv: list[str]) -> None:
+    """Load the files of every ``--import FILE`` before the parser is built, so that the
+    controllers they register are choices of ``--controller``."""
+    files = []
+    for i, a in enumerate(argv):
+        if a == "--import" and i + 1 < len(argv):
+            files.append(argv[i + 1])
+        elif a.startswith("--import="):
+            files.append(a.split("=", 1)[1])
+    if files:
+        from .sim.campaign import load_imports
+        load_imports(files)
+
+
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    try:
+        _pre_import(argv)
+    except ValueError as exc:
+        sys.stderr.write(f"quadadrc: error: --import: {exc}\n")
+        return EXIT_USAGE
+    except Exception as exc:     # the user's file itself failed: say where, not a traceback
+        sys.stderr.write(f"quadadrc: error: --import: the file raised "
+                         f"{type(exc).__name__}: {exc}\n")
+        return EXIT_USAGE
     args = _parser().parse_args(argv)
     try:
         return {"simulate": _cmd_simulate, "report": _cmd_report,

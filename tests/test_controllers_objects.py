@@ -1,0 +1,111 @@
+# Controller objects wherever names are accepted, registration of a user's class, and the
+# capabilities a function needs named when a controller lacks them.
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import quadadrc
+from quadadrc.controllers import CONTROLLERS, LADRC, controller, has_capability, register_controller
+from quadadrc.sim.campaign import load_imports
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "custom_controller.py"
+QUADADRC = [str(Path(sys.executable).with_name("quadadrc"))]
+
+
+@pytest.fixture(scope="module")
+def pid():
+    load_imports([EXAMPLE])
+    return quadadrc.controller("pid")
+
+
+def test_an_object_runs_as_its_name():
+    a = quadadrc.simulate(1, "bp-aladrc", t_final=3.0, load_mass=2.0)
+    b = quadadrc.simulate(1, controller("bp-aladrc"), t_final=3.0, load_mass=2.0)
+    assert a.metrics == b.metrics and b.metadata["controller_name"] == "bp-aladrc"
+
+
+def test_an_object_is_rebuilt_for_the_case_s_vehicle_and_overrides():
+    c = controller("ladrc", wc_scale=1.2)
+    r = quadadrc.simulate(3, c, t_final=3.0, phi=None)      # Case 3 releases the load
+    assert r.metadata["vehicle"]["release"]["kind"] == "ramp"
+    assert r.metadata["controller"]["phi"]["wc"] == pytest.approx(4.8)
+    with pytest.raises(ValueError, match="unknown override 'gain'"):
+        quadadrc.simulate(1, c, gain=2.0)
+
+
+def test_linearize_and_lyapunov_and_codegen_take_objects(tmp_path):
+    c = controller("ladrc", w0_scale=2.0)
+    sys_ = quadadrc.linearize(c, "hover")
+    assert sys_.nstates == 20
+    r = quadadrc.lyapunov("exact-observer", 200, controller=controller("bp-aladrc"))
+    assert r["fraction_claim_holds"] == 1.0
+    with pytest.raises(ValueError, match="'ladrc' has no 'lyapunov' capability"):
+        quadadrc.lyapunov("exact-observer", 200, controller=c)
+    from quadadrc.controllers.codegen import generate
+    from quadadrc.outdir import OutputDir
+    assert generate(c, OutputDir(tmp_path), 0.01)["n_states"] == 12
+
+
+def test_a_user_s_controller_gets_every_capability_it_has(pid):
+    assert not has_capability(pid, "tuning") and has_capability(pid, "rebuild")
+    r = quadadrc.simulate(1, pid, t_final=4.0)
+    assert r.ok and abs(r["z"][-1] - 6.0) < 0.02 * 6.0
+    assert quadadrc.simulate(1, pid, t_final=2.0, ts=0.01).ok
+    from quadadrc.analysis.linear import analyse
+    res = analyse(pid, "hover")
+    assert res["stable"] and res["channels"]["phi"]["w0"] is None
+    assert res["channels"]["phi"]["phase_margin_deg"] > 30
+    with pytest.raises(ValueError, match="'pid' has no 'leso' capability.*'zoh'"):
+        quadadrc.simulate(1, pid, t_final=1.0, ts=0.01, discretization="zoh")
+    with pytest.raises(ValueError, match="'pid' has no 'tuning' capability.*decoupled"):
+        quadadrc.simulate(1, pid, t_final=1.0, allocation="decoupled")
+
+
+def test_campaign_of_a_user_s_controller_has_single_call_rows(pid, tmp_path):
+    run = quadadrc.campaign({"name": "u", "controller": "pid", "fixed": {"t_final": 3.0},
+                             "grid": {"load_mass": [1.0, 5.0]}, "imports": (str(EXAMPLE),)},
+                            tmp_path / "r.jsonl", workers=2)
+    for row in run.rows:
+        single = quadadrc.simulate(1, "pid", seed=row["seed"], t_final=3.0, **row["params"])
+        expected = {k: v for k, v in single.metrics.items() if k != "units"}
+        assert json.dumps(row["metrics"], sort_keys=True) == json.dumps(expected, sort_keys=True)
+
+
+def test_cli_imports_a_user_s_file(tmp_path):
+    p = subprocess.run(QUADADRC + ["simulate", "--import", str(EXAMPLE), "--controller", "pid",
+                                   "--out", str(tmp_path), "--t-final", "2"],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert (tmp_path / "case1" / "pid.csv").exists()
+    toml = tmp_path / "c.toml"
+    toml.write_text(f'name = "c"\ncontroller = "pid"\nimport = ["{EXAMPLE}"]\n'
+                    '[fixed]\nt_final = 2.0\n[grid]\nload_mass = [1.0, 2.0]\n')
+    p = subprocess.run(QUADADRC + ["campaign", str(toml), "--out", str(tmp_path / "c")],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    rows = [json.loads(x) for x in (tmp_path / "c" / "c.jsonl").read_text().splitlines()]
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+
+
+def test_register_controller_checks_what_it_is_given():
+    with pytest.raises(ValueError, match="built in"):
+        register_controller("ladrc", LADRC)
+    with pytest.raises(ValueError, match="does not implement the controller interface"):
+        register_controller("thing", dict)
+    with pytest.raises(ValueError, match="not allowed"):
+        register_controller("../x", LADRC)
+    assert "thing" not in CONTROLLERS
+
+
+def test_top_level_names():
+    for name in ("simulate", "linearize", "lyapunov", "campaign", "controller",
+                 "register_controller", "VehicleParams", "SimResult"):
+        obj = getattr(quadadrc, name)
+        assert obj.__doc__ and "Examples" in (obj.__doc__ or "") or isinstance(obj, type)
