@@ -1,8 +1,8 @@
-# The paper's claims (Section 6) set beside what the toolkit measures, with a verdict each.
-#
-# Verdicts: "holds", "does not hold", or "not comparable" (with the reason). A claim that
-# something is "significantly" smaller or faster is read as at least SIGNIFICANT (10 %) better
-# than every rival named; settling uses the 2 % band of the step.
+"""The paper's claims (Section 6) set beside what the toolkit measures, with a verdict each.
+
+Verdicts: "holds", "does not hold", or "not comparable" (with the reason). A claim that
+something is "significantly" smaller or faster is read as at least SIGNIFICANT (10 %) better
+than every rival named; settling uses the 2 % band of the step."""
 
 from __future__ import annotations
 
@@ -10,12 +10,12 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..model.dynamics import CHANNELS
 from .metrics import iae_after, step_metrics
 
 __all__ = ["Claim", "SIGNIFICANT", "claims_for_case", "LABELS"]
 
 SIGNIFICANT = 0.10
-CHANNELS = ("z", "phi", "theta", "psi")
 LABELS = {"ladrc": "LADRC", "bp-ladrc": "BP-LADRC", "bp-aladrc": "BP-ALADRC",
           "bp-aladrc-nomass": "BP-ALADRC without mass law", "dsadrc": "DSADRC"}
 

@@ -1,5 +1,5 @@
-# Exact Jacobians of the closed-loop graph (CasADi algorithmic differentiation, no finite
-# differences). The linearisation tools of quadadrc.analysis build on these.
+"""Exact Jacobians of the closed-loop graph (CasADi algorithmic differentiation, no finite
+differences). The linearisation tools of quadadrc.analysis build on these."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
-# One LADRC channel in closed form (sympy): controller C(s), prefilter F(s), loop L(s) and the
-# characteristic polynomial, for the plant P(s) = b / (s (s + a)) of a channel at rest.
-# An independent path to the numbers the CasADi linearisation gives.
+"""One LADRC channel in closed form (sympy): controller C(s), prefilter F(s), loop L(s) and the
+characteristic polynomial, for the plant P(s) = b / (s (s + a)) of a channel at rest.
+An independent path to the numbers the CasADi linearisation gives."""
 
 from __future__ import annotations
 

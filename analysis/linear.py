@@ -1,7 +1,7 @@
-# Linearisation of the closed loop around a trimmed operating point, from exact CasADi Jacobians
-# of the graph the simulator integrates, and the per-channel frequency-domain analysis
-# (margins, bandwidth, sensitivity peak, disk margin, poles, robustness to b/b0) with
-# python-control.
+"""Linearisation of the closed loop around a trimmed operating point, from exact CasADi Jacobians
+of the graph the simulator integrates, and the per-channel frequency-domain analysis
+(margins, bandwidth, sensitivity peak, disk margin, poles, robustness to b/b0) with
+python-control."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ from ..model.dynamics import OUTPUT_INDEX, OUTPUT_NAMES, PITCH_LIMIT
 __all__ = ["OperatingPoint", "OPERATING_POINTS", "operating_point", "Trim", "trim",
            "LinearModel", "linear_model", "linearize", "ChannelAnalysis", "analyse_channel",
            "analyse", "loop_transfer", "plant_transfer", "closed_loop_transfer", "LoopPoles",
-           "loop_poles", "loop_matrix", "ADMISSIBLE_RESIDUAL", "hold_lift",
+           "loop_poles", "loop_matrix", "ADMISSIBLE_RESIDUAL", "hold_lift", "margins",
            "controller_transfer", "discrete_model", "max_stable_w0_ts", "DiscreteModel",
            "stable_gain_band", "OMEGA"]
 
@@ -703,12 +703,14 @@ def analyse_channel(lm: LinearModel, ch: str) -> ChannelAnalysis:
     return ChannelAnalysis(
         **t, b=b,
         plant_num=[float(c) for c in num], plant_den=[float(c) for c in den],
-        **_margins_of(L), bandwidth_rad_s=bw, disk_margin=float(dm),
+        **margins(L), bandwidth_rad_s=bw, disk_margin=float(dm),
         closed_loop_poles=[[float(p.real), float(p.imag)] for p in sorted(poles, key=lambda p: (p.real, p.imag))],
         b_ratio_stable_band=[band[0], band[1]])
 
 
-def _margins_of(L) -> dict:
+def margins(L) -> dict:
+    """python-control's stability margins of loop ``L`` as plain data (None where infinite):
+    gain margin (and in dB), phase margin [deg], both crossovers [rad/s], Ms."""
     import warnings
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -749,7 +751,7 @@ def analyse(controller="ladrc", op="hover", ts: float | None = None,
             c["ts"] = ts
             c["max_stable_w0_ts"] = max_stable_w0_ts(controller, ch, ts, discretization, op=op,
                                                      **overrides)
-            c["discrete"] = _margins_of(dm.loop(ch)) | {"spectral_radius": rho}
+            c["discrete"] = margins(dm.loop(ch)) | {"spectral_radius": rho}
     return out
 
 

@@ -1,7 +1,7 @@
-# Numerical check of the paper's Lyapunov claim (Section 5, Eqs. 46-52) for the adaptive laws as
-# implemented, in the proof's setting (exact observer) and for the full closed loop (plant +
-# LESO + adaptive states, as simulated), plus a quadratic Lyapunov function of the linearised
-# loop and a sampled region-of-attraction estimate. Sampled, not certified.
+"""Numerical check of the paper's Lyapunov claim (Section 5, Eqs. 46-52) for the adaptive laws as
+implemented, in the proof's setting (exact observer) and for the full closed loop (plant +
+LESO + adaptive states, as simulated), plus a quadratic Lyapunov function of the linearised
+loop and a sampled region-of-attraction estimate. Sampled, not certified."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ from ..model.params import VehicleParams, check_range
 from ..sim.simulator import numpy_call
 
 __all__ = ["Region", "SETTINGS", "LyapunovGraph", "exact_observer_graph", "full_graph",
-           "check", "lyapunov", "evaluate", "quadratic", "samples_needed", "printed_law_terms"]
+           "check", "lyapunov", "sample", "evaluate", "quadratic", "samples_needed", "printed_law_terms"]
 
 SETTINGS = ("exact-observer", "full")
 TOLERANCE = 1e-9          # absolute + relative slack of the claimed bound (round-off)
@@ -288,9 +288,12 @@ def full_graph(m_true: float | None = None, w0_scale: float = 1.0, kinematics: s
                          accel=ca.Function("accel", args, [accel]))
 
 
-def _sample(g: LyapunovGraph, region: Region, n: int, rng, m_true: float,
-            bounds: tuple[float, float], pd_bounds: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
-    """n states around g.x_eq, and each one's normalised distance from the equilibrium."""
+def sample(g: LyapunovGraph, region: Region, n: int, rng, m_true: float,
+           bounds: tuple[float, float] = (5.0, 11.0), pd_bounds: tuple[float, float] = (0.5, 2.0)
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """n states of graph ``g`` drawn in ``region`` around its equilibrium (``rng`` a NumPy
+    Generator, ``m_true`` the true mass [kg], the mass estimate in ``bounds`` and the adapted
+    gains in ``pd_bounds`` x nominal), and each one's normalised distance from it."""
     X = np.tile(g.x_eq, (n, 1))
     width = {"e_z": region.e_z, "e_att": region.e_att, "rate_z": region.rate_z,
              "rate_att": region.rate_att, "obs1": region.obs_pos, "obs2": region.obs_rate,
@@ -405,7 +408,7 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
              if setting == "exact-observer"
              else full_graph(m_true, w0_scale, kinematics, controller, **params))
         names = g.state_names
-        X, rad = _sample(g, region, n, rng, m_true, mass_bounds, (p.pd_lower, p.pd_upper))
+        X, rad = sample(g, region, n, rng, m_true, mass_bounds, (p.pd_lower, p.pd_upper))
         Vs, Ds, Bs, Ls = evaluate(g, X, m_true)
         sat = (Ls < 0).any(axis=1) | (Ls > g.lift_max).any(axis=1)
         rows.append((X, rad, Vs, Ds, Bs, np.full(n, m_true), sat))
@@ -494,7 +497,7 @@ def quadratic(controller="bp-aladrc", op="hover", samples: int = 4000, seed: int
     # The largest error in one output alone (every other state at the equilibrium) inside
     # the estimate: sqrt(c / P_jj).
     reach = {n: float(math.sqrt(roa / P[j, j])) for j, n in enumerate(snames)
-             if n in ("z", "phi", "theta", "psi")}
+             if n in CHANNELS}
     # The roll-pitch plane (every other state at the equilibrium): a grid for the figure.
     ai, bi = snames.index("phi"), snames.index("theta")
     Ps = P[np.ix_([ai, bi], [ai, bi])]

@@ -1,5 +1,5 @@
-# Step-response metrics per channel: rise and settling time, overshoot, steady-state error,
-# IAE, ITAE, and the control energy of the rotor lifts.
+"""Step-response metrics per channel: rise and settling time, overshoot, steady-state error,
+IAE, ITAE, and the control energy of the rotor lifts."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..model.dynamics import CHANNELS
 __all__ = ["StepMetrics", "step_metrics", "trajectory_metrics", "iae_after", "METRIC_UNITS"]
 
-CHANNELS = ("z", "phi", "theta", "psi")
 METRIC_UNITS = {
     "rise_time": "s (10-90 %)", "settling_time": "s (2 % band of the step)",
     "overshoot": "% of the step", "steady_state_error": "m or rad (reference - output at t_final)",

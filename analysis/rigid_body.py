@@ -1,6 +1,6 @@
-# The paper's model beside the rigid body: what the attitude channels see under each allocation,
-# a one-line summary of a run (converged or not, settling times, IAE), and the physics
-# combinations the report compares. Numbers, not prose: the report quotes these.
+"""The paper's model beside the rigid body: what the attitude channels see under each allocation,
+a one-line summary of a run (converged or not, settling times, IAE), and the physics
+combinations the report compares. Numbers, not prose: the report quotes these."""
 
 from __future__ import annotations
 

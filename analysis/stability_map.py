@@ -1,7 +1,8 @@
-# Where each controller holds: the largest real part of the closed-loop poles over a grid of held
-# attitudes (roll, pitch), for a controller, kinematics and allocation, and the boundary along a
-# ray of attitudes (the Case-1 direction) where the loop loses stability. Every point is a trim
-# and an exact-Jacobian linearisation of the graph the simulator integrates (analysis/linear.py).
+"""Where each controller holds: the largest real part of the closed-loop poles over a grid of held
+attitudes (roll, pitch), for a controller, kinematics and allocation, and the boundary along a
+ray of attitudes (the Case-1 direction) where the loop loses stability. Every point is a trim
+and an exact-Jacobian linearisation of the graph the simulator integrates (analysis/linear.py).
+"""
 
 from __future__ import annotations
 

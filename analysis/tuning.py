@@ -1,11 +1,11 @@
-# Grid search of the adaptation rates of bp-aladrc (the paper gives none).
-#
-# The rule (docs/controllers.md, "Fair tuning"): every controller shares LADRC's bandwidths
-# and the rotor lift limits; the extra knobs of the paper's method (network learning rate, PD
-# adaptation rate, mass adaptation rate) are chosen on a stated grid to minimise one cost over
-# the three case studies, so the paper's method gets its best shot and no baseline is detuned.
-# Run: python -m quadadrc.analysis.tuning --out reports/data/adaptive_rates.json (the report
-# shows the stored file; rerun it when a law or a default changes).
+"""Grid search of the adaptation rates of bp-aladrc (the paper gives none).
+
+The rule (docs/controllers.md, "Fair tuning"): every controller shares LADRC's bandwidths
+and the rotor lift limits; the extra knobs of the paper's method (network learning rate, PD
+adaptation rate, mass adaptation rate) are chosen on a stated grid to minimise one cost over
+the three case studies, so the paper's method gets its best shot and no baseline is detuned.
+Run: python -m quadadrc.analysis.tuning --out reports/data/adaptive_rates.json (the report
+shows the stored file; rerun it when a law or a default changes)."""
 
 from __future__ import annotations
 
@@ -33,7 +33,8 @@ def cost(result) -> float:
     if not result.ok:
         return math.inf
     total = 0.0
-    for ch in ("z", "phi", "theta", "psi"):
+    from ..model.dynamics import CHANNELS
+    for ch in CHANNELS:
         r = result[f"{ch}_ref"]
         total += step_metrics(result.t, result[ch], r).itae / abs(r[-1])
     return total

@@ -28,6 +28,7 @@ import warnings
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from quadadrc.model.dynamics import CHANNELS
 from quadadrc.sim.api import prepare
 from quadadrc.sim.simulator import integrate
 
@@ -41,12 +42,12 @@ def numpy_ladrc_rhs(cl):
     """Hand-written NumPy closed loop: plant of Eq. 13, four LESOs, Eq. 20, allocation."""
     v = cl.vehicle
     c = cl.controller
-    tun = [c.tuning(ch) for ch in ("z", "phi", "theta", "psi")]
+    tun = [c.tuning(ch) for ch in CHANNELS]
     beta = np.array([t.leso_gains for t in tun])
     kp = np.array([t.kp for t in tun])
     kd = np.array([t.kd for t in tun])
     b0 = np.array([t.b0 for t in tun])
-    r = np.array([cl.reference.final_values()[ch] for ch in ("z", "phi", "theta", "psi")])
+    r = np.array([cl.reference.final_values()[ch] for ch in CHANNELS])
     m, g, kf, l = v.total_mass, v.g, v.drag, v.arm
     H = np.vstack([np.ones(4), ROLL, PITCH, YAW])
     scale = np.array([m, v.Ix / v.lift_coeff, v.Iy / v.lift_coeff, v.Iz / v.yaw_coeff])
@@ -252,7 +253,7 @@ def bench_lyapunov():
     from quadadrc.analysis import lyapunov as ly
     g = ly.exact_observer_graph(8.0)
     n = 100_000
-    X, _ = ly._sample(g, ly.Region(), n, np.random.default_rng(0), 8.0, (5, 11), (0.5, 2.0))
+    X, _ = ly.sample(g, ly.Region(), n, np.random.default_rng(0), 8.0, (5, 11), (0.5, 2.0))
     ly.evaluate(g, X, 8.0)                          # build the mapped functions once
     t0 = time.perf_counter()
     ly.evaluate(g, X, 8.0)

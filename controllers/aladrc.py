@@ -1,8 +1,8 @@
-# BP-LADRC and BP-ALADRC (paper Sections 4.2-5): LADRC whose LESO gains are retuned online by
-# the BP network, plus the adaptive PD law and the mass-adaptive altitude law, all as states of
-# the same CasADi ODE. The printed laws (Eqs. 41-45) divide by the unknown gain error; what is
-# implemented is the well-posed gradient law with projection whose Lyapunov function is Eq. 46
-# (derivation in docs/controllers.md).
+"""BP-LADRC and BP-ALADRC (paper Sections 4.2-5): LADRC whose LESO gains are retuned online by
+the BP network, plus the adaptive PD law and the mass-adaptive altitude law, all as states of
+the same CasADi ODE. The printed laws (Eqs. 41-45) divide by the unknown gain error; what is
+implemented is the well-posed gradient law with projection whose Lyapunov function is Eq. 46
+(derivation in docs/controllers.md)."""
 
 from __future__ import annotations
 

@@ -1,9 +1,9 @@
-# The controller interface every controller of the toolkit implements.
-#
-# A controller is a symbolic object: given CasADi symbols for its own states, the measured
-# outputs and the references, it returns its virtual control and a function giving its state
-# derivative from the *applied* (saturated) control. The closed loop (quadadrc.sim.closed_loop)
-# assembles plant, allocation, saturation and any controller generically from this.
+"""The controller interface every controller of the toolkit implements.
+
+A controller is a symbolic object: given CasADi symbols for its own states, the measured
+outputs and the references, it returns its virtual control and a function giving its state
+derivative from the *applied* (saturated) control. The closed loop (quadadrc.sim.closed_loop)
+assembles plant, allocation, saturation and any controller generically from this."""
 
 from __future__ import annotations
 
@@ -13,12 +13,12 @@ from typing import Any, Callable, Protocol, runtime_checkable
 import casadi as ca
 import numpy as np
 
+from ..model.dynamics import CHANNELS
 from ..model.params import check_range
 
 __all__ = ["CHANNELS", "ALLOCATIONS", "ChannelTuning", "ControllerInputs", "ControlLaw",
            "Controller", "CAPABILITIES", "has_capability", "require"]
 
-CHANNELS = ("z", "phi", "theta", "psi")
 # How the attitude channels' virtual controls reach the mixer (sim/allocation.py): "paper" as
 # body angular accelerations (Eq. 12), "decoupled" as Euler-angle accelerations mapped
 # through W(eta).

@@ -1,6 +1,6 @@
-# The BP network of Section 4.3 (Eqs. 30-35) that retunes the LESO gains online, with the
-# training rule the paper leaves out: continuous-time gradient descent on the observer's
-# innovation, with forward sensitivities of the LESO (docs/controllers.md, "BP network").
+"""The BP network of Section 4.3 (Eqs. 30-35) that retunes the LESO gains online, with the
+training rule the paper leaves out: continuous-time gradient descent on the observer's
+innovation, with forward sensitivities of the LESO (docs/controllers.md, "BP network")."""
 
 from __future__ import annotations
 

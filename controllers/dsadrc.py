@@ -1,5 +1,5 @@
-# Dynamic-surface ADRC (the paper's ref. 23, Zhang, Chen and Sun 2020), per channel: the same
-# LESO as LADRC for the total disturbance, and a dynamic-surface law on the tracking error.
+"""Dynamic-surface ADRC (the paper's ref. 23, Zhang, Chen and Sun 2020), per channel: the same
+LESO as LADRC for the total disturbance, and a dynamic-surface law on the tracking error."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
-# Linear ADRC (paper Section 4.1, the baseline of its ref. 30): a LESO and a PD law with
-# reference feed-forward per channel, u = (u_p - z3) / b0 (Eq. 20).
+"""Linear ADRC (paper Section 4.1, the baseline of its ref. 30): a LESO and a PD law with
+reference feed-forward per channel, u = (u_p - z3) / b0 (Eq. 20)."""
 
 from __future__ import annotations
 

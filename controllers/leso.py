@@ -1,4 +1,4 @@
-# Third-order linear extended state observer (LESO), paper Eqs. 16-19.
+"""Third-order linear extended state observer (LESO), paper Eqs. 16-19."""
 
 from __future__ import annotations
 

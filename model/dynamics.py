@@ -1,10 +1,10 @@
-# Variable-mass 6-DOF quadrotor dynamics (paper Eqs. 1-13) as CasADi SX expressions, with the
-# paper's kinematics (Euler-angle rates as body rates) or the exact rigid body (body rates,
-# Euler's equations, Z-Y-X kinematics) selected by ``VehicleParams.kinematics``.
-#
-# This is the single symbolic plant: the simulator, the linearisation and the Lyapunov checks
-# all evaluate these expressions. Every reading of a garbled equation is written in
-# docs/model.md with its equation number.
+"""Variable-mass 6-DOF quadrotor dynamics (paper Eqs. 1-13) as CasADi SX expressions, with the
+paper's kinematics (Euler-angle rates as body rates) or the exact rigid body (body rates,
+Euler's equations, Z-Y-X kinematics) selected by ``VehicleParams.kinematics``.
+
+This is the single symbolic plant: the simulator, the linearisation and the Lyapunov checks
+all evaluate these expressions. Every reading of a garbled equation is written in
+docs/model.md with its equation number."""
 
 from __future__ import annotations
 
@@ -14,7 +14,8 @@ import numpy as np
 from .params import VehicleParams
 
 __all__ = [
-    "STATE_NAMES", "RIGID_BODY_STATE_NAMES", "state_names", "OUTPUT_NAMES", "LIFT_NAMES",
+    "CHANNELS", "STATE_NAMES", "RIGID_BODY_STATE_NAMES", "state_names", "OUTPUT_NAMES",
+    "LIFT_NAMES",
     "DISTURBANCE_NAMES", "ROLL_SIGNS", "PITCH_SIGNS", "YAW_SIGNS", "PITCH_LIMIT",
     "released_mass", "current_mass", "centroid_offset", "moment_arm",
     "mixer_matrix", "mixer_inverse", "euler_rate_matrix", "euler_rate_matrix_inverse",
@@ -32,7 +33,10 @@ RIGID_BODY_STATE_NAMES = STATE_NAMES[:9] + ("p", "q", "r")
 # (between output samples too: singularity_excursion) ends with status "singular". 85 deg, a
 # documented choice (docs/model.md).
 PITCH_LIMIT = 85.0 * np.pi / 180.0
-OUTPUT_NAMES = ("z", "phi", "theta", "psi")          # the four controlled outputs (Eq. 14)
+# The four controlled outputs (Eq. 14): the package's one list of channels, in this order
+# everywhere (controllers, references, metrics, reports).
+CHANNELS = ("z", "phi", "theta", "psi")
+OUTPUT_NAMES = CHANNELS
 LIFT_NAMES = ("L1", "L2", "L3", "L4")
 DISTURBANCE_NAMES = ("d_z", "d_phi", "d_theta", "d_psi")  # m/s^2, rad/s^2 (additive)
 OUTPUT_INDEX = tuple(STATE_NAMES.index(n) for n in OUTPUT_NAMES)

@@ -1,11 +1,11 @@
-# Independent Newton-Euler derivation of the variable-mass quadrotor, in SymPy.
-#
-# A second derivation of the plant, built only from first principles: elementary rotation
-# matrices, rotor position vectors, cross products and the Euler equations of a rigid body.
-# It does not use the CasADi model (no casadi import, no shared formulas); the test
-# tests/test_model_sympy.py compares the two numerically. Conventions: world frame E with z up
-# and gravity (0, 0, -g); body frame B; R (B -> E) = Rz(psi) Ry(theta) Rx(phi); states, lifts
-# and disturbances in the order of quadadrc.model.dynamics.
+"""Independent Newton-Euler derivation of the variable-mass quadrotor, in SymPy.
+
+A second derivation of the plant, built only from first principles: elementary rotation
+matrices, rotor position vectors, cross products and the Euler equations of a rigid body.
+It does not use the CasADi model (no casadi import, no shared formulas); the test
+tests/test_model_sympy.py compares the two numerically. Conventions: world frame E with z up
+and gravity (0, 0, -g); body frame B; R (B -> E) = Rz(psi) Ry(theta) Rx(phi); states, lifts
+and disturbances in the order of quadadrc.model.dynamics."""
 
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
-# Vehicle and load parameters of the variable-mass quadrotor (paper Table 1 and Section 2).
-#
-# Plain frozen data with SI units in the comments. Everything is validated on construction so
-# that a bad value fails where it is written, with the field name and the allowed range.
+"""Vehicle and load parameters of the variable-mass quadrotor (paper Table 1 and Section 2).
+
+Plain frozen data with SI units in the comments. Everything is validated on construction so
+that a bad value fails where it is written, with the field name and the allowed range."""
 
 from __future__ import annotations
 

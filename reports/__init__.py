@@ -1,4 +1,4 @@
-# The analysis report builder (code and templates; generated output goes to --out).
+"""The analysis report builder (code and templates; generated output goes to --out)."""
 
 from .builder import build_report
 

@@ -1,4 +1,5 @@
-# Figures of simulated trajectories. Angles are shown in degrees (labelled); data stay in SI.
+"""Figures of simulated trajectories. Angles are shown in degrees (labelled); data stay in SI.
+"""
 
 from __future__ import annotations
 
@@ -11,11 +12,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..model.dynamics import CHANNELS
 __all__ = ["plot_outputs", "plot_errors", "plot_lifts", "CHANNEL_LABELS"]
 
 CHANNEL_LABELS = {"z": ("altitude z", "m", 1.0), "phi": ("roll φ", "deg", 180 / math.pi),
                   "theta": ("pitch θ", "deg", 180 / math.pi), "psi": ("yaw ψ", "deg", 180 / math.pi)}
-CHANNELS = ("z", "phi", "theta", "psi")
 
 
 def _grid(title: str):

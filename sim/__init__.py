@@ -1,4 +1,4 @@
-# Simulation: references, case studies, closed-loop assembly, CVODES integration, results.
+"""Simulation: references, case studies, closed-loop assembly, CVODES integration, results."""
 
 from .api import prepare, simulate
 from .cases import CASES, CaseStudy, get_case

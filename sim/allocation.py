@@ -1,13 +1,13 @@
-# Control allocation: a controller's virtual controls -> saturated rotor lifts, and the control
-# the plant really received (what the observers must see).
-#
-# Two allocations (``LADRCParams.allocation``), docs/controllers.md "Allocation":
-# - "paper": u_phi, u_theta, u_psi go to the Eq.-12 mixer as U2..U4, i.e. as body angular
-#   accelerations (over b0). Right for the paper's model, where Euler rates are body rates.
-# - "decoupled": the attitude channels' virtual controls are desired Euler-angle accelerations
-#   a = b0 u, mapped to body angular accelerations omega' = W(eta) a (+ optional feed-forward
-#   of W' eta' and the gyroscopic term from the estimated rates) before the mixer; the applied
-#   control is mapped back through W(eta)^-1, so each observer sees its own channel.
+"""Control allocation: a controller's virtual controls -> saturated rotor lifts, and the control
+the plant really received (what the observers must see).
+
+Two allocations (``LADRCParams.allocation``), docs/controllers.md "Allocation":
+- "paper": u_phi, u_theta, u_psi go to the Eq.-12 mixer as U2..U4, i.e. as body angular
+accelerations (over b0). Right for the paper's model, where Euler rates are body rates.
+- "decoupled": the attitude channels' virtual controls are desired Euler-angle accelerations
+a = b0 u, mapped to body angular accelerations omega' = W(eta) a (+ optional feed-forward
+of W' eta' and the gyroscopic term from the estimated rates) before the mixer; the applied
+control is mapped back through W(eta)^-1, so each observer sees its own channel."""
 
 from __future__ import annotations
 

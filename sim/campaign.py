@@ -291,7 +291,8 @@ def summary(rows: list[dict], metrics=("overshoot", "settling_time", "iae")) -> 
                                                           "reason": r.get("reason")}
                                                          for r in rows if r.get("status") != "ok"],
            "metrics": {}}
-    for ch in ("z", "phi", "theta", "psi"):
+    from ..model.dynamics import CHANNELS
+    for ch in CHANNELS:
         for m in metrics:
             v = np.array([r["metrics"][ch][m] for r in ok if r["metrics"][ch][m] is not None],
                          float)

@@ -1,4 +1,4 @@
-# The paper's case studies as plain data: references, vehicle changes and duration.
+"""The paper's case studies as plain data: references, vehicle changes and duration."""
 
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
-# Compiled right-hand sides for CVODES: the closed-loop ODE (and the derivatives CVODES asks for
-# at init) generated as C by CasADi, compiled once with the system C compiler and cached on disk
-# under a hash of the generated source, so a later run with the same model and controller
-# parameters loads the library in milliseconds.
+"""Compiled right-hand sides for CVODES: the closed-loop ODE (and the derivatives CVODES asks for
+at init) generated as C by CasADi, compiled once with the system C compiler and cached on disk
+under a hash of the generated source, so a later run with the same model and controller
+parameters loads the library in milliseconds."""
 
 from __future__ import annotations
 

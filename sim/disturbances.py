@@ -1,4 +1,4 @@
-# External disturbances: Gaussian white noise as a zero-order-hold sequence (Case Study 2).
+"""External disturbances: Gaussian white noise as a zero-order-hold sequence (Case Study 2)."""
 
 from __future__ import annotations
 

@@ -1,11 +1,11 @@
-# A one-step integrator for held inputs: Dormand-Prince 5(4) over each hold interval (or
-# controller sample), with the interval bisected until the embedded error estimate meets
-# rtol/atol. CVODES is a multistep method, so a zero-order-hold input makes it restart at every
-# interval (order 1, tiny first step): measured on the 2-core machine, a restart of CasADi's
-# CVODES costs about 10 us even for a one-state ODE, which alone caps a 10 s run at a 1 kHz hold
-# at 100x real time. A one-step method has no history to lose at an input jump. It is built as
-# CasADi Functions from the same right-hand side the CVODES path integrates (the closed loop's
-# ``rhs`` or the plant's), so it can be mapped over the holds and compiled to C in one piece.
+"""A one-step integrator for held inputs: Dormand-Prince 5(4) over each hold interval (or
+controller sample), with the interval bisected until the embedded error estimate meets
+rtol/atol. CVODES is a multistep method, so a zero-order-hold input makes it restart at every
+interval (order 1, tiny first step): measured on the 2-core machine, a restart of CasADi's
+CVODES costs about 10 us even for a one-state ODE, which alone caps a 10 s run at a 1 kHz hold
+at 100x real time. A one-step method has no history to lose at an input jump. It is built as
+CasADi Functions from the same right-hand side the CVODES path integrates (the closed loop's
+``rhs`` or the plant's), so it can be mapped over the holds and compiled to C in one piece."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
-# Reference signals with their first two derivatives, as CasADi expressions of time.
-#
-# LADRC uses r, r' and r'' (feed-forward of Eq. 20), so every reference carries them exactly.
+"""Reference signals with their first two derivatives, as CasADi expressions of time.
+
+LADRC uses r, r' and r'' (feed-forward of Eq. 20), so every reference carries them exactly."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
+from ..model.dynamics import CHANNELS
 from ..model.params import check_range
 
 __all__ = ["Step", "SmoothStep", "ReferenceSet"]
@@ -96,14 +97,14 @@ class ReferenceSet:
 
     def expr(self, t) -> ca.SX:
         """4x3 matrix: rows z, phi, theta, psi; columns r, r', r''."""
-        rows = [ca.horzcat(*getattr(self, ch).expr(t)) for ch in ("z", "phi", "theta", "psi")]
+        rows = [ca.horzcat(*getattr(self, ch).expr(t)) for ch in CHANNELS]
         return ca.vertcat(*rows)
 
     def final_values(self) -> dict[str, float]:
-        return {ch: float(getattr(self, ch).value) for ch in ("z", "phi", "theta", "psi")}
+        return {ch: float(getattr(self, ch).value) for ch in CHANNELS}
 
     def initial_values(self) -> dict[str, float]:
-        return {ch: float(getattr(self, ch).initial) for ch in ("z", "phi", "theta", "psi")}
+        return {ch: float(getattr(self, ch).initial) for ch in CHANNELS}
 
     @staticmethod
     def case1() -> "ReferenceSet":

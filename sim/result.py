@@ -1,4 +1,4 @@
-# Simulation result: time, named columns and metadata; saved as CSV + JSON without loss.
+"""Simulation result: time, named columns and metadata; saved as CSV + JSON without loss."""
 
 from __future__ import annotations
 

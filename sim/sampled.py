@@ -1,7 +1,7 @@
-# The sampled-data closed loop (the paper's Remark 3): the controller runs at a sample time Ts
-# with its observer discretised, the plant is integrated by CVODES (or the one-step dopri solver)
-# between samples with the lifts held. One step of the loop is a CasADi Function; a run maps it
-# over blocks of samples with ``mapaccum``, and its exact Jacobian gives the discrete loop.
+"""The sampled-data closed loop (the paper's Remark 3): the controller runs at a sample time Ts
+with its observer discretised, the plant is integrated by CVODES (or the one-step dopri solver)
+between samples with the lifts held. One step of the loop is a CasADi Function; a run maps it
+over blocks of samples with ``mapaccum``, and its exact Jacobian gives the discrete loop."""
 
 from __future__ import annotations
 

@@ -13,7 +13,7 @@ import casadi as ca
 import numpy as np
 
 from ..model.params import check_range
-from ..model.dynamics import LIFT_NAMES, PITCH_LIMIT
+from ..model.dynamics import CHANNELS, LIFT_NAMES, PITCH_LIMIT
 from .closed_loop import METRIC_SIGNALS, N_DIST, ClosedLoop, ClosedLoopGraph
 from .stepping import (BLOCK, CVODES_METHODS, METHODS, Run, accumulate, cvodes_options,
                        interval_step, numpy_call, onestep_stats, trajectory)
@@ -291,7 +291,7 @@ def assemble(cl: ClosedLoop, settings: SimSettings, main: Run, p: np.ndarray | N
         for i, n in enumerate(LIFT_NAMES):
             columns[n] = H[:, i]
             columns.pop(f"{n}_cmd", None)
-        for i, ch in enumerate(("z", "phi", "theta", "psi")):
+        for i, ch in enumerate(CHANNELS):
             columns[f"u_{ch}"] = H[:, 4 + i]
     if metrics_only:
         return SimResult(columns=columns, metadata={"status": status, "failure": failure})

@@ -14,7 +14,7 @@ def test_exact_observer_claim_holds_on_every_sample():
 
 def test_exact_observer_V_is_non_increasing_along_a_trajectory():
     g = ly.exact_observer_graph(8.0)
-    X, _ = ly._sample(g, ly.Region(), 3, np.random.default_rng(5), 8.0, (5.0, 11.0), (0.5, 2.0))
+    X, _ = ly.sample(g, ly.Region(), 3, np.random.default_rng(5), 8.0, (5.0, 11.0), (0.5, 2.0))
     for x0 in X:
         t, V = ly.trajectory(g, x0, 5.0, 501)
         assert np.all(np.diff(V) <= 1e-8 * (1 + np.abs(V[:-1])))

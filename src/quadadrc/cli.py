@@ -1,7 +1,7 @@
-# Command-line interface: `quadadrc simulate` and `quadadrc report`.
-#
-# Bad input ends with one line naming the option and the allowed values, exit code 2 and no
-# traceback. Degrees appear only here and in the report; the library works in radians.
+"""Command-line interface: `quadadrc simulate` and `quadadrc report`.
+
+Bad input ends with one line naming the option and the allowed values, exit code 2 and no
+traceback. Degrees appear only here and in the report; the library works in radians."""
 
 from __future__ import annotations
 
@@ -217,7 +217,8 @@ def _print_metrics(metrics: dict) -> None:
     from .reports.figures import CHANNEL_LABELS
     print(f"{'channel':<12}{'rise [s]':>10}{'settle [s]':>12}{'overshoot [%]':>15}"
           f"{'ss error':>16}{'IAE':>16}")
-    for ch in ("z", "phi", "theta", "psi"):
+    from .model.dynamics import CHANNELS
+    for ch in CHANNELS:
         m = metrics[ch]
         name, unit, k = CHANNEL_LABELS[ch]
         f = lambda v: "—" if v is None else f"{v:.3f}"  # noqa: E731

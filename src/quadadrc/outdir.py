@@ -1,5 +1,5 @@
-# Output folders: quadadrc overwrites only files it wrote itself (listed in a manifest), so
-# nothing a user wrote is overwritten silently.
+"""Output folders: quadadrc overwrites only files it wrote itself (listed in a manifest), so
+nothing a user wrote is overwritten silently."""
 
 from __future__ import annotations
 

@@ -1,0 +1,141 @@
+"""The paper's case studies, one section each: figures, metrics, the claims beside them."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import fields
+from importlib import resources
+
+from ...analysis.claims import LABELS, claims_for_case
+from ...analysis.metrics import trajectory_metrics
+from ...analysis.tuning import MASS_TOLERANCE
+from ...controllers import default_params
+from ...controllers.aladrc import ERROR_SCALES
+from ...model.dynamics import CHANNELS
+from ...model.params import VehicleParams
+from ...sim.cases import CASES
+from ..builder import ReportContext
+from ..document import Code, Figure, Paragraph, Section, Table, fmt
+from ..figures import (CHANNEL_LABELS, plot_errors, plot_gains, plot_leso_gains, plot_lifts,
+                       plot_mass, plot_noise, plot_outputs)
+
+__all__ = ['metrics_table', 'section_case']
+
+
+def metrics_table(metrics: dict) -> Table:
+    """Per controller and channel: rise, settling, overshoot, steady-state error, IAE (angles
+    in degrees), and a status/energy row; ``metrics`` as from ``trajectory_metrics``."""
+    return Table(["controller", "channel", "rise 10-90 % [s]", "settling 2 % [s]",
+                  "overshoot [%]", "steady-state error", "IAE"], _metrics_rows(metrics))
+
+
+def _metrics_rows(metrics: dict) -> list[list[str]]:
+    rows = []
+    for name, mm in metrics.items():
+        for ch in CHANNELS:
+            m = mm[ch]
+            label, unit, k = CHANNEL_LABELS[ch]
+            rows.append([LABELS.get(name, name), label, fmt(m["rise_time"]),
+                         fmt(m["settling_time"]), f"{m['overshoot']:.2f}",
+                         f"{fmt(m['steady_state_error'] * k)} {unit}",
+                         f"{fmt(m['iae'] * k)} {unit}·s"])
+        rows.append([LABELS.get(name, name), "all", "", "", "", f"status {mm['status']}",
+                     f"energy {fmt(mm['control_energy'])} N²·s"])
+    return rows
+
+
+def section_case(case: int):
+    def build(ctx: ReportContext) -> Section:
+        cs = CASES[case]
+        results = {LABELS[n]: ctx.result(case, n) for n in cs.controllers}
+        by_name = {n: ctx.result(case, n) for n in cs.controllers}
+        d = f"figures/case{case}"
+        blocks = [Paragraph(cs.title + ". Model: the paper's kinematics and allocation.")]
+        failed = [LABELS[n] for n, r in by_name.items() if not r.ok]
+        if failed:
+            f = {n: r.metadata.get("failure") for n, r in by_name.items() if not r.ok}
+            blocks.append(Paragraph("FAILED runs (shown up to the failure): " + "; ".join(
+                f"{LABELS[n]} at t = {v.get('t')} s ({v.get('reason') or v.get('state')})"
+                for n, v in f.items())))
+        if cs.noise is not None:
+            n = cs.noise
+            blocks.append(Paragraph(f"Noise: N({n.mean:g}, {n.variance:g}) on every channel "
+                                    f"(m/s² on z, rad/s² on the angles), held over {n.hold:g} s, "
+                                    f"seed {by_name[cs.controllers[0]].metadata['seed']} "
+                                    "(numpy PCG64); the same seed gives the same run to the bit."))
+        plot_outputs(results, ctx.out.path(f"{d}/outputs.png"),
+                     f"Case Study {case}: outputs and references")
+        plot_errors(results, ctx.out.path(f"{d}/errors.png"), f"Case Study {case}: tracking errors")
+        plot_errors(results, ctx.out.path(f"{d}/errors_late.png"),
+                    f"Case Study {case}: tracking errors after the transient (t ≥ 3 s)", t_from=3.0)
+        lead = cs.controllers[0]
+        plot_lifts(by_name[lead], ctx.out.path(f"{d}/lifts.png"),
+                   f"Case Study {case}: rotor lifts ({LABELS[lead]})",
+                   by_name[lead].metadata["vehicle"]["lift_max"])
+        blocks += [Figure(f"{d}/outputs.png", f"Case {case}: outputs (solid) against the "
+                          "references (dashed), all controllers of the case; angles in degrees."),
+                   Figure(f"{d}/errors.png", f"Case {case}: tracking errors (reference - output)."),
+                   Figure(f"{d}/errors_late.png", f"Case {case}: the same errors from t = 3 s on, "
+                          "where the disturbance and the load release show."),
+                   Figure(f"{d}/lifts.png", f"Case {case}: rotor lifts of {LABELS[lead]} with the "
+                          "limits (dotted) and the lift that holds the final attitude (dashed).")]
+        if cs.noise is not None:
+            plot_noise(by_name[lead], ctx.out.path(f"{d}/noise.png"),
+                       "Case Study 2: the held Gaussian disturbance")
+            blocks.append(Figure(f"{d}/noise.png", "Case 2: the disturbance sequence (the "
+                                 "paper's Figure 6)."))
+        if "bp-aladrc" in by_name and "kp_hat_z" in by_name["bp-aladrc"].columns:
+            plot_gains(by_name["bp-aladrc"], ctx.out.path(f"{d}/pd_gains.png"),
+                       f"Case Study {case}: adapted PD gains of BP-ALADRC")
+            blocks.append(Figure(f"{d}/pd_gains.png", f"Case {case}: k̂p and k̂d relative to their "
+                                 "initial values (the paper's Figure 9)."))
+        bp = {LABELS[n]: r for n, r in by_name.items() if "beta1_z" in r.columns}
+        if bp:
+            plot_leso_gains(bp, ctx.out.path(f"{d}/leso_gains.png"),
+                            f"Case Study {case}: LESO gains chosen by the BP network")
+            blocks.append(Figure(f"{d}/leso_gains.png", f"Case {case}: β1..β3 relative to the "
+                                 "nominal [3ω0, 3ω0², ω0³]."))
+        if cs.release.kind != "none":
+            plot_mass(results, ctx.out.path(f"{d}/mass.png"),
+                      "Case Study 3: load release and mass estimate")
+            r = by_name["bp-aladrc"]
+            err = abs(r["mass_hat"][-1] - r["total_mass"][-1])
+            from ...analysis.metrics import iae_after
+            from ...sim.api import simulate
+            ctx_runs = {"LADRC": ctx.result(3, "ladrc"),
+                        "BP-ALADRC without mass law, LESO altitude law":
+                            simulate(3, "bp-aladrc-nomass", altitude_law="leso")}
+            blocks.append(Paragraph(
+                "Context for the mass-law claim: the ablation `bp-aladrc-nomass` keeps Eq. 37's "
+                "altitude law, which has no disturbance estimate, so freezing the mass also "
+                "removes the altitude channel's only integral action. Altitude IAE from 2 s: "
+                + ", ".join(f"{LABELS[n]} {iae_after(by_name[n], 2.0):.3f} m·s" for n in by_name)
+                + ", " + ", ".join(f"{k} {iae_after(v, 2.0):.3f} m·s" for k, v in ctx_runs.items())
+                + ". " + ("The plain LESO (LADRC) rejects the load change at least as well as "
+                          "the mass law (BP-ALADRC)."
+                          if iae_after(ctx_runs["LADRC"], 2.0) <= iae_after(by_name["bp-aladrc"], 2.0)
+                          else "The mass law (BP-ALADRC) rejects the load change better than "
+                               "the plain LESO (LADRC).")))
+            blocks += [Figure(f"{d}/mass.png", "Case 3: the true total mass (the paper's Figure "
+                              "10) and each controller's mass value."),
+                       Paragraph(f"BP-ALADRC's mass estimate at t = {r.t[-1]:g} s: "
+                                 f"{r['mass_hat'][-1]:.3f} kg against {r['total_mass'][-1]:.3f} kg "
+                                 f"(error {err:.3f} kg).")]
+        metrics = {n: trajectory_metrics(r) for n, r in by_name.items()}
+        blocks.append(metrics_table(metrics))
+        ver = [f"{LABELS[n]} {fmt(r.metadata['verification']['max_deviation'])}"
+               for n, r in by_name.items() if r.metadata.get("verification", {}).get("max_deviation") is not None]
+        if ver:
+            blocks.append(Paragraph("Verification (largest deviation from the 100x tighter run, "
+                                    "scaled by max(1, |x|)): " + ", ".join(ver) + "."))
+        claims = claims_for_case(case, by_name)
+        ctx.cache.setdefault("claims", {})[case] = claims
+        blocks.append(Table(["the paper says", "measured", "verdict", "note"],
+                            [[c.paper, c.measured, c.verdict.upper(), c.note] for c in claims]))
+        blocks.append(Paragraph(f"Data: `data/case{case}/<controller>.csv` with metadata "
+                                f"`data/case{case}/<controller>.json`."))
+        return Section(f"Case Study {case}", blocks)
+
+    build.__name__ = f"section_case{case}"
+    return build

@@ -1,0 +1,40 @@
+"""The verdicts on the paper's claims, collected."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import fields
+from importlib import resources
+
+from ...analysis.claims import LABELS, claims_for_case
+from ...analysis.metrics import trajectory_metrics
+from ...analysis.tuning import MASS_TOLERANCE
+from ...controllers import default_params
+from ...controllers.aladrc import ERROR_SCALES
+from ...model.dynamics import CHANNELS
+from ...model.params import VehicleParams
+from ...sim.cases import CASES
+from ..builder import ReportContext
+from ..document import Code, Figure, Paragraph, Section, Table, fmt
+from ..figures import (CHANNEL_LABELS, plot_errors, plot_gains, plot_leso_gains, plot_lifts,
+                       plot_mass, plot_noise, plot_outputs)
+
+__all__ = ['section_claims']
+
+
+def section_claims(ctx: ReportContext) -> Section:
+    claims = [c for case in sorted(ctx.cache.get("claims", {}))
+              for c in ctx.cache["claims"][case]]
+    counts = {v: sum(c.verdict == v for c in claims)
+              for v in ("holds", "does not hold", "not comparable")}
+    return Section("The paper's claims: summary", [
+        Paragraph(f"On the paper's model: {len(claims)} claims checked: {counts['holds']} hold, "
+                  f"{counts['does not hold']} do not hold, {counts['not comparable']} are not "
+                  f"comparable. 'Significantly' is read as at least 10 % better than every rival "
+                  "named; settling uses the 2 % band. The paper gives no gains, so its absolute "
+                  "times (1 s, 1.2 s, 2.3 s) belong to its own tuning; the comparisons here are "
+                  "between controllers tuned by one rule."),
+        Table(["case", "the paper says", "verdict"],
+              [[str(c.case), c.paper, c.verdict.upper()] for c in claims]),
+    ])

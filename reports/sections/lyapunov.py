@@ -1,0 +1,140 @@
+"""The Lyapunov conditions of Section 5, sampled."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import fields
+from importlib import resources
+
+from ...analysis.claims import LABELS, claims_for_case
+from ...analysis.metrics import trajectory_metrics
+from ...analysis.tuning import MASS_TOLERANCE
+from ...controllers import default_params
+from ...controllers.aladrc import ERROR_SCALES
+from ...model.dynamics import CHANNELS
+from ...model.params import VehicleParams
+from ...sim.cases import CASES
+from ..builder import ReportContext
+from ..document import Code, Figure, Paragraph, Section, Table, fmt
+from ..figures import (CHANNEL_LABELS, plot_errors, plot_gains, plot_leso_gains, plot_lifts,
+                       plot_mass, plot_noise, plot_outputs)
+
+__all__ = ['section_lyapunov']
+
+
+def section_lyapunov(ctx: ReportContext) -> Section:
+    import numpy as np
+
+    from ...analysis import lyapunov as ly
+    from ..figures import plot_hist, plot_roa, plot_V
+
+    d = "figures/lyapunov"
+    res = {"exact-observer": ly.check("exact-observer", 20000, 0),
+           "full, observer exact (errors 0)": ly.check("full", 20000, 0, region=ly.Region(
+               obs_pos=0.0, obs_rate=0.0, obs_dist=0.0)),
+           "full": ly.check("full", 20000, 0),
+           "full, ω0 × 0.2": ly.check("full", 20000, 0, w0_scale=0.2),
+           "exact-observer, rigid body": ly.check("exact-observer", 20000, 0,
+                                                  kinematics="rigid-body"),
+           "full, rigid body, paper allocation": ly.check("full", 20000, 0,
+                                                          kinematics="rigid-body"),
+           "full, rigid body, decoupled allocation": ly.check("full", 20000, 0,
+                                                              kinematics="rigid-body",
+                                                              allocation="decoupled")}
+    rows = []
+    for k, r in res.items():
+        u = r["unsaturated"]
+        rows.append([k, str(r["samples"]), f"{100 * r['fraction_saturated']:.1f} %",
+                     f"{100 * r['fraction_claim_holds']:.2f} %",
+                     f"{100 * u['fraction_vdot_nonpositive']:.2f} %",
+                     f"{100 * u['fraction_claim_holds']:.2f} %",
+                     f"{u['worst_claim_margin']:.3g}", f"{r['certified_level']:.4g}"])
+    # Histogram of the claim margin: re-evaluate the samples of each setting (cheap).
+    margins = {}
+    for k in ("exact-observer", "full"):
+        g = ly.exact_observer_graph(8.0) if k == "exact-observer" else ly.full_graph(8.0)
+        X, _ = ly.sample(g, ly.Region(), 5000, np.random.default_rng(1), 8.0, (5.0, 11.0),
+                          (0.5, 2.0))
+        _, Dv, Bv, _ = ly.evaluate(g, X, 8.0)
+        margins[k] = Dv - Bv
+    plot_hist(margins, ctx.out.path(f"{d}/margin_hist.png"),
+              "V' minus the claimed bound −Σμσ² over samples (≤ 0: the claim holds)",
+              "claim margin V' + Σμσ²")
+    series = {}
+    for case in (1, 2, 3):
+        r = ctx.result(case, "bp-aladrc")
+        series[f"Case {case}"] = (r.t, ly.along_result(r))
+    g = ly.exact_observer_graph(8.0)
+    X, _ = ly.sample(g, ly.Region(), 1, np.random.default_rng(3), 8.0, (5.0, 11.0), (0.5, 2.0))
+    t, V = ly.trajectory(g, X[0], 10.0, 1001)
+    series["exact observer, from a sampled state"] = (t, V)
+    plot_V(series, ctx.out.path(f"{d}/V_t.png"), "V(t) of Eq. 46 along trajectories of BP-ALADRC")
+    q = ly.quadratic()
+    plot_roa(q["_plane_phi_theta"], q["roa_level"], ctx.out.path(f"{d}/roa.png"),
+             "Roll-pitch plane: sign of the nonlinear V_P' and the region estimate")
+    incr = {k: float(np.max(np.diff(v[1]))) for k, v in series.items()}
+    ex, z0 = res["exact-observer"], res["full, observer exact (errors 0)"]
+    full, low = res["full"], res["full, ω0 × 0.2"]
+    e = q["roa_largest_error_deg"]
+    terms = ly.printed_law_terms()
+    return Section("Lyapunov conditions (Section 5)", [
+        Paragraph("V of Eq. 46 is summed over the four channels (the altitude channel's σ is "
+                  "χz) with the adaptation gains as implemented, V' = ∇V·f is exact (CasADi), and "
+                  "the claim is V' ≤ −Σ μσ² (μ = α = ξ = ωc). `exact-observer` is the proof's "
+                  "setting (observer states equal the plant states, disturbance cancelled); "
+                  "`full` is the loop as simulated (plant + LESO + network + adaptive states, "
+                  "σ from the observer's estimates). Samples: uniform in a box around hover "
+                  "(errors ±0.5 m, ±10°, rates ±0.5 m/s, ±0.5 rad/s; in the full setting the "
+                  "observer errors ±0.02, ±0.2, ±2 in z1, z2, z3 around the values they estimate, "
+                  "z3 around the true total disturbance at that state), adapted gains anywhere "
+                  "in [0.5, 2] × nominal, mass estimate and true mass in [5, 11] kg. The proof "
+                  "assumes the command reaches the plant; samples whose lifts leave [0, 60] N "
+                  "are counted apart. Rows without 'rigid body' use the paper's model; on the "
+                  "rigid body the rates sampled are the body rates p, q, r in the same box. "
+                  "Sampled, not certified; "
+                  f"{ly.samples_needed(1e-3, 1e-3)} passing samples bound the violation "
+                  "probability by 1e-3 at confidence 0.999."),
+        Table(["setting", "samples", "saturated", "claim holds (all)", "V' ≤ 0 (unsaturated)",
+               "claim holds (unsaturated)", "worst margin (unsat.)", "all pass below V ="],
+              rows),
+        Paragraph(f"In the proof's setting the claim holds on {100 * ex['fraction_claim_holds']:.2f} % "
+                  f"of the samples (worst margin {ex['worst']['claim_margin']:.1e}, round-off), "
+                  f"including the {100 * ex['fraction_saturated']:.0f} % whose lifts leave the "
+                  "rotor range, which the proof's algebra does not see. The full loop with zero "
+                  f"observer error gives {100 * z0['fraction_claim_holds']:.2f} % (a cross-check "
+                  "of the two graphs). With observer errors of the stated size the claim holds "
+                  f"on only {100 * full['unsaturated']['fraction_claim_holds']:.1f} % of the "
+                  "unsaturated samples: the proof's neglect of the observer error is not "
+                  "harmless. The observer-correction terms in σ' grow with the gains β: for the "
+                  f"same error box, V' ≤ 0 holds on {100 * full['unsaturated']['fraction_vdot_nonpositive']:.1f} % "
+                  f"of the unsaturated samples at the nominal ω0 and on "
+                  f"{100 * low['unsaturated']['fraction_vdot_nonpositive']:.1f} % at ω0 × 0.2 "
+                  "(in practice a higher ω0 also makes the errors smaller). The sublevel "
+                  "sets are dominated by the gain-error terms (k̃²/(2φ) with small φ), so 'all "
+                  "pass below V = c' is a weak statement. Near hover (errors within 10°) the "
+                  "rigid body changes little: the claim holds on "
+                  + ", ".join(f"{100 * res[k]['unsaturated']['fraction_claim_holds']:.2f} % "
+                              f"({k})" for k in ("full", "full, rigid body, paper allocation",
+                                                 "full, rigid body, decoupled allocation"))
+                  + " of the unsaturated samples; the rigid body's trouble is at large "
+                  "attitudes (previous section), outside this region."),
+        Figure(f"{d}/margin_hist.png", "Distribution of V' + Σμσ² (5000 samples each; "
+               "≤ 0 where the claim holds)."),
+        Figure(f"{d}/V_t.png", "V(t) along the three case studies (full setting) and along an "
+               "exact-observer trajectory. Largest one-step increase: " + ", ".join(
+                   f"{k} {v:.3g}" for k, v in incr.items()) + "."),
+        Paragraph(f"Quadratic Lyapunov function of the linearised full loop at hover (network "
+                  f"weights and adapted gains set aside: they do not act on the loop there; the "
+                  f"mass estimate kept, it does): P from `control.lyap`, min eigenvalue "
+                  f"{q['P_min_eig']:.3g} > 0, relative residual {q['lyap_residual_relative']:.1e}. "
+                  f"Largest level of xᵀPx on which the nonlinear V_P' < 0 on {q['roa_samples']} "
+                  f"samples: {q['roa_level']:.3g}, i.e. an error in one output alone (every other "
+                  f"state at the equilibrium) of up to roll {e['phi']:.1f}°, pitch "
+                  f"{e['theta']:.1f}°, yaw {e['psi']:.1f}° or altitude {e['z']:.2f} m is "
+                  "recovered (sampled estimate; the figure shows that the roll-pitch plane alone "
+                  "passes much further out: the estimate is set by other directions)."),
+        Figure(f"{d}/roa.png", "The region-of-attraction estimate cut in the roll-pitch plane."),
+        Table(["term of Eq. 49", "with the printed laws (Eqs. 41-45)", "with the implemented laws"],
+              [[t["term"], t["printed"], t["implemented"]] for t in terms]),
+    ])
