@@ -28,6 +28,7 @@ bench: $(STAMP)
 	mkdir -p out
 	$(BIN)/python benchmarks/codegen_step.py
 	$(BIN)/python benchmarks/peers.py --json out/bench_peers.json
+	$(BIN)/python benchmarks/user_calls.py --json out/bench_user_calls.json
 
 clean:
 	rm -rf $(VENV) out build *.egg-info .pytest_cache

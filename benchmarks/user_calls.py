@@ -8,8 +8,10 @@ Rows:
   result assembly, metrics) and, beside it, the integration alone as ``integrate()`` reports it;
 - the first call of a fresh Python process (``import quadadrc`` included), with the compiled
   cache warm;
-- campaigns of Case 1 over the load mass (ladrc, bp-aladrc): scenarios per second on the local
-  pool, start-up included, and on a 2-worker Dask ``LocalCluster``.
+- campaigns of Case 1 over the load mass (ladrc, bp-aladrc; interpreted and with
+  ``fixed = {compiled = true}``): scenarios per second on the local pool, start-up included,
+  and on a 2-worker Dask ``LocalCluster`` (its start-up excluded: a cluster outlives a
+  campaign).
 Medians over ``--repeat`` runs. No assertion on time: this prints what it measures.
 """
 
@@ -63,9 +65,11 @@ def bench_first_call(name: str) -> dict:
             "call_ms": 1e3 * float(out.split()[-1])}
 
 
-def bench_campaign(name: str, n: int, scheduler: str | None = None) -> dict:
+def bench_campaign(name: str, n: int, scheduler: str | None = None,
+                   compiled: bool = False) -> dict:
     from quadadrc.sim.campaign import Campaign, run_campaign
     c = Campaign(name=f"bench-{name}", case=1, controller=name,
+                 fixed={"compiled": True} if compiled else {},
                  grid={"load_mass": [float(v) for v in np.linspace(0.0, 6.0, n)]})
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()
@@ -79,7 +83,8 @@ def bench_campaign(name: str, n: int, scheduler: str | None = None) -> dict:
             run_campaign(c, Path(d) / "r.jsonl", progress=False)
         dt = time.perf_counter() - t0
     return {"row": f"campaign, Case 1, {name}, {n} scenarios, "
-                   + ("Dask LocalCluster (2 workers)" if scheduler else "local pool"),
+                   + ("Dask LocalCluster (2 workers)" if scheduler else "local pool")
+                   + (", compiled" if compiled else ""),
             "call_ms": 1e3 * dt, "scenarios_per_s": n / dt}
 
 
@@ -94,21 +99,23 @@ def main() -> None:
     rows = [bench_simulate(n, c, rep) for n in ("ladrc", "bp-aladrc") for c in (False, True)]
     rows += [bench_first_call(n) for n in ("ladrc", "bp-aladrc")]
     sizes = {"ladrc": 200 if a.quick else 1000, "bp-aladrc": 40 if a.quick else 200}
-    rows += [bench_campaign(n, sizes[n]) for n in sizes]
-    try:
-        rows += [bench_campaign(n, sizes[n], "dask") for n in sizes]
-    except ImportError:
-        pass
-    print(f"{'what':<72}{'user call [ms]':>16}{'integration alone [ms]':>24}{'x real time':>13}"
+    for compiled in (False, True):
+        rows += [bench_campaign(n, sizes[n], compiled=compiled) for n in sizes]
+        try:
+            rows += [bench_campaign(n, sizes[n], "dask", compiled) for n in sizes]
+        except ImportError:
+            pass
+    print(f"{'what':<84}{'user call [ms]':>16}{'integration alone [ms]':>24}{'x real time':>13}"
           f"{'scenarios/s':>13}")
     for r in rows:
         integ = f"{r['integration_ms']:.2f}" if "integration_ms" in r else ""
         rtf = f"{r['rtf_call']:.0f}" if "rtf_call" in r else ""
         sps = f"{r['scenarios_per_s']:.0f}" if "scenarios_per_s" in r else ""
-        print(f"{r['row']:<72}{r['call_ms']:>16.2f}{integ:>24}{rtf:>13}{sps:>13}")
+        print(f"{r['row']:<84}{r['call_ms']:>16.2f}{integ:>24}{rtf:>13}{sps:>13}")
     print("user call: everything simulate() does (or the whole campaign, start-up included); "
           "integration alone: the CVODES call only; x real time: 10 s / user call")
     if a.json:
+        Path(a.json).parent.mkdir(parents=True, exist_ok=True)
         with open(a.json, "w") as fh:
             json.dump({"machine": platform.platform(), "rows": rows}, fh, indent=1)
 

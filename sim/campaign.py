@@ -192,8 +192,31 @@ def read_rows(path: str | Path) -> list[dict]:
 def run_chunk(c: Campaign, chunk: list[Scenario]) -> list[dict]:
     """The rows of a batch of scenarios, in order (a local worker's or a Dask task's work):
     the structure's graph is built at most once in this process, every scenario runs on it."""
+    _keep_large_blocks()
     load_imports(c.imports)
     return [run_scenario(c, sc) for sc in chunk]
+
+
+_MALLOC_TUNED = False
+
+
+def _keep_large_blocks() -> None:
+    """Let glibc serve a scenario's trajectory buffers (0.4 MB for ladrc, 3.4 MB for
+    bp-aladrc) from the heap instead of fresh ``mmap`` pages. A Dask worker runs tasks in a
+    thread, whose malloc arena maps and unmaps every such buffer: a scenario cost 5.1-5.9 ms
+    there against 4.3 ms in a main thread (ladrc), and 4.1-4.3 ms with these settings. Once per
+    process, glibc only; elsewhere nothing is done."""
+    global _MALLOC_TUNED
+    if _MALLOC_TUNED or not sys.platform.startswith("linux"):
+        return
+    _MALLOC_TUNED = True
+    try:
+        import ctypes
+        libc = ctypes.CDLL("libc.so.6")
+        libc.mallopt(-3, 64 << 20)      # M_MMAP_THRESHOLD: blocks up to 64 MiB from the heap
+        libc.mallopt(-1, 128 << 20)     # M_TRIM_THRESHOLD: keep up to 128 MiB of free heap
+    except (OSError, AttributeError):   # not glibc (musl, ...): the default allocator stays
+        pass
 
 
 def _chunks(todo: list, workers: int) -> list[list]:

@@ -150,14 +150,15 @@ def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None
     first_error = None
     if not held:
         F = _integrator(g, grid, rtol, atol, settings.max_num_steps, method, settings.compiled)
+        X = trajectory(cl.x0, n=len(grid) - 1)
         try:        # only the solver call: a failure here means CVODES stopped
-            xf, qf = numpy_call(F, {"x0": cl.x0, "p": cl.p(P[0])}, ["xf", "qf"],
-                                g.cache.buffers)
+            _, qf = numpy_call(F, {"x0": cl.x0, "p": cl.p(P[0])}, ["xf", "qf"],
+                               g.cache.buffers, into={"xf": X.T[:, 1:]})
         except RuntimeError as exc:
             first_error = str(exc).strip().splitlines()[-1]
         else:
             exc = np.diff(np.r_[0.0, qf.ravel()]) if g.guard is not None else None
-            return Run(X=trajectory(cl.x0, xf),
+            return Run(X=X,
                         stats=_stats_of(g.cache.buffers[("buffer", id(F))][1].stats()),
                         failure=None, wall_s=time.perf_counter() - t0, excursion=exc)
     # Held inputs (or, after a failed one-call run, to find where it failed): interval steps.

@@ -49,7 +49,8 @@ def _plan(F: ca.Function) -> dict:
             "index_out": {F.name_out(j): j for j in range(F.n_out())}}
 
 
-def numpy_call(F: ca.Function, args: dict, out, cache: dict | None = None):
+def numpy_call(F: ca.Function, args: dict, out, cache: dict | None = None,
+               into: dict | None = None):
     """Evaluate ``F`` on NumPy inputs into NumPy outputs through a CasADi function buffer.
 
     Converting a large DM result to NumPy costs more than integrating it (about 20 ms for a
@@ -58,6 +59,8 @@ def numpy_call(F: ca.Function, args: dict, out, cache: dict | None = None):
     output name or index (returns one (rows, cols) array) or a list of them (returns a tuple,
     all from one evaluation). Sparse outputs (Jacobians) come back dense. A buffer owns solver
     memory (CVODES is set up once per buffer), so pass ``cache`` to reuse it across calls.
+    ``into`` maps dense outputs (names or indices) to caller-owned, Fortran-contiguous arrays of their
+    shape that the buffer writes into (a trajectory lands in its final array, uncopied).
     """
     if cache is not None:
         if ("buffer", id(F)) not in cache:
@@ -83,6 +86,13 @@ def numpy_call(F: ca.Function, args: dict, out, cache: dict | None = None):
     outs = out if isinstance(out, (list, tuple)) else [out]
     want = [plan["index_out"][o] if isinstance(o, str) else o for o in outs]
     bufs = [np.empty(nnz) for nnz, _, _ in plan["outs"]]     # structural nonzeros only
+    for j, a in (into or {}).items():
+        j = plan["index_out"][j] if isinstance(j, str) else j
+        nnz, shape, where = plan["outs"][j]
+        if where is not None or a.shape != shape or not a.flags.f_contiguous:
+            raise RuntimeError(f"numpy_call: output {j} of {F.name()} needs a dense "
+                               f"Fortran-contiguous {shape} array")
+        bufs[j] = a.reshape(-1, order="F")                       # a view: no copy
     for j, r in enumerate(bufs):
         buf.set_res(j, memoryview(r))
     trigger()
@@ -218,13 +228,17 @@ def onestep_stats(S: np.ndarray, grid: np.ndarray, method: str) -> dict:
             "first_unmet_t": float(grid[unmet[0]]) if len(unmet) else None}
 
 
-def trajectory(x0: np.ndarray, XT: np.ndarray) -> np.ndarray:
-    """(n + 1, nx) trajectory from x0 and the solver's (nx, n) columns, as the transposed
-    view of one (nx, n + 1) array: each state's time series is contiguous (the result's
-    columns are views of it) and nothing is transposed in memory."""
-    out = np.empty((XT.shape[0], XT.shape[1] + 1))
+def trajectory(x0: np.ndarray, XT: np.ndarray | None = None, n: int | None = None
+               ) -> np.ndarray:
+    """(n + 1, nx) trajectory from x0 and the solver's (nx, n) columns ``XT``, as the
+    transposed view of one Fortran-ordered (nx, n + 1) array: its transpose is what the signal
+    map reads, so neither the solver's output nor the signals' input is copied. Without ``XT``
+    the array is returned with only x0 filled, for a solver to write ``out.T[:, 1:]`` into."""
+    n = XT.shape[1] if XT is not None else n
+    out = np.empty((len(x0), n + 1), order="F")
     out[:, 0] = x0
-    out[:, 1:] = XT
+    if XT is not None:
+        out[:, 1:] = XT
     return out.T
 
 
