@@ -5,6 +5,7 @@ An independent path to the numbers the CasADi linearisation gives."""
 from __future__ import annotations
 
 from functools import lru_cache
+from ..validation import InputError
 
 import control
 import sympy as sp
@@ -58,7 +59,7 @@ def numeric(name: str, **values) -> control.TransferFunction:
             and k != "s"}
     missing = sorted(free - set(values))
     if missing:
-        raise ValueError(f"{name} needs values for: " + ", ".join(missing))
+        raise InputError(f"{name} needs values for: " + ", ".join(missing))
     v = {k: 0.0 for k in ("w0", "wc", "b0", "b", "a")} | values
     return fast_tf(name, v["w0"], v["wc"], v["b0"], v["b"], v["a"])
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..controllers.base import CHANNELS, has_capability
 from ..model.dynamics import OUTPUT_INDEX, OUTPUT_NAMES, PITCH_LIMIT
+from ..validation import InputError
 
 __all__ = ["OperatingPoint", "OPERATING_POINTS", "operating_point", "Trim", "trim",
            "LinearModel", "linear_model", "linearize", "ChannelAnalysis", "analyse_channel",
@@ -50,11 +51,13 @@ class OperatingPoint:
 
     def __post_init__(self) -> None:
         from ..model.params import check_range
-        check_range("op.z", self.z)
+        from ..validation import checked, check_types
+        check_types(self, "op.")
+        checked("op.z", self.z)
         check_range("op.phi", self.phi, -math.pi / 2, math.pi / 2)
         theta = check_range("op.theta", self.theta)
         if abs(theta) >= PITCH_LIMIT:
-            raise ValueError(
+            raise InputError(
                 f"op.theta = {theta:g} rad ({math.degrees(theta):g} deg) is at the Euler-angle "
                 f"singularity (theta = +-90 deg); allowed range (-{PITCH_LIMIT:.4f}, "
                 f"{PITCH_LIMIT:.4f}) rad, i.e. |theta| < {math.degrees(PITCH_LIMIT):g} deg")
@@ -78,7 +81,7 @@ def operating_point(op) -> OperatingPoint:
     try:
         return OPERATING_POINTS[op]
     except (KeyError, TypeError):
-        raise ValueError(f"op = {op!r} is not known; allowed: " + ", ".join(OPERATING_POINTS)
+        raise InputError(f"op = {op!r} is not known; allowed: " + ", ".join(OPERATING_POINTS)
                          + " (or an OperatingPoint)") from None
 
 
@@ -469,7 +472,7 @@ def linear_model(controller="ladrc", op="hover", **overrides) -> LinearModel:
     cl = prepare(1, controller, **overrides).closed_loop
     tr = trim(cl, opp)
     if not tr.admissible:
-        raise ValueError(_inadmissible(cl, opp, tr))
+        raise InputError(_inadmissible(cl, opp, tr))
     sys = _named(cl, tr, *_matrices(cl, tr, np.ones(4)),
                  name=f"{cl.controller.name}_{opp.name}")
     return LinearModel(closed_loop=cl, op=opp, trim=tr, sys=sys)
@@ -609,6 +612,8 @@ def stable_gain_band(L: control.StateSpace, lo: float = 1e-3, hi: float = 1e3,
         raise ValueError("loop with direct feedthrough is not supported")
 
     def alpha(k):
+        if A.size == 0:                 # a static loop (every state cancelled): no poles
+            return -math.inf
         return np.linalg.eigvals(A - k * B @ C).real.max()
 
     if alpha(1.0) >= 0:

@@ -18,6 +18,7 @@ from ..controllers.base import CHANNELS
 from ..model import dynamics as dyn
 from ..model.params import VehicleParams, check_range
 from ..sim.simulator import numpy_call
+from ..validation import InputError, checked
 
 __all__ = ["Region", "SETTINGS", "LyapunovGraph", "exact_observer_graph", "full_graph",
            "check", "lyapunov", "sample", "evaluate", "quadratic", "samples_needed", "printed_law_terms"]
@@ -48,7 +49,7 @@ class Region:
 
     def __post_init__(self) -> None:
         if self.kind not in ("box", "ball"):
-            raise ValueError(f"region.kind = {self.kind!r} is not known; allowed 'box', 'ball'")
+            raise InputError(f"region.kind = {self.kind!r} is not known; allowed 'box', 'ball'")
         for f in ("e_z", "e_att", "rate_z", "rate_att", "obs_pos", "obs_rate", "obs_dist"):
             check_range(f"region.{f}", getattr(self, f), 0.0, None)
         check_range("region.excluded", self.excluded, 0.0, 1.0)
@@ -389,8 +390,9 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
     rate states (Euler rates or body rates, within the same box).
     """
     if setting not in SETTINGS:
-        raise ValueError(f"setting = {setting!r} is not known; allowed: " + ", ".join(SETTINGS))
-    check_range("samples", samples, 1, 1e8)
+        raise InputError(f"setting = {setting!r} is not known; allowed: " + ", ".join(SETTINGS))
+    samples = checked("samples", samples)
+    seed = checked("seed", seed)
     region = region or Region()
     v = VehicleParams()
     mass_bounds = (v.vehicle_mass, v.vehicle_mass + v.max_load)

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .linear import OperatingPoint, loop_matrix, loop_poles, trim
+from ..validation import InputError
 
 __all__ = ["StabilityMap", "stability_map", "max_real_part", "boundary_along", "CASE1_ATTITUDE",
            "MAP_LIMIT"]
@@ -27,7 +28,7 @@ def _closed_loop(controller, kinematics, allocation, **overrides):
     from ..sim.closed_loop import ClosedLoop
     if isinstance(controller, ClosedLoop):
         if overrides:
-            raise ValueError("overrides need a controller name, not a ClosedLoop: "
+            raise InputError("overrides need a controller name, not a ClosedLoop: "
                              + ", ".join(sorted(overrides)))
         return controller
     from ..sim.api import prepare
@@ -142,11 +143,9 @@ def stability_map(controller: str = "ladrc", kinematics: str = "paper",
     >>> bool(m.stable[1, 1])      # hover
     True
     """
-    from ..model.params import check_range
-    check_range("limit", limit, 0.0, PITCH_SAFE, lo_open=True)
-    check_range("n", n, 2, 401)
-    if isinstance(n, bool) or int(n) != n:
-        raise ValueError(f"n = {n!r} is not a whole number; allowed range [2, 401]")
+    from ..validation import checked
+    checked("limit", limit, "map_limit")
+    n = checked("n", n, "map_points")
     cl = _closed_loop(controller, kinematics, allocation, **overrides)
     phis = np.linspace(-limit, limit, int(n))
     thetas = np.linspace(-limit, limit, int(n))

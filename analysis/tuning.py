@@ -78,8 +78,8 @@ def main() -> None:
         for k, v in row.items():
             if isinstance(v, float) and not math.isfinite(v):
                 row[k] = None
-    with open(a.out, "w") as fh:
-        json.dump(res, fh, indent=1, allow_nan=False)
+    from ..outdir import write_atomic
+    write_atomic(a.out, json.dumps(res, indent=1, allow_nan=False))
     print(json.dumps(res["best"], indent=1))
 
 

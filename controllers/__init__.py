@@ -18,6 +18,7 @@ from .base import (ALLOCATIONS, CAPABILITIES, CHANNELS, ChannelTuning, Controlle
 from .aladrc import BPALADRC, BPALADRCParams, VARIANTS
 from .dsadrc import DSADRC, DSADRCParams
 from .ladrc import LADRC, LADRCParams, LawContext, default_tuning, scaled_tuning
+from ..validation import InputError
 
 __all__ = ["CHANNELS", "ALLOCATIONS", "CAPABILITIES", "ChannelTuning", "Controller",
            "ControlLaw", "ControllerInputs", "LawContext", "LADRC", "LADRCParams",
@@ -72,19 +73,19 @@ def register_controller(name: str, cls: type, params_class: type | None = None,
     """
     import re
     if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_-]*", name):
-        raise ValueError(f"controller name {name!r} is not allowed; letters, digits, '-', '_'")
+        raise InputError(f"controller name {name!r} is not allowed; letters, digits, '-', '_'")
     if name in _BUILT_IN:
-        raise ValueError(f"controller name {name!r} is built in; choose another name")
+        raise InputError(f"controller name {name!r} is built in; choose another name")
     if not isinstance(cls, type):
-        raise ValueError(f"cls must be a class, not {type(cls).__name__}")
+        raise InputError(f"cls must be a class, not {type(cls).__name__}")
     missing = [m for m in ("state_names", "initial_state", "law", "describe")
                if not callable(getattr(cls, m, None))]
     if missing:
-        raise ValueError(f"{cls.__name__} does not implement the controller interface: no "
+        raise InputError(f"{cls.__name__} does not implement the controller interface: no "
                          + ", ".join(missing))
     pcls = params_class if params_class is not None else getattr(cls, "params_class", None)
     if pcls is not None and not is_dataclass(pcls):
-        raise ValueError(f"params_class of {name!r} must be a dataclass")
+        raise InputError(f"params_class of {name!r} must be a dataclass")
     CONTROLLERS[name] = Registration(cls, pcls, dict(defaults or {}), kwargs)
 
 
@@ -95,7 +96,7 @@ def _lookup(name: str) -> Registration:
     try:
         return CONTROLLERS[name]
     except (KeyError, TypeError):
-        raise ValueError(f"controller = {name!r} is not known; allowed: "
+        raise InputError(f"controller = {name!r} is not known; allowed: "
                          + ", ".join(CONTROLLERS)) from None
 
 
@@ -109,13 +110,13 @@ def default_params(name: str, **overrides):
     reg = _lookup(name)
     if reg.params_class is None:
         if overrides:
-            raise ValueError(f"controller {name!r} has no parameters; got "
+            raise InputError(f"controller {name!r} has no parameters; got "
                              + ", ".join(sorted(overrides)))
         return None
     known = {f.name for f in fields(reg.params_class)}
     unknown = sorted(set(overrides) - known)
     if unknown:
-        raise ValueError(f"unknown {name} parameter {unknown[0]!r}; allowed: "
+        raise InputError(f"unknown {name} parameter {unknown[0]!r}; allowed: "
                          + ", ".join(sorted(known)))
     return reg.params_class(**(reg.defaults | overrides))
 

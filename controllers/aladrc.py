@@ -16,6 +16,7 @@ from ..model.params import VehicleParams, check_range
 from . import bp_network as bp
 from .base import CHANNELS, ControllerInputs
 from .ladrc import LADRC, LADRCParams
+from ..validation import InputError
 
 __all__ = ["BPALADRCParams", "BPALADRC", "ERROR_SCALES", "VARIANTS"]
 
@@ -56,7 +57,7 @@ class BPALADRCParams(LADRCParams):
         check_range("pd_upper", self.pd_upper, 1.0, None)
         check_range("mass_rate", self.mass_rate, 0.0, None)
         if self.altitude_law not in ("leso", "eq37"):
-            raise ValueError(f"altitude_law = {self.altitude_law!r} is not known; allowed "
+            raise InputError(f"altitude_law = {self.altitude_law!r} is not known; allowed "
                              "'leso', 'eq37'")
         return out
 

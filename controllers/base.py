@@ -15,6 +15,7 @@ import numpy as np
 
 from ..model.dynamics import CHANNELS
 from ..model.params import check_range
+from ..validation import InputError, checked
 
 __all__ = ["CHANNELS", "ALLOCATIONS", "ChannelTuning", "ControllerInputs", "ControlLaw",
            "Controller", "CAPABILITIES", "has_capability", "require"]
@@ -43,9 +44,8 @@ class ChannelTuning:
     b0: float  # input-gain estimate of the channel: y'' = f + b0 u
 
     def __post_init__(self) -> None:
-        check_range("w0", self.w0, 0.0, None, lo_open=True)
-        check_range("wc", self.wc, 0.0, None, lo_open=True)
-        check_range("b0", self.b0, 0.0, None, lo_open=True)
+        for name in ("w0", "wc", "b0"):
+            checked(name, getattr(self, name))
 
     @property
     def kp(self) -> float:
@@ -164,7 +164,7 @@ def has_capability(controller, capability: str) -> bool:
     (True, False)
     """
     if capability not in CAPABILITIES:
-        raise ValueError(f"capability = {capability!r} is not known; allowed: "
+        raise InputError(f"capability = {capability!r} is not known; allowed: "
                          + ", ".join(CAPABILITIES))
     ok = all(callable(getattr(controller, m, None)) for m in _NEEDS[capability])
     if capability == "leso":     # observer gains retuned online are not fixed
@@ -177,5 +177,5 @@ def require(controller, capability: str, needed_by: str) -> None:
     if not has_capability(controller, capability):
         what, _ = CAPABILITIES[capability]
         name = getattr(controller, "name", type(controller).__name__)
-        raise ValueError(f"controller {name!r} has no {capability!r} capability ({what}); "
+        raise InputError(f"controller {name!r} has no {capability!r} capability ({what}); "
                          f"{needed_by} needs it")

@@ -165,20 +165,32 @@ def generate(controller, out, ts: float = 0.001, discretization: str = "euler",
     ``controller`` is a registered name or a controller object; ``overrides`` as in
     ``quadadrc.simulate`` (its numbers are written into the step as constants)."""
     from ..sim.api import prepare
+    for f in FILES:                                  # every target checked before the work
+        out.check(f)
     cl = prepare(1, controller, **overrides).closed_loop
     g = step_function(cl, ts, discretization)
-    for f in FILES:                                  # every target checked before writing
-        out.check(f)
     paths = {f: out.path(f) for f in FILES}
+    import os
+    import tempfile
+
+    from ..outdir import write_atomic
     cg = ca.CodeGenerator("quadadrc_controller.c", {"with_header": True})
     cg.add(g)
-    cg.generate(str(Path(paths["quadadrc_controller.c"]).parent) + "/")
+    folder = Path(paths["quadadrc_controller.c"]).parent
+    # CasADi writes the source and header itself: into a private folder beside the targets,
+    # then each renamed into place (a reader never sees half a file).
+    with tempfile.TemporaryDirectory(prefix=".codegen.", dir=folder) as tmp:
+        cg.generate(tmp + "/")
+        for f in ("quadadrc_controller.c", "quadadrc_controller.h"):
+            with open(Path(tmp) / f, "rb+") as fh:
+                os.fsync(fh.fileno())
+            os.replace(Path(tmp) / f, paths[f])
     name = cl.controller.name
-    paths["quadadrc_data.h"].write_text(_data_header(g, cl, ts, discretization, name))
-    paths["main.c"].write_text(_MAIN)
-    paths["replay.c"].write_text(_REPLAY)
+    write_atomic(paths["quadadrc_data.h"], _data_header(g, cl, ts, discretization, name))
+    write_atomic(paths["main.c"], _MAIN)
+    write_atomic(paths["replay.c"], _REPLAY)
     nxc = cl.n_states - cl.n_plant
-    paths["README.md"].write_text(_readme(name, ts, discretization, nxc,
-                                          cl.controller.allocation))
+    write_atomic(paths["README.md"], _readme(name, ts, discretization, nxc,
+                                             cl.controller.allocation))
     return {"files": [str(p) for p in paths.values()], "n_states": nxc,
             "n_instructions": g.n_instructions(), "allocation": cl.controller.allocation}

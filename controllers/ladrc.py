@@ -10,6 +10,7 @@ import casadi as ca
 import numpy as np
 
 from ..model.params import VehicleParams, check_choice, check_range
+from ..validation import InputError, check_types, checked
 from .base import ALLOCATIONS, CHANNELS, ChannelTuning, ControlLaw, ControllerInputs
 from .leso import leso_rhs
 
@@ -82,20 +83,23 @@ class LADRCParams:
     w0_scale: float = 1.0
     wc_scale: float = 1.0
 
+    def __post_init__(self) -> None:
+        check_types(self)        # every subclass's fields too: a wrong type fails here
+
     def resolved(self, vehicle: VehicleParams) -> "LADRCParams":
-        check_range("w0_scale", self.w0_scale, 0.0, None, lo_open=True)
-        check_range("wc_scale", self.wc_scale, 0.0, None, lo_open=True)
+        checked("w0_scale", self.w0_scale)
+        checked("wc_scale", self.wc_scale)
         d = scaled_tuning(vehicle, self.w0_scale, self.wc_scale)
         kw = {ch: getattr(self, ch) or d[ch] for ch in CHANNELS}
         mass = vehicle.total_mass if self.mass is None else self.mass
-        check_range("mass", mass, 0.0, None, lo_open=True)
-        check_range("tilt_floor", self.tilt_floor, 0.0, 1.0, lo_open=True)
+        checked("mass", mass)
+        checked("tilt_floor", self.tilt_floor)
         check_choice("allocation", self.allocation, ALLOCATIONS)
         if not isinstance(self.allocation_feedforward, bool):
-            raise ValueError(f"allocation_feedforward = {self.allocation_feedforward!r} is not "
+            raise InputError(f"allocation_feedforward = {self.allocation_feedforward!r} is not "
                              "allowed; allowed: True, False")
         if self.allocation_feedforward and self.allocation != "decoupled":
-            raise ValueError("allocation_feedforward = True needs allocation = 'decoupled'")
+            raise InputError("allocation_feedforward = True needs allocation = 'decoupled'")
         return replace(self, mass=mass, **kw)
 
 
@@ -125,7 +129,7 @@ class LADRC:
     def __init__(self, vehicle: VehicleParams, params: LADRCParams | None = None,
                  seed: int | None = None):
         if params is not None and not isinstance(params, self.params_class):
-            raise ValueError(f"params must be a {self.params_class.__name__}, not "
+            raise InputError(f"params must be a {self.params_class.__name__}, not "
                              f"{type(params).__name__}")
         self.vehicle = vehicle
         self.seed = seed
@@ -140,7 +144,7 @@ class LADRC:
         names = {f.name for f in fields(self.spec)}
         unknown = sorted(set(params) - names)
         if unknown:
-            raise ValueError(f"unknown {self.name} parameter {unknown[0]!r}; allowed: "
+            raise InputError(f"unknown {self.name} parameter {unknown[0]!r}; allowed: "
                              + ", ".join(sorted(names)))
         return self._make(self.vehicle if vehicle is None else vehicle,
                           replace(self.spec, **params), self.seed if seed is None else seed)

@@ -15,6 +15,7 @@ import numpy as np
 import sympy as sp
 
 from .params import VehicleParams
+from ..validation import InputError
 
 __all__ = [
     "PlantSymbols", "rot_x", "rot_y", "rot_z", "rotation_body_to_world",
@@ -274,9 +275,9 @@ def derive(params: VehicleParams, arm_model: str | None = None,
     arm_model = p.arm_model if arm_model is None else arm_model
     kinematics = p.kinematics if kinematics is None else kinematics
     if arm_model not in ("paper", "rigid"):
-        raise ValueError(f"arm_model = {arm_model!r} is not known; allowed 'paper', 'rigid'")
+        raise InputError(f"arm_model = {arm_model!r} is not known; allowed 'paper', 'rigid'")
     if kinematics not in ("paper", "rigid-body"):
-        raise ValueError(f"kinematics = {kinematics!r} is not known; allowed 'paper', "
+        raise InputError(f"kinematics = {kinematics!r} is not known; allowed 'paper', "
                          "'rigid-body'")
 
     t = sp.Symbol("t", real=True)

@@ -5,9 +5,10 @@ that a bad value fails where it is written, with the field name and the allowed 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
+
+from ..validation import InputError, check_types, choice, number
 
 __all__ = ["LoadRelease", "VehicleParams", "check_range", "check_choice", "ARM_MODELS",
            "KINEMATICS"]
@@ -20,41 +21,26 @@ KINEMATICS = ("paper", "rigid-body")
 
 def check_range(name: str, value: Any, lo: float | None = None, hi: float | None = None,
                 lo_open: bool = False, hi_open: bool = False) -> float:
-    """Return ``value`` as float or raise ``ValueError`` naming ``name`` and the allowed range.
+    """Return ``value`` as float or raise ``InputError`` (a ``ValueError``) naming ``name``
+    and the allowed range: :func:`quadadrc.validation.number`.
 
     Examples
     --------
     >>> check_range("arm", 0.15, 0.0, None, lo_open=True)
     0.15
     """
-    lo_s = "-inf" if lo is None else f"{lo:g}"
-    hi_s = "inf" if hi is None else f"{hi:g}"
-    allowed = f"{'(' if lo_open or lo is None else '['}{lo_s}, {hi_s}{')' if hi_open or hi is None else ']'}"
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} = {value!r} is not a number; allowed range {allowed}") from None
-    if math.isnan(v) or math.isinf(v):
-        raise ValueError(f"{name} = {value!r} is not finite; allowed range {allowed}")
-    bad = ((lo is not None and (v < lo or (lo_open and v == lo)))
-           or (hi is not None and (v > hi or (hi_open and v == hi))))
-    if bad:
-        raise ValueError(f"{name} = {v:g} is out of range; allowed range {allowed}")
-    return v
+    return number(name, value, lo, hi, lo_open, hi_open)
 
 
 def check_choice(name: str, value: Any, allowed: tuple[str, ...]) -> str:
-    """Return ``value`` if it is one of ``allowed``, else raise ``ValueError`` naming ``name``.
+    """Return ``value`` if it is one of ``allowed``, else raise ``InputError`` naming ``name``.
 
     Examples
     --------
     >>> check_choice("kinematics", "paper", KINEMATICS)
     'paper'
     """
-    if not isinstance(value, str) or value not in allowed:
-        raise ValueError(f"{name} = {value!r} is not known; allowed: "
-                         + ", ".join(repr(a) for a in allowed))
-    return value
+    return choice(name, value, allowed)
 
 
 @dataclass(frozen=True)
@@ -78,12 +64,12 @@ class LoadRelease:
 
     def __post_init__(self) -> None:
         if self.kind not in ("none", "ramp"):
-            raise ValueError(f"release.kind = {self.kind!r} is not known; allowed 'none', 'ramp'")
+            raise InputError(f"release.kind = {self.kind!r} is not known; allowed 'none', 'ramp'")
         check_range("release.final_load", self.final_load, 0.0, None)
         check_range("release.t_start", self.t_start, 0.0, None)
         t_end = check_range("release.t_end", self.t_end, 0.0, None)
         if self.kind == "ramp" and t_end <= self.t_start:
-            raise ValueError(f"release.t_end = {t_end:g} must be greater than "
+            raise InputError(f"release.t_end = {t_end:g} must be greater than "
                              f"release.t_start = {self.t_start:g}")
 
 
@@ -103,7 +89,7 @@ class VehicleParams:
     >>> VehicleParams(load_mass=-1.0)
     Traceback (most recent call last):
     ...
-    ValueError: load_mass = -1 is out of range; allowed range [0, 6]
+    quadadrc.validation.InputError: load_mass = -1 is out of range; allowed range [0, 6]
     """
 
     vehicle_mass: float = 5.0     # kg, M of Table 1 (frame, rotors, battery)
@@ -142,7 +128,8 @@ class VehicleParams:
         check_choice("arm_model", self.arm_model, ARM_MODELS)
         check_choice("kinematics", self.kinematics, KINEMATICS)
         if not isinstance(self.release, LoadRelease):
-            raise ValueError("release must be a LoadRelease")
+            raise InputError("release must be a LoadRelease")
+        check_types(self)            # the rest (after the ranges, whose messages say more)
         if self.release.kind == "ramp":
             check_range("release.final_load", self.release.final_load, 0.0, self.load_mass)
 
@@ -163,6 +150,6 @@ class VehicleParams:
         names = {f.name for f in fields(self)}
         unknown = sorted(set(overrides) - names)
         if unknown:
-            raise ValueError(f"unknown vehicle parameter {unknown[0]!r}; allowed: "
+            raise InputError(f"unknown vehicle parameter {unknown[0]!r}; allowed: "
                              + ", ".join(sorted(names)))
         return replace(self, **overrides)

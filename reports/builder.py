@@ -61,6 +61,9 @@ def build_report(out_dir: str | Path, force: bool = False, verify: bool = True,
     from .sections import SECTIONS as DEFAULT
 
     out = OutputDir(out_dir, force=force)
+    # Every target is checked before 2 minutes of work: the pages, and whatever is already
+    # in the report's own folders (figures/, data/).
+    out.check_tree(files=("report.md", "index.html"), folders=("figures", "data"))
     ctx = ReportContext(out=out, verify=verify)
     built = [f(ctx) for f in (sections or DEFAULT)]
     title = "quadadrc analysis report: BP-ALADRC quadrotor (Gao et al., Appl. Sci. 2022)"
@@ -69,8 +72,6 @@ def build_report(out_dir: str | Path, force: bool = False, verify: bool = True,
     md = f"# {title}\n\n*{subtitle}*\n\n" + markdown(built)
     tpl = Template(resources.files("quadadrc.reports").joinpath("templates/report.html").read_text())
     page = tpl.substitute(title=html.escape(title), subtitle=html.escape(subtitle), body=to_html(built))
-    md_path, html_path = out.path("report.md"), out.path("index.html")
-    md_path.write_text(md)
-    html_path.write_text(page)
+    md_path, html_path = out.write_text("report.md", md), out.write_text("index.html", page)
     return {"markdown": md_path, "html": html_path, "sections": [s.title for s in built],
             "overwritten": out.overwritten}

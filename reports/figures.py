@@ -26,8 +26,12 @@ def _grid(title: str):
 
 
 def _save(fig, path: Path, dpi: int = 110) -> Path:
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    from ..outdir import atomic_target
+    try:
+        with atomic_target(path) as tmp:
+            fig.savefig(tmp, dpi=dpi, format=Path(path).suffix.lstrip(".") or "png")
+    finally:
+        plt.close(fig)
     return path
 
 

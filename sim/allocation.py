@@ -16,6 +16,7 @@ import casadi as ca
 from ..controllers.base import ALLOCATIONS, CHANNELS
 from ..model import dynamics as dyn
 from ..model.params import VehicleParams
+from ..validation import InputError
 
 __all__ = ["ALLOCATIONS", "allocate", "decoupling", "decoupling_feedforward"]
 
@@ -88,7 +89,7 @@ def decoupling(controller, vehicle: VehicleParams, y, rates=None):
     ff = ca.DM.zeros(3)
     if getattr(controller, "allocation_feedforward", False):
         if rates is None:
-            raise ValueError(f"allocation_feedforward needs the estimated rates of the control "
+            raise InputError(f"allocation_feedforward needs the estimated rates of the control "
                              f"law (ControlLaw.rates), which {controller.name} does not give")
         ff = decoupling_feedforward(y[1], y[2], rates[1:4], vehicle)
     return b0, ff

@@ -14,7 +14,9 @@ from .cases import get_case
 from .closed_loop import ClosedLoop, build_closed_loop
 from .disturbances import WhiteNoise, noise_sequence
 from .result import SimResult
+from .references import ReferenceSet
 from .simulator import SimSettings, run
+from ..validation import InputError, check_field, check_size, checked
 
 __all__ = ["simulate", "prepare", "Scenario", "check_overrides", "resolve_controller"]
 
@@ -62,7 +64,7 @@ def _split_overrides(controller, overrides: dict[str, Any]):
         else:
             allowed = sorted(set().union(*groups.values()) | {"vehicle", "reference", "seed"}
                              | _CASE_OVERRIDES)
-            raise ValueError(f"unknown override {key!r}; allowed: " + ", ".join(allowed))
+            raise InputError(f"unknown override {key!r}; allowed: " + ", ".join(allowed))
     return out
 
 
@@ -83,7 +85,7 @@ def resolve_controller(controller, vehicle: VehicleParams, seed: int | None,
         return make_controller(controller, vehicle, default_params(controller, **params),
                                seed=seed)
     if not isinstance(controller, Controller):
-        raise ValueError("controller must be a registered name ("
+        raise InputError("controller must be a registered name ("
                          + ", ".join(CONTROLLERS) + ") or a controller object, not "
                          f"{type(controller).__name__}")
     same_vehicle = getattr(controller, "vehicle", vehicle) == vehicle
@@ -105,27 +107,42 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
     """
     cs = get_case(case)
     if isinstance(controller, str) and controller not in CONTROLLERS:
-        raise ValueError(f"controller = {controller!r} is not known; allowed: " + ", ".join(CONTROLLERS))
-    base = overrides.pop("vehicle", None) or VehicleParams()
-    reference = overrides.pop("reference", None) or cs.reference
+        raise InputError(f"controller = {controller!r} is not known; allowed: " + ", ".join(CONTROLLERS))
+    base = overrides.pop("vehicle", None)
+    base = VehicleParams() if base is None else base
+    if not isinstance(base, VehicleParams):
+        raise InputError(f"vehicle must be a VehicleParams, not {type(base).__name__}")
+    reference = overrides.pop("reference", None)
+    reference = cs.reference if reference is None else reference
+    if not isinstance(reference, ReferenceSet):
+        raise InputError(f"reference must be a ReferenceSet, not {type(reference).__name__}")
     seed_given = overrides.pop("seed", None)
-    seed = DEFAULT_SEED if seed_given is None else int(seed_given)
+    if seed_given is not None:
+        seed_given = checked("seed", seed_given)
+    seed = DEFAULT_SEED if seed_given is None else seed_given
     noise = cs.noise
     noise_kw = {k: overrides.pop(k) for k in list(overrides) if k in _CASE_OVERRIDES}
+    for k, v in noise_kw.items():
+        check_field(WhiteNoise, k.removeprefix("noise_"), v, k)
     if noise_kw:    # the case's own noise (mean, channels kept), or the default one
         noise = replace(noise or WhiteNoise(),
                         **{k.removeprefix("noise_"): v for k, v in noise_kw.items()})
     g = _split_overrides(controller, overrides)
+    # Types (and the fixed ranges) first: what follows computes with them.
+    for k, v in g["settings"].items():
+        check_field(SimSettings, k, v)
+    for k, v in g["vehicle"].items():
+        check_field(VehicleParams, k, v)
     load = g["vehicle"].get("load_mass", base.load_mass)
     if cs.release.kind != "none" and load < cs.release.final_load:
-        raise ValueError(f"load_mass = {load:g} is below Case {cs.number}'s final load "
+        raise InputError(f"load_mass = {load:g} is below Case {cs.number}'s final load "
                          f"{cs.release.final_load:g} kg; allowed range "
                          f"[{cs.release.final_load:g}, {base.max_load:g}] kg")
     vehicle = cs.vehicle(base).with_overrides(**g["vehicle"])
     set_kw = {"t_final": cs.t_final} | g["settings"]
     if noise is not None:
         if "dt_out" in set_kw and abs(set_kw["dt_out"] - noise.hold) > 1e-12:
-            raise ValueError(f"dt_out = {set_kw['dt_out']:g} must equal the noise hold "
+            raise InputError(f"dt_out = {set_kw['dt_out']:g} must equal the noise hold "
                              f"{noise.hold:g} s in Case {cs.number} (the output grid is the hold "
                              "grid); set noise_hold instead")
         set_kw["dt_out"] = noise.hold     # the output grid is the hold grid
@@ -134,17 +151,18 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
         if noise is not None:
             ratio = noise.hold / ts
             if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
-                raise ValueError(f"ts = {ts:g} must divide the noise hold {noise.hold:g} s")
+                raise InputError(f"ts = {ts:g} must divide the noise hold {noise.hold:g} s")
         set_kw["dt_out"] = ts             # the output grid is the sample grid
     dt = set_kw.get("dt_out", SimSettings.dt_out)
     if set_kw["t_final"] < dt:
-        raise ValueError(f"t_final = {set_kw['t_final']:g} is shorter than the output step "
+        raise InputError(f"t_final = {set_kw['t_final']:g} is shorter than the output step "
                          f"{dt:g} s; allowed range [{dt:g}, 3600] s")
     settings = SimSettings(**set_kw)
     ctrl = resolve_controller(controller, vehicle,
                               seed if isinstance(controller, str) else seed_given,
                               g["controller"])
     cl = build_closed_loop(vehicle, ctrl, reference)
+    _check_result_size(cl, settings)
     meta = {"case": cs.number, "case_title": cs.title, "controller_name": ctrl.name,
             "seed": seed,
             "reference": {"final": reference.final_values(), "initial": reference.initial_values()},
@@ -162,6 +180,17 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
     else:
         dist = noise_sequence(noise, settings.n_out - 1, seed)
     return Scenario(closed_loop=cl, settings=settings, metadata=meta, disturbance=dist)
+
+
+def _check_result_size(cl: ClosedLoop, settings: SimSettings) -> None:
+    """The memory the run would allocate, before it allocates any: its states and signals
+    over the output grid (twice the states with ``verify``), the disturbance sequence and,
+    in sampled data, the held lifts and controls."""
+    cols = cl.n_states * (2 if settings.verify else 1) + len(cl.signal_names) + 4 + \
+        (8 if settings.ts is not None else 0)
+    n_bytes = 8.0 * settings.n_out * cols
+    check_size(f"a run of {settings.n_out:,} output samples x {cols} columns", n_bytes,
+               "shorten t_final or lengthen the output step (dt_out, or ts in sampled data)")
 
 
 def simulate(case: int = 1, controller="ladrc", **overrides: Any) -> SimResult:

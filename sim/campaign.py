@@ -10,6 +10,8 @@ milliseconds; a row is exactly the row of a single ``simulate()`` call (tested).
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
 import hashlib
 import itertools
 import json
@@ -17,11 +19,13 @@ import os
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
+from ..validation import InputError
 
 import numpy as np
 
 __all__ = ["Campaign", "CampaignRun", "Scenario", "campaign", "load_campaign", "load_imports",
-           "scenarios", "run_scenario", "run_chunk", "run_campaign", "read_rows", "summary"]
+           "scenarios", "iter_scenarios", "count_scenarios", "spec_hash", "run_scenario",
+           "run_chunk", "run_campaign", "read_rows", "summary"]
 
 DISTRIBUTIONS = ("uniform", "normal", "choice")
 
@@ -50,26 +54,117 @@ class Campaign:
 
     def __post_init__(self) -> None:
         from ..controllers import CONTROLLERS, Controller
+        from ..validation import checked, integer, plain_name
         from .cases import get_case
+        plain_name("name", self.name)
         get_case(self.case)
+        for k in ("fixed", "grid", "random"):
+            v = getattr(self, k)
+            if not isinstance(v, dict) or not all(isinstance(n, str) for n in v):
+                raise InputError(f"{k} must be a table of parameter names, not {v!r}")
+        checked("samples", self.samples, "campaign.samples")
+        checked("seed", self.seed)
+        if isinstance(self.imports, (str, bytes)) or not isinstance(self.imports, (list, tuple)) \
+                or not all(isinstance(p, str) for p in self.imports):
+            raise InputError("imports must be a list of file paths")
+        object.__setattr__(self, "imports", tuple(self.imports))
         load_imports(self.imports)
         if isinstance(self.controller, str):
             if self.controller not in CONTROLLERS:
-                raise ValueError(f"controller = {self.controller!r} is not known; allowed: "
+                raise InputError(f"controller = {self.controller!r} is not known; allowed: "
                                  + ", ".join(CONTROLLERS))
         elif not isinstance(self.controller, Controller):
-            raise ValueError("controller must be a registered name or a controller object")
+            raise InputError("controller must be a registered name or a controller object")
         for k, v in self.grid.items():
             if not isinstance(v, (list, tuple)) or not v:
-                raise ValueError(f"grid.{k} must be a non-empty list")
+                raise InputError(f"grid.{k} must be a non-empty list")
         for k, spec in self.random.items():
-            if not isinstance(spec, dict) or spec.get("dist") not in DISTRIBUTIONS:
-                raise ValueError(f"random.{k}.dist must be one of " + ", ".join(DISTRIBUTIONS))
+            _check_draw(k, spec)
         if self.random and self.samples < 1:
-            raise ValueError("samples must be >= 1 when random parameters are given")
+            raise InputError("samples must be >= 1 when random parameters are given")
+        if not self.random and self.samples:
+            raise InputError(f"samples = {self.samples} needs [random] parameters to draw")
+        overlap = sorted((set(self.fixed) & set(self.grid)) | (set(self.fixed) & set(self.random))
+                         | (set(self.grid) & set(self.random)))
+        if overlap:
+            raise InputError(f"{overlap[0]!r} is given twice (fixed, grid, random): give it once")
+        n = count_scenarios(self)
+        from ..validation import MAX_SCENARIOS
+        if n > MAX_SCENARIOS:
+            raise InputError(f"the grid and samples make {n:,} scenarios; allowed at most "
+                             f"{MAX_SCENARIOS:,} (split the campaign)")
         # A misspelt name would make every scenario an error row (and a rerun skip them).
         from .api import check_overrides
         check_overrides(self.controller, [*self.fixed, *self.grid, *self.random])
+        _check_values(self)
+
+
+def _check_draw(k: str, spec) -> None:
+    """A [random] entry: its distribution and its numbers."""
+    from ..validation import number
+    if not isinstance(spec, dict) or spec.get("dist") not in DISTRIBUTIONS:
+        raise InputError(f"random.{k}.dist must be one of " + ", ".join(DISTRIBUTIONS))
+    need = {"uniform": ("low", "high"), "normal": ("mean", "std"), "choice": ("values",)}
+    keys = set(spec) - {"dist"}
+    missing = [n for n in need[spec["dist"]] if n not in spec]
+    extra = sorted(keys - set(need[spec["dist"]]))
+    if missing or extra:
+        raise InputError(f"random.{k} ({spec['dist']}) takes "
+                         + ", ".join(need[spec["dist"]])
+                         + (f"; {missing[0]!r} is missing" if missing else
+                            f"; {extra[0]!r} is not one of them"))
+    if spec["dist"] == "uniform":
+        lo = number(f"random.{k}.low", spec["low"])
+        number(f"random.{k}.high", spec["high"], lo)
+    elif spec["dist"] == "normal":
+        number(f"random.{k}.mean", spec["mean"])
+        number(f"random.{k}.std", spec["std"], 0.0)
+    elif not isinstance(spec["values"], list) or not spec["values"]:
+        raise InputError(f"random.{k}.values must be a non-empty list")
+
+
+def _check_values(c: "Campaign") -> None:
+    """Every value a scenario can take, through the same checks as ``simulate`` (a dry
+    ``prepare``), before anything runs: a bad value is an error naming its place in the file,
+    not a column of error rows. Uniform draws are checked at both ends (the ranges are
+    intervals); normal draws cannot be bounded and are checked at their mean."""
+    from .api import prepare
+    base = dict(c.fixed)
+    probes = [("fixed", base)]
+    for k, vals in c.grid.items():
+        first = {kk: v[0] for kk, v in c.grid.items()}
+        for i, v in enumerate(vals):
+            probes.append((f"grid.{k}[{i}]", first | {k: v}))
+    first = {k: v[0] for k, v in c.grid.items()}
+    for k, spec in c.random.items():
+        if spec["dist"] == "uniform":
+            at = [("low", spec["low"]), ("high", spec["high"])]
+        elif spec["dist"] == "normal":
+            at = [("mean", spec["mean"])]
+        else:
+            at = [(f"values[{i}]", v) for i, v in enumerate(spec["values"])]
+        probes += [(f"random.{k}.{label}", first | {k: v}) for label, v in at]
+    mid = {k: {"uniform": s.get("low"), "normal": s.get("mean"),
+               "choice": (s.get("values") or [None])[0]}[s["dist"]]
+           for k, s in c.random.items()}
+    seen = set()
+    for where, params in probes:
+        kw = base | mid | params
+        key = json.dumps(kw, sort_keys=True, default=repr)
+        if key in seen:
+            continue
+        seen.add(key)
+        try:
+            prepare(c.case, c.controller, t_final=_probe_time(kw), **{k: v for k, v in kw.items()
+                                                                      if k != "t_final"})
+        except InputError as exc:
+            raise InputError(f"{where}: {exc}") from None
+
+
+def _probe_time(kw: dict):
+    """The scenario's own t_final when it gives one (checked like the rest), else a short
+    one: the dry run only builds, it does not integrate."""
+    return kw.get("t_final", 1.0)
 
 
 @dataclass(frozen=True)
@@ -88,7 +183,7 @@ def load_imports(paths) -> None:
         if str(p) in _LOADED:
             continue
         if not p.is_file():
-            raise ValueError(f"import {path}: no such file")
+            raise InputError(f"import {path}: no such file")
         spec = importlib.util.spec_from_file_location(f"quadadrc_user_{len(_LOADED)}", p)
         module = importlib.util.module_from_spec(spec)
         sys.modules[spec.name] = module       # dataclasses and pickling look it up here
@@ -101,24 +196,39 @@ _LOADED: dict = {}
 
 def load_campaign(path: str | Path) -> Campaign:
     """Read a campaign from a TOML file (see docs/campaigns.md); ``import`` paths are
-    relative to the file."""
+    relative to the file. Anything wrong with the file is an ``InputError`` naming it."""
     if sys.version_info >= (3, 11):
         import tomllib
     else:  # pragma: no cover
         import tomli as tomllib
     path = Path(path)
-    data = tomllib.loads(path.read_text())
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"campaign file {path} does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"campaign file {path} cannot be read: "
+                         f"{getattr(exc, 'strerror', None) or type(exc).__name__}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"campaign file {path} is not valid TOML: {exc}") from None
     known = {"name", "case", "controller", "fixed", "grid", "random", "samples", "seed",
              "import"}
     unknown = sorted(set(data) - known)
     if unknown:
-        raise ValueError(f"campaign key {unknown[0]!r} is not known; allowed: "
+        raise InputError(f"campaign file {path}: key {unknown[0]!r} is not known; allowed: "
                          + ", ".join(sorted(known)))
+    if "name" not in data:
+        raise InputError(f"campaign file {path}: key 'name' is missing (it names the results "
+                         "file)")
     imports = data.pop("import", [])
-    if isinstance(imports, str) or not isinstance(imports, list):
-        raise ValueError("campaign key 'import' must be a list of file paths")
+    if isinstance(imports, str) or not isinstance(imports, list) or \
+            not all(isinstance(p, str) for p in imports):
+        raise InputError(f"campaign file {path}: key 'import' must be a list of file paths")
     data["imports"] = tuple(str((path.parent / p).resolve()) for p in imports)
-    return Campaign(**data)
+    try:
+        return Campaign(**data)
+    except InputError as exc:
+        raise InputError(f"campaign file {path}: {exc}") from None
 
 
 def _draw(spec: dict, rng: np.random.Generator):
@@ -130,13 +240,20 @@ def _draw(spec: dict, rng: np.random.Generator):
     return spec["values"][int(rng.integers(len(spec["values"])))]
 
 
-def scenarios(c: Campaign) -> list[Scenario]:
-    """Every scenario of the campaign, in a fixed order, each with a stable id and seed."""
+def count_scenarios(c: "Campaign") -> int:
+    """How many scenarios the campaign makes, without making them."""
+    n = 1
+    for v in c.grid.values():
+        n *= len(v)
+    return n * (max(c.samples, 1) if c.random else 1)
+
+
+def iter_scenarios(c: Campaign):
+    """Every scenario of the campaign, in a fixed order, each with a stable id and seed,
+    made one at a time (a million-scenario grid is never held in memory)."""
     rng = np.random.default_rng(c.seed)
     keys = list(c.grid)
-    points = list(itertools.product(*c.grid.values())) or [()]
-    out = []
-    for point in points:
+    for point in itertools.product(*c.grid.values()):
         base = dict(zip(keys, point))
         for _ in range(max(c.samples, 1) if c.random else 1):
             params = base | {k: _draw(s, rng) for k, s in c.random.items()}
@@ -144,8 +261,21 @@ def scenarios(c: Campaign) -> list[Scenario]:
             key = json.dumps({"case": c.case, "controller": _controller_key(c.controller),
                               "fixed": c.fixed, "params": params, "seed": seed},
                              sort_keys=True, default=repr)
-            out.append(Scenario(hashlib.sha1(key.encode()).hexdigest()[:16], params, seed))
-    return out
+            yield Scenario(hashlib.sha1(key.encode()).hexdigest()[:16], params, seed)
+
+
+def scenarios(c: Campaign) -> list[Scenario]:
+    """:func:`iter_scenarios` as a list."""
+    return list(iter_scenarios(c))
+
+
+def spec_hash(c: Campaign) -> str:
+    """A hash of everything that decides the campaign's rows (not its name): recorded in
+    every row, so a results file is never continued with another specification."""
+    key = json.dumps({"case": c.case, "controller": _controller_key(c.controller),
+                      "fixed": c.fixed, "grid": c.grid, "random": c.random,
+                      "samples": c.samples, "seed": c.seed}, sort_keys=True, default=repr)
+    return hashlib.sha256(key.encode()).hexdigest()[:16]
 
 
 def _controller_key(controller):
@@ -160,7 +290,7 @@ def _controller_key(controller):
 def run_scenario(c: Campaign, sc: Scenario) -> dict:
     """One row: parameters, seed, metrics and exit status; a failure is a row with its reason."""
     from .api import prepare
-    row = {"id": sc.id, "params": sc.params, "seed": sc.seed}
+    row = {"id": sc.id, "params": sc.params, "seed": sc.seed, "spec": spec_hash(c)}
     try:
         s = prepare(c.case, c.controller, seed=sc.seed, **(c.fixed | sc.params))
         # The row needs the metrics only: the same values as a full simulate() (tested),
@@ -176,16 +306,22 @@ def run_scenario(c: Campaign, sc: Scenario) -> dict:
 
 
 def read_rows(path: str | Path) -> list[dict]:
-    """Rows of a results file; a line cut by an interruption is skipped."""
+    """Rows of a results file, each id once (the first): a line cut by an interruption, a
+    line that is not a row (an object with an ``id``) and a repeated id are skipped."""
     p = Path(path)
     if not p.exists():
         return []
-    rows = []
-    for line in p.read_text().splitlines():
-        try:
-            rows.append(json.loads(line))
-        except json.JSONDecodeError:
-            continue
+    rows, seen = [], set()
+    with open(p, "rb") as fh:
+        for line in fh:
+            try:
+                r = json.loads(line)
+            except (json.JSONDecodeError, UnicodeDecodeError):
+                continue
+            if not isinstance(r, dict) or not isinstance(r.get("id"), str) or r["id"] in seen:
+                continue
+            seen.add(r["id"])
+            rows.append(r)
     return rows
 
 
@@ -219,91 +355,189 @@ def _keep_large_blocks() -> None:
         pass
 
 
-def _chunks(todo: list, workers: int) -> list[list]:
+def _batches(todo, size: int):
+    """``todo`` (an iterable) in lists of ``size``, made as they are asked for."""
+    it = iter(todo)
+    while True:
+        batch = list(itertools.islice(it, size))
+        if not batch:
+            return
+        yield batch
+
+
+def _batch_size(n: int, workers: int) -> int:
     """About four batches per worker (rows reach the file as each finishes; a slow batch does
-    not idle the other workers for long)."""
-    n = max(1, -(-len(todo) // max(1, 4 * workers)))
-    return [todo[i:i + n] for i in range(0, len(todo), n)]
+    not idle the other workers for long), at most 500 scenarios each."""
+    return max(1, min(500, -(-n // max(1, 4 * workers))))
 
 
-def _local_map(c: Campaign, todo: list[Scenario], workers: int):
+def _bounded(submit, batches, wait_one, depth: int):
+    """Submit batches with at most ``depth`` in flight; yield results as they finish."""
+    pending = set()
+    for b in batches:
+        pending.add(submit(b))
+        while len(pending) >= depth:
+            done, pending = wait_one(pending)
+            yield from done
+    while pending:
+        done, pending = wait_one(pending)
+        yield from done
+
+
+def _worker_init(parent: int) -> None:
+    """A pool worker ends with its parent: the kernel kills it when the parent dies (Linux),
+    and it checks the parent is still there."""
+    import signal
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+            ctypes.CDLL("libc.so.6").prctl(1, signal.SIGKILL)     # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent:       # the parent died before prctl took effect
+        os._exit(1)
+
+
+def _local_map(c: Campaign, todo, n: int, workers: int):
     """Batches on ``workers`` local processes; rows in batches as they finish."""
-    chunks = _chunks(todo, workers)
-    if workers <= 1 or len(chunks) <= 1:
-        for ch in chunks:
+    size = _batch_size(n, workers)
+    if workers <= 1 or n <= size:
+        for ch in _batches(todo, size):
             yield run_chunk(c, ch)
         return
     import multiprocessing as mp
     import threading
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    todo = iter(todo)
+    first = list(itertools.islice(todo, 1))
     # fork, where the platform has it and nothing else runs in this process: the workers
     # inherit the graph and integrator this process builds for the first scenario (start-up
     # in milliseconds); otherwise spawn (each worker imports quadadrc and builds its own).
     fork = "fork" in mp.get_all_start_methods() and threading.active_count() == 1
     if fork:
-        run_chunk(c, todo[:1])
+        yield run_chunk(c, first)
+        first = []
     ctx = mp.get_context("fork" if fork else "spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
-        futs = [ex.submit(run_chunk, c, ch) for ch in chunks]
-        for f in as_completed(futs):
-            yield f.result()
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,
+                             initargs=(os.getpid(),)) as ex:
+        def wait_one(pending):
+            done, rest = wait(pending, return_when=FIRST_COMPLETED)
+            return [f.result() for f in done], rest
+        yield from _bounded(lambda b: ex.submit(run_chunk, c, b),
+                            _batches(itertools.chain(first, todo), size), wait_one,
+                            2 * workers)
 
 
-def _dask_map(c: Campaign, todo: list[Scenario], scheduler):
+def _dask_map(c: Campaign, todo, n: int, scheduler):
     """A Dask task per batch; rows in batches as they finish."""
-    from distributed import Client, as_completed
+    from distributed import Client, wait
     client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
     try:
         workers = max(1, len(client.scheduler_info().get("workers", {})))
-        futs = [client.submit(run_chunk, c, ch, pure=False) for ch in _chunks(todo, workers)]
-        for f in as_completed(futs):
-            yield f.result()
+
+        def wait_one(pending):
+            res = wait(list(pending), return_when="FIRST_COMPLETED")
+            return [f.result() for f in res.done], set(res.not_done)
+        yield from _bounded(lambda b: client.submit(run_chunk, c, b, pure=False),
+                            _batches(todo, _batch_size(n, workers)), wait_one, 2 * workers)
     finally:
         if not isinstance(scheduler, Client):
             client.close()
 
 
+@contextlib.contextmanager
+def _locked(path: Path, name: str):
+    """The results file open for appending, locked against a second run (which refuses at
+    once with a one-line message, instead of interleaving rows)."""
+    fh = open(path, "a+b")
+    try:
+        try:
+            import fcntl
+        except ImportError:           # not POSIX: no lock (documented)
+            fcntl = None
+        if fcntl is not None:
+            try:
+                fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise InputError(f"campaign {name!r} is already running into {path} (its "
+                                 "results file is locked by another process); wait for it "
+                                 "to finish or choose another --out") from None
+        yield fh
+    finally:
+        fh.close()
+
+
 def run_campaign(c: Campaign, results: str | Path, workers: int | None = None,
-                 scheduler=None, progress: bool = True, limit: int | None = None) -> dict:
+                 scheduler=None, progress: bool = True, limit: int | None = None,
+                 restart: bool = False) -> dict:
     """Run what is not yet in ``results`` (JSON lines), appending the rows of each batch as
     it finishes.
 
     ``scheduler``: a Dask scheduler address (``tcp://...``) or ``distributed.Client`` (a task
     per batch); default a local process pool with ``workers`` processes (all cores; 1 runs in
     this process). ``limit`` stops after that many new rows (used to test an interruption).
+    The results file is locked while the campaign runs; rows of another specification in it
+    are refused unless ``restart``, which moves the file aside (``NAME.jsonl.TIMESTAMP``)
+    and starts over.
     """
     import tqdm as _tqdm
     from tqdm import tqdm
+
+    from ..validation import checked
+    if workers is not None:
+        workers = checked("workers", workers)
+    if limit is not None:
+        limit = checked("limit", limit)
     _tqdm.tqdm.monitor_interval = 0      # no monitor thread: the pool may fork this process
     load_imports(c.imports)
     path = Path(results)
     path.parent.mkdir(parents=True, exist_ok=True)
-    done = {r["id"] for r in read_rows(path)}
-    all_sc = scenarios(c)
-    todo = [s for s in all_sc if s.id not in done]
-    if limit is not None:
-        todo = todo[:limit]
-    if workers is None:
-        workers = os.cpu_count() or 1
-    it = _dask_map(c, todo, scheduler) if scheduler is not None else _local_map(c, todo, workers)
-    n_new = 0
-    if path.exists() and path.stat().st_size:
-        with open(path, "rb") as fh:
+    spec = spec_hash(c)
+    moved = None
+    with _locked(path, c.name) as fh:
+        rows = read_rows(path)
+        other = sorted({str(r.get("spec")) for r in rows} - {spec})
+        if other and not restart:
+            raise InputError(f"{path} holds rows of another specification of campaign "
+                             f"{c.name!r} (spec {other[0]}, this one {spec}); rename the "
+                             "campaign, choose another --out, or restart (--restart moves "
+                             "the old rows aside)")
+        if other or (restart and rows):
+            import datetime as _dt
+            stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%S%fZ")
+            moved = path.with_name(f"{path.name}.{stamp}")
+            os.replace(path, moved)          # nothing the user had is lost
+            rows = []
+    if moved is not None:
+        return run_campaign(c, results, workers, scheduler, progress, limit) | {
+            "moved": str(moved)}
+    with _locked(path, c.name) as fh:
+        done = {r["id"] for r in read_rows(path)}
+        n_all = count_scenarios(c)
+        todo = (s for s in iter_scenarios(c) if s.id not in done)
+        n_todo = n_all - len(done)
+        if limit is not None:
+            todo = itertools.islice(todo, limit)
+            n_todo = min(n_todo, limit)
+        if workers is None:
+            workers = os.cpu_count() or 1
+        it = (_dask_map(c, todo, n_todo, scheduler) if scheduler is not None
+              else _local_map(c, todo, n_todo, workers))
+        n_new = 0
+        fh.seek(0, os.SEEK_END)
+        if fh.tell():
             fh.seek(-1, os.SEEK_END)
-            cut = fh.read(1) != b"\n"
-        if cut:                       # an interrupted write left half a line: end it
-            with open(path, "a") as fh:
-                fh.write("\n")
-    with open(path, "a") as fh, tqdm(total=len(todo), disable=not progress,
-                                     desc=f"campaign {c.name}") as bar:
-        for rows in it:
-            fh.write("".join(json.dumps(row, sort_keys=True) + "\n" for row in rows))
-            fh.flush()
-            os.fsync(fh.fileno())
-            n_new += len(rows)
-            bar.update(len(rows))
-    return {"scenarios": len(all_sc), "skipped": len(done & {s.id for s in all_sc}),
-            "ran": n_new, "results": str(path)}
+            if fh.read(1) != b"\n":        # an interrupted write left half a line: end it
+                fh.write(b"\n")
+        with tqdm(total=n_todo, disable=not progress, desc=f"campaign {c.name}") as bar:
+            for batch in it:
+                fh.write("".join(json.dumps(row, sort_keys=True) + "\n"
+                                 for row in batch).encode())
+                fh.flush()
+                os.fsync(fh.fileno())
+                n_new += len(batch)
+                bar.update(len(batch))
+    return {"scenarios": n_all, "skipped": len(done), "ran": n_new, "results": str(path)}
 
 
 def summary(rows: list[dict], metrics=("overshoot", "settling_time", "iae")) -> dict:
@@ -340,7 +574,8 @@ class CampaignRun:
 
 
 def campaign(spec, results: str | Path | None = None, workers: int | None = None,
-             scheduler=None, progress: bool = False, limit: int | None = None) -> CampaignRun:
+             scheduler=None, progress: bool = False, limit: int | None = None,
+             restart: bool = False) -> CampaignRun:
     """Run a campaign: a grid and/or Monte-Carlo set of scenarios of one case and controller.
 
     Parameters
@@ -359,6 +594,9 @@ def campaign(spec, results: str | Path | None = None, workers: int | None = None
         Show a progress bar.
     limit : int, optional
         Stop after this many new rows.
+    restart : bool
+        ``results`` holds rows of another specification under this name: move it aside
+        (``NAME.jsonl.TIMESTAMP``) and start over (otherwise refused).
 
     Returns
     -------
@@ -375,11 +613,18 @@ def campaign(spec, results: str | Path | None = None, workers: int | None = None
     if isinstance(spec, (str, Path)):
         c = load_campaign(spec)
     elif isinstance(spec, dict):
+        known = {f.name for f in dataclasses.fields(Campaign)}
+        unknown = sorted(set(spec) - known)
+        if unknown:
+            raise InputError(f"campaign key {unknown[0]!r} is not known; allowed: "
+                             + ", ".join(sorted(known)))
+        if "name" not in spec:
+            raise InputError("campaign key 'name' is missing (it names the results file)")
         c = Campaign(**spec)
     elif isinstance(spec, Campaign):
         c = spec
     else:
-        raise ValueError("spec must be a Campaign, a dict of its fields or a TOML path")
+        raise InputError("spec must be a Campaign, a dict of its fields or a TOML path")
     if results is None:
         with tempfile.TemporaryDirectory() as d:
             info = run_campaign(c, Path(d) / f"{c.name}.jsonl", workers, scheduler, progress,
@@ -387,7 +632,7 @@ def campaign(spec, results: str | Path | None = None, workers: int | None = None
             rows = read_rows(info["results"])
         path = None
     else:
-        info = run_campaign(c, results, workers, scheduler, progress, limit)
+        info = run_campaign(c, results, workers, scheduler, progress, limit, restart)
         rows, path = read_rows(results), Path(results)
     return CampaignRun(rows=rows, summary=summary(rows), scenarios=info["scenarios"],
                        skipped=info["skipped"], ran=info["ran"], results=path)

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from ..model.params import LoadRelease, VehicleParams
 from .disturbances import WhiteNoise
 from .references import ReferenceSet
+from ..validation import InputError
 
 __all__ = ["CaseStudy", "CASES", "get_case", "run_folder"]
 
@@ -41,11 +42,11 @@ CASES = {
 
 
 def get_case(number) -> CaseStudy:
-    try:
-        return CASES[int(number)]
-    except (KeyError, ValueError, TypeError):
-        raise ValueError(f"case = {number!r} is not known; allowed: "
-                         + ", ".join(str(k) for k in CASES)) from None
+    """The case study ``number`` (an int: 1.0 or "1" are not case numbers)."""
+    if isinstance(number, bool) or not isinstance(number, int) or number not in CASES:
+        raise InputError(f"case = {number!r} is not known; allowed: "
+                         + ", ".join(str(k) for k in CASES))
+    return CASES[number]
 
 
 def run_folder(case: int, kinematics: str = "paper", allocation: str = "paper") -> str:

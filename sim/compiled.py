@@ -1,20 +1,27 @@
 """Compiled right-hand sides for CVODES: the closed-loop ODE (and the derivatives CVODES asks for
 at init) generated as C by CasADi, compiled once with the system C compiler and cached on disk
-under a hash of the generated source, so a later run with the same model and controller
-parameters loads the library in milliseconds."""
+under a hash of the generated source (one library per structure: the numbers are its
+inputs), so a later run of the same structure loads the library in milliseconds.
+
+The cache is a private folder (0700; one others can write to is refused), and a library is
+loaded only if its SHA-256 is the one recorded when quadadrc built it: a truncated, replaced
+or planted file is rebuilt, never loaded."""
 
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import shutil
+import stat
 import subprocess
 import tempfile
 from pathlib import Path
+from ..validation import InputError
 
 import casadi as ca
 
-__all__ = ["cache_dir", "compiled_dae", "compiled_function"]
+__all__ = ["cache_dir", "private_cache_dir", "compiled_dae", "compiled_function"]
 
 FLAGS = ("-O2", "-fPIC", "-shared", "-fno-semantic-interposition")
 
@@ -22,6 +29,29 @@ FLAGS = ("-O2", "-fPIC", "-shared", "-fno-semantic-interposition")
 def cache_dir() -> Path:
     """``$QUADADRC_CACHE`` or ``~/.cache/quadadrc``."""
     return Path(os.environ.get("QUADADRC_CACHE", Path.home() / ".cache" / "quadadrc"))
+
+
+def private_cache_dir() -> Path:
+    """:func:`cache_dir`, created 0700 if missing; refused (``InputError``) if it is not a
+    folder of this user's that only this user can write: quadadrc loads machine code from
+    it, so whoever can write there could run code inside quadadrc."""
+    d = cache_dir()
+    if not d.exists():
+        d.mkdir(mode=0o700, parents=True, exist_ok=True)
+        os.chmod(d, 0o700)
+    st = os.stat(d)
+    why = None
+    if not stat.S_ISDIR(st.st_mode):
+        why = "it is not a folder"
+    elif hasattr(os, "getuid") and st.st_uid != os.getuid():
+        why = f"it belongs to user id {st.st_uid}, not to you"
+    elif st.st_mode & 0o022:
+        why = f"others can write to it (mode {stat.S_IMODE(st.st_mode):04o})"
+    if why:
+        raise InputError(f"the compiled cache {d} cannot be trusted: {why}; quadadrc loads "
+                         f"code from it (chmod 700 {d}, or set QUADADRC_CACHE to a private "
+                         "folder)")
+    return d
 
 
 def compiled_dae(dae: dict, name: str = "qa_dae", jacobian: bool = False) -> ca.Function:
@@ -49,21 +79,53 @@ def compiled_function(f: ca.Function) -> ca.Function:
 def _load(f: ca.Function, functions) -> ca.Function:
     cc = shutil.which("cc") or shutil.which("gcc")
     if cc is None:
-        raise ValueError("compiled = True needs a C compiler (cc or gcc) on the PATH")
+        raise InputError("compiled = True needs a C compiler (cc or gcc) on the PATH")
     name = f.name()
     cg = ca.CodeGenerator(f"{name}.c")
     for g in functions:
         cg.add(g)
     src = cg.dump()
     key = hashlib.sha1((src + " ".join(FLAGS) + ca.__version__).encode()).hexdigest()[:20]
-    d = cache_dir()
-    d.mkdir(parents=True, exist_ok=True)
+    d = private_cache_dir()
     lib = d / f"{name}_{key}.so"
-    if not lib.exists():
-        with tempfile.TemporaryDirectory(dir=d) as tmp:
-            c_file = Path(tmp) / f"{name}.c"
-            c_file.write_text(src)
-            out = Path(tmp) / lib.name
-            subprocess.run([cc, *FLAGS, "-o", str(out), str(c_file)], check=True)
-            os.replace(out, lib)            # atomic: parallel runs never see half a library
+    if not _verified(lib, key):
+        _build(cc, src, name, key, lib)
     return ca.external(name, str(lib))
+
+
+def _sidecar(lib: Path) -> Path:
+    return lib.with_name(lib.name + ".sha256")
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _verified(lib: Path, key: str) -> bool:
+    """Whether ``lib`` is the library quadadrc built for ``key``: its SHA-256 is the one
+    recorded when it was built (a truncated, replaced or planted file is not, and neither is
+    one without a record)."""
+    try:
+        rec = json.loads(_sidecar(lib).read_text())
+        return (isinstance(rec, dict) and rec.get("key") == key
+                and rec.get("sha256") == _sha256(lib))
+    except (OSError, ValueError):
+        return False
+
+
+def _build(cc: str, src: str, name: str, key: str, lib: Path) -> None:
+    """Compile under a temporary name, record its SHA-256, rename it into place."""
+    from ..outdir import write_atomic
+    with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
+        c_file = Path(tmp) / f"{name}.c"
+        c_file.write_text(src)
+        out = Path(tmp) / lib.name
+        subprocess.run([cc, *FLAGS, "-o", str(out), str(c_file)], check=True)
+        digest = _sha256(out)
+        os.replace(out, lib)            # atomic: parallel runs never see half a library
+    # Written after the library: a reader between the two sees a mismatch and rebuilds.
+    write_atomic(_sidecar(lib), json.dumps({"key": key, "sha256": digest}))

@@ -8,6 +8,7 @@ import numpy as np
 
 from ..model.dynamics import DISTURBANCE_NAMES
 from ..model.params import check_range
+from ..validation import InputError, checked
 
 __all__ = ["WhiteNoise", "noise_sequence"]
 
@@ -32,12 +33,15 @@ class WhiteNoise:
     channels: tuple[str, ...] = DISTURBANCE_NAMES
 
     def __post_init__(self) -> None:
-        check_range("noise_variance", self.variance, 0.0, None)
-        check_range("noise_mean", self.mean)
-        check_range("noise_hold", self.hold, 1e-4, 1.0)
+        checked("noise_variance", self.variance)
+        checked("noise_mean", self.mean)
+        checked("noise_hold", self.hold)
+        if not isinstance(self.channels, tuple) or not all(isinstance(c, str)
+                                                           for c in self.channels):
+            raise InputError(f"noise channels = {self.channels!r} is not a tuple of names")
         unknown = set(self.channels) - set(DISTURBANCE_NAMES)
         if unknown:
-            raise ValueError(f"noise channel {sorted(unknown)[0]!r} is not known; allowed: "
+            raise InputError(f"noise channel {sorted(unknown)[0]!r} is not known; allowed: "
                              + ", ".join(DISTURBANCE_NAMES))
 
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import csv
 import functools
+import hashlib
+import io
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -68,30 +70,76 @@ class SimResult:
         return trajectory_metrics(self)
 
     def save(self, csv_path: str | Path) -> tuple[Path, Path]:
-        """Write ``NAME.csv`` (17 significant digits: floats round-trip exactly) and ``NAME.json``."""
+        """Write ``NAME.csv`` (17 significant digits: floats round-trip exactly) and
+        ``NAME.json``, each atomically; the JSON last, carrying the CSV's row count and
+        SHA-256, so a reader can tell a complete pair from a mixed or cut one."""
+        from ..outdir import atomic_target, write_atomic
         csv_path = Path(csv_path)
         json_path = csv_path.with_suffix(".json")
         names = list(self.columns)
         data = np.column_stack([np.asarray(self.columns[n], float) for n in names])
-        with open(csv_path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(names)
-            for row in data:
-                w.writerow([repr(float(v)) for v in row])
-        meta = dict(self.metadata) | {"columns": names}
-        json_path.write_text(json.dumps(meta, indent=2, sort_keys=False, default=_json_default))
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(names)
+        for row in data:
+            w.writerow([repr(float(v)) for v in row])
+        body = buf.getvalue().encode()
+        with atomic_target(csv_path) as tmp:
+            tmp.write_bytes(body)
+        meta = dict(self.metadata) | {"columns": names, "csv": {
+            "file": csv_path.name, "rows": int(data.shape[0]),
+            "sha256": hashlib.sha256(body).hexdigest()}}
+        write_atomic(json_path, json.dumps(meta, indent=2, sort_keys=False,
+                                           default=_json_default))
         return csv_path, json_path
 
     @classmethod
     def load(cls, csv_path: str | Path) -> "SimResult":
-        """Read a result written by :meth:`save`."""
+        """Read a result written by :meth:`save`, checked: the JSON's columns, row count and
+        SHA-256 must match the CSV, every field must be a number. Anything else (a cut or
+        mixed pair, a file edited by hand, one written by a quadadrc without checksums) is
+        refused with an ``InputError`` naming the file."""
+        from ..validation import InputError
         csv_path = Path(csv_path)
-        meta = json.loads(csv_path.with_suffix(".json").read_text())
-        with open(csv_path, newline="") as fh:
-            rows = list(csv.reader(fh))
-        names = rows[0]
-        data = np.array([[float(v) for v in r] for r in rows[1:]], dtype=float).reshape(-1, len(names))
+        json_path = csv_path.with_suffix(".json")
+
+        def refuse(path, why):
+            return InputError(f"{path}: {why}; not loaded")
+
+        try:
+            meta = json.loads(json_path.read_text())
+        except FileNotFoundError:
+            raise refuse(json_path, "no such file (a result is a CSV and its JSON)") from None
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise refuse(json_path, f"not readable JSON ({type(exc).__name__})") from None
+        info = meta.get("csv") if isinstance(meta, dict) else None
+        names = meta.get("columns") if isinstance(meta, dict) else None
+        if not isinstance(info, dict) or not isinstance(names, list) or \
+                not isinstance(info.get("rows"), int) or not isinstance(info.get("sha256"), str):
+            raise refuse(json_path, "no row count and checksum of its CSV (written by an older "
+                                    "quadadrc or by hand)")
+        try:
+            body = csv_path.read_bytes()
+        except OSError as exc:
+            raise refuse(csv_path, exc.strerror or "cannot be read") from None
+        if hashlib.sha256(body).hexdigest() != info["sha256"]:
+            raise refuse(csv_path, f"its SHA-256 differs from the one {json_path.name} "
+                                   "records (cut, replaced or edited since it was written)")
+        rows = list(csv.reader(io.StringIO(body.decode())))
+        if not rows or rows[0] != names:
+            raise refuse(csv_path, f"its header differs from the columns {json_path.name} lists")
+        if len(rows) - 1 != info["rows"]:
+            raise refuse(csv_path, f"{len(rows) - 1} rows, {json_path.name} records "
+                                   f"{info['rows']}")
+        if any(len(r) != len(names) for r in rows[1:]):
+            raise refuse(csv_path, "a row has another number of fields than the header")
+        try:
+            data = np.array([[float(v) for v in r] for r in rows[1:]],
+                            dtype=float).reshape(-1, len(names))
+        except ValueError:
+            raise refuse(csv_path, "a field is not a number") from None
         meta.pop("columns", None)
+        meta.pop("csv", None)
         return cls(columns={n: data[:, i] for i, n in enumerate(names)}, metadata=meta)
 
 

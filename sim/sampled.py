@@ -13,6 +13,7 @@ import numpy as np
 from ..controllers.base import CHANNELS, ControllerInputs
 from ..model import dynamics as dyn
 from .closed_loop import ClosedLoop, plant_input
+from ..validation import InputError
 
 __all__ = ["DISCRETIZATIONS", "zoh_current_gains", "zoh_matrices", "controller_sample",
            "sampled_step", "SampledStep", "integrate_sampled"]
@@ -83,12 +84,12 @@ def controller_sample(cl: ClosedLoop, ts: float, discretization: str = "euler") 
     ``theta`` is a scenario's parameter vector (``cl.theta``). Built on the graph of ``cl``'s
     structure, with its parameters as symbols."""
     if discretization not in DISCRETIZATIONS:
-        raise ValueError(f"discretization = {discretization!r} is not known; allowed: "
+        raise InputError(f"discretization = {discretization!r} is not known; allowed: "
                          + ", ".join(DISCRETIZATIONS))
     g = cl.graph
     ctrl = g.controller
     if discretization == "zoh" and getattr(ctrl, "nw", 0):
-        raise ValueError(f"discretization 'zoh' needs fixed observer gains; {ctrl.name} retunes "
+        raise InputError(f"discretization 'zoh' needs fixed observer gains; {ctrl.name} retunes "
                          "them online: use 'euler'")
     if discretization == "zoh":
         from ..controllers.base import require

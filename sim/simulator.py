@@ -13,6 +13,7 @@ import casadi as ca
 import numpy as np
 
 from ..model.params import check_range
+from ..validation import InputError, check_types, checked, choice
 from ..model.dynamics import CHANNELS, LIFT_NAMES, PITCH_LIMIT
 from .closed_loop import METRIC_SIGNALS, N_DIST, ClosedLoop, ClosedLoopGraph
 from .stepping import (BLOCK, CVODES_METHODS, METHODS, Run, accumulate, cvodes_options,
@@ -22,6 +23,11 @@ from .result import LEADING_COLUMNS, SimResult
 __all__ = ["SimSettings", "integrate", "run", "assemble", "scaled_deviation", "versions",
            "METHODS", "CVODES_METHODS", "BLOCK", "numpy_call", "interval_step", "accumulate",
            "onestep_stats", "Run"]
+
+
+# The most output samples one run may have (a 3600 s run at the default 5 ms output step has
+# 720 000); the memory a run needs is checked against validation.MAX_RESULT_BYTES too.
+MAX_OUTPUT_SAMPLES = 10_000_000
 
 
 @dataclass(frozen=True)
@@ -59,28 +65,26 @@ class SimSettings:
     compiled: bool = False
 
     def __post_init__(self) -> None:
-        check_range("t_final", self.t_final, 0.0, None, lo_open=True)
+        checked("t_final", self.t_final)
         check_range("dt_out", self.dt_out, 0.0, self.t_final, lo_open=True)
         n = self.t_final / self.dt_out
+        if n > MAX_OUTPUT_SAMPLES:
+            raise InputError(f"t_final / dt_out = {n:.3g} output samples; allowed at most "
+                             f"{MAX_OUTPUT_SAMPLES:.0e} (a longer output step, or a shorter run)")
         if abs(n - round(n)) > 1e-9 * max(1.0, n):
-            raise ValueError(f"t_final = {self.t_final:g} is not a whole number of output steps "
+            raise InputError(f"t_final = {self.t_final:g} is not a whole number of output steps "
                              f"of {self.dt_out:g} s; allowed: multiples of {self.dt_out:g} s")
-        check_range("rtol", self.rtol, 1e-14, 1e-2)
-        check_range("atol", self.atol, 1e-16, 1.0)
-        check_range("max_num_steps", self.max_num_steps, 1, None)
-        check_range("verify_factor", self.verify_factor, 1.0, 1e4)
-        check_range("divergence_bound", self.divergence_bound, 0.0, None, lo_open=True)
+        for name in ("rtol", "atol", "verify_factor", "divergence_bound"):
+            checked(name, getattr(self, name))
+        object.__setattr__(self, "max_num_steps", checked("max_num_steps", self.max_num_steps))
         if self.ts is not None:
-            check_range("ts", self.ts, 1e-5, 1.0)
+            checked("ts", self.ts)
             if abs(self.dt_out - self.ts) > 1e-12:
-                raise ValueError(f"dt_out = {self.dt_out:g} must equal ts = {self.ts:g} in the "
+                raise InputError(f"dt_out = {self.dt_out:g} must equal ts = {self.ts:g} in the "
                                  "sampled-data mode (the output grid is the sample grid)")
-        if self.discretization not in ("euler", "zoh"):
-            raise ValueError(f"discretization = {self.discretization!r} is not known; allowed: "
-                             "'euler', 'zoh'")
-        if self.method not in METHODS:
-            raise ValueError(f"method = {self.method!r} is not known; allowed: "
-                             + ", ".join(repr(m) for m in METHODS))
+        choice("discretization", self.discretization, ("euler", "zoh"))
+        choice("method", self.method, METHODS)
+        check_types(self)            # the rest (after the ranges, whose messages say more)
 
     @property
     def n_out(self) -> int:

@@ -50,15 +50,24 @@ def test_interrupted_campaign_resumes_without_recomputing(tmp_path):
     assert run_campaign(SMALL, path, workers=1, progress=False)["ran"] == 0
 
 
+def test_a_bad_value_is_refused_before_anything_runs(tmp_path):
+    with pytest.raises(ValueError, match=r"grid.load_mass\[1\]: load_mass = 7.5 is out of range"):
+        Campaign(name="bad", fixed={"t_final": 1.0}, grid={"load_mass": [2.0, 7.5]})
+    assert not (tmp_path / "b.jsonl").exists()
+
+
 def test_failed_scenarios_are_recorded_with_their_reason(tmp_path):
-    c = Campaign(name="bad", fixed={"t_final": 1.0}, grid={"load_mass": [2.0, 7.5]})
+    # Each value is fine alone; one combination is not (6 kg on a vehicle rated for 3 kg):
+    # the scenario is a row with its reason, never dropped.
+    c = Campaign(name="bad", fixed={"t_final": 1.0},
+                 grid={"load_mass": [1.0, 6.0], "max_load": [6.0, 3.0]})
     run_campaign(c, tmp_path / "b.jsonl", workers=1, progress=False)
     rows = read_rows(tmp_path / "b.jsonl")
     bad = [r for r in rows if r["status"] != "ok"]
-    assert len(rows) == 2 and len(bad) == 1
-    assert "load_mass = 7.5 is out of range" in bad[0]["reason"]
+    assert len(rows) == 4 and len(bad) == 1
+    assert "load_mass = 6 is out of range" in bad[0]["reason"]
     s = summary(rows)
-    assert s["ok"] == 1 and s["failed"][0]["params"] == {"load_mass": 7.5}
+    assert s["ok"] == 3 and s["failed"][0]["params"] == {"load_mass": 6.0, "max_load": 3.0}
 
 
 def test_toml_campaign_and_bad_keys(tmp_path):
@@ -67,7 +76,7 @@ def test_toml_campaign_and_bad_keys(tmp_path):
     c = load_campaign(f)
     assert c.controller == "dsadrc" and c.grid == {"load_mass": [1.0]}
     f.write_text('name = "x"\ncolour = 1\n')
-    with pytest.raises(ValueError, match="campaign key 'colour'"):
+    with pytest.raises(ValueError, match="c.toml: key 'colour' is not known"):
         load_campaign(f)
     with pytest.raises(ValueError, match="controller = 'no-such'"):
         Campaign(name="x", controller="no-such")

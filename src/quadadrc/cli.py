@@ -9,10 +9,15 @@ import argparse
 import json
 import math
 import sys
+from pathlib import Path
+
+from .outdir import write_atomic
+from .validation import InputError
 
 __all__ = ["main"]
 
 EXIT_USAGE = 2
+EXIT_FAILED = 1
 
 
 class _Parser(argparse.ArgumentParser):
@@ -21,44 +26,49 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_USAGE)
 
 
+def _arg(option: str, check):
+    """An argparse type: the token parsed as a number, then ``check(value)`` (a validator of
+    quadadrc.validation); its message, minus the library's "NAME = ", follows the option."""
+    def parse(text: str):
+        from .validation import InputError, parse_number
+        try:
+            v = parse_number(option, text)
+        except InputError:
+            v = text        # the check refuses it, and says what is allowed
+        try:
+            return check(v)
+        except InputError as exc:  # argparse already names the option: drop "NAME = "
+            raise argparse.ArgumentTypeError(str(exc).split(" = ", 1)[-1]) from None
+    parse.__name__ = option
+    return parse
+
+
 def _number(option: str, lo=None, hi=None, lo_open=False, unit=""):
-    def parse(text: str) -> float:
-        from .model.params import check_range
-        try:
-            return check_range(option, text, lo, hi, lo_open=lo_open)
-        except ValueError as exc:  # argparse already names the option: drop "NAME = "
-            msg = str(exc).split(" = ", 1)[-1]
-            raise argparse.ArgumentTypeError(f"{msg}{' ' + unit if unit else ''}") from None
-    parse.__name__ = option
-    return parse
+    from .validation import number
+    return _arg(option, lambda v: number(option, v, lo, hi, lo_open, unit=unit))
 
 
-def _count(option: str, lo: int, hi: int):
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            v = None
-        if v is None or not lo <= v <= hi:
-            raise argparse.ArgumentTypeError(f"{text!r} is not allowed; a whole number in "
-                                             f"[{lo}, {hi}]")
-        return v
-    parse.__name__ = option
-    return parse
+def _ranged(option: str, key: str, degrees: bool = False):
+    """An option whose range is the library's (``validation.RANGES[key]``); ``degrees``: the
+    range is in radians there and the option takes degrees."""
+    from .validation import RANGES, checked, integer, number
+    r = RANGES[key]
+    if degrees:
+        lo, hi = (None if b is None else math.degrees(b) for b in (r.lo, r.hi))
+        return _arg(option, lambda v: number(option, v, lo, hi, r.lo_open, r.hi_open, "deg"))
+    if r.whole:
+        return _arg(option, lambda v: integer(option, v, r.lo, r.hi))
+    return _arg(option, lambda v: checked(option, v, key))
 
 
-def _seed(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        v = -1
-    if v < 0 or v >= 2 ** 63:
-        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; a whole number in [0, 2^63)")
-    return v
+def _out(text: str) -> str:
+    if not text.strip():
+        raise argparse.ArgumentTypeError("'' is empty; give a folder")
+    return text
 
 
 def _add_sampled(p, ts_help: str, ts_default: float | None = None) -> None:
-    p.add_argument("--ts", type=_number("--ts", 1e-5, 1.0, unit="s"), default=ts_default,
+    p.add_argument("--ts", type=_ranged("--ts", "ts"), default=ts_default,
                    help=ts_help)
     p.add_argument("--discretization", choices=["euler", "zoh"], default=None,
                    help="observer discretisation in the sampled-data mode (default euler)")
@@ -87,13 +97,17 @@ def _physics(a) -> dict:
 def _pitch_deg(text: str) -> float:
     """--pitch-deg: one allowed range, (-85, 85) deg, whatever is wrong with the value."""
     from .model.dynamics import PITCH_LIMIT
-    from .model.params import check_range
+    from .validation import InputError, number, parse_number
     lim = math.degrees(PITCH_LIMIT)
     note = " (the Euler angles are singular at pitch +-90 deg)"
     try:
-        return check_range("--pitch-deg", text, -lim, lim, lo_open=True, hi_open=True)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc).split(" = ", 1)[-1] + " deg" + note) from None
+        return number("--pitch-deg", parse_number("--pitch-deg", text), -lim, lim,
+                      lo_open=True, hi_open=True, unit="deg")
+    except InputError as exc:
+        msg = str(exc).split(" = ", 1)[-1]
+        if "allowed range" not in msg:
+            msg += f"; allowed range ({-lim:g}, {lim:g}) deg"
+        raise argparse.ArgumentTypeError(msg + note) from None
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -111,18 +125,18 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--case", type=int, choices=sorted(CASES), default=1)
     s.add_argument("--controller", choices=sorted(CONTROLLERS) + ["all"], default="ladrc",
                    help="a controller, or 'all' for the case's comparison set")
-    s.add_argument("--out", required=True, help="output folder")
+    s.add_argument("--out", type=_out, required=True, help="output folder")
     s.add_argument("--verify", action="store_true",
                    help="re-integrate with tolerances 100x tighter and record the deviation")
     s.add_argument("--load-mass", type=_number("--load-mass", 0.0, VehicleParams().max_load, unit="kg"),
                    help="initial load mass [kg] (default 3)")
-    s.add_argument("--t-final", type=_number("--t-final", 0.0, 3600.0, lo_open=True, unit="s"),
+    s.add_argument("--t-final", type=_ranged("--t-final", "t_final"),
                    help="simulated duration [s] (default: the case's)")
-    s.add_argument("--seed", type=_seed, default=None,
+    s.add_argument("--seed", type=_ranged("--seed", "seed"), default=None,
                    help="seed of every random draw: noise and network weights (default 0)")
     s.add_argument("--force", action="store_true", help="overwrite files quadadrc did not write")
     _add_sampled(s, "sampled-data mode: controller sample time [s]")
-    s.add_argument("--noise-hold", type=_number("--noise-hold", 1e-5, 1.0, unit="s"),
+    s.add_argument("--noise-hold", type=_ranged("--noise-hold", "noise_hold"),
                    help="Case 2: hold time of each noise value [s] (default 0.01)")
     s.add_argument("--method", choices=["adams", "bdf", "dopri"], default="adams",
                    help="integrator: CVODES adams (default) or bdf, or the one-step dopri for "
@@ -136,7 +150,7 @@ def _parser() -> argparse.ArgumentParser:
     lin.add_argument("--controller", choices=sorted(CONTROLLERS), default="ladrc")
     lin.add_argument("--op", choices=["hover", "case1-final", "custom"], default="hover",
                      help="operating point; 'custom' takes --altitude, --roll-deg, ...")
-    lin.add_argument("--altitude", type=_number("--altitude", -1e4, 1e4, unit="m"),
+    lin.add_argument("--altitude", type=_ranged("--altitude", "altitude"),
                      help="custom op: altitude [m] (default 6)")
     lin.add_argument("--roll-deg", type=_number("--roll-deg", -90.0, 90.0, unit="deg"),
                      help="custom op: roll angle [deg] (default 0)")
@@ -148,24 +162,23 @@ def _parser() -> argparse.ArgumentParser:
     lin.add_argument("--load-mass", type=_number("--load-mass", 0.0, VehicleParams().max_load,
                                                  unit="kg"),
                      help="true load mass [kg] (default 3); the controller keeps its mass value")
-    lin.add_argument("--controller-mass", type=_number("--controller-mass", 0.0, 100.0,
-                                                       lo_open=True, unit="kg"),
+    lin.add_argument("--controller-mass", type=_ranged("--controller-mass", "mass"),
                      help="the controller's mass value [kg] (default: the 8 kg take-off mass)")
-    lin.add_argument("--w0", type=_number("--w0", 0.0, 1e5, lo_open=True, unit="rad/s"),
+    lin.add_argument("--w0", type=_ranged("--w0", "w0"),
                      help="observer bandwidth of every channel [rad/s]")
-    lin.add_argument("--wc", type=_number("--wc", 0.0, 1e4, lo_open=True, unit="rad/s"),
+    lin.add_argument("--wc", type=_ranged("--wc", "wc"),
                      help="controller bandwidth of every channel [rad/s]")
     _add_sampled(lin, "controller sample time [s]: adds the sampled-data analysis")
     _add_physics(lin)
     lin.add_argument("--map", action="store_true",
                      help="stability map: largest real part of the closed-loop poles over "
                           "held roll and pitch angles (with --map-limit-deg, --map-points)")
-    lin.add_argument("--map-limit-deg", type=_number("--map-limit-deg", 0.0, 80.0,
-                                                     lo_open=True, unit="deg"), default=60.0,
+    lin.add_argument("--map-limit-deg", type=_ranged("--map-limit-deg", "map_limit", degrees=True),
+                     default=60.0,
                      help="map: roll and pitch from -limit to +limit [deg] (default 60)")
-    lin.add_argument("--map-points", type=_count("--map-points", 2, 401), default=25,
+    lin.add_argument("--map-points", type=_ranged("--map-points", "map_points"), default=25,
                      help="map: grid points per axis (default 25: 5 deg steps)")
-    lin.add_argument("--out", default=None,
+    lin.add_argument("--out", type=_out, default=None,
                      help="map: also write the figure and the JSON into this folder")
     lin.add_argument("--force", action="store_true",
                      help="overwrite files quadadrc did not write (with --out)")
@@ -175,31 +188,38 @@ def _parser() -> argparse.ArgumentParser:
     ly.add_argument("--controller", choices=sorted(CONTROLLERS), default="bp-aladrc",
                     help="a controller with the adaptive laws of Eq. 46 (the BP-ALADRC family)")
     ly.add_argument("--setting", choices=["exact-observer", "full"], default="exact-observer")
-    ly.add_argument("--samples", type=_number("--samples", 10, 1e7), default=20000.0,
-                    help="number of samples (default 20000)")
-    ly.add_argument("--seed", type=_seed, default=0)
+    ly.add_argument("--samples", type=_ranged("--samples", "samples"), default=20000,
+                    help="number of samples, a whole number (default 20000; at most "
+                         "1e6, about 20 s)")
+    ly.add_argument("--seed", type=_ranged("--seed", "seed"), default=0)
     ly.add_argument("--region", choices=["box", "ball"], default="box",
                     help="sampling region around hover (docs/lyapunov.md)")
-    ly.add_argument("--region-scale", type=_number("--region-scale", 0.0, 100.0, lo_open=True),
+    ly.add_argument("--region-scale", type=_ranged("--region-scale", "region_scale"),
                     default=1.0, help="multiplies every half-width of the region")
-    ly.add_argument("--w0-scale", type=_number("--w0-scale", 0.0, 100.0, lo_open=True),
+    ly.add_argument("--w0-scale", type=_ranged("--w0-scale", "w0_scale"),
                     default=1.0, help="full setting: observer bandwidths times this factor")
     _add_physics(ly)
     ly.add_argument("--json", action="store_true", help="print the result as JSON")
 
     cg = sub.add_parser("codegen", help="C code of a controller's discrete-time step")
     cg.add_argument("--controller", choices=sorted(CONTROLLERS), default="ladrc")
-    cg.add_argument("--out", required=True, help="output folder")
+    cg.add_argument("--out", type=_out, required=True, help="output folder")
     _add_sampled(cg, "sample time [s] (default 0.001)", 0.001)
     _add_physics(cg, kinematics=False)
     cg.add_argument("--force", action="store_true", help="overwrite files quadadrc did not write")
 
     cp = sub.add_parser("campaign", help="run a Monte-Carlo / grid campaign from a TOML file")
     cp.add_argument("file", help="campaign TOML (docs/campaigns.md)")
-    cp.add_argument("--out", required=True, help="output folder (results are appended there)")
-    cp.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
+    cp.add_argument("--out", type=_out, required=True,
+                    help="output folder (results are appended there)")
+    cp.add_argument("--workers", type=_ranged("--workers", "workers"), default=None,
+                    help="local processes (default: cores)")
     cp.add_argument("--scheduler", default=None, help="Dask scheduler address, tcp://host:port")
-    cp.add_argument("--limit", type=int, default=None, help="stop after this many new rows")
+    cp.add_argument("--limit", type=_ranged("--limit", "limit"), default=None,
+                    help="stop after this many new rows")
+    cp.add_argument("--restart", action="store_true",
+                    help="the results file holds another specification under this name: "
+                         "move it aside (NAME.jsonl.TIMESTAMP) and start over")
 
     for q in (s, lin, ly, cg, cp):
         q.add_argument("--import", dest="imports", action="append", default=[], metavar="FILE",
@@ -207,7 +227,7 @@ def _parser() -> argparse.ArgumentParser:
                             "its controllers available by name); may be repeated")
 
     r = sub.add_parser("report", help="generate the analysis report")
-    r.add_argument("--out", required=True, help="output folder")
+    r.add_argument("--out", type=_out, required=True, help="output folder")
     r.add_argument("--no-verify", action="store_true", help="skip the verification re-runs")
     r.add_argument("--force", action="store_true", help="overwrite files quadadrc did not write")
     return p
@@ -241,6 +261,22 @@ def _comparison_md(case: int, metrics: dict, claims: list, kinematics: str = "pa
             f"{verdicts.markdown()}\n")
 
 
+def _read_metrics(path) -> dict:
+    """The metrics.json of an earlier run in the folder (its other controllers' entries are
+    kept); a damaged one is refused, naming it, rather than silently replaced."""
+    if not path.exists():
+        return {}
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise InputError(f"{path} is not readable JSON ({type(exc).__name__}); remove it or "
+                         "choose another --out") from None
+    if not isinstance(data, dict):
+        raise InputError(f"{path} is not a metrics file (not a JSON object); remove it or "
+                         "choose another --out")
+    return data
+
+
 def _cmd_simulate(a) -> int:
     from .analysis.claims import claims_for_case
     from .analysis.metrics import trajectory_metrics
@@ -254,12 +290,12 @@ def _cmd_simulate(a) -> int:
     folder = run_folder(a.case, a.kinematics, a.allocation)
     if a.noise_hold is not None:
         if a.case != 2:
-            raise ValueError(f"--noise-hold applies to Case 2 (the noise case), not Case {a.case}")
+            raise InputError(f"--noise-hold applies to Case 2 (the noise case), not Case {a.case}")
         kw["noise_hold"] = a.noise_hold
     if a.ts is not None:
         kw |= {"ts": a.ts, "discretization": a.discretization or "euler"}
     elif a.discretization is not None:
-        raise ValueError("--discretization applies to the sampled-data mode: give --ts too")
+        raise InputError("--discretization applies to the sampled-data mode: give --ts too")
     if a.load_mass is not None:
         kw["load_mass"] = a.load_mass
     if a.t_final is not None:
@@ -276,12 +312,12 @@ def _cmd_simulate(a) -> int:
     for name in names:
         try:
             results[name] = simulate(case=a.case, controller=name, **kw)
-        except ValueError as exc:  # library validation, e.g. load larger than allowed
+        except InputError as exc:  # library validation, e.g. load larger than allowed
             msg = (str(exc).replace("load_mass", "--load-mass").replace("t_final", "--t-final")
                    .replace("dt_out", "the output step"))
-            raise ValueError(msg) from None
+            raise InputError(msg) from None
     mpath = out.path(f"{folder}/metrics.json")
-    metrics_all = json.loads(mpath.read_text()) if mpath.exists() else {}
+    metrics_all = _read_metrics(mpath)
     for name, res in results.items():
         csv_path = out.path(f"{folder}/{name}.csv")
         out.path(f"{folder}/{name}.json")
@@ -291,15 +327,15 @@ def _cmd_simulate(a) -> int:
             "t_final": res.metadata["settings"]["t_final"], "verify": a.verify,
             "kinematics": res.metadata["vehicle"]["kinematics"],
             "allocation": res.metadata["controller"]["allocation"]}}
-    mpath.write_text(json.dumps(metrics_all, indent=2))
+    write_atomic(mpath, json.dumps(metrics_all, indent=2))
     if a.controller == "all":
         metrics = {n: metrics_all[n] for n in names}
         claims = claims_for_case(a.case, results)
-        out.path(f"{folder}/comparison.json").write_text(json.dumps(
+        out.write_text(f"{folder}/comparison.json", json.dumps(
             {"case": a.case, "kinematics": a.kinematics, "allocation": a.allocation,
              "metrics": metrics, "claims": [c.as_dict() for c in claims]}, indent=2))
-        out.path(f"{folder}/comparison.md").write_text(
-            _comparison_md(a.case, metrics, claims, a.kinematics, a.allocation))
+        out.write_text(f"{folder}/comparison.md",
+                       _comparison_md(a.case, metrics, claims, a.kinematics, a.allocation))
     for name in names:
         if a.json:
             print(json.dumps({name: metrics_all[name]}, indent=2))
@@ -335,7 +371,7 @@ def _cmd_linearize(a) -> int:
                             math.radians(a.roll_deg or 0.0), math.radians(a.pitch_deg or 0.0),
                             math.radians(a.yaw_deg or 0.0), a.load_mass)
     elif given:
-        raise ValueError(f"{given[0]} needs --op custom (the op {a.op!r} fixes the attitude)")
+        raise InputError(f"{given[0]} needs --op custom (the op {a.op!r} fixes the attitude)")
     else:
         op = operating_point(a.op)
     # The controller keeps its own mass value (tuned for take-off with 3 kg) so that a
@@ -347,16 +383,16 @@ def _cmd_linearize(a) -> int:
         kw |= scaled_tuning(VehicleParams(), w0=a.w0, wc=a.wc)
     if a.map:
         if a.op != "hover" or given or a.ts is not None or a.discretization is not None:
-            raise ValueError("--map scans held roll and pitch itself: it takes no --op, "
+            raise InputError("--map scans held roll and pitch itself: it takes no --op, "
                              "--roll-deg, --pitch-deg, --yaw-deg, --altitude, --ts or "
                              "--discretization")
         if a.force and a.out is None:
-            raise ValueError("--force applies to --out (the files of the map)")
+            raise InputError("--force applies to --out (the files of the map)")
         return _linearize_map(a, kw)
     if a.out is not None or a.force:
-        raise ValueError("--out and --force apply to --map (the figure and JSON of the map)")
+        raise InputError("--out and --force apply to --map (the figure and JSON of the map)")
     if a.discretization is not None and a.ts is None:
-        raise ValueError("--discretization applies to the sampled-data analysis: give --ts too")
+        raise InputError("--discretization applies to the sampled-data analysis: give --ts too")
     a.discretization = a.discretization or "euler"
     res = analyse(a.controller, op, ts=a.ts, discretization=a.discretization,
                   **(kw | _physics(a)))
@@ -411,7 +447,7 @@ def _linearize_map(a, kw: dict) -> int:
         plot_stability_maps({f"{a.controller}, {a.kinematics}, {a.allocation}": m},
                             out.path(f"{name}.png"),
                             f"{a.controller}: largest real part of the closed-loop poles")
-        out.path(f"{name}.json").write_text(json.dumps(res, indent=2))
+        out.write_text(f"{name}.json", json.dumps(res, indent=2))
     if a.json:
         print(json.dumps(res, indent=2))
         return 0
@@ -486,27 +522,25 @@ def _cmd_codegen(a) -> int:
 
 
 def _cmd_campaign(a) -> int:
-    from .sim.campaign import load_campaign, read_rows, run_campaign, summary
     from .outdir import OutputDir
-    try:
-        c = load_campaign(a.file)
-    except FileNotFoundError:
-        raise ValueError(f"campaign file {a.file} does not exist") from None
-    except Exception as exc:
-        if isinstance(exc, ValueError):
-            raise
-        raise ValueError(f"campaign file {a.file}: {exc}") from None
-    if a.workers is not None and a.workers < 1:
-        raise ValueError(f"--workers = {a.workers} is out of range; allowed: 1 or more")
-    out = OutputDir(a.out)
+    from .sim.campaign import load_campaign, read_rows, run_campaign, summary
+    c = load_campaign(a.file)
+    out = OutputDir(a.out, force_option=None)
     res_rel, sum_rel = f"{c.name}.jsonl", f"{c.name}_summary.json"
+    for rel in (res_rel, sum_rel):
+        out.check(rel)
     res_path = out.path(res_rel)
-    info = run_campaign(c, res_path, workers=a.workers, scheduler=a.scheduler, limit=a.limit)
+    info = run_campaign(c, res_path, workers=a.workers, scheduler=a.scheduler, limit=a.limit,
+                        restart=a.restart)
+    if info.get("moved"):
+        out.record(Path(info["moved"]).name)
     rows = read_rows(res_path)
     s = summary(rows)
-    out.path(sum_rel).write_text(json.dumps(s, indent=2))
+    out.write_text(sum_rel, json.dumps(s, indent=2))
     print(f"campaign {c.name}: {info['scenarios']} scenarios, {info['skipped']} already done, "
           f"{info['ran']} run now; {s['ok']} ok, {len(s['failed'])} failed; rows in {res_path}")
+    if info.get("moved"):
+        print(f"moved the rows of the earlier specification to {info['moved']}")
     for k in ("z.settling_time", "phi.overshoot"):
         if k in s["metrics"]:
             m = s["metrics"][k]
@@ -539,28 +573,42 @@ def _pre_import(argv: list[str]) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the CLI; returns the exit status: 0 done, 1 a run that did not finish ("failed",
+    "diverged", "singular") or an internal error, 2 bad input."""
     argv = sys.argv[1:] if argv is None else list(argv)
     try:
         _pre_import(argv)
-    except ValueError as exc:
+    except InputError as exc:
         sys.stderr.write(f"quadadrc: error: --import: {exc}\n")
         return EXIT_USAGE
     except Exception as exc:     # the user's file itself failed: say where, not a traceback
         sys.stderr.write(f"quadadrc: error: --import: the file raised "
-                         f"{type(exc).__name__}: {exc}\n")
+                         f"{type(exc).__name__}: {_one_line(exc)}\n")
         return EXIT_USAGE
     args = _parser().parse_args(argv)
     try:
         return {"simulate": _cmd_simulate, "report": _cmd_report,
                 "linearize": _cmd_linearize, "lyapunov": _cmd_lyapunov,
                 "codegen": _cmd_codegen, "campaign": _cmd_campaign}[args.command](args)
-    except ValueError as exc:
-        sys.stderr.write(f"quadadrc: error: {exc}\n")
+    except InputError as exc:
+        sys.stderr.write(f"quadadrc: error: {_one_line(exc)}\n")
         return EXIT_USAGE
-    except OSError as exc:  # e.g. --out below a regular file, no permission
-        sys.stderr.write(f"quadadrc: error: cannot write to --out: {exc.strerror}: "
-                         f"{exc.filename}\n")
-        return EXIT_USAGE
+    except KeyboardInterrupt:
+        sys.stderr.write("quadadrc: interrupted\n")
+        return 130
+    except OSError as exc:  # the disk, not the input: full, read-only, removed under us
+        where = f": {exc.filename}" if exc.filename else ""
+        sys.stderr.write(f"quadadrc: error: {exc.strerror or exc}{where}\n")
+        return EXIT_FAILED
+    except Exception as exc:  # a bug of quadadrc's: never blamed on an option
+        sys.stderr.write(f"quadadrc: internal error: {type(exc).__name__}: {_one_line(exc)} "
+                         "(a bug in quadadrc, not in your input; please report it with the "
+                         "command line)\n")
+        return EXIT_FAILED
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
 
 
 if __name__ == "__main__":

@@ -1,0 +1,323 @@
+"""The one validation layer of the toolkit: the CLI, the Python API and campaign files check
+their input with these functions and these ranges, so the three accept and refuse the same
+values with the same message.
+
+Every refusal is an :class:`InputError` (a ``ValueError``) whose message names the parameter
+and what is allowed; the CLI prints it on one line and exits 2. Any other exception is an
+internal error (exit 1, "internal error:"): it never blames an option.
+
+- :func:`number`, :func:`integer`, :func:`boolean`, :func:`choice`, :func:`text`: strict
+  types (``True`` is not a number, ``1.5`` is not a whole number, ``"3"`` is not a number);
+- :data:`RANGES` and :func:`checked`: the allowed range of every user-facing parameter, in SI
+  units, that both the library's classes and the CLI's options use;
+- :func:`check_types`: a frozen dataclass's fields against their annotations (called by the
+  parameter classes on construction, so a wrong type fails where it is written);
+- :func:`plain_name`: a name that becomes a file name (no folder, no ``..``);
+- :func:`check_size`: the memory a run would allocate, estimated before it starts.
+
+Examples
+--------
+>>> number("load_mass", 2, 0.0, 6.0, unit="kg")
+2.0
+>>> number("load_mass", True, 0.0, 6.0, unit="kg")
+Traceback (most recent call last):
+...
+quadadrc.validation.InputError: load_mass = True is not a number; allowed range [0, 6] kg
+>>> checked("t_final", 5.0)
+5.0
+>>> integer("samples", 1e4, 10, 10**6)
+10000
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import numbers
+import re
+import types
+import typing
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = ["InputError", "Range", "RANGES", "number", "integer", "boolean", "choice", "text",
+           "checked", "parse_number", "plain_name", "check_types", "check_field", "check_size",
+           "MAX_RESULT_BYTES", "MAX_SCENARIOS", "MAX_LYAPUNOV_SAMPLES", "MAX_SEED"]
+
+
+class InputError(ValueError):
+    """Bad input: the message names the parameter and the allowed values."""
+
+
+# The largest result a run may allocate (states, signals and the verification re-run):
+# the machine this was written on has 24 GiB; a run past this is almost always a typo
+# (--t-final 3600 --ts 1e-5 would need 740 GB).
+MAX_RESULT_BYTES = 2 * 1024 ** 3
+MAX_SCENARIOS = 1_000_000          # a campaign's grid x samples
+MAX_LYAPUNOV_SAMPLES = 1_000_000   # about 20 s on 2 cores (docs/reliability.md)
+MAX_SEED = 2 ** 63 - 1
+
+
+@dataclass(frozen=True)
+class Range:
+    """An allowed interval (None: unbounded) and its unit, for messages and CLI help."""
+
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+    unit: str = ""
+    whole: bool = False            # a whole number
+
+    def text(self) -> str:
+        lo = "-inf" if self.lo is None else _bound(self.lo, self.whole)
+        hi = "inf" if self.hi is None else _bound(self.hi, self.whole)
+        s = (f"{'(' if self.lo_open or self.lo is None else '['}{lo}, {hi}"
+             f"{')' if self.hi_open or self.hi is None else ']'}")
+        return s + (f" {self.unit}" if self.unit else "")
+
+    @property
+    def unbounded(self) -> bool:
+        return self.lo is None and self.hi is None
+
+    def allowed(self) -> str:
+        """"; allowed range [lo, hi] unit" (nothing for an unbounded range)."""
+        return "" if self.unbounded else f"; allowed range {self.text()}"
+
+    def contains(self, v: float) -> bool:
+        return not ((self.lo is not None and (v < self.lo or (self.lo_open and v == self.lo)))
+                    or (self.hi is not None and (v > self.hi or (self.hi_open and v == self.hi))))
+
+
+def _bound(b: float, whole: bool) -> str:
+    if whole and b == MAX_SEED:
+        return "2^63 - 1"
+    if whole and abs(b) < 1e15:
+        return str(int(b))
+    return f"{b:g}"
+
+
+# Every user-facing parameter whose range does not depend on another one. The library's
+# classes check these, and the CLI's options take their ranges from here (in SI units; the
+# CLI converts degrees before it checks).
+RANGES: dict[str, Range] = {
+    # simulator settings
+    "t_final": Range(0.0, 3600.0, lo_open=True, unit="s"),
+    "rtol": Range(1e-14, 1e-2),
+    "atol": Range(1e-16, 1.0),
+    "max_num_steps": Range(1, 10 ** 9, whole=True),
+    "verify_factor": Range(1.0, 1e4),
+    "divergence_bound": Range(0.0, None, lo_open=True),
+    "ts": Range(1e-5, 1.0, unit="s"),
+    # case overrides
+    "noise_variance": Range(0.0, 1e6),
+    "noise_mean": Range(-1e6, 1e6),
+    "noise_hold": Range(1e-4, 1.0, unit="s"),
+    # controller tuning
+    # Bandwidths below 1e-3 rad/s (a time constant of 17 minutes) are typos, and their
+    # observer gains (w0^3) underflow; above 1e3 rad/s (w0^3 = 1e9) the linear analysis
+    # loses its precision (measured: 2e3 still right, 5e3 loses every pole of a loop).
+    "w0": Range(1e-3, 1e3, unit="rad/s"),
+    "wc": Range(1e-3, 1e3, unit="rad/s"),
+    "b0": Range(1e-6, 1e6),
+    "w0_scale": Range(1e-3, 100.0),
+    "wc_scale": Range(1e-3, 100.0),
+    "mass": Range(0.0, 100.0, lo_open=True, unit="kg"),
+    "tilt_floor": Range(0.0, 1.0, lo_open=True),
+    # analyses
+    "samples": Range(10, MAX_LYAPUNOV_SAMPLES, whole=True),
+    "region_scale": Range(0.0, 100.0, lo_open=True),
+    "altitude": Range(-1e4, 1e4, unit="m"),
+    "map_points": Range(2, 401, whole=True),
+    "map_limit": Range(0.0, math.radians(80.0), lo_open=True, unit="rad"),
+    "op.z": Range(-1e4, 1e4, unit="m"),
+    # runs
+    "seed": Range(0, MAX_SEED, whole=True),
+    "workers": Range(1, 1024, whole=True),
+    "limit": Range(1, MAX_SCENARIOS, whole=True),
+    "campaign.samples": Range(0, MAX_SCENARIOS, whole=True),
+}
+
+
+def _real(value) -> bool:
+    return (isinstance(value, numbers.Real) and not isinstance(value, bool)
+            and type(value).__name__ != "bool_")
+
+
+def number(name: str, value: Any, lo: float | None = None, hi: float | None = None,
+           lo_open: bool = False, hi_open: bool = False, unit: str = "") -> float:
+    """``value`` as a float, or :class:`InputError` naming ``name`` and the allowed range.
+
+    Ints and floats (NumPy's too) are numbers; booleans, strings and None are not; NaN and
+    infinities are refused."""
+    r = Range(lo, hi, lo_open, hi_open, unit)
+    if not _real(value):
+        raise InputError(f"{name} = {value!r} is not a number{r.allowed()}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise InputError(f"{name} = {value!r} is not finite{r.allowed()}")
+    if not r.contains(v):
+        raise InputError(f"{name} = {v:g} is out of range; allowed range {r.text()}")
+    return v
+
+
+def integer(name: str, value: Any, lo: int | None = None, hi: int | None = None) -> int:
+    """``value`` as an int: an int, or a float with a whole value (``1e4``); not a bool, not
+    ``1.5``; within [lo, hi]."""
+    r = Range(lo, hi, whole=True)
+    bad = not _real(value) or not math.isfinite(float(value)) or float(value) != int(value)
+    if not bad and isinstance(value, float) and abs(value) > 2 ** 53:
+        bad = True                  # beyond 2^53 a float is not a trustworthy whole number
+    if bad:
+        raise InputError(f"{name} = {value!r} is not a whole number{r.allowed()}")
+    v = int(value)
+    if not r.contains(v):
+        raise InputError(f"{name} = {v} is out of range; allowed range {r.text()}")
+    return v
+
+
+def boolean(name: str, value: Any) -> bool:
+    """``value`` if it is True or False (not 0, 1 or "yes")."""
+    if isinstance(value, bool) or type(value).__name__ == "bool_":
+        return bool(value)
+    raise InputError(f"{name} = {value!r} is not allowed; allowed: True, False")
+
+
+def choice(name: str, value: Any, allowed) -> Any:
+    """``value`` if it is one of ``allowed`` (strings compare exactly; True is not 1)."""
+    allowed = tuple(allowed)
+    ok = any(type(value) is type(a) and value == a for a in allowed)
+    if not ok:
+        raise InputError(f"{name} = {value!r} is not known; allowed: "
+                         + ", ".join(repr(a) for a in allowed))
+    return value
+
+
+def text(name: str, value: Any) -> str:
+    if not isinstance(value, str):
+        raise InputError(f"{name} = {value!r} is not text")
+    return value
+
+
+def checked(name: str, value: Any, key: str | None = None) -> float | int:
+    """``value`` checked against ``RANGES[key or name]``; the message names ``name``."""
+    r = RANGES[key or name]
+    if r.whole:
+        return integer(name, value, r.lo, r.hi)
+    return number(name, value, r.lo, r.hi, r.lo_open, r.hi_open, r.unit)
+
+
+def parse_number(option: str, s: str) -> float:
+    """A CLI token as a number (``"1e-3"``, ``"5"``), or :class:`InputError` naming the
+    option; the range check follows with :func:`number` or :func:`checked`."""
+    try:
+        v = float(s)
+    except (TypeError, ValueError):
+        raise InputError(f"{option} = {s!r} is not a number") from None
+    if s.strip().lower() in ("nan", "inf", "+inf", "-inf", "infinity", "-infinity"):
+        raise InputError(f"{option} = {s!r} is not finite")
+    if re.fullmatch(r"\s*[+-]?\d+\s*", s):
+        return int(s)               # "5" is the whole number 5 (counts and seeds)
+    return v
+
+
+_PLAIN = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
+
+
+def plain_name(name: str, value: Any) -> str:
+    """A name that becomes part of a file name: letters, digits, '.', '_', '-', starting
+    with a letter or digit, at most 100 characters (no folder, no '..', nothing hidden)."""
+    if not isinstance(value, str) or not _PLAIN.fullmatch(value) or ".." in value:
+        raise InputError(f"{name} = {value!r} is not a plain file name; allowed: letters, "
+                         "digits, '.', '_', '-' (starting with a letter or digit, at most 100 "
+                         "characters, no '..')")
+    return value
+
+
+def check_size(what: str, n_bytes: float, fix: str, limit: float = MAX_RESULT_BYTES) -> None:
+    """:class:`InputError` when ``n_bytes`` (an estimate made before any allocation) is above
+    ``limit``; ``fix`` says which parameters shrink it."""
+    if n_bytes > limit:
+        raise InputError(f"{what} would need about {n_bytes / 1024 ** 3:.3g} GiB, more than "
+                         f"the {limit / 1024 ** 3:g} GiB allowed; {fix}")
+
+
+# -- dataclass fields against their annotations ------------------------------------------
+
+@functools.lru_cache(maxsize=None)
+def _hints(cls) -> dict:
+    return typing.get_type_hints(cls)
+
+
+def _union_args(h):
+    if typing.get_origin(h) in (typing.Union, types.UnionType):
+        return typing.get_args(h)
+    return None
+
+
+def _check(name: str, v: Any, h) -> None:
+    args = _union_args(h)
+    if args is not None:
+        if v is None and type(None) in args:
+            return
+        options = [a for a in args if a is not type(None)]
+        errors = []
+        for a in options:
+            try:
+                _check(name, v, a)
+                return
+            except InputError as exc:
+                errors.append(exc)
+        if len(options) == 1:
+            raise errors[0]
+        raise InputError(f"{name} = {v!r} is not allowed; allowed: "
+                         + " or ".join(_type_name(a) for a in args))
+    if h is float:
+        number(name, v)
+    elif h is bool:
+        boolean(name, v)
+    elif h is int:
+        integer(name, v)
+    elif h is str:
+        text(name, v)
+    elif typing.get_origin(h) is tuple:
+        if not isinstance(v, tuple):
+            raise InputError(f"{name} = {v!r} is not allowed; allowed: a tuple")
+        inner = typing.get_args(h)
+        if len(inner) == 2 and inner[1] is Ellipsis:
+            for i, e in enumerate(v):
+                _check(f"{name}[{i}]", e, inner[0])
+    elif isinstance(h, type) and dataclasses.is_dataclass(h):
+        if not isinstance(v, h):
+            raise InputError(f"{name} must be a {h.__name__}, not {type(v).__name__}")
+
+
+def _type_name(h) -> str:
+    if h is type(None):
+        return "None"
+    if typing.get_origin(h) is tuple:
+        return "a tuple"
+    return {float: "a number", int: "a whole number", bool: "True/False",
+            str: "text"}.get(h, getattr(h, "__name__", str(h)))
+
+
+def check_field(cls, name: str, value: Any, label: str | None = None) -> None:
+    """One field of the dataclass ``cls`` before the object is made: its annotation, and
+    its range when ``RANGES`` has one (so that code computing with it before construction
+    never sees a wrong type: ``t_final = None``, ``ts = 0``)."""
+    label = label or name
+    _check(label, value, _hints(cls).get(name, Any))
+    key = label if label in RANGES else name
+    if key in RANGES and value is not None:
+        checked(label, value, key)
+
+
+def check_types(obj, prefix: str = "") -> None:
+    """Every field of the dataclass ``obj`` against its annotation (``float``: a finite
+    number, not a bool; ``int``: a whole number; ``bool``: True or False; ``str``: text;
+    ``X | None``; ``tuple[T, ...]``; a dataclass: an instance of it). Fields annotated
+    otherwise are the class's own business."""
+    hints = _hints(type(obj))
+    for f in dataclasses.fields(obj):
+        _check(f"{prefix}{f.name}", getattr(obj, f.name), hints.get(f.name, Any))
