@@ -307,7 +307,7 @@ def run_scenario(c: Campaign, sc: Scenario) -> dict:
 
 def read_rows(path: str | Path) -> list[dict]:
     """Rows of a results file, each id once (the first): a line cut by an interruption, a
-    line that is not a row (an object with an ``id``) and a repeated id are skipped."""
+    line that is not a valid row and a repeated id are skipped."""
     p = Path(path)
     if not p.exists():
         return []
@@ -318,11 +318,29 @@ def read_rows(path: str | Path) -> list[dict]:
                 r = json.loads(line)
             except (json.JSONDecodeError, UnicodeDecodeError):
                 continue
-            if not isinstance(r, dict) or not isinstance(r.get("id"), str) or r["id"] in seen:
+            if not _valid_row(r) or r["id"] in seen:
                 continue
             seen.add(r["id"])
             rows.append(r)
     return rows
+
+
+def _valid_row(r) -> bool:
+    """A row as :func:`run_scenario` writes it: a line edited by hand into something else is
+    not trusted (it counts as not done, so its scenario runs again)."""
+    from ..model.dynamics import CHANNELS
+    from .result import EXIT_STATUSES
+    if not isinstance(r, dict) or not isinstance(r.get("id"), str) or \
+            not isinstance(r.get("params"), dict) or r.get("status") not in (*EXIT_STATUSES,
+                                                                             "error"):
+        return False
+    if r["status"] == "error":
+        return True
+    m = r.get("metrics")
+    return isinstance(m, dict) and all(
+        isinstance(m.get(ch), dict) and all(
+            v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
+            for v in m[ch].values()) for ch in CHANNELS)
 
 
 def run_chunk(c: Campaign, chunk: list[Scenario]) -> list[dict]:

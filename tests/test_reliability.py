@@ -309,3 +309,17 @@ def test_a_cache_others_can_write_is_refused(tmp_path):
                                    "--compiled"], capture_output=True, text=True,
                        env=os.environ | {"QUADADRC_CACHE": str(cache)})
     assert p.returncode == 2 and "cannot be trusted" in p.stderr and "0777" in p.stderr
+
+
+def test_odd_lines_of_a_results_file_are_skipped_and_rerun(tmp_path):
+    c = Campaign(name="odd", fixed={"t_final": 1.0}, grid={"load_mass": [1.0, 2.0]})
+    path = tmp_path / "odd.jsonl"
+    run_campaign(c, path, workers=1, progress=False)
+    good = path.read_text().splitlines()
+    broken = json.loads(good[0])
+    broken["metrics"] = "edited"
+    path.write_text("\n".join(["[1, 2]", "not json", json.dumps({"id": 5}),
+                               json.dumps(broken), good[1], good[1]]) + "\n")
+    assert [r["id"] for r in read_rows(path)] == [json.loads(good[1])["id"]]
+    info = run_campaign(c, path, workers=1, progress=False)
+    assert info["ran"] == 1 and len(read_rows(path)) == 2
