@@ -172,11 +172,13 @@ def _case3(res) -> list[Claim]:
     return out
 
 
-def claims_for_case(case: int, results: dict) -> list[Claim]:
+def claims_for_case(case: int | str, results: dict) -> list[Claim]:
     """The claims of one case study, from ``results`` keyed by controller name.
 
     A claim about a run that failed or diverged is "not comparable", whatever the numbers.
     """
+    if case not in (1, 2, 3):          # the hover case is ours: the paper claims nothing there
+        return []
     claims = {1: _case1, 2: _case2, 3: _case3}[case](results)
     return [Claim(c.case, c.paper, c.measured, "not comparable", c.note) if "run failed" in c.note
             else c for c in claims]

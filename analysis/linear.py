@@ -14,6 +14,8 @@ import casadi as ca
 import control
 import numpy as np
 
+from ..sim.closed_loop import N_DIST
+
 from ..controllers.base import CHANNELS, has_capability
 from ..model.dynamics import OUTPUT_INDEX, OUTPUT_NAMES, PITCH_LIMIT
 from ..validation import InputError
@@ -782,7 +784,7 @@ class DiscreteModel:
         key = (self.ts, self.discretization)
         if key not in cl.analysis.sampled_jac:
             x = ca.MX.sym("x", cl.n_states)
-            q = ca.MX.sym("q", 13 + cl.graph.n_theta)
+            q = ca.MX.sym("q", N_DIST + 9 + cl.graph.n_theta)
             R = ca.MX.sym("ref", 4, 3)
             xn, out = S.core(x, q, R)
             cl.analysis.sampled_jac[key] = ca.Function("sampled_jac", [x, q, R],
@@ -791,7 +793,8 @@ class DiscreteModel:
         Jx, Jq, Cx = (np.asarray(M) for M in
                       cl.analysis.sampled_jac[key](self.x, q0, self.linear.trim.ref))
         k = list(self.kept)
-        return Jx[np.ix_(k, k)], Jq[k][:, 5:9], Cx[4:8][:, k]
+        du = slice(N_DIST + 1, N_DIST + 5)           # q = [d; t; du; closed; theta]
+        return Jx[np.ix_(k, k)], Jq[k][:, du], Cx[4:8][:, k]
 
     def spectral_radius(self) -> float:
         """Largest |eigenvalue| of the sampled loop without its parameter states (network
@@ -838,7 +841,8 @@ def max_stable_w0_ts(controller: str = "ladrc", ch: str = "phi", ts: float = 0.0
     """The largest w0 Ts for which the sampled-data closed loop is stable (spectral radius
     below 1), varying w0 of channel ``ch`` with wc = w0 / ratio (default: the controller's own
     ratio) and the other channels as tuned. Bisection on w0 Ts in (0, hi]; ``None`` when the
-    loop is still stable at ``hi`` (no limit found in the range searched)."""
+    loop is still stable at ``hi`` (no limit found in the range searched), 0 when it is
+    unstable at the smallest bandwidths allowed."""
     from ..controllers import ChannelTuning, default_tuning
     from ..model.params import VehicleParams
     base = default_tuning(overrides.get("vehicle") or VehicleParams())[ch]
@@ -850,9 +854,15 @@ def max_stable_w0_ts(controller: str = "ladrc", ch: str = "phi", ts: float = 0.0
         return discrete_model(controller, op, ts, discretization, **(overrides | {ch: t})
                               ).spectral_radius()
 
-    lo, up = 0.0, hi
-    if rho(hi) < 1.0:
-        return None
+    from ..validation import RANGES
+    # The bandwidths stay in their allowed ranges (a long Ts would otherwise take wc below
+    # 1e-3 rad/s): the search starts at the smallest w0 Ts they allow.
+    lo = ts * max(RANGES["w0"].lo, RANGES["wc"].lo * ratio)
+    up = hi
+    if lo >= hi or rho(hi) < 1.0:
+        return None if rho(hi) < 1.0 else 0.0
+    if rho(lo) >= 1.0:
+        return 0.0                  # unstable at every allowed bandwidth
     for _ in range(iters):
         mid = 0.5 * (lo + up)
         if rho(mid) < 1.0:

@@ -59,6 +59,8 @@ def released_mass(t, p: VehicleParams):
     r = p.release
     if r.kind == "none":
         return ca.SX(0.0) if isinstance(t, (ca.SX, ca.MX)) else 0.0
+    if r.kind == "drop":           # all at once: a step in mass (CVODES restarts there)
+        return p.released_mass_max * ca.if_else(t >= r.t_start, 1.0, 0.0)
     return p.released_mass_max * _smoothstep5((t - r.t_start) / (r.t_end - r.t_start))
 
 
@@ -209,7 +211,7 @@ def body_moments(t, lifts, p: VehicleParams):
                       p.yaw_coeff * ca.dot(ca.DM(YAW_SIGNS), lifts))
 
 
-def plant_rhs(t, x, lifts, d, p: VehicleParams):
+def plant_rhs(t, x, lifts, d, p: VehicleParams, wind=None, force=None):
     """Right-hand side of Eq. 13 with the full translational part of Eq. 4.
 
     ``p.kinematics == "paper"``: the last three states are the Euler rates and obey Eq. 11
@@ -225,6 +227,11 @@ def plant_rhs(t, x, lifts, d, p: VehicleParams):
     x : SX (12,), states in ``state_names(p)`` order, SI units and radians
     lifts : SX (4,), rotor lifts L1..L4 [N]
     d : SX (4,), additive disturbances on z'' and on the three angular accelerations
+    wind : SX (3,), optional: the air's velocity [m/s, world frame]; the translational drag
+        acts on the velocity relative to the air, -k_f (v - wind), at the centre of pressure
+        ``p.pressure_center_z`` above the centre of mass (a moment when that is not 0)
+    force : SX (3,), optional: an external force on the centre of mass [N, world frame] (the
+        suspended payload's cable)
     """
     _, _, _, phi, theta, psi, vx, vy, vz, w1, w2, w3 = ca.vertsplit(x)
     dm = released_mass(t, p)
@@ -235,12 +242,25 @@ def plant_rhs(t, x, lifts, d, p: VehicleParams):
     cpsi, spsi = ca.cos(psi), ca.sin(psi)
     kf = p.drag
     # Eq. 4: lift along the body z axis rotated by R_BE (Eq. 3, Z-Y-X Euler angles).
-    ax = (-kf * vx + L * (cpsi * sth * cphi + spsi * sphi)) / m
-    ay = (-kf * vy + L * (spsi * sth * cphi - cpsi * sphi)) / m
-    az = (-kf * vz + L * cphi * cth) / m - p.g + d[0]
+    wx, wy, wz = (0.0, 0.0, 0.0) if wind is None else ca.vertsplit(wind)
+    fx, fy, fz = (0.0, 0.0, 0.0) if force is None else ca.vertsplit(force)
+    ax = (-kf * (vx - wx) + L * (cpsi * sth * cphi + spsi * sphi) + fx) / m
+    ay = (-kf * (vy - wy) + L * (spsi * sth * cphi - cpsi * sphi) + fy) / m
+    az = (-kf * (vz - wz) + L * cphi * cth + fz) / m - p.g + d[0]
     # Euler's equations in the rates (w1, w2, w3): the Euler rates in the paper's model
     # (Eqs. 8-11), the body rates of the rigid body.
     roll, pitch, yaw = ca.vertsplit(body_moments(t, lifts, p))
+    if wind is not None:
+        # The drag at the centre of pressure h above the centre of mass (body z): its moment
+        # (0, 0, h) x F_body = (-h F_by, h F_bx, 0), with F_body = R^T F_drag.
+        f = -kf * ca.vertcat(vx - wx, vy - wy, vz - wz)
+        R = ca.vertcat(
+            ca.horzcat(cpsi * cth, cpsi * sth * sphi - spsi * cphi, cpsi * sth * cphi + spsi * sphi),
+            ca.horzcat(spsi * cth, spsi * sth * sphi + cpsi * cphi, spsi * sth * cphi - cpsi * sphi),
+            ca.horzcat(-sth, cth * sphi, cth * cphi))
+        fb = ca.mtimes(R.T, f)
+        roll = roll - p.pressure_center_z * fb[1]
+        pitch = pitch + p.pressure_center_z * fb[0]
     dw1 = (-p.arm * kf * w1 + roll + (p.Iy - p.Iz) * w2 * w3) / p.Ix + d[1]
     dw2 = (-p.arm * kf * w2 + pitch + (p.Iz - p.Ix) * w1 * w3) / p.Iy + d[2]
     dw3 = (-kf * w3 + yaw + (p.Ix - p.Iy) * w1 * w2) / p.Iz + d[3]

@@ -14,7 +14,9 @@ microseconds. This module splits a parameter dataclass into the two:
   that builds the graph reads ``p.Ix`` or ``tuning.kp`` whether it holds numbers or symbols.
 
 A dataclass may name fields that are whole numbers but structure (``__structural__ =
-("order",)``); everything else numeric is a parameter.
+("order",)``); everything else numeric is a parameter. A class whose numbers decide the shape of
+the graph (a time constant of 0 meaning "no state") says so with ``__structure_extra__()``,
+whose result joins the structure.
 
 Examples
 --------
@@ -76,6 +78,9 @@ def structure(obj) -> tuple:
     """Hashable signature of everything in ``obj`` that is not a numeric parameter: two
     objects with the same signature share one graph (their numbers are its inputs)."""
     out = [type(obj).__qualname__]
+    extra = getattr(obj, "__structure_extra__", None)
+    if callable(extra):           # what a class's numbers decide about the graph's shape
+        out.append(("extra", extra()))
     fixed = _structural(obj)
     for f in dataclasses.fields(obj):
         v = getattr(obj, f.name)

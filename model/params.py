@@ -8,12 +8,16 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
-from ..validation import InputError, check_types, choice, number
+from ..validation import InputError, check_types, checked, choice, number
 
 __all__ = ["LoadRelease", "VehicleParams", "check_range", "check_choice", "ARM_MODELS",
-           "KINEMATICS"]
+           "KINEMATICS", "RELEASE_KINDS", "PAYLOADS"]
 
 ARM_MODELS = ("paper", "rigid")
+RELEASE_KINDS = ("none", "ramp", "drop")
+# The payload: "rigid" (the paper's load, on board, released by ``release``) or, in addition,
+# "suspended": a point mass on a cable from the centre of mass (model/payload.py).
+PAYLOADS = ("rigid", "suspended")
 # "paper": Euler-angle rates stand in for the body rates (Eqs. 8-11, the reproduction);
 # "rigid-body": body rates with Euler's equations and Z-Y-X kinematics (docs/model.md).
 KINEMATICS = ("paper", "rigid-body")
@@ -49,7 +53,8 @@ class LoadRelease:
 
     The released mass goes from 0 at ``t_start`` to ``load_mass - final_load`` at ``t_end``
     along a quintic smoothstep (C2, so CVODES sees no kink in the acceleration).
-    ``kind="none"`` keeps the whole load on board.
+    ``kind="drop"``: the same mass released at once at ``t_start`` (a step; ``t_end`` is not
+    used). ``kind="none"`` keeps the whole load on board.
 
     Examples
     --------
@@ -57,20 +62,22 @@ class LoadRelease:
     'ramp'
     """
 
-    kind: str = "none"        # "none" | "ramp"
-    final_load: float = 0.0   # kg, load still on board after t_end (ramp only)
+    kind: str = "none"        # "none" | "ramp" | "drop"
+    final_load: float = 0.0   # kg, load still on board after the release (ramp, drop)
     t_start: float = 2.0      # s, release starts
     t_end: float = 8.0        # s, release ends
 
     def __post_init__(self) -> None:
-        if self.kind not in ("none", "ramp"):
-            raise InputError(f"release.kind = {self.kind!r} is not known; allowed 'none', 'ramp'")
+        choice("release.kind", self.kind, RELEASE_KINDS)
         check_range("release.final_load", self.final_load, 0.0, None)
         check_range("release.t_start", self.t_start, 0.0, None)
         t_end = check_range("release.t_end", self.t_end, 0.0, None)
         if self.kind == "ramp" and t_end <= self.t_start:
             raise InputError(f"release.t_end = {t_end:g} must be greater than "
                              f"release.t_start = {self.t_start:g}")
+
+
+_VALIDATED: set = set()       # value tuples of VehicleParams that passed the checks
 
 
 @dataclass(frozen=True)
@@ -110,8 +117,51 @@ class VehicleParams:
     # Euler's equations and eta' = W(eta)^-1 omega (Z-Y-X)
     kinematics: str = "paper"
     release: LoadRelease = field(default_factory=LoadRelease)
+    # -- beyond the paper (issue 13; every default leaves the paper's model unchanged) --
+    # Rotors: a first-order lag from the commanded to the actual lift when motor_tau > 0 (the
+    # four lifts are then states), with each lift's rate limited to lift_rate_max.
+    motor_tau: float = 0.0          # s, lag time constant; 0: the lift is the command
+    lift_rate_max: float = 1e4      # N/s, rate limit of each actual lift (lag only)
+    lift_noise_std: float = 0.0     # N, std of white noise on each lift, held (noise_hold)
+    # Sensors: what the observers see is the true output plus bias plus held white noise,
+    # delayed by sensor_delay (a second-order Pade approximation; its states exist when > 0).
+    sensor_noise_z: float = 0.0     # m, std on the measured altitude
+    sensor_noise_att: float = 0.0   # rad, std on each measured angle
+    sensor_bias_z: float = 0.0      # m
+    sensor_bias_phi: float = 0.0    # rad
+    sensor_bias_theta: float = 0.0  # rad
+    sensor_bias_psi: float = 0.0    # rad
+    sensor_delay: float = 0.0       # s
+    # Wind moments: the translational drag acts at the centre of pressure, pressure_center_z
+    # above the centre of mass along body z; off the centre it tilts the vehicle (0: the
+    # paper's model, where the drag has no moment).
+    pressure_center_z: float = 0.0  # m
+    # Suspended payload (payload = "suspended"): a point mass on a cable of cable_length from
+    # the vehicle's centre of mass, swinging in two angles, cut at cable_cut_time.
+    payload: str = "rigid"
+    payload_mass: float = 1.0       # kg
+    cable_length: float = 1.0       # m
+    swing_angle: float = 0.0        # rad, initial cable angle in the x-z plane
+    cable_cut_time: float = 1e9     # s, the cable is cut then (1e9: never)
 
     def __post_init__(self) -> None:
+        # A loop of simulate() calls builds the same few vehicles again and again: a set of
+        # values that passed once passes again (the key holds the exact types, so 1 and 1.0
+        # or True are told apart).
+        try:
+            key = tuple((type(v), v) for v in (getattr(self, n) for n in _FIELD_NAMES))
+            hash(key)
+        except TypeError:              # an unhashable value: the checks below say what
+            key = None
+        if key is not None and key in _VALIDATED:
+            return
+        self._check()
+        if key is not None:
+            if len(_VALIDATED) > 1024:
+                _VALIDATED.clear()
+            _VALIDATED.add(key)
+
+    def _check(self) -> None:
         check_range("vehicle_mass", self.vehicle_mass, 0.0, None, lo_open=True)
         check_range("max_load", self.max_load, 0.0, None)
         check_range("load_mass", self.load_mass, 0.0, self.max_load)
@@ -127,11 +177,27 @@ class VehicleParams:
         check_range("lift_max", self.lift_max, hover_min, None, lo_open=True)
         check_choice("arm_model", self.arm_model, ARM_MODELS)
         check_choice("kinematics", self.kinematics, KINEMATICS)
+        for n in ("motor_tau", "lift_rate_max", "sensor_noise_z", "sensor_noise_att",
+                  "sensor_bias_z", "sensor_bias_phi", "sensor_bias_theta", "sensor_bias_psi",
+                  "sensor_delay", "pressure_center_z", "payload_mass", "cable_length", "swing_angle",
+                  "cable_cut_time"):
+            checked(n, getattr(self, n))
+        number("lift_noise_std", self.lift_noise_std, 0.0, self.lift_max, unit="N")
+        check_choice("payload", self.payload, PAYLOADS)
         if not isinstance(self.release, LoadRelease):
             raise InputError("release must be a LoadRelease")
         check_types(self)            # the rest (after the ranges, whose messages say more)
         if self.release.kind == "ramp":
             check_range("release.final_load", self.release.final_load, 0.0, self.load_mass)
+
+    @property
+    def rotor_lag(self) -> bool:
+        """Whether the lifts are states (a structural fact: it decides the state vector)."""
+        return self.motor_tau > 0.0
+
+    def __structure_extra__(self) -> tuple:
+        # What the numbers decide about the graph's shape (model/parameters.py).
+        return (("rotor_lag", self.motor_tau > 0.0), ("sensor_delay", self.sensor_delay > 0.0))
 
     @property
     def total_mass(self) -> float:
@@ -153,3 +219,6 @@ class VehicleParams:
             raise InputError(f"unknown vehicle parameter {unknown[0]!r}; allowed: "
                              + ", ".join(sorted(names)))
         return replace(self, **overrides)
+
+
+_FIELD_NAMES = tuple(f.name for f in fields(VehicleParams))

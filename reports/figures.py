@@ -13,7 +13,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..model.dynamics import CHANNELS
-__all__ = ["plot_outputs", "plot_errors", "plot_lifts", "CHANNEL_LABELS"]
+__all__ = ["plot_outputs", "plot_errors", "plot_lifts", "plot_disturbance_responses",
+           "CHANNEL_LABELS"]
 
 CHANNEL_LABELS = {"z": ("altitude z", "m", 1.0), "phi": ("roll φ", "deg", 180 / math.pi),
                   "theta": ("pitch θ", "deg", 180 / math.pi), "psi": ("yaw ψ", "deg", 180 / math.pi)}
@@ -318,7 +319,7 @@ def plot_robustness(rows: list, xkey: str, ykey: str, metrics: dict, path: Path,
         for i in range(len(ys)):
             for j in range(len(xs)):
                 if np.isfinite(Z[i, j]):
-                    ax.text(j, i, f"{Z[i, j]:.2f}", ha="center", va="center", fontsize=7,
+                    ax.text(j, i, f"{Z[i, j]:.3g}", ha="center", va="center", fontsize=7,
                             color="w")
         ax.set_xticks(range(len(xs)), [f"{v:g}" for v in xs])
         ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys])
@@ -391,3 +392,46 @@ def plot_stability_maps(maps: dict, path: Path, title: str, mark=(45.0, 35.0)) -
                               label="Case-1 attitude"))
     fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=8)
     return _save(fig, path)
+
+
+def plot_disturbance_responses(study, path: Path, title: str) -> Path:
+    """One row per scenario of a DisturbanceStudy: the altitude error [m] and the error of
+    the attitude channel that moved most [deg] (where no angle moved by 1e-6 rad: the cable
+    angle, or the total lift), every controller overlaid; the scenario's label above each
+    row."""
+    scen = list(dict.fromkeys(d.scenario for d in study.deviations))
+    ctrls = list(dict.fromkeys(d.controller for d in study.deviations))
+    fig, axes = plt.subplots(len(scen), 2, figsize=(11, 2.3 * len(scen) + 0.8),
+                             sharex=True, squeeze=False, constrained_layout=True)
+    fig.suptitle(title)
+    for i, s in enumerate(scen):
+        att = max(("phi", "theta", "psi"),
+                  key=lambda ch: max(study.get(s, c).peak[ch] for c in ctrls))
+        moved = max(study.get(s, c).peak[att] for c in ctrls) > 1e-6
+        for j in (0, 1):
+            ax = axes[i, j]
+            for c in ctrls:
+                r = study.results[(s, c)]
+                if j == 0 or moved:
+                    ch = "z" if j == 0 else att
+                    name, unit, k = CHANNEL_LABELS[ch]
+                    y, ylabel = (r[ch] - r[f"{ch}_ref"]) * k, f"{name} error [{unit}]"
+                elif "cable_beta" in r.columns:     # nothing tilts: show the swing
+                    y = np.where(np.isnan(r["payload_x"]), np.nan, np.degrees(r["cable_beta"]))
+                    ylabel = "cable angle β [deg] (until cut)"
+                else:                               # nothing tilts: show the lifts' sum
+                    y = r["L1"] + r["L2"] + r["L3"] + r["L4"]
+                    ylabel = "total lift [N]"
+                ax.plot(r.t, y, lw=1.1, label=c)
+            if j == 0 or moved:
+                ax.axhline(0.0, color="k", lw=0.6)
+            ax.set_ylabel(ylabel)
+            ax.grid(True, alpha=0.3)
+            if j == 0:
+                ax.set_title(study.labels[s], loc="left", fontsize=9)
+            if i == 0 and j == 1:
+                ax.legend(fontsize=8, loc="upper right")
+    for ax in axes[-1]:
+        ax.set_xlabel("time t [s]")
+    return _save(fig, path)
+

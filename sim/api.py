@@ -9,7 +9,7 @@ import numpy as np
 
 from ..controllers import (CONTROLLERS, Controller, default_params, make_controller,
                            params_class, require)
-from ..model.params import VehicleParams
+from ..model.params import LoadRelease, VehicleParams
 from .cases import get_case
 from .closed_loop import ClosedLoop, build_closed_loop
 from .disturbances import WhiteNoise, noise_sequence
@@ -22,6 +22,12 @@ __all__ = ["simulate", "prepare", "Scenario", "check_overrides", "resolve_contro
 
 DEFAULT_SEED = 0
 _CASE_OVERRIDES = {"noise_variance", "noise_hold"}
+# drop_time: the whole load released at once then (a LoadRelease of kind "drop")
+_EVENT_OVERRIDES = {"drop_time"}
+# Wind overrides -> fields of sim.wind.Wind ("wind" is the model: a name or a Wind)
+_WIND_OVERRIDES = {"wind_speed": "speed", "wind_direction": "direction",
+                   "wind_altitude": "altitude", "gust_amplitude": "gust_amplitude",
+                   "gust_start": "gust_start", "gust_duration": "gust_duration"}
 
 
 @dataclass(frozen=True)
@@ -63,7 +69,8 @@ def _split_overrides(controller, overrides: dict[str, Any]):
                 break
         else:
             allowed = sorted(set().union(*groups.values()) | {"vehicle", "reference", "seed"}
-                             | _CASE_OVERRIDES)
+                             | _CASE_OVERRIDES | _EVENT_OVERRIDES | {"wind"}
+                             | set(_WIND_OVERRIDES))
             raise InputError(f"unknown override {key!r}; allowed: " + ", ".join(allowed))
     return out
 
@@ -71,7 +78,8 @@ def _split_overrides(controller, overrides: dict[str, Any]):
 def check_overrides(controller, names) -> None:
     """``ValueError`` naming the first of ``names`` that :func:`simulate` would not accept
     (campaigns check their parameter names before running anything)."""
-    special = {"vehicle", "reference", "seed"} | _CASE_OVERRIDES
+    special = ({"vehicle", "reference", "seed", "wind"} | _CASE_OVERRIDES | _EVENT_OVERRIDES
+               | set(_WIND_OVERRIDES))
     _split_overrides(controller, {n: None for n in names if n not in special})
 
 
@@ -127,6 +135,12 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
     if noise_kw:    # the case's own noise (mean, channels kept), or the default one
         noise = replace(noise or WhiteNoise(),
                         **{k.removeprefix("noise_"): v for k, v in noise_kw.items()})
+    wind = _wind_of(overrides)
+    drop = overrides.pop("drop_time", None)
+    if drop is not None:
+        drop = checked("drop_time", drop)
+        if "release" in overrides:
+            raise InputError("drop_time and release both set the load's release; give one")
     g = _split_overrides(controller, overrides)
     # Types (and the fixed ranges) first: what follows computes with them.
     for k, v in g["settings"].items():
@@ -139,6 +153,9 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
                          f"{cs.release.final_load:g} kg; allowed range "
                          f"[{cs.release.final_load:g}, {base.max_load:g}] kg")
     vehicle = cs.vehicle(base).with_overrides(**g["vehicle"])
+    if drop is not None:
+        vehicle = vehicle.with_overrides(release=LoadRelease(kind="drop", final_load=0.0,
+                                                             t_start=drop))
     set_kw = {"t_final": cs.t_final} | g["settings"]
     if noise is not None:
         if "dt_out" in set_kw and abs(set_kw["dt_out"] - noise.hold) > 1e-12:
@@ -161,8 +178,11 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
     ctrl = resolve_controller(controller, vehicle,
                               seed if isinstance(controller, str) else seed_given,
                               g["controller"])
-    cl = build_closed_loop(vehicle, ctrl, reference)
+    _check_times(vehicle, settings)
+    cl = build_closed_loop(vehicle, ctrl, reference, x0_plant=cs.x0_plant)
     _check_result_size(cl, settings)
+    if cs.at_equilibrium:
+        cl = _at_equilibrium(cl, cs, vehicle, ctrl, reference)
     meta = {"case": cs.number, "case_title": cs.title, "controller_name": ctrl.name,
             "seed": seed,
             "reference": {"final": reference.final_values(), "initial": reference.initial_values()},
@@ -179,7 +199,112 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
         dist = np.repeat(noise_sequence(noise, n_hold, seed), per, axis=0)[: settings.n_out - 1]
     else:
         dist = noise_sequence(noise, settings.n_out - 1, seed)
+    dist = _held_inputs(dist, wind, vehicle, settings, seed)
+    meta["wind"] = wind.describe()
+    meta["rotors"] = ({"model": "ideal"} if vehicle.motor_tau == 0 else
+                      {"model": "first-order lag", "tau_s": vehicle.motor_tau,
+                       "rate_max_N_s": vehicle.lift_rate_max}) | {
+        "lift_noise_std_N": vehicle.lift_noise_std}
+    meta["sensors"] = {"noise_std": {"z_m": vehicle.sensor_noise_z,
+                                     "angles_rad": vehicle.sensor_noise_att},
+                       "bias": {"z_m": vehicle.sensor_bias_z,
+                                "phi_rad": vehicle.sensor_bias_phi,
+                                "theta_rad": vehicle.sensor_bias_theta,
+                                "psi_rad": vehicle.sensor_bias_psi},
+                       "delay_s": vehicle.sensor_delay,
+                       "delay_model": "2nd-order Pade" if vehicle.sensor_delay else None}
+    if vehicle.payload == "suspended":
+        meta["payload"] = {"model": "point mass on a cable (model/payload.py)",
+                           "mass_kg": vehicle.payload_mass, "cable_m": vehicle.cable_length,
+                           "swing_rad": vehicle.swing_angle,
+                           "cut_s": vehicle.cable_cut_time}
     return Scenario(closed_loop=cl, settings=settings, metadata=meta, disturbance=dist)
+
+
+def _wind_of(overrides: dict):
+    """The Wind of a run from its overrides (removed from ``overrides``)."""
+    from .wind import Wind
+    model = overrides.pop("wind", None)
+    kw = {f: overrides.pop(k) for k, f in _WIND_OVERRIDES.items() if k in overrides}
+    if isinstance(model, Wind):
+        return replace(model, **kw) if kw else model
+    if model is None:
+        model = "constant" if "speed" in kw else "none"
+        if kw and "speed" not in kw:
+            raise InputError(f"{next(k for k in _WIND_OVERRIDES if _WIND_OVERRIDES[k] in kw)} "
+                             "needs a wind model: wind = 'constant', 'dryden' or 'gust'")
+    for k, v in kw.items():
+        check_field(Wind, k, v, next(o for o, f in _WIND_OVERRIDES.items() if f == k))
+    return Wind(model=model, **kw)
+
+
+def _check_times(vehicle: VehicleParams, settings: SimSettings) -> None:
+    """Events of the vehicle must happen within the run."""
+    r = vehicle.release
+    if r.kind == "drop" and r.t_start >= settings.t_final:
+        raise InputError(f"drop_time = {r.t_start:g} s is not before the end of the run "
+                         f"(t_final = {settings.t_final:g} s)")
+    if vehicle.payload == "suspended" and vehicle.cable_cut_time < 1e9 and \
+            vehicle.cable_cut_time >= settings.t_final:
+        raise InputError(f"cable_cut_time = {vehicle.cable_cut_time:g} s is not before the end "
+                         f"of the run (t_final = {settings.t_final:g} s)")
+
+
+def _held_inputs(dist, wind, vehicle: VehicleParams, settings: SimSettings, seed: int):
+    """The held inputs of a run: the case's acceleration noise, the wind, the rotor-lift
+    noise and the sensor noise, over each output interval (N_DIST columns); a constant wind
+    alone is one vector (the one-call integration), nothing at all is None."""
+    from .closed_loop import N_DIST
+    from .wind import wind_sequence
+    n = settings.n_out - 1
+    varying = (dist is not None or wind.model in ("dryden", "gust")
+               or vehicle.lift_noise_std > 0 or vehicle.sensor_noise_z > 0
+               or vehicle.sensor_noise_att > 0)
+    if not varying:
+        if wind.model == "constant" and wind.speed > 0:
+            w = wind_sequence(wind, settings.grid()[:2], seed)[0]
+            return np.concatenate([np.zeros(4), w, np.zeros(N_DIST - 7)])
+        return None
+    P = np.zeros((n, N_DIST))
+    if dist is not None:
+        P[:, :4] = dist
+    w = wind_sequence(wind, settings.grid(), seed)
+    if w is not None:
+        P[:, 4:7] = w
+    if vehicle.lift_noise_std > 0:
+        rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(2,)))
+        P[:, 7:11] = rng.normal(0.0, vehicle.lift_noise_std, (n, 4))
+    if vehicle.sensor_noise_z > 0 or vehicle.sensor_noise_att > 0:
+        rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(3,)))
+        std = np.array([vehicle.sensor_noise_z] + [vehicle.sensor_noise_att] * 3)
+        P[:, 11:15] = rng.standard_normal((n, 4)) * std
+    return P
+
+
+def _at_equilibrium(cl: ClosedLoop, cs, vehicle: VehicleParams, ctrl, reference) -> ClosedLoop:
+    """The hover case starts at the closed loop's equilibrium at its reference (observers
+    converged, lifts holding the weight) without the sensor biases: the plain stage on which
+    a disturbance is seen alone, a bias then acting as a step at t = 0 (with a bias the
+    vehicle settles at the reference minus it). The payload's initial swing is applied
+    after."""
+    import dataclasses as _dc
+    from ..analysis.linear import OperatingPoint, trim
+    ref = cs.reference.final_values()
+    biases = ("sensor_bias_z", "sensor_bias_phi", "sensor_bias_theta", "sensor_bias_psi")
+    base = cl
+    if any(getattr(vehicle, b) for b in biases):
+        base = build_closed_loop(vehicle.with_overrides(**{b: 0.0 for b in biases}), ctrl,
+                                 reference, x0_plant=cs.x0_plant)
+    tr = trim(base, OperatingPoint("hover", ref["z"], ref["phi"], ref["theta"], ref["psi"]))
+    if not tr.admissible:
+        raise InputError(f"the hover case has no equilibrium for this vehicle (trim residual "
+                         f"{tr.residual:.2g}, lifts {np.max(tr.lifts):.3g} N of "
+                         f"{vehicle.lift_max:g} N)")
+    x0 = np.asarray(tr.x, float).copy()
+    if vehicle.payload == "suspended":
+        j = cl.state_names.index("cable_beta")
+        x0[j] = vehicle.swing_angle
+    return _dc.replace(cl, x0=x0)
 
 
 def _check_result_size(cl: ClosedLoop, settings: SimSettings) -> None:
@@ -202,8 +327,8 @@ def simulate(case: int = 1, controller="ladrc", **overrides: Any) -> SimResult:
 
     Parameters
     ----------
-    case : int
-        1, 2 or 3 (``quadadrc.sim.CASES``).
+    case : int or str
+        1, 2, 3 or "hover" (``quadadrc.sim.CASES``).
     controller : str or Controller
         A registered name (``"ladrc"``, ``"bp-aladrc"``, ...) or a controller object
         (``quadadrc.controller(...)`` or a user's own class).
@@ -212,8 +337,15 @@ def simulate(case: int = 1, controller="ladrc", **overrides: Any) -> SimResult:
         ``method``, ``compiled``, ``ts``, ...), the vehicle (``load_mass``, ``kinematics``,
         ``arm_model``, ``lift_max``, ...), the controller parameters (``phi``, ``mass``,
         ``allocation``, ``bp_learning_rate``, ...) or the case (``noise_variance``,
-        ``noise_hold``); ``vehicle=`` and ``reference=`` replace the whole object and
-        ``seed=`` seeds every random draw. An unknown name raises ``ValueError``.
+        ``noise_hold``), the wind (``wind``: "none", "constant", "dryden", "gust" or a
+        ``sim.wind.Wind``; ``wind_speed``, ``wind_direction``, ``gust_amplitude``, ...),
+        the rotors (``motor_tau``, ``lift_rate_max``, ``lift_noise_std``), the sensors
+        (``sensor_noise_z``, ``sensor_noise_att``, ``sensor_bias_*``, ``sensor_delay``),
+        the payload (``payload="suspended"``, ``payload_mass``, ``cable_length``,
+        ``swing_angle``, ``cable_cut_time``) and ``drop_time`` (the whole load released at
+        once then);
+        ``vehicle=`` and ``reference=`` replace the whole object and ``seed=`` seeds every
+        random draw. An unknown name raises ``InputError`` (a ``ValueError``).
 
     Returns
     -------

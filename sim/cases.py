@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 from ..model.params import LoadRelease, VehicleParams
 from .disturbances import WhiteNoise
-from .references import ReferenceSet
+from .references import ReferenceSet, Step
 from ..validation import InputError
 
 __all__ = ["CaseStudy", "CASES", "get_case", "run_folder"]
@@ -14,13 +14,15 @@ __all__ = ["CaseStudy", "CASES", "get_case", "run_folder"]
 
 @dataclass(frozen=True)
 class CaseStudy:
-    number: int
+    number: int | str
     title: str
     reference: ReferenceSet
     t_final: float                  # s
     controllers: tuple[str, ...]    # the paper's comparison set
     release: LoadRelease = LoadRelease()
     noise: WhiteNoise | None = None
+    x0_plant: tuple | None = None   # the rigid body's initial state (None: at rest at 0)
+    at_equilibrium: bool = False    # start at the closed loop's equilibrium (hover)
 
     def vehicle(self, base: VehicleParams) -> VehicleParams:
         return base.with_overrides(release=self.release)
@@ -38,14 +40,21 @@ CASES = {
                     "0.5 kg along a smooth ramp from 2 s to 8 s",
                  ReferenceSet.case1(), 12.0, ("bp-aladrc", "bp-aladrc-nomass"),
                  release=LoadRelease(kind="ramp", final_load=0.5, t_start=2.0, t_end=8.0)),
+    "hover": CaseStudy("hover", "Hover: level hover held at 6 m, from the closed loop's "
+                                "equilibrium there, 20 s: the plain stage on which each "
+                                "disturbance is seen alone",
+                       ReferenceSet(z=Step(6.0, initial=6.0), phi=Step(0.0), theta=Step(0.0),
+                                    psi=Step(0.0)), 20.0, ("bp-aladrc", "ladrc", "dsadrc"),
+                       x0_plant=(0.0, 0.0, 6.0) + (0.0,) * 9, at_equilibrium=True),
 }
 
 
 def get_case(number) -> CaseStudy:
-    """The case study ``number`` (an int: 1.0 or "1" are not case numbers)."""
-    if isinstance(number, bool) or not isinstance(number, int) or number not in CASES:
+    """The case study ``number``: 1, 2, 3 (ints: 1.0 or "1" are not case numbers) or
+    "hover"."""
+    if isinstance(number, bool) or not isinstance(number, (int, str)) or number not in CASES:
         raise InputError(f"case = {number!r} is not known; allowed: "
-                         + ", ".join(str(k) for k in CASES))
+                         + ", ".join(repr(k) if isinstance(k, str) else str(k) for k in CASES))
     return CASES[number]
 
 
@@ -59,4 +68,5 @@ def run_folder(case: int, kinematics: str = "paper", allocation: str = "paper") 
     >>> run_folder(1, "rigid-body", "decoupled")
     'case1_rigid-body_decoupled'
     """
-    return f"case{case}" + "".join(f"_{v}" for v in (kinematics, allocation) if v != "paper")
+    base = case if isinstance(case, str) else f"case{case}"
+    return base + "".join(f"_{v}" for v in (kinematics, allocation) if v != "paper")

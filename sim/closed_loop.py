@@ -20,13 +20,17 @@ import numpy as np
 
 from ..controllers.base import CHANNELS, Controller, ControllerInputs
 from ..model import dynamics as dyn
+from ..model import environment as env
+from ..model import payload as pl
 from ..model import parameters
 from ..model.params import VehicleParams
 from .allocation import allocate, decoupling
 from .references import ReferenceSet
 
 __all__ = ["ClosedLoop", "ClosedLoopGraph", "GraphCache", "AnalysisCache", "build_closed_loop",
-           "graph_for", "structure_key", "theta_values", "allocate", "plant_input"]
+           "graph_for", "structure_key", "theta_values", "allocate", "plant_input",
+           "extra_state_names", "plant_state_names", "measured_outputs", "plant_dynamics",
+           "pad_held", "N_DIST"]
 
 
 def plant_input(law, controller: Controller, vehicle: VehicleParams, y, du, closed):
@@ -121,7 +125,7 @@ class ClosedLoop:
     For the analyses, ``rhs``, ``core``, ``signals``, ``guard`` and ``dae`` are the graph's
     functions with this scenario's ``theta`` bound, built on first use: ``core(t, x, d,
     ref[4x3], du[4], closed[4]) -> (xdot, y, u, lifts_cmd)``, ``rhs`` and ``signals`` of
-    (t, x, d).
+    (t, x, d), with d the paper's four disturbances (wind and noise zero).
     """
 
     graph: ClosedLoopGraph
@@ -149,8 +153,10 @@ class ClosedLoop:
         return len(self.graph.state_names)
 
     def p(self, d) -> np.ndarray:
-        """The graph's parameter input [d; theta] for disturbances ``d``: (4,) or (4, n)."""
-        d = np.asarray(d, float)
+        """The graph's parameter input [d; theta] for held inputs ``d``: (N_DIST,) or
+        (N_DIST, n); the paper's four disturbances alone, (4,) or (4, n), leave the wind and
+        the noise at zero."""
+        d = pad_held(np.asarray(d, float))
         if d.ndim == 1:
             return np.concatenate([d, self.theta])
         return np.vstack([d, np.repeat(self.theta[:, None], d.shape[1], axis=1)])
@@ -158,14 +164,16 @@ class ClosedLoop:
     @functools.cached_property
     def _bound(self) -> dict:
         g = self.graph
-        t, x, d = ca.SX.sym("t"), ca.SX.sym("x", self.n_states), ca.SX.sym("d", N_DIST)
+        # The analyses' view: d is the paper's four disturbances; wind and noise are zero.
+        t, x, d = ca.SX.sym("t"), ca.SX.sym("x", self.n_states), ca.SX.sym("d", 4)
         ref, du, closed = ca.SX.sym("ref", 4, 3), ca.SX.sym("du", 4), ca.SX.sym("closed", 4)
         th = ca.DM(self.theta)
-        p = ca.vertcat(d, th)
+        dfull = ca.vertcat(d, ca.DM.zeros(N_DIST - 4))
+        p = ca.vertcat(dfull, th)
         xdot = g.rhs(t, x, p)
         out = {"rhs": ca.Function("closed_loop", [t, x, d], [xdot], ["t", "x", "p"], ["xdot"]),
                "core": ca.Function("closed_loop_core", [t, x, d, ref, du, closed],
-                                   g.core(t, x, d, ref, du, closed, th),
+                                   g.core(t, x, dfull, ref, du, closed, th),
                                    ["t", "x", "d", "ref", "du", "closed"],
                                    ["xdot", "y", "u", "lifts_cmd"]),
                "signals": ca.Function("signals", [t, x, d], [g.signals(t, x, p)],
@@ -199,7 +207,7 @@ class ClosedLoop:
         return self._bound["dae"]
 
 
-N_DIST = len(dyn.DISTURBANCE_NAMES)
+N_DIST = env.N_HELD        # the held inputs: disturbances, wind, rotor and sensor noise
 # The signals the step metrics need (analysis/metrics.py): references and rotor lifts.
 METRIC_SIGNALS = tuple(f"{ch}_ref" for ch in CHANNELS) + tuple(dyn.LIFT_NAMES)
 # Graphs by structure, most recent last; a process keeps at most this many.
@@ -274,19 +282,21 @@ def _build_graph(vehicle: VehicleParams, controller: Controller, reference: Refe
     params = getattr(controller, "params", None)
     if dataclasses.is_dataclass(params):
         names += parameters.parameter_names(params, "controller")
-    n_p = len(dyn.state_names(vehicle))
+    n_p = len(plant_state_names(vehicle))           # the plant: everything before the law
     nc = len(controller.state_names())
     t = ca.SX.sym("t")
     x = ca.SX.sym("x", n_p + nc)
     d = ca.SX.sym("d", N_DIST)
-    xp, xc = x[:n_p], x[n_p:]
-    y = dyn.outputs(xp)
+    xpa, xc = x[:n_p], x[n_p:]
+    xp = xpa[:len(dyn.state_names(vehicle))]
+    y = measured_outputs(xpa, d, v, vehicle)        # what the observers see
     ref = ca.SX.sym("ref", len(CHANNELS), 3)
     du = ca.SX.sym("du", len(CHANNELS))
     closed = ca.SX.sym("closed", len(CHANNELS))
     law = ctrl.law(ControllerInputs(t=t, xc=xc, y=y, ref=ref))
-    lifts_cmd, lifts, u_obs = plant_input(law, ctrl, v, y, du, closed)
-    xdot = ca.vertcat(dyn.plant_rhs(t, xp, lifts, d, v), law.xc_dot(u_obs))
+    lifts_cmd, lifts_sat, u_obs = plant_input(law, ctrl, v, y, du, closed)
+    xpa_dot, lifts, cable = plant_dynamics(t, xpa, lifts_sat, d, v, vehicle)
+    xdot = ca.vertcat(xpa_dot, law.xc_dot(u_obs))
     # The law and the adaptation laws rebuild shared terms (the BP network is evaluated in
     # both); common-subexpression elimination halves the bp-aladrc right-hand side (72 -> 36
     # tanh, 2083 -> 1773 instructions), with bit-identical results.
@@ -299,14 +309,21 @@ def _build_graph(vehicle: VehicleParams, controller: Controller, reference: Refe
     sig = {f"{ch}_ref": ref[i, 0] for i, ch in enumerate(CHANNELS)}
     sig |= {f"{ch}_ref_dot": ref[i, 1] for i, ch in enumerate(CHANNELS)}
     sig |= {f"{ch}_ref_ddot": ref[i, 2] for i, ch in enumerate(CHANNELS)}
-    sig |= {n: lifts[i] for i, n in enumerate(dyn.LIFT_NAMES)}
+    sig |= {n: lifts[i] for i, n in enumerate(dyn.LIFT_NAMES)}   # what the rotors give
     sig |= {f"{n}_cmd": lifts_cmd[i] for i, n in enumerate(dyn.LIFT_NAMES)}
+    sig |= {f"{ch}_meas": y[i] for i, ch in enumerate(CHANNELS)}      # what the law sees
     sig |= {f"u_{ch}": law.u[i] for i, ch in enumerate(CHANNELS)}
     sig |= {"load_mass": v.load_mass - dm,
             "total_mass": dyn.current_mass(dm, v),
             "z_a": dyn.centroid_offset(dm, v),
             "mass_hat": law.mass}      # the controller's mass value (estimate if adaptive)
-    sig |= {n: d[i] for i, n in enumerate(dyn.DISTURBANCE_NAMES)}
+    sig |= {n: d[i] for i, n in enumerate(env.HELD_NAMES)}
+    if vehicle.payload == "suspended":
+        attached = t < v.cable_cut_time
+        pos = pl.payload_position(xp[0:3], xpa[-4:], v.cable_length)
+        sig |= {f"payload_{a}": ca.if_else(attached, pos[i], float("nan"))
+                for i, a in enumerate("xyz")}
+        sig |= {"cable_tension": ca.norm_2(cable)}
     sig |= dict(law.signals)
     signal_names = tuple(sig)
     sig_vec = ca.vertcat(*[ca.SX(val) if not isinstance(val, ca.SX) else val
@@ -336,8 +353,106 @@ def _build_graph(vehicle: VehicleParams, controller: Controller, reference: Refe
                            reference=reference, dae=dae, rhs=rhs, core=core, signals=signals,
                            metric_signals=metric_signals,
                            guard=guard, theta=theta, signal_names=signal_names,
-                           state_names=tuple(dyn.state_names(vehicle))
+                           state_names=plant_state_names(vehicle)
                            + tuple(controller.state_names()), n_plant=n_p)
+
+
+def pad_held(d: np.ndarray) -> np.ndarray:
+    """Held inputs from the paper's four disturbances alone: (4,) or (4, n) padded with zero
+    wind and noise to N_DIST rows; (N_DIST, ...) as it is."""
+    if d.shape[0] == N_DIST:
+        return d
+    if d.shape[0] != 4:
+        raise ValueError(f"held inputs have {d.shape[0]} rows; expected 4 or {N_DIST}")
+    return np.concatenate([d, np.zeros((N_DIST - 4,) + d.shape[1:])])
+
+
+def extra_state_names(vehicle: VehicleParams) -> tuple[str, ...]:
+    """The plant's states beyond the rigid body, in order: the actual lifts (rotor lag),
+    the sensor delay's Pade states, the suspended payload's cable angles."""
+    out = ()
+    if vehicle.motor_tau > 0:
+        out += env.ROTOR_STATE_NAMES
+    if vehicle.sensor_delay > 0:
+        out += env.SENSOR_STATE_NAMES
+    if vehicle.payload == "suspended":
+        out += pl.PAYLOAD_STATE_NAMES
+    return out
+
+
+def plant_state_names(vehicle: VehicleParams) -> tuple[str, ...]:
+    """The rigid body's states, then :func:`extra_state_names`."""
+    return tuple(dyn.state_names(vehicle)) + extra_state_names(vehicle)
+
+
+def measured_outputs(xpa, d, v, vehicle: VehicleParams):
+    """What the observers see: (z, phi, theta, psi) plus bias plus held noise, through the
+    sensor delay's Pade filter when there is one. ``v`` holds the numbers (symbols in the
+    graph), ``vehicle`` the structure."""
+    n_rb = len(dyn.state_names(vehicle))
+    blocks = _extra_blocks(vehicle, xpa[n_rb:])
+    _, _, _, n_sens = env.held_parts(d)
+    bias = ca.vertcat(v.sensor_bias_z, v.sensor_bias_phi, v.sensor_bias_theta,
+                      v.sensor_bias_psi)
+    y_raw = dyn.outputs(xpa[:n_rb]) + bias + n_sens
+    if "delay" in blocks:
+        return env.sensor_delay_output(blocks["delay"], y_raw, v.sensor_delay)
+    return y_raw
+
+
+def plant_dynamics(t, xpa, lifts_sat, d, v, vehicle: VehicleParams):
+    """(derivative of every plant state, the lifts the rotors give, the cable force or None)
+    for the saturated commanded lifts ``lifts_sat`` and the held inputs ``d``: the rigid body
+    in the wind, the rotors' lag, the sensor delay's filter, the suspended payload. The
+    continuous loop and the sampled plant both integrate this."""
+    n_rb = len(dyn.state_names(vehicle))
+    xp = xpa[:n_rb]
+    blocks = _extra_blocks(vehicle, xpa[n_rb:])
+    d_acc, wind, n_lift, n_sens = env.held_parts(d)
+    extra_dot = []
+    if "rotor" in blocks:
+        lifts = blocks["rotor"]
+        extra_dot.append(env.rotor_rhs(lifts, lifts_sat + n_lift, v.motor_tau, v.lift_rate_max))
+    else:
+        lifts = lifts_sat + n_lift
+    if "delay" in blocks:
+        bias = ca.vertcat(v.sensor_bias_z, v.sensor_bias_phi, v.sensor_bias_theta,
+                          v.sensor_bias_psi)
+        extra_dot.append(env.sensor_delay_rhs(blocks["delay"], dyn.outputs(xp) + bias + n_sens,
+                                              v.sensor_delay))
+    cable = None
+    if "payload" in blocks:
+        m_v = dyn.current_mass(dyn.released_mass(t, v), v)
+        cable, q_dot = pl.payload_accelerations(
+            blocks["payload"], _thrust_force(xp, lifts, wind, d_acc, m_v, v), m_v,
+            v.payload_mass, v.cable_length, ca.if_else(t < v.cable_cut_time, 1.0, 0.0))
+        extra_dot.append(q_dot)
+    xdot = ca.vertcat(dyn.plant_rhs(t, xp, lifts, d_acc, v, wind=wind, force=cable), *extra_dot)
+    return xdot, lifts, cable
+
+
+def _extra_blocks(vehicle: VehicleParams, xe) -> dict:
+    out, k = {}, 0
+    for name, on, n in (("rotor", vehicle.motor_tau > 0, 4),
+                        ("delay", vehicle.sensor_delay > 0, 8),
+                        ("payload", vehicle.payload == "suspended", 4)):
+        if on:
+            out[name] = xe[k:k + n]
+            k += n
+    return out
+
+
+def _thrust_force(xp, lifts, wind, d_acc, m_v, v):
+    """The force on the vehicle other than gravity and the cable [N, world]: the rotors'
+    lift along body z, the drag on the air-relative velocity and the z disturbance (as the
+    plant applies them)."""
+    phi, theta, psi = xp[3], xp[4], xp[5]
+    L = ca.sum1(lifts)
+    cphi, sphi, cth, sth = ca.cos(phi), ca.sin(phi), ca.cos(theta), ca.sin(theta)
+    cpsi, spsi = ca.cos(psi), ca.sin(psi)
+    lift = L * ca.vertcat(cpsi * sth * cphi + spsi * sphi, spsi * sth * cphi - cpsi * sphi,
+                          cphi * cth)
+    return lift - v.drag * (xp[6:9] - wind) + ca.vertcat(0, 0, m_v * d_acc[0])
 
 
 def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference: ReferenceSet,
@@ -358,9 +473,29 @@ def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference:
     True
     """
     graph = graph_for(vehicle, controller, reference)
-    n_p = graph.n_plant
-    xp0 = np.zeros(n_p) if x0_plant is None else np.asarray(x0_plant, float)
+    n_rb = len(dyn.state_names(vehicle))
+    xp0 = np.zeros(n_rb) if x0_plant is None else np.asarray(x0_plant, float)[:n_rb]
     y0 = xp0[list(dyn.OUTPUT_INDEX)]
-    x0 = np.concatenate([xp0, controller.initial_state(y0)])
-    return ClosedLoop(graph=graph, theta=theta_values(vehicle, controller), vehicle=vehicle,
-                      controller=controller, reference=reference, x0=x0)
+    y0_meas = y0 + np.array([vehicle.sensor_bias_z, vehicle.sensor_bias_phi,
+                             vehicle.sensor_bias_theta, vehicle.sensor_bias_psi])
+    xe0 = []
+    if vehicle.motor_tau > 0:
+        xe0.append(np.zeros(4))          # filled below with the first command
+    if vehicle.sensor_delay > 0:
+        xe0.append(env.sensor_delay_initial(y0_meas, vehicle.sensor_delay))
+    if vehicle.payload == "suspended":
+        xe0.append(np.array([0.0, vehicle.swing_angle, 0.0, 0.0]))
+    if x0_plant is not None and len(x0_plant) > n_rb:
+        xe0 = [np.asarray(x0_plant, float)[n_rb:]]
+    x0 = np.concatenate([xp0, *xe0, controller.initial_state(y0_meas)])
+    cl = ClosedLoop(graph=graph, theta=theta_values(vehicle, controller), vehicle=vehicle,
+                    controller=controller, reference=reference, x0=x0)
+    if vehicle.motor_tau > 0 and (x0_plant is None or len(x0_plant) <= n_rb):
+        # The rotors start at the controller's first command: no start-up transient that the
+        # ideal rotors would not have either.
+        i = graph.signal_names.index("L1_cmd")
+        s0 = np.asarray(cl.signals(0.0, x0, np.zeros(4))).ravel()
+        j = graph.state_names.index(env.ROTOR_STATE_NAMES[0])
+        lo, hi = 0.0, vehicle.lift_max
+        x0[j:j + 4] = np.clip(s0[i:i + 4], lo, hi)
+    return cl

@@ -12,7 +12,8 @@ import numpy as np
 
 from ..controllers.base import CHANNELS, ControllerInputs
 from ..model import dynamics as dyn
-from .closed_loop import ClosedLoop, plant_input
+from .closed_loop import (N_DIST, ClosedLoop, measured_outputs, pad_held, plant_dynamics,
+                          plant_input)
 from ..validation import InputError
 
 __all__ = ["DISCRETIZATIONS", "zoh_current_gains", "zoh_matrices", "controller_sample",
@@ -59,7 +60,7 @@ def zoh_current_gains(w0: float, ts: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class SampledStep:
-    """``step(x, q) -> (x_next, out, stats[, excursion])`` with q = [d (4); t_k; du (4);
+    """``step(x, q) -> (x_next, out, stats[, excursion])`` with q = [d (N_DIST); t_k; du (4);
     closed (4); theta] and out = [lifts (4); u (4)]; ``ts`` and the discretisation it was
     built with. Built once per graph (structure): ``theta`` carries a scenario's numbers."""
 
@@ -70,7 +71,7 @@ class SampledStep:
 
     @staticmethod
     def q(d, t, theta, du=None, closed=None) -> np.ndarray:
-        return np.concatenate([np.asarray(d, float).ravel(), [t],
+        return np.concatenate([pad_held(np.asarray(d, float).ravel()), [t],
                                np.zeros(4) if du is None else du,
                                np.ones(4) if closed is None else closed,
                                np.asarray(theta, float)])
@@ -152,9 +153,13 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
     # The plant over one sample with the lifts held, restarted at every sample. With dopri
     # and compiled, the whole step is compiled below instead.
     xp, t = ca.SX.sym("xp", n_p), ca.SX.sym("t")
-    L, d = ca.SX.sym("L", 4), ca.SX.sym("d", 4)
+    L, d = ca.SX.sym("L", 4), ca.SX.sym("d", N_DIST)
     pin = ca.vertcat(L, d, g.theta)
-    f = ca.Function("plant", [t, xp, pin], [dyn.plant_rhs(t, xp, L, d, v)])
+    # The plant between samples: the rigid body with whatever the vehicle carries (rotor
+    # lag, sensor filter, payload), the held lifts and held inputs (closed_loop).
+    f = ca.Function("plant", [t, xp, pin], [plant_dynamics(t, xp, L, d, v, cl.vehicle)[0]])
+    measure = ca.Function("measure", [xp, d, g.theta],
+                          [measured_outputs(xp, d, v, cl.vehicle)])
     excursion = dyn.singularity_excursion(xp, v)
     guard = None if excursion is None else ca.Function("guard", [t, xp, pin], [excursion])
     plant = interval_step(f, ts, rtol, atol, method, compiled and method != "dopri",
@@ -167,11 +172,12 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
     # references as an input (analysis); ``step`` evaluates the case's references at t_k and
     # also returns the plant solver's statistics.
     x = ca.MX.sym("x", cl.n_states)
-    q = ca.MX.sym("q", 13 + g.n_theta)
+    nd = N_DIST
+    q = ca.MX.sym("q", nd + 9 + g.n_theta)
     R = ca.MX.sym("ref", len(CHANNELS), 3)
-    dk, tk, duk, clk, thk = q[0:4], q[4], q[5:9], q[9:13], q[13:]
+    dk, tk, duk, clk, thk = q[0:nd], q[nd], q[nd + 1:nd + 5], q[nd + 5:nd + 9], q[nd + 9:]
     xpk, xck = x[:n_p], x[n_p:]
-    yk = ca.vertcat(*[xpk[i] for i in dyn.OUTPUT_INDEX])
+    yk = measure(xpk, dk, thk)          # what the controller samples
     lifts_k, u_k, xc_k1 = ctrl_fn(tk, xck, yk, R, duk, clk, thk)
     xp_k1, st, *exc = plant(xpk, ca.vertcat(lifts_k, dk, thk, tk))
     core_st = ca.Function("sampled_core_stats", [x, q, R],
@@ -179,7 +185,7 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
     core = ca.Function("sampled_core", [x, q, R], core_st(x, q, R)[:2],
                        ["x", "q", "ref"], ["x_next", "out"])
     # The rigid body's step also returns the singularity excursion over the sample.
-    step = ca.Function("sampled_step", [x, q], core_st(x, q, ref_fn(q[4])),
+    step = ca.Function("sampled_step", [x, q], core_st(x, q, ref_fn(q[nd])),
                        ["x", "q"], ["x_next", "out", "stats"] + ["excursion"] * len(exc))
     if compiled and method == "dopri":
         from .compiled import compiled_function
@@ -207,7 +213,7 @@ def integrate_sampled(cl: ClosedLoop, settings, P: np.ndarray | None = None,
                      settings.compiled)
     grid = settings.grid()
     n = len(grid) - 1
-    P = np.zeros((n, 4)) if P is None else np.asarray(P, float)
+    P = np.zeros((n, N_DIST)) if P is None else pad_held(np.asarray(P, float).T).T
     if P.ndim == 1:
         P = np.tile(P, (n, 1))
     Q = np.vstack([P.T, grid[:-1][None, :], np.zeros((4, n)), np.ones((4, n)),

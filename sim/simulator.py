@@ -15,7 +15,7 @@ import numpy as np
 from ..model.params import check_range
 from ..validation import InputError, check_types, checked, choice
 from ..model.dynamics import CHANNELS, LIFT_NAMES, PITCH_LIMIT
-from .closed_loop import METRIC_SIGNALS, N_DIST, ClosedLoop, ClosedLoopGraph
+from .closed_loop import METRIC_SIGNALS, N_DIST, ClosedLoop, ClosedLoopGraph, pad_held
 from .stepping import (BLOCK, CVODES_METHODS, METHODS, Run, accumulate, cvodes_options,
                        interval_step, numpy_call, onestep_stats, trajectory)
 from .result import LEADING_COLUMNS, SimResult
@@ -144,6 +144,7 @@ def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None
     method = settings.method if method is None else method
     g = cl.graph
     P = np.zeros(N_DIST) if p is None else np.asarray(p, float)
+    P = pad_held(P.T).T                 # the paper's four disturbances alone: no wind, noise
     held = P.ndim == 2 or method == "dopri"
     if P.ndim == 1:
         P = np.tile(P, (len(grid) - 1, 1))
@@ -273,7 +274,7 @@ def assemble(cl: ClosedLoop, settings: SimSettings, main: Run, p: np.ndarray | N
         _, status, failure = min(events, key=lambda e: e[0])   # earliest; singular on a tie
         keep = max(int(np.searchsorted(grid, failure["t"])), 1)
         X, grid = X[:keep], grid[:keep]
-    P = np.zeros((len(grid), N_DIST)) if p is None else np.asarray(p, float)
+    P = np.zeros((len(grid), N_DIST)) if p is None else pad_held(np.asarray(p, float).T).T
     if P.ndim == 1:
         P = np.tile(P, (len(grid), 1))
     else:  # sample k carries the value held on [t_k, t_k+1); the last sample repeats it

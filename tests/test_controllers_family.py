@@ -128,8 +128,10 @@ def test_case2_same_seed_is_bit_identical_other_seed_differs():
 
 def test_case2_noise_has_the_stated_statistics():
     sc = prepare(2, "ladrc", seed=1)
-    d = sc.disturbance
-    assert d.shape == (1000, 4)
+    from quadadrc.sim.closed_loop import N_DIST
+    assert sc.disturbance.shape == (1000, N_DIST)      # the paper's four, then wind and noise
+    assert not sc.disturbance[:, 4:].any()              # Case 2 has no wind, no sensor noise
+    d = sc.disturbance[:, :4]
     assert np.all(np.abs(d.mean(axis=0)) < 3 * math.sqrt(2.5 / 1000))
     np.testing.assert_allclose(d.var(axis=0), 2.5, rtol=0.15)
     r = sc.run()

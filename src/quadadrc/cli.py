@@ -110,6 +110,85 @@ def _pitch_deg(text: str) -> float:
         raise argparse.ArgumentTypeError(msg + note) from None
 
 
+def _case(text: str):
+    """--case: 1, 2, 3 or hover."""
+    from .sim.cases import CASES
+    for k in CASES:
+        if text == str(k):
+            return k
+    raise argparse.ArgumentTypeError(f"{text!r} is not a case; allowed: "
+                                     + ", ".join(str(k) for k in CASES))
+
+
+# Options of the disturbances beyond the paper: option -> (the simulate() override it sets,
+# help). Degree options take degrees and set radians; the ranges are the library's.
+_DISTURBANCE_OPTIONS = {
+    "--wind": ("wind", "wind model (default none; --wind-speed alone means constant)"),
+    "--wind-speed": ("wind_speed", "mean wind at 6 m [m/s] (W20 of Dryden; default 5)"),
+    "--wind-dir-deg": ("wind_direction", "direction the wind blows towards, from world x "
+                                         "[deg] (default 0)"),
+    "--gust-amplitude": ("gust_amplitude", "gust: peak of the 1 - cos pulse [m/s] (default 3)"),
+    "--gust-start": ("gust_start", "gust: start [s] (default 2)"),
+    "--gust-duration": ("gust_duration", "gust: length [s] (default 1)"),
+    "--motor-tau": ("motor_tau", "rotor lag time constant [s] (default 0: ideal rotors)"),
+    "--lift-noise": ("lift_noise_std", "std of white noise on each rotor lift [N] (default 0)"),
+    "--sensor-noise": ("sensor_noise_z", "std of the altitude measurement noise [m] "
+                                         "(default 0)"),
+    "--sensor-noise-deg": ("sensor_noise_att", "std of the attitude measurement noise [deg] "
+                                               "(default 0)"),
+    "--sensor-delay": ("sensor_delay", "delay of every measurement [s] (default 0)"),
+    "--payload": ("payload", "'suspended': a point mass on a cable besides the rigid load"),
+    "--payload-mass": ("payload_mass", "suspended payload mass [kg] (default 1)"),
+    "--cable-length": ("cable_length", "cable length [m] (default 1)"),
+    "--swing-deg": ("swing_angle", "initial cable angle in the x-z plane [deg] (default 0)"),
+    "--cut-time": ("cable_cut_time", "the cable is cut at this time [s] (default never)"),
+    "--drop-time": ("drop_time", "the whole rigid load is dropped at once at this time [s] "
+                                 "(replaces the case's release)"),
+}
+_DEGREE_OPTIONS = {"--wind-dir-deg", "--swing-deg", "--sensor-noise-deg"}
+
+
+def _add_disturbances(p) -> None:
+    """The disturbances beyond the paper's (docs/model.md): wind, rotors, sensors, payload."""
+    from .model.params import PAYLOADS
+    from .sim.wind import WIND_MODELS
+    g = p.add_argument_group("beyond the paper's disturbances (docs/model.md)")
+    choices = {"--wind": WIND_MODELS, "--payload": PAYLOADS}
+    for opt, (key, text) in _DISTURBANCE_OPTIONS.items():
+        if opt in choices:
+            g.add_argument(opt, choices=choices[opt], default=None, help=text)
+        elif opt == "--lift-noise":      # its range depends on lift_max (checked again there)
+            g.add_argument(opt, type=_number(opt, 0.0, 1e3, unit="N"), help=text)
+        else:
+            g.add_argument(opt, type=_ranged(opt, key, degrees=opt in _DEGREE_OPTIONS),
+                           help=text)
+
+
+def _disturbances(a) -> dict:
+    """The simulate() overrides of the disturbance options given (degrees to radians)."""
+    kw = {}
+    for opt, (key, _) in _DISTURBANCE_OPTIONS.items():
+        v = getattr(a, opt[2:].replace("-", "_"), None)
+        if v is not None:
+            kw[key] = math.radians(v) if opt in _DEGREE_OPTIONS else v
+    needs = {"--payload-mass", "--cable-length", "--swing-deg", "--cut-time"}
+    given = [o for o in needs if getattr(a, o[2:].replace("-", "_"), None) is not None]
+    if given and kw.get("payload") != "suspended":
+        raise InputError(f"{sorted(given)[0]} applies to the suspended payload: give "
+                         "--payload suspended too")
+    return kw
+
+
+def _option_names(msg: str) -> str:
+    """A library message with its override names as the CLI's options."""
+    names = {"load_mass": "--load-mass", "t_final": "--t-final", "dt_out": "the output step"}
+    names |= {k: o for o, (k, _) in _DISTURBANCE_OPTIONS.items()  # choices are argparse's
+              if o not in _DEGREE_OPTIONS and o not in ("--wind", "--payload")}
+    import re
+    return re.sub(r"\b(" + "|".join(sorted(names, key=len, reverse=True)) + r")\b",
+                  lambda m: names[m.group(1)], msg)
+
+
 def _parser() -> argparse.ArgumentParser:
     from .controllers import CONTROLLERS
     from .model.params import VehicleParams
@@ -122,7 +201,9 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     s = sub.add_parser("simulate", help="simulate a case study")
-    s.add_argument("--case", type=int, choices=sorted(CASES), default=1)
+    s.add_argument("--case", type=_case, default=1,
+                   help="case study: " + ", ".join(str(k) for k in CASES) + " (default 1; "
+                        "hover: level hover at 6 m from equilibrium, 20 s)")
     s.add_argument("--controller", choices=sorted(CONTROLLERS) + ["all"], default="ladrc",
                    help="a controller, or 'all' for the case's comparison set")
     s.add_argument("--out", type=_out, required=True, help="output folder")
@@ -144,6 +225,7 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--compiled", action="store_true",
                    help="compile the right-hand side or step to C (cached on disk)")
     _add_physics(s)
+    _add_disturbances(s)
     s.add_argument("--json", action="store_true", help="print the metrics as JSON")
 
     lin = sub.add_parser("linearize", help="linearise at an operating point: margins, bandwidth")
@@ -169,6 +251,11 @@ def _parser() -> argparse.ArgumentParser:
     lin.add_argument("--wc", type=_ranged("--wc", "wc"),
                      help="controller bandwidth of every channel [rad/s]")
     _add_sampled(lin, "controller sample time [s]: adds the sampled-data analysis")
+    lin.add_argument("--motor-tau", type=_ranged("--motor-tau", "motor_tau"),
+                     help="rotor lag time constant [s]: its phase enters the margins "
+                          "(default 0)")
+    lin.add_argument("--sensor-delay", type=_ranged("--sensor-delay", "sensor_delay"),
+                     help="measurement delay [s] (second-order Pade) in the loop (default 0)")
     _add_physics(lin)
     lin.add_argument("--map", action="store_true",
                      help="stability map: largest real part of the closed-loop poles over "
@@ -256,7 +343,10 @@ def _comparison_md(case: int, metrics: dict, claims: list, kinematics: str = "pa
     from .reports.sections import metrics_table
     verdicts = Table(["the paper says", "measured", "verdict"],
                      [[c.paper, c.measured, c.verdict] for c in claims])
-    return (f"# Case Study {case}: comparison\n\nKinematics `{kinematics}`, allocation "
+    if not claims:
+        verdicts = Table(["the paper says"], [["nothing about this case (not in the paper)"]])
+    title = f"Case Study {case}" if isinstance(case, int) else f"The {case} case"
+    return (f"# {title}: comparison\n\nKinematics `{kinematics}`, allocation "
             f"`{allocation}`.\n\n{metrics_table(metrics).markdown()}\n\n"
             f"{verdicts.markdown()}\n")
 
@@ -300,6 +390,7 @@ def _cmd_simulate(a) -> int:
         kw["load_mass"] = a.load_mass
     if a.t_final is not None:
         kw["t_final"] = a.t_final
+    kw |= _disturbances(a)
     names = list(get_case(a.case).controllers) if a.controller == "all" else [a.controller]
     # Every target is checked before anything is simulated or written.
     targets = [f"{folder}/{n}.{ext}" for n in names for ext in ("csv", "json")]
@@ -313,9 +404,7 @@ def _cmd_simulate(a) -> int:
         try:
             results[name] = simulate(case=a.case, controller=name, **kw)
         except InputError as exc:  # library validation, e.g. load larger than allowed
-            msg = (str(exc).replace("load_mass", "--load-mass").replace("t_final", "--t-final")
-                   .replace("dt_out", "the output step"))
-            raise InputError(msg) from None
+            raise InputError(_option_names(str(exc))) from None
     mpath = out.path(f"{folder}/metrics.json")
     metrics_all = _read_metrics(mpath)
     for name, res in results.items():
@@ -379,6 +468,9 @@ def _cmd_linearize(a) -> int:
     kw = {"mass": a.controller_mass or VehicleParams().total_mass}
     if a.load_mass is not None:
         kw["load_mass"] = a.load_mass
+    for opt in ("motor_tau", "sensor_delay"):
+        if getattr(a, opt) is not None:
+            kw[opt] = getattr(a, opt)
     if a.w0 is not None or a.wc is not None:
         kw |= scaled_tuning(VehicleParams(), w0=a.w0, wc=a.wc)
     if a.map:

@@ -1,0 +1,164 @@
+"""Beyond the paper's disturbances: wind, gusts, rotor lag, sensor noise and delay, a dropped
+load and a swinging payload, each alone in hover; the margins with lag and delay; and a
+robustness map over wind speed and payload mass for the two best controllers."""
+
+from __future__ import annotations
+
+import json
+import math
+
+from ..builder import ReportContext
+from ..document import Figure, Paragraph, Section, Table, fmt
+
+__all__ = ["section_disturbances"]
+
+DEG = 180 / math.pi
+
+
+def section_disturbances(ctx: ReportContext) -> Section:
+    from ...analysis.disturbance_study import (CENTRE_OF_PRESSURE, disturbance_study,
+                                               rank_controllers, robustness_map)
+    from ...analysis.linear import analyse
+    from ...sim.cases import CASES
+    from ...sim.wind import Wind, dryden_parameters
+    from ..figures import plot_disturbance_responses, plot_robustness
+
+    d = "figures/disturbances"
+    study = disturbance_study(CASES["hover"].controllers)
+    ctx.out.write_text("data/disturbances/study.json", json.dumps(
+        {"t_final": study.t_final, "labels": study.labels,
+         "deviations": [x.as_dict() for x in study.deviations]}, indent=2))
+    plot_disturbance_responses(study, ctx.out.path(f"{d}/responses.png"),
+                               "Hover at 6 m: each disturbance alone (error from the reference)")
+    rows = []
+    for x in study.deviations:
+        att = max(x.peak[ch] for ch in ("phi", "theta", "psi"))
+        rows.append([study.labels[x.scenario], x.controller, x.status,
+                     fmt(100 * x.peak["z"]), fmt(att * DEG), fmt(x.iae_z),
+                     fmt(x.iae_attitude * DEG), fmt(x.peak_lift)])
+    ranking = rank_controllers(study)
+    best2 = [c for c, _ in ranking[:2]]
+
+    p = dryden_parameters(Wind(model="dryden", speed=6.0))
+    pay = study.get("payload", ranking[0][0])
+    drop = {c: study.get("drop", c).peak["z"] for c, _ in ranking}
+    lag = {c: study.get("drop-lag", c).peak["z"] for c, _ in ranking}
+    delay = {c: study.get("drop-delay", c).peak["z"] for c, _ in ranking}
+
+    # The margins of the vehicle simulated: the rotor lag and the sensor delay of the
+    # scenarios enter the linearisation as states (docs/model.md).
+    margin_cases = {"ideal rotors and sensors": {}, "rotor lag τ = 50 ms": {"motor_tau": 0.05},
+                    "sensor delay 30 ms": {"sensor_delay": 0.03},
+                    "both": {"motor_tau": 0.05, "sensor_delay": 0.03}}
+    margins = {}
+    for c in best2:
+        for label, kw in margin_cases.items():
+            margins[(c, label)] = analyse(c, "hover", **kw)
+    m_rows = []
+    for (c, label), res in margins.items():
+        ch = res["channels"]
+        m_rows.append([c, label, "yes" if res["stable"] else "NO"]
+                      + [fmt(ch[k]["phase_margin_deg"]) for k in ("z", "phi", "psi")]
+                      + [fmt(ch[k]["gain_margin_db"]) for k in ("z", "phi")])
+    pm0 = margins[(best2[0], "ideal rotors and sensors")]["channels"]["phi"]["phase_margin_deg"]
+    pm2 = margins[(best2[0], "both")]["channels"]["phi"]["phase_margin_deg"]
+    both_stable = margins[(best2[0], "both")]["stable"]
+
+    def amplitude(c, t0, t1):            # the roll error's peak in [t0, t1) [deg]
+        r = study.results[("bias-lag-delay", c)]
+        e = (r["phi"] - r["phi_ref"] + r.metadata["vehicle"]["sensor_bias_phi"]) * DEG
+        w = (r.t >= t0) & (r.t < t1)
+        return float(abs(e[w]).max()) if w.any() else math.nan
+    T = study.t_final
+    grow = {c: (amplitude(c, 2.0, 4.0), amplitude(c, T - 2.0, T + 1.0)) for c in best2}
+
+    rmap = robustness_map(best2, workers=1)
+    for c, rws in rmap.rows.items():
+        ctx.out.write_text(f"data/disturbances/robustness_{c}.jsonl",
+                           "".join(json.dumps(r, sort_keys=True) + "\n" for r in rws))
+        plot_robustness(rws, "wind_speed", "payload_mass",
+                        {"altitude IAE": ("z", "iae", 1.0, "m·s"),
+                         "pitch IAE": ("theta", "iae", DEG, "deg·s"),
+                         "roll IAE": ("phi", "iae", DEG, "deg·s")},
+                        ctx.out.path(f"{d}/robustness_{c}.png"),
+                        f"{c}: hover, Dryden turbulence × suspended payload "
+                        f"({rmap.spec['fixed']['t_final']:g} s)",
+                        xlabel="W20 wind speed [m/s]", ylabel="payload mass [kg]")
+    failed = {c: sum(r.get("status") != "ok" for r in rws) for c, rws in rmap.rows.items()}
+    worst = {c: max((r for r in rws if r.get("status") == "ok"),
+                    key=lambda r: r["metrics"]["z"]["iae"]) for c, rws in rmap.rows.items()}
+
+    blocks = [
+        Paragraph(
+            "The paper tests its controllers against Gaussian noise on the accelerations and "
+            "a smooth release of a rigid load. Here every controller of the hover case (level "
+            "hover at 6 m, started at the closed loop's equilibrium, "
+            f"{study.t_final:g} s; `quadadrc simulate --case hover`) meets each disturbance "
+            "alone. The models (docs/model.md): Dryden turbulence after MIL-F-8785C "
+            f"(low altitude; at W20 = 6 m/s and 6 m: σu = σv = {p['sigma_u']:.2f} m/s, "
+            f"σw = {p['sigma_w']:.2f} m/s, Lu = Lv = {p['L_u']:.1f} m, Lw = {p['L_w']:.1f} m), "
+            "exactly discretised at the hold step; the drag on the air-relative velocity, "
+            f"acting {100 * CENTRE_OF_PRESSURE:g} cm above the centre of mass in the wind "
+            "scenarios (so the wind also tilts the vehicle; the paper's model has no such "
+            "moment); first-order rotor lag; sensor noise, bias and a second-order Padé delay "
+            "on what the observers see; a point-mass payload on a cable hung at the centre of "
+            "mass (Lagrange's equations, cross-checked against a sympy derivation). x and y "
+            "are not controlled in this model (the paper's four channels are z, φ, θ, ψ), so "
+            "a horizontal wind or the swing moves the vehicle sideways freely; the tables "
+            "report the controlled channels."),
+        Table(["scenario", "controller", "status", "peak |z error| [cm]",
+               "peak attitude error [deg]", "IAE z [m·s]", "IAE φ+θ+ψ [deg·s]",
+               "peak lift [N]"], rows),
+        Figure(f"{d}/responses.png",
+               "Each disturbance alone in hover: altitude error (left) and the error of the "
+               "attitude channel that moved most (right), every controller."),
+        Paragraph(
+            "Ranking (the geometric mean, over the scenarios and the channels each reaches, of "
+            "a controller's IAE divided by the best controller's there; 1 is best everywhere): "
+            + ", ".join(f"{c} {s:.3f}" for c, s in ranking) + ". "
+            f"The load dropped at once moves the altitude by at most "
+            + ", ".join(f"{100 * drop[c]:.1f} cm ({c})" for c in drop)
+            + "; through rotors lagging by 50 ms by "
+            + ", ".join(f"{100 * lag[c]:.1f} cm" for c in lag)
+            + ", and seen through a 30 ms sensor delay by "
+            + ", ".join(f"{100 * delay[c]:.1f} cm" for c in delay)
+            + f" (same order of controllers). The swinging payload, hung at the centre of mass, moves the "
+            f"altitude by {100 * pay.peak['z']:.1f} cm ({pay.controller}) and the attitude by "
+            f"{max(pay.peak[ch] for ch in ('phi', 'theta', 'psi')) * DEG:.1e} deg: its cable "
+            "pulls through the centre of mass and has no moment there (a hook below the "
+            "centre of mass, which would couple the swing into the attitude, is not "
+            "modelled)."),
+        Paragraph(
+            f"The margins of the vehicle simulated (`quadadrc linearize --motor-tau 0.05 "
+            f"--sensor-delay 0.03`): the rotor lag and the sensor delay are states of the "
+            f"linearised loop, and for {best2[0]} they take the roll phase margin from "
+            f"{pm0:.1f}° to {pm2:.1f}°: the linearised loop with both is "
+            f"{'stable' if both_stable else 'unstable'}, though each alone leaves it stable. "
+            "In simulation, after the roll-bias step through both (the scenario above), the "
+            "roll error's peak goes "
+            + "; ".join(f"from {grow[c][0]:.2f}° (2-4 s) to {grow[c][1]:.2f}° (last 2 s), "
+                        f"{'growing' if grow[c][1] > grow[c][0] else 'decaying'}, for {c}"
+                        for c in best2)            + " (the linearisation holds an adaptive controller's parameter states, its "
+            "network weights and adapted gains, at their trim values; the simulation lets them "
+            "move). Each lag multiplies the loop by exactly "
+            "1/(τs + 1) and each delay by its Padé factor (tested on the frequency "
+            "response)."),
+        Table(["controller", "vehicle", "stable", "PM z [deg]", "PM φ [deg]", "PM ψ [deg]",
+               "GM z [dB]", "GM φ [dB]"], m_rows),
+        Paragraph(
+            f"Robustness map of the two best ({', '.join(best2)}): a campaign over the "
+            f"Dryden wind speed ({', '.join(f'{w:g}' for w in rmap.wind_speeds)} m/s) and the "
+            f"suspended payload's mass ({', '.join(f'{m:g}' for m in rmap.payload_masses)} "
+            "kg, 1 m cable, released from 10° swing), each cell one run of "
+            f"{rmap.spec['fixed']['t_final']:g} s. Failed runs: "
+            + ", ".join(f"{failed[c]} of {len(rmap.rows[c])} ({c})" for c in best2)
+            + ". The largest altitude IAE: "
+            + "; ".join(f"{c} {worst[c]['metrics']['z']['iae']:.3f} m·s at "
+                        f"{worst[c]['params']['wind_speed']:g} m/s, "
+                        f"{worst[c]['params']['payload_mass']:g} kg" for c in best2)
+            + ". Rows: `data/disturbances/robustness_<controller>.jsonl`."),
+    ]
+    blocks += [Figure(f"{d}/robustness_{c}.png",
+                      f"{c}: mean IAE over wind speed × payload mass (hover, Dryden, "
+                      "suspended payload).") for c in best2]
+    return Section("Beyond the paper's disturbances", blocks)
