@@ -295,8 +295,12 @@ def assemble(cl: ClosedLoop, settings: SimSettings, main: Run, p: np.ndarray | N
         H = np.vstack([held_out, held_out[-1:]])[: len(grid)] if len(held_out) else \
             np.full((len(grid), 8), np.nan)
         for i, n in enumerate(LIFT_NAMES):
-            columns[n] = H[:, i]
-            columns.pop(f"{n}_cmd", None)
+            if f"rotor_{n}" in cl.state_names:      # lagging rotors: the states are the lifts
+                columns[n] = X[:, cl.state_names.index(f"rotor_{n}")]
+                columns[f"{n}_cmd"] = H[:, i]
+            else:                                   # ideal rotors: the held lift plus noise
+                columns[n] = H[:, i] + P[:, 7 + i]
+                columns.pop(f"{n}_cmd", None)
         for i, ch in enumerate(CHANNELS):
             columns[f"u_{ch}"] = H[:, 4 + i]
     if metrics_only:

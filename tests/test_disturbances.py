@@ -406,3 +406,15 @@ def test_lift_noise_is_per_rotor_and_seeded():
     assert np.abs(np.corrcoef(n.T)[0, 1:]).max() < 0.1
     again = simulate("hover", "ladrc", lift_noise_std=0.5, t_final=10.0)
     assert np.array_equal(again["L1"], r["L1"])
+
+
+def test_sampled_data_lifts_are_the_actual_lifts():
+    """Sampled data with lagging rotors: L1..L4 are the rotor states and L1_cmd.. the held
+    commands; with ideal rotors and lift noise, L1 is the held lift plus its noise."""
+    r = simulate("hover", "ladrc", ts=0.005, motor_tau=0.05, drop_time=1.0, t_final=2.0)
+    assert r.ok
+    np.testing.assert_array_equal(r["L1"], r["rotor_L1"])
+    assert np.abs(r["L1_cmd"] - r["L1"]).max() > 0.5
+    q = simulate("hover", "ladrc", ts=0.01, lift_noise_std=0.3, t_final=5.0)
+    assert q.ok and "L1_cmd" not in q.columns
+    assert np.std(np.diff(q["L1"])) > 0.2

@@ -39,6 +39,11 @@ def section_disturbances(ctx: ReportContext) -> Section:
     ranking = rank_controllers(study)
     best2 = [c for c, _ in ranking[:2]]
 
+    moved = [sc for sc in study.labels
+             if max(study.get(sc, c).iae_z for c, _ in ranking) > 1e-6]
+    z_best = {c: sum(1 for sc in moved
+                     if min(ranking, key=lambda kv: study.get(sc, kv[0]).iae_z)[0] == c)
+              for c, _ in ranking}
     p = dryden_parameters(Wind(model="dryden", speed=6.0))
     pay = study.get("payload", ranking[0][0])
     drop = {c: study.get("drop", c).peak["z"] for c, _ in ranking}
@@ -115,7 +120,9 @@ def section_disturbances(ctx: ReportContext) -> Section:
         Paragraph(
             "Ranking (the geometric mean, over the scenarios and the channels each reaches, of "
             "a controller's IAE divided by the best controller's there; 1 is best everywhere): "
-            + ", ".join(f"{c} {s:.3f}" for c, s in ranking) + ". "
+            + ", ".join(f"{c} {s:.3f}" for c, s in ranking) + "; the smallest altitude IAE "
+            f"of the {len(moved)} scenarios that move the altitude is "
+            + ", ".join(f"{c}'s in {n}" for c, n in z_best.items()) + ". "
             f"The load dropped at once moves the altitude by at most "
             + ", ".join(f"{100 * drop[c]:.1f} cm ({c})" for c in drop)
             + "; through rotors lagging by 50 ms by "

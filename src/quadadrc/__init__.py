@@ -8,6 +8,7 @@ The top level:
 - :func:`linearize` the closed loop at an operating point (a ``control.StateSpace``);
 - :func:`lyapunov`: sample the paper's Lyapunov claim for the adaptive laws;
 - :func:`campaign`: many scenarios (a grid, Monte Carlo) in parallel, resumable;
+- :func:`to_nlsys`: the closed loop or the plant as a python-control ``NonlinearIOSystem``;
 - :func:`controller` objects by name, :func:`register_controller` for a user's own class;
 - :class:`VehicleParams` (and :class:`LoadRelease`), :class:`SimResult`.
 
@@ -24,14 +25,15 @@ from __future__ import annotations
 __version__ = "0.1.0"
 
 __all__ = ["__version__", "simulate", "linearize", "lyapunov", "campaign", "controller",
-           "register_controller", "VehicleParams", "LoadRelease", "SimResult"]
+           "register_controller", "to_nlsys", "VehicleParams", "LoadRelease", "SimResult"]
 
 # Loaded on first use: `import quadadrc` stays cheap and the CLI can report bad input before
 # CasADi loads.
 _WHERE = {"simulate": "sim.api", "SimResult": "sim.result", "VehicleParams": "model.params",
           "LoadRelease": "model.params", "linearize": "analysis.linear",
           "lyapunov": "analysis.lyapunov", "campaign": "sim.campaign",
-          "controller": "controllers", "register_controller": "controllers"}
+          "controller": "controllers", "register_controller": "controllers",
+          "to_nlsys": "analysis.nlsys"}
 
 
 def __getattr__(name):
