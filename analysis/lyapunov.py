@@ -118,6 +118,11 @@ def _controller(w0_scale: float = 1.0, vehicle=None, controller="bp-aladrc", **p
     it must have the adaptive laws of Eq. 46 (the ``lyapunov`` capability)."""
     from ..sim.api import resolve_controller
     v = vehicle or VehicleParams()
+    if params.get("tuning") is not None:
+        from ..controllers.tuning_file import load_tuning
+        params = {k: x for k, x in params.items() if k != "tuning"} | load_tuning(
+            params["tuning"])
+    params.pop("tuning", None)
     if w0_scale != 1.0:
         params = params | {"w0_scale": w0_scale}
     ctrl = resolve_controller(controller, v, None, params)

@@ -23,7 +23,7 @@ __all__ = ["simulate", "prepare", "Scenario", "check_overrides", "resolve_contro
 DEFAULT_SEED = 0
 _CASE_OVERRIDES = {"noise_variance", "noise_hold"}
 # drop_time: the whole load released at once then (a LoadRelease of kind "drop")
-_EVENT_OVERRIDES = {"drop_time"}
+_EVENT_OVERRIDES = {"drop_time", "tuning"}
 # Wind overrides -> fields of sim.wind.Wind ("wind" is the model: a name or a Wind)
 _WIND_OVERRIDES = {"wind_speed": "speed", "wind_direction": "direction",
                    "wind_altitude": "altitude", "gust_amplitude": "gust_amplitude",
@@ -135,6 +135,14 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
     if noise_kw:    # the case's own noise (mean, channels kept), or the default one
         noise = replace(noise or WhiteNoise(),
                         **{k.removeprefix("noise_"): v for k, v in noise_kw.items()})
+    tuning = overrides.pop("tuning", None)
+    if tuning is not None:
+        from ..controllers.tuning_file import load_tuning
+        for ch, t in load_tuning(tuning).items():
+            if ch in overrides:
+                raise InputError(f"{ch} is given both as an override and in the tuning; give "
+                                 "one")
+            overrides[ch] = t
     wind = _wind_of(overrides)
     drop = overrides.pop("drop_time", None)
     if drop is not None:
@@ -343,7 +351,8 @@ def simulate(case: int = 1, controller="ladrc", **overrides: Any) -> SimResult:
         (``sensor_noise_z``, ``sensor_noise_att``, ``sensor_bias_*``, ``sensor_delay``),
         the payload (``payload="suspended"``, ``payload_mass``, ``cable_length``,
         ``swing_angle``, ``cable_cut_time``) and ``drop_time`` (the whole load released at
-        once then);
+        once then); ``tuning`` a tuning file (``quadadrc tune --json``), its dict or a
+        ``SpecTuning``: per-channel w0, wc, b0;
         ``vehicle=`` and ``reference=`` replace the whole object and ``seed=`` seeds every
         random draw. An unknown name raises ``InputError`` (a ``ValueError``).
 

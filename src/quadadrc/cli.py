@@ -308,7 +308,36 @@ def _parser() -> argparse.ArgumentParser:
                     help="the results file holds another specification under this name: "
                          "move it aside (NAME.jsonl.TIMESTAMP) and start over")
 
+    tu = sub.add_parser("tune", help="tune w0, wc, b0 from a settling time (or bandwidth) and "
+                                     "a phase margin per channel")
+    tu.add_argument("--controller", choices=sorted(CONTROLLERS), default="ladrc")
+    tu.add_argument("--settling-time", type=_number("--settling-time", 0.05, 100.0, unit="s"),
+                    help="target 2 %% settling time of every channel [s]")
+    for ch in ("z", "phi", "theta", "psi"):
+        tu.add_argument(f"--settling-time-{ch}",
+                        type=_number(f"--settling-time-{ch}", 0.05, 100.0, unit="s"),
+                        help=f"target settling time of {ch} [s] (overrides --settling-time)")
+    tu.add_argument("--bandwidth", type=_number("--bandwidth", 0.05, 200.0, unit="rad/s"),
+                    help="target closed-loop bandwidth of every channel [rad/s] (instead of a "
+                         "settling time)")
+    tu.add_argument("--phase-margin-deg", type=_number("--phase-margin-deg", 10.0, 80.0,
+                                                       unit="deg"), default=45.0,
+                    help="target phase margin [deg] (default 45)")
+    tu.add_argument("--ratio", type=_number("--ratio", 1.5, 50.0),
+                    help="fix w0/wc (then b0 is tuned for the margin); default: the ratio is "
+                         "tuned and b0 = b")
+    tu.add_argument("--channels", default="z,phi,theta,psi",
+                    help="channels to tune, comma-separated (default all four)")
+    tu.add_argument("--no-check", action="store_true",
+                    help="skip the simulated check (the linear check always runs)")
+    tu.add_argument("--json", action="store_true",
+                    help="print the tuning file (for --tuning FILE) as JSON")
+    _add_physics(tu)
+
     for q in (s, lin, ly, cg, cp):
+        q.add_argument("--tuning", default=None, metavar="FILE",
+                       help="a tuning file from `quadadrc tune --json`: per-channel w0, wc, b0")
+    for q in (s, lin, ly, cg, cp, tu):
         q.add_argument("--import", dest="imports", action="append", default=[], metavar="FILE",
                        help="a Python file to load first (its register_controller calls make "
                             "its controllers available by name); may be repeated")
@@ -391,6 +420,8 @@ def _cmd_simulate(a) -> int:
     if a.t_final is not None:
         kw["t_final"] = a.t_final
     kw |= _disturbances(a)
+    if a.tuning is not None:
+        kw["tuning"] = a.tuning
     names = list(get_case(a.case).controllers) if a.controller == "all" else [a.controller]
     # Every target is checked before anything is simulated or written.
     targets = [f"{folder}/{n}.{ext}" for n in names for ext in ("csv", "json")]
@@ -468,9 +499,11 @@ def _cmd_linearize(a) -> int:
     kw = {"mass": a.controller_mass or VehicleParams().total_mass}
     if a.load_mass is not None:
         kw["load_mass"] = a.load_mass
-    for opt in ("motor_tau", "sensor_delay"):
+    for opt in ("motor_tau", "sensor_delay", "tuning"):
         if getattr(a, opt) is not None:
             kw[opt] = getattr(a, opt)
+    if a.tuning is not None and (a.w0 is not None or a.wc is not None):
+        raise InputError("--tuning sets w0 and wc: give it or --w0/--wc, not both")
     if a.w0 is not None or a.wc is not None:
         kw |= scaled_tuning(VehicleParams(), w0=a.w0, wc=a.wc)
     if a.map:
@@ -574,9 +607,10 @@ def _linearize_map(a, kw: dict) -> int:
 
 def _cmd_lyapunov(a) -> int:
     from .analysis.lyapunov import Region, check, quadratic
+    tk = {} if a.tuning is None else {"tuning": a.tuning}
     res = check(a.setting, int(a.samples), a.seed, Region(kind=a.region).scaled(a.region_scale),
-                w0_scale=a.w0_scale, controller=a.controller, **_physics(a))
-    res["quadratic"] = {k: v for k, v in quadratic(a.controller, **_physics(a)).items()
+                w0_scale=a.w0_scale, controller=a.controller, **(_physics(a) | tk))
+    res["quadratic"] = {k: v for k, v in quadratic(a.controller, **(_physics(a) | tk)).items()
                         if not k.startswith("_")}
     if a.json:
         print(json.dumps(res, indent=2))
@@ -604,9 +638,10 @@ def _cmd_lyapunov(a) -> int:
 def _cmd_codegen(a) -> int:
     from .controllers.codegen import generate
     from .outdir import OutputDir
+    tk = {} if a.tuning is None else {"tuning": a.tuning}
     info = generate(a.controller, OutputDir(a.out, force=a.force), a.ts,
                     a.discretization or "euler",
-                    **_physics(a))
+                    **(_physics(a) | tk))
     print(f"wrote {len(info['files'])} files to {a.out} ({info['n_states']} controller states, "
           f"{info['n_instructions']} operations per step, allocation {a.allocation}); see "
           f"{a.out}/README.md")
@@ -617,6 +652,12 @@ def _cmd_campaign(a) -> int:
     from .outdir import OutputDir
     from .sim.campaign import load_campaign, read_rows, run_campaign, summary
     c = load_campaign(a.file)
+    if a.tuning is not None:
+        from dataclasses import replace as _replace
+
+        from .controllers.tuning_file import load_tuning
+        load_tuning(a.tuning)                       # checked now, read again by each worker
+        c = _replace(c, fixed=c.fixed | {"tuning": str(Path(a.tuning).resolve())})
     out = OutputDir(a.out, force_option=None)
     res_rel, sum_rel = f"{c.name}.jsonl", f"{c.name}_summary.json"
     for rel in (res_rel, sum_rel):
@@ -638,6 +679,49 @@ def _cmd_campaign(a) -> int:
             m = s["metrics"][k]
             print(f"  {k}: mean {m['mean']:.3f}, std {m['std']:.3f}, min {m['min']:.3f}, "
                   f"max {m['max']:.3f} (n = {m['n']})")
+    return 0
+
+
+def _cmd_tune(a) -> int:
+    from .analysis.spec_tuning import tune_from_specs
+    from .model.dynamics import CHANNELS
+    chans = [c.strip() for c in a.channels.split(",") if c.strip()]
+    bad = [c for c in chans if c not in CHANNELS]
+    if bad or not chans:
+        raise InputError(f"--channels: {(bad or [''])[0]!r} is not a channel; allowed: "
+                         + ", ".join(CHANNELS))
+    specs = {}
+    for ch in chans:
+        ts = getattr(a, f"settling_time_{ch}") or a.settling_time
+        if (ts is None) == (a.bandwidth is None) and getattr(a, f"settling_time_{ch}") is None:
+            raise InputError("give --settling-time (or --settling-time-CH) or --bandwidth")
+        sp_ = {"phase_margin_deg": a.phase_margin_deg}
+        if ts is not None:
+            sp_["settling_time"] = ts
+        else:
+            sp_["bandwidth"] = a.bandwidth
+        if a.ratio is not None:
+            sp_["ratio"] = a.ratio
+        specs[ch] = sp_
+    res = tune_from_specs(specs, a.controller, check=not a.no_check, **_physics(a))
+    if a.json:
+        print(json.dumps(res.as_dict(), indent=2))
+        return 0
+    f = lambda v, p=4: "—" if v is None else f"{v:.{p}g}"  # noqa: E731
+    print(f"{a.controller}: tuned from specifications at hover (closed-form LADRC loop on each "
+          f"channel's linearised plant); kinematics {a.kinematics}, allocation {a.allocation}")
+    print(f"{'channel':<8}{'w0':>9}{'wc':>9}{'b0':>9}{'PM target':>11}{'PM linear':>11}"
+          f"{'ok':>5}{'Ts target':>11}{'Ts design':>11}{'Ts sim':>9}")
+    for ch, d in res.channels.items():
+        pm = res.linear_pm_deg.get(ch)
+        ok = "yes" if pm is not None and abs(pm - a.phase_margin_deg) <= 1.0 else "NO"
+        tgt = specs[ch].get("settling_time")
+        print(f"{ch:<8}{f(d.w0):>9}{f(d.wc):>9}{f(d.b0):>9}{a.phase_margin_deg:>11.1f}"
+              f"{f(pm):>11}{ok:>5}{f(tgt):>11}{f(d.settling_time):>11}"
+              f"{f(res.simulated_settling.get(ch)):>9}")
+    print("PM linear: the full linearised loop (every channel closed) with this tuning; Ts sim: "
+          "2 % settling of a 0.5 m / 5 deg step in the hover case [s]. Save with --json > FILE "
+          "and use it with --tuning FILE.")
     return 0
 
 
@@ -681,13 +765,20 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return {"simulate": _cmd_simulate, "report": _cmd_report,
                 "linearize": _cmd_linearize, "lyapunov": _cmd_lyapunov,
-                "codegen": _cmd_codegen, "campaign": _cmd_campaign}[args.command](args)
+                "codegen": _cmd_codegen, "campaign": _cmd_campaign,
+                "tune": _cmd_tune}[args.command](args)
     except InputError as exc:
         sys.stderr.write(f"quadadrc: error: {_one_line(exc)}\n")
         return EXIT_USAGE
     except KeyboardInterrupt:
         sys.stderr.write("quadadrc: interrupted\n")
         return 130
+    except BrokenPipeError:       # `quadadrc ... | head`: the reader left; nothing to say
+        try:
+            sys.stdout = open(__import__("os").devnull, "w")
+        except OSError:
+            pass
+        return 0
     except OSError as exc:  # the disk, not the input: full, read-only, removed under us
         where = f": {exc.filename}" if exc.filename else ""
         sys.stderr.write(f"quadadrc: error: {exc.strerror or exc}{where}\n")

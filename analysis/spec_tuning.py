@@ -1,0 +1,270 @@
+"""Tuning from specifications: a settling time (or a closed-loop bandwidth) and a phase margin
+per channel, to the LADRC bandwidths w0, wc and the input gain b0.
+
+The design uses the closed-form loop of ``analysis/ladrc_sympy.py`` on each channel's plant as
+linearised at hover, P(s) = b / (s (s + a)) (b and a read from ``quadadrc.linearize``):
+
+- with b0 = b, the phase margin of L(s) depends on the ratio k = w0 / wc (and a little on
+  a / wc); k is found for the target margin by bisection (PM grows with k);
+- with the ratio given (``ratio=``), b0 is the free knob instead: b0 / b is found for the target
+  margin (a larger b0 lowers the loop gain);
+- wc then follows from the settling time (2 % band) of the closed-loop step T(s), or from its
+  bandwidth, by bisection on log wc; the two searches alternate until both hold (they are
+  nearly independent: the margin depends on wc only through a / wc).
+
+The result is checked twice, independently of the design: on the full linearised loop
+(``quadadrc.linearize`` with the new tuning, every channel closed, python-control's margins),
+and in simulation (the hover case with a small step on each channel: 0.5 m, 5 deg), whose
+settling times are measured from the trajectories.
+
+Examples
+--------
+>>> t = design_channel(b=0.125, a=0.026, settling_time=2.0, phase_margin_deg=45.0)
+>>> round(t.phase_margin_deg, 1), round(t.settling_time, 2)
+(45.0, 2.0)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import control
+import numpy as np
+
+from ..controllers.tuning_file import TUNING_FORMAT
+from ..model.dynamics import CHANNELS
+from ..validation import InputError, number
+
+__all__ = ["ChannelDesign", "SpecTuning", "design_channel", "tune_from_specs",
+           "STEP_SIZES", "TUNING_FORMAT"]
+
+STEP_SIZES = {"z": 0.5, "phi": math.radians(5.0), "theta": math.radians(5.0),
+              "psi": math.radians(5.0)}          # the simulated check's steps [m, rad]
+
+
+@dataclass(frozen=True)
+class ChannelDesign:
+    """One channel's design: the tuning and what the closed form predicts for it."""
+
+    w0: float                     # rad/s
+    wc: float                     # rad/s
+    b0: float
+    b: float                      # the plant's input gain at hover
+    a: float                      # the plant's drag pole [1/s]
+    phase_margin_deg: float       # of the closed-form loop
+    settling_time: float | None   # s, of the closed-form T(s), 2 % band
+    bandwidth_rad_s: float | None
+
+
+@dataclass(frozen=True)
+class SpecTuning:
+    """The result of :func:`tune_from_specs`: per channel the specification, the design and
+    the two checks (full linearised loop, simulation)."""
+
+    controller: str
+    specs: dict                   # channel -> {"settling_time"|"bandwidth", "phase_margin_deg", "ratio"}
+    channels: dict                # channel -> ChannelDesign
+    linear_pm_deg: dict = field(default_factory=dict)        # full loop, every channel closed
+    simulated_settling: dict = field(default_factory=dict)   # s, hover step, 2 % band
+
+    def tuning(self) -> dict:
+        """{channel: {"w0", "wc", "b0"}}: the overrides of ``simulate`` (``tuning=``)."""
+        return {ch: {"w0": d.w0, "wc": d.wc, "b0": d.b0} for ch, d in self.channels.items()}
+
+    def as_dict(self) -> dict:
+        """The tuning file (``--tuning FILE``, ``tuning=``)."""
+        return {"format": TUNING_FORMAT, "controller": self.controller,
+                "channels": self.tuning(), "specs": self.specs,
+                "design": {ch: asdict(d) for ch, d in self.channels.items()},
+                "checks": {"linear_phase_margin_deg": self.linear_pm_deg,
+                           "simulated_settling_time_s": self.simulated_settling}}
+
+
+def _settling(T) -> float | None:
+    """2 % settling time of the step response of T: the last band crossing found on a grid,
+    then refined by bisection on the exact response x(t) = int_0^t e^(A s) B ds."""
+    from scipy.linalg import expm
+    poles = control.poles(T)
+    if np.max(poles.real) >= 0:
+        return None
+    ss = control.ss(T)
+    A, B, C, D = (np.asarray(M, float) for M in (ss.A, ss.B, ss.C, ss.D))
+    n = A.shape[0]
+    final = float((D - C @ np.linalg.solve(A, B))[0, 0])
+
+    def dev(t):
+        M = np.zeros((n + 1, n + 1))
+        M[:n, :n], M[:n, n:] = A * t, B * t
+        y = float((C @ expm(M)[:n, n:] + D)[0, 0])
+        return abs(y - final) / abs(final)
+    tf = 12.0 / -np.max(poles.real) + 1.0
+    t = np.linspace(0.0, tf, 2500)
+    _, y = control.step_response(T, t)
+    d = np.abs(np.squeeze(y) - final) / abs(final)
+    out = np.nonzero(d > 0.02)[0]
+    if out.size == 0:
+        return 0.0
+    k = int(out[-1])
+    if k >= len(t) - 1:
+        return None
+    lo, hi = t[k], t[k + 1]
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        if dev(mid) > 0.02:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def _loop(w0, wc, b0, b, a):
+    from .ladrc_sympy import fast_tf
+    return fast_tf("L", w0, wc, b0, b, a), fast_tf("T", w0, wc, b0, b, a)
+
+
+def _pm(L) -> float:
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        pm = control.stability_margins(L)[1]
+    return float(pm) if np.isfinite(pm) else 180.0
+
+
+def _bisect(f, lo, hi, iters=60, log=True):
+    """x in [lo, hi] with f(x) = 0 for f increasing (bisection, on log x when ``log``)."""
+    flo, fhi = f(lo), f(hi)
+    if flo > 0 or fhi < 0:
+        return None
+    for _ in range(iters):
+        mid = math.sqrt(lo * hi) if log else 0.5 * (lo + hi)
+        if f(mid) < 0:
+            lo = mid
+        else:
+            hi = mid
+    return math.sqrt(lo * hi) if log else 0.5 * (lo + hi)
+
+
+def _gain_for_margin(k, wc, b, a, pm_t) -> float:
+    """b0 / b >= the best one that gives the margin ``pm_t`` at ratio k (the margin peaks
+    near b0 = b and falls on both sides; the side b0 >= b is the one a lighter vehicle, whose
+    true b grows, moves towards the peak)."""
+    gs = np.geomspace(0.05, 50.0, 61)
+    pms = [_pm(_loop(k * wc, wc, g_ * b, b, a)[0]) for g_ in gs]
+    j = int(np.argmax(pms))
+    if pms[j] < pm_t:
+        raise InputError(f"phase_margin = {pm_t:g} deg is out of reach at ratio w0/wc = {k:g} "
+                         f"(at most {pms[j]:.1f} deg, at b0/b = {gs[j]:.2f}); give a larger "
+                         "ratio, or none (then the ratio is tuned)")
+    g = _bisect(lambda gg: pm_t - _pm(_loop(k * wc, wc, gg * b, b, a)[0]), gs[j], 50.0,
+                iters=40)
+    return gs[j] if g is None else g
+
+
+def design_channel(b: float, a: float, settling_time: float | None = None,
+                   bandwidth: float | None = None, phase_margin_deg: float = 45.0,
+                   ratio: float | None = None) -> ChannelDesign:
+    """w0, wc, b0 for one channel with plant b / (s (s + a)) (module docstring).
+
+    Exactly one of ``settling_time`` [s] (2 % band) and ``bandwidth`` [rad/s] of the
+    closed-loop step; ``ratio`` = w0 / wc fixes the ratio and frees b0 instead.
+    """
+    if (settling_time is None) == (bandwidth is None):
+        raise InputError("give one of settling_time and bandwidth for each channel")
+    pm_t = number("phase_margin", phase_margin_deg, 10.0, 80.0, unit="deg")
+    if settling_time is not None:
+        settling_time = number("settling_time", settling_time, 0.05, 100.0, unit="s")
+    else:
+        bandwidth = number("bandwidth", bandwidth, 0.05, 200.0, unit="rad/s")
+    if ratio is not None:
+        ratio = number("ratio", ratio, 1.5, 50.0)
+    # First guess: the nominal loop (s + wc)^2 settles in 5.83 / wc, its bandwidth 0.64 wc.
+    wc = 5.8335 / settling_time if settling_time is not None else bandwidth / 0.6436
+    k, g = (ratio, 1.0) if ratio is not None else (4.0, 1.0)       # g = b0 / b
+    for _ in range(12):
+        if ratio is None:
+            k = _bisect(lambda kk: _pm(_loop(kk * wc, wc, b, b, a)[0]) - pm_t, 1.01, 200.0,
+                        iters=40)
+            if k is None:
+                raise InputError(f"phase_margin = {pm_t:g} deg is out of reach with b0 = b at "
+                                 "any ratio w0/wc in [1, 200]; give a ratio (then b0 is tuned)")
+        else:
+            g = _gain_for_margin(k, wc, b, a, pm_t)
+        # The time and frequency scales follow 1/wc and wc (exactly when a = 0): rescale.
+        T = _loop(k * wc, wc, g * b, b, a)[1]
+        if settling_time is not None:
+            got = _settling(T)
+            if got is None:
+                raise InputError("the designed loop does not settle; relax the phase margin")
+            new = wc * got / settling_time
+        else:
+            new = wc * bandwidth / float(control.bandwidth(T))
+        done = abs(new - wc) < 1e-6 * wc
+        wc = new
+        if done:
+            break
+    if ratio is None:
+        k = _bisect(lambda kk: _pm(_loop(kk * wc, wc, b, b, a)[0]) - pm_t, 1.01, 200.0, iters=40)
+    else:
+        g = _gain_for_margin(k, wc, b, a, pm_t)
+    L, T = _loop(k * wc, wc, g * b, b, a)
+    return ChannelDesign(w0=k * wc, wc=wc, b0=g * b, b=b, a=a, phase_margin_deg=_pm(L),
+                         settling_time=_settling(T),
+                         bandwidth_rad_s=float(control.bandwidth(T)))
+
+
+def _plant(controller: str, ch: str, **overrides) -> tuple[float, float]:
+    """b and a of channel ``ch`` at hover, from the exact linearisation."""
+    from .linear import analyse_channel, linear_model
+    c = analyse_channel(linear_model(controller, "hover", **overrides), ch)
+    den = c.plant_den
+    a = float(den[1]) if len(den) == 3 else 0.0
+    return float(c.b), a
+
+
+def tune_from_specs(specs: dict, controller: str = "ladrc", check: bool = True,
+                    **overrides) -> SpecTuning:
+    """Design every channel of ``specs`` ({channel: {"settling_time" or "bandwidth",
+    "phase_margin_deg", "ratio"}}; channels left out keep their tuning) and check the result
+    on the full linearised loop and in simulation (``check``).
+
+    Examples
+    --------
+    >>> r = tune_from_specs({"z": {"settling_time": 2.0, "phase_margin_deg": 45.0}})
+    >>> abs(r.linear_pm_deg["z"] - 45.0) < 1.0
+    True
+    """
+    from ..controllers import ChannelTuning
+    for ch in specs:
+        if ch not in CHANNELS:
+            raise InputError(f"channel {ch!r} is not known; allowed: " + ", ".join(CHANNELS))
+    designs = {}
+    for ch, sp_ in specs.items():
+        b, a = _plant(controller, ch, **overrides)
+        designs[ch] = design_channel(b, a, sp_.get("settling_time"), sp_.get("bandwidth"),
+                                     sp_.get("phase_margin_deg", 45.0), sp_.get("ratio"))
+    res = SpecTuning(controller, {ch: dict(v) for ch, v in specs.items()}, designs)
+    if not check:
+        return res
+    tuned = {ch: ChannelTuning(w0=d.w0, wc=d.wc, b0=d.b0) for ch, d in designs.items()}
+    from .linear import analyse
+    lin = analyse(controller, "hover", **(overrides | tuned))
+    pm = {ch: lin["channels"][ch]["phase_margin_deg"] for ch in designs}
+    return SpecTuning(controller, res.specs, designs, pm, simulated_settling(
+        controller, tuned, list(designs), **overrides))
+
+
+def simulated_settling(controller: str, tuned: dict, channels, **overrides) -> dict:
+    """The 2 % settling time of a small step on each channel in the hover case (one run per
+    channel, the others held), measured from the trajectory."""
+    from ..sim.api import simulate
+    from ..sim.references import ReferenceSet, Step
+    out = {}
+    for ch in channels:
+        refs = {c: Step(6.0, initial=6.0) if c == "z" else Step(0.0) for c in CHANNELS}
+        refs[ch] = (Step(6.0 + STEP_SIZES[ch], initial=6.0) if ch == "z"
+                    else Step(STEP_SIZES[ch]))
+        r = simulate("hover", controller, reference=ReferenceSet(**refs), t_final=20.0,
+                     **(overrides | tuned))
+        out[ch] = r.metrics[ch]["settling_time"] if r.ok else None
+    return out
