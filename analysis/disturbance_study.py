@@ -5,7 +5,7 @@ run shows is the disturbance's effect alone. :data:`SCENARIOS` are the report's 
 Dryden turbulence and a gust (with the centre of pressure 5 cm above the centre of mass, so
 that the wind also tilts the vehicle), a dropped load as it is and through lagging rotors or a
 sensor delay, a step of sensor bias alone and through lag and delay together, sensor noise,
-and a swinging payload. :func:`disturbance_study` runs them and
+and a swinging payload hung at the centre of mass and below it. :func:`disturbance_study` runs them and
 returns the peak and integrated deviations; :func:`rank_controllers` orders the controllers
 by them (the rule is in its docstring), and :func:`robustness_map` runs a campaign over wind
 speed and payload mass for the controllers it is given.
@@ -63,6 +63,10 @@ SCENARIOS: dict[str, Scenario] = {
     "payload": Scenario("1.5 kg payload on a 1 m cable, released from 20° swing, cut at 12 s",
                         {"payload": "suspended", "payload_mass": 1.5, "cable_length": 1.0,
                          "swing_angle": math.radians(20.0), "cable_cut_time": 12.0}),
+    "payload-hook": Scenario("the same payload hung from a hook 20 cm below the centre of mass",
+                             {"payload": "suspended", "payload_mass": 1.5, "cable_length": 1.0,
+                              "swing_angle": math.radians(20.0), "cable_cut_time": 12.0,
+                              "hook_z": -0.2}),
 }
 
 

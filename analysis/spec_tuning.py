@@ -115,7 +115,7 @@ def _settling(T) -> float | None:
             lo = mid
         else:
             hi = mid
-    return 0.5 * (lo + hi)
+    return float(0.5 * (lo + hi))
 
 
 def _loop(w0, wc, b0, b, a):

@@ -211,7 +211,18 @@ def body_moments(t, lifts, p: VehicleParams):
                       p.yaw_coeff * ca.dot(ca.DM(YAW_SIGNS), lifts))
 
 
-def plant_rhs(t, x, lifts, d, p: VehicleParams, wind=None, force=None):
+def rotation(phi, theta, psi):
+    """R_BE = Rz(psi) Ry(theta) Rx(phi) (Eq. 3): body vectors to the world frame."""
+    cphi, sphi = ca.cos(phi), ca.sin(phi)
+    cth, sth = ca.cos(theta), ca.sin(theta)
+    cpsi, spsi = ca.cos(psi), ca.sin(psi)
+    return ca.vertcat(
+        ca.horzcat(cpsi * cth, cpsi * sth * sphi - spsi * cphi, cpsi * sth * cphi + spsi * sphi),
+        ca.horzcat(spsi * cth, spsi * sth * sphi + cpsi * cphi, spsi * sth * cphi - cpsi * sphi),
+        ca.horzcat(-sth, cth * sphi, cth * cphi))
+
+
+def plant_rhs(t, x, lifts, d, p: VehicleParams, wind=None, force=None, moment=None):
     """Right-hand side of Eq. 13 with the full translational part of Eq. 4.
 
     ``p.kinematics == "paper"``: the last three states are the Euler rates and obey Eq. 11
@@ -232,6 +243,8 @@ def plant_rhs(t, x, lifts, d, p: VehicleParams, wind=None, force=None):
         ``p.pressure_center_z`` above the centre of mass (a moment when that is not 0)
     force : SX (3,), optional: an external force on the centre of mass [N, world frame] (the
         suspended payload's cable)
+    moment : SX (3,), optional: an external moment [N m, body frame] added to the roll,
+        pitch and yaw moments (the cable's, when its hook is off the centre of mass)
     """
     _, _, _, phi, theta, psi, vx, vy, vz, w1, w2, w3 = ca.vertsplit(x)
     dm = released_mass(t, p)
@@ -254,13 +267,12 @@ def plant_rhs(t, x, lifts, d, p: VehicleParams, wind=None, force=None):
         # The drag at the centre of pressure h above the centre of mass (body z): its moment
         # (0, 0, h) x F_body = (-h F_by, h F_bx, 0), with F_body = R^T F_drag.
         f = -kf * ca.vertcat(vx - wx, vy - wy, vz - wz)
-        R = ca.vertcat(
-            ca.horzcat(cpsi * cth, cpsi * sth * sphi - spsi * cphi, cpsi * sth * cphi + spsi * sphi),
-            ca.horzcat(spsi * cth, spsi * sth * sphi + cpsi * cphi, spsi * sth * cphi - cpsi * sphi),
-            ca.horzcat(-sth, cth * sphi, cth * cphi))
+        R = rotation(phi, theta, psi)
         fb = ca.mtimes(R.T, f)
         roll = roll - p.pressure_center_z * fb[1]
         pitch = pitch + p.pressure_center_z * fb[0]
+    if moment is not None:
+        roll, pitch, yaw = roll + moment[0], pitch + moment[1], yaw + moment[2]
     dw1 = (-p.arm * kf * w1 + roll + (p.Iy - p.Iz) * w2 * w3) / p.Ix + d[1]
     dw2 = (-p.arm * kf * w2 + pitch + (p.Iz - p.Ix) * w1 * w3) / p.Iy + d[2]
     dw3 = (-kf * w3 + yaw + (p.Ix - p.Iy) * w1 * w2) / p.Iz + d[3]

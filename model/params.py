@@ -142,6 +142,8 @@ class VehicleParams:
     payload_mass: float = 1.0       # kg
     cable_length: float = 1.0       # m
     swing_angle: float = 0.0        # rad, initial cable angle in the x-z plane
+    hook_z: float = 0.0             # m, the hook along body z from the centre of mass (< 0:
+                                    # below it; off the centre the cable tilts the vehicle)
     cable_cut_time: float = 1e9     # s, the cable is cut then (1e9: never)
 
     def __post_init__(self) -> None:
@@ -180,6 +182,7 @@ class VehicleParams:
         for n in ("motor_tau", "lift_rate_max", "sensor_noise_z", "sensor_noise_att",
                   "sensor_bias_z", "sensor_bias_phi", "sensor_bias_theta", "sensor_bias_psi",
                   "sensor_delay", "pressure_center_z", "payload_mass", "cable_length", "swing_angle",
+                  "hook_z",
                   "cable_cut_time"):
             checked(n, getattr(self, n))
         number("lift_noise_std", self.lift_noise_std, 0.0, self.lift_max, unit="N")
@@ -197,7 +200,8 @@ class VehicleParams:
 
     def __structure_extra__(self) -> tuple:
         # What the numbers decide about the graph's shape (model/parameters.py).
-        return (("rotor_lag", self.motor_tau > 0.0), ("sensor_delay", self.sensor_delay > 0.0))
+        return (("rotor_lag", self.motor_tau > 0.0), ("sensor_delay", self.sensor_delay > 0.0),
+                ("hook_offset", self.hook_z != 0.0))
 
     @property
     def total_mass(self) -> float:

@@ -41,13 +41,14 @@ def cable_vector(alpha, beta):
 
 
 def payload_position(r, q, length):
-    """World position of the payload: the hook (the vehicle's centre of mass ``r``) plus
-    ``length`` along the cable."""
+    """World position of the payload: the hook ``r`` (the vehicle's centre of mass, or the
+    hook off it) plus ``length`` along the cable."""
     return r + length * cable_vector(q[0], q[1])
 
 
-def payload_accelerations(q, force, m_v, m_p, length, attached):
-    """(cable force on the vehicle [N, world], the angle states' derivative (4,)).
+def payload_accelerations(q, force, m_v, m_p, length, attached, hook=None):
+    """(cable force on the vehicle [N, world], the angle states' derivative (4,), the cable's
+    moment on the vehicle [N m, body] or None).
 
     Parameters
     ----------
@@ -59,15 +60,38 @@ def payload_accelerations(q, force, m_v, m_p, length, attached):
     length : cable length [m].
     attached : SX
         1 while the cable holds, 0 after the cut.
+    hook : dict, optional
+        The hook off the centre of mass: ``R`` (body to world), ``r`` (the hook in the body
+        frame [m]), ``w`` (the rates), ``w_dot`` (their derivative without the cable's
+        moment), ``inertia`` (Ix, Iy, Iz). The hook's acceleration then carries the vehicle's
+        rotation, R (w' x r + w x (w x r)), and the cable's moment r x R^T T e feeds back into
+        w': the tension solves one linear equation (module docstring of the derivation in
+        docs/model.md).
     """
     alpha, beta, da, db = ca.vertsplit(q)
     e = cable_vector(alpha, beta)
     ea = ca.jacobian(e, alpha)                 # de/dalpha
     eb = ca.jacobian(e, beta)                  # de/dbeta
     e_dot = ea * da + eb * db
-    tension = m_v * m_p / (m_v + m_p) * (length * ca.dot(e_dot, e_dot)
-                                        - ca.dot(force, e) / m_v)
-    e_ddot = (-tension * e * (1.0 / m_p + 1.0 / m_v) - force / m_v) / length
+    moment = None
+    if hook is None:
+        tension = m_v * m_p / (m_v + m_p) * (length * ca.dot(e_dot, e_dot)
+                                            - ca.dot(force, e) / m_v)
+        acc_hook = force / m_v + tension * e / m_v          # less gravity (it cancels)
+    else:
+        R, r, w, w_dot0, inertia = (hook[k] for k in ("R", "r", "w", "w_dot", "inertia"))
+        # The hook's acceleration less gravity, without the tension, and per unit tension.
+        h0 = force / m_v + ca.mtimes(R, ca.cross(w_dot0, r) + ca.cross(w, ca.cross(w, r)))
+        dw_per_t = ca.mtimes(ca.diag(1.0 / inertia), ca.cross(r, ca.mtimes(R.T, e)))
+        h1 = e / m_v + ca.mtimes(R, ca.cross(dw_per_t, r))
+        # m_p e . (payload acc.) = m_p e . g - T, payload acc. = hook acc. + l e''
+        # and e . e'' = -|e'|^2:  T (1 + m_p e . h1) = m_p (l |e'|^2 - e . h0).
+        tension = m_p * (length * ca.dot(e_dot, e_dot) - ca.dot(e, h0)) / (
+            1.0 + m_p * ca.dot(e, h1))
+        acc_hook = h0 + tension * h1
+        moment = attached * tension * ca.cross(r, ca.mtimes(R.T, e))
+    # l e'' = payload acc. - hook acc. (gravity cancels) = -T e / m_p - acc_hook
+    e_ddot = (-tension * e / m_p - acc_hook) / length
     # e'' = ea alpha'' + eb beta'' + (d/dt of the tangents) (alpha', beta'); the tangents are
     # orthogonal, so each angle's acceleration is a projection.
     qd = ca.vertcat(da, db)
@@ -76,4 +100,4 @@ def payload_accelerations(q, force, m_v, m_p, length, attached):
     dda = ca.dot(rest, ea) / ca.dot(ea, ea)
     ddb = ca.dot(rest, eb) / ca.dot(eb, eb)
     qdot = attached * ca.vertcat(da, db, dda, ddb)
-    return attached * tension * e, qdot
+    return attached * tension * e, qdot, moment

@@ -320,7 +320,10 @@ def _build_graph(vehicle: VehicleParams, controller: Controller, reference: Refe
     sig |= {n: d[i] for i, n in enumerate(env.HELD_NAMES)}
     if vehicle.payload == "suspended":
         attached = t < v.cable_cut_time
-        pos = pl.payload_position(xp[0:3], xpa[-4:], v.cable_length)
+        hook = xp[0:3]
+        if vehicle.hook_z != 0.0:
+            hook = hook + ca.mtimes(dyn.rotation(xp[3], xp[4], xp[5]), ca.vertcat(0, 0, v.hook_z))
+        pos = pl.payload_position(hook, xpa[-4:], v.cable_length)
         sig |= {f"payload_{a}": ca.if_else(attached, pos[i], float("nan"))
                 for i, a in enumerate("xyz")}
         sig |= {"cable_tension": ca.norm_2(cable)}
@@ -420,14 +423,22 @@ def plant_dynamics(t, xpa, lifts_sat, d, v, vehicle: VehicleParams):
                           v.sensor_bias_psi)
         extra_dot.append(env.sensor_delay_rhs(blocks["delay"], dyn.outputs(xp) + bias + n_sens,
                                               v.sensor_delay))
-    cable = None
+    cable = moment = None
     if "payload" in blocks:
         m_v = dyn.current_mass(dyn.released_mass(t, v), v)
-        cable, q_dot = pl.payload_accelerations(
+        hook = None
+        if vehicle.hook_z != 0.0:   # structural: the hook off the centre of mass
+            # The rates' derivative without the cable's moment (the tension solves for it).
+            w_dot0 = dyn.plant_rhs(t, xp, lifts, d_acc, v, wind=wind)[9:12]
+            hook = {"R": dyn.rotation(xp[3], xp[4], xp[5]), "r": ca.vertcat(0, 0, v.hook_z),
+                    "w": xp[9:12], "w_dot": w_dot0, "inertia": ca.vertcat(v.Ix, v.Iy, v.Iz)}
+        cable, q_dot, moment = pl.payload_accelerations(
             blocks["payload"], _thrust_force(xp, lifts, wind, d_acc, m_v, v), m_v,
-            v.payload_mass, v.cable_length, ca.if_else(t < v.cable_cut_time, 1.0, 0.0))
+            v.payload_mass, v.cable_length, ca.if_else(t < v.cable_cut_time, 1.0, 0.0),
+            hook=hook)
         extra_dot.append(q_dot)
-    xdot = ca.vertcat(dyn.plant_rhs(t, xp, lifts, d_acc, v, wind=wind, force=cable), *extra_dot)
+    xdot = ca.vertcat(dyn.plant_rhs(t, xp, lifts, d_acc, v, wind=wind, force=cable,
+                                    moment=moment), *extra_dot)
     return xdot, lifts, cable
 
 

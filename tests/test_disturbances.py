@@ -112,7 +112,7 @@ def _payload_function():
     q = ca.SX.sym("q", 4)
     F = ca.SX.sym("F", 3)
     mv, mp, length = ca.SX.sym("mv"), ca.SX.sym("mp"), ca.SX.sym("l")
-    cable, qdot = pl.payload_accelerations(q, F, mv, mp, length, 1.0)
+    cable, qdot, _ = pl.payload_accelerations(q, F, mv, mp, length, 1.0)
     acc = (F + cable) / mv - ca.vertcat(0, 0, 9.81)
     return ca.Function("pay", [q, F, mv, mp, length], [ca.vertcat(acc, qdot[2:]), cable])
 
@@ -418,3 +418,63 @@ def test_sampled_data_lifts_are_the_actual_lifts():
     q = simulate("hover", "ladrc", ts=0.01, lift_noise_std=0.3, t_final=5.0)
     assert q.ok and "L1_cmd" not in q.columns
     assert np.std(np.diff(q["L1"])) > 0.2
+
+
+def test_hook_below_the_centre_of_mass_conserves_energy_momentum_and_angular_momentum():
+    """The rigid body, lifts and drag off, with the payload hung 0.3 m below the centre of
+    mass and everything spinning: total energy (translation, rotation, payload, gravity),
+    the total momentum's rate (m g) and the angular momentum about the system's centre of
+    mass are conserved -- three invariants the hook's coupling must respect."""
+    from quadadrc.model.dynamics import rotation
+    from quadadrc.sim.closed_loop import N_DIST, plant_dynamics, plant_state_names
+    v = VehicleParams(kinematics="rigid-body", drag=0.0, payload="suspended", payload_mass=2.0,
+                      cable_length=1.2, hook_z=-0.3)
+    names = plant_state_names(v)
+    ix = {n: i for i, n in enumerate(names)}
+    x = ca.SX.sym("x", len(names))
+    t = ca.SX.sym("t")
+    xdot, _, _ = plant_dynamics(t, x, ca.DM.zeros(4), ca.DM.zeros(N_DIST), v, v)
+    grid = np.linspace(0, 3, 31)
+    F = ca.integrator("free", "cvodes", {"x": x, "t": t, "ode": xdot}, 0.0, grid,
+                      {"abstol": 1e-12, "reltol": 1e-12})
+    x0 = np.zeros(len(names))
+    x0[ix["z"]], x0[ix["vx"]] = 50.0, 0.5
+    x0[ix["phi"]], x0[ix["theta"]] = 0.2, -0.1
+    x0[ix["p"]], x0[ix["q"]], x0[ix["r"]] = 0.8, -0.5, 0.3
+    x0[ix["cable_alpha"]], x0[ix["cable_beta"]], x0[ix["cable_beta_dot"]] = 0.3, 0.6, 0.7
+    X = np.asarray(F(x0=x0)["xf"])
+    M, m, ell, g = v.total_mass, 2.0, 1.2, v.g
+    I = np.diag([v.Ix, v.Iy, v.Iz])
+
+    def parts(c):
+        R = np.asarray(ca.DM(rotation(c[ix["phi"]], c[ix["theta"]], c[ix["psi"]])))
+        w = c[[ix["p"], ix["q"], ix["r"]]]
+        al, be, dal, dbe = (c[ix[n]] for n in pl.PAYLOAD_STATE_NAMES)
+        e = np.array([np.sin(be) * np.cos(al), -np.sin(al), -np.cos(al) * np.cos(be)])
+        de = (np.array([-np.sin(be) * np.sin(al), -np.cos(al), np.sin(al) * np.cos(be)]) * dal
+              + np.array([np.cos(be) * np.cos(al), 0.0, np.cos(al) * np.sin(be)]) * dbe)
+        rh = R @ np.array([0, 0, -0.3])
+        r = c[[ix["x"], ix["y"], ix["z"]]]
+        v_ = c[[ix["vx"], ix["vy"], ix["vz"]]]
+        p_pos = r + rh + ell * e
+        p_vel = v_ + R @ np.cross(w, [0, 0, -0.3]) + ell * de
+        E = (0.5 * M * v_ @ v_ + 0.5 * w @ I @ w + 0.5 * m * p_vel @ p_vel
+             + M * g * r[2] + m * g * p_pos[2])
+        com = (M * r + m * p_pos) / (M + m)
+        Lam = (np.cross(r - com, M * v_) + np.cross(p_pos - com, m * p_vel) + R @ (I @ w))
+        return E, M * v_ + m * p_vel, Lam
+    E0, P0, L0 = parts(X[:, 0])
+    for k in range(X.shape[1]):
+        E, P, L = parts(X[:, k])
+        assert abs(E - E0) < 1e-7 * abs(E0)
+        np.testing.assert_allclose(P, P0 + (M + m) * np.array([0, 0, -g]) * grid[k], atol=1e-7)
+        np.testing.assert_allclose(L, L0, atol=1e-7)
+    assert np.ptp(X[ix["p"]]) > 0.1                  # the cable's moment did act
+
+
+def test_hook_below_the_centre_of_mass_tilts_the_vehicle():
+    r = simulate("hover", "ladrc", payload="suspended", payload_mass=1.5, hook_z=-0.2,
+                 swing_angle=0.3, t_final=5.0)
+    assert r.ok and np.abs(r["theta"]).max() > 1e-3
+    z_p = r["z"] - 0.2 - 1.0 * np.cos(r["cable_beta"]) * np.cos(r["cable_alpha"])
+    np.testing.assert_allclose(r["payload_z"], z_p, atol=0.02)    # attitude small: ~hook below

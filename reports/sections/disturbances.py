@@ -7,6 +7,8 @@ from __future__ import annotations
 import json
 import math
 
+import numpy as np
+
 from ..builder import ReportContext
 from ..document import Figure, Paragraph, Section, Table, fmt
 
@@ -46,6 +48,15 @@ def section_disturbances(ctx: ReportContext) -> Section:
               for c, _ in ranking}
     p = dryden_parameters(Wind(model="dryden", speed=6.0))
     pay = study.get("payload", ranking[0][0])
+    hook = study.get("payload-hook", ranking[0][0])
+    hook_att = max(hook.peak[ch] for ch in ("phi", "theta", "psi")) * DEG
+
+    def swing(sc):                # the cable angle's amplitude in the second before the cut
+        r = study.results[(sc, ranking[0][0])]
+        w = (r.t > 11.0) & (r.t < 12.0)
+        return float(np.degrees(np.abs(r["cable_beta"][w]).max()))
+    hook_amp = (swing("payload"), swing("payload-hook"))
+    hook_decay = hook_amp[1] < hook_amp[0]
     drop = {c: study.get("drop", c).peak["z"] for c, _ in ranking}
     lag = {c: study.get("drop-lag", c).peak["z"] for c, _ in ranking}
     delay = {c: study.get("drop-delay", c).peak["z"] for c, _ in ranking}
@@ -107,7 +118,8 @@ def section_disturbances(ctx: ReportContext) -> Section:
             "scenarios (so the wind also tilts the vehicle; the paper's model has no such "
             "moment); first-order rotor lag; sensor noise, bias and a second-order Padé delay "
             "on what the observers see; a point-mass payload on a cable hung at the centre of "
-            "mass (Lagrange's equations, cross-checked against a sympy derivation). x and y "
+            "mass (Lagrange's equations, cross-checked against a sympy derivation) or below "
+            "it (checked by conservation of energy, momentum and angular momentum). x and y "
             "are not controlled in this model (the paper's four channels are z, φ, θ, ψ), so "
             "a horizontal wind or the swing moves the vehicle sideways freely; the tables "
             "report the controlled channels."),
@@ -129,12 +141,15 @@ def section_disturbances(ctx: ReportContext) -> Section:
             + ", ".join(f"{100 * lag[c]:.1f} cm" for c in lag)
             + ", and seen through a 30 ms sensor delay by "
             + ", ".join(f"{100 * delay[c]:.1f} cm" for c in delay)
-            + f" (same order of controllers). The swinging payload, hung at the centre of mass, moves the "
-            f"altitude by {100 * pay.peak['z']:.1f} cm ({pay.controller}) and the attitude by "
-            f"{max(pay.peak[ch] for ch in ('phi', 'theta', 'psi')) * DEG:.1e} deg: its cable "
-            "pulls through the centre of mass and has no moment there (a hook below the "
-            "centre of mass, which would couple the swing into the attitude, is not "
-            "modelled)."),
+            + f" (same order of controllers). The swinging payload hung at the centre of "
+            f"mass moves the altitude by {100 * pay.peak['z']:.1f} cm ({pay.controller}) and "
+            f"the attitude by {max(pay.peak[ch] for ch in ('phi', 'theta', 'psi')) * DEG:.1e} "
+            "deg: its cable pulls through the centre of mass and has no moment there. Hung "
+            f"20 cm below it, the cable tilts the vehicle by up to {hook_att:.2f} deg "
+            f"({pay.controller}) and the swing "
+            + ("decays" if hook_decay else "does not decay") + " faster than with the hook at "
+            f"the centre of mass (cable-angle amplitude in the last second before the cut "
+            f"{hook_amp[1]:.1f}° against {hook_amp[0]:.1f}°)."),
         Paragraph(
             f"The margins of the vehicle simulated (`quadadrc linearize --motor-tau 0.05 "
             f"--sensor-delay 0.03`): the rotor lag and the sensor delay are states of the "

@@ -141,6 +141,8 @@ _DISTURBANCE_OPTIONS = {
     "--payload-mass": ("payload_mass", "suspended payload mass [kg] (default 1)"),
     "--cable-length": ("cable_length", "cable length [m] (default 1)"),
     "--swing-deg": ("swing_angle", "initial cable angle in the x-z plane [deg] (default 0)"),
+    "--hook-z": ("hook_z", "hook along body z from the centre of mass [m] (< 0: below; "
+                           "default 0)"),
     "--cut-time": ("cable_cut_time", "the cable is cut at this time [s] (default never)"),
     "--drop-time": ("drop_time", "the whole rigid load is dropped at once at this time [s] "
                                  "(replaces the case's release)"),
@@ -171,7 +173,7 @@ def _disturbances(a) -> dict:
         v = getattr(a, opt[2:].replace("-", "_"), None)
         if v is not None:
             kw[key] = math.radians(v) if opt in _DEGREE_OPTIONS else v
-    needs = {"--payload-mass", "--cable-length", "--swing-deg", "--cut-time"}
+    needs = {"--payload-mass", "--cable-length", "--swing-deg", "--cut-time", "--hook-z"}
     given = [o for o in needs if getattr(a, o[2:].replace("-", "_"), None) is not None]
     if given and kw.get("payload") != "suspended":
         raise InputError(f"{sorted(given)[0]} applies to the suspended payload: give "

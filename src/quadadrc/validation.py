@@ -145,6 +145,7 @@ RANGES: dict[str, Range] = {
     "pressure_center_z": Range(-1.0, 1.0, unit="m"),
     "payload_mass": Range(0.0, 20.0, lo_open=True, unit="kg"),
     "cable_length": Range(0.05, 20.0, unit="m"),
+    "hook_z": Range(-1.0, 1.0, unit="m"),
     "swing_angle": Range(-math.radians(80.0), math.radians(80.0), unit="rad"),
     "cable_cut_time": Range(0.0, 1e9, unit="s"),
     "drop_time": Range(0.0, 3600.0, unit="s"),
