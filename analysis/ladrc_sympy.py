@@ -10,7 +10,7 @@ from ..validation import InputError
 import control
 import sympy as sp
 
-__all__ = ["SYMBOLS", "ladrc_channel", "numeric", "fast_tf", "latex"]
+__all__ = ["SYMBOLS", "ladrc_channel", "numeric", "fast_tf", "latex", "closed_form"]
 
 s, w0, wc, b0, b, a = sp.symbols("s omega_0 omega_c b_0 b a", positive=True)
 r, y = sp.symbols("r y")
@@ -62,6 +62,14 @@ def numeric(name: str, **values) -> control.TransferFunction:
         raise InputError(f"{name} needs values for: " + ", ".join(missing))
     v = {k: 0.0 for k in ("w0", "wc", "b0", "b", "a")} | values
     return fast_tf(name, v["w0"], v["wc"], v["b0"], v["b"], v["a"])
+
+
+def closed_form() -> dict:
+    """The expressions the report shows: C(s), F(s), the characteristic polynomial collected
+    in s, and its factored form with b = b0, a = 0."""
+    tf = ladrc_channel()
+    return {"C": tf["C"], "F": tf["F"], "charpoly_collected": sp.collect(tf["charpoly"], s),
+            "charpoly_nominal": sp.factor(tf["charpoly"].subs({b: b0, a: 0}))}
 
 
 def latex() -> dict[str, str]:

@@ -8,7 +8,8 @@ import html
 import math
 from dataclasses import dataclass
 
-__all__ = ["Paragraph", "Table", "Figure", "Code", "Section", "fmt", "markdown", "to_html"]
+__all__ = ["Paragraph", "Table", "Figure", "Code", "Math", "Section", "fmt", "markdown",
+           "to_html", "slug", "is_number"]
 
 
 @dataclass(frozen=True)
@@ -39,6 +40,21 @@ class Code:
 
 
 @dataclass(frozen=True)
+class Math:
+    """A displayed formula: presentation MathML for the page (rendered by the browser, no
+    network at view time) and LaTeX for the Markdown."""
+
+    label: str
+    mathml: str                  # the <math> element's content
+    tex: str
+
+    @classmethod
+    def of(cls, label: str, expr) -> "Math":
+        import sympy as sp
+        return cls(label, sp.printing.mathml(expr, printer="presentation"), sp.latex(expr))
+
+
+@dataclass(frozen=True)
 class Section:
     title: str
     blocks: list
@@ -55,8 +71,22 @@ def fmt(v, digits: int = 3) -> str:
     return f"{v:.{digits}g}" if abs(v) >= 100 else f"{v:.{digits}f}".rstrip("0").rstrip(".") or "0"
 
 
+def slug(title: str) -> str:
+    """The anchor of a section: lower case, letters and digits joined by '-'."""
+    import re
+    return re.sub(r"[^a-z0-9]+", "-", title.lower()).strip("-") or "section"
+
+
+def is_number(cell: str) -> bool:
+    """A table cell that holds a number (or the em dash of a missing one): right-aligned."""
+    import re
+    c = cell.strip()
+    return c == "—" or re.fullmatch(r"[-+−]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?( ?%)?", c) is not None
+
+
 def markdown(sections: list[Section]) -> str:
-    out = []
+    out = ["## Contents\n"] + [f"{i}. [{s.title}](#{slug(s.title)})"
+                                for i, s in enumerate(sections, 1)] + [""]
     for s in sections:
         out.append(f"## {s.title}\n")
         for b in s.blocks:
@@ -68,6 +98,8 @@ def markdown(sections: list[Section]) -> str:
                 out.append(f"![{b.caption}]({b.path})\n\n*{b.caption}*\n")
             elif isinstance(b, Code):
                 out.append("```\n" + b.text.rstrip() + "\n```\n")
+            elif isinstance(b, Math):
+                out.append(f"{b.label}\n\n$$\n{b.tex}\n$$\n")
     return "\n".join(out)
 
 
@@ -77,23 +109,37 @@ def _inline(text: str) -> str:
     return "".join(f"<code>{p}</code>" if i % 2 else p for i, p in enumerate(parts))
 
 
+def _table_html(b: Table) -> str:
+    # A column is numeric (right-aligned) when every filled cell of it is a number.
+    cols = len(b.header)
+    numeric = [all(is_number(r[j]) for r in b.rows if j < len(r) and r[j].strip())
+               and any(j < len(r) and r[j].strip() for r in b.rows) for j in range(cols)]
+    cls = ['num' if n else 'text' for n in numeric]
+    head = "".join(f'<th class="{cls[j]}">{_inline(h)}</th>' for j, h in enumerate(b.header))
+    body = "".join("<tr>" + "".join(f'<td class="{cls[j] if j < cols else "text"}">'
+                                    f"{_inline(c)}</td>" for j, c in enumerate(r)) + "</tr>"
+                   for r in b.rows)
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
 def to_html(sections: list[Section]) -> str:
-    out = []
+    out = ['<nav class="toc"><h2 id="contents">Contents</h2><ol>']
+    out += [f'<li><a href="#{slug(s.title)}">{html.escape(s.title)}</a></li>' for s in sections]
+    out.append("</ol></nav>")
     for s in sections:
-        out.append(f"<h2>{html.escape(s.title)}</h2>")
+        out.append(f'<h2 id="{slug(s.title)}">{html.escape(s.title)}</h2>')
         for b in s.blocks:
             if isinstance(b, Paragraph):
                 out.append(f"<p>{_inline(b.text)}</p>")
             elif isinstance(b, Table):
-                head = "".join(f"<th>{_inline(h)}</th>" for h in b.header)
-                body = "".join("<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in r) + "</tr>"
-                               for r in b.rows)
-                out.append(f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>")
+                out.append(_table_html(b))
             elif isinstance(b, Figure):
                 out.append(f'<figure><img src="{html.escape(b.path)}" alt="{html.escape(b.caption)}">'
                            f"<figcaption>{_inline(b.caption)}</figcaption></figure>")
             elif isinstance(b, Code):
                 out.append(f"<pre>{html.escape(b.text)}</pre>")
+            elif isinstance(b, Math):
+                out.append(f'<div class="math"><span class="label">{_inline(b.label)}</span>'
+                           f'<math xmlns="http://www.w3.org/1998/Math/MathML" display="block">'
+                           f"{b.mathml}</math></div>")
     return "\n".join(out)
-
-

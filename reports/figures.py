@@ -30,7 +30,9 @@ def _save(fig, path: Path, dpi: int = 110) -> Path:
     from ..outdir import atomic_target
     try:
         with atomic_target(path) as tmp:
-            fig.savefig(tmp, dpi=dpi, format=Path(path).suffix.lstrip(".") or "png")
+            # "tight": titles and legends stay inside the saved frame, whatever the layout.
+            fig.savefig(tmp, dpi=dpi, format=Path(path).suffix.lstrip(".") or "png",
+                        bbox_inches="tight", pad_inches=0.12)
     finally:
         plt.close(fig)
     return path
@@ -435,3 +437,57 @@ def plot_disturbance_responses(study, path: Path, title: str) -> Path:
         ax.set_xlabel("time t [s]")
     return _save(fig, path)
 
+
+
+def plot_describing_function(items: list, path: Path, title: str) -> Path:
+    """Nyquist curves H(jw) of the loops the saturation sees, with the locus -1/N(A) of the
+    allocation's describing function and the predicted limit cycles (x). ``items``: (label,
+    ChannelLimitCycles)."""
+    import control
+    fig, axes = plt.subplots(1, len(items), figsize=(5.6 * len(items), 4.6), squeeze=False,
+                             constrained_layout=True)
+    fig.suptitle(title)
+    w = np.geomspace(0.3, 300, 3000)
+    for ax, (label, c) in zip(axes[0], items):
+        H = np.squeeze(c.loop(1j * w))
+        ax.plot(H.real, H.imag, lw=1.4, label="H(jω)")
+        A = np.geomspace(1.0001 * c.threshold, 100 * c.threshold, 400)
+        N = np.array([control.describing_function(c.nonlinearity, a) for a in A])
+        loc = -1.0 / N
+        ax.plot(loc.real, loc.imag, "r-", lw=2.2, label="−1/N(A), A from the threshold up")
+        for cyc in c.cycles:
+            n = control.describing_function(c.nonlinearity, cyc.amplitude)
+            ax.plot((-1 / n).real, (-1 / n).imag, "kx", ms=10, mew=2,
+                    label=f"cycle: A = {cyc.amplitude:.3g}, ω = {cyc.frequency_rad_s:.3g} rad/s")
+        ax.plot(-1, 0, "k+", ms=8)
+        ax.set_xlim(-3.5, 1.0)
+        ax.set_ylim(-2.5, 2.5)
+        ax.set_xlabel("Re")
+        ax.set_ylabel("Im")
+        ax.set_title(label, fontsize=10)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, loc="lower left")
+    return _save(fig, path)
+
+
+def plot_cycle_runs(checks: list, path: Path, title: str) -> Path:
+    """u of the simulated starts of each CycleCheck (one axes each), the predicted cycle's
+    amplitude as dashed lines around the last quarter's mean."""
+    fig, axes = plt.subplots(len(checks), 1, figsize=(10, 2.6 * len(checks) + 0.6),
+                             squeeze=False, constrained_layout=True)
+    fig.suptitle(title)
+    for ax, c in zip(axes[:, 0], checks):
+        for (a, *_), r in zip(c.starts, c.results):
+            ax.plot(r.t, r[f"u_{c.channel}"], lw=1.0, label=f"start at u ≈ {a:.3g}")
+        if c.predicted:
+            r = c.results[-1]
+            m = float(np.mean(r[f"u_{c.channel}"][r.t >= 0.75 * r.t[-1]]))
+            for sgn in (1, -1):
+                ax.axhline(m + sgn * c.predicted[0].amplitude, color="k", ls="--", lw=1,
+                           label="predicted amplitude" if sgn == 1 else None)
+        ax.set_ylabel(f"u_{c.channel} [b0 units]")
+        ax.set_title(f"{c.label}: {CHANNEL_LABELS[c.channel][0]}", loc="left", fontsize=9)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, loc="upper right", ncol=2)
+    axes[-1, 0].set_xlabel("time t [s]")
+    return _save(fig, path)

@@ -16,11 +16,11 @@ from ...model.dynamics import CHANNELS
 from ...model.params import VehicleParams
 from ...sim.cases import CASES
 from ..builder import ReportContext
-from ..document import Code, Figure, Paragraph, Section, Table, fmt
+from ..document import Code, Figure, Math, Paragraph, Section, Table, fmt
 from ..figures import (CHANNEL_LABELS, plot_errors, plot_gains, plot_leso_gains, plot_lifts,
                        plot_mass, plot_noise, plot_outputs)
 
-__all__ = ['section_linear']
+__all__ = ['section_linear', 'section_closed_form']
 
 
 def section_linear(ctx: ReportContext) -> Section:
@@ -120,7 +120,6 @@ def section_linear(ctx: ReportContext) -> Section:
     c1_dpm = max(abs(c1[ch]["phase_margin_deg"] - margins[ch]["phase_margin_deg"])
                  for ch in CHANNELS)
     ds_z = an[("dsadrc", "z")]
-    tex = ls.latex()
     return Section("Linear analysis at hover", [
         Paragraph("The closed loop is trimmed (Gauss-Newton on the exact Jacobian, outputs pinned) "
                   "and linearised with CasADi's exact Jacobians of the graph the simulator "
@@ -156,11 +155,8 @@ def section_linear(ctx: ReportContext) -> Section:
         Figure(f"{d}/maps_z.png", "Altitude: phase margin and bandwidth over (ω0, ωc), from the "
                "closed form below (tested against the CasADi linearisation)."),
         Figure(f"{d}/maps_phi.png", "Roll: the same maps."),
-        Paragraph("One LADRC channel in closed form (sympy, `quadadrc.analysis.ladrc_sympy`), plant "
-                  "P(s) = b / (s (s + a)); u = C(s) (F(s) r − y):"),
-        Code(f"C(s) = {tex['C']}\n\nF(s) = {tex['F']}\n\n"
-             f"characteristic polynomial = {tex['charpoly']}\n\n"
-             f"with b = b0, a = 0: {tex['charpoly_nominal']}"),
+        Paragraph("The closed form of one channel, which the maps above come from, is in the "
+                  "section 'One LADRC channel in closed form'."),
         Paragraph("Sampled data (the paper's Remark 3). The controller runs at Ts with its LESO "
                   "discretised by forward Euler or as the ZOH current estimator (error poles at "
                   "exp(−ω0 Ts)); the plant is integrated by CVODES between samples with the lifts "
@@ -179,4 +175,20 @@ def section_linear(ctx: ReportContext) -> Section:
                "against ω0/ωc, for both observer discretisations."),
         Table(["loop (roll, LADRC at hover)", "discretisation", "PM [deg]", "GM [dB]",
                "spectral radius"], drows),
+    ])
+
+
+def section_closed_form(ctx: ReportContext) -> Section:
+    """One LADRC channel in closed form (sympy), rendered as MathML."""
+    from ...analysis import ladrc_sympy as ls
+    cf = ls.closed_form()
+    return Section("One LADRC channel in closed form", [
+        Paragraph("One LADRC channel in closed form (sympy, `quadadrc.analysis.ladrc_sympy`), "
+                  "plant P(s) = b / (s (s + a)); u = C(s) (F(s) r − y). The tests compare it "
+                  "with the CasADi linearisation; the maps of the linear analysis and the "
+                  "tuning from specifications use it."),
+        Math.of("C(s) =", cf["C"]),
+        Math.of("F(s) =", cf["F"]),
+        Math.of("characteristic polynomial:", cf["charpoly_collected"]),
+        Math.of("with b = b0 and a = 0 it factors as", cf["charpoly_nominal"]),
     ])

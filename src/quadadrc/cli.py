@@ -348,7 +348,19 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--out", type=_out, required=True, help="output folder")
     r.add_argument("--no-verify", action="store_true", help="skip the verification re-runs")
     r.add_argument("--force", action="store_true", help="overwrite files quadadrc did not write")
+    r.add_argument("--sections", default=None, metavar="IDS",
+                   help="build only these sections, comma-separated (ids: "
+                        + ", ".join(_section_ids()) + ")")
+    r.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     return p
+
+
+def _section_ids() -> list[str]:
+    # The ids without importing the sections (and CasADi) for --help: kept in step with
+    # reports/sections/__init__.py by a test.
+    return ["overview", "vehicle", "tuning", "case1", "case2", "case3", "linear",
+            "closed-form", "rigid-body", "lyapunov", "campaign", "disturbances", "spec-tuning",
+            "limit-cycles", "claims", "reproducibility"]
 
 
 def _print_metrics(metrics: dict) -> None:
@@ -729,7 +741,22 @@ def _cmd_tune(a) -> int:
 
 def _cmd_report(a) -> int:
     from .reports.builder import build_report
-    info = build_report(a.out, force=a.force, verify=not a.no_verify)
+    ids = None
+    if a.sections is not None:
+        ids = [x.strip() for x in a.sections.split(",") if x.strip()]
+        bad = [x for x in ids if x not in _section_ids()]
+        if bad or not ids:
+            raise InputError(f"--sections: {(bad or [''])[0]!r} is not a section; allowed: "
+                             + ", ".join(_section_ids()))
+
+    def progress(i, n, name, seconds):
+        if seconds is None:
+            sys.stderr.write(f"report: [{i}/{n}] {name} ...\n")
+        else:
+            sys.stderr.write(f"report: [{i}/{n}] {name} done in {seconds:.1f} s\n")
+        sys.stderr.flush()
+    info = build_report(a.out, force=a.force, verify=not a.no_verify, sections=ids,
+                        progress=None if a.quiet else progress)
     print(f"wrote {info['html']} and {info['markdown']} ({len(info['sections'])} sections)")
     if info["overwritten"]:
         print(f"replaced {len(info['overwritten'])} files of an earlier quadadrc run in {a.out}")

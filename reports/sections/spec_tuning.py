@@ -1,0 +1,75 @@
+"""Tuning from specifications: settling time and phase margin to w0, wc, b0, checked on the
+linear model and in simulation, beside the default tuning."""
+
+from __future__ import annotations
+
+import json
+
+from ..builder import ReportContext
+from ..document import Figure, Paragraph, Section, Table, fmt
+
+__all__ = ["section_spec_tuning", "SPECS"]
+
+# The report's example: slower altitude, faster attitude, 50 deg of phase margin everywhere.
+SPECS = {"z": {"settling_time": 2.5, "phase_margin_deg": 50.0},
+         "phi": {"settling_time": 1.2, "phase_margin_deg": 50.0},
+         "theta": {"settling_time": 1.2, "phase_margin_deg": 50.0},
+         "psi": {"settling_time": 1.5, "phase_margin_deg": 50.0}}
+
+
+def section_spec_tuning(ctx: ReportContext) -> Section:
+    from ...analysis.linear import analyse
+    from ...analysis.spec_tuning import STEP_SIZES, simulated_settling, tune_from_specs
+    from ...controllers import ChannelTuning
+    from ...model.dynamics import CHANNELS
+    from ..figures import CHANNEL_LABELS, plot_outputs
+
+    res = tune_from_specs(SPECS, "ladrc")
+    ctx.out.write_text("data/spec_tuning/tuning.json", json.dumps(res.as_dict(), indent=2))
+    base = analyse("ladrc", "hover")["channels"]
+    base_ts = simulated_settling("ladrc", {}, CHANNELS)
+    rows = []
+    for ch in CHANNELS:
+        dsg = res.channels[ch]
+        sp_ = SPECS[ch]
+        rows.append([CHANNEL_LABELS[ch][0], fmt(sp_["settling_time"]),
+                     fmt(sp_["phase_margin_deg"]), fmt(dsg.w0), fmt(dsg.wc), fmt(dsg.b0),
+                     fmt(dsg.phase_margin_deg), fmt(res.linear_pm_deg[ch]),
+                     fmt(res.simulated_settling[ch]), fmt(base[ch]["w0"]),
+                     fmt(base[ch]["wc"]), fmt(base[ch]["phase_margin_deg"]),
+                     fmt(base_ts[ch])])
+    worst_pm = max(abs(res.linear_pm_deg[ch] - SPECS[ch]["phase_margin_deg"])
+                   for ch in CHANNELS)
+    worst_ts = max(abs(res.simulated_settling[ch] - SPECS[ch]["settling_time"])
+                   / SPECS[ch]["settling_time"] for ch in CHANNELS)
+    # Step responses (hover, a small step on each channel at once), default and tuned.
+    from ...sim.api import simulate
+    from ...sim.references import ReferenceSet, Step
+    ref = ReferenceSet(z=Step(6.0 + STEP_SIZES["z"], initial=6.0),
+                       **{c: Step(STEP_SIZES[c]) for c in ("phi", "theta", "psi")})
+    tuned = {ch: ChannelTuning(**t) for ch, t in res.tuning().items()}
+    runs = {"default tuning": simulate("hover", "ladrc", reference=ref, t_final=6.0),
+            "tuned from the specifications": simulate("hover", "ladrc", reference=ref,
+                                                      t_final=6.0, **tuned)}
+    d = "figures/spec_tuning"
+    plot_outputs(runs, ctx.out.path(f"{d}/steps.png"),
+                 "LADRC in hover: 0.5 m and 5° steps, default and tuned")
+    return Section("Tuning from specifications", [
+        Paragraph(
+            "`quadadrc tune --settling-time-z 2.5 --settling-time 1.2 ... --phase-margin-deg "
+            "50 --json > tuning.json` turns a 2 % settling time (or a bandwidth) and a phase "
+            "margin per channel into ω0, ωc and b0 (`analysis/spec_tuning.py`): the closed-form "
+            "LADRC loop of `analysis/ladrc_sympy.py` on each channel's plant b/(s(s + a)) as "
+            "linearised at hover; the ratio ω0/ωc is chosen for the margin (with b0 = b), or, "
+            "with `--ratio`, b0 is. The file is accepted by `simulate`, `linearize`, "
+            "`lyapunov`, `campaign` and `codegen` (`--tuning FILE`; `tuning=` in the API). "
+            "Each design is checked twice, by paths the design does not use: the phase margin "
+            "of the full linearised loop (every channel closed) and the settling time of a "
+            "simulated hover step (0.5 m, 5°). Here the largest phase-margin error is "
+            f"{worst_pm:.2g}° and the largest settling-time error {100 * worst_ts:.2g} %."),
+        Table(["channel", "Ts target [s]", "PM target [deg]", "ω0 [rad/s]", "ωc [rad/s]",
+               "b0", "PM design [deg]", "PM linear [deg]", "Ts simulated [s]",
+               "default ω0", "default ωc", "default PM [deg]", "default Ts [s]"], rows),
+        Figure(f"{d}/steps.png", "Hover steps with the default and the specified tuning "
+               "(tuning: data/spec_tuning/tuning.json)."),
+    ])
