@@ -226,7 +226,7 @@ def tune_from_specs(specs: dict, controller: str = "ladrc", check: bool = True,
                     **overrides) -> SpecTuning:
     """Design every channel of ``specs`` ({channel: {"settling_time" or "bandwidth",
     "phase_margin_deg", "ratio"}}; channels left out keep their tuning) and check the result
-    on the full linearised loop and in simulation (``check``).
+    on the full linearised loop (always) and in simulation (``check``).
 
     Examples
     --------
@@ -243,15 +243,12 @@ def tune_from_specs(specs: dict, controller: str = "ladrc", check: bool = True,
         b, a = _plant(controller, ch, **overrides)
         designs[ch] = design_channel(b, a, sp_.get("settling_time"), sp_.get("bandwidth"),
                                      sp_.get("phase_margin_deg", 45.0), sp_.get("ratio"))
-    res = SpecTuning(controller, {ch: dict(v) for ch, v in specs.items()}, designs)
-    if not check:
-        return res
     tuned = {ch: ChannelTuning(w0=d.w0, wc=d.wc, b0=d.b0) for ch, d in designs.items()}
     from .linear import analyse
     lin = analyse(controller, "hover", **(overrides | tuned))
     pm = {ch: lin["channels"][ch]["phase_margin_deg"] for ch in designs}
-    return SpecTuning(controller, res.specs, designs, pm, simulated_settling(
-        controller, tuned, list(designs), **overrides))
+    sim = simulated_settling(controller, tuned, list(designs), **overrides) if check else {}
+    return SpecTuning(controller, {ch: dict(v) for ch, v in specs.items()}, designs, pm, sim)
 
 
 def simulated_settling(controller: str, tuned: dict, channels, **overrides) -> dict:

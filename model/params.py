@@ -167,8 +167,9 @@ class VehicleParams:
         check_range("vehicle_mass", self.vehicle_mass, 0.0, None, lo_open=True)
         check_range("max_load", self.max_load, 0.0, None)
         check_range("load_mass", self.load_mass, 0.0, self.max_load)
-        for name in ("Ix", "Iy", "Iz", "arm"):
+        for name in ("Ix", "Iy", "Iz"):
             check_range(name, getattr(self, name), 0.0, None, lo_open=True)
+        checked("arm", self.arm)
         check_range("drag", self.drag, 0.0, None)
         check_range("g", self.g, 0.0, None, lo_open=True)
         check_range("load_centroid_z", self.load_centroid_z, -2.0, 2.0)

@@ -491,3 +491,23 @@ def plot_cycle_runs(checks: list, path: Path, title: str) -> Path:
         ax.legend(fontsize=8, loc="upper right", ncol=2)
     axes[-1, 0].set_xlabel("time t [s]")
     return _save(fig, path)
+
+
+def plot_channel_runs(panels: dict, ch: str, path: Path, title: str) -> Path:
+    """One channel (with its reference) of several runs, one axes per panel: ``panels`` maps
+    a panel title to {label: SimResult}."""
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.6 * len(panels), 3.8), squeeze=False,
+                             constrained_layout=True)
+    fig.suptitle(title)
+    name, unit, k = CHANNEL_LABELS[ch]
+    for ax, (ptitle, runs) in zip(axes[0], panels.items()):
+        first = next(iter(runs.values()))
+        ax.plot(first.t, first[f"{ch}_ref"] * k, "k--", lw=1.1, label="reference")
+        for label, r in runs.items():
+            ax.plot(r.t, r[ch] * k, lw=1.5, label=label)
+        ax.set_title(ptitle, fontsize=10)
+        ax.set_xlabel("time t [s]")
+        ax.set_ylabel(f"{name} [{unit}]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, loc="best")
+    return _save(fig, path)

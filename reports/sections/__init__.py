@@ -15,6 +15,7 @@ from .lyapunov import section_lyapunov
 from .overview import section_overview
 from .reproducibility import section_reproducibility
 from .rigid_body import section_rigid_body
+from .robust_tuning import section_robust_tuning
 from .spec_tuning import section_spec_tuning
 from .tuning import section_tuning
 from .vehicle import section_vehicle
@@ -22,7 +23,8 @@ from .vehicle import section_vehicle
 __all__ = ["SECTIONS", "metrics_table", "section_overview", "section_vehicle",
            "section_tuning", "section_case", "section_linear", "section_rigid_body",
            "section_lyapunov", "section_campaign", "section_disturbances", "section_spec_tuning",
-           "section_limit_cycles", "section_closed_form", "SECTION_IDS", "section_claims", "section_reproducibility"]
+           "section_limit_cycles", "section_closed_form", "section_robust_tuning",
+           "SECTION_IDS", "section_claims", "section_reproducibility"]
 
 # The report, in order, by the ids `quadadrc report --sections` takes. The claims' summary
 # comes after every section that judges claims.
@@ -31,7 +33,8 @@ SECTION_IDS = {
     "case1": section_case(1), "case2": section_case(2), "case3": section_case(3),
     "linear": section_linear, "closed-form": section_closed_form, "rigid-body": section_rigid_body, "lyapunov": section_lyapunov,
     "campaign": section_campaign, "disturbances": section_disturbances,
-    "spec-tuning": section_spec_tuning, "limit-cycles": section_limit_cycles,
+    "spec-tuning": section_spec_tuning, "robust-tuning": section_robust_tuning,
+    "limit-cycles": section_limit_cycles,
     "claims": section_claims, "reproducibility": section_reproducibility,
 }
 SECTIONS = list(SECTION_IDS.values())

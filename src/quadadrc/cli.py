@@ -323,13 +323,18 @@ def _parser() -> argparse.ArgumentParser:
                     help="target closed-loop bandwidth of every channel [rad/s] (instead of a "
                          "settling time)")
     tu.add_argument("--phase-margin-deg", type=_number("--phase-margin-deg", 10.0, 80.0,
-                                                       unit="deg"), default=45.0,
-                    help="target phase margin [deg] (default 45)")
+                                                       unit="deg"), default=None,
+                    help="target phase margin [deg] (default 45; with --robust 35)")
     tu.add_argument("--ratio", type=_number("--ratio", 1.5, 50.0),
                     help="fix w0/wc (then b0 is tuned for the margin); default: the ratio is "
                          "tuned and b0 = b")
     tu.add_argument("--channels", default="z,phi,theta,psi",
                     help="channels to tune, comma-separated (default all four)")
+    tu.add_argument("--robust", action="store_true",
+                    help="robust altitude tuning over 0-6 kg on board and the release: "
+                         "minimum summed ITAE with the phase margin (--phase-margin-deg, "
+                         "default here 35) at every load, by IPOPT with exact gradients "
+                         "through CVODES; compared with the default and a grid search")
     tu.add_argument("--no-check", action="store_true",
                     help="skip the simulated check (the linear check always runs)")
     tu.add_argument("--json", action="store_true",
@@ -360,6 +365,7 @@ def _section_ids() -> list[str]:
     # reports/sections/__init__.py by a test.
     return ["overview", "vehicle", "tuning", "case1", "case2", "case3", "linear",
             "closed-form", "rigid-body", "lyapunov", "campaign", "disturbances", "spec-tuning",
+            "robust-tuning",
             "limit-cycles", "claims", "reproducibility"]
 
 
@@ -696,9 +702,37 @@ def _cmd_campaign(a) -> int:
     return 0
 
 
+def _cmd_tune_robust(a) -> int:
+    from .analysis.robust_tuning import RobustProblem, grid_search, robust_tune
+    from .controllers.tuning_file import TUNING_FORMAT
+    pm = 35.0 if a.phase_margin_deg is None else a.phase_margin_deg
+    prob = RobustProblem.build(pm_target=pm, controller=a.controller)
+    r = robust_tune(prob)
+    opt = r["optimum"]
+    grid = grid_search(prob, opt.evaluations)
+    if a.json:
+        print(json.dumps({"format": TUNING_FORMAT, "controller": a.controller,
+                          "channels": {"z": {"w0": opt.w0, "wc": opt.wc, "b0": opt.b0}},
+                          "robust": {"default": r["default"].as_dict(), "gradient": opt.as_dict(),
+                                     "grid": grid.as_dict(), "status": r["status"],
+                                     "pm_target_deg": pm}}, indent=2))
+        return 0
+    print(f"{a.controller}: robust altitude tuning, PM >= {pm:g} deg at every load "
+          f"({r['status']}, {r['iterations']} iterations)")
+    print(f"{'tuning':<44}{'w0':>8}{'wc':>8}{'ITAE':>9}{'min PM':>9}{'ok':>5}{'evals':>7}")
+    for x in (r["default"], grid, opt):
+        print(f"{x.label[:43]:<44}{x.w0:>8.3g}{x.wc:>8.3g}{x.itae:>9.4g}"
+              f"{x.min_phase_margin_deg:>9.3g}{'yes' if x.feasible else 'no':>5}"
+              f"{x.evaluations:>7}")
+    return 0
+
+
 def _cmd_tune(a) -> int:
     from .analysis.spec_tuning import tune_from_specs
     from .model.dynamics import CHANNELS
+    if a.robust:
+        return _cmd_tune_robust(a)
+    a.phase_margin_deg = 45.0 if a.phase_margin_deg is None else a.phase_margin_deg
     chans = [c.strip() for c in a.channels.split(",") if c.strip()]
     bad = [c for c in chans if c not in CHANNELS]
     if bad or not chans:

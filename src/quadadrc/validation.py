@@ -132,6 +132,8 @@ RANGES: dict[str, Range] = {
     "map_points": Range(2, 401, whole=True),
     "map_limit": Range(0.0, math.radians(80.0), lo_open=True, unit="rad"),
     "op.z": Range(-1e4, 1e4, unit="m"),
+    # the vehicle: the arm is also the roll and pitch input gain b0 of the default tuning
+    "arm": Range(1e-3, 10.0, unit="m"),
     # beyond the paper's disturbances (issue 13): rotors, sensors, payload, wind
     "motor_tau": Range(0.0, 1.0, unit="s"),
     "lift_rate_max": Range(0.0, None, lo_open=True, unit="N/s"),

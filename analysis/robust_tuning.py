@@ -1,0 +1,277 @@
+"""Robust tuning of the altitude loop over a range of loads and the release, by gradient-based
+optimisation with exact gradients through CVODES (forward sensitivities).
+
+The problem (``robust_tune``): choose the altitude channel's observer and controller
+bandwidths (w0_z, wc_z; b0_z stays at the controller's value for the take-off mass, as in
+ADRC practice) to minimise the summed ITAE of the altitude over a set of scenarios of the hover
+case -- a 0.5 m step with each load of ``LOADS`` on board, and the release of the paper's Case 3
+(3 kg to 0.5 kg between 2 and 8 s) at constant reference -- subject to
+
+- a phase margin of at least the target at every load, imposed as the circle condition
+  |1 + L(jw)| >= 2 sin(PM/2) on a frequency grid (sufficient: at the gain crossover it is the
+  margin itself; it also bounds the sensitivity peak), with L(s) the closed-form loop of
+  ``analysis/ladrc_sympy.py`` on the plant b/(s (s + a)) of each load;
+- the commanded lifts within [0, lift_max]: the integral of the squared excess over every
+  scenario at most ``LIFT_TOLERANCE``.
+
+Every scenario is one CasADi integrator of the closed loop's graph (the graph ``simulate``
+uses, with the two bandwidths as symbols of its parameter vector) with the ITAE and the lift
+excess as quadratures; ``nlpsol("ipopt")`` gets the cost's and constraints' exact gradients
+(CasADi differentiates the integrator: CVODES forward sensitivities) and a limited-memory
+Hessian. |e| is smoothed as sqrt(e^2 + eps^2), eps = 1e-4 m. The gradient is tested against
+central finite differences. ``grid_search`` spends the same number of cost evaluations on a
+grid for comparison.
+
+The equilibrium the scenarios start from does not depend on w0 and wc (the observer at rest
+holds z1 = z, z2 = 0, z3 = -b0 u), so the start is the default tuning's trim.
+
+Examples
+--------
+>>> p = RobustProblem.build(loads=(0.0, 6.0), release=False, t_final=4.0)
+>>> J, grad = p.cost_and_gradient(p.default)
+>>> bool(J > 0 and grad.shape == (2,))
+True
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+__all__ = ["LOADS", "RobustProblem", "RobustResult", "robust_tune", "grid_search",
+           "LIFT_TOLERANCE"]
+
+LOADS = (0.0, 2.0, 4.0, 6.0)           # kg on board
+LIFT_TOLERANCE = 1e-3                  # N^2 s, integral of the squared lift excess
+EPS = 1e-4                             # m, smoothing of |e| in the ITAE
+OMEGA = np.geomspace(0.1, 300.0, 160)   # rad/s, the circle condition's grid
+# Derivatives in forward mode: two parameters, so CVODES integrates two forward sensitivities
+# (the adjoint alternative was 2 % off central differences here).
+FORWARD = {"ad_weight": 0, "ad_weight_sp": 0}
+SOFTMIN_BETA = 400.0                   # the soft minimum's sharpness (log(160)/400 = 0.013)
+# The search box (w0, wc) [rad/s]: w0 at most 60 rad/s, the bandwidth a 2 cm altitude sensor
+# noise allows (without noise in the model, the ITAE alone would push w0 to any bound given).
+BOX = ((2.0, 0.5), (60.0, 10.0))
+
+
+@dataclass
+class RobustProblem:
+    """The scenarios as CasADi functions of theta = (log w0_z, log wc_z)."""
+
+    scenarios: list                      # (label, F: theta -> [itae, lift excess])
+    plants: list                         # (load, b, a): the altitude plant of each load
+    b0: float
+    default: np.ndarray                  # theta of the default tuning
+    pm_target: float
+    t_final: float
+    J: ca.Function = field(repr=False, default=None)       # theta -> summed ITAE
+    G: ca.Function = field(repr=False, default=None)       # theta -> constraints
+    C: ca.Function = field(repr=False, default=None)       # theta -> circle condition
+    calls: dict = field(default_factory=lambda: {"f": 0, "grad": 0})
+
+    @classmethod
+    def build(cls, loads=LOADS, release: bool = True, t_final: float = 8.0,
+              pm_target: float = 35.0, controller: str = "ladrc") -> "RobustProblem":
+        from ..sim.api import prepare
+        from ..sim.references import ReferenceSet, Step
+        from ..model.params import LoadRelease
+        from ..model.params import VehicleParams
+        from .spec_tuning import _plant
+        # The controller keeps its mass value for the take-off mass whatever the load: the
+        # loads are what it must be robust to.
+        m0 = {"mass": VehicleParams().total_mass}
+        step = ReferenceSet(z=Step(6.5, initial=6.0), phi=Step(0.0), theta=Step(0.0),
+                            psi=Step(0.0))
+        specs = [(f"0.5 m step, {m:g} kg", {"load_mass": m, "reference": step} | m0, 6.5)
+                 for m in loads]
+        if release:
+            specs.append(("release 3 -> 0.5 kg (2-8 s)",
+                          {"load_mass": 3.0, "release": LoadRelease(
+                              kind="ramp", final_load=0.5, t_start=2.0, t_end=8.0)} | m0, 6.0))
+        th = ca.MX.sym("theta", 2)
+        scen = []
+        b0 = None
+        for label, kw, zref in specs:
+            sc = prepare("hover", controller, t_final=t_final, **kw)
+            cl = sc.closed_loop
+            g = cl.graph
+            names = g.theta_names
+            iw0, iwc = names.index("controller.z.w0"), names.index("controller.z.wc")
+            b0 = float(cl.theta[names.index("controller.z.b0")])
+            x, t, p = g.dae["x"], g.dae["t"], g.dae["p"]
+            iz = g.state_names.index("z")
+            sig = g.signals(t, x, p)
+            cmd = ca.vertcat(*[sig[g.signal_names.index(f"L{i}_cmd")] for i in range(1, 5)])
+            lmax = cl.vehicle.lift_max
+            excess = ca.sumsqr(ca.fmax(cmd - lmax, 0)) + ca.sumsqr(ca.fmin(cmd, 0))
+            e = x[iz] - zref
+            quad = ca.vertcat(t * ca.sqrt(e ** 2 + EPS ** 2), excess)
+            dae = {"x": x, "t": t, "p": p, "ode": g.dae["ode"], "quad": quad}
+            I = ca.integrator(f"robust_{len(scen)}", "cvodes", dae, 0.0, t_final,
+                              {"abstol": 1e-9, "reltol": 1e-8, "max_num_steps": 200000,
+                               "fsens_err_con": True, "ad_weight": 0, "ad_weight_sp": 0})
+            n_d = p.numel() - len(names)
+            pv = ca.DM(np.concatenate([np.zeros(n_d), cl.theta]))
+            pth = ca.vertcat(pv[:n_d + iw0], ca.exp(th[0]), pv[n_d + iw0 + 1:n_d + iwc],
+                             ca.exp(th[1]), pv[n_d + iwc + 1:])
+            q = I(x0=ca.DM(cl.x0), p=pth)["qf"]
+            scen.append((label, ca.Function(f"scenario_{len(scen)}", [th], [q], FORWARD)))
+            if "default" not in locals():
+                default = np.log([float(cl.theta[iw0]), float(cl.theta[iwc])])
+        plants = [(m, *_plant(controller, "z", load_mass=m, **m0)) for m in loads]
+        prob = cls(scen, plants, b0, default, pm_target, t_final)
+        total = sum(f(th)[0] for _, f in scen)
+        lifts = sum(f(th)[1] for _, f in scen)
+        prob.J = ca.Function("J", [th], [total], FORWARD)
+        prob.C = ca.Function("C", [th], [prob._circle(th)])
+        prob.G = ca.Function("G", [th], [ca.vertcat(lifts, prob.C(th))], FORWARD)
+        return prob
+
+    def _circle(self, th):
+        """Per load, a smooth minimum over the frequency grid of |1 + L(jw)|^2 - (2 sin(PM/2))^2
+        (>= 0 is the constraint; L = N/D). The soft minimum -(1/beta) log sum exp(-beta g)
+        is below the true minimum by at most log(n)/beta, so the constraint stays sufficient."""
+        from .ladrc_sympy import _coeff_functions
+        fn, fd = _coeff_functions("L")
+        w0, wc = ca.exp(th[0]), ca.exp(th[1])
+        k2 = (2 * math.sin(math.radians(self.pm_target) / 2)) ** 2
+        beta = SOFTMIN_BETA
+        out = []
+        for _, b, a in self.plants:
+            num = fn(w0, wc, self.b0, b, a)
+            den = fd(w0, wc, self.b0, b, a)
+            g = []
+            for w in OMEGA:
+                nr, ni = _at_jw(num, w)
+                dr, di = _at_jw(den, w)
+                g.append(((dr + nr) ** 2 + (di + ni) ** 2) / (dr ** 2 + di ** 2) - k2)
+            g = ca.vertcat(*g)
+            m = ca.mmin(g)
+            out.append(m - ca.log(ca.sum1(ca.exp(-beta * (g - m)))) / beta)
+        return ca.vertcat(*out)
+
+    def cost_and_gradient(self, theta) -> tuple[float, np.ndarray]:
+        th = ca.MX.sym("th", 2)
+        f = ca.Function("jg", [th], [self.J(th), ca.jacobian(self.J(th), th).T], FORWARD)
+        J, g = f(np.asarray(theta, float))
+        return float(J), np.asarray(g).ravel()
+
+
+def _at_jw(coeffs, w):
+    """Real and imaginary parts of the polynomial (descending coefficients) at s = jw."""
+    n = len(coeffs) - 1
+    re, im = 0, 0
+    for k, c in enumerate(coeffs):
+        m = n - k
+        v = c * w ** m
+        r = m % 4
+        if r == 0:
+            re = re + v
+        elif r == 1:
+            im = im + v
+        elif r == 2:
+            re = re - v
+        else:
+            im = im - v
+    return re, im
+
+
+@dataclass(frozen=True)
+class RobustResult:
+    """A tuning point and what it gives: the bandwidths, the summed ITAE, each scenario's
+    ITAE, the smallest phase margin over the loads (python-control, closed form), the lift
+    excess, and the cost evaluations it took."""
+
+    label: str
+    w0: float
+    wc: float
+    b0: float
+    itae: float
+    itae_by_scenario: dict
+    min_phase_margin_deg: float
+    lift_excess: float
+    evaluations: int
+    seconds: float
+    feasible: bool
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def _evaluate(prob: RobustProblem, theta, label: str, evaluations: int,
+              seconds: float) -> RobustResult:
+    import control
+    from .ladrc_sympy import fast_tf
+    th = np.asarray(theta, float)
+    by = {lab: float(f(th)[0]) for lab, f in prob.scenarios}
+    lifts = float(sum(float(f(th)[1]) for _, f in prob.scenarios))
+    w0, wc = float(np.exp(th[0])), float(np.exp(th[1]))
+    pms = []
+    for _, b, a in prob.plants:
+        pm = control.stability_margins(fast_tf("L", w0, wc, prob.b0, b, a))[1]
+        pms.append(float(pm) if np.isfinite(pm) else 180.0)
+    circle = float(np.min(np.asarray(prob.C(th))))
+    ok = circle >= -1e-8 and lifts <= LIFT_TOLERANCE
+    return RobustResult(label, w0, wc, prob.b0, sum(by.values()), by, min(pms), lifts,
+                        evaluations, seconds, ok)
+
+
+def robust_tune(prob: RobustProblem | None = None, max_iter: int = 60) -> dict:
+    """Solve the problem with IPOPT from the default tuning; returns {"default", "optimum"}
+    as :class:`RobustResult` and the solver's statistics."""
+    prob = prob or RobustProblem.build()
+    th = ca.MX.sym("th", 2)
+    g = prob.G(th)
+    n_circle = g.numel() - 1
+    nlp = {"x": th, "f": prob.J(th), "g": g}
+    opts = {"ipopt.hessian_approximation": "limited-memory", "ipopt.max_iter": max_iter,
+            "ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-6,
+            "ipopt.acceptable_tol": 1e-4}
+    S = ca.nlpsol("robust", "ipopt", nlp, opts)
+    lbg = np.concatenate([[-np.inf], np.zeros(n_circle)])
+    ubg = np.concatenate([[LIFT_TOLERANCE], np.full(n_circle, np.inf)])
+    lo, hi = np.log(BOX[0]), np.log(BOX[1])
+    t0 = time.perf_counter()
+    sol = S(x0=prob.default, lbg=lbg, ubg=ubg, lbx=lo, ubx=hi)
+    secs = time.perf_counter() - t0
+    st = S.stats()
+    n_eval = int(st.get("n_call_nlp_f", 0)) + int(st.get("n_call_nlp_grad_f", 0))
+    opt = _evaluate(prob, np.asarray(sol["x"]).ravel(), "gradient (IPOPT, CVODES sensitivities)",
+                    n_eval, secs)
+    return {"default": _evaluate(prob, prob.default, "default tuning", 0, 0.0),
+            "optimum": opt, "status": st.get("return_status"),
+            "iterations": int(st.get("iter_count", 0)),
+            "calls": {"f": int(st.get("n_call_nlp_f", 0)),
+                      "grad_f": int(st.get("n_call_nlp_grad_f", 0))}}
+
+
+def grid_search(prob: RobustProblem, budget: int) -> RobustResult:
+    """The best point of a log grid over the same box with the same constraints, spending
+    ``budget`` cost evaluations (the gradient method's count) on points that meet the margin
+    constraint: the grid is refined until that many of its points do (checking the margin is
+    closed form and costs no simulation)."""
+    t0 = time.perf_counter()
+    pts = []
+    for n in range(2, 200):
+        w0s = np.geomspace(BOX[0][0], BOX[1][0], n)
+        wcs = np.geomspace(BOX[0][1], BOX[1][1], n)
+        pts = [np.log([w0, wc]) for w0 in w0s for wc in wcs
+               if float(np.min(np.asarray(prob.C(np.log([w0, wc]))))) >= 0]
+        if len(pts) >= budget:
+            break
+    pts = pts[:: max(1, len(pts) // budget)][:budget]
+    best, best_th = math.inf, None
+    for th in pts:
+        J = float(prob.J(th))
+        if float(prob.G(th)[0]) <= LIFT_TOLERANCE and J < best:
+            best, best_th = J, th
+    secs = time.perf_counter() - t0
+    if best_th is None:
+        return RobustResult("grid search", math.nan, math.nan, prob.b0, math.nan, {},
+                            math.nan, math.nan, len(pts), secs, False)
+    return _evaluate(prob, best_th, f"grid search ({n} x {n} grid, {len(pts)} feasible "
+                                    "points evaluated)", len(pts), secs)
