@@ -94,7 +94,7 @@ class RobustProblem:
                               kind="ramp", final_load=0.5, t_start=2.0, t_end=8.0)} | m0, 6.0))
         th = ca.MX.sym("theta", 2)
         scen = []
-        b0 = None
+        b0 = default = None
         for label, kw, zref in specs:
             sc = prepare("hover", controller, t_final=t_final, **kw)
             cl = sc.closed_loop
@@ -120,7 +120,7 @@ class RobustProblem:
                              ca.exp(th[1]), pv[n_d + iwc + 1:])
             q = I(x0=ca.DM(cl.x0), p=pth)["qf"]
             scen.append((label, ca.Function(f"scenario_{len(scen)}", [th], [q], FORWARD)))
-            if "default" not in locals():
+            if default is None:            # the tuning is the same in every scenario
                 default = np.log([float(cl.theta[iw0]), float(cl.theta[iwc])])
         plants = [(m, *_plant(controller, "z", load_mass=m, **m0)) for m in loads]
         prob = cls(scen, plants, b0, default, pm_target, t_final)

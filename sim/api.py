@@ -180,8 +180,10 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
         set_kw["dt_out"] = ts             # the output grid is the sample grid
     dt = set_kw.get("dt_out", SimSettings.dt_out)
     if set_kw["t_final"] < dt:
-        raise InputError(f"t_final = {set_kw['t_final']:g} is shorter than the output step "
-                         f"{dt:g} s; allowed range [{dt:g}, 3600] s")
+        what = ("the sample time ts" if set_kw.get("ts") is not None else
+                "the noise hold noise_hold" if noise is not None else "the output step dt_out")
+        raise InputError(f"t_final = {set_kw['t_final']:g} is shorter than {what} = {dt:g} s; "
+                         f"allowed range [{dt:g}, 3600] s")
     settings = SimSettings(**set_kw)
     ctrl = resolve_controller(controller, vehicle,
                               seed if isinstance(controller, str) else seed_given,

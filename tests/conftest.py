@@ -1,6 +1,16 @@
+import os
+
 import pytest
+from hypothesis import settings
 
 from quadadrc.sim.api import simulate
+
+# The property tests draw the same examples on every run ("repeatable", the default), so that
+# CI passes or fails on the code, not on the draw; `QUADADRC_HYPOTHESIS=explore pytest` draws
+# fresh random examples (and more of them) to look for new failures.
+settings.register_profile("repeatable", derandomize=True, database=None)
+settings.register_profile("explore", derandomize=False, max_examples=600)
+settings.load_profile(os.environ.get("QUADADRC_HYPOTHESIS", "repeatable"))
 
 
 @pytest.fixture(scope="session")

@@ -183,11 +183,12 @@ def _disturbances(a) -> dict:
 
 def _option_names(msg: str) -> str:
     """A library message with its override names as the CLI's options."""
-    names = {"load_mass": "--load-mass", "t_final": "--t-final", "dt_out": "the output step"}
+    names = {"load_mass": "--load-mass", "t_final": "--t-final", "ts": "--ts",
+             "noise_hold": "--noise-hold", "dt_out": "the output step"}
     names |= {k: o for o, (k, _) in _DISTURBANCE_OPTIONS.items()  # choices are argparse's
               if o not in _DEGREE_OPTIONS and o not in ("--wind", "--payload")}
     import re
-    return re.sub(r"\b(" + "|".join(sorted(names, key=len, reverse=True)) + r")\b",
+    return re.sub(r"(?<![\w-])(" + "|".join(sorted(names, key=len, reverse=True)) + r")\b",
                   lambda m: names[m.group(1)], msg)
 
 

@@ -123,7 +123,7 @@ RANGES: dict[str, Range] = {
     "b0": Range(1e-6, 1e6),
     "w0_scale": Range(1e-3, 100.0),
     "wc_scale": Range(1e-3, 100.0),
-    "mass": Range(0.0, 100.0, lo_open=True, unit="kg"),
+    "mass": Range(1e-3, 100.0, unit="kg"),
     "tilt_floor": Range(0.0, 1.0, lo_open=True),
     # analyses
     "samples": Range(10, MAX_LYAPUNOV_SAMPLES, whole=True),
