@@ -66,9 +66,13 @@ def numeric(name: str, **values) -> control.TransferFunction:
 
 def closed_form() -> dict:
     """The expressions the report shows: C(s), F(s), the characteristic polynomial collected
-    in s, and its factored form with b = b0, a = 0."""
+    in s and its coefficients below the leading 1 (highest power first), and its factored form
+    with b = b0, a = 0."""
     tf = ladrc_channel()
+    poly = sp.Poly(tf["charpoly"], s)
+    coeffs = [(k, sp.factor(poly.coeff_monomial(s ** k))) for k in range(poly.degree() - 1, -1, -1)]
     return {"C": tf["C"], "F": tf["F"], "charpoly_collected": sp.collect(tf["charpoly"], s),
+            "charpoly_coeffs": coeffs,
             "charpoly_nominal": sp.factor(tf["charpoly"].subs({b: b0, a: 0}))}
 
 

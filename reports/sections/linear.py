@@ -22,6 +22,8 @@ from ..figures import (CHANNEL_LABELS, plot_errors, plot_gains, plot_leso_gains,
 
 __all__ = ['section_linear', 'section_closed_form']
 
+_SUPERSCRIPT = str.maketrans("0123456789", "⁰¹²³⁴⁵⁶⁷⁸⁹")
+
 
 def section_linear(ctx: ReportContext) -> Section:
     import control
@@ -189,6 +191,9 @@ def section_closed_form(ctx: ReportContext) -> Section:
                   "tuning from specifications use it."),
         Math.of("C(s) =", cf["C"]),
         Math.of("F(s) =", cf["F"]),
-        Math.of("characteristic polynomial:", cf["charpoly_collected"]),
+        Paragraph("Characteristic polynomial, monic of degree "
+                  f"{len(cf['charpoly_coeffs'])} in s; its other coefficients:"),
+        *[Math.of(f"coefficient of s{str(k).translate(_SUPERSCRIPT)}:", c)
+          for k, c in cf["charpoly_coeffs"]],
         Math.of("with b = b0 and a = 0 it factors as", cf["charpoly_nominal"]),
     ])
