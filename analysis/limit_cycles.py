@@ -70,7 +70,7 @@ class ChannelLimitCycles:
 
 def allocation_nonlinearity(cl, ch: str, u_hover: np.ndarray):
     """F(du): the change of the channel's applied control for a change du of its command
-    at hover (the mixer, the lift clipping and back), as a vectorised NumPy function, and
+    at hover (the mixer, the lift clipping and back), as a function of a float or an array, and
     the |du| at which the first lift clips."""
     from ..sim.allocation import allocate
     i = CHANNELS.index(ch)
