@@ -104,15 +104,14 @@ class DisturbanceStudy:
 
 
 def _deviation(scenario: str, controller: str, r) -> Deviation:
-    t = r.t
-    peak, iae = {}, {}
+    """The peaks of |y - r| per channel, and the IAE and peak lift of ``r.metrics``."""
+    peak = {}
     for ch in CHANNELS:
         e = np.abs(r[ch] - r[f"{ch}_ref"])
         peak[ch] = float(np.max(e)) if np.all(np.isfinite(e)) else math.nan
-        iae[ch] = float(np.sum(0.5 * (e[1:] + e[:-1]) * np.diff(t)))
-    lifts = np.column_stack([r[f"L{i}"] for i in range(1, 5)])
-    return Deviation(scenario, controller, r.status, peak, iae["z"],
-                     iae["phi"] + iae["theta"] + iae["psi"], float(np.max(lifts)))
+    m = r.metrics
+    return Deviation(scenario, controller, r.status, peak, m["z"]["iae"],
+                     sum(m[ch]["iae"] for ch in ("phi", "theta", "psi")), m["peak_lift"])
 
 
 def disturbance_study(controllers=("bp-aladrc", "ladrc", "dsadrc"), scenarios=None,

@@ -70,28 +70,34 @@ class ChannelLimitCycles:
 
 def allocation_nonlinearity(cl, ch: str, u_hover: np.ndarray):
     """F(du): the change of the channel's applied control for a change du of its command
-    at hover (the mixer, the lift clipping and back), as a function of a float or an array, and
-    the |du| at which the first lift clips."""
+    at hover (the mixer, the lift clipping and back), and the |du| at which the first lift
+    clips.
+
+    At a fixed attitude the commanded lifts are affine in du and the clipping is the only
+    nonlinearity, so F is piecewise linear with its kinks where a lift reaches 0 or lift_max:
+    it is evaluated through the allocation at those kinks and interpolated between them
+    (exact, and cheap enough for the describing function's thousands of scalar calls)."""
     from ..sim.allocation import allocate
     i = CHANNELS.index(ch)
     du = ca.SX.sym("du")
     u = ca.DM(u_hover) + du * ca.DM(np.eye(4)[i])
     ctrl = cl.controller
-    mass = ctrl.vehicle.total_mass if hasattr(ctrl, "vehicle") else cl.vehicle.total_mass
+    mass = getattr(ctrl.params, "mass", None) or cl.vehicle.total_mass
     cmd, _, app = allocate(u, mass, ca.DM([6.0, 0, 0, 0]), cl.vehicle,
                            getattr(ctrl.params, "tilt_compensation", True))
-    f0 = ca.Function("f0", [du], [app[i], cmd])
-    base = float(f0(0.0)[0])
-    c = np.asarray(ca.Function("c", [du], [ca.jacobian(cmd, du)])(0.0)).ravel()
-    L0 = np.asarray(f0(0.0)[1]).ravel()
-    room = [((cl.vehicle.lift_max - L0[k]) if c[k] > 0 else L0[k]) / abs(c[k])
-            for k in range(4) if abs(c[k]) > 1e-12]
-    threshold = float(min(room))
+    f0 = ca.Function("f0", [du], [app[i], cmd, ca.jacobian(cmd, du)])
+    base, L0, c = (np.asarray(v, float).ravel() for v in f0(0.0))
+    lmax = cl.vehicle.lift_max
+    kinks = sorted({float(b / ck) for ck, l0 in zip(c, L0) if abs(ck) > 1e-12
+                    for b in (-l0, lmax - l0)})
+    threshold = float(min(abs(k) for k in kinks))
+    far = 2.0 * max(abs(k) for k in kinks) + 1.0
+    bp = np.array(sorted(set(kinks) | {0.0, -far, far}))
+    vals = np.array([float(f0(b)[0]) for b in bp]) - float(base[0])
 
     def F(x):
-        x = np.asarray(x, float)
-        return np.asarray(f0(x)[0]).item() - base if x.ndim == 0 else \
-            np.array([float(f0(v)[0]) - base for v in x.ravel()]).reshape(x.shape)
+        return np.interp(x, bp, vals)       # flat beyond the last kink: every lift clipped
+    F._isstatic = lambda: True              # python-control: no internal state to warm up
     return F, threshold
 
 
@@ -103,30 +109,10 @@ def _hover_u(cl, tr) -> np.ndarray:
 
 def nonlinearity_loop(lm, ch: str) -> control.StateSpace:
     """H(s) = -(G_y P + G_u): the linear part seen by the allocation's nonlinearity in
-    channel ``ch`` (module docstring)."""
-    from ..controllers.base import ControllerInputs
-    from .linear import plant_transfer
-    cl = lm.closed_loop
-    ctrl = cl.controller
-    n_p = cl.n_plant
-    xc = ca.SX.sym("xc", cl.n_states - n_p)
-    y = ca.SX.sym("y", 4)
-    u_app = ca.SX.sym("u_app", 4)
-    law = ctrl.law(ControllerInputs(t=ca.SX.sym("t"), xc=xc, y=y, ref=ca.DM(lm.trim.ref)))
-    xdot = law.xc_dot(u_app)
-    F = ca.Function("df_ctrl", [xc, y, u_app],
-                    [ca.jacobian(xdot, xc), ca.jacobian(xdot, ca.vertcat(y, u_app)),
-                     ca.jacobian(law.u, xc), ca.jacobian(law.u, ca.vertcat(y, u_app))])
-    from ..model.dynamics import OUTPUT_INDEX
-    y0 = lm.trim.x[list(OUTPUT_INDEX)]
-    u0 = _hover_u(cl, lm.trim)
-    A, B, C, D = (np.asarray(M) for M in F(lm.trim.x[n_p:], y0, u0))
-    from .linear import _reduce
-    i = CHANNELS.index(ch)
-    Gy = control.ss(*_reduce(A, B[:, [i]], C[[i], :], D[[i]][:, [i]]))
-    Gu = control.ss(*_reduce(A, B[:, [4 + i]], C[[i], :], D[[i]][:, [4 + i]]))
-    P = plant_transfer(lm, ch)
-    return -(Gy * P + Gu)
+    channel ``ch`` (module docstring; G_y, G_u from ``linear.controller_paths``)."""
+    from .linear import controller_paths, plant_transfer
+    Gy, Gu = controller_paths(lm, ch)
+    return -(Gy * plant_transfer(lm, ch) + Gu)
 
 
 def analyse_limit_cycles(controller="ladrc", channels=CHANNELS, amplitudes=None,

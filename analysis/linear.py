@@ -24,7 +24,7 @@ __all__ = ["OperatingPoint", "OPERATING_POINTS", "operating_point", "Trim", "tri
            "LinearModel", "linear_model", "linearize", "ChannelAnalysis", "analyse_channel",
            "analyse", "loop_transfer", "plant_transfer", "closed_loop_transfer", "LoopPoles",
            "loop_poles", "loop_matrix", "ADMISSIBLE_RESIDUAL", "hold_lift", "margins",
-           "controller_transfer", "discrete_model", "max_stable_w0_ts", "DiscreteModel",
+           "controller_transfer", "controller_paths", "discrete_model", "max_stable_w0_ts", "DiscreteModel",
            "stable_gain_band", "OMEGA"]
 
 # States that never feed back into the controlled outputs (horizontal position and velocity):
@@ -579,23 +579,45 @@ def closed_loop_transfer(lm: LinearModel, ch: str) -> control.StateSpace:
     return _siso(lm.sys, f"r_{ch}", ch)
 
 
+def _law_jacobians(lm: LinearModel) -> tuple:
+    """The controller's law linearised at the trim with the control its observer is told
+    was applied, u_obs, as an input of its own: x_c' = A x_c + B_y y + B_u u_obs,
+    u = C x_c + D_y y (A, B_y, B_u, C, D_y as arrays; u_obs taken at the trim's command)."""
+    from ..controllers.base import ControllerInputs
+    cl = lm.closed_loop
+    n_p = cl.n_plant
+    xc = ca.SX.sym("xc", cl.n_states - n_p)
+    y, u_obs = ca.SX.sym("y", 4), ca.SX.sym("u_obs", 4)
+    law = cl.controller.law(ControllerInputs(t=ca.SX.sym("t"), xc=xc, y=y,
+                                             ref=ca.DM(lm.trim.ref)))
+    xdot = law.xc_dot(u_obs)
+    F = ca.Function("ctrl_lin", [xc, y, u_obs],
+                    [ca.jacobian(xdot, xc), ca.jacobian(xdot, y), ca.jacobian(xdot, u_obs),
+                     ca.jacobian(law.u, xc), ca.jacobian(law.u, y), law.u])
+    xc0, y0 = lm.trim.x[n_p:], lm.trim.x[list(OUTPUT_INDEX)]
+    u0 = F(xc0, y0, np.zeros(4))[5]           # the command does not depend on u_obs
+    return tuple(np.asarray(M) for M in F(xc0, y0, u0)[:5])
+
+
+def controller_paths(lm: LinearModel, ch: str) -> tuple[control.StateSpace, control.StateSpace]:
+    """The controller of channel ``ch`` with its two inputs apart, u = G_y(s) y + G_u(s) u_obs
+    (y the channel's measurement, u_obs the control its observer sees), the other outputs held
+    at the trim: (G_y, G_u)."""
+    A, By, Bu, C, Dy = _law_jacobians(lm)
+    i = CHANNELS.index(ch)
+    Gy = control.ss(*_reduce(A, By[:, [i]], C[[i], :], Dy[[i]][:, [i]]))
+    Gu = control.ss(*_reduce(A, Bu[:, [i]], C[[i], :], np.zeros((1, 1))))
+    return Gy, Gu
+
+
 def controller_transfer(lm: LinearModel, ch: str) -> control.StateSpace:
     """The controller alone on channel ``ch``: measured output y_ch -> its command u_ch, with
     its observer fed its own command (as in the loop broken at the plant input) and the other
     outputs held at the trim. Built from the controller's own ``law`` at the trim state, so
     C(s) P(s) = L(s) (tested)."""
-    from ..controllers.base import ControllerInputs
-    cl = lm.closed_loop
-    ctrl = cl.controller
-    n_p = cl.n_plant
-    xc = ca.SX.sym("xc", cl.n_states - n_p)
-    y = ca.SX.sym("y", 4)
-    law = ctrl.law(ControllerInputs(t=ca.SX.sym("t"), xc=xc, y=y, ref=ca.DM(lm.trim.ref)))
-    xdot = law.xc_dot(law.u)
-    F = ca.Function("ctrl_lin", [xc, y], [ca.jacobian(xdot, xc), ca.jacobian(xdot, y),
-                                          ca.jacobian(law.u, xc), ca.jacobian(law.u, y)])
-    y0 = lm.trim.x[list(OUTPUT_INDEX)]
-    A, B, C, D = (np.asarray(M) for M in F(lm.trim.x[n_p:], y0))
+    A, By, Bu, C, Dy = _law_jacobians(lm)
+    # u_obs = u = C x_c + D_y y closes the observer's input on the command.
+    A, B, C, D = A + Bu @ C, By + Bu @ Dy, C, Dy
     i = CHANNELS.index(ch)
     A, B, C, D = _reduce(A, B[:, [i]], C[[i], :], D[[i]][:, [i]])
     return -control.ss(A, B, C, D)   # u = -C(s) y (+ reference terms)

@@ -117,9 +117,7 @@ def _plant_system(cl) -> control.NonlinearIOSystem:
         outputs=list(CHANNELS), states=list(names), name="plant")
 
 
-def hover_state(controller="ladrc", z: float = 6.0, **overrides) -> np.ndarray:
-    """The closed loop's equilibrium in level hover at ``z`` (the trim of
+def hover_state(controller="ladrc", **overrides) -> np.ndarray:
+    """The closed loop's equilibrium in level hover at 6 m (the hover case's start, the trim of
     ``quadadrc.linearize``), a starting point for ``find_eqpt`` and responses."""
-    from .linear import OperatingPoint, trim
-    cl = _closed_loop(controller, "hover", overrides)
-    return np.asarray(trim(cl, OperatingPoint("hover", z, 0.0, 0.0, 0.0)).x, float)
+    return np.asarray(_closed_loop(controller, "hover", overrides).x0, float)

@@ -42,7 +42,11 @@ def load_tuning(spec) -> dict:
         spec = spec.as_dict()
     if isinstance(spec, (str, Path)):
         where = f"tuning file {spec}"
+        if not str(spec).strip():
+            raise InputError("tuning file '' is empty; give the path of a tuning file")
         p = Path(spec)
+        if p.is_dir():
+            raise InputError(f"{where} is a folder; give the path of a tuning file")
         try:
             if p.stat().st_size > MAX_TUNING_BYTES:
                 raise InputError(f"{where} is larger than {MAX_TUNING_BYTES} bytes: not a "

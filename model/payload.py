@@ -73,22 +73,19 @@ def payload_accelerations(q, force, m_v, m_p, length, attached, hook=None):
     ea = ca.jacobian(e, alpha)                 # de/dalpha
     eb = ca.jacobian(e, beta)                  # de/dbeta
     e_dot = ea * da + eb * db
-    moment = None
-    if hook is None:
-        tension = m_v * m_p / (m_v + m_p) * (length * ca.dot(e_dot, e_dot)
-                                            - ca.dot(force, e) / m_v)
-        acc_hook = force / m_v + tension * e / m_v          # less gravity (it cancels)
-    else:
+    # The hook's acceleration less gravity (it cancels), without the tension (h0) and per unit
+    # tension (h1); at the centre of mass these are F / m_v and e / m_v.
+    h0, h1, moment = force / m_v, e / m_v, None
+    if hook is not None:
         R, r, w, w_dot0, inertia = (hook[k] for k in ("R", "r", "w", "w_dot", "inertia"))
-        # The hook's acceleration less gravity, without the tension, and per unit tension.
-        h0 = force / m_v + ca.mtimes(R, ca.cross(w_dot0, r) + ca.cross(w, ca.cross(w, r)))
+        h0 = h0 + ca.mtimes(R, ca.cross(w_dot0, r) + ca.cross(w, ca.cross(w, r)))
         dw_per_t = ca.mtimes(ca.diag(1.0 / inertia), ca.cross(r, ca.mtimes(R.T, e)))
-        h1 = e / m_v + ca.mtimes(R, ca.cross(dw_per_t, r))
-        # m_p e . (payload acc.) = m_p e . g - T, payload acc. = hook acc. + l e''
-        # and e . e'' = -|e'|^2:  T (1 + m_p e . h1) = m_p (l |e'|^2 - e . h0).
-        tension = m_p * (length * ca.dot(e_dot, e_dot) - ca.dot(e, h0)) / (
-            1.0 + m_p * ca.dot(e, h1))
-        acc_hook = h0 + tension * h1
+        h1 = h1 + ca.mtimes(R, ca.cross(dw_per_t, r))
+    # m_p e . (payload acc.) = m_p e . g - T, payload acc. = hook acc. + l e'' and
+    # e . e'' = -|e'|^2:  T (1 + m_p e . h1) = m_p (l |e'|^2 - e . h0).
+    tension = m_p * (length * ca.dot(e_dot, e_dot) - ca.dot(e, h0)) / (1.0 + m_p * ca.dot(e, h1))
+    acc_hook = h0 + tension * h1
+    if hook is not None:
         moment = attached * tension * ca.cross(r, ca.mtimes(R.T, e))
     # l e'' = payload acc. - hook acc. (gravity cancels) = -T e / m_p - acc_hook
     e_ddot = (-tension * e / m_p - acc_hook) / length

@@ -732,6 +732,15 @@ def _cmd_tune(a) -> int:
     from .analysis.spec_tuning import tune_from_specs
     from .model.dynamics import CHANNELS
     if a.robust:
+        given = [o for o, v in (("--settling-time", a.settling_time),
+                                ("--bandwidth", a.bandwidth), ("--ratio", a.ratio))
+                 + tuple((f"--settling-time-{c}", getattr(a, f"settling_time_{c}"))
+                         for c in CHANNELS) if v is not None]
+        if a.channels != "z,phi,theta,psi":
+            given.append("--channels")
+        if given:
+            raise InputError(f"{given[0]} does not apply to --robust (it tunes the altitude "
+                             "loop over the loads; only --phase-margin-deg is taken)")
         return _cmd_tune_robust(a)
     a.phase_margin_deg = 45.0 if a.phase_margin_deg is None else a.phase_margin_deg
     chans = [c.strip() for c in a.channels.split(",") if c.strip()]
@@ -740,9 +749,13 @@ def _cmd_tune(a) -> int:
         raise InputError(f"--channels: {(bad or [''])[0]!r} is not a channel; allowed: "
                          + ", ".join(CHANNELS))
     specs = {}
+    if a.settling_time is not None and a.bandwidth is not None:
+        raise InputError("give --settling-time or --bandwidth, not both (--settling-time-CH "
+                         "sets one channel's)")
     for ch in chans:
-        ts = getattr(a, f"settling_time_{ch}") or a.settling_time
-        if (ts is None) == (a.bandwidth is None) and getattr(a, f"settling_time_{ch}") is None:
+        per = getattr(a, f"settling_time_{ch}")
+        ts = a.settling_time if per is None else per
+        if ts is None and a.bandwidth is None:
             raise InputError("give --settling-time (or --settling-time-CH) or --bandwidth")
         sp_ = {"phase_margin_deg": a.phase_margin_deg}
         if ts is not None:
@@ -752,7 +765,11 @@ def _cmd_tune(a) -> int:
         if a.ratio is not None:
             sp_["ratio"] = a.ratio
         specs[ch] = sp_
-    res = tune_from_specs(specs, a.controller, check=not a.no_check, **_physics(a))
+    try:
+        res = tune_from_specs(specs, a.controller, check=not a.no_check, **_physics(a))
+    except InputError as exc:           # the library's names, as the options
+        raise InputError(str(exc).replace("phase_margin = ", "--phase-margin-deg = ")
+                         .replace("ratio w0/wc", "--ratio")) from None
     if a.json:
         print(json.dumps(res.as_dict(), indent=2))
         return 0
