@@ -420,7 +420,7 @@ def plot_disturbance_responses(study, path: Path, title: str) -> Path:
                     y, ylabel = (r[ch] - r[f"{ch}_ref"]) * k, f"{name} error [{unit}]"
                 elif "cable_beta" in r.columns:     # nothing tilts: show the swing
                     y = np.where(np.isnan(r["payload_x"]), np.nan, np.degrees(r["cable_beta"]))
-                    ylabel = "cable angle β [deg] (until cut)"
+                    ylabel = "cable angle β [deg]"
                 else:                               # nothing tilts: show the lifts' sum
                     y = r["L1"] + r["L2"] + r["L3"] + r["L4"]
                     ylabel = "total lift [N]"
@@ -430,7 +430,7 @@ def plot_disturbance_responses(study, path: Path, title: str) -> Path:
             ax.set_ylabel(ylabel)
             ax.grid(True, alpha=0.3)
             if j == 0:
-                ax.set_title(study.labels[s], loc="left", fontsize=9)
+                ax.set_title(study.labels[s], loc="left", fontsize=9, pad=13)
             if i == 0 and j == 1:
                 ax.legend(fontsize=8, loc="upper right")
     for ax in axes[-1]:

@@ -128,7 +128,8 @@ def section_disturbances(ctx: ReportContext) -> Section:
                "peak lift [N]"], rows),
         Figure(f"{d}/responses.png",
                "Each disturbance alone in hover: altitude error (left) and the error of the "
-               "attitude channel that moved most (right), every controller."),
+               "attitude channel that moved most (right; where no angle moved, the total lift or the "
+               "cable angle until the cut), every controller."),
         Paragraph(
             "Ranking (the geometric mean, over the scenarios and the channels each reaches, of "
             "a controller's IAE divided by the best controller's there; 1 is best everywhere): "
