@@ -197,7 +197,9 @@ _DRIFTING = ("x", "y", "vx", "vy")
 
 def _divergence(X: np.ndarray, grid: np.ndarray, names, bound: float) -> dict | None:
     bounded = np.array([n not in _DRIFTING for n in names])
-    peak = np.abs(X).max(axis=0)             # NaN propagates: one pass decides the usual case
+    # NaN propagates through max and min: one pass each decides the usual case, with no
+    # |X| temporary (3.4 MB for bp-aladrc, a third of this check's time)
+    peak = np.maximum(X.max(axis=0), -X.min(axis=0))
     if np.all(np.isfinite(peak)) and np.all(peak[bounded] <= bound):
         return None
     bad = ~np.isfinite(X) | ((np.abs(X) > bound) & bounded[None, :])
