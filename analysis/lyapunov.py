@@ -106,11 +106,19 @@ def _V_terms(ctrl, e1, e1dot, khat_p, khat_d, m_hat, m_true):
     return V, bound
 
 
-def _vehicle(m_true: float, kinematics: str = "paper") -> VehicleParams:
-    """The vehicle with its 5 kg frame and a load making the total ``m_true`` (5 to 11 kg)."""
-    v0 = VehicleParams(kinematics=kinematics)
+def _base(vehicle=None) -> VehicleParams:
+    """The vehicle the check runs on: the paper's, or a user's (an object or a vehicle file)."""
+    from ..model.vehicle_file import as_vehicle
+    return as_vehicle(vehicle) or VehicleParams()
+
+
+def _vehicle(m_true: float, kinematics: str = "paper", base=None) -> VehicleParams:
+    """The vehicle (the paper's 5 kg frame, or ``base``) with a load making the total
+    ``m_true`` (5 to 11 kg for the paper's: frame to frame plus its largest load)."""
+    v0 = _base(base).with_overrides(kinematics=kinematics)
     check_range("true mass", m_true, v0.vehicle_mass, v0.vehicle_mass + v0.max_load)
-    return v0.with_overrides(load_mass=m_true - v0.vehicle_mass)
+    # clamped: m_true - frame can round past the largest load (2.4 - 1.6 > 0.8)
+    return v0.with_overrides(load_mass=min(max(m_true - v0.vehicle_mass, 0.0), v0.max_load))
 
 
 def _controller(w0_scale: float = 1.0, vehicle=None, controller="bp-aladrc", **params):
@@ -140,7 +148,7 @@ def _euler_accelerations(xp, L, v: VehicleParams):
 
 
 def exact_observer_graph(m_true: float, kinematics: str = "paper", controller="bp-aladrc",
-                         **params) -> LyapunovGraph:
+                         vehicle=None, **params) -> LyapunovGraph:
     """The proof's setting: the observer states are the plant states and the total
     disturbance is cancelled exactly, so each attitude channel obeys y'' = u_p (for the rigid
     body: the Euler-angle accelerations, whatever the body rates do). The adaptive laws, the
@@ -150,8 +158,8 @@ def exact_observer_graph(m_true: float, kinematics: str = "paper", controller="b
     States: the 12 plant states (``kinematics``), then kp_state/kd_state per channel and
     mass_state.
     """
-    v0 = VehicleParams()
-    v = _vehicle(m_true, kinematics)
+    v0 = _base(vehicle)
+    v = _vehicle(m_true, kinematics, v0)
     _, ctrl = _controller(vehicle=v, controller=controller, bp_enabled=False,
                           mass=v0.total_mass, **params)
     plant_names = dyn.state_names(v)
@@ -227,15 +235,15 @@ def _plant_spec(names) -> list:
 
 
 def full_graph(m_true: float | None = None, w0_scale: float = 1.0, kinematics: str = "paper",
-               controller="bp-aladrc", **params) -> LyapunovGraph:
+               controller="bp-aladrc", vehicle=None, **params) -> LyapunovGraph:
     """The full closed loop as simulated (plant + LESO + network + adaptive states), with V
     built from the observer-based errors the laws use (e1 = r - z1, e1' = r' - z2); the
     plant's ``kinematics`` and the controller's ``allocation`` (in ``params``) as simulated."""
     from ..sim.closed_loop import build_closed_loop
     from ..sim.references import ReferenceSet, Step
-    v0 = VehicleParams()
+    v0 = _base(vehicle)
     v = v0.with_overrides(kinematics=kinematics) if m_true is None else \
-        _vehicle(m_true, kinematics)
+        _vehicle(m_true, kinematics, v0)
     _, ctrl = _controller(w0_scale, vehicle=v, controller=controller, mass=v0.total_mass,
                           **params)
     hover = ReferenceSet(z=Step(6.0), phi=Step(0.0), theta=Step(0.0), psi=Step(0.0))
@@ -384,13 +392,15 @@ def evaluate(g: LyapunovGraph, X: np.ndarray, m_true: float, threads: int = 2):
 
 
 def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
-          region: Region | None = None, masses=(5.0, 6.5, 8.0, 9.5, 11.0), w0_scale: float = 1.0,
+          region: Region | None = None, masses=None, w0_scale: float = 1.0,
           tolerance: float = TOLERANCE, kinematics: str = "paper", controller="bp-aladrc",
-          **params) -> dict:
+          vehicle=None, **params) -> dict:
     """Sample V' and the claimed bound; a plain-data result (the CLI's ``--json``).
 
-    The true mass takes each of ``masses`` (kg) for an equal share of the samples (the graph
-    is built once per mass and evaluated in one mapped call). ``kinematics`` is the plant's;
+    The true mass takes each of ``masses`` (kg; default five from the frame alone to the
+    frame with its largest load) for an equal share of the samples (the graph is built once
+    per mass and evaluated in one mapped call). ``vehicle``: the paper's (default), or a
+    user's ``VehicleParams`` or vehicle file (model/vehicle_file.py). ``kinematics`` is the plant's;
     the controller's ``allocation`` is one of ``params``. The rates sampled are the plant's
     rate states (Euler rates or body rates, within the same box).
     """
@@ -399,9 +409,12 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
     samples = checked("samples", samples)
     seed = checked("seed", seed)
     region = region or Region()
-    v = VehicleParams()
+    v = _base(vehicle)
     mass_bounds = (v.vehicle_mass, v.vehicle_mass + v.max_load)
-    _, ctrl0 = _controller(w0_scale, VehicleParams(kinematics=kinematics), controller, **params)
+    if masses is None:      # five, from the frame alone to the largest load (5 to 11 kg)
+        masses = tuple(round(float(m), 12) for m in np.linspace(*mass_bounds, 5))
+    _, ctrl0 = _controller(w0_scale, v.with_overrides(kinematics=kinematics), controller,
+                           **params)
     p = ctrl0.params
     rng = np.random.default_rng(seed)
     per = [samples // len(masses) + (1 if i < samples % len(masses) else 0)
@@ -411,9 +424,9 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
     for m_true, n in zip(masses, per):
         if n == 0:
             continue
-        g = (exact_observer_graph(m_true, kinematics, controller, **params)
+        g = (exact_observer_graph(m_true, kinematics, controller, v, **params)
              if setting == "exact-observer"
-             else full_graph(m_true, w0_scale, kinematics, controller, **params))
+             else full_graph(m_true, w0_scale, kinematics, controller, v, **params))
         names = g.state_names
         X, rad = sample(g, region, n, rng, m_true, mass_bounds, (p.pd_lower, p.pd_upper))
         Vs, Ds, Bs, Ls = evaluate(g, X, m_true)
@@ -439,7 +452,7 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
         "controller": ctrl0.name, "kinematics": kinematics, "allocation": p.allocation,
         "region": asdict(region) | {"true_mass_kg": list(masses),
                                     "gains": f"[{p.pd_lower:g}, {p.pd_upper:g}] x nominal",
-                                    "mass_estimate_kg": list(mass_bounds)},
+                                    "mass_estimate_kg": [round(b, 12) for b in mass_bounds]},
         "sampler": f"uniform in the {region.kind} (numpy PCG64)",
         "excluded_radius": region.excluded,
         "fraction_vdot_nonpositive": float(nonpos.mean()),
@@ -622,7 +635,7 @@ def lyapunov(setting: str = "exact-observer", samples: int = 20000, seed: int = 
     kinematics : {"paper", "rigid-body"}
         The plant's.
     **options
-        ``region``, ``masses``, ``w0_scale``, ``tolerance`` of :func:`check`, or the
+        ``region``, ``masses``, ``w0_scale``, ``tolerance``, ``vehicle`` of :func:`check`, or the
         controller's parameters (``allocation``, ``pd_rate``, ...).
 
     Returns

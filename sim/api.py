@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from dataclasses import dataclass, fields, is_dataclass, replace
 from typing import Any
 
@@ -116,10 +118,10 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
     cs = get_case(case)
     if isinstance(controller, str) and controller not in CONTROLLERS:
         raise InputError(f"controller = {controller!r} is not known; allowed: " + ", ".join(CONTROLLERS))
-    base = overrides.pop("vehicle", None)
+    from ..model.vehicle_file import as_vehicle
+    given = overrides.pop("vehicle", None)
+    base = as_vehicle(given)                               # an object, or a vehicle file
     base = VehicleParams() if base is None else base
-    if not isinstance(base, VehicleParams):
-        raise InputError(f"vehicle must be a VehicleParams, not {type(base).__name__}")
     reference = overrides.pop("reference", None)
     reference = cs.reference if reference is None else reference
     if not isinstance(reference, ReferenceSet):
@@ -210,6 +212,8 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
     else:
         dist = noise_sequence(noise, settings.n_out - 1, seed)
     dist = _held_inputs(dist, wind, vehicle, settings, seed)
+    if isinstance(given, (str, Path)):
+        meta["vehicle_file"] = str(Path(given).resolve())
     meta["wind"] = wind.describe()
     meta["rotors"] = ({"model": "ideal"} if vehicle.motor_tau == 0 else
                       {"model": "first-order lag", "tau_s": vehicle.motor_tau,

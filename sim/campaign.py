@@ -78,6 +78,15 @@ class Campaign:
         for k, v in self.grid.items():
             if not isinstance(v, (list, tuple)) or not v:
                 raise InputError(f"grid.{k} must be a non-empty list")
+        if "vehicle" in self.grid or "vehicle" in self.random:
+            raise InputError("vehicle can only be fixed (a vehicle file or object); vary its "
+                             "fields by name in grid or random (grid.vehicle_mass = [...])")
+        if "vehicle" in self.fixed:
+            # Read now: the rows are tied to what the file held (the specification hash sees
+            # every field), not to a path whose contents may change before a rerun.
+            from ..model.vehicle_file import as_vehicle
+            object.__setattr__(self, "fixed", self.fixed | {
+                "vehicle": as_vehicle(self.fixed["vehicle"])})
         for k, spec in self.random.items():
             _check_draw(k, spec)
         if self.random and self.samples < 1:
@@ -225,6 +234,10 @@ def load_campaign(path: str | Path) -> Campaign:
             not all(isinstance(p, str) for p in imports):
         raise InputError(f"campaign file {path}: key 'import' must be a list of file paths")
     data["imports"] = tuple(str((path.parent / p).resolve()) for p in imports)
+    fixed = data.get("fixed")
+    if isinstance(fixed, dict) and isinstance(fixed.get("vehicle"), str):
+        # a vehicle file, like an import, relative to the campaign file
+        data["fixed"] = fixed | {"vehicle": str((path.parent / fixed["vehicle"]).resolve())}
     try:
         return Campaign(**data)
     except InputError as exc:
@@ -287,10 +300,13 @@ def _controller_key(controller):
     return {"class": f"{cls.__module__}.{cls.__qualname__}", "describe": controller.describe()}
 
 
-def run_scenario(c: Campaign, sc: Scenario) -> dict:
-    """One row: parameters, seed, metrics and exit status; a failure is a row with its reason."""
+def run_scenario(c: Campaign, sc: Scenario, spec: str | None = None) -> dict:
+    """One row: parameters, seed, metrics and exit status; a failure is a row with its reason.
+    ``spec``: :func:`spec_hash` of ``c`` when the caller has it (a batch computes it once: it
+    serialises the whole grid, 0.4 ms a row for a 1000-point grid)."""
     from .api import prepare
-    row = {"id": sc.id, "params": sc.params, "seed": sc.seed, "spec": spec_hash(c)}
+    row = {"id": sc.id, "params": sc.params, "seed": sc.seed,
+           "spec": spec_hash(c) if spec is None else spec}
     try:
         s = prepare(c.case, c.controller, seed=sc.seed, **(c.fixed | sc.params))
         # The row needs the metrics only: the same values as a full simulate() (tested),
@@ -348,7 +364,8 @@ def run_chunk(c: Campaign, chunk: list[Scenario]) -> list[dict]:
     the structure's graph is built at most once in this process, every scenario runs on it."""
     _keep_large_blocks()
     load_imports(c.imports)
-    return [run_scenario(c, sc) for sc in chunk]
+    spec = spec_hash(c)
+    return [run_scenario(c, sc, spec) for sc in chunk]
 
 
 _MALLOC_TUNED = False

@@ -58,15 +58,21 @@ def get_case(number) -> CaseStudy:
     return CASES[number]
 
 
-def run_folder(case: int, kinematics: str = "paper", allocation: str = "paper") -> str:
-    """Output folder of a case's runs: ``case1`` for the paper's kinematics and allocation
-    (the reproduction), ``case1_rigid-body``, ``case1_rigid-body_decoupled``, ... otherwise,
-    so runs on different physics never overwrite each other.
+def run_folder(case: int, kinematics: str = "paper", allocation: str = "paper",
+               vehicle: str | None = None) -> str:
+    """Output folder of a case's runs: ``case1`` for the paper's vehicle, kinematics and
+    allocation (the reproduction), ``case1_rigid-body``, ``case1_rigid-body_decoupled``,
+    ``case1_vehicle-NAME`` (a user's vehicle file NAME.toml), ... otherwise, so runs on
+    different physics never overwrite each other.
 
     Examples
     --------
     >>> run_folder(1, "rigid-body", "decoupled")
     'case1_rigid-body_decoupled'
+    >>> run_folder(1, vehicle="light_quad")
+    'case1_vehicle-light_quad'
     """
     base = case if isinstance(case, str) else f"case{case}"
+    if vehicle is not None:
+        base += f"_vehicle-{vehicle}"
     return base + "".join(f"_{v}" for v in (kinematics, allocation) if v != "paper")

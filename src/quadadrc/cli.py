@@ -75,20 +75,47 @@ def _add_sampled(p, ts_help: str, ts_default: float | None = None) -> None:
 
 
 def _add_physics(p, kinematics: bool = True) -> None:
-    """--kinematics (the plant) and --allocation (the controllers), both default 'paper'."""
+    """--vehicle (a user's vehicle file), --kinematics (the plant; default the vehicle's,
+    'paper' for the paper's vehicle) and --allocation (the controllers, default 'paper')."""
     from .controllers.base import ALLOCATIONS
     from .model.params import KINEMATICS
+    p.add_argument("--vehicle", default=None, metavar="FILE",
+                   help="a vehicle file (TOML; `quadadrc vehicle` prints the template): the "
+                        "masses, inertias, arm, drag and rotor limits of your quadrotor "
+                        "(default: the paper's)")
     if kinematics:
-        p.add_argument("--kinematics", choices=KINEMATICS, default="paper",
+        p.add_argument("--kinematics", choices=KINEMATICS, default=None,
                        help="plant: 'paper' (Euler rates as body rates, the reproduction) or "
-                            "'rigid-body' (body rates, Z-Y-X kinematics)")
+                            "'rigid-body' (body rates, Z-Y-X kinematics); default the "
+                            "vehicle's ('paper' for the paper's vehicle)")
     p.add_argument("--allocation", choices=ALLOCATIONS, default="paper",
                    help="attitude commands to the mixer: 'paper' (as body accelerations) or "
                         "'decoupled' (Euler accelerations mapped through W(eta))")
 
 
+def _resolve_vehicle(a) -> None:
+    """Read --vehicle once (a bad file is one line, exit 2, before any work) and default
+    --kinematics to the vehicle's."""
+    a.vehicle_params = None
+    if getattr(a, "vehicle", None) is not None:
+        from .model.vehicle_file import load_vehicle
+        a.vehicle_params = load_vehicle(a.vehicle)
+    if hasattr(a, "kinematics") and a.kinematics is None:
+        a.kinematics = a.vehicle_params.kinematics if a.vehicle_params else "paper"
+
+
+def _vehicle_label(a) -> str | None:
+    """A folder-name label of --vehicle (its file name, plain characters only)."""
+    if getattr(a, "vehicle", None) is None:
+        return None
+    import re
+    return re.sub(r"[^A-Za-z0-9_-]+", "_", Path(a.vehicle).stem).strip("_") or "vehicle"
+
+
 def _physics(a) -> dict:
     kw = {"allocation": a.allocation}
+    if getattr(a, "vehicle_params", None) is not None:
+        kw["vehicle"] = a.vehicle_params
     if hasattr(a, "kinematics"):
         kw["kinematics"] = a.kinematics
     return kw
@@ -350,6 +377,12 @@ def _parser() -> argparse.ArgumentParser:
                        help="a Python file to load first (its register_controller calls make "
                             "its controllers available by name); may be repeated")
 
+    ve = sub.add_parser("vehicle", help="print a vehicle file: the paper's vehicle (the "
+                                        "template to edit) or yours, checked and complete")
+    ve.add_argument("--vehicle", default=None, metavar="FILE",
+                    help="a vehicle file to check and print with every field (default: the "
+                         "paper's vehicle)")
+
     r = sub.add_parser("report", help="generate the analysis report")
     r.add_argument("--out", type=_out, required=True, help="output folder")
     r.add_argument("--no-verify", action="store_true", help="skip the verification re-runs")
@@ -427,7 +460,7 @@ def _cmd_simulate(a) -> int:
     out = OutputDir(a.out, force=a.force)
     kw = {"verify": a.verify, "seed": a.seed, "method": a.method, "compiled": a.compiled}
     kw |= _physics(a)
-    folder = run_folder(a.case, a.kinematics, a.allocation)
+    folder = run_folder(a.case, a.kinematics, a.allocation, _vehicle_label(a))
     if a.noise_hold is not None:
         if a.case != 2:
             raise InputError(f"--noise-hold applies to Case 2 (the noise case), not Case {a.case}")
@@ -517,7 +550,8 @@ def _cmd_linearize(a) -> int:
         op = operating_point(a.op)
     # The controller keeps its own mass value (tuned for take-off with 3 kg) so that a
     # different true load shows as b/b0 != 1 in the altitude channel.
-    kw = {"mass": a.controller_mass or VehicleParams().total_mass}
+    vehicle = a.vehicle_params or VehicleParams()
+    kw = {"mass": a.controller_mass or vehicle.total_mass}
     if a.load_mass is not None:
         kw["load_mass"] = a.load_mass
     for opt in ("motor_tau", "sensor_delay", "tuning"):
@@ -526,7 +560,7 @@ def _cmd_linearize(a) -> int:
     if a.tuning is not None and (a.w0 is not None or a.wc is not None):
         raise InputError("--tuning sets w0 and wc: give it or --w0/--wc, not both")
     if a.w0 is not None or a.wc is not None:
-        kw |= scaled_tuning(VehicleParams(), w0=a.w0, wc=a.wc)
+        kw |= scaled_tuning(vehicle, w0=a.w0, wc=a.wc)
     if a.map:
         if a.op != "hover" or given or a.ts is not None or a.discretization is not None:
             raise InputError("--map scans held roll and pitch itself: it takes no --op, "
@@ -534,7 +568,8 @@ def _cmd_linearize(a) -> int:
                              "--discretization")
         if a.force and a.out is None:
             raise InputError("--force applies to --out (the files of the map)")
-        return _linearize_map(a, kw)
+        return _linearize_map(a, kw | ({"vehicle": a.vehicle_params} if a.vehicle_params
+                                       else {}))
     if a.out is not None or a.force:
         raise InputError("--out and --force apply to --map (the figure and JSON of the map)")
     if a.discretization is not None and a.ts is None:
@@ -578,7 +613,8 @@ def _cmd_linearize(a) -> int:
 def _linearize_map(a, kw: dict) -> int:
     from .analysis.stability_map import boundary_along, stability_map
     from .outdir import OutputDir
-    name = f"stability_map_{a.controller}_{a.kinematics}_{a.allocation}"
+    name = f"stability_map_{a.controller}_{a.kinematics}_{a.allocation}" + (
+        f"_{_vehicle_label(a)}" if a.vehicle_params else "")
     out = None
     if a.out is not None:                   # every target checked before the work
         out = OutputDir(a.out, force=a.force)
@@ -679,6 +715,12 @@ def _cmd_campaign(a) -> int:
         from .controllers.tuning_file import load_tuning
         load_tuning(a.tuning)                       # checked now, read again by each worker
         c = _replace(c, fixed=c.fixed | {"tuning": str(Path(a.tuning).resolve())})
+    if a.vehicle_params is not None:
+        from dataclasses import replace as _replace
+        if "vehicle" in c.fixed:
+            raise InputError(f"--vehicle and the campaign file's fixed.vehicle both give the "
+                             "vehicle; give one")
+        c = _replace(c, fixed=c.fixed | {"vehicle": a.vehicle_params})
     out = OutputDir(a.out, force_option=None)
     res_rel, sum_rel = f"{c.name}.jsonl", f"{c.name}_summary.json"
     for rel in (res_rel, sum_rel):
@@ -700,6 +742,21 @@ def _cmd_campaign(a) -> int:
             m = s["metrics"][k]
             print(f"  {k}: mean {m['mean']:.3f}, std {m['std']:.3f}, min {m['min']:.3f}, "
                   f"max {m['max']:.3f} (n = {m['n']})")
+    return 0
+
+
+def _cmd_vehicle(a) -> int:
+    from .model.params import VehicleParams
+    from .model.vehicle_file import vehicle_text
+    v = a.vehicle_params or VehicleParams()
+    print(vehicle_text(v), end="")
+    hover = [(m, m * v.g / 4.0) for m in (v.total_mass, v.vehicle_mass + v.max_load)]
+    print(f"\n# checked: hover needs {hover[0][1]:.4g} N a rotor at take-off "
+          f"({hover[0][0]:g} kg) and {hover[1][1]:.4g} N with the largest load "
+          f"({hover[1][0]:g} kg), of lift_max = {v.lift_max:g} N (thrust/weight "
+          f"{v.lift_max / hover[0][1]:.3g} and {v.lift_max / hover[1][1]:.3g})")
+    print("# the controllers' default bandwidths are the paper vehicle's: tune yours with "
+          "`quadadrc tune --vehicle FILE`")
     return 0
 
 
@@ -738,6 +795,9 @@ def _cmd_tune(a) -> int:
                          for c in CHANNELS) if v is not None]
         if a.channels != "z,phi,theta,psi":
             given.append("--channels")
+        # It tunes the paper's vehicle over its 0-6 kg of load, on the paper's physics.
+        given += [o for o, v in (("--vehicle", a.vehicle), ("--kinematics", a.kinematics),
+                                 ("--allocation", a.allocation)) if v not in (None, "paper")]
         if given:
             raise InputError(f"{given[0]} does not apply to --robust (it tunes the altitude "
                              "loop over the loads; only --phase-margin-deg is taken)")
@@ -844,10 +904,11 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_USAGE
     args = _parser().parse_args(argv)
     try:
+        _resolve_vehicle(args)
         return {"simulate": _cmd_simulate, "report": _cmd_report,
                 "linearize": _cmd_linearize, "lyapunov": _cmd_lyapunov,
                 "codegen": _cmd_codegen, "campaign": _cmd_campaign,
-                "tune": _cmd_tune}[args.command](args)
+                "tune": _cmd_tune, "vehicle": _cmd_vehicle}[args.command](args)
     except InputError as exc:
         sys.stderr.write(f"quadadrc: error: {_one_line(exc)}\n")
         return EXIT_USAGE
