@@ -112,10 +112,11 @@ def _base(vehicle=None) -> VehicleParams:
     return as_vehicle(vehicle) or VehicleParams()
 
 
-def _vehicle(m_true: float, kinematics: str = "paper", base=None) -> VehicleParams:
+def _vehicle(m_true: float, kinematics: str | None = None, base=None) -> VehicleParams:
     """The vehicle (the paper's 5 kg frame, or ``base``) with a load making the total
     ``m_true`` (5 to 11 kg for the paper's: frame to frame plus its largest load)."""
-    v0 = _base(base).with_overrides(kinematics=kinematics)
+    v0 = _base(base)
+    v0 = v0.with_overrides(kinematics=kinematics or v0.kinematics)
     check_range("true mass", m_true, v0.vehicle_mass, v0.vehicle_mass + v0.max_load)
     # clamped: m_true - frame can round past the largest load (2.4 - 1.6 > 0.8)
     return v0.with_overrides(load_mass=min(max(m_true - v0.vehicle_mass, 0.0), v0.max_load))
@@ -147,7 +148,7 @@ def _euler_accelerations(xp, L, v: VehicleParams):
     return rates, ca.jtimes(rates[1:4], xp, xp_dot)
 
 
-def exact_observer_graph(m_true: float, kinematics: str = "paper", controller="bp-aladrc",
+def exact_observer_graph(m_true: float, kinematics: str | None = None, controller="bp-aladrc",
                          vehicle=None, **params) -> LyapunovGraph:
     """The proof's setting: the observer states are the plant states and the total
     disturbance is cancelled exactly, so each attitude channel obeys y'' = u_p (for the rigid
@@ -234,7 +235,8 @@ def _plant_spec(names) -> list:
     return spec
 
 
-def full_graph(m_true: float | None = None, w0_scale: float = 1.0, kinematics: str = "paper",
+def full_graph(m_true: float | None = None, w0_scale: float = 1.0,
+               kinematics: str | None = None,
                controller="bp-aladrc", vehicle=None, **params) -> LyapunovGraph:
     """The full closed loop as simulated (plant + LESO + network + adaptive states), with V
     built from the observer-based errors the laws use (e1 = r - z1, e1' = r' - z2); the
@@ -242,7 +244,7 @@ def full_graph(m_true: float | None = None, w0_scale: float = 1.0, kinematics: s
     from ..sim.closed_loop import build_closed_loop
     from ..sim.references import ReferenceSet, Step
     v0 = _base(vehicle)
-    v = v0.with_overrides(kinematics=kinematics) if m_true is None else \
+    v = v0.with_overrides(kinematics=kinematics or v0.kinematics) if m_true is None else \
         _vehicle(m_true, kinematics, v0)
     _, ctrl = _controller(w0_scale, vehicle=v, controller=controller, mass=v0.total_mass,
                           **params)
@@ -393,8 +395,8 @@ def evaluate(g: LyapunovGraph, X: np.ndarray, m_true: float, threads: int = 2):
 
 def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
           region: Region | None = None, masses=None, w0_scale: float = 1.0,
-          tolerance: float = TOLERANCE, kinematics: str = "paper", controller="bp-aladrc",
-          vehicle=None, **params) -> dict:
+          tolerance: float = TOLERANCE, kinematics: str | None = None,
+          controller="bp-aladrc", vehicle=None, **params) -> dict:
     """Sample V' and the claimed bound; a plain-data result (the CLI's ``--json``).
 
     The true mass takes each of ``masses`` (kg; default five from the frame alone to the
@@ -410,6 +412,11 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
     seed = checked("seed", seed)
     region = region or Region()
     v = _base(vehicle)
+    kinematics = kinematics or v.kinematics        # None: the vehicle's ("paper" for the paper's)
+    if v.max_load <= 0.0:
+        raise InputError(f"max_load = {v.max_load:g} kg: the check samples the mass estimate "
+                         "between the frame alone and the frame with its largest load, so "
+                         "it needs max_load > 0 kg (a vehicle that carries something)")
     mass_bounds = (v.vehicle_mass, v.vehicle_mass + v.max_load)
     if masses is None:      # five, from the frame alone to the largest load (5 to 11 kg)
         masses = tuple(round(float(m), 12) for m in np.linspace(*mass_bounds, 5))
@@ -450,6 +457,7 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
     return {
         "setting": setting, "samples": int(keep.sum()), "seed": seed,
         "controller": ctrl0.name, "kinematics": kinematics, "allocation": p.allocation,
+        "vehicle": asdict(v.with_overrides(kinematics=kinematics)),
         "region": asdict(region) | {"true_mass_kg": list(masses),
                                     "gains": f"[{p.pd_lower:g}, {p.pd_upper:g}] x nominal",
                                     "mass_estimate_kg": [round(b, 12) for b in mass_bounds]},
@@ -490,6 +498,14 @@ def quadratic(controller="bp-aladrc", op="hover", samples: int = 4000, seed: int
     sel = _loop_states(names, lm.sys.A)       # network weights and adapted gains set aside
     A = lm.sys.A[np.ix_(sel, sel)]
     snames = [names[j] for j in sel]
+    head = {"controller": cl.controller.name, "op": lm.op.name, "state_names": snames,
+            "kinematics": cl.vehicle.kinematics, "allocation": cl.controller.allocation,
+            "vehicle": asdict(cl.vehicle)}
+    lead = float(np.linalg.eigvals(A).real.max())
+    if lead >= -1e-9:
+        # No quadratic Lyapunov function exists for a loop that is not asymptotically stable:
+        # A^T P + P A = -Q would give an indefinite P (a result, not an error).
+        return head | {"exists": False, "max_real_part": lead}
     scale = np.array([_phys_scale(n) for n in snames])
     S, Si = np.diag(scale), np.diag(1 / scale)
     At = Si @ A @ S
@@ -530,8 +546,8 @@ def quadratic(controller="bp-aladrc", op="hover", samples: int = 4000, seed: int
     Xp[:, full_idx] += dP
     fp = np.asarray(ca.Function("f", [x], [f[full_idx]]).map(len(G))(Xp.T)).T
     plane_ok = 2 * np.einsum("ij,jk,ik->i", dP, P, fp) < 0
-    return {"controller": cl.controller.name, "op": lm.op.name, "state_names": snames,
-            "kinematics": cl.vehicle.kinematics, "allocation": cl.controller.allocation,
+    return head | {
+            "exists": True, "max_real_part": lead,
             "_plane_phi_theta": (G, plane_ok, Ps),
             "A": A.tolist(), "P": P.tolist(), "Q": Q.tolist(),
             "lyap_residual_relative": float(resid), "P_min_eig": float(eigP.min()),
@@ -616,7 +632,7 @@ def along_result(result) -> np.ndarray:
 
 
 def lyapunov(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
-             controller="bp-aladrc", kinematics: str = "paper", **options) -> dict:
+             controller="bp-aladrc", kinematics: str | None = None, **options) -> dict:
     """Sample the paper's Lyapunov claim (Eq. 46-50: V' <= -sum mu sigma^2) for the adaptive
     laws as implemented.
 
@@ -632,8 +648,8 @@ def lyapunov(setting: str = "exact-observer", samples: int = 20000, seed: int = 
     controller : str or Controller
         A controller with the adaptive laws of Eq. 46 (the ``lyapunov`` capability: the
         BP-ALADRC family), by name or as an object.
-    kinematics : {"paper", "rigid-body"}
-        The plant's.
+    kinematics : {"paper", "rigid-body"}, optional
+        The plant's; default the vehicle's (``"paper"`` for the paper's vehicle).
     **options
         ``region``, ``masses``, ``w0_scale``, ``tolerance``, ``vehicle`` of :func:`check`, or the
         controller's parameters (``allocation``, ``pd_rate``, ...).

@@ -67,6 +67,7 @@ class SpecTuning:
     channels: dict                # channel -> ChannelDesign
     linear_pm_deg: dict = field(default_factory=dict)        # full loop, every channel closed
     simulated_settling: dict = field(default_factory=dict)   # s, hover step, 2 % band
+    vehicle: dict | None = None   # the vehicle tuned for (VehicleParams fields; for the reader)
 
     def tuning(self) -> dict:
         """{channel: {"w0", "wc", "b0"}}: the overrides of ``simulate`` (``tuning=``)."""
@@ -78,7 +79,8 @@ class SpecTuning:
                 "channels": self.tuning(), "specs": self.specs,
                 "design": {ch: asdict(d) for ch, d in self.channels.items()},
                 "checks": {"linear_phase_margin_deg": self.linear_pm_deg,
-                           "simulated_settling_time_s": self.simulated_settling}}
+                           "simulated_settling_time_s": self.simulated_settling},
+                "vehicle": self.vehicle}
 
 
 def _settling(T) -> float | None:
@@ -248,7 +250,8 @@ def tune_from_specs(specs: dict, controller: str = "ladrc", check: bool = True,
     lin = analyse(controller, "hover", **(overrides | tuned))
     pm = {ch: lin["channels"][ch]["phase_margin_deg"] for ch in designs}
     sim = simulated_settling(controller, tuned, list(designs), **overrides) if check else {}
-    return SpecTuning(controller, {ch: dict(v) for ch, v in specs.items()}, designs, pm, sim)
+    return SpecTuning(controller, {ch: dict(v) for ch, v in specs.items()}, designs, pm, sim,
+                      lin["vehicle"])
 
 
 def simulated_settling(controller: str, tuned: dict, channels, **overrides) -> dict:

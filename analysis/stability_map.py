@@ -32,8 +32,9 @@ def _closed_loop(controller, kinematics, allocation, **overrides):
                              + ", ".join(sorted(overrides)))
         return controller
     from ..sim.api import prepare
-    return prepare(1, controller, kinematics=kinematics, allocation=allocation,
-                   **overrides).closed_loop
+    if kinematics is not None:          # None: the vehicle's own (the paper's: "paper")
+        overrides["kinematics"] = kinematics
+    return prepare(1, controller, allocation=allocation, **overrides).closed_loop
 
 
 def _held(cl, phi: float, theta: float, psi: float, z: float, near=None):
@@ -128,13 +129,13 @@ class StabilityMap:
                 "units": {"max_real_part": "1/s", "phi_deg": "deg", "theta_deg": "deg"}}
 
 
-def stability_map(controller: str = "ladrc", kinematics: str = "paper",
+def stability_map(controller: str = "ladrc", kinematics: str | None = None,
                   allocation: str = "paper", limit: float = MAP_LIMIT, n: int = 25,
                   psi: float = 0.0, z: float = 6.0, **overrides) -> StabilityMap:
     """:class:`StabilityMap` on an ``n`` x ``n`` grid of (phi, theta) in [-limit, limit]^2.
 
-    ``controller`` is a name (built with ``kinematics``, ``allocation`` and ``overrides``)
-    or a :class:`~quadadrc.sim.closed_loop.ClosedLoop`. One closed loop is built; each grid
+    ``controller`` is a name (built with ``kinematics``, default the vehicle's, ``allocation``
+    and ``overrides``) or a :class:`~quadadrc.sim.closed_loop.ClosedLoop`. One closed loop is built; each grid
     point is a trim and a linearisation of it.
 
     Examples

@@ -24,7 +24,6 @@ No assertion on time: this prints what it measures (docs/performance.md quotes i
 from __future__ import annotations
 
 import argparse
-import time
 
 import casadi as ca
 import numpy as np
@@ -34,15 +33,7 @@ from quadadrc.sim.closed_loop import N_DIST
 from quadadrc.sim.compiled import compiled_dae
 from quadadrc.sim.simulator import integrate, scaled_deviation
 from quadadrc.sim.stepping import cvodes_options
-
-
-def _median(fn, repeat: int) -> float:
-    ts = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return float(np.median(ts))
+from user_calls import _median          # benchmarks/ is this script's own folder on sys.path
 
 
 def stacked_dae(dae: dict, n: int) -> dict:

@@ -25,7 +25,7 @@ import json
 from pathlib import Path
 
 from ..model.dynamics import CHANNELS
-from ..validation import InputError
+from ..validation import InputError, read_user_file
 from .base import ChannelTuning
 
 __all__ = ["TUNING_FORMAT", "load_tuning", "MAX_TUNING_BYTES"]
@@ -42,19 +42,10 @@ def load_tuning(spec) -> dict:
         spec = spec.as_dict()
     if isinstance(spec, (str, Path)):
         where = f"tuning file {spec}"
-        if not str(spec).strip():
-            raise InputError("tuning file '' is empty; give the path of a tuning file")
-        p = Path(spec)
-        if p.is_dir():
-            raise InputError(f"{where} is a folder; give the path of a tuning file")
+        text = read_user_file(spec, "tuning file", MAX_TUNING_BYTES)
         try:
-            if p.stat().st_size > MAX_TUNING_BYTES:
-                raise InputError(f"{where} is larger than {MAX_TUNING_BYTES} bytes: not a "
-                                 "tuning file")
-            spec = json.loads(p.read_text())
-        except FileNotFoundError:
-            raise InputError(f"{where} does not exist") from None
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            spec = json.loads(text)
+        except json.JSONDecodeError as exc:
             raise InputError(f"{where} is not readable JSON ({type(exc).__name__})") from None
     if not isinstance(spec, dict):
         raise InputError(f"{where} must be a JSON object with 'format' and 'channels'")

@@ -164,20 +164,15 @@ class VehicleParams:
             _VALIDATED.add(key)
 
     def _check(self) -> None:
-        check_range("vehicle_mass", self.vehicle_mass, 0.0, None, lo_open=True)
-        check_range("max_load", self.max_load, 0.0, None)
+        checked("vehicle_mass", self.vehicle_mass)
+        checked("max_load", self.max_load)
         check_range("load_mass", self.load_mass, 0.0, self.max_load)
-        for name in ("Ix", "Iy", "Iz"):
-            check_range(name, getattr(self, name), 0.0, None, lo_open=True)
-        checked("arm", self.arm)
-        check_range("drag", self.drag, 0.0, None)
-        check_range("g", self.g, 0.0, None, lo_open=True)
+        for name in ("Ix", "Iy", "Iz", "arm", "drag", "g", "lift_coeff", "yaw_coeff"):
+            checked(name, getattr(self, name))
         check_range("load_centroid_z", self.load_centroid_z, -2.0, 2.0)
-        check_range("lift_coeff", self.lift_coeff, 0.0, None, lo_open=True)
-        check_range("yaw_coeff", self.yaw_coeff, 0.0, None, lo_open=True)
         # The rotors must at least hold the heaviest rated vehicle in hover.
-        hover_min = (self.vehicle_mass + self.max_load) * self.g / 4.0
-        check_range("lift_max", self.lift_max, hover_min, None, lo_open=True)
+        check_range("lift_max", self.lift_max, self.hover_lift(self.vehicle_mass + self.max_load),
+                    None, lo_open=True)
         check_choice("arm_model", self.arm_model, ARM_MODELS)
         check_choice("kinematics", self.kinematics, KINEMATICS)
         for n in ("motor_tau", "lift_rate_max", "sensor_noise_z", "sensor_noise_att",
@@ -191,7 +186,7 @@ class VehicleParams:
         if not isinstance(self.release, LoadRelease):
             raise InputError("release must be a LoadRelease")
         check_types(self)            # the rest (after the ranges, whose messages say more)
-        if self.release.kind == "ramp":
+        if self.release.kind != "none":   # a ramp or a drop cannot leave more than it had
             check_range("release.final_load", self.release.final_load, 0.0, self.load_mass)
 
     @property
@@ -203,6 +198,11 @@ class VehicleParams:
         # What the numbers decide about the graph's shape (model/parameters.py).
         return (("rotor_lag", self.motor_tau > 0.0), ("sensor_delay", self.sensor_delay > 0.0),
                 ("hook_offset", self.hook_z != 0.0))
+
+    def hover_lift(self, mass: float | None = None) -> float:
+        """One rotor's lift in level hover, m g / 4 [N], at ``mass`` (default the take-off
+        mass)."""
+        return (self.total_mass if mass is None else mass) * self.g / 4.0
 
     @property
     def total_mass(self) -> float:

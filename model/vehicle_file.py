@@ -2,8 +2,8 @@
 API, ``fixed.vehicle`` in a campaign file) and written by ``quadadrc vehicle``.
 
 The format (``format = "quadadrc-vehicle/1"``): the fields of
-:class:`~quadadrc.model.params.VehicleParams` by name, SI units, the release profile as a
-``[release]`` table::
+:class:`~quadadrc.model.params.VehicleParams` by name, SI units (not ``release``: the load's
+release belongs to the case, Case 3's profile or ``--drop-time``)::
 
     format = "quadadrc-vehicle/1"
     vehicle_mass = 1.6      # kg, frame without load
@@ -11,8 +11,6 @@ The format (``format = "quadadrc-vehicle/1"``): the fields of
     load_mass = 0.4         # kg, on board at take-off
     Ix = 0.021              # kg m^2
     ...
-    [release]
-    kind = "none"
 
 Fields left out keep the paper's values (Table 1; ``quadadrc vehicle`` prints them all, the
 template to start from). Nothing read is trusted: the file's size, the TOML, the format tag,
@@ -37,10 +35,11 @@ import sys
 from dataclasses import fields
 from pathlib import Path
 
-from ..validation import InputError
-from .params import LoadRelease, VehicleParams
+from ..validation import InputError, read_user_file
+from .params import VehicleParams
 
-__all__ = ["VEHICLE_FORMAT", "MAX_VEHICLE_BYTES", "load_vehicle", "as_vehicle", "vehicle_text"]
+__all__ = ["VEHICLE_FORMAT", "MAX_VEHICLE_BYTES", "load_vehicle", "as_vehicle", "vehicle_text",
+           "vehicle_source"]
 
 VEHICLE_FORMAT = "quadadrc-vehicle/1"
 MAX_VEHICLE_BYTES = 1 << 20          # a vehicle file is about 3 kB with its comments
@@ -66,32 +65,17 @@ _UNITS = {
     "hook_z": "m, hook along body z (< 0: below the centre of mass)",
     "cable_cut_time": "s (1e9: never)",
 }
-_RELEASE_UNITS = {"kind": '"none", "ramp" or "drop"', "final_load": "kg, on board after it",
-                  "t_start": "s", "t_end": "s (ramp)"}
 
 
 def load_vehicle(spec) -> VehicleParams:
     """A :class:`VehicleParams` from a vehicle file (a path), its text (a string holding a
     ``format`` line) or its table (a dict)."""
     where = "vehicle"
-    if isinstance(spec, str) and "\n" in spec and "format" in spec:
+    if _is_text(spec):
         spec = _toml(spec, "vehicle text")
     elif isinstance(spec, (str, Path)):
         where = f"vehicle file {spec}"
-        if not str(spec).strip():
-            raise InputError("vehicle file '' is empty; give the path of a vehicle file")
-        p = Path(spec)
-        if p.is_dir():
-            raise InputError(f"{where} is a folder; give the path of a vehicle file")
-        try:
-            if p.stat().st_size > MAX_VEHICLE_BYTES:
-                raise InputError(f"{where} is larger than {MAX_VEHICLE_BYTES} bytes: not a "
-                                 "vehicle file")
-            text = p.read_text()
-        except FileNotFoundError:
-            raise InputError(f"{where} does not exist") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise InputError(f"{where} cannot be read ({type(exc).__name__})") from None
+        text = read_user_file(spec, "vehicle file", MAX_VEHICLE_BYTES)
         spec = _toml(text, where)
     if not isinstance(spec, dict):
         raise InputError(f"{where} must be a table of vehicle parameters")
@@ -105,20 +89,10 @@ def load_vehicle(spec) -> VehicleParams:
         raise InputError(f"{where}: {unknown[0]!r} is not a vehicle parameter; allowed: "
                          + ", ".join(sorted(names)))
     if "release" in values:
-        rel = values["release"]
-        allowed = {f.name for f in fields(LoadRelease)}
-        if not isinstance(rel, dict):
-            raise InputError(f"{where}: release must be a table with "
-                             + ", ".join(sorted(allowed)))
-        bad = sorted(set(rel) - allowed)
-        if bad:
-            raise InputError(f"{where}: release.{bad[0]} is not known; allowed: "
-                             + ", ".join(sorted(allowed)))
-        rel = {k: float(x) if k != "kind" and type(x) is int else x for k, x in rel.items()}
-        try:
-            values["release"] = LoadRelease(**rel)
-        except InputError as exc:
-            raise InputError(f"{where}: {exc}") from None
+        # Every case sets the release itself (none; Case 3's ramp; --drop-time): a profile in
+        # the vehicle file would be replaced without a word, so it is refused.
+        raise InputError(f"{where}: release is not a vehicle parameter here: the case sets "
+                         "the load's release (Case 3's profile, --drop-time); leave it out")
     # An integer where a float is meant (vehicle_mass = 2) is that float: the file means 2 kg.
     floats = {f.name for f in fields(VehicleParams) if f.type in ("float", float)}
     values = {k: float(x) if k in floats and type(x) is int else x for k, x in values.items()}
@@ -137,6 +111,19 @@ def as_vehicle(v) -> VehicleParams | None:
         return load_vehicle(v)
     raise InputError(f"vehicle must be a VehicleParams or the path of a vehicle file, not "
                      f"{type(v).__name__}")
+
+
+def _is_text(spec) -> bool:
+    # A file's text (what vehicle_text writes) rather than a path: a path has no line break.
+    return isinstance(spec, str) and "\n" in spec
+
+
+def vehicle_source(spec) -> str | None:
+    """The resolved path when ``spec`` names a vehicle file (None for an object, a table or a
+    file's text): what a result records as ``vehicle_file``."""
+    if isinstance(spec, Path) or (isinstance(spec, str) and not _is_text(spec)):
+        return str(Path(spec).resolve())
+    return None
 
 
 def _toml(text: str, where: str) -> dict:
@@ -165,12 +152,8 @@ def vehicle_text(v: VehicleParams | None = None) -> str:
     v = VehicleParams() if v is None else v
     lines = [f'format = "{VEHICLE_FORMAT}"', ""]
     for f in fields(VehicleParams):
-        if f.name == "release":
+        if f.name == "release":         # the case's, not the vehicle's (see load_vehicle)
             continue
         lines.append(f"{f.name} = {_value(getattr(v, f.name))}".ljust(34)
                      + f"# {_UNITS.get(f.name, '')}".rstrip())
-    lines += ["", "[release]                         # the load's release profile"]
-    for f in fields(LoadRelease):
-        lines.append(f"{f.name} = {_value(getattr(v.release, f.name))}".ljust(34)
-                     + f"# {_RELEASE_UNITS.get(f.name, '')}")
     return "\n".join(lines) + "\n"

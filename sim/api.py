@@ -159,10 +159,14 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
         check_field(VehicleParams, k, v)
     load = g["vehicle"].get("load_mass", base.load_mass)
     if cs.release.kind != "none" and load < cs.release.final_load:
-        raise InputError(f"load_mass = {load:g} is below Case {cs.number}'s final load "
-                         f"{cs.release.final_load:g} kg; allowed range "
+        what = (f"load_mass = {load:g}" if "load_mass" in g["vehicle"] else
+                f"the vehicle's load ({load:g} kg, not given here)")
+        raise InputError(f"{what} is below Case {cs.number}'s final load "
+                         f"{cs.release.final_load:g} kg; allowed range for load_mass "
                          f"[{cs.release.final_load:g}, {base.max_load:g}] kg")
-    vehicle = cs.vehicle(base).with_overrides(**g["vehicle"])
+    # One construction with the case's release and the overrides together (an override of
+    # release wins): checked against the overridden load, not the base vehicle's.
+    vehicle = base.with_overrides(**({"release": cs.release} | g["vehicle"]))
     if drop is not None:
         vehicle = vehicle.with_overrides(release=LoadRelease(kind="drop", final_load=0.0,
                                                              t_start=drop))
@@ -212,8 +216,13 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
     else:
         dist = noise_sequence(noise, settings.n_out - 1, seed)
     dist = _held_inputs(dist, wind, vehicle, settings, seed)
-    if isinstance(given, (str, Path)):
-        meta["vehicle_file"] = str(Path(given).resolve())
+    from ..model.vehicle_file import vehicle_source
+    if vehicle_source(given) is not None:
+        meta["vehicle_file"] = vehicle_source(given)
+    if given is not None and replace(base, kinematics="paper") != VehicleParams():
+        meta["case_title"] += (f" -- run on a user's vehicle, not the paper's: "
+                               f"{vehicle.vehicle_mass:g} kg frame + {vehicle.load_mass:g} kg "
+                               "load")
     meta["wind"] = wind.describe()
     meta["rotors"] = ({"model": "ideal"} if vehicle.motor_tau == 0 else
                       {"model": "first-order lag", "tau_s": vehicle.motor_tau,

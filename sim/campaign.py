@@ -28,6 +28,7 @@ __all__ = ["Campaign", "CampaignRun", "Scenario", "campaign", "load_campaign", "
            "run_chunk", "run_campaign", "read_rows", "summary"]
 
 DISTRIBUTIONS = ("uniform", "normal", "choice")
+MAX_CAMPAIGN_BYTES = 16 << 20     # a campaign file with a 1e6-point grid is about 10 MB
 
 
 @dataclass(frozen=True)
@@ -210,14 +211,11 @@ def load_campaign(path: str | Path) -> Campaign:
         import tomllib
     else:  # pragma: no cover
         import tomli as tomllib
+    from ..validation import read_user_file
+    text = read_user_file(path, "campaign file", MAX_CAMPAIGN_BYTES)
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise InputError(f"campaign file {path} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"campaign file {path} cannot be read: "
-                         f"{getattr(exc, 'strerror', None) or type(exc).__name__}") from None
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"campaign file {path} is not valid TOML: {exc}") from None
     known = {"name", "case", "controller", "fixed", "grid", "random", "samples", "seed",

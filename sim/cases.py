@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..model.params import LoadRelease, VehicleParams
+from ..model.params import LoadRelease
 from .disturbances import WhiteNoise
 from .references import ReferenceSet, Step
 from ..validation import InputError
@@ -23,9 +23,6 @@ class CaseStudy:
     noise: WhiteNoise | None = None
     x0_plant: tuple | None = None   # the rigid body's initial state (None: at rest at 0)
     at_equilibrium: bool = False    # start at the closed loop's equilibrium (hover)
-
-    def vehicle(self, base: VehicleParams) -> VehicleParams:
-        return base.with_overrides(release=self.release)
 
 
 CASES = {
@@ -62,15 +59,16 @@ def run_folder(case: int, kinematics: str = "paper", allocation: str = "paper",
                vehicle: str | None = None) -> str:
     """Output folder of a case's runs: ``case1`` for the paper's vehicle, kinematics and
     allocation (the reproduction), ``case1_rigid-body``, ``case1_rigid-body_decoupled``,
-    ``case1_vehicle-NAME`` (a user's vehicle file NAME.toml), ... otherwise, so runs on
+    ``case1_vehicle-LABEL`` (a user's vehicle: the CLI's label is the file name and a hash of
+    what it holds), ... otherwise, so runs on
     different physics never overwrite each other.
 
     Examples
     --------
     >>> run_folder(1, "rigid-body", "decoupled")
     'case1_rigid-body_decoupled'
-    >>> run_folder(1, vehicle="light_quad")
-    'case1_vehicle-light_quad'
+    >>> run_folder(1, vehicle="light_quad-0123abcd")
+    'case1_vehicle-light_quad-0123abcd'
     """
     base = case if isinstance(case, str) else f"case{case}"
     if vehicle is not None:

@@ -105,17 +105,23 @@ def _resolve_vehicle(a) -> None:
 
 
 def _vehicle_label(a) -> str | None:
-    """A folder-name label of --vehicle (its file name, plain characters only)."""
-    if getattr(a, "vehicle", None) is None:
+    """A folder-name label of --vehicle: its file name (plain characters only) and a hash of
+    what it holds, so that two vehicles never share a folder (a/quad.toml and b/quad.toml, or
+    one file edited between runs)."""
+    if getattr(a, "vehicle_params", None) is None:
         return None
+    import hashlib
     import re
-    return re.sub(r"[^A-Za-z0-9_-]+", "_", Path(a.vehicle).stem).strip("_") or "vehicle"
+
+    from .model.vehicle_file import vehicle_text
+    stem = re.sub(r"[^A-Za-z0-9_-]+", "_", Path(a.vehicle).stem).strip("_") or "vehicle"
+    return f"{stem}-{hashlib.sha256(vehicle_text(a.vehicle_params).encode()).hexdigest()[:8]}"
 
 
 def _physics(a) -> dict:
     kw = {"allocation": a.allocation}
     if getattr(a, "vehicle_params", None) is not None:
-        kw["vehicle"] = a.vehicle_params
+        kw["vehicle"] = a.vehicle       # the path (read again, cheap): results record the file
     if hasattr(a, "kinematics"):
         kw["kinematics"] = a.kinematics
     return kw
@@ -334,6 +340,9 @@ def _parser() -> argparse.ArgumentParser:
     cp.add_argument("--scheduler", default=None, help="Dask scheduler address, tcp://host:port")
     cp.add_argument("--limit", type=_ranged("--limit", "limit"), default=None,
                     help="stop after this many new rows")
+    cp.add_argument("--vehicle", default=None, metavar="FILE",
+                    help="a vehicle file for every scenario (instead of the campaign file's "
+                         "fixed.vehicle)")
     cp.add_argument("--restart", action="store_true",
                     help="the results file holds another specification under this name: "
                          "move it aside (NAME.jsonl.TIMESTAMP) and start over")
@@ -421,15 +430,19 @@ def _print_metrics(metrics: dict) -> None:
 
 
 def _comparison_md(case: int, metrics: dict, claims: list, kinematics: str = "paper",
-                   allocation: str = "paper") -> str:
+                   allocation: str = "paper", vehicle: str | None = None) -> str:
     from .reports.builder import Table
     from .reports.sections import metrics_table
     verdicts = Table(["the paper says", "measured", "verdict"],
                      [[c.paper, c.measured, c.verdict] for c in claims])
-    if not claims:
+    if vehicle is not None:
+        verdicts = Table(["the paper says"], [["its claims are about its own vehicle (Table 1): "
+                                               "not graded on this one"]])
+    elif not claims:
         verdicts = Table(["the paper says"], [["nothing about this case (not in the paper)"]])
     title = f"Case Study {case}" if isinstance(case, int) else f"The {case} case"
-    return (f"# {title}: comparison\n\nKinematics `{kinematics}`, allocation "
+    on = "" if vehicle is None else f"Vehicle file `{vehicle}`. "
+    return (f"# {title}: comparison\n\n{on}Kinematics `{kinematics}`, allocation "
             f"`{allocation}`.\n\n{metrics_table(metrics).markdown()}\n\n"
             f"{verdicts.markdown()}\n")
 
@@ -504,12 +517,15 @@ def _cmd_simulate(a) -> int:
     write_atomic(mpath, json.dumps(metrics_all, indent=2))
     if a.controller == "all":
         metrics = {n: metrics_all[n] for n in names}
-        claims = claims_for_case(a.case, results)
+        # The paper's claims are about its own vehicle (Table 1): not graded on another one.
+        claims = claims_for_case(a.case, results) if a.vehicle_params is None else []
         out.write_text(f"{folder}/comparison.json", json.dumps(
             {"case": a.case, "kinematics": a.kinematics, "allocation": a.allocation,
+             "vehicle_file": None if a.vehicle is None else str(Path(a.vehicle).resolve()),
              "metrics": metrics, "claims": [c.as_dict() for c in claims]}, indent=2))
         out.write_text(f"{folder}/comparison.md",
-                       _comparison_md(a.case, metrics, claims, a.kinematics, a.allocation))
+                       _comparison_md(a.case, metrics, claims, a.kinematics, a.allocation,
+                                      a.vehicle))
     for name in names:
         if a.json:
             print(json.dumps({name: metrics_all[name]}, indent=2))
@@ -568,8 +584,7 @@ def _cmd_linearize(a) -> int:
                              "--discretization")
         if a.force and a.out is None:
             raise InputError("--force applies to --out (the files of the map)")
-        return _linearize_map(a, kw | ({"vehicle": a.vehicle_params} if a.vehicle_params
-                                       else {}))
+        return _linearize_map(a, kw | ({"vehicle": a.vehicle} if a.vehicle_params else {}))
     if a.out is not None or a.force:
         raise InputError("--out and --force apply to --map (the figure and JSON of the map)")
     if a.discretization is not None and a.ts is None:
@@ -684,6 +699,11 @@ def _cmd_lyapunov(a) -> int:
           "passes")
     print(f"  {res['samples_needed']['N']} samples give a violation probability below "
           f"{res['samples_needed']['eps']:g} at confidence {1 - res['samples_needed']['beta']:g}")
+    if not q["exists"]:
+        print(f"  quadratic (linearised, adaptive states frozen): none exists, the linearised "
+              f"loop is not asymptotically stable (largest real part {q['max_real_part']:.4g} "
+              "1/s)")
+        return 0
     e = q["roa_largest_error_deg"]
     print(f"  quadratic (linearised, adaptive states frozen): P > 0 (min eig {q['P_min_eig']:.3g}), "
           f"Lyapunov residual {q['lyap_residual_relative']:.1e}; region of attraction on samples: "
@@ -718,7 +738,7 @@ def _cmd_campaign(a) -> int:
     if a.vehicle_params is not None:
         from dataclasses import replace as _replace
         if "vehicle" in c.fixed:
-            raise InputError(f"--vehicle and the campaign file's fixed.vehicle both give the "
+            raise InputError("--vehicle and the campaign file's fixed.vehicle both give the "
                              "vehicle; give one")
         c = _replace(c, fixed=c.fixed | {"vehicle": a.vehicle_params})
     out = OutputDir(a.out, force_option=None)
@@ -750,7 +770,7 @@ def _cmd_vehicle(a) -> int:
     from .model.vehicle_file import vehicle_text
     v = a.vehicle_params or VehicleParams()
     print(vehicle_text(v), end="")
-    hover = [(m, m * v.g / 4.0) for m in (v.total_mass, v.vehicle_mass + v.max_load)]
+    hover = [(m, v.hover_lift(m)) for m in (v.total_mass, v.vehicle_mass + v.max_load)]
     print(f"\n# checked: hover needs {hover[0][1]:.4g} N a rotor at take-off "
           f"({hover[0][0]:g} kg) and {hover[1][1]:.4g} N with the largest load "
           f"({hover[1][0]:g} kg), of lift_max = {v.lift_max:g} N (thrust/weight "

@@ -43,7 +43,8 @@ from typing import Any
 
 __all__ = ["InputError", "Range", "RANGES", "number", "integer", "boolean", "choice", "text",
            "checked", "parse_number", "plain_name", "check_types", "check_field", "check_size",
-           "MAX_RESULT_BYTES", "MAX_SCENARIOS", "MAX_LYAPUNOV_SAMPLES", "MAX_SEED"]
+           "read_user_file", "MAX_RESULT_BYTES", "MAX_SCENARIOS", "MAX_LYAPUNOV_SAMPLES",
+           "MAX_SEED"]
 
 
 class InputError(ValueError):
@@ -132,8 +133,20 @@ RANGES: dict[str, Range] = {
     "map_points": Range(2, 401, whole=True),
     "map_limit": Range(0.0, math.radians(80.0), lo_open=True, unit="rad"),
     "op.z": Range(-1e4, 1e4, unit="m"),
-    # the vehicle: the arm is also the roll and pitch input gain b0 of the default tuning
+    # the vehicle: the arm is also the roll and pitch input gain b0 of the default tuning.
+    # Upper bounds well beyond any quadrotor (a total of at most 100 kg, the controllers'
+    # own mass range), so that a typo such as 1e308 is named where it is written instead of
+    # overflowing into another field's check (lift_max against (M + max_load) g / 4).
     "arm": Range(1e-3, 10.0, unit="m"),
+    "vehicle_mass": Range(1e-2, 50.0, unit="kg"),
+    "max_load": Range(0.0, 50.0, unit="kg"),
+    "Ix": Range(1e-6, 100.0, unit="kg m^2"),
+    "Iy": Range(1e-6, 100.0, unit="kg m^2"),
+    "Iz": Range(1e-6, 100.0, unit="kg m^2"),
+    "drag": Range(0.0, 100.0, unit="N s/m"),
+    "g": Range(0.1, 100.0, unit="m/s^2"),
+    "lift_coeff": Range(1e-3, 1e3),
+    "yaw_coeff": Range(0.0, 10.0, lo_open=True, unit="m"),
     # beyond the paper's disturbances (issue 13): rotors, sensors, payload, wind
     "motor_tau": Range(0.0, 1.0, unit="s"),
     "lift_rate_max": Range(0.0, None, lo_open=True, unit="N/s"),
@@ -346,3 +359,43 @@ def check_types(obj, prefix: str = "") -> None:
     hints = _hints(type(obj))
     for f in dataclasses.fields(obj):
         _check(f"{prefix}{f.name}", getattr(obj, f.name), hints.get(f.name, Any))
+
+
+def read_user_file(path, what: str, max_bytes: int) -> str:
+    """The text of a small file a user names (a tuning, vehicle or campaign file), or an
+    ``InputError`` naming ``what`` and the path: empty path, missing, a folder, not a regular
+    file (a FIFO would block the read, /dev/zero would never end it), larger than
+    ``max_bytes`` (at most that many bytes are ever read), or not UTF-8 text."""
+    import os
+    import stat
+    where = f"{what} {path}"
+    if not str(path).strip():
+        raise InputError(f"{what} '' is empty; give the path of a {what}")
+    try:
+        # O_NONBLOCK: opening a FIFO must not wait for a writer; a regular file ignores it.
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except FileNotFoundError:
+        raise InputError(f"{where} does not exist") from None
+    except IsADirectoryError:
+        raise InputError(f"{where} is a folder; give the path of a {what}") from None
+    except OSError as exc:
+        raise InputError(f"{where} cannot be read ({exc.strerror or type(exc).__name__})"
+                         ) from None
+    mode = os.fstat(fd).st_mode
+    if not stat.S_ISREG(mode):
+        os.close(fd)
+        if stat.S_ISDIR(mode):
+            raise InputError(f"{where} is a folder; give the path of a {what}")
+        raise InputError(f"{where} is not a regular file (a device, pipe or socket)")
+    with os.fdopen(fd, "rb") as fh:
+        try:
+            data = fh.read(max_bytes + 1)
+        except OSError as exc:
+            raise InputError(f"{where} cannot be read ({exc.strerror or type(exc).__name__})"
+                             ) from None
+    if len(data) > max_bytes:
+        raise InputError(f"{where} is larger than {max_bytes} bytes: not a {what}")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise InputError(f"{where} is not text (UTF-8)") from None
