@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from dataclasses import dataclass, fields, is_dataclass, replace
 from typing import Any
 
@@ -12,6 +10,7 @@ import numpy as np
 from ..controllers import (CONTROLLERS, Controller, default_params, make_controller,
                            params_class, require)
 from ..model.params import LoadRelease, VehicleParams
+from ..model.vehicle_file import as_vehicle, vehicle_source
 from .cases import get_case
 from .closed_loop import ClosedLoop, build_closed_loop
 from .disturbances import WhiteNoise, noise_sequence
@@ -118,7 +117,6 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
     cs = get_case(case)
     if isinstance(controller, str) and controller not in CONTROLLERS:
         raise InputError(f"controller = {controller!r} is not known; allowed: " + ", ".join(CONTROLLERS))
-    from ..model.vehicle_file import as_vehicle
     given = overrides.pop("vehicle", None)
     base = as_vehicle(given)                               # an object, or a vehicle file
     base = VehicleParams() if base is None else base
@@ -216,7 +214,6 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
     else:
         dist = noise_sequence(noise, settings.n_out - 1, seed)
     dist = _held_inputs(dist, wind, vehicle, settings, seed)
-    from ..model.vehicle_file import vehicle_source
     if vehicle_source(given) is not None:
         meta["vehicle_file"] = vehicle_source(given)
     if given is not None and replace(base, kinematics="paper") != VehicleParams():
