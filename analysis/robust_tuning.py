@@ -72,26 +72,41 @@ class RobustProblem:
     G: ca.Function = field(repr=False, default=None)       # theta -> constraints
     C: ca.Function = field(repr=False, default=None)       # theta -> circle condition
     calls: dict = field(default_factory=lambda: {"f": 0, "grad": 0})
+    loads: tuple = LOADS                 # kg on board, one scenario each
+    vehicle: dict | None = None          # the vehicle tuned for (VehicleParams fields)
 
     @classmethod
-    def build(cls, loads=LOADS, release: bool = True, t_final: float = 8.0,
-              pm_target: float = 35.0, controller: str = "ladrc") -> "RobustProblem":
+    def build(cls, loads=None, release: bool = True, t_final: float = 8.0,
+              pm_target: float = 35.0, controller: str = "ladrc",
+              vehicle=None) -> "RobustProblem":
+        """The problem on ``vehicle`` (the paper's, or a user's ``VehicleParams`` or vehicle
+        file): ``loads`` default ``LOADS`` for the paper's vehicle, four from 0 to ``max_load``
+        for another; the release goes from the vehicle's take-off load to a sixth of it (3 to
+        0.5 kg for the paper's, as in Case 3)."""
+        from dataclasses import asdict
+
         from ..sim.api import prepare
         from ..sim.references import ReferenceSet, Step
         from ..model.params import LoadRelease
         from ..model.params import VehicleParams
+        from ..model.vehicle_file import as_vehicle
         from .spec_tuning import _plant
+        base = as_vehicle(vehicle) or VehicleParams()
+        if loads is None:
+            loads = LOADS if base == VehicleParams() else tuple(
+                round(float(m), 12) for m in np.linspace(0.0, base.max_load, 4))
         # The controller keeps its mass value for the take-off mass whatever the load: the
         # loads are what it must be robust to.
-        m0 = {"mass": VehicleParams().total_mass}
+        m0 = {"mass": base.total_mass, "vehicle": base}
         step = ReferenceSet(z=Step(6.5, initial=6.0), phi=Step(0.0), theta=Step(0.0),
                             psi=Step(0.0))
         specs = [(f"0.5 m step, {m:g} kg", {"load_mass": m, "reference": step} | m0, 6.5)
                  for m in loads]
-        if release:
-            specs.append(("release 3 -> 0.5 kg (2-8 s)",
-                          {"load_mass": 3.0, "release": LoadRelease(
-                              kind="ramp", final_load=0.5, t_start=2.0, t_end=8.0)} | m0, 6.0))
+        if release and base.load_mass > 0.0:
+            m1, m2 = base.load_mass, base.load_mass / 6.0
+            specs.append((f"release {m1:g} -> {m2:g} kg (2-8 s)",
+                          {"load_mass": m1, "release": LoadRelease(
+                              kind="ramp", final_load=m2, t_start=2.0, t_end=8.0)} | m0, 6.0))
         th = ca.MX.sym("theta", 2)
         scen = []
         b0 = default = None
@@ -123,7 +138,8 @@ class RobustProblem:
             if default is None:            # the tuning is the same in every scenario
                 default = np.log([float(cl.theta[iw0]), float(cl.theta[iwc])])
         plants = [(m, *_plant(controller, "z", load_mass=m, **m0)) for m in loads]
-        prob = cls(scen, plants, b0, default, pm_target, t_final)
+        prob = cls(scen, plants, b0, default, pm_target, t_final, loads=tuple(loads),
+                   vehicle=asdict(base))
         total = sum(f(th)[0] for _, f in scen)
         lifts = sum(f(th)[1] for _, f in scen)
         prob.J = ca.Function("J", [th], [total], FORWARD)
@@ -230,10 +246,15 @@ def robust_tune(prob: RobustProblem | None = None, max_iter: int = 60) -> dict:
     nlp = {"x": th, "f": prob.J(th), "g": g}
     opts = {"ipopt.hessian_approximation": "limited-memory", "ipopt.max_iter": max_iter,
             "ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-6,
-            "ipopt.acceptable_tol": 1e-4}
+            "ipopt.acceptable_tol": 1e-4,
+            # IPOPT relaxes bounds by 1e-8 and accepts constraints violated by up to 1e-4:
+            # the box exactly, and the constraints with a margin, so that the answer passes
+            # the same strict check as the default and the grid (measured on a light
+            # vehicle: w0 = 60.0000024 and a lift excess 1e-8 above its bound otherwise).
+            "ipopt.bound_relax_factor": 0.0}
     S = ca.nlpsol("robust", "ipopt", nlp, opts)
-    lbg = np.concatenate([[-np.inf], np.zeros(n_circle)])
-    ubg = np.concatenate([[LIFT_TOLERANCE], np.full(n_circle, np.inf)])
+    lbg = np.concatenate([[-np.inf], np.full(n_circle, 1e-6)])
+    ubg = np.concatenate([[LIFT_TOLERANCE * (1.0 - 1e-3)], np.full(n_circle, np.inf)])
     lo, hi = np.log(BOX[0]), np.log(BOX[1])
     t0 = time.perf_counter()
     sol = S(x0=prob.default, lbg=lbg, ubg=ubg, lbx=lo, ubx=hi)

@@ -256,7 +256,8 @@ def test_a_release_cannot_leave_more_load_than_there_was():
 @pytest.mark.parametrize("args, says", [
     (("simulate", "--out", "o", "--vehicle", "nope.toml"), "vehicle file nope.toml does not exist"),
     (("linearize", "--vehicle", "."), "is a folder"),
-    (("tune", "--robust", "--vehicle", str(LIGHT)), "--vehicle does not apply to --robust"),
+    (("tune", "--robust", "--vehicle", str(LIGHT), "--kinematics", "rigid-body"),
+     "--kinematics does not apply to --robust"),
 ])
 def test_cli_bad_vehicle_is_one_line_exit_2(tmp_path, args, says):
     p = _cli(*args, cwd=tmp_path)
@@ -291,3 +292,19 @@ def test_a_fifo_or_dev_zero_is_refused_not_read_forever(tmp_path, what):
         p = _cli(*args)
         assert p.returncode == 2, p.stderr
         assert f"{what} file {f} is not a regular file" in p.stderr
+
+
+def test_robust_tuning_on_the_vehicle_over_its_own_loads():
+    from quadadrc.analysis.robust_tuning import RobustProblem, robust_tune
+    v = load_vehicle(LIGHT)
+    prob = RobustProblem.build(vehicle=LIGHT, t_final=6.0)
+    assert prob.loads == pytest.approx(tuple(np.linspace(0.0, v.max_load, 4)))
+    assert prob.vehicle == dataclasses.asdict(v)
+    assert [lab for lab, _ in prob.scenarios][-1] == "release 0.4 -> 0.0666667 kg (2-8 s)"
+    r = robust_tune(prob)
+    opt = r["optimum"]
+    # the optimum meets the same strict check as the grid, inside the box, and its margin
+    # (closed form, python-control) at every load
+    assert opt.feasible and opt.min_phase_margin_deg >= prob.pm_target
+    assert 2.0 <= opt.w0 <= 60.0 and 0.5 <= opt.wc <= 10.0
+    assert opt.itae < r["default"].itae

@@ -368,7 +368,8 @@ def _parser() -> argparse.ArgumentParser:
     tu.add_argument("--channels", default="z,phi,theta,psi",
                     help="channels to tune, comma-separated (default all four)")
     tu.add_argument("--robust", action="store_true",
-                    help="robust altitude tuning over 0-6 kg on board and the release: "
+                    help="robust altitude tuning over the loads (0-6 kg on board for the "
+                         "paper's vehicle, 0 to max_load for --vehicle) and the release: "
                          "minimum summed ITAE with the phase margin (--phase-margin-deg, "
                          "default here 35) at every load, by IPOPT with exact gradients "
                          "through CVODES; compared with the default and a grid search")
@@ -784,7 +785,7 @@ def _cmd_tune_robust(a) -> int:
     from .analysis.robust_tuning import RobustProblem, grid_search, robust_tune
     from .controllers.tuning_file import TUNING_FORMAT
     pm = 35.0 if a.phase_margin_deg is None else a.phase_margin_deg
-    prob = RobustProblem.build(pm_target=pm, controller=a.controller)
+    prob = RobustProblem.build(pm_target=pm, controller=a.controller, vehicle=a.vehicle)
     r = robust_tune(prob)
     opt = r["optimum"]
     grid = grid_search(prob, opt.evaluations)
@@ -793,10 +794,13 @@ def _cmd_tune_robust(a) -> int:
                           "channels": {"z": {"w0": opt.w0, "wc": opt.wc, "b0": opt.b0}},
                           "robust": {"default": r["default"].as_dict(), "gradient": opt.as_dict(),
                                      "grid": grid.as_dict(), "status": r["status"],
-                                     "pm_target_deg": pm}}, indent=2))
+                                     "pm_target_deg": pm, "loads_kg": list(prob.loads)},
+                          "vehicle": prob.vehicle}, indent=2))
         return 0
-    print(f"{a.controller}: robust altitude tuning, PM >= {pm:g} deg at every load "
-          f"({r['status']}, {r['iterations']} iterations)")
+    print(f"{a.controller}: robust altitude tuning, PM >= {pm:g} deg at every load of "
+          + ", ".join(f"{m:g}" for m in prob.loads) + " kg on board"
+          + (f" (vehicle file {a.vehicle})" if a.vehicle else "")
+          + f" and the release ({r['status']}, {r['iterations']} iterations)")
     print(f"{'tuning':<44}{'w0':>8}{'wc':>8}{'ITAE':>9}{'min PM':>9}{'ok':>5}{'evals':>7}")
     for x in (r["default"], grid, opt):
         print(f"{x.label[:43]:<44}{x.w0:>8.3g}{x.wc:>8.3g}{x.itae:>9.4g}"
@@ -815,8 +819,8 @@ def _cmd_tune(a) -> int:
                          for c in CHANNELS) if v is not None]
         if a.channels != "z,phi,theta,psi":
             given.append("--channels")
-        # It tunes the paper's vehicle over its 0-6 kg of load, on the paper's physics.
-        given += [o for o, v in (("--vehicle", a.vehicle), ("--kinematics", a.kinematics),
+        # It tunes the altitude loop on the paper's physics (the vehicle may be a user's).
+        given += [o for o, v in (("--kinematics", a.kinematics),
                                  ("--allocation", a.allocation)) if v not in (None, "paper")]
         if given:
             raise InputError(f"{given[0]} does not apply to --robust (it tunes the altitude "
