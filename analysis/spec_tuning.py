@@ -163,6 +163,33 @@ def _gain_for_margin(k, wc, b, a, pm_t) -> float:
     return gs[j] if g is None else g
 
 
+# The ratio w0/wc the default tuning uses (controllers/ladrc.py), kept where any ratio meets
+# the margin.
+DEFAULT_RATIO = 5.0
+
+
+def _ratio_for_margin(wc, b, a, pm_t) -> float:
+    """w0/wc in [1.01, 200] with b0 = b giving the margin ``pm_t``: the smallest ratio from
+    which every larger one meets it (a faster observer, the usual retuning direction, keeps
+    the margin), refined by bisection on its crossing. The margin is not monotonic in the
+    ratio when the plant's own pole a is near wc (it dips, then rises): a scan finds the
+    crossing where bisecting [1.01, 200] alone would not. Where every ratio meets the margin,
+    ``DEFAULT_RATIO``."""
+    ks = np.geomspace(1.01, 200.0, 97)
+    pms = np.array([_pm(_loop(k * wc, wc, b, b, a)[0]) for k in ks])
+    ok = pms >= pm_t
+    if not ok[-1]:
+        j = int(np.argmax(pms))
+        raise InputError(f"phase_margin = {pm_t:g} deg is out of reach with b0 = b at any "
+                         f"ratio w0/wc in [1, 200] (at most {pms[j]:.1f} deg, at "
+                         f"{ks[j]:.3g}); give a ratio (then b0 is tuned)")
+    if ok.all():
+        return DEFAULT_RATIO
+    j = int(np.flatnonzero(~ok)[-1])
+    return _bisect(lambda kk: _pm(_loop(kk * wc, wc, b, b, a)[0]) - pm_t, ks[j], ks[j + 1],
+                   iters=40)
+
+
 def design_channel(b: float, a: float, settling_time: float | None = None,
                    bandwidth: float | None = None, phase_margin_deg: float = 45.0,
                    ratio: float | None = None) -> ChannelDesign:
@@ -185,11 +212,7 @@ def design_channel(b: float, a: float, settling_time: float | None = None,
     k, g = (ratio, 1.0) if ratio is not None else (4.0, 1.0)       # g = b0 / b
     for _ in range(12):
         if ratio is None:
-            k = _bisect(lambda kk: _pm(_loop(kk * wc, wc, b, b, a)[0]) - pm_t, 1.01, 200.0,
-                        iters=40)
-            if k is None:
-                raise InputError(f"phase_margin = {pm_t:g} deg is out of reach with b0 = b at "
-                                 "any ratio w0/wc in [1, 200]; give a ratio (then b0 is tuned)")
+            k = _ratio_for_margin(wc, b, a, pm_t)
         else:
             g = _gain_for_margin(k, wc, b, a, pm_t)
         # The time and frequency scales follow 1/wc and wc (exactly when a = 0): rescale.
@@ -206,7 +229,7 @@ def design_channel(b: float, a: float, settling_time: float | None = None,
         if done:
             break
     if ratio is None:
-        k = _bisect(lambda kk: _pm(_loop(kk * wc, wc, b, b, a)[0]) - pm_t, 1.01, 200.0, iters=40)
+        k = _ratio_for_margin(wc, b, a, pm_t)
     else:
         g = _gain_for_margin(k, wc, b, a, pm_t)
     L, T = _loop(k * wc, wc, g * b, b, a)

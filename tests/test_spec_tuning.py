@@ -94,3 +94,20 @@ def test_cli_tune_json_then_linearize_with_it(tmp_path, capsys):
     assert abs(res["channels"]["z"]["phase_margin_deg"] - 50.0) > 5.0     # z kept its tuning
     assert main(["tune", "--phase-margin-deg", "50"]) == 2                  # no time scale
     assert "--settling-time" in capsys.readouterr().err
+
+
+def test_ratio_search_where_the_margin_is_not_monotonic_in_the_ratio():
+    # A plant pole a near wc (a light vehicle's yaw: a = drag / Iz = 1.25 1/s) makes the
+    # margin dip and rise again with w0/wc (56.6 deg at 1, 49.5 at 4, 69.7 at 200): bisecting
+    # [1, 200] alone called 45 and 52 deg "out of reach" although every ratio, or every ratio
+    # above about 5, meets them.
+    from quadadrc.analysis.spec_tuning import DEFAULT_RATIO, _loop, _pm
+    d = design_channel(b=1.0, a=1.25, settling_time=2.0, phase_margin_deg=52.0)
+    assert d.phase_margin_deg == pytest.approx(52.0, abs=0.05)
+    k = d.w0 / d.wc
+    for kk in np.geomspace(k * 1.001, 200.0, 40):   # every faster observer keeps the margin
+        assert _pm(_loop(kk * d.wc, d.wc, d.b0, 1.0, 1.25)[0]) >= 52.0 - 0.05
+    d45 = design_channel(b=1.0, a=1.25, settling_time=2.0, phase_margin_deg=45.0)
+    assert d45.w0 / d45.wc == pytest.approx(DEFAULT_RATIO) and d45.phase_margin_deg > 45.0
+    with pytest.raises(ValueError, match=r"out of reach with b0 = b .*at most 69"):
+        design_channel(b=1.0, a=1.25, settling_time=2.0, phase_margin_deg=75.0)

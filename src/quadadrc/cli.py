@@ -864,7 +864,8 @@ def _cmd_tune(a) -> int:
           f"{'ok':>5}{'Ts target':>11}{'Ts design':>11}{'Ts sim':>9}")
     for ch, d in res.channels.items():
         pm = res.linear_pm_deg.get(ch)
-        ok = "yes" if pm is not None and abs(pm - a.phase_margin_deg) <= 1.0 else "NO"
+        # the target is a least margin (met exactly, or exceeded where every ratio meets it)
+        ok = "yes" if pm is not None and pm >= a.phase_margin_deg - 1.0 else "NO"
         tgt = specs[ch].get("settling_time")
         print(f"{ch:<8}{f(d.w0):>9}{f(d.wc):>9}{f(d.b0):>9}{a.phase_margin_deg:>11.1f}"
               f"{f(pm):>11}{ok:>5}{f(tgt):>11}{f(d.settling_time):>11}"
