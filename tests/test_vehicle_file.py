@@ -204,6 +204,7 @@ def test_cli_analyses_run_on_the_vehicle_and_say_so(tmp_path):
     assert json.loads(tu.stdout)["vehicle"]["vehicle_mass"] == v.vehicle_mass
     p = _cli("codegen", "--controller", "ladrc", "--out", tmp_path / "cg", "--vehicle", LIGHT)
     assert p.returncode == 0, p.stderr
+    assert "1.6 kg frame" in (tmp_path / "cg" / "README.md").read_text()
     cc = shutil.which("cc") or shutil.which("gcc")
     if cc:   # the generated step holds this vehicle's numbers: hover at its m g / 4
         exe = tmp_path / "example"
