@@ -11,7 +11,7 @@ from typing import Any
 from ..validation import InputError, check_types, checked, choice, number
 
 __all__ = ["LoadRelease", "VehicleParams", "check_range", "check_choice", "ARM_MODELS",
-           "KINEMATICS", "RELEASE_KINDS", "PAYLOADS"]
+           "KINEMATICS", "RELEASE_KINDS", "PAYLOADS", "VEHICLE_UNITS"]
 
 ARM_MODELS = ("paper", "rigid")
 RELEASE_KINDS = ("none", "ramp", "drop")
@@ -227,3 +227,16 @@ class VehicleParams:
 
 
 _FIELD_NAMES = tuple(f.name for f in fields(VehicleParams))
+
+# The unit of every field (SI; "-" for pure numbers and choices): the report's vehicle table
+# and the vehicle files' comments read it here.
+VEHICLE_UNITS = {
+    "vehicle_mass": "kg", "load_mass": "kg", "max_load": "kg", "Ix": "kg m²", "Iy": "kg m²",
+    "Iz": "kg m²", "arm": "m", "drag": "N s/m", "g": "m/s²", "load_centroid_z": "m",
+    "lift_coeff": "-", "yaw_coeff": "m", "lift_max": "N", "arm_model": "-", "kinematics": "-",
+    "release": "-", "motor_tau": "s", "lift_rate_max": "N/s", "lift_noise_std": "N",
+    "sensor_noise_z": "m", "sensor_noise_att": "rad", "sensor_bias_z": "m",
+    "sensor_bias_phi": "rad", "sensor_bias_theta": "rad", "sensor_bias_psi": "rad",
+    "sensor_delay": "s", "pressure_center_z": "m", "payload": "-", "payload_mass": "kg",
+    "cable_length": "m", "swing_angle": "rad", "hook_z": "m", "cable_cut_time": "s",
+}

@@ -35,6 +35,9 @@ def _label(path) -> str:
 
 
 def test_the_written_file_holds_every_field_and_reads_back_exactly():
+    from quadadrc.model.params import VEHICLE_UNITS
+    assert set(VEHICLE_UNITS) == {f.name for f in dataclasses.fields(VehicleParams)}
+    assert vehicle_text().isascii()
     keys = set(_toml(vehicle_text(), "t"))
     assert keys == {f.name for f in dataclasses.fields(VehicleParams)} - {"release"} | {"format"}
     assert load_vehicle(vehicle_text()) == VehicleParams()

@@ -13,7 +13,7 @@ from ...analysis.tuning import MASS_TOLERANCE
 from ...controllers import default_params
 from ...controllers.aladrc import ERROR_SCALES
 from ...model.dynamics import CHANNELS
-from ...model.params import VehicleParams
+from ...model.params import VEHICLE_UNITS, VehicleParams
 from ...sim.cases import CASES
 from ..builder import ReportContext
 from ..document import Code, Figure, Paragraph, Section, Table, fmt
@@ -23,13 +23,16 @@ from ..figures import (CHANNEL_LABELS, plot_errors, plot_gains, plot_leso_gains,
 __all__ = ['section_vehicle']
 
 
-_VEHICLE_UNITS = {"vehicle_mass": "kg", "load_mass": "kg", "max_load": "kg", "Ix": "kg m²",
-                  "Iy": "kg m²", "Iz": "kg m²", "arm": "m", "drag": "N s/m", "g": "m/s²",
-                  "load_centroid_z": "m", "lift_coeff": "-", "yaw_coeff": "m", "lift_max": "N",
-                  "arm_model": "-", "kinematics": "-"}
 _VEHICLE_SOURCE = {"vehicle_mass": "Table 1 (M)", "load_mass": "Case Study 1", "Ix": "Table 1",
                    "Iy": "Table 1", "Iz": "Table 1", "arm": "Table 1 (l)", "drag": "Table 1 (k)",
                    "g": "Table 1"}
+
+
+# The fields added beyond the paper's disturbances (rotors, sensors, wind moments, payload).
+_BEYOND = {"motor_tau", "lift_rate_max", "lift_noise_std", "sensor_noise_z", "sensor_noise_att",
+           "sensor_bias_z", "sensor_bias_phi", "sensor_bias_theta", "sensor_bias_psi",
+           "sensor_delay", "pressure_center_z", "payload", "payload_mass", "cable_length",
+           "swing_angle", "hook_z", "cable_cut_time"}
 
 
 def section_vehicle(ctx: ReportContext) -> Section:
@@ -40,6 +43,9 @@ def section_vehicle(ctx: ReportContext) -> Section:
             continue
         val = getattr(v, f.name)
         rows.append([f.name, val if isinstance(val, str) else fmt(val),
-                     _VEHICLE_UNITS.get(f.name, ""),
-                     _VEHICLE_SOURCE.get(f.name, "toolkit choice (docs/model.md)")])
+                     VEHICLE_UNITS[f.name],
+                     _VEHICLE_SOURCE.get(f.name, "beyond the paper; this default leaves its "
+                                                 "model unchanged (docs/model.md)"
+                                         if f.name in _BEYOND else
+                                         "toolkit choice (docs/model.md)")])
     return Section("Vehicle parameters", [Table(["parameter", "value", "unit", "source"], rows)])
