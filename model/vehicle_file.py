@@ -67,8 +67,8 @@ _NOTES = {
 
 
 def load_vehicle(spec) -> VehicleParams:
-    """A :class:`VehicleParams` from a vehicle file (a path), its text (a string holding a
-    ``format`` line) or its table (a dict)."""
+    """A :class:`VehicleParams` from a vehicle file (a path), its text (a string with line
+    breaks, as :func:`vehicle_text` writes it) or its table (a dict)."""
     where = "vehicle"
     if _is_text(spec):
         spec = _toml(spec, "vehicle text")
@@ -82,11 +82,12 @@ def load_vehicle(spec) -> VehicleParams:
         raise InputError(f"{where}: format = {spec.get('format')!r}; expected "
                          f"{VEHICLE_FORMAT!r} (`quadadrc vehicle` prints a template)")
     names = {f.name for f in fields(VehicleParams)}
+    allowed = ", ".join(sorted(names - {"release"}))
     values = {k: v for k, v in spec.items() if k != "format"}
     unknown = sorted(set(values) - names)
     if unknown:
         raise InputError(f"{where}: {unknown[0]!r} is not a vehicle parameter; allowed: "
-                         + ", ".join(sorted(names)))
+                         + allowed)
     if "release" in values:
         # Every case sets the release itself (none; Case 3's ramp; --drop-time): a profile in
         # the vehicle file would be replaced without a word, so it is refused.
@@ -108,7 +109,7 @@ def as_vehicle(v) -> VehicleParams | None:
         return v
     if isinstance(v, (str, Path, dict)):
         return load_vehicle(v)
-    raise InputError(f"vehicle must be a VehicleParams or the path of a vehicle file, not "
+    raise InputError("vehicle must be a VehicleParams or the path of a vehicle file, not "
                      f"{type(v).__name__}")
 
 
