@@ -867,9 +867,8 @@ def max_stable_w0_ts(controller: str = "ladrc", ch: str = "phi", ts: float = 0.0
     loop is still stable at ``hi`` (no limit found in the range searched), 0 when it is
     unstable at the smallest bandwidths allowed."""
     from ..controllers import ChannelTuning, default_tuning
-    from ..model.params import VehicleParams
     from ..model.vehicle_file import as_vehicle
-    base = default_tuning(as_vehicle(overrides.get("vehicle")) or VehicleParams())[ch]
+    base = default_tuning(as_vehicle(overrides.get("vehicle")))[ch]
     ratio = base.w0 / base.wc if ratio is None else ratio
 
     def rho(w0ts: float) -> float:

@@ -17,6 +17,7 @@ from ..controllers.ladrc import LawContext
 from ..controllers.base import CHANNELS
 from ..model import dynamics as dyn
 from ..model.params import VehicleParams, check_range
+from ..model.vehicle_file import as_vehicle
 from ..sim.simulator import numpy_call
 from ..validation import InputError, checked
 
@@ -106,16 +107,10 @@ def _V_terms(ctrl, e1, e1dot, khat_p, khat_d, m_hat, m_true):
     return V, bound
 
 
-def _base(vehicle=None) -> VehicleParams:
-    """The vehicle the check runs on: the paper's, or a user's (an object or a vehicle file)."""
-    from ..model.vehicle_file import as_vehicle
-    return as_vehicle(vehicle) or VehicleParams()
-
-
 def _vehicle(m_true: float, kinematics: str | None = None, base=None) -> VehicleParams:
     """The vehicle (the paper's 5 kg frame, or ``base``) with a load making the total
     ``m_true`` (5 to 11 kg for the paper's: frame to frame plus its largest load)."""
-    v0 = _base(base)
+    v0 = as_vehicle(base)
     v0 = v0.with_overrides(kinematics=kinematics or v0.kinematics)
     check_range("true mass", m_true, v0.vehicle_mass, v0.vehicle_mass + v0.max_load)
     # clamped: m_true - frame can round past the largest load (2.4 - 1.6 > 0.8)
@@ -126,7 +121,7 @@ def _controller(w0_scale: float = 1.0, vehicle=None, controller="bp-aladrc", **p
     """The controller the check runs: a name or an object, for ``vehicle`` and ``params``;
     it must have the adaptive laws of Eq. 46 (the ``lyapunov`` capability)."""
     from ..sim.api import resolve_controller
-    v = vehicle or VehicleParams()
+    v = as_vehicle(vehicle)
     if params.get("tuning") is not None:
         from ..controllers.tuning_file import load_tuning
         params = {k: x for k, x in params.items() if k != "tuning"} | load_tuning(
@@ -159,7 +154,7 @@ def exact_observer_graph(m_true: float, kinematics: str | None = None, controlle
     States: the 12 plant states (``kinematics``), then kp_state/kd_state per channel and
     mass_state.
     """
-    v0 = _base(vehicle)
+    v0 = as_vehicle(vehicle)
     v = _vehicle(m_true, kinematics, v0)
     _, ctrl = _controller(vehicle=v, controller=controller, bp_enabled=False,
                           mass=v0.total_mass, **params)
@@ -243,7 +238,7 @@ def full_graph(m_true: float | None = None, w0_scale: float = 1.0,
     plant's ``kinematics`` and the controller's ``allocation`` (in ``params``) as simulated."""
     from ..sim.closed_loop import build_closed_loop
     from ..sim.references import ReferenceSet, Step
-    v0 = _base(vehicle)
+    v0 = as_vehicle(vehicle)
     v = v0.with_overrides(kinematics=kinematics or v0.kinematics) if m_true is None else \
         _vehicle(m_true, kinematics, v0)
     _, ctrl = _controller(w0_scale, vehicle=v, controller=controller, mass=v0.total_mass,
@@ -411,7 +406,7 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
     samples = checked("samples", samples)
     seed = checked("seed", seed)
     region = region or Region()
-    v = _base(vehicle)
+    v = as_vehicle(vehicle)
     kinematics = kinematics or v.kinematics        # None: the vehicle's ("paper" for the paper's)
     if v.max_load <= 0.0:
         raise InputError(f"max_load = {v.max_load:g} kg: the check samples the mass estimate "
@@ -501,7 +496,7 @@ def quadratic(controller="bp-aladrc", op="hover", samples: int = 4000, seed: int
     head = {"controller": cl.controller.name, "op": lm.op.name, "state_names": snames,
             "kinematics": cl.vehicle.kinematics, "allocation": cl.controller.allocation,
             "vehicle": asdict(cl.vehicle)}
-    lead = float(np.linalg.eigvals(A).real.max())
+    lead = lm.loop_poles().max_real       # the same loop states as A here (_loop_states)
     if lead >= -1e-9:
         # No quadratic Lyapunov function exists for a loop that is not asymptotically stable:
         # A^T P + P A = -Q would give an indefinite P (a result, not an error).

@@ -4,8 +4,8 @@ optimisation with exact gradients through CVODES (forward sensitivities).
 The problem (``robust_tune``): choose the altitude channel's observer and controller
 bandwidths (w0_z, wc_z; b0_z stays at the controller's value for the take-off mass, as in
 ADRC practice) to minimise the summed ITAE of the altitude over a set of scenarios of the hover
-case -- a 0.5 m step with each load of ``LOADS`` on board, and the release of the paper's Case 3
-(3 kg to 0.5 kg between 2 and 8 s) at constant reference -- subject to
+case -- a 0.5 m step with each of ``N_LOADS`` loads (0, 2, 4, 6 kg) on board, and the release
+of the paper's Case 3 (3 kg to 0.5 kg between 2 and 8 s) at constant reference -- subject to
 
 - a phase margin of at least the target at every load, imposed as the circle condition
   |1 + L(jw)| >= 2 sin(PM/2) on a frequency grid (sufficient: at the gain crossover it is the
@@ -42,10 +42,11 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-__all__ = ["LOADS", "RobustProblem", "RobustResult", "robust_tune", "grid_search",
+__all__ = ["N_LOADS", "RobustProblem", "RobustResult", "robust_tune", "grid_search",
            "LIFT_TOLERANCE"]
 
-LOADS = (0.0, 2.0, 4.0, 6.0)           # kg on board
+N_LOADS = 4                            # loads on board, from 0 to max_load (the paper's:
+                                       # 0, 2, 4, 6 kg)
 LIFT_TOLERANCE = 1e-3                  # N^2 s, integral of the squared lift excess
 EPS = 1e-4                             # m, smoothing of |e| in the ITAE
 OMEGA = np.geomspace(0.1, 300.0, 160)   # rad/s, the circle condition's grid
@@ -72,7 +73,7 @@ class RobustProblem:
     G: ca.Function = field(repr=False, default=None)       # theta -> constraints
     C: ca.Function = field(repr=False, default=None)       # theta -> circle condition
     calls: dict = field(default_factory=lambda: {"f": 0, "grad": 0})
-    loads: tuple = LOADS                 # kg on board, one scenario each
+    loads: tuple = ()                    # kg on board, one scenario each
     vehicle: dict | None = None          # the vehicle tuned for (VehicleParams fields)
 
     @classmethod
@@ -80,21 +81,18 @@ class RobustProblem:
               pm_target: float = 35.0, controller: str = "ladrc",
               vehicle=None) -> "RobustProblem":
         """The problem on ``vehicle`` (the paper's, or a user's ``VehicleParams`` or vehicle
-        file): ``loads`` default ``LOADS`` for the paper's vehicle, four from 0 to ``max_load``
-        for another; the release goes from the vehicle's take-off load to a sixth of it (3 to
+        file): ``loads`` default ``N_LOADS`` from 0 to its ``max_load``; the release goes from the vehicle's take-off load to a sixth of it (3 to
         0.5 kg for the paper's, as in Case 3)."""
         from dataclasses import asdict
 
         from ..sim.api import prepare
         from ..sim.references import ReferenceSet, Step
         from ..model.params import LoadRelease
-        from ..model.params import VehicleParams
         from ..model.vehicle_file import as_vehicle
         from .spec_tuning import _plant
-        base = as_vehicle(vehicle) or VehicleParams()
+        base = as_vehicle(vehicle)
         if loads is None:
-            loads = LOADS if base == VehicleParams() else tuple(
-                round(float(m), 12) for m in np.linspace(0.0, base.max_load, 4))
+            loads = tuple(round(float(m), 12) for m in np.linspace(0.0, base.max_load, N_LOADS))
         # The controller keeps its mass value for the take-off mass whatever the load: the
         # loads are what it must be robust to.
         m0 = {"mass": base.total_mass, "vehicle": base}

@@ -175,7 +175,7 @@ def _ratio_for_margin(wc, b, a, pm_t) -> float:
     ratio when the plant's own pole a is near wc (it dips, then rises): a scan finds the
     crossing where bisecting [1.01, 200] alone would not. Where every ratio meets the margin,
     ``DEFAULT_RATIO``."""
-    ks = np.geomspace(1.01, 200.0, 97)
+    ks = np.geomspace(1.01, 200.0, 33)
     pms = np.array([_pm(_loop(k * wc, wc, b, b, a)[0]) for k in ks])
     ok = pms >= pm_t
     if not ok[-1]:

@@ -102,10 +102,12 @@ def load_vehicle(spec) -> VehicleParams:
         raise InputError(f"{where}: {exc}") from None
 
 
-def as_vehicle(v) -> VehicleParams | None:
-    """``v`` as a :class:`VehicleParams`: None stays None (the caller's default), an object
-    is kept, a path or table is read by :func:`load_vehicle`; anything else is refused."""
-    if v is None or isinstance(v, VehicleParams):
+def as_vehicle(v) -> VehicleParams:
+    """``v`` as a :class:`VehicleParams`: None is the paper's vehicle, an object is kept, a
+    path or table is read by :func:`load_vehicle`; anything else is refused."""
+    if v is None:
+        return VehicleParams()
+    if isinstance(v, VehicleParams):
         return v
     if isinstance(v, (str, Path, dict)):
         return load_vehicle(v)

@@ -118,8 +118,7 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
     if isinstance(controller, str) and controller not in CONTROLLERS:
         raise InputError(f"controller = {controller!r} is not known; allowed: " + ", ".join(CONTROLLERS))
     given = overrides.pop("vehicle", None)
-    base = as_vehicle(given)                               # an object, or a vehicle file
-    base = VehicleParams() if base is None else base
+    base = as_vehicle(given)                   # the paper's, an object, or a vehicle file
     reference = overrides.pop("reference", None)
     reference = cs.reference if reference is None else reference
     if not isinstance(reference, ReferenceSet):

@@ -55,7 +55,7 @@ class Campaign:
 
     def __post_init__(self) -> None:
         from ..controllers import CONTROLLERS, Controller
-        from ..validation import checked, integer, plain_name
+        from ..validation import checked, plain_name
         from .cases import get_case
         plain_name("name", self.name)
         get_case(self.case)
@@ -282,11 +282,16 @@ def scenarios(c: Campaign) -> list[Scenario]:
 
 def spec_hash(c: Campaign) -> str:
     """A hash of everything that decides the campaign's rows (not its name): recorded in
-    every row, so a results file is never continued with another specification."""
-    key = json.dumps({"case": c.case, "controller": _controller_key(c.controller),
-                      "fixed": c.fixed, "grid": c.grid, "random": c.random,
-                      "samples": c.samples, "seed": c.seed}, sort_keys=True, default=repr)
-    return hashlib.sha256(key.encode()).hexdigest()[:16]
+    every row, so a results file is never continued with another specification. Computed
+    once per campaign object (it serialises the whole grid: 0.39 ms for a 1000-point grid,
+    which every row paid when it was computed a row)."""
+    cached = c.__dict__.get("_spec_hash")
+    if cached is None:
+        key = json.dumps({"case": c.case, "controller": _controller_key(c.controller),
+                          "fixed": c.fixed, "grid": c.grid, "random": c.random,
+                          "samples": c.samples, "seed": c.seed}, sort_keys=True, default=repr)
+        cached = c.__dict__["_spec_hash"] = hashlib.sha256(key.encode()).hexdigest()[:16]
+    return cached
 
 
 def _controller_key(controller):
@@ -298,13 +303,10 @@ def _controller_key(controller):
     return {"class": f"{cls.__module__}.{cls.__qualname__}", "describe": controller.describe()}
 
 
-def run_scenario(c: Campaign, sc: Scenario, spec: str | None = None) -> dict:
-    """One row: parameters, seed, metrics and exit status; a failure is a row with its reason.
-    ``spec``: :func:`spec_hash` of ``c`` when the caller has it (a batch computes it once: it
-    serialises the whole grid, 0.4 ms a row for a 1000-point grid)."""
+def run_scenario(c: Campaign, sc: Scenario) -> dict:
+    """One row: parameters, seed, metrics and exit status; a failure is a row with its reason."""
     from .api import prepare
-    row = {"id": sc.id, "params": sc.params, "seed": sc.seed,
-           "spec": spec_hash(c) if spec is None else spec}
+    row = {"id": sc.id, "params": sc.params, "seed": sc.seed, "spec": spec_hash(c)}
     try:
         s = prepare(c.case, c.controller, seed=sc.seed, **(c.fixed | sc.params))
         # The row needs the metrics only: the same values as a full simulate() (tested),
@@ -362,8 +364,7 @@ def run_chunk(c: Campaign, chunk: list[Scenario]) -> list[dict]:
     the structure's graph is built at most once in this process, every scenario runs on it."""
     _keep_large_blocks()
     load_imports(c.imports)
-    spec = spec_hash(c)
-    return [run_scenario(c, sc, spec) for sc in chunk]
+    return [run_scenario(c, sc) for sc in chunk]
 
 
 _MALLOC_TUNED = False

@@ -727,17 +727,16 @@ def _cmd_codegen(a) -> int:
 
 
 def _cmd_campaign(a) -> int:
+    from dataclasses import replace as _replace
+
     from .outdir import OutputDir
     from .sim.campaign import load_campaign, read_rows, run_campaign, summary
     c = load_campaign(a.file)
     if a.tuning is not None:
-        from dataclasses import replace as _replace
-
         from .controllers.tuning_file import load_tuning
         load_tuning(a.tuning)                       # checked now, read again by each worker
         c = _replace(c, fixed=c.fixed | {"tuning": str(Path(a.tuning).resolve())})
     if a.vehicle_params is not None:
-        from dataclasses import replace as _replace
         if "vehicle" in c.fixed:
             raise InputError("--vehicle and the campaign file's fixed.vehicle both give the "
                              "vehicle; give one")
