@@ -2,23 +2,8 @@
 
 from __future__ import annotations
 
-import json
-import math
-from dataclasses import fields
-from importlib import resources
-
-from ...analysis.claims import LABELS, claims_for_case
-from ...analysis.metrics import trajectory_metrics
-from ...analysis.tuning import MASS_TOLERANCE
-from ...controllers import default_params
-from ...controllers.aladrc import ERROR_SCALES
-from ...model.dynamics import CHANNELS
-from ...model.params import VehicleParams
-from ...sim.cases import CASES
 from ..builder import ReportContext
-from ..document import Code, Figure, Paragraph, Section, Table, fmt
-from ..figures import (CHANNEL_LABELS, plot_errors, plot_gains, plot_leso_gains, plot_lifts,
-                       plot_mass, plot_noise, plot_outputs)
+from ..document import Paragraph, Section, Table
 
 __all__ = ['section_claims']
 

@@ -12,7 +12,7 @@ __all__ = ["section_robust_tuning"]
 
 
 def section_robust_tuning(ctx: ReportContext) -> Section:
-    from ...analysis.robust_tuning import (BOX, LIFT_TOLERANCE, LOADS, RobustProblem,
+    from ...analysis.robust_tuning import (BOX, LIFT_TOLERANCE, RobustProblem,
                                            grid_search, robust_tune)
     from ...controllers import ChannelTuning
     from ...model.params import LoadRelease, VehicleParams
@@ -30,7 +30,7 @@ def section_robust_tuning(ctx: ReportContext) -> Section:
     ctx.out.write_text("data/robust_tuning/result.json", json.dumps(
         {"default": dflt.as_dict(), "gradient": opt.as_dict(), "grid": grid.as_dict(),
          "solver": {k: r[k] for k in ("status", "iterations", "calls")},
-         "pm_target_deg": prob.pm_target, "loads_kg": list(LOADS), "box": BOX}, indent=2))
+         "pm_target_deg": prob.pm_target, "loads_kg": list(prob.loads), "box": BOX}, indent=2))
     rows = [[x.label, fmt(x.w0), fmt(x.wc), fmt(x.b0), fmt(x.itae),
              fmt(x.min_phase_margin_deg), "yes" if x.feasible else "no",
              str(x.evaluations), fmt(x.seconds)] for x in (dflt, grid, opt)]
@@ -43,16 +43,16 @@ def section_robust_tuning(ctx: ReportContext) -> Section:
                         psi=Step(0.0))
     tuned = {"z": ChannelTuning(w0=opt.w0, wc=opt.wc, b0=opt.b0)}
     d = "figures/robust_tuning"
-    runs = {"default": simulate("hover", "ladrc", load_mass=max(LOADS), reference=step,
+    runs = {"default": simulate("hover", "ladrc", load_mass=max(prob.loads), reference=step,
                                 t_final=8.0, **m0),
-            "robust (gradient)": simulate("hover", "ladrc", load_mass=max(LOADS),
+            "robust (gradient)": simulate("hover", "ladrc", load_mass=max(prob.loads),
                                           reference=step, t_final=8.0, **(m0 | tuned))}
     rel = LoadRelease(kind="ramp", final_load=0.5, t_start=2.0, t_end=8.0)
     runs_r = {"default": simulate("hover", "ladrc", load_mass=3.0, release=rel, t_final=10.0,
                                   **m0),
               "robust (gradient)": simulate("hover", "ladrc", load_mass=3.0, release=rel,
                                             t_final=10.0, **(m0 | tuned))}
-    plot_channel_runs({f"0.5 m step, {max(LOADS):g} kg on board": runs,
+    plot_channel_runs({f"0.5 m step, {max(prob.loads):g} kg on board": runs,
                        "release 3 -> 0.5 kg (2-8 s), constant reference": runs_r}, "z",
                       ctx.out.path(f"{d}/altitude.png"),
                       "Altitude with the default and the robust tuning (controller's mass 8 kg)")
@@ -62,7 +62,7 @@ def section_robust_tuning(ctx: ReportContext) -> Section:
             "ω0 and ωc (b0 stays at the take-off mass's value, and the controller's mass at "
             "8 kg whatever the load) to minimise the summed ITAE of "
             f"{len(scen)} hover scenarios: a 0.5 m step with "
-            + ", ".join(f"{m:g}" for m in LOADS) + " kg on board, and the Case-3 release at "
+            + ", ".join(f"{m:g}" for m in prob.loads) + " kg on board, and the Case-3 release at "
             f"constant reference; subject to a phase margin of at least {prob.pm_target:g}° at "
             "every load, imposed as |1 + L(jω)| ≥ 2 sin(PM/2) over a frequency grid (a "
             "sufficient condition that also bounds the sensitivity peak), and the commanded "
