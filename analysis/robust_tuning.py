@@ -92,7 +92,9 @@ class RobustProblem:
         from .spec_tuning import _plant
         base = as_vehicle(vehicle)
         if loads is None:
-            loads = tuple(round(float(m), 12) for m in np.linspace(0.0, base.max_load, N_LOADS))
+            # (one load for a vehicle rated for none: max_load = 0)
+            loads = tuple(sorted({round(float(m), 12)
+                                  for m in np.linspace(0.0, base.max_load, N_LOADS)}))
         # The controller keeps its mass value for the take-off mass whatever the load: the
         # loads are what it must be robust to.
         m0 = {"mass": base.total_mass, "vehicle": base}

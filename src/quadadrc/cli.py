@@ -799,7 +799,9 @@ def _cmd_tune_robust(a) -> int:
     print(f"{a.controller}: robust altitude tuning, PM >= {pm:g} deg at every load of "
           + ", ".join(f"{m:g}" for m in prob.loads) + " kg on board"
           + (f" (vehicle file {a.vehicle})" if a.vehicle else "")
-          + f" and the release ({r['status']}, {r['iterations']} iterations)")
+          + (" and the release" if any(lab.startswith("release") for lab, _ in prob.scenarios)
+             else " (no load to release)")
+          + f" ({r['status']}, {r['iterations']} iterations)")
     print(f"{'tuning':<44}{'w0':>8}{'wc':>8}{'ITAE':>9}{'min PM':>9}{'ok':>5}{'evals':>7}")
     for x in (r["default"], grid, opt):
         print(f"{x.label[:43]:<44}{x.w0:>8.3g}{x.wc:>8.3g}{x.itae:>9.4g}"
