@@ -8,6 +8,10 @@ Rows:
   result assembly, metrics) and, beside it, the integration alone as ``integrate()`` reports it;
 - the first call of a fresh Python process (``import quadadrc`` included), with the compiled
   cache warm;
+- what CasADi's own timers cost on this machine: every right-hand-side call of its CVODES
+  interface is timed with ``std::clock()`` whatever ``record_time`` says (casadi/casadi#2703),
+  a ``clock_gettime(CLOCK_PROCESS_CPUTIME_ID)`` system call, cheap on some hosts and a few
+  microseconds in some virtual machines: the same code's integration moves with it;
 - campaigns of Case 1 over the load mass (ladrc, bp-aladrc; interpreted and with
   ``fixed = {compiled = true}``): scenarios per second on the local pool, start-up included,
   and on a 2-worker Dask ``LocalCluster`` (its start-up excluded: a cluster outlives a
@@ -65,6 +69,30 @@ def bench_first_call(name: str) -> dict:
             "call_ms": 1e3 * float(out.split()[-1])}
 
 
+def bench_timers(repeat: int) -> dict:
+    """CasADi's timing overhead in the ladrc integration alone: two ``std::clock()`` calls per
+    timed call (``OracleFunction::calc_function``), each as long as a process-CPU-time read
+    here (measured through ``time.process_time``, the same system call, less the cost of a
+    Python call of ``time.perf_counter``, a vDSO clock)."""
+    n = 100_000
+
+    def per_call(clock) -> float:
+        t0 = time.perf_counter()
+        for _ in range(n):
+            clock()
+        return (time.perf_counter() - t0) / n
+    cpu = min(per_call(time.process_time) for _ in range(3))
+    base = min(per_call(time.perf_counter) for _ in range(3))
+    sc = prepare(1, "ladrc")
+    run = integrate(sc.closed_loop, sc.settings)
+    calls = run.stats.get("nfevals", 0) + run.stats.get("njevals", 0)
+    alone = _median(lambda: integrate(sc.closed_loop, sc.settings), repeat)
+    timers = 2 * calls * max(cpu - base, 0.0)
+    return {"clock_us": 1e6 * cpu, "python_call_us": 1e6 * base, "timed_calls": calls,
+            "timers_ms": 1e3 * timers, "integration_ms": 1e3 * alone,
+            "share": timers / alone}
+
+
 def bench_campaign(name: str, n: int, scheduler: str | None = None,
                    compiled: bool = False) -> dict:
     from quadadrc.sim.campaign import Campaign, run_campaign
@@ -96,6 +124,13 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="fewer repeats and scenarios")
     a = ap.parse_args()
     rep = 5 if a.quick else a.repeat
+    timers = bench_timers(rep)
+    print(f"CasADi's timers here: a process-CPU-time read costs {timers['clock_us']:.2f} us "
+          f"({timers['python_call_us']:.2f} us of it the Python call); the ladrc Case-1 "
+          f"integration makes {timers['timed_calls']} timed calls, two reads each: about "
+          f"{timers['timers_ms']:.2f} ms of its {timers['integration_ms']:.2f} ms "
+          f"({100 * timers['share']:.0f} %), an overhead no CasADi option turns off "
+          "(casadi/casadi#2703)")
     rows = [bench_simulate(n, c, rep) for n in ("ladrc", "bp-aladrc") for c in (False, True)]
     rows += [bench_first_call(n) for n in ("ladrc", "bp-aladrc")]
     sizes = {"ladrc": 200 if a.quick else 1000, "bp-aladrc": 40 if a.quick else 200}
@@ -117,7 +152,7 @@ def main() -> None:
     if a.json:
         Path(a.json).parent.mkdir(parents=True, exist_ok=True)
         with open(a.json, "w") as fh:
-            json.dump({"machine": platform.platform(), "rows": rows}, fh, indent=1)
+            json.dump({"machine": platform.platform(), "casadi_timers": timers, "rows": rows}, fh, indent=1)
 
 
 if __name__ == "__main__":
