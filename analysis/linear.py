@@ -467,7 +467,20 @@ def loop_poles(cl, A: np.ndarray, kept) -> LoopPoles:
 def linear_model(controller="ladrc", op="hover", **overrides) -> LinearModel:
     """Trim and linearise; ``controller`` a name or an object, overrides as in
     :func:`quadadrc.simulate` (vehicle, controller)."""
+    from dataclasses import fields as _fields
+
     from ..sim.api import prepare
+    from ..sim.simulator import SimSettings
+    # A setting of the simulator would be accepted by prepare and then do nothing here: the
+    # model is the continuous loop's Jacobian (sampled data: analyse(ts=...) or
+    # discrete_model).
+    for name in overrides:
+        if name in {f.name for f in _fields(SimSettings)}:
+            raise InputError(f"{name} is a simulator setting; linearisation does not integrate"
+                             + (" (the sampled-data loop: analyse(..., ts=...) or "
+                                "discrete_model, the CLI's linearize --ts)" if name in
+                                ("ts", "discretization") else "")
+                             + "; allowed: the vehicle's and the controller's parameters")
     opp = operating_point(op)
     if opp.load_mass is not None:
         overrides.setdefault("load_mass", opp.load_mass)
@@ -776,11 +789,15 @@ def analyse(controller="ladrc", op="hover", ts: float | None = None,
         rho = dm.spectral_radius()
         out |= {"ts": ts, "discretization": discretization, "fixed_point_residual": dm.residual,
                 "spectral_radius": rho}
+        # The limit varies the LESO bandwidth: only for a controller with per-channel w0, wc
+        # (the tuning capability); the key is left out for the others.
+        vary = has_capability(cl.controller, "tuning")
         for ch in CHANNELS:
             c = out["channels"][ch]
             c["ts"] = ts
-            c["max_stable_w0_ts"] = max_stable_w0_ts(controller, ch, ts, discretization, op=op,
-                                                     **overrides)
+            if vary:
+                c["max_stable_w0_ts"] = max_stable_w0_ts(controller, ch, ts, discretization,
+                                                         op=op, **overrides)
             c["discrete"] = margins(dm.loop(ch)) | {"spectral_radius": rho}
     return out
 
@@ -868,6 +885,8 @@ def max_stable_w0_ts(controller: str = "ladrc", ch: str = "phi", ts: float = 0.0
     unstable at the smallest bandwidths allowed."""
     from ..controllers import ChannelTuning, default_tuning
     from ..model.vehicle_file import as_vehicle
+    from ..sim.api import require_tuning
+    require_tuning(controller, {}, "the sampled-data stability limit (max w0 Ts, varying w0)")
     base = default_tuning(as_vehicle(overrides.get("vehicle")))[ch]
     ratio = base.w0 / base.wc if ratio is None else ratio
 

@@ -85,7 +85,7 @@ def to_nlsys(controller="ladrc", case=1, plant: bool = False,
     uvec = ca.vertcat(r, d, du)
     F = ca.Function("nlsys_update", [t, x, uvec], [xdot])
     # The true outputs (plant states), not what the observers see through the sensors.
-    idx = [cl.state_names.index(n) for n in ("z", "phi", "theta", "psi")]
+    idx = [cl.state_names.index(n) for n in CHANNELS]
     G = ca.Function("nlsys_output", [t, x, uvec], [ca.vertcat(x[idx], u)])
     return control.NonlinearIOSystem(
         lambda t_, x_, u_, params=None: np.asarray(F(t_, x_, u_)).ravel(),

@@ -61,6 +61,12 @@ def register_controller(name: str, cls: type, params_class: type | None = None,
     defaults : dict, optional
         Parameter values of this name.
 
+    Returns
+    -------
+    None
+        The class is registered in ``CONTROLLERS`` (a bad name or a class that does not
+        implement the interface raises ``InputError``, a ``ValueError``).
+
     Examples
     --------
     >>> from quadadrc.controllers import LADRC

@@ -119,6 +119,13 @@ class BPALADRC(LADRC):
         self.eq37 = p.altitude_law == "eq37"
         self.adapt_mass = self.eq37 and p.mass_adaptive
 
+    @property
+    def eq46_laws(self) -> bool:
+        """Whether the adaptive laws whose Lyapunov function Eq. 46 is run here: the adaptive
+        PD gains and the mass law (bp-ladrc and bp-aladrc-nomass lack them, and with them the
+        terms of V; the check does not apply to them)."""
+        return bool(self.params.adaptive_pd and self.adapt_mass)
+
     # ---- state layout -------------------------------------------------------------------
     def _blocks(self) -> list[tuple[str, int]]:
         blocks = [(f"leso_{ch}", 3) for ch in CHANNELS]

@@ -105,11 +105,23 @@ class Controller(Protocol):
     - ``state_names()``, ``initial_state(y0)``, ``law(inputs) -> ControlLaw``,
       ``describe()`` (plain data for the result's metadata).
 
+    Optional attributes, read with these defaults when absent: ``params.mass`` (the mass
+    converting the altitude command to lift when the altitude loop is opened for analysis;
+    the vehicle's total mass), ``nw`` (weights of a network that retunes the observer gains
+    online, per channel; 0: the gains are fixed, which the ``zoh`` discretisation and the
+    ``leso`` capability need), ``seed`` (the seed the object was built with; a run keeps it
+    unless given another) and ``allocation_feedforward`` (False).
+
     Parameters: a controller that keeps its numbers in a frozen dataclass ``params`` (and
     reads its vehicle from ``vehicle``) has its graph built once per structure, with every
     number of ``params`` a parameter of the graph (model/parameters.py); the law must read
     its numbers from there, never from copies (a number kept elsewhere in the object becomes
-    part of the structure: correct, but not shared between scenarios). The optional
+    part of the structure: correct, but not shared between scenarios; arrays are keyed by
+    their bytes, other values by ``repr``). Attributes the law never reads (LADRC's ``spec``,
+    the parameters as given, kept for ``rebuild``) are listed in a class attribute
+    ``not_in_law`` and left out of the structure. The numbers are symbols while the graph is
+    built: the law may compute with them but not branch on them in Python (``if
+    self.params.k > 0`` fails; use ``casadi.if_else``, or a non-numeric field). The optional
     capabilities are listed in ``CAPABILITIES``; a function that needs one a controller lacks
     says so, naming it (:func:`require`).
     """
@@ -139,11 +151,14 @@ CAPABILITIES = {
                 "a case that changes the vehicle, overrides of the controller's parameters, a "
                 "seed, campaigns"),
     "tuning": ("tuning(ch) -> ChannelTuning (w0, wc, b0, kp, kd) of each channel",
-               "the decoupled allocation (its b0) and linearize's per-channel tuning summary"),
+               "the decoupled allocation (its b0), per-channel w0, wc, b0 (tuning files, "
+               "--w0/--wc, tune), the sampled-data stability limit and linearize's "
+               "per-channel tuning summary"),
     "leso": ("split_states(xc)['leso'] -> the four 3-state LESOs, their gains fixed by "
              "tuning(ch).w0",
              "the sampled-data 'zoh' discretisation"),
-    "lyapunov": ("the adaptive laws of Eq. 46: adaptation_gains(ch), mass_gain(), "
+    "lyapunov": ("the adaptive laws of Eq. 46 switched on (eq46_laws, when present: the "
+                 "adaptive PD gains and the mass law): adaptation_gains(ch), mass_gain(), "
                  "pd_gains, mass_value, channel_command, extra_dynamics, _accel_demand, _xi",
                  "the Lyapunov check of the paper's claim (analysis/lyapunov.py)"),
 }
@@ -169,13 +184,16 @@ def has_capability(controller, capability: str) -> bool:
     ok = all(callable(getattr(controller, m, None)) for m in _NEEDS[capability])
     if capability == "leso":     # observer gains retuned online are not fixed
         ok = ok and not getattr(controller, "nw", 0)
+    if capability == "lyapunov":     # the methods, and the adaptive laws switched on
+        ok = ok and bool(getattr(controller, "eq46_laws", True))
     return ok
 
 
-def require(controller, capability: str, needed_by: str) -> None:
-    """``ValueError`` naming the missing capability, what it is, and what needs it."""
+def require(controller, capability: str, needed_by: str, name: str | None = None) -> None:
+    """``ValueError`` naming the missing capability, what it is, and what needs it.
+    ``controller`` is an object or a class (``name``: its registered name)."""
     if not has_capability(controller, capability):
         what, _ = CAPABILITIES[capability]
-        name = getattr(controller, "name", type(controller).__name__)
+        name = name or getattr(controller, "name", type(controller).__name__)
         raise InputError(f"controller {name!r} has no {capability!r} capability ({what}); "
                          f"{needed_by} needs it")

@@ -125,6 +125,10 @@ class LADRC:
 
     name = "ladrc"
     params_class = LADRCParams
+    # The parameters as given (channels left to the vehicle's defaults), kept for rebuild();
+    # the law reads the resolved ``params`` only, so ``spec`` is not part of the graph's
+    # structure and a new bandwidth or rate reuses the graph.
+    not_in_law = ("spec",)
 
     def __init__(self, vehicle: VehicleParams, params: LADRCParams | None = None,
                  seed: int | None = None):

@@ -33,6 +33,7 @@ Examples
 from __future__ import annotations
 
 import dataclasses
+import functools
 import types
 from typing import Any
 
@@ -52,16 +53,23 @@ def is_parameter(value: Any) -> bool:
         not isinstance(value, (bool, np.bool_))
 
 
+@functools.lru_cache(maxsize=None)
+def _fields_of(cls) -> tuple[tuple[str, bool], ...]:
+    """(field name, structural by declaration) of a dataclass, asked of ``dataclasses`` once
+    per class: a scenario's vector walks the same classes every time."""
+    fixed = tuple(getattr(cls, "__structural__", ()))
+    return tuple((f.name, f.name in fixed) for f in dataclasses.fields(cls))
+
+
 def _walk(obj, prefix: str):
     """(dotted name, value, is parameter) for every leaf field of a dataclass, in order."""
-    fixed = _structural(obj)
-    for f in dataclasses.fields(obj):
-        v = getattr(obj, f.name)
-        name = f"{prefix}.{f.name}" if prefix else f.name
+    for fname, fixed in _fields_of(type(obj)):
+        v = getattr(obj, fname)
+        name = f"{prefix}.{fname}" if prefix else fname
         if dataclasses.is_dataclass(v) and not isinstance(v, type):
             yield from _walk(v, name)
         else:
-            yield name, v, f.name not in fixed and is_parameter(v)
+            yield name, v, not fixed and is_parameter(v)
 
 
 def parameter_names(obj, prefix: str = "") -> tuple[str, ...]:
@@ -69,9 +77,21 @@ def parameter_names(obj, prefix: str = "") -> tuple[str, ...]:
     return tuple(n for n, _, par in _walk(obj, prefix) if par)
 
 
+def _values(obj, out: list) -> None:
+    for fname, fixed in _fields_of(type(obj)):
+        v = getattr(obj, fname)
+        if hasattr(v, "__dataclass_fields__") and not isinstance(v, type):
+            _values(v, out)
+        elif not fixed and is_parameter(v):
+            out.append(float(v))
+
+
 def values(obj) -> np.ndarray:
-    """The numeric parameters of ``obj`` as a float vector."""
-    return np.array([float(v) for _, v, par in _walk(obj, "") if par], dtype=float)
+    """The numeric parameters of ``obj`` as a float vector (the order of
+    :func:`parameter_names`; no names built: a scenario's vector on the hot path)."""
+    out: list = []
+    _values(obj, out)
+    return np.array(out, dtype=float)
 
 
 def structure(obj) -> tuple:
@@ -81,13 +101,12 @@ def structure(obj) -> tuple:
     extra = getattr(obj, "__structure_extra__", None)
     if callable(extra):           # what a class's numbers decide about the graph's shape
         out.append(("extra", extra()))
-    fixed = _structural(obj)
-    for f in dataclasses.fields(obj):
-        v = getattr(obj, f.name)
-        if dataclasses.is_dataclass(v) and not isinstance(v, type):
-            out.append((f.name, structure(v)))
-        elif f.name in fixed or not is_parameter(v):
-            out.append((f.name, repr(v)))
+    for fname, fixed in _fields_of(type(obj)):
+        v = getattr(obj, fname)
+        if hasattr(v, "__dataclass_fields__") and not isinstance(v, type):
+            out.append((fname, structure(v)))
+        elif fixed or not is_parameter(v):
+            out.append((fname, repr(v)))
     return tuple(out)
 
 

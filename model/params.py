@@ -11,7 +11,7 @@ from typing import Any
 from ..validation import InputError, check_types, checked, choice, number
 
 __all__ = ["LoadRelease", "VehicleParams", "check_range", "check_choice", "ARM_MODELS",
-           "KINEMATICS", "RELEASE_KINDS", "PAYLOADS", "VEHICLE_UNITS"]
+           "KINEMATICS", "RELEASE_KINDS", "PAYLOADS", "VEHICLE_UNITS", "VEHICLE_NOTES"]
 
 ARM_MODELS = ("paper", "rigid")
 RELEASE_KINDS = ("none", "ramp", "drop")
@@ -240,3 +240,52 @@ VEHICLE_UNITS = {
     "sensor_delay": "s", "pressure_center_z": "m", "payload": "-", "payload_mass": "kg",
     "cable_length": "m", "swing_angle": "rad", "hook_z": "m", "cable_cut_time": "s",
 }
+# What the fields mean where the name and unit do not say it all: the comments of vehicle files
+# (model/vehicle_file.py) and the Attributes of VehicleParams' docstring.
+VEHICLE_NOTES = {
+    "Ix": "moment of inertia about body x", "Iy": "moment of inertia about body y",
+    "Iz": "moment of inertia about body z", "g": "gravity",
+    "release": "the load's release (each case sets it; not in vehicle files)",
+    "sensor_noise_z": "white noise on the measured altitude",
+    "sensor_noise_att": "white noise on each measured angle",
+    "sensor_bias_z": "constant bias of the measured altitude",
+    "sensor_bias_phi": "constant bias of the measured roll",
+    "sensor_bias_theta": "constant bias of the measured pitch",
+    "sensor_bias_psi": "constant bias of the measured yaw",
+    "vehicle_mass": "the frame without load", "load_mass": "load on board at take-off",
+    "max_load": "the largest load the vehicle is rated for (sizes lift_max)",
+    "arm": "lever arm of the rotor lifts about x and y",
+    "drag": "k_f, linear (N m s/rad in yaw)",
+    "load_centroid_z": "body z of the load's centroid (< 0: below the frame)",
+    "lift_coeff": "lift gain b1 of the paper's mixer",
+    "yaw_coeff": "yaw torque per N of lift", "lift_max": "one rotor's largest lift (the "
+    "smallest is 0)",
+    "arm_model": '"paper" (arm sqrt(l^2 + z_a^2), Eq. 9) or "rigid" (arm l)',
+    "kinematics": '"paper" or "rigid-body"', "motor_tau": "rotor lag (0: ideal)",
+    "lift_rate_max": "rotor lift rate limit (with the lag)",
+    "lift_noise_std": "white noise on each lift", "sensor_delay": "Pade, 2nd order",
+    "pressure_center_z": "centre of pressure above the centre of mass",
+    "payload": '"rigid" or "suspended"', "payload_mass": "suspended",
+    "cable_length": "suspended", "swing_angle": "initial cable angle",
+    "hook_z": "hook along body z (< 0: below the centre of mass)",
+    "cable_cut_time": "1e9: never",
+}
+
+
+def _attributes_doc() -> str:
+    """VehicleParams' fields with their defaults, units and meaning, for ``help()``."""
+    d = VehicleParams()
+    out = ["    Attributes", "    ----------"]
+    for f in fields(VehicleParams):
+        v = getattr(d, f.name)
+        unit = VEHICLE_UNITS[f.name]
+        out.append(f"    {f.name} : {type(v).__name__}, default {v!r}"
+                   + ("" if unit == "-" else f" [{unit}]"))
+        if f.name in VEHICLE_NOTES:
+            out.append(f"        {VEHICLE_NOTES[f.name]}")
+    return "\n".join(out) + "\n\n"
+
+
+if VehicleParams.__doc__ and "    Examples\n" in VehicleParams.__doc__:   # not under -OO
+    VehicleParams.__doc__ = VehicleParams.__doc__.replace("    Examples\n",
+                                                          _attributes_doc() + "    Examples\n", 1)

@@ -36,35 +36,13 @@ from dataclasses import fields
 from pathlib import Path
 
 from ..validation import InputError, read_user_file
-from .params import VEHICLE_UNITS, VehicleParams
+from .params import VEHICLE_NOTES, VEHICLE_UNITS, VehicleParams
 
 __all__ = ["VEHICLE_FORMAT", "MAX_VEHICLE_BYTES", "load_vehicle", "as_vehicle", "vehicle_text",
            "vehicle_source"]
 
 VEHICLE_FORMAT = "quadadrc-vehicle/1"
 MAX_VEHICLE_BYTES = 1 << 20          # a vehicle file is about 3 kB with its comments
-
-# What each field means (its unit is in VEHICLE_UNITS): the comments vehicle_text writes.
-_NOTES = {
-    "vehicle_mass": "the frame without load", "load_mass": "load on board at take-off",
-    "max_load": "the largest load the vehicle is rated for (sizes lift_max)",
-    "arm": "lever arm of the rotor lifts about x and y",
-    "drag": "k_f, linear (N m s/rad in yaw)",
-    "load_centroid_z": "body z of the load's centroid (< 0: below the frame)",
-    "lift_coeff": "lift gain b1 of the paper's mixer",
-    "yaw_coeff": "yaw torque per N of lift", "lift_max": "one rotor's largest lift (the "
-    "smallest is 0)",
-    "arm_model": '"paper" (arm sqrt(l^2 + z_a^2), Eq. 9) or "rigid" (arm l)',
-    "kinematics": '"paper" or "rigid-body"', "motor_tau": "rotor lag (0: ideal)",
-    "lift_rate_max": "rotor lift rate limit (with the lag)",
-    "lift_noise_std": "white noise on each lift", "sensor_delay": "Pade, 2nd order",
-    "pressure_center_z": "centre of pressure above the centre of mass",
-    "payload": '"rigid" or "suspended"', "payload_mass": "suspended",
-    "cable_length": "suspended", "swing_angle": "initial cable angle",
-    "hook_z": "hook along body z (< 0: below the centre of mass)",
-    "cable_cut_time": "1e9: never",
-}
-
 
 def load_vehicle(spec) -> VehicleParams:
     """A :class:`VehicleParams` from a vehicle file (a path), its text (a string with line
@@ -157,6 +135,6 @@ def vehicle_text(v: VehicleParams | None = None) -> str:
         if f.name == "release":         # the case's, not the vehicle's (see load_vehicle)
             continue
         unit = VEHICLE_UNITS[f.name].replace("²", "^2")      # the file stays ASCII
-        note = ", ".join(x for x in (unit, _NOTES.get(f.name)) if x)
+        note = ", ".join(x for x in (unit, VEHICLE_NOTES.get(f.name)) if x)
         lines.append(f"{f.name} = {_value(getattr(v, f.name))}".ljust(34) + f"# {note}")
     return "\n".join(lines) + "\n"

@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import functools
+import hashlib
 from collections import OrderedDict
 from dataclasses import dataclass, field
 
@@ -24,6 +25,7 @@ from ..model import environment as env
 from ..model import payload as pl
 from ..model import parameters
 from ..model.params import VehicleParams
+from ..validation import user_code
 from .allocation import allocate, decoupling
 from .references import ReferenceSet
 
@@ -64,7 +66,6 @@ class GraphCache:
     sampled: dict = field(default_factory=dict)       # (ts, discretisation, ...) -> SampledStep
     signal_maps: dict = field(default_factory=dict)   # (samples, compiled) -> mapped signals
     blocks: dict = field(default_factory=dict)        # step -> {block size: mapaccum}
-    batch_maps: dict = field(default_factory=dict)    # (function, scenarios, threads) -> map
     buffers: dict = field(default_factory=dict)       # numpy_call's function buffers
 
 
@@ -215,12 +216,29 @@ _GRAPHS: "OrderedDict[tuple, ClosedLoopGraph]" = OrderedDict()
 GRAPH_CACHE_SIZE = 64
 
 
+def _fingerprint(v):
+    """A value as a hashable key that two different values never share: arrays by dtype,
+    shape and bytes (their repr rounds to 8 digits and elides beyond 1000 elements: two
+    lookup tables differing there would have shared one graph, and the second run silently
+    got the first one's numbers), containers element by element, anything else by repr."""
+    if isinstance(v, np.ndarray):
+        return ("ndarray", v.dtype.str, v.shape, hashlib.sha256(np.ascontiguousarray(v)
+                                                                  .tobytes()).hexdigest())
+    if isinstance(v, (list, tuple)):
+        return (type(v).__name__, tuple(_fingerprint(e) for e in v))
+    if isinstance(v, dict):
+        return ("dict", tuple(sorted(((repr(k), _fingerprint(e)) for k, e in v.items()))))
+    return repr(v)
+
+
 def _other_attributes(controller) -> tuple:
     # Whatever else a controller keeps could be read by its law: it is part of the structure
     # (a number kept there is then baked in, safely, not shared). The seed only sets the
-    # initial state.
-    skip = {"params", "vehicle", "seed"}
-    return tuple(sorted((k, repr(v)) for k, v in vars(controller).items() if k not in skip))
+    # initial state; what a class lists in ``not_in_law`` (LADRC's ``spec``: the parameters
+    # as given, kept for rebuild, resolved into ``params``) its law never reads.
+    skip = {"params", "vehicle", "seed", *getattr(type(controller), "not_in_law", ())}
+    return tuple(sorted((k, _fingerprint(v)) for k, v in vars(controller).items()
+                        if k not in skip))
 
 
 def structure_key(vehicle: VehicleParams, controller: Controller,
@@ -250,7 +268,8 @@ def graph_for(vehicle: VehicleParams, controller: Controller,
     key = structure_key(vehicle, controller, reference)
     g = _GRAPHS.get(key)
     if g is None:
-        g = _build_graph(vehicle, controller, reference, key)
+        with user_code(controller, "its closed loop was built (state_names, law)"):
+            g = _build_graph(vehicle, controller, reference, key)
         _GRAPHS[key] = g
         while len(_GRAPHS) > GRAPH_CACHE_SIZE:
             _GRAPHS.popitem(last=False)
@@ -498,7 +517,9 @@ def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference:
         xe0.append(np.array([0.0, vehicle.swing_angle, 0.0, 0.0]))
     if x0_plant is not None and len(x0_plant) > n_rb:
         xe0 = [np.asarray(x0_plant, float)[n_rb:]]
-    x0 = np.concatenate([xp0, *xe0, controller.initial_state(y0_meas)])
+    with user_code(controller, "asked for its initial state"):
+        xc0 = np.asarray(controller.initial_state(y0_meas), float).ravel()
+    x0 = np.concatenate([xp0, *xe0, xc0])
     cl = ClosedLoop(graph=graph, theta=theta_values(vehicle, controller), vehicle=vehicle,
                     controller=controller, reference=reference, x0=x0)
     if vehicle.motor_tau > 0 and (x0_plant is None or len(x0_plant) <= n_rb):

@@ -32,6 +32,22 @@ class SimResult:
     data (controller and its parameters, vehicle, tolerances, integrator statistics, package
     versions, seed, exit status and, on failure, where and why).
 
+    Attributes
+    ----------
+    columns : dict of str to numpy.ndarray
+        ``t``, the states, the signals (references, lifts, controls, estimates), one array
+        each, all of one length; ``result["z"]`` reads one.
+    metadata : dict
+        Plain JSON data, saved beside the CSV by :meth:`save`.
+    t : numpy.ndarray
+        The output times [s] (``columns["t"]``).
+    status : str
+        The exit status: ``"ok"``, ``"failed"``, ``"diverged"`` or ``"singular"``; ``ok``
+        is ``status == "ok"``.
+    metrics : dict
+        Per-channel step metrics (rise, settling, overshoot, steady-state error, IAE, ...),
+        the control energy and the peak lift: what ``metrics.json`` and campaign rows hold.
+
     Examples
     --------
     >>> import numpy as np

@@ -109,3 +109,71 @@ def test_top_level_names():
                  "register_controller", "VehicleParams", "SimResult"):
         obj = getattr(quadadrc, name)
         assert obj.__doc__ and "Examples" in (obj.__doc__ or "") or isinstance(obj, type)
+
+
+def test_lyapunov_capability_needs_the_adaptive_laws_switched_on():
+    """bp-ladrc and bp-aladrc-nomass have the methods but not the adaptive PD and mass laws
+    whose terms V of Eq. 46 holds: the check is refused naming the capability, not crashed."""
+    assert has_capability(controller("bp-aladrc"), "lyapunov")
+    for name in ("bp-ladrc", "bp-aladrc-nomass"):
+        assert not has_capability(controller(name), "lyapunov")
+        with pytest.raises(ValueError, match=f"'{name}' has no 'lyapunov' capability"):
+            quadadrc.lyapunov("full", 50, controller=name)
+    p = subprocess.run(QUADADRC + ["lyapunov", "--controller", "bp-ladrc", "--samples", "50"],
+                       capture_output=True, text=True)
+    assert p.returncode == 2 and p.stderr.count("\n") == 1 and "'lyapunov' capability" in p.stderr
+
+
+def test_per_channel_tunings_need_the_tuning_capability(pid, tmp_path):
+    """A tuning file, --w0/--wc (ChannelTuning values), a tuning design and the sampled-data
+    stability limit set LESO bandwidths: a controller without them is refused naming the
+    capability; the sampled-data margins it has are still given."""
+    from quadadrc.analysis.linear import analyse, max_stable_w0_ts
+    from quadadrc.analysis.spec_tuning import tune_from_specs
+    from quadadrc.controllers import ChannelTuning
+    tuning = {"format": "quadadrc-tuning/1",
+              "channels": {"phi": {"w0": 20.0, "wc": 4.0, "b0": 0.15}}}
+    cap = "'pid' has no 'tuning' capability"
+    with pytest.raises(ValueError, match=cap + ".*a tuning file"):
+        quadadrc.simulate(1, "pid", tuning=tuning, t_final=1.0)
+    with pytest.raises(ValueError, match=cap + ".*phi = ChannelTuning"):
+        quadadrc.linearize("pid", phi=ChannelTuning(w0=20.0, wc=4.0, b0=0.15))
+    with pytest.raises(ValueError, match=cap + ".*tuning design"):
+        tune_from_specs({"z": {"settling_time": 2.0, "phase_margin_deg": 45.0}}, "pid")
+    with pytest.raises(ValueError, match=cap + ".*stability limit"):
+        max_stable_w0_ts(pid, "phi", 0.01)
+    res = analyse(pid, "hover", ts=0.01)
+    assert "max_stable_w0_ts" not in res["channels"]["phi"]
+    assert res["channels"]["phi"]["discrete"]["phase_margin_deg"] > 30
+    p = subprocess.run(QUADADRC + ["linearize", "--import", str(EXAMPLE), "--controller", "pid",
+                                   "--w0", "30"], capture_output=True, text=True)
+    assert p.returncode == 2 and cap in p.stderr and "Traceback" not in p.stderr
+
+
+def test_an_error_in_a_user_s_law_is_blamed_on_it(tmp_path):
+    """A law that branches in Python on a number of its params meets a CasADi symbol: the
+    error names the user's controller and says why, exit 2 -- not "a bug in quadadrc"."""
+    src = tmp_path / "branchy.py"
+    src.write_text(
+        "import quadadrc\n"
+        "from quadadrc.controllers import LADRC\n"
+        "class Branchy(LADRC):\n"
+        "    name = 'branchy'\n"
+        "    def law(self, inp):\n"
+        "        if self.params.tilt_floor > 0.1:\n"
+        "            pass\n"
+        "        return super().law(inp)\n"
+        "quadadrc.register_controller('branchy', Branchy)\n")
+    p = subprocess.run(QUADADRC + ["simulate", "--import", str(src), "--controller", "branchy",
+                                   "--t-final", "1", "--out", str(tmp_path / "o")],
+                       capture_output=True, text=True)
+    assert p.returncode == 2 and p.stderr.count("\n") == 1, p.stderr
+    assert "error in your code: controller 'branchy'" in p.stderr
+    assert "casadi.if_else" in p.stderr and "bug in quadadrc" not in p.stderr
+    assert not (tmp_path / "o").exists() or not any((tmp_path / "o").rglob("*.csv"))
+
+
+def test_linearize_refuses_simulator_settings():
+    for kw in ({"ts": 0.01}, {"method": "bdf"}, {"t_final": 3.0}):
+        with pytest.raises(ValueError, match=f"{next(iter(kw))} is a simulator setting"):
+            quadadrc.linearize("ladrc", "hover", **kw)

@@ -7,10 +7,13 @@ import pytest
 
 import quadadrc
 
-MODULES = sorted({m.name for m in pkgutil.walk_packages(quadadrc.__path__, "quadadrc.")
-                  if not m.name.endswith("__main__")}
-                 | {f"quadadrc.{sub}.{m.name}" for sub in ("model", "controllers", "sim",
-                                                            "analysis", "reports")
+# The packages themselves too: quadadrc's and quadadrc.controllers' __init__ hold the
+# top-level functions (controller, register_controller) and their examples.
+PACKAGES = ("model", "controllers", "sim", "analysis", "reports")
+MODULES = sorted({"quadadrc"} | {f"quadadrc.{sub}" for sub in PACKAGES}
+                 | {m.name for m in pkgutil.walk_packages(quadadrc.__path__, "quadadrc.")
+                    if not m.name.endswith("__main__")}
+                 | {f"quadadrc.{sub}.{m.name}" for sub in PACKAGES
                     for m in pkgutil.iter_modules(importlib.import_module(f"quadadrc.{sub}").__path__)})
 
 

@@ -95,12 +95,62 @@ def test_a_number_kept_outside_params_is_structure_not_shared():
     np.testing.assert_allclose(ub, 0.5 * ua, rtol=1e-12)
 
 
-def test_a_new_parameter_set_costs_no_build():
-    import time
-    quadadrc.simulate(1, "ladrc", t_final=0.5)
-    t0 = time.perf_counter()
-    prepare(1, "ladrc", load_mass=2.3, t_final=0.5)
-    assert time.perf_counter() - t0 < 0.05      # a rebuild of the graph takes ~50 ms
+def test_a_new_parameter_set_costs_no_build(monkeypatch):
+    """New numbers -- the vehicle's and the controller's (a bandwidth scale, one channel's
+    tuning, the BP learning rate) -- reuse the graph: nothing is built after the first call."""
+    from quadadrc.sim import closed_loop as clm
+    built = []
+    real = clm._build_graph
+    monkeypatch.setattr(clm, "_build_graph", lambda *a: built.append(a[-1]) or real(*a))
+    phi = quadadrc.controller("ladrc").params.phi
+    for name, values in [("ladrc", [{"load_mass": 2.3}, {"w0_scale": 1.3},
+                                    {"phi": type(phi)(w0=25.0, wc=4.0, b0=phi.b0)}]),
+                         ("bp-aladrc", [{"pd_rate": 0.05}, {"pd_rate": 0.02}]),
+                         ("dsadrc", [{"wc_scale": 0.8}, {"load_mass": 1.0}])]:
+        prepare(1, name, t_final=0.5)
+        n = len(built)
+        for kw in values:
+            prepare(1, name, t_final=0.5, **kw)
+        assert len(built) == n, (name, values)
+
+
+@pytest.mark.parametrize("name, kw", [("ladrc", {"w0_scale": 1.4, "wc_scale": 0.8}),
+                                      ("bp-aladrc", {"pd_rate": 0.02, "load_mass": 3.0})])
+def test_controller_numbers_on_a_warm_graph_equal_a_cold_one(name, kw):
+    """The graph built for the default numbers and then given new controller numbers gives
+    the trajectory a graph built afresh for those numbers gives."""
+    from quadadrc.sim import closed_loop as clm
+    warm = quadadrc.simulate(1, name, t_final=2.0)
+    warm = quadadrc.simulate(1, name, t_final=2.0, **kw)
+    clm._GRAPHS.clear()
+    cold = quadadrc.simulate(1, name, t_final=2.0, **kw)
+    default = quadadrc.simulate(1, name, t_final=2.0)
+    for s in ("z", "phi", "theta", "psi"):
+        np.testing.assert_allclose(warm[s], cold[s], rtol=1e-12, atol=1e-12)
+    assert np.abs(warm["z"] - default["z"]).max() > 1e-3     # the numbers did change the run
+
+
+@pytest.mark.parametrize("change", ["one element of 2000", "the ninth digit"])
+def test_an_array_kept_outside_params_is_keyed_by_its_values(change):
+    """Arrays a controller keeps are keyed by their bytes, not their repr (which elides
+    beyond 1000 elements and rounds to 8 digits): two controllers that differ only there
+    never share a graph."""
+    v = VehicleParams()
+
+    class Table(LADRC):
+        def __init__(self, vehicle, params=None, seed=None, gain=1.0):
+            super().__init__(vehicle, params, seed)
+            self.table = np.ones(2000) if change.startswith("one") else np.ones(3)
+            self.table[len(self.table) // 2] = gain
+
+        def channel_command(self, i, ctx):
+            return self.table[len(self.table) // 2] * super().channel_command(i, ctx)
+
+    g = 0.5 if change.startswith("one") else 1.0 + 1e-10    # elided / rounded away
+    a, b = Table(v), Table(v, gain=g)
+    assert repr(a.table) == repr(b.table)                 # what the key used to compare
+    ref = ReferenceSet.case1()
+    assert build_closed_loop(v, a, ref).graph is not build_closed_loop(v, b, ref).graph
 
 
 def test_metrics_are_the_result_s_and_computed_once():

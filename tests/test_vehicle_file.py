@@ -312,3 +312,13 @@ def test_robust_tuning_on_the_vehicle_over_its_own_loads():
     assert opt.feasible and opt.min_phase_margin_deg >= prob.pm_target
     assert 2.0 <= opt.w0 <= 60.0 and 0.5 <= opt.wc <= 10.0
     assert opt.itae < r["default"].itae
+
+
+def test_help_lists_every_vehicle_field_with_its_unit_and_default():
+    from quadadrc.model.params import VEHICLE_UNITS
+    doc = VehicleParams.__doc__
+    assert doc.index("Attributes") < doc.index("Examples")
+    for f in dataclasses.fields(VehicleParams):
+        line = next(x for x in doc.splitlines() if x.startswith(f"    {f.name} : "))
+        assert f"default {getattr(VehicleParams(), f.name)!r}" in line
+        assert VEHICLE_UNITS[f.name] == "-" or f"[{VEHICLE_UNITS[f.name]}]" in line

@@ -1,4 +1,5 @@
-"""Command-line interface: `quadadrc simulate` and `quadadrc report`.
+"""Command-line interface: `quadadrc simulate`, `report`, `linearize`, `lyapunov`, `codegen`,
+`campaign`, `tune` and `vehicle` (`quadadrc COMMAND --help` for each).
 
 Bad input ends with one line naming the option and the allowed values, exit code 2 and no
 traceback. Degrees appear only here and in the report; the library works in radians."""
@@ -12,7 +13,7 @@ import sys
 from pathlib import Path
 
 from .outdir import write_atomic
-from .validation import InputError
+from .validation import InputError, UserCodeError
 
 __all__ = ["main"]
 
@@ -226,7 +227,7 @@ def _option_names(msg: str) -> str:
 
 
 def _parser() -> argparse.ArgumentParser:
-    from .controllers import CONTROLLERS
+    from .controllers import CHANNELS, CONTROLLERS
     from .model.params import VehicleParams
     from .sim.cases import CASES
 
@@ -352,7 +353,7 @@ def _parser() -> argparse.ArgumentParser:
     tu.add_argument("--controller", choices=sorted(CONTROLLERS), default="ladrc")
     tu.add_argument("--settling-time", type=_number("--settling-time", 0.05, 100.0, unit="s"),
                     help="target 2 %% settling time of every channel [s]")
-    for ch in ("z", "phi", "theta", "psi"):
+    for ch in CHANNELS:
         tu.add_argument(f"--settling-time-{ch}",
                         type=_number(f"--settling-time-{ch}", 0.05, 100.0, unit="s"),
                         help=f"target settling time of {ch} [s] (overrides --settling-time)")
@@ -466,7 +467,6 @@ def _read_metrics(path) -> dict:
 
 def _cmd_simulate(a) -> int:
     from .analysis.claims import claims_for_case
-    from .analysis.metrics import trajectory_metrics
     from .outdir import OutputDir
     from .sim.api import simulate
     from .sim.cases import get_case, run_folder
@@ -510,7 +510,7 @@ def _cmd_simulate(a) -> int:
         csv_path = out.path(f"{folder}/{name}.csv")
         out.path(f"{folder}/{name}.json")
         res.save(csv_path)
-        metrics_all[name] = trajectory_metrics(res) | {"run": {
+        metrics_all[name] = res.metrics | {"run": {
             "seed": res.metadata["seed"], "load_mass": res.metadata["vehicle"]["load_mass"],
             "t_final": res.metadata["settings"]["t_final"], "verify": a.verify,
             "kinematics": res.metadata["vehicle"]["kinematics"],
@@ -606,19 +606,27 @@ def _cmd_linearize(a) -> int:
           f"{res['max_real_part']:.4g} 1/s (pole {lead[0]:.4g} {'+-' if lead[1] else '+'} "
           f"{abs(lead[1]):.4g}j rad/s)")
     f = lambda v, p=3: "—" if v is None else f"{v:.{p}g}"  # noqa: E731
-    print(f"{'channel':<8}{'b0':>7}{'b':>8}{'GM':>8}{'GM [dB]':>9}{'PM [deg]':>10}"
-          f"{'wgc [rad/s]':>13}{'BW [rad/s]':>12}{'Ms':>7}{'disk':>7}{'stable b/b0':>18}"
-          + (f"{'PM Ts [deg]':>13}{'GM Ts [dB]':>12}{'max w0 Ts':>11}" if a.ts else ""))
+    heads = [("b0", 7), ("b", 8), ("GM", 8), ("GM [dB]", 9), ("PM [deg]", 10),
+             ("wgc [rad/s]", 13), ("BW [rad/s]", 12), ("Ms", 7), ("disk", 7),
+             ("stable b/b0", 18)]
+    if a.ts:
+        heads += [("PM Ts [deg]", 13), ("GM Ts [dB]", 12), ("max w0 Ts", 11)]
+    # Every cell keeps a space before it: a value wider than its column (a gain margin of
+    # 3.45e+15) pushes the row on instead of running into its neighbour.
+    row = lambda first, cells: first + "".join(  # noqa: E731
+        " " + str(v).rjust(w - 1) for v, (_, w) in zip(cells, heads))
+    print(row(f"{'channel':<8}", [h for h, _ in heads]))
     for ch, c in res["channels"].items():
         band = c["b_ratio_stable_band"]
-        print(f"{ch:<8}{f(c['b0']):>7}{f(c['b']):>8}{f(c['gain_margin']):>8}"
-              f"{f(c['gain_margin_db']):>9}{f(c['phase_margin_deg']):>10}"
-              f"{f(c['gain_crossover_rad_s']):>13}{f(c['bandwidth_rad_s']):>12}{f(c['ms']):>7}"
-              f"{f(c['disk_margin']):>7}{'[' + f(band[0]) + ', ' + f(band[1]) + ']':>18}"
-              + (f"{f(c['discrete']['phase_margin_deg']):>13}"
-                 f"{f(c['discrete']['gain_margin_db']):>12}"
-                 f"{'> 6' if c['max_stable_w0_ts'] is None else f(c['max_stable_w0_ts']):>11}"
-                 if a.ts else ""))
+        cells = [f(c['b0']), f(c['b']), f(c['gain_margin']), f(c['gain_margin_db']),
+                 f(c['phase_margin_deg']), f(c['gain_crossover_rad_s']),
+                 f(c['bandwidth_rad_s']), f(c['ms']), f(c['disk_margin']),
+                 "[" + f(band[0]) + ", " + f(band[1]) + "]"]
+        if a.ts:
+            lim = c.get("max_stable_w0_ts", "n/a")     # n/a: no LESO bandwidth to vary
+            cells += [f(c['discrete']['phase_margin_deg']), f(c['discrete']['gain_margin_db']),
+                      "> 6" if lim is None else lim if isinstance(lim, str) else f(lim)]
+        print(row(f"{ch:<8}", cells))
     if a.ts:
         print(f"sampled at Ts = {a.ts:g} s ({a.discretization}): spectral radius "
               f"{res['spectral_radius']:.6f}, fixed-point residual "
@@ -937,6 +945,9 @@ def main(argv: list[str] | None = None) -> int:
                 "tune": _cmd_tune, "vehicle": _cmd_vehicle}[args.command](args)
     except InputError as exc:
         sys.stderr.write(f"quadadrc: error: {_one_line(exc)}\n")
+        return EXIT_USAGE
+    except UserCodeError as exc:    # the user's controller file, not quadadrc, not an option
+        sys.stderr.write(f"quadadrc: error in your code: {_one_line(exc)}\n")
         return EXIT_USAGE
     except KeyboardInterrupt:
         sys.stderr.write("quadadrc: interrupted\n")

@@ -31,6 +31,7 @@ quadadrc.validation.InputError: load_mass = True is not a number; allowed range 
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import math
@@ -41,7 +42,7 @@ import typing
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["InputError", "Range", "RANGES", "number", "integer", "boolean", "choice", "text",
+__all__ = ["InputError", "UserCodeError", "user_code", "Range", "RANGES", "number", "integer", "boolean", "choice", "text",
            "checked", "parse_number", "plain_name", "check_types", "check_field", "check_size",
            "read_user_file", "MAX_RESULT_BYTES", "MAX_SCENARIOS", "MAX_LYAPUNOV_SAMPLES",
            "MAX_SEED"]
@@ -49,6 +50,36 @@ __all__ = ["InputError", "Range", "RANGES", "number", "integer", "boolean", "cho
 
 class InputError(ValueError):
     """Bad input: the message names the parameter and the allowed values."""
+
+
+class UserCodeError(RuntimeError):
+    """A user's own code (a controller class from the user's file) raised: the message names
+    the class and what it was asked to do. Neither bad input of an option nor a bug of
+    quadadrc's; the CLI reports it as an error (exit 2), not as an internal one."""
+
+
+@contextlib.contextmanager
+def user_code(obj, doing: str):
+    """Run a call on ``obj`` (a controller): when its class is not one of quadadrc's, what it
+    raises (but :class:`InputError`) is a :class:`UserCodeError` naming the class. A law that
+    branches in Python on a number of ``params`` meets a CasADi symbol there; the message
+    says so."""
+    try:
+        yield
+    except (InputError, UserCodeError):
+        raise
+    except Exception as exc:
+        cls = type(obj)
+        if cls.__module__.split(".")[0] == "quadadrc":
+            raise
+        msg = " ".join(str(exc).split()) or type(exc).__name__
+        hint = ""
+        if "truth value" in msg and ("SX" in msg or "MX" in msg):
+            hint = (" -- its numbers are CasADi symbols while the graph is built: branch with "
+                    "casadi.if_else, or make the switch a string or boolean field")
+        raise UserCodeError(f"controller {getattr(obj, 'name', cls.__name__)!r} "
+                            f"({cls.__module__}.{cls.__qualname__}) raised {type(exc).__name__}"
+                            f" while {doing}: {msg}{hint}") from exc
 
 
 # The largest result a run may allocate (states, signals and the verification re-run):
@@ -189,6 +220,14 @@ def number(name: str, value: Any, lo: float | None = None, hi: float | None = No
 
     Ints and floats (NumPy's too) are numbers; booleans, strings and None are not; NaN and
     infinities are refused."""
+    # Every run checks about a hundred numbers: the usual case (a float or an int within
+    # range) costs no Range object and no ABC instance check; the messages are built only for
+    # a value that fails.
+    t = type(value)
+    if (t is float or t is int or _real(value)) and math.isfinite(v := float(value)) and not (
+            (lo is not None and (v < lo or (lo_open and v == lo)))
+            or (hi is not None and (v > hi or (hi_open and v == hi)))):
+        return v
     r = Range(lo, hi, lo_open, hi_open, unit)
     if not _real(value):
         raise InputError(f"{name} = {value!r} is not a number{r.allowed()}")
@@ -197,7 +236,7 @@ def number(name: str, value: Any, lo: float | None = None, hi: float | None = No
         raise InputError(f"{name} = {value!r} is not finite{r.allowed()}")
     if not r.contains(v):
         raise InputError(f"{name} = {v:g} is out of range; allowed range {r.text()}")
-    return v
+    return v      # not reached: a value that passes the checks passes the fast path
 
 
 def integer(name: str, value: Any, lo: int | None = None, hi: int | None = None) -> int:
@@ -288,10 +327,17 @@ def _hints(cls) -> dict:
     return typing.get_type_hints(cls)
 
 
+@functools.lru_cache(maxsize=None)
 def _union_args(h):
+    # Cached: every run checks the same few annotations hundreds of times.
     if typing.get_origin(h) in (typing.Union, types.UnionType):
         return typing.get_args(h)
     return None
+
+
+@functools.lru_cache(maxsize=None)
+def _is_tuple(h) -> bool:
+    return typing.get_origin(h) is tuple
 
 
 def _check(name: str, v: Any, h) -> None:
@@ -319,7 +365,7 @@ def _check(name: str, v: Any, h) -> None:
         integer(name, v)
     elif h is str:
         text(name, v)
-    elif typing.get_origin(h) is tuple:
+    elif _is_tuple(h):
         if not isinstance(v, tuple):
             raise InputError(f"{name} = {v!r} is not allowed; allowed: a tuple")
         inner = typing.get_args(h)
