@@ -14,7 +14,7 @@ import casadi as ca
 import control
 import numpy as np
 
-from ..sim.closed_loop import N_DIST
+from ..sim.closed_loop import N_DIST, initial_controller_state
 
 from ..controllers.base import CHANNELS, has_capability
 from ..model.dynamics import OUTPUT_INDEX, OUTPUT_NAMES, PITCH_LIMIT
@@ -24,8 +24,8 @@ __all__ = ["OperatingPoint", "OPERATING_POINTS", "operating_point", "Trim", "tri
            "LinearModel", "linear_model", "linearize", "ChannelAnalysis", "analyse_channel",
            "analyse", "loop_transfer", "plant_transfer", "closed_loop_transfer", "LoopPoles",
            "loop_poles", "loop_matrix", "ADMISSIBLE_RESIDUAL", "hold_lift", "margins",
-           "controller_transfer", "controller_paths", "discrete_model", "max_stable_w0_ts", "DiscreteModel",
-           "stable_gain_band", "OMEGA"]
+           "controller_transfer", "controller_paths", "discrete_model", "max_stable_w0_ts",
+           "DiscreteModel", "ParameterModesActive", "stable_gain_band", "OMEGA"]
 
 # States that never feed back into the controlled outputs (horizontal position and velocity):
 # a tilted attitude accelerates them for ever, so they are left out of the trim and the model.
@@ -193,7 +193,7 @@ def trim(cl, op: OperatingPoint, tol: float = 1e-12, max_iter: int = 50,
     def start(outputs):
         xp0 = np.zeros(cl.n_plant)
         xp0[pinned] = outputs
-        return np.concatenate([xp0, cl.controller.initial_state(outputs)])
+        return np.concatenate([xp0, initial_controller_state(cl.controller, outputs)])
 
     def ref_of(outputs):
         ref = np.zeros((4, 3))
@@ -467,15 +467,13 @@ def loop_poles(cl, A: np.ndarray, kept) -> LoopPoles:
 def linear_model(controller="ladrc", op="hover", **overrides) -> LinearModel:
     """Trim and linearise; ``controller`` a name or an object, overrides as in
     :func:`quadadrc.simulate` (vehicle, controller)."""
-    from dataclasses import fields as _fields
-
     from ..sim.api import prepare
-    from ..sim.simulator import SimSettings
+    from ..sim.simulator import SETTING_NAMES
     # A setting of the simulator would be accepted by prepare and then do nothing here: the
     # model is the continuous loop's Jacobian (sampled data: analyse(ts=...) or
     # discrete_model).
     for name in overrides:
-        if name in {f.name for f in _fields(SimSettings)}:
+        if name in SETTING_NAMES:
             raise InputError(f"{name} is a simulator setting; linearisation does not integrate"
                              + (" (the sampled-data loop: analyse(..., ts=...) or "
                                 "discrete_model, the CLI's linearize --ts)" if name in
@@ -540,9 +538,14 @@ def _loop_states(names, A, tol=_TINY) -> list[int]:
     core = [j for j, n in enumerate(names) if not PARAMETER_STATES.match(n)]
     scale = max(np.abs(A).max(), 1.0)
     if par and np.abs(A[np.ix_(core, par)]).max() > tol * scale:
-        raise RuntimeError("a parameter state acts on the loop at this point; its modes "
-                           "cannot be set aside")
+        raise ParameterModesActive("a parameter state acts on the loop at this point; its "
+                                   "modes cannot be set aside")
     return core
+
+
+class ParameterModesActive(RuntimeError):
+    """The loop's eigenvalues are not its block's alone: a parameter state (network weight,
+    adapted gain) acts on the loop at this point, and their neutral modes would mix in."""
 
 
 def _reduce(A, B, C, D, tol=_TINY):
@@ -767,10 +770,12 @@ def analyse(controller="ladrc", op="hover", ts: float | None = None,
             discretization: str = "euler", **overrides) -> dict:
     """Linearise and analyse every channel; a plain-data dict (the CLI's ``--json``).
 
-    With ``ts``, each channel also carries the sampled-data figures: ``ts``,
-    ``max_stable_w0_ts`` (that channel's w0 varied at its own w0/wc) and ``discrete`` (the
-    margins of the discrete loop broken at the plant input, and the spectral radius of the
-    whole sampled loop).
+    With ``ts``, each channel also carries the sampled-data figures: ``ts``, ``discrete``
+    (the margins of the discrete loop broken at the plant input, and the spectral radius of
+    the whole sampled loop) and, for a controller with the ``tuning`` capability,
+    ``max_stable_w0_ts`` (that channel's w0 varied at its own w0/wc; None: stable up to the
+    end of the search) -- or ``max_stable_w0_ts_not_found`` with the reason, when the search
+    meets a point where the parameter states act on the loop.
     """
     lm = linear_model(controller, op, **overrides)
     lp = lm.loop_poles()
@@ -796,8 +801,11 @@ def analyse(controller="ladrc", op="hover", ts: float | None = None,
             c = out["channels"][ch]
             c["ts"] = ts
             if vary:
-                c["max_stable_w0_ts"] = max_stable_w0_ts(controller, ch, ts, discretization,
-                                                         op=op, **overrides)
+                try:
+                    c["max_stable_w0_ts"] = max_stable_w0_ts(controller, ch, ts, discretization,
+                                                             op=op, **overrides)
+                except ParameterModesActive as exc:     # e.g. bp-ladrc at a faster LESO
+                    c["max_stable_w0_ts_not_found"] = f"{exc} (at a trial bandwidth)"
             c["discrete"] = margins(dm.loop(ch)) | {"spectral_radius": rho}
     return out
 

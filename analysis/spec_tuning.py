@@ -265,14 +265,17 @@ def tune_from_specs(specs: dict, controller: str = "ladrc", check: bool = True,
     for ch in specs:
         if ch not in CHANNELS:
             raise InputError(f"channel {ch!r} is not known; allowed: " + ", ".join(CHANNELS))
+    from ..sim.simulator import SETTING_NAMES
+    # The linear design and check take the model's overrides; the simulated check all of them.
+    model = {k: v for k, v in overrides.items() if k not in SETTING_NAMES}
     designs = {}
     for ch, sp_ in specs.items():
-        b, a = _plant(controller, ch, **overrides)
+        b, a = _plant(controller, ch, **model)
         designs[ch] = design_channel(b, a, sp_.get("settling_time"), sp_.get("bandwidth"),
                                      sp_.get("phase_margin_deg", 45.0), sp_.get("ratio"))
     tuned = {ch: ChannelTuning(w0=d.w0, wc=d.wc, b0=d.b0) for ch, d in designs.items()}
     from .linear import analyse
-    lin = analyse(controller, "hover", **(overrides | tuned))
+    lin = analyse(controller, "hover", **(model | tuned))
     pm = {ch: lin["channels"][ch]["phase_margin_deg"] for ch in designs}
     sim = simulated_settling(controller, tuned, list(designs), **overrides) if check else {}
     return SpecTuning(controller, {ch: dict(v) for ch, v in specs.items()}, designs, pm, sim,

@@ -32,7 +32,8 @@ def step_function(cl, ts: float, discretization: str = "euler") -> ca.Function:
 
 
 def _data_header(g: ca.Function, cl, ts: float, discretization: str, name: str) -> str:
-    xc0 = cl.controller.initial_state(np.zeros(4))
+    from ..sim.closed_loop import initial_controller_state
+    xc0 = initial_controller_state(cl.controller, np.zeros(4))
     vals = ",\n    ".join(", ".join(repr(float(v)) for v in xc0[i:i + 4])
                           for i in range(0, len(xc0), 4))
     names = "\n".join(f" *   [{i}] {n}" for i, n in

@@ -43,10 +43,6 @@ import numpy as np
 __all__ = ["is_parameter", "parameter_names", "values", "structure", "symbolic", "Symbolic"]
 
 
-def _structural(obj) -> tuple[str, ...]:
-    return tuple(getattr(type(obj), "__structural__", ()))
-
-
 def is_parameter(value: Any) -> bool:
     """Numbers are parameters (floats, and ints that are not bools)."""
     return isinstance(value, (float, int, np.floating, np.integer)) and \
@@ -80,7 +76,7 @@ def parameter_names(obj, prefix: str = "") -> tuple[str, ...]:
 def _values(obj, out: list) -> None:
     for fname, fixed in _fields_of(type(obj)):
         v = getattr(obj, fname)
-        if hasattr(v, "__dataclass_fields__") and not isinstance(v, type):
+        if dataclasses.is_dataclass(v) and not isinstance(v, type):
             _values(v, out)
         elif not fixed and is_parameter(v):
             out.append(float(v))
@@ -103,7 +99,7 @@ def structure(obj) -> tuple:
         out.append(("extra", extra()))
     for fname, fixed in _fields_of(type(obj)):
         v = getattr(obj, fname)
-        if hasattr(v, "__dataclass_fields__") and not isinstance(v, type):
+        if dataclasses.is_dataclass(v) and not isinstance(v, type):
             out.append((fname, structure(v)))
         elif fixed or not is_parameter(v):
             out.append((fname, repr(v)))
@@ -145,19 +141,18 @@ def symbolic(obj, prefix: str = "") -> tuple[Symbolic, ca.SX]:
     syms: list[ca.SX] = []
 
     def build(o, pre):
-        fixed = _structural(o)
         fields = {}
-        for f in dataclasses.fields(o):
-            v = getattr(o, f.name)
-            name = f"{pre}.{f.name}" if pre else f.name
+        for fname, fixed in _fields_of(type(o)):
+            v = getattr(o, fname)
+            name = f"{pre}.{fname}" if pre else fname
             if dataclasses.is_dataclass(v) and not isinstance(v, type):
-                fields[f.name] = build(v, name)
-            elif f.name not in fixed and is_parameter(v):
+                fields[fname] = build(v, name)
+            elif not fixed and is_parameter(v):
                 s = ca.SX.sym(name)
                 syms.append(s)
-                fields[f.name] = s
+                fields[fname] = s
             else:
-                fields[f.name] = v
+                fields[fname] = v
         return Symbolic(type(o), fields)
 
     proxy = build(obj, prefix)

@@ -7,8 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from ..controllers import (CONTROLLERS, Controller, default_params, make_controller,
-                           params_class, require)
+from ..controllers import (CONTROLLERS, Controller, controller_class, default_params,
+                           make_controller, params_class, require)
 from ..model.params import LoadRelease, VehicleParams
 from ..model.vehicle_file import as_vehicle, vehicle_source
 from .cases import get_case
@@ -93,7 +93,7 @@ def require_tuning(controller, overrides: dict, source: str | None = None) -> No
     given = [k for k, v in overrides.items() if isinstance(v, ChannelTuning)]
     if not given and source is None:
         return
-    target = CONTROLLERS[controller].cls if isinstance(controller, str) else controller
+    target = controller_class(controller) if isinstance(controller, str) else controller
     name = controller if isinstance(controller, str) else None
     require(target, "tuning", source or f"{given[0]} = ChannelTuning(w0, wc, b0) (per-channel "
                                         "w0, wc, b0: a tuning, --w0/--wc)", name=name)

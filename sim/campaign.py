@@ -300,7 +300,9 @@ def _controller_key(controller):
     if isinstance(controller, str):
         return controller
     cls = type(controller)
-    return {"class": f"{cls.__module__}.{cls.__qualname__}", "describe": controller.describe()}
+    from .closed_loop import describe_controller
+    return {"class": f"{cls.__module__}.{cls.__qualname__}",
+            "describe": describe_controller(controller)}
 
 
 def run_scenario(c: Campaign, sc: Scenario) -> dict:

@@ -13,6 +13,7 @@ import copy
 import dataclasses
 import functools
 import hashlib
+import types
 from collections import OrderedDict
 from dataclasses import dataclass, field
 
@@ -25,11 +26,12 @@ from ..model import environment as env
 from ..model import payload as pl
 from ..model import parameters
 from ..model.params import VehicleParams
-from ..validation import user_code
+from ..validation import user_code, user_error
 from .allocation import allocate, decoupling
 from .references import ReferenceSet
 
 __all__ = ["ClosedLoop", "ClosedLoopGraph", "GraphCache", "AnalysisCache", "build_closed_loop",
+           "initial_controller_state", "describe_controller",
            "graph_for", "structure_key", "theta_values", "allocate", "plant_input",
            "extra_state_names", "plant_state_names", "measured_outputs", "plant_dynamics",
            "pad_held", "N_DIST"]
@@ -216,18 +218,38 @@ _GRAPHS: "OrderedDict[tuple, ClosedLoopGraph]" = OrderedDict()
 GRAPH_CACHE_SIZE = 64
 
 
-def _fingerprint(v):
-    """A value as a hashable key that two different values never share: arrays by dtype,
-    shape and bytes (their repr rounds to 8 digits and elides beyond 1000 elements: two
-    lookup tables differing there would have shared one graph, and the second run silently
-    got the first one's numbers), containers element by element, anything else by repr."""
+def _fingerprint(v, depth: int = 0, seen: frozenset = frozenset()):
+    """A value as a hashable key: arrays by dtype, shape and bytes (their repr rounds to 8
+    digits and elides beyond 1000 elements: two lookup tables differing there shared one
+    graph, and the second run silently got the first one's numbers), containers element by
+    element, plain objects by their class and attributes; what is left (and anything nested
+    deeper than a few levels, or met again) by ``repr``. An object whose ``repr`` hides a
+    number its law reads, kept where no attribute shows it, is beyond this: keep numbers in
+    ``params``."""
     if isinstance(v, np.ndarray):
+        if v.dtype == object:
+            return ("ndarray", v.shape, tuple(_fingerprint(e, depth + 1, seen)
+                                              for e in v.ravel()))
         return ("ndarray", v.dtype.str, v.shape, hashlib.sha256(np.ascontiguousarray(v)
                                                                   .tobytes()).hexdigest())
-    if isinstance(v, (list, tuple)):
-        return (type(v).__name__, tuple(_fingerprint(e) for e in v))
+    if depth > 6 or id(v) in seen:
+        return repr(v)
+    inner = seen | {id(v)}
+    if isinstance(v, (list, tuple, set, frozenset)):
+        items = [_fingerprint(e, depth + 1, inner) for e in v]
+        return (type(v).__name__, tuple(sorted(items, key=repr) if isinstance(v, (set, frozenset))
+                                        else items))
     if isinstance(v, dict):
-        return ("dict", tuple(sorted(((repr(k), _fingerprint(e)) for k, e in v.items()))))
+        return ("dict", tuple(sorted((repr(k), _fingerprint(e, depth + 1, inner))
+                                     for k, e in v.items())))
+    if isinstance(v, (str, bytes, int, float, complex, bool, type(None), np.generic)):
+        return repr(v)
+    attrs = getattr(v, "__dict__", None)
+    if isinstance(attrs, dict) and not isinstance(v, (type, types.ModuleType,
+                                                      types.FunctionType)):
+        cls = type(v)
+        return (f"{cls.__module__}.{cls.__qualname__}",
+                _fingerprint(dict(attrs), depth + 1, inner))
     return repr(v)
 
 
@@ -268,8 +290,7 @@ def graph_for(vehicle: VehicleParams, controller: Controller,
     key = structure_key(vehicle, controller, reference)
     g = _GRAPHS.get(key)
     if g is None:
-        with user_code(controller, "its closed loop was built (state_names, law)"):
-            g = _build_graph(vehicle, controller, reference, key)
+        g = _build_graph(vehicle, controller, reference, key)
         _GRAPHS[key] = g
         while len(_GRAPHS) > GRAPH_CACHE_SIZE:
             _GRAPHS.popitem(last=False)
@@ -289,7 +310,54 @@ def _symbolic_twin(controller: Controller, vehicle_sym):
         twin.__dict__["params"] = psym
     if "vehicle" in vars(controller):
         twin.__dict__["vehicle"] = vehicle_sym
+    for name in getattr(type(controller), "not_in_law", ()):    # enforced, not trusted
+        if name in vars(controller):
+            twin.__dict__[name] = _NotInLaw(controller, name)
     return twin, theta
+
+
+def _check_shape(controller, doing: str, what: str, value, n: int, per: str) -> None:
+    """A law's output has the length the loop needs (a user's controller that returns
+    another is told so, before CasADi's own assertion deep in the integrator)."""
+    size = value.numel() if hasattr(value, "numel") else np.size(value)
+    if size != n:
+        raise user_error(controller, doing, f"returned {what} with {size} elements; the loop "
+                         f"needs {n} ({per})")
+
+
+def initial_controller_state(controller, y0: np.ndarray) -> np.ndarray:
+    """``controller.initial_state(y0)`` as a float vector, checked against its state names
+    (a wrong length would otherwise shift every state after it, or overflow the generated
+    C code's state buffer)."""
+    doing = "asked for its initial state"
+    with user_code(controller, doing):
+        xc0 = np.asarray(controller.initial_state(y0), float).ravel()
+        n = len(controller.state_names())
+    if xc0.size != n:
+        raise user_error(controller, doing, f"returned {xc0.size} values for {n} state names")
+    return xc0
+
+
+def describe_controller(controller) -> dict:
+    """``controller.describe()``, with what a user's controller raises there reported as
+    theirs."""
+    with user_code(controller, "asked to describe itself (describe())"):
+        return controller.describe()
+
+
+class _NotInLaw:
+    """Stands for an attribute its class declares ``not_in_law`` while the graph is built:
+    a law that reads it anyway is told so (the graph is shared by every value of it)."""
+
+    def __init__(self, controller, name: str):
+        self._what = (controller, name)
+
+    def __getattr__(self, attr):
+        controller, name = self._what
+        raise user_error(controller, "its closed loop was built (law)",
+                         f"read self.{name}.{attr}, which {type(controller).__name__} lists in "
+                         f"not_in_law (the graph is shared by every value of it); read "
+                         f"self.params instead, or leave {name!r} out of not_in_law")
 
 
 def _build_graph(vehicle: VehicleParams, controller: Controller, reference: ReferenceSet,
@@ -302,7 +370,8 @@ def _build_graph(vehicle: VehicleParams, controller: Controller, reference: Refe
     if dataclasses.is_dataclass(params):
         names += parameters.parameter_names(params, "controller")
     n_p = len(plant_state_names(vehicle))           # the plant: everything before the law
-    nc = len(controller.state_names())
+    with user_code(controller, "asked for its state names"):
+        nc = len(controller.state_names())
     t = ca.SX.sym("t")
     x = ca.SX.sym("x", n_p + nc)
     d = ca.SX.sym("d", N_DIST)
@@ -312,10 +381,16 @@ def _build_graph(vehicle: VehicleParams, controller: Controller, reference: Refe
     ref = ca.SX.sym("ref", len(CHANNELS), 3)
     du = ca.SX.sym("du", len(CHANNELS))
     closed = ca.SX.sym("closed", len(CHANNELS))
-    law = ctrl.law(ControllerInputs(t=t, xc=xc, y=y, ref=ref))
+    doing = "its closed loop was built (law)"
+    with user_code(controller, doing):
+        law = ctrl.law(ControllerInputs(t=t, xc=xc, y=y, ref=ref))
+    _check_shape(controller, doing, "u", law.u, len(CHANNELS), "one per channel")
     lifts_cmd, lifts_sat, u_obs = plant_input(law, ctrl, v, y, du, closed)
     xpa_dot, lifts, cable = plant_dynamics(t, xpa, lifts_sat, d, v, vehicle)
-    xdot = ca.vertcat(xpa_dot, law.xc_dot(u_obs))
+    with user_code(controller, doing):
+        xc_dot = law.xc_dot(u_obs)
+    _check_shape(controller, doing, "xc_dot(u)", xc_dot, nc, "one per state name")
+    xdot = ca.vertcat(xpa_dot, xc_dot)
     # The law and the adaptation laws rebuild shared terms (the BP network is evaluated in
     # both); common-subexpression elimination halves the bp-aladrc right-hand side (72 -> 36
     # tanh, 2083 -> 1773 instructions), with bit-identical results.
@@ -517,9 +592,7 @@ def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference:
         xe0.append(np.array([0.0, vehicle.swing_angle, 0.0, 0.0]))
     if x0_plant is not None and len(x0_plant) > n_rb:
         xe0 = [np.asarray(x0_plant, float)[n_rb:]]
-    with user_code(controller, "asked for its initial state"):
-        xc0 = np.asarray(controller.initial_state(y0_meas), float).ravel()
-    x0 = np.concatenate([xp0, *xe0, xc0])
+    x0 = np.concatenate([xp0, *xe0, initial_controller_state(controller, y0_meas)])
     cl = ClosedLoop(graph=graph, theta=theta_values(vehicle, controller), vehicle=vehicle,
                     controller=controller, reference=reference, x0=x0)
     if vehicle.motor_tau > 0 and (x0_plant is None or len(x0_plant) <= n_rb):

@@ -7,7 +7,7 @@ from __future__ import annotations
 import functools
 import platform
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 
 import casadi as ca
 import numpy as np
@@ -15,14 +15,15 @@ import numpy as np
 from ..model.params import check_range
 from ..validation import InputError, check_types, checked, choice
 from ..model.dynamics import CHANNELS, LIFT_NAMES, PITCH_LIMIT
-from .closed_loop import METRIC_SIGNALS, N_DIST, ClosedLoop, ClosedLoopGraph, pad_held
+from .closed_loop import (METRIC_SIGNALS, N_DIST, ClosedLoop, ClosedLoopGraph, describe_controller,
+                          pad_held)
 from .stepping import (BLOCK, CVODES_METHODS, METHODS, Run, accumulate, cvodes_options,
                        interval_step, numpy_call, onestep_stats, trajectory)
 from .result import LEADING_COLUMNS, SimResult
 
 __all__ = ["SimSettings", "integrate", "run", "assemble", "scaled_deviation", "versions",
            "METHODS", "CVODES_METHODS", "BLOCK", "numpy_call", "interval_step", "accumulate",
-           "onestep_stats", "Run"]
+           "onestep_stats", "Run", "SETTING_NAMES"]
 
 
 # The most output samples one run may have (a 3600 s run at the default 5 ms output step has
@@ -92,6 +93,11 @@ class SimSettings:
 
     def grid(self) -> np.ndarray:
         return np.linspace(0.0, self.t_final, self.n_out)
+
+
+# The names of the simulator settings: what an analysis that does not integrate refuses (or
+# leaves to the simulated check it runs).
+SETTING_NAMES = frozenset(f.name for f in fields(SimSettings))
 
 
 def _integrator(g: ClosedLoopGraph, grid: np.ndarray, rtol: float, atol: float,
@@ -320,7 +326,7 @@ def assemble(cl: ClosedLoop, settings: SimSettings, main: Run, p: np.ndarray | N
                        "method": settings.method, **CVODES_METHODS.get(settings.method, {}),
                        "rtol": settings.rtol, "atol": settings.atol,
                        "stats": main.stats, "wall_time_s": main.wall_s},
-        "controller": cl.controller.describe(),
+        "controller": describe_controller(cl.controller),
         "vehicle": asdict(cl.vehicle),
         "versions": versions(),
     }

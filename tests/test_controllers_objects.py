@@ -177,3 +177,86 @@ def test_linearize_refuses_simulator_settings():
     for kw in ({"ts": 0.01}, {"method": "bdf"}, {"t_final": 3.0}):
         with pytest.raises(ValueError, match=f"{next(iter(kw))} is a simulator setting"):
             quadadrc.linearize("ladrc", "hover", **kw)
+
+
+def test_what_a_user_s_controller_returns_is_checked_and_blamed_on_it(pid, tmp_path):
+    """A wrong number of initial states, of state derivatives or of controls, and a
+    describe() that raises: errors naming the user's class (before they shift states, reach
+    CasADi's assertions or overflow the generated C code's state buffer)."""
+    from quadadrc.validation import UserCodeError
+    base = type(pid)
+
+    class ShortInit(base):
+        def initial_state(self, y0):
+            return super().initial_state(y0)[:-1]
+
+    class ShortXcDot(base):
+        def law(self, inp):
+            law = super().law(inp)
+            return type(law)(u=law.u, mass=law.mass, xc_dot=lambda u: law.xc_dot(u)[:-1],
+                             rates=law.rates)
+
+    class NoDescribe(base):
+        def describe(self):
+            raise KeyError("boom")
+
+    v = pid.vehicle
+    for cls, match in ((ShortInit, "returned 7 values for 8 state names"),
+                       (ShortXcDot, r"returned xc_dot\(u\) with 7 elements; the loop needs 8"),
+                       (NoDescribe, "raised KeyError while asked to describe itself")):
+        c = cls(v, pid.params)
+        with pytest.raises(UserCodeError, match=f"{cls.__qualname__}.*{match}"):
+            quadadrc.simulate(1, c, t_final=0.5)
+    from quadadrc.controllers.codegen import generate
+    from quadadrc.outdir import OutputDir
+    for call in (lambda c: quadadrc.linearize(c),
+                 lambda c: generate(c, OutputDir(tmp_path / "cg"), 0.01)):
+        with pytest.raises(UserCodeError, match="returned 7 values"):
+            call(ShortInit(v, pid.params))
+    assert not any((tmp_path / "cg").rglob("*.c"))
+
+
+def test_quadadrc_s_own_error_is_not_blamed_on_a_user_s_subclass(monkeypatch):
+    """The user's frames decide, not the class: a subclass that changes nothing, whose law
+    fails inside quadadrc's code alone, gets the internal error as it is."""
+    import operator
+
+    from quadadrc.validation import UserCodeError
+
+    class Mine(LADRC):
+        name = "mine"
+        not_in_law = ("spec",)
+
+    # A C callable (no Python frame of this file on the stack) stands in for a bug.
+    monkeypatch.setattr(LADRC, "channel_command", operator.itemgetter(99))
+    with pytest.raises(TypeError) as info:
+        quadadrc.simulate(1, Mine(quadadrc.VehicleParams()), t_final=0.5)
+    assert not isinstance(info.value, UserCodeError)
+
+
+def test_a_law_reading_what_its_class_declares_not_in_law_is_stopped():
+    """LADRC's spec is left out of the structure; a subclass whose law reads it would share
+    one graph between two values, so building it stops and says what to read instead."""
+    from quadadrc.validation import UserCodeError
+
+    class SpecReader(LADRC):
+        def channel_command(self, i, ctx):
+            return self.spec.tilt_floor * super().channel_command(i, ctx)
+
+    with pytest.raises(UserCodeError, match=r"read self\.spec\.tilt_floor.*read self\.params"):
+        quadadrc.simulate(1, SpecReader(quadadrc.VehicleParams()), t_final=0.5)
+
+
+def test_tuning_paths_name_an_unknown_controller_and_refuse_one_without_tuning(pid):
+    from quadadrc.analysis.linear import max_stable_w0_ts
+    from quadadrc.analysis.robust_tuning import RobustProblem
+    from quadadrc.analysis.spec_tuning import tune_from_specs
+    for call in (lambda: max_stable_w0_ts("nope", "phi", 0.01),
+                 lambda: tune_from_specs({"z": {"settling_time": 2.0}}, "nope")):
+        with pytest.raises(ValueError, match="controller = 'nope' is not known; allowed: ladrc"):
+            call()
+    with pytest.raises(ValueError, match="'pid' has no 'tuning' capability.*robust tuning"):
+        RobustProblem.build(controller="pid")
+    # A simulator setting goes to the simulated check, not to the linear design.
+    r = tune_from_specs({"z": {"settling_time": 2.0}}, "ladrc", method="bdf")
+    assert abs(r.linear_pm_deg["z"] - 45.0) < 1.0 and r.simulated_settling["z"] is not None

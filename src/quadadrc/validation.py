@@ -34,18 +34,21 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import functools
+import importlib
+import inspect
 import math
 import numbers
+import os
 import re
 import types
 import typing
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["InputError", "UserCodeError", "user_code", "Range", "RANGES", "number", "integer", "boolean", "choice", "text",
-           "checked", "parse_number", "plain_name", "check_types", "check_field", "check_size",
-           "read_user_file", "MAX_RESULT_BYTES", "MAX_SCENARIOS", "MAX_LYAPUNOV_SAMPLES",
-           "MAX_SEED"]
+__all__ = ["InputError", "UserCodeError", "user_code", "user_error", "Range", "RANGES",
+           "number", "integer", "boolean", "choice", "text", "checked", "parse_number",
+           "plain_name", "check_types", "check_field", "check_size", "read_user_file",
+           "MAX_RESULT_BYTES", "MAX_SCENARIOS", "MAX_LYAPUNOV_SAMPLES", "MAX_SEED"]
 
 
 class InputError(ValueError):
@@ -58,19 +61,58 @@ class UserCodeError(RuntimeError):
     quadadrc's; the CLI reports it as an error (exit 2), not as an internal one."""
 
 
+def _quadadrc_roots() -> tuple[str, ...]:
+    import quadadrc
+    roots = set(quadadrc.__path__)
+    for sub in ("model", "controllers", "sim", "analysis", "reports"):
+        try:
+            roots |= set(importlib.import_module(f"quadadrc.{sub}").__path__)
+        except ImportError:
+            pass
+    return tuple(os.path.join(os.path.realpath(r), "") for r in roots)
+
+
+def _library_roots() -> tuple[str, ...]:
+    import sysconfig
+    paths = {sysconfig.get_paths().get(k) for k in ("stdlib", "platstdlib", "purelib",
+                                                      "platlib")}
+    return tuple(os.path.join(os.path.realpath(p), "") for p in paths if p)
+
+
+def _user_frame(tb, own_file: str | None) -> bool:
+    """Whether the traceback passes through a user's code: a file of the controller's own
+    module, or any file that is neither quadadrc's nor the standard library's nor an
+    installed package's (a file given with --import, a script)."""
+    mine, libs = _quadadrc_roots(), _library_roots()
+    while tb is not None:
+        f = tb.tb_frame.f_code.co_filename
+        if not f.startswith("<"):
+            real = os.path.realpath(f)
+            if real == own_file or not (real.startswith(mine) or real.startswith(libs)):
+                return True
+        tb = tb.tb_next
+    return False
+
+
 @contextlib.contextmanager
 def user_code(obj, doing: str):
-    """Run a call on ``obj`` (a controller): when its class is not one of quadadrc's, what it
-    raises (but :class:`InputError`) is a :class:`UserCodeError` naming the class. A law that
-    branches in Python on a number of ``params`` meets a CasADi symbol there; the message
-    says so."""
+    """Run a call on ``obj`` (a controller): what it raises (but :class:`InputError`) while a
+    user's code is on the stack -- the controller's own module, or a file that is not
+    quadadrc's nor an installed library's -- is a :class:`UserCodeError` naming the class; an
+    exception raised by quadadrc's code alone stays what it is (an internal error), whoever
+    the controller is. A law that branches in Python on a number of ``params`` meets a
+    CasADi symbol there; the message says so."""
     try:
         yield
     except (InputError, UserCodeError):
         raise
     except Exception as exc:
         cls = type(obj)
-        if cls.__module__.split(".")[0] == "quadadrc":
+        try:
+            own = os.path.realpath(inspect.getfile(cls))
+        except (TypeError, OSError):
+            own = None
+        if not _user_frame(exc.__traceback__, own):
             raise
         msg = " ".join(str(exc).split()) or type(exc).__name__
         hint = ""
@@ -80,6 +122,18 @@ def user_code(obj, doing: str):
         raise UserCodeError(f"controller {getattr(obj, 'name', cls.__name__)!r} "
                             f"({cls.__module__}.{cls.__qualname__}) raised {type(exc).__name__}"
                             f" while {doing}: {msg}{hint}") from exc
+
+
+def user_error(obj, doing: str, what: str) -> Exception:
+    """The error for a controller ``obj`` that returned something wrong (``what``) while
+    ``doing``: a :class:`UserCodeError` for a user's class, a ``RuntimeError`` (an internal
+    error: quadadrc's bug) for one of quadadrc's own."""
+    cls = type(obj)
+    text = (f"controller {getattr(obj, 'name', cls.__name__)!r} ({cls.__module__}."
+            f"{cls.__qualname__}) {what} while {doing}")
+    if cls.__module__.split(".")[0] == "quadadrc":
+        return RuntimeError(text)
+    return UserCodeError(text)
 
 
 # The largest result a run may allocate (states, signals and the verification re-run):
@@ -118,8 +172,12 @@ class Range:
         return "" if self.unbounded else f"; allowed range {self.text()}"
 
     def contains(self, v: float) -> bool:
-        return not ((self.lo is not None and (v < self.lo or (self.lo_open and v == self.lo)))
-                    or (self.hi is not None and (v > self.hi or (self.hi_open and v == self.hi))))
+        return _inside(v, self.lo, self.hi, self.lo_open, self.hi_open)
+
+
+def _inside(v: float, lo, hi, lo_open: bool, hi_open: bool) -> bool:
+    return not ((lo is not None and (v < lo or (lo_open and v == lo)))
+                or (hi is not None and (v > hi or (hi_open and v == hi))))
 
 
 def _bound(b: float, whole: bool) -> str:
@@ -224,9 +282,8 @@ def number(name: str, value: Any, lo: float | None = None, hi: float | None = No
     # range) costs no Range object and no ABC instance check; the messages are built only for
     # a value that fails.
     t = type(value)
-    if (t is float or t is int or _real(value)) and math.isfinite(v := float(value)) and not (
-            (lo is not None and (v < lo or (lo_open and v == lo)))
-            or (hi is not None and (v > hi or (hi_open and v == hi)))):
+    if (t is float or t is int or _real(value)) and math.isfinite(v := float(value)) and \
+            _inside(v, lo, hi, lo_open, hi_open):
         return v
     r = Range(lo, hi, lo_open, hi_open, unit)
     if not _real(value):
@@ -327,15 +384,27 @@ def _hints(cls) -> dict:
     return typing.get_type_hints(cls)
 
 
-@functools.lru_cache(maxsize=None)
+def _cached(fn):
+    """``fn`` of an annotation, cached (every run checks the same few annotations hundreds
+    of times); an unhashable annotation (``x: [float]``) is answered uncached."""
+    cached = functools.lru_cache(maxsize=None)(fn)
+
+    def call(h):
+        try:
+            return cached(h)
+        except TypeError:
+            return fn(h)
+    return call
+
+
+@_cached
 def _union_args(h):
-    # Cached: every run checks the same few annotations hundreds of times.
     if typing.get_origin(h) in (typing.Union, types.UnionType):
         return typing.get_args(h)
     return None
 
 
-@functools.lru_cache(maxsize=None)
+@_cached
 def _is_tuple(h) -> bool:
     return typing.get_origin(h) is tuple
 
