@@ -152,7 +152,8 @@ def main() -> None:
     if a.json:
         Path(a.json).parent.mkdir(parents=True, exist_ok=True)
         with open(a.json, "w") as fh:
-            json.dump({"machine": platform.platform(), "casadi_timers": timers, "rows": rows}, fh, indent=1)
+            json.dump({"machine": platform.platform(), "casadi_timers": timers, "rows": rows},
+                      fh, indent=1)
 
 
 if __name__ == "__main__":

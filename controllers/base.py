@@ -120,11 +120,11 @@ class Controller(Protocol):
     their bytes, containers and plain objects by what they hold, the rest by ``repr``).
     Attributes the law never reads (LADRC's ``spec``, the parameters as given, kept for
     ``rebuild``) are listed in a class attribute ``not_in_law`` and left out of the
-    structure; a law that reads one anyway is stopped with a message saying so. The numbers are symbols while the graph is
-    built: the law may compute with them but not branch on them in Python (``if
-    self.params.k > 0`` fails; use ``casadi.if_else``, or a non-numeric field). The optional
-    capabilities are listed in ``CAPABILITIES``; a function that needs one a controller lacks
-    says so, naming it (:func:`require`).
+    structure; a law that reads one anyway is stopped with a message saying so. The numbers
+    are symbols while the graph is built: the law may compute with them but not branch on
+    them in Python (``if self.params.k > 0`` fails; use ``casadi.if_else``, or a non-numeric
+    field). The optional capabilities are listed in ``CAPABILITIES``; a function that needs
+    one a controller lacks says so, naming it (:func:`require`).
     """
 
     name: str

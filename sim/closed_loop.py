@@ -237,8 +237,9 @@ def _fingerprint(v, depth: int = 0, seen: frozenset = frozenset()):
     inner = seen | {id(v)}
     if isinstance(v, (list, tuple, set, frozenset)):
         items = [_fingerprint(e, depth + 1, inner) for e in v]
-        return (type(v).__name__, tuple(sorted(items, key=repr) if isinstance(v, (set, frozenset))
-                                        else items))
+        if isinstance(v, (set, frozenset)):          # no order of their own
+            items = sorted(items, key=repr)
+        return (type(v).__name__, tuple(items))
     if isinstance(v, dict):
         return ("dict", tuple(sorted((repr(k), _fingerprint(e, depth + 1, inner))
                                      for k, e in v.items())))
