@@ -16,7 +16,7 @@ import numpy as np
 
 from ..sim.closed_loop import N_DIST, initial_controller_state
 
-from ..controllers.base import CHANNELS, has_capability
+from ..controllers.base import CHANNELS, has_capability, require
 from ..model.dynamics import OUTPUT_INDEX, OUTPUT_NAMES, PITCH_LIMIT
 from ..validation import InputError
 
@@ -893,8 +893,7 @@ def max_stable_w0_ts(controller: str = "ladrc", ch: str = "phi", ts: float = 0.0
     unstable at the smallest bandwidths allowed."""
     from ..controllers import ChannelTuning, default_tuning
     from ..model.vehicle_file import as_vehicle
-    from ..sim.api import require_tuning
-    require_tuning(controller, {}, "the sampled-data stability limit (max w0 Ts, varying w0)")
+    require(controller, "tuning", "the sampled-data stability limit (max w0 Ts, varying w0)")
     base = default_tuning(as_vehicle(overrides.get("vehicle")))[ch]
     ratio = base.w0 / base.wc if ratio is None else ratio
 

@@ -85,13 +85,14 @@ class RobustProblem:
         0.5 kg for the paper's, as in Case 3)."""
         from dataclasses import asdict
 
-        from ..sim.api import prepare, require_tuning
+        from ..controllers import require
+        from ..sim.api import prepare
         from ..sim.references import ReferenceSet, Step
         from ..model.params import LoadRelease
         from ..model.vehicle_file import as_vehicle
         from .spec_tuning import _plant
         # It varies the altitude channel's w0 and wc, parameters of the graph by those names.
-        require_tuning(controller, {}, "robust tuning (the altitude channel's w0 and wc)")
+        require(controller, "tuning", "robust tuning (the altitude channel's w0 and wc)")
         base = as_vehicle(vehicle)
         if loads is None:
             # (one load for a vehicle rated for none: max_load = 0)

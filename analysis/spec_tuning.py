@@ -260,8 +260,8 @@ def tune_from_specs(specs: dict, controller: str = "ladrc", check: bool = True,
     True
     """
     from ..controllers import ChannelTuning
-    from ..sim.api import require_tuning
-    require_tuning(controller, {}, "a tuning design (w0, wc, b0 from specifications)")
+    from ..controllers import require
+    require(controller, "tuning", "a tuning design (w0, wc, b0 from specifications)")
     for ch in specs:
         if ch not in CHANNELS:
             raise InputError(f"channel {ch!r} is not known; allowed: " + ", ".join(CHANNELS))

@@ -24,8 +24,7 @@ __all__ = ["CHANNELS", "ALLOCATIONS", "CAPABILITIES", "ChannelTuning", "Controll
            "ControlLaw", "ControllerInputs", "LawContext", "LADRC", "LADRCParams",
            "default_tuning", "scaled_tuning", "BPALADRC", "BPALADRCParams", "DSADRC",
            "DSADRCParams", "CONTROLLERS", "Registration", "register_controller", "controller",
-           "make_controller", "default_params", "controller_class", "params_class",
-           "has_capability", "require"]
+           "make_controller", "default_params", "params_class", "has_capability", "require"]
 
 
 @dataclass(frozen=True)
@@ -105,11 +104,6 @@ def _lookup(name: str) -> Registration:
     except (KeyError, TypeError):
         raise InputError(f"controller = {name!r} is not known; allowed: "
                          + ", ".join(CONTROLLERS)) from None
-
-
-def controller_class(name: str) -> type:
-    """The class registered as ``name`` (``InputError`` listing the names for another)."""
-    return _lookup(name).cls
 
 
 def params_class(name: str) -> type | None:

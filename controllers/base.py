@@ -190,11 +190,15 @@ def has_capability(controller, capability: str) -> bool:
     return ok
 
 
-def require(controller, capability: str, needed_by: str, name: str | None = None) -> None:
+def require(controller, capability: str, needed_by: str) -> None:
     """``ValueError`` naming the missing capability, what it is, and what needs it.
-    ``controller`` is an object or a class (``name``: its registered name)."""
+    ``controller`` is an object or a registered name (checked on its default object: some
+    capabilities depend on the configuration, not the class; an unknown name is refused)."""
+    if isinstance(controller, str):
+        from . import controller as build
+        controller = build(controller)
     if not has_capability(controller, capability):
         what, _ = CAPABILITIES[capability]
-        name = name or getattr(controller, "name", type(controller).__name__)
+        name = getattr(controller, "name", type(controller).__name__)
         raise InputError(f"controller {name!r} has no {capability!r} capability ({what}); "
                          f"{needed_by} needs it")

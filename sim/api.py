@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from ..controllers import (CONTROLLERS, Controller, controller_class, default_params,
+from ..controllers import (CONTROLLERS, ChannelTuning, Controller, default_params,
                            make_controller, params_class, require)
 from ..model.params import LoadRelease, VehicleParams
 from ..model.vehicle_file import as_vehicle, vehicle_source
@@ -84,21 +84,6 @@ def check_overrides(controller, names) -> None:
     _split_overrides(controller, {n: None for n in names if n not in special})
 
 
-def require_tuning(controller, overrides: dict, source: str | None = None) -> None:
-    """Per-channel ``ChannelTuning`` values (a tuning file, ``--w0``/``--wc``, a tuning
-    design, the sampled-data stability limit) set w0, wc and b0 of an LADRC-family
-    controller: one without the ``tuning`` capability is refused naming it, before its
-    parameters meet values of a type they do not know."""
-    from ..controllers import ChannelTuning
-    given = [k for k, v in overrides.items() if isinstance(v, ChannelTuning)]
-    if not given and source is None:
-        return
-    target = controller_class(controller) if isinstance(controller, str) else controller
-    name = controller if isinstance(controller, str) else None
-    require(target, "tuning", source or f"{given[0]} = ChannelTuning(w0, wc, b0) (per-channel "
-                                        "w0, wc, b0: a tuning, --w0/--wc)", name=name)
-
-
 def resolve_controller(controller, vehicle: VehicleParams, seed: int | None,
                        params: dict | None = None):
     """The controller object a run uses: a registered name built for ``vehicle``, or a
@@ -157,8 +142,13 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
                 raise InputError(f"{ch} is given both as an override and in the tuning; give "
                                  "one")
             overrides[ch] = t
-    require_tuning(controller, overrides,
-                   "a tuning file (per-channel w0, wc, b0)" if tuning is not None else None)
+    # Per-channel w0, wc, b0 (a tuning file, --w0/--wc, a design) are for a controller with
+    # the tuning capability: another is refused naming it, before its parameters meet values
+    # of a type they do not know.
+    given = [k for k, v in overrides.items() if isinstance(v, ChannelTuning)]
+    if tuning is not None or given:
+        require(controller, "tuning", "a tuning file (per-channel w0, wc, b0)"
+                if tuning is not None else f"{given[0]} = ChannelTuning(w0, wc, b0)")
     wind = _wind_of(overrides)
     drop = overrides.pop("drop_time", None)
     if drop is not None:

@@ -326,14 +326,14 @@ def _check_shape(controller, doing: str, what: str, value, n: int, per: str) -> 
                          f"needs {n} ({per})")
 
 
-def initial_controller_state(controller, y0: np.ndarray) -> np.ndarray:
-    """``controller.initial_state(y0)`` as a float vector, checked against its state names
-    (a wrong length would otherwise shift every state after it, or overflow the generated
-    C code's state buffer)."""
+def initial_controller_state(controller, y0: np.ndarray, n: int | None = None) -> np.ndarray:
+    """``controller.initial_state(y0)`` as a float vector, checked against its ``n`` states
+    (default: its state names; a wrong length would otherwise shift every state after it,
+    or overflow the generated C code's state buffer)."""
     doing = "asked for its initial state"
     with user_code(controller, doing):
         xc0 = np.asarray(controller.initial_state(y0), float).ravel()
-        n = len(controller.state_names())
+        n = len(controller.state_names()) if n is None else n
     if xc0.size != n:
         raise user_error(controller, doing, f"returned {xc0.size} values for {n} state names")
     return xc0
@@ -593,7 +593,8 @@ def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference:
         xe0.append(np.array([0.0, vehicle.swing_angle, 0.0, 0.0]))
     if x0_plant is not None and len(x0_plant) > n_rb:
         xe0 = [np.asarray(x0_plant, float)[n_rb:]]
-    x0 = np.concatenate([xp0, *xe0, initial_controller_state(controller, y0_meas)])
+    x0 = np.concatenate([xp0, *xe0, initial_controller_state(
+        controller, y0_meas, len(graph.state_names) - graph.n_plant)])
     cl = ClosedLoop(graph=graph, theta=theta_values(vehicle, controller), vehicle=vehicle,
                     controller=controller, reference=reference, x0=x0)
     if vehicle.motor_tau > 0 and (x0_plant is None or len(x0_plant) <= n_rb):

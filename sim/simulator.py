@@ -15,8 +15,8 @@ import numpy as np
 from ..model.params import check_range
 from ..validation import InputError, check_types, checked, choice
 from ..model.dynamics import CHANNELS, LIFT_NAMES, PITCH_LIMIT
-from .closed_loop import (METRIC_SIGNALS, N_DIST, ClosedLoop, ClosedLoopGraph, describe_controller,
-                          pad_held)
+from .closed_loop import (METRIC_SIGNALS, N_DIST, ClosedLoop, ClosedLoopGraph,
+                          describe_controller, pad_held)
 from .stepping import (BLOCK, CVODES_METHODS, METHODS, Run, accumulate, cvodes_options,
                        interval_step, numpy_call, onestep_stats, trajectory)
 from .result import LEADING_COLUMNS, SimResult

@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from .outdir import write_atomic
-from .validation import InputError, UserCodeError
+from .validation import InputError, UserCodeError, one_line
 
 __all__ = ["main"]
 
@@ -623,9 +623,11 @@ def _cmd_linearize(a) -> int:
                  f(c['bandwidth_rad_s']), f(c['ms']), f(c['disk_margin']),
                  "[" + f(band[0]) + ", " + f(band[1]) + "]"]
         if a.ts:
-            lim = c.get("max_stable_w0_ts", "n/a")     # n/a: no LESO bandwidth to vary
+            # n/a: no LESO bandwidth to vary, or the search met active parameter states
+            lim = ("n/a" if "max_stable_w0_ts" not in c else "> 6"
+                   if c["max_stable_w0_ts"] is None else f(c["max_stable_w0_ts"]))
             cells += [f(c['discrete']['phase_margin_deg']), f(c['discrete']['gain_margin_db']),
-                      "> 6" if lim is None else lim if isinstance(lim, str) else f(lim)]
+                      lim]
         print(row(f"{ch:<8}", cells))
     if a.ts:
         print(f"sampled at Ts = {a.ts:g} s ({a.discretization}): spectral radius "
@@ -934,7 +936,7 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_USAGE
     except Exception as exc:     # the user's file itself failed: say where, not a traceback
         sys.stderr.write(f"quadadrc: error: --import: the file raised "
-                         f"{type(exc).__name__}: {_one_line(exc)}\n")
+                         f"{type(exc).__name__}: {one_line(exc)}\n")
         return EXIT_USAGE
     args = _parser().parse_args(argv)
     try:
@@ -944,10 +946,10 @@ def main(argv: list[str] | None = None) -> int:
                 "codegen": _cmd_codegen, "campaign": _cmd_campaign,
                 "tune": _cmd_tune, "vehicle": _cmd_vehicle}[args.command](args)
     except InputError as exc:
-        sys.stderr.write(f"quadadrc: error: {_one_line(exc)}\n")
+        sys.stderr.write(f"quadadrc: error: {one_line(exc)}\n")
         return EXIT_USAGE
     except UserCodeError as exc:    # the user's controller file, not quadadrc, not an option
-        sys.stderr.write(f"quadadrc: error in your code: {_one_line(exc)}\n")
+        sys.stderr.write(f"quadadrc: error in your code: {one_line(exc)}\n")
         return EXIT_USAGE
     except KeyboardInterrupt:
         sys.stderr.write("quadadrc: interrupted\n")
@@ -963,14 +965,10 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write(f"quadadrc: error: {exc.strerror or exc}{where}\n")
         return EXIT_FAILED
     except Exception as exc:  # a bug of quadadrc's: never blamed on an option
-        sys.stderr.write(f"quadadrc: internal error: {type(exc).__name__}: {_one_line(exc)} "
+        sys.stderr.write(f"quadadrc: internal error: {type(exc).__name__}: {one_line(exc)} "
                          "(a bug in quadadrc, not in your input; please report it with the "
                          "command line)\n")
         return EXIT_FAILED
-
-
-def _one_line(exc: BaseException) -> str:
-    return " ".join(str(exc).split()) or type(exc).__name__
 
 
 if __name__ == "__main__":

@@ -45,8 +45,8 @@ import typing
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["InputError", "UserCodeError", "user_code", "user_error", "Range", "RANGES",
-           "number", "integer", "boolean", "choice", "text", "checked", "parse_number",
+__all__ = ["InputError", "UserCodeError", "user_code", "user_error", "one_line", "Range",
+           "RANGES", "number", "integer", "boolean", "choice", "text", "checked", "parse_number",
            "plain_name", "check_types", "check_field", "check_size", "read_user_file",
            "MAX_RESULT_BYTES", "MAX_SCENARIOS", "MAX_LYAPUNOV_SAMPLES", "MAX_SEED"]
 
@@ -61,6 +61,18 @@ class UserCodeError(RuntimeError):
     quadadrc's; the CLI reports it as an error (exit 2), not as an internal one."""
 
 
+def one_line(exc: BaseException) -> str:
+    """An exception's message on one line (what the CLI prints)."""
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def _who(obj) -> str:
+    cls = type(obj)
+    return (f"controller {getattr(obj, 'name', cls.__name__)!r} "
+            f"({cls.__module__}.{cls.__qualname__})")
+
+
+@functools.lru_cache(maxsize=1)
 def _quadadrc_roots() -> tuple[str, ...]:
     import quadadrc
     roots = set(quadadrc.__path__)
@@ -72,6 +84,7 @@ def _quadadrc_roots() -> tuple[str, ...]:
     return tuple(os.path.join(os.path.realpath(r), "") for r in roots)
 
 
+@functools.lru_cache(maxsize=1)
 def _library_roots() -> tuple[str, ...]:
     import sysconfig
     paths = {sysconfig.get_paths().get(k) for k in ("stdlib", "platstdlib", "purelib",
@@ -114,24 +127,21 @@ def user_code(obj, doing: str):
             own = None
         if not _user_frame(exc.__traceback__, own):
             raise
-        msg = " ".join(str(exc).split()) or type(exc).__name__
+        msg = one_line(exc)
         hint = ""
         if "truth value" in msg and ("SX" in msg or "MX" in msg):
             hint = (" -- its numbers are CasADi symbols while the graph is built: branch with "
                     "casadi.if_else, or make the switch a string or boolean field")
-        raise UserCodeError(f"controller {getattr(obj, 'name', cls.__name__)!r} "
-                            f"({cls.__module__}.{cls.__qualname__}) raised {type(exc).__name__}"
-                            f" while {doing}: {msg}{hint}") from exc
+        raise UserCodeError(f"{_who(obj)} raised {type(exc).__name__} while {doing}: "
+                            f"{msg}{hint}") from exc
 
 
 def user_error(obj, doing: str, what: str) -> Exception:
     """The error for a controller ``obj`` that returned something wrong (``what``) while
     ``doing``: a :class:`UserCodeError` for a user's class, a ``RuntimeError`` (an internal
     error: quadadrc's bug) for one of quadadrc's own."""
-    cls = type(obj)
-    text = (f"controller {getattr(obj, 'name', cls.__name__)!r} ({cls.__module__}."
-            f"{cls.__qualname__}) {what} while {doing}")
-    if cls.__module__.split(".")[0] == "quadadrc":
+    text = f"{_who(obj)} {what} while {doing}"
+    if type(obj).__module__.split(".")[0] == "quadadrc":
         return RuntimeError(text)
     return UserCodeError(text)
 
