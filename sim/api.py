@@ -145,10 +145,10 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
     # Per-channel w0, wc, b0 (a tuning file, --w0/--wc, a design) are for a controller with
     # the tuning capability: another is refused naming it, before its parameters meet values
     # of a type they do not know.
-    given = [k for k, v in overrides.items() if isinstance(v, ChannelTuning)]
-    if tuning is not None or given:
+    per_channel = [k for k, v in overrides.items() if isinstance(v, ChannelTuning)]
+    if tuning is not None or per_channel:
         require(controller, "tuning", "a tuning file (per-channel w0, wc, b0)"
-                if tuning is not None else f"{given[0]} = ChannelTuning(w0, wc, b0)")
+                if tuning is not None else f"{per_channel[0]} = ChannelTuning(w0, wc, b0)")
     wind = _wind_of(overrides)
     drop = overrides.pop("drop_time", None)
     if drop is not None:
