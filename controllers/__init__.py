@@ -78,8 +78,9 @@ def register_controller(name: str, cls: type, params_class: type | None = None,
     >>> del CONTROLLERS["mine"]
     """
     import re
-    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_-]*", name):
-        raise InputError(f"controller name {name!r} is not allowed; letters, digits, '-', '_'")
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_-]{0,63}", name):
+        raise InputError(f"controller name {name!r} is not allowed; letters, digits, '-', '_' "
+                         "(at most 64, starting with a letter or digit: it names files)")
     if name in _BUILT_IN:
         raise InputError(f"controller name {name!r} is built in; choose another name")
     if not isinstance(cls, type):

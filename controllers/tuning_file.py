@@ -21,11 +21,11 @@ Examples
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from ..model.dynamics import CHANNELS
-from ..validation import InputError, read_user_file
+from ..files import read_json
+from ..validation import InputError
 from .base import ChannelTuning
 
 __all__ = ["TUNING_FORMAT", "load_tuning", "MAX_TUNING_BYTES"]
@@ -42,11 +42,7 @@ def load_tuning(spec) -> dict:
         spec = spec.as_dict()
     if isinstance(spec, (str, Path)):
         where = f"tuning file {spec}"
-        text = read_user_file(spec, "tuning file", MAX_TUNING_BYTES)
-        try:
-            spec = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise InputError(f"{where} is not readable JSON ({type(exc).__name__})") from None
+        spec = read_json(spec, "tuning file", MAX_TUNING_BYTES)
     if not isinstance(spec, dict):
         raise InputError(f"{where} must be a JSON object with 'format' and 'channels'")
     if spec.get("format") != TUNING_FORMAT:

@@ -191,7 +191,8 @@ def main() -> None:
     print("4. a campaign over the load on board")
     run = quadadrc.campaign({"name": "pid-load", "controller": "pid",
                              "grid": {"load_mass": [0.0, 1.5, 3.0, 4.5, 6.0]},
-                             "imports": (str(Path(__file__).resolve()),)}, workers=2)
+                             "imports": (str(Path(__file__).resolve()),),
+                             "allow_imports": True}, workers=2)   # this file: code
     st = sorted((row["params"]["load_mass"], row["metrics"]["z"]["settling_time"])
                 for row in run.rows)
     print("   altitude settling [s] by load [kg]: "

@@ -31,11 +31,11 @@ True
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import fields
 from pathlib import Path
 
-from ..validation import InputError, read_user_file
+from ..files import parse_toml, read_text
+from ..validation import InputError
 from .params import VEHICLE_NOTES, VEHICLE_UNITS, VehicleParams
 
 __all__ = ["VEHICLE_FORMAT", "MAX_VEHICLE_BYTES", "load_vehicle", "as_vehicle", "vehicle_text",
@@ -49,11 +49,10 @@ def load_vehicle(spec) -> VehicleParams:
     breaks, as :func:`vehicle_text` writes it) or its table (a dict)."""
     where = "vehicle"
     if _is_text(spec):
-        spec = _toml(spec, "vehicle text")
+        spec = parse_toml(spec, "vehicle text")
     elif isinstance(spec, (str, Path)):
         where = f"vehicle file {spec}"
-        text = read_user_file(spec, "vehicle file", MAX_VEHICLE_BYTES)
-        spec = _toml(text, where)
+        spec = parse_toml(read_text(spec, "vehicle file", MAX_VEHICLE_BYTES), where)
     if not isinstance(spec, dict):
         raise InputError(f"{where} must be a table of vehicle parameters")
     if spec.get("format") != VEHICLE_FORMAT:
@@ -104,17 +103,6 @@ def vehicle_source(spec) -> str | None:
     if isinstance(spec, Path) or (isinstance(spec, str) and not _is_text(spec)):
         return str(Path(spec).resolve())
     return None
-
-
-def _toml(text: str, where: str) -> dict:
-    if sys.version_info >= (3, 11):
-        import tomllib
-    else:  # pragma: no cover
-        import tomli as tomllib
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{where} is not valid TOML: {exc}") from None
 
 
 def _value(v) -> str:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import errno
 import hashlib
 import itertools
 import json
@@ -52,10 +53,13 @@ class Campaign:
     seed: int = 0                                  # seeds the draws and each scenario's seed
     imports: tuple = ()                            # Python files to load first (their own
                                                    # register_controller calls)
+    # Permission to run ``imports``: they are code, run inside quadadrc with the user's
+    # rights; a campaign with imports is refused without it (not part of the specification).
+    allow_imports: bool = field(default=False, compare=False)
 
     def __post_init__(self) -> None:
         from ..controllers import CONTROLLERS, Controller
-        from ..validation import checked, plain_name
+        from ..validation import boolean, checked, plain_name
         from .cases import get_case
         plain_name("name", self.name)
         get_case(self.case)
@@ -65,17 +69,19 @@ class Campaign:
                 raise InputError(f"{k} must be a table of parameter names, not {v!r}")
         checked("samples", self.samples, "campaign.samples")
         checked("seed", self.seed)
+        boolean("allow_imports", self.allow_imports)
         if isinstance(self.imports, (str, bytes)) or not isinstance(self.imports, (list, tuple)) \
                 or not all(isinstance(p, str) for p in self.imports):
             raise InputError("imports must be a list of file paths")
         object.__setattr__(self, "imports", tuple(self.imports))
-        load_imports(self.imports)
-        if isinstance(self.controller, str):
-            if self.controller not in CONTROLLERS:
-                raise InputError(f"controller = {self.controller!r} is not known; allowed: "
-                                 + ", ".join(CONTROLLERS))
-        elif not isinstance(self.controller, Controller):
+        if not isinstance(self.controller, (str, Controller)):
             raise InputError("controller must be a registered name or a controller object")
+        # Everything that needs no code of the user's is checked before any of it runs
+        # (docs/campaigns.md): the imports exist and are files, then the tables, then the
+        # permission, then (a built-in controller's) every value, and only then the imports
+        # load -- a user's controller is checked once they have.
+        for path in self.imports:
+            _check_import_file(path)
         for k, v in self.grid.items():
             if not isinstance(v, (list, tuple)) or not v:
                 raise InputError(f"grid.{k} must be a non-empty list")
@@ -103,6 +109,25 @@ class Campaign:
         if n > MAX_SCENARIOS:
             raise InputError(f"the grid and samples make {n:,} scenarios; allowed at most "
                              f"{MAX_SCENARIOS:,} (split the campaign)")
+        if self.imports and not self.allow_imports:
+            raise InputError(
+                "import = [" + ", ".join(repr(p) for p in self.imports) + "] are Python files "
+                "that would run inside quadadrc with your rights: a campaign file with imports "
+                "is code; run it only if you trust it, with --allow-imports (allow_imports="
+                "True in the API)")
+        builtin = not isinstance(self.controller, str) or self.controller in CONTROLLERS
+        if builtin:
+            self._check_parameters()
+        load_imports(self.imports)
+        if isinstance(self.controller, str) and self.controller not in CONTROLLERS:
+            raise InputError(f"controller = {self.controller!r} is not known; allowed: "
+                             + ", ".join(CONTROLLERS)
+                             + ("" if self.imports else
+                                " (or one registered by a file of import = [...])"))
+        if not builtin:
+            self._check_parameters()
+
+    def _check_parameters(self) -> None:
         # A misspelt name would make every scenario an error row (and a rerun skip them).
         from .api import check_overrides
         check_overrides(self.controller, [*self.fixed, *self.grid, *self.random])
@@ -184,40 +209,72 @@ class Scenario:
     seed: int
 
 
+MAX_IMPORT_BYTES = 4 << 20       # a user's Python file
+
+
+def _check_import_file(path) -> None:
+    """An import names a regular Python file that can be read (nothing is executed)."""
+    from ..files import open_regular
+    if not str(path).endswith(".py"):
+        raise InputError(f"import {path}: not a Python file (*.py)")
+    with open_regular(path, "import"):
+        pass
+
+
 def load_imports(paths) -> None:
     """Load each Python file of ``paths`` once per process (a user's controllers register
-    themselves there with ``quadadrc.register_controller``)."""
+    themselves there with ``quadadrc.register_controller``).
+
+    What the file raises while it loads is the user's: a :class:`UserCodeError` naming the
+    file and the line (``sys.exit`` included); a ``KeyboardInterrupt`` stays one, naming the
+    file. Only call it for files the user allowed to run (the CLI's ``--import``, a
+    campaign's ``allow_imports``)."""
     import importlib.util
+    import traceback
+
+    from ..files import read_text
+    from ..validation import UserCodeError, one_line
     for path in paths:
         p = Path(path).resolve()
         if str(p) in _LOADED:
             continue
-        if not p.is_file():
-            raise InputError(f"import {path}: no such file")
-        spec = importlib.util.spec_from_file_location(f"quadadrc_user_{len(_LOADED)}", p)
+        _check_import_file(path)
+        source = read_text(p, "import", MAX_IMPORT_BYTES)
+        name = f"quadadrc_user_{len(_LOADED)}"
+        spec = importlib.util.spec_from_file_location(name, p)
         module = importlib.util.module_from_spec(spec)
-        sys.modules[spec.name] = module       # dataclasses and pickling look it up here
-        spec.loader.exec_module(module)
+        sys.modules[name] = module            # dataclasses and pickling look it up here
+        try:
+            exec(compile(source, str(p), "exec"), module.__dict__)
+        except KeyboardInterrupt:
+            sys.modules.pop(name, None)
+            raise KeyboardInterrupt(f"while your file {path} was loaded") from None
+        except BaseException as exc:          # SystemExit too: the user's, not ours
+            sys.modules.pop(name, None)
+            line = getattr(exc, "lineno", None) if isinstance(exc, SyntaxError) else None
+            if line is None:
+                frames = [f for f in traceback.extract_tb(exc.__traceback__)
+                          if os.path.realpath(f.filename) == str(p)]
+                line = frames[-1].lineno if frames else None
+            at = f"line {line}, " if line else ""
+            what = (f"it called sys.exit({exc.code!r})" if isinstance(exc, SystemExit) else
+                    f"SyntaxError: {exc.msg}" if isinstance(exc, SyntaxError) else
+                    f"{type(exc).__name__}: {one_line(exc)}")
+            raise UserCodeError(f"{what} ({at}while it was loaded)", file=str(path)) from None
         _LOADED[str(p)] = module
 
 
 _LOADED: dict = {}
 
 
-def load_campaign(path: str | Path) -> Campaign:
+def load_campaign(path: str | Path, allow_imports: bool = False) -> Campaign:
     """Read a campaign from a TOML file (see docs/campaigns.md); ``import`` paths are
-    relative to the file. Anything wrong with the file is an ``InputError`` naming it."""
-    if sys.version_info >= (3, 11):
-        import tomllib
-    else:  # pragma: no cover
-        import tomli as tomllib
-    from ..validation import read_user_file
-    text = read_user_file(path, "campaign file", MAX_CAMPAIGN_BYTES)
+    relative to the file, and run only with ``allow_imports`` (they are code), after the
+    rest of the file is checked. Anything wrong with the file is an ``InputError`` naming
+    it."""
+    from ..files import read_toml
+    data = read_toml(path, "campaign file", MAX_CAMPAIGN_BYTES)
     path = Path(path)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"campaign file {path} is not valid TOML: {exc}") from None
     known = {"name", "case", "controller", "fixed", "grid", "random", "samples", "seed",
              "import"}
     unknown = sorted(set(data) - known)
@@ -237,7 +294,7 @@ def load_campaign(path: str | Path) -> Campaign:
         # a vehicle file, like an import, relative to the campaign file
         data["fixed"] = fixed | {"vehicle": str((path.parent / fixed["vehicle"]).resolve())}
     try:
-        return Campaign(**data)
+        return Campaign(**data, allow_imports=allow_imports)
     except InputError as exc:
         raise InputError(f"campaign file {path}: {exc}") from None
 
@@ -323,18 +380,28 @@ def run_scenario(c: Campaign, sc: Scenario) -> dict:
                   "kinematics": cl.vehicle.kinematics, "allocation": cl.controller.allocation}
 
 
+MAX_ROW_BYTES = 1 << 20        # a row is about 1.1 kB; a longer line is not one
+
+
 def read_rows(path: str | Path) -> list[dict]:
     """Rows of a results file, each id once (the first): a line cut by an interruption, a
-    line that is not a valid row and a repeated id are skipped."""
+    line that is not a valid row (or longer than ``MAX_ROW_BYTES``) and a repeated id are
+    skipped. The file is read through :func:`quadadrc.files.open_regular`: a link, a FIFO or
+    a device in its place is refused, naming it."""
+    from ..files import open_regular, parse_json
     p = Path(path)
-    if not p.exists():
+    if not os.path.lexists(p):
         return []
     rows, seen = [], set()
-    with open(p, "rb") as fh:
-        for line in fh:
+    with open_regular(p, "campaign results file", root=p.parent) as fh:
+        while line := fh.readline(MAX_ROW_BYTES + 1):
+            if len(line) > MAX_ROW_BYTES:           # skip the rest of an overlong line
+                while line and not line.endswith(b"\n"):
+                    line = fh.readline(MAX_ROW_BYTES + 1)
+                continue
             try:
-                r = json.loads(line)
-            except (json.JSONDecodeError, UnicodeDecodeError):
+                r = parse_json(line.decode("utf-8"), "row")
+            except (InputError, UnicodeDecodeError):
                 continue
             if not _valid_row(r) or r["id"] in seen:
                 continue
@@ -484,8 +551,24 @@ def _dask_map(c: Campaign, todo, n: int, scheduler):
 @contextlib.contextmanager
 def _locked(path: Path, name: str):
     """The results file open for appending, locked against a second run (which refuses at
-    once with a one-line message, instead of interleaving rows)."""
-    fh = open(path, "a+b")
+    once with a one-line message, instead of interleaving rows). A link, FIFO or device in
+    its place is refused: rows are never appended anywhere but to a regular file there."""
+    import stat
+    flags = (os.O_RDWR | os.O_CREAT | os.O_APPEND | getattr(os, "O_NOFOLLOW", 0)
+             | getattr(os, "O_NONBLOCK", 0))
+    try:
+        fd = os.open(path, flags, 0o666)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise InputError(f"campaign results file {path} is a symbolic link; quadadrc "
+                             "writes no links into its folders and appends through none"
+                             ) from None
+        raise
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        os.close(fd)
+        raise InputError(f"campaign results file {path} is not a regular file (a device, "
+                         "pipe or socket)")
+    fh = os.fdopen(fd, "a+b")
     try:
         try:
             import fcntl

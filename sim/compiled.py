@@ -27,8 +27,15 @@ FLAGS = ("-O2", "-fPIC", "-shared", "-fno-semantic-interposition")
 
 
 def cache_dir() -> Path:
-    """``$QUADADRC_CACHE`` or ``~/.cache/quadadrc``."""
-    return Path(os.environ.get("QUADADRC_CACHE", Path.home() / ".cache" / "quadadrc"))
+    """``$QUADADRC_CACHE`` or ``~/.cache/quadadrc``; an empty ``QUADADRC_CACHE`` is refused
+    (it would put libraries in, and load them from, the current folder)."""
+    env = os.environ.get("QUADADRC_CACHE")
+    if env is None:
+        return Path.home() / ".cache" / "quadadrc"
+    if not env.strip():
+        raise InputError("QUADADRC_CACHE is set but empty; set it to a private folder (or "
+                         "unset it for ~/.cache/quadadrc)")
+    return Path(env)
 
 
 def private_cache_dir() -> Path:
@@ -97,9 +104,13 @@ def _sidecar(lib: Path) -> Path:
     return lib.with_name(lib.name + ".sha256")
 
 
+MAX_LIBRARY_BYTES = 1 << 30       # a compiled closed loop is a few MB
+
+
 def _sha256(path: Path) -> str:
+    from ..files import open_regular
     h = hashlib.sha256()
-    with open(path, "rb") as fh:
+    with open_regular(path, "compiled library", root=path.parent) as fh:
         for block in iter(lambda: fh.read(1 << 20), b""):
             h.update(block)
     return h.hexdigest()
@@ -108,12 +119,15 @@ def _sha256(path: Path) -> str:
 def _verified(lib: Path, key: str) -> bool:
     """Whether ``lib`` is the library quadadrc built for ``key``: its SHA-256 is the one
     recorded when it was built (a truncated, replaced or planted file is not, and neither is
-    one without a record)."""
+    one without a record, nor a link, FIFO or device in either place)."""
+    from ..files import read_json
     try:
-        rec = json.loads(_sidecar(lib).read_text())
+        rec = read_json(_sidecar(lib), "library record", 4096, root=lib.parent)
+        if os.path.getsize(lib) > MAX_LIBRARY_BYTES:
+            return False
         return (isinstance(rec, dict) and rec.get("key") == key
                 and rec.get("sha256") == _sha256(lib))
-    except (OSError, ValueError):
+    except (OSError, InputError):
         return False
 
 

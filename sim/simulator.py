@@ -4,6 +4,7 @@ the result's assembly (exit status, signals, metadata, verification)."""
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import platform
 import time
@@ -18,7 +19,8 @@ from ..model.dynamics import CHANNELS, LIFT_NAMES, PITCH_LIMIT
 from .closed_loop import (METRIC_SIGNALS, N_DIST, ClosedLoop, ClosedLoopGraph,
                           describe_controller, pad_held)
 from .stepping import (BLOCK, CVODES_METHODS, METHODS, Run, accumulate, cvodes_options,
-                       interval_step, numpy_call, onestep_stats, trajectory)
+                       explained, interval_step, numpy_call, onestep_stats, solver_output,
+                       trajectory)
 from .result import LEADING_COLUMNS, SimResult
 
 __all__ = ["SimSettings", "integrate", "run", "assemble", "scaled_deviation", "versions",
@@ -140,7 +142,19 @@ def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None
     hold: the solver restarts at every interval, blocks of intervals per call). ``method``
     overrides ``settings.method`` (the verification of a dopri run uses CVODES). With
     ``settings.ts`` the sampled-data loop runs instead (sim/sampled.py).
+
+    What the solver prints while it fails (CasADi dumps a failing call's input vectors,
+    SUNDIALS its own error lines) is kept off the terminal: the failure's ``reason`` says in
+    one line what the solver reported (``failure["solver_output"]`` keeps the first lines).
     """
+    with solver_output() as captured:
+        run = _integrate(cl, settings, p, rtol, atol, method)
+    if run.failure is not None:
+        run = dataclasses.replace(run, failure=explained(run.failure, captured.getvalue()))
+    return run
+
+
+def _integrate(cl: ClosedLoop, settings: SimSettings, p, rtol, atol, method) -> Run:
     if settings.ts is not None:
         from .sampled import integrate_sampled
         return integrate_sampled(cl, settings, p, rtol, atol, method)

@@ -11,12 +11,17 @@ depend on this module; it depends on neither.
 
 from __future__ import annotations
 
+import contextlib
+import io
+import re
+
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 __all__ = ["CVODES_METHODS", "METHODS", "BLOCK", "Run", "numpy_call", "cvodes_options",
+           "solver_output", "explained",
            "interval_step", "accumulate", "trajectory", "onestep_stats"]
 
 CVODES_METHODS = {
@@ -242,3 +247,36 @@ def trajectory(x0: np.ndarray, XT: np.ndarray | None = None, n: int | None = Non
     return out.T
 
 
+@contextlib.contextmanager
+def solver_output():
+    """Python's ``sys.stderr`` taken into a buffer while a solver runs: CasADi writes there
+    (through Python) the input vectors of a call that failed, and SUNDIALS its error lines;
+    neither belongs on a user's terminal (:func:`explained` puts the gist in the failure).
+    Process-wide while it lasts, like any redirection of ``sys.stderr``."""
+    buf = io.StringIO()
+    with contextlib.redirect_stderr(buf):
+        yield buf
+
+
+_SUNDIALS_LINE = re.compile(r"^At t = .*$", re.M)
+_RETURNED = re.compile(r'(CVode|IDA|CVodeF|CVodeB)\w* returned "?(\w+)"?')
+
+
+def explained(failure: dict, captured: str) -> dict:
+    """``failure`` with a one-line ``reason`` (which solver call returned what, and the
+    solver's own sentence on it) instead of CasADi's source path, and ``solver_output``: the
+    first distinct lines the solver printed (not the input vectors), for whoever needs them."""
+    out = dict(failure)
+    reason = str(out.get("reason") or "")
+    m = _RETURNED.search(reason)
+    said = _SUNDIALS_LINE.findall(captured)
+    if m:
+        reason = f"CVODES stopped ({m.group(2)})" + (f": {said[0].strip()}" if said else "")
+    out["reason"] = " ".join(reason.split())
+    lines = []              # the solver's sentences, once each; not the input vectors
+    for ln in captured.splitlines():
+        if ln.strip() and not ln.startswith("Input ") and ln[:300] not in lines:
+            lines.append(ln[:300])
+    if lines:
+        out["solver_output"] = lines[:4]
+    return out

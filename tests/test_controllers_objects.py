@@ -70,7 +70,8 @@ def test_a_user_s_controller_gets_every_capability_it_has(pid):
 
 def test_campaign_of_a_user_s_controller_has_single_call_rows(pid, tmp_path):
     run = quadadrc.campaign({"name": "u", "controller": "pid", "fixed": {"t_final": 3.0},
-                             "grid": {"load_mass": [1.0, 5.0]}, "imports": (str(EXAMPLE),)},
+                             "grid": {"load_mass": [1.0, 5.0]}, "imports": (str(EXAMPLE),),
+                             "allow_imports": True},
                             tmp_path / "r.jsonl", workers=2)
     for row in run.rows:
         single = quadadrc.simulate(1, "pid", seed=row["seed"], t_final=3.0, **row["params"])
@@ -87,7 +88,8 @@ def test_cli_imports_a_user_s_file(tmp_path):
     toml = tmp_path / "c.toml"
     toml.write_text(f'name = "c"\ncontroller = "pid"\nimport = ["{EXAMPLE}"]\n'
                     '[fixed]\nt_final = 2.0\n[grid]\nload_mass = [1.0, 2.0]\n')
-    p = subprocess.run(QUADADRC + ["campaign", str(toml), "--out", str(tmp_path / "c")],
+    p = subprocess.run(QUADADRC + ["campaign", str(toml), "--out", str(tmp_path / "c"),
+                                   "--allow-imports"],
                        capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     rows = [json.loads(x) for x in (tmp_path / "c" / "c.jsonl").read_text().splitlines()]

@@ -16,7 +16,8 @@ from hypothesis import given, settings, strategies as st
 import quadadrc
 from quadadrc.analysis.linear import linear_model
 from quadadrc.model.params import LoadRelease, VehicleParams
-from quadadrc.model.vehicle_file import (MAX_VEHICLE_BYTES, VEHICLE_FORMAT, _toml,
+from quadadrc.files import parse_toml as _toml
+from quadadrc.model.vehicle_file import (MAX_VEHICLE_BYTES, VEHICLE_FORMAT,
                                          load_vehicle, vehicle_text)
 from quadadrc.validation import InputError
 

@@ -12,7 +12,6 @@ import math
 import sys
 from pathlib import Path
 
-from .outdir import write_atomic
 from .validation import InputError, UserCodeError, one_line
 
 __all__ = ["main"]
@@ -116,7 +115,8 @@ def _vehicle_label(a) -> str | None:
 
     from .model.vehicle_file import vehicle_text
     stem = re.sub(r"[^A-Za-z0-9_-]+", "_", Path(a.vehicle).stem).strip("_") or "vehicle"
-    return f"{stem}-{hashlib.sha256(vehicle_text(a.vehicle_params).encode()).hexdigest()[:8]}"
+    # A long file name is cut (the hash tells vehicles apart): a folder name has 255 bytes.
+    return f"{stem[:40]}-{hashlib.sha256(vehicle_text(a.vehicle_params).encode()).hexdigest()[:8]}"
 
 
 def _physics(a) -> dict:
@@ -241,8 +241,9 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--case", type=_case, default=1,
                    help="case study: " + ", ".join(str(k) for k in CASES) + " (default 1; "
                         "hover: level hover at 6 m from equilibrium, 20 s)")
-    s.add_argument("--controller", choices=sorted(CONTROLLERS) + ["all"], default="ladrc",
-                   help="a controller, or 'all' for the case's comparison set")
+    s.add_argument("--controller", default="ladrc", metavar="NAME",
+                   help=_controller_help(CONTROLLERS, "; or 'all' for the case's comparison "
+                                                      "set"))
     s.add_argument("--out", type=_out, required=True, help="output folder")
     s.add_argument("--verify", action="store_true",
                    help="re-integrate with tolerances 100x tighter and record the deviation")
@@ -266,7 +267,8 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print the metrics as JSON")
 
     lin = sub.add_parser("linearize", help="linearise at an operating point: margins, bandwidth")
-    lin.add_argument("--controller", choices=sorted(CONTROLLERS), default="ladrc")
+    lin.add_argument("--controller", default="ladrc", metavar="NAME",
+                     help=_controller_help(CONTROLLERS))
     lin.add_argument("--op", choices=["hover", "case1-final", "custom"], default="hover",
                      help="operating point; 'custom' takes --altitude, --roll-deg, ...")
     lin.add_argument("--altitude", type=_ranged("--altitude", "altitude"),
@@ -309,8 +311,9 @@ def _parser() -> argparse.ArgumentParser:
     lin.add_argument("--json", action="store_true", help="print the analysis as JSON")
 
     ly = sub.add_parser("lyapunov", help="sample the paper's Lyapunov claim (bp-aladrc laws)")
-    ly.add_argument("--controller", choices=sorted(CONTROLLERS), default="bp-aladrc",
-                    help="a controller with the adaptive laws of Eq. 46 (the BP-ALADRC family)")
+    ly.add_argument("--controller", default="bp-aladrc", metavar="NAME",
+                    help="a controller with the adaptive laws of Eq. 46 (the BP-ALADRC "
+                         "family); " + _controller_help(CONTROLLERS))
     ly.add_argument("--setting", choices=["exact-observer", "full"], default="exact-observer")
     ly.add_argument("--samples", type=_ranged("--samples", "samples"), default=20000,
                     help="number of samples, a whole number (default 20000; at most "
@@ -326,7 +329,8 @@ def _parser() -> argparse.ArgumentParser:
     ly.add_argument("--json", action="store_true", help="print the result as JSON")
 
     cg = sub.add_parser("codegen", help="C code of a controller's discrete-time step")
-    cg.add_argument("--controller", choices=sorted(CONTROLLERS), default="ladrc")
+    cg.add_argument("--controller", default="ladrc", metavar="NAME",
+                    help=_controller_help(CONTROLLERS))
     cg.add_argument("--out", type=_out, required=True, help="output folder")
     _add_sampled(cg, "sample time [s] (default 0.001)", 0.001)
     _add_physics(cg, kinematics=False)
@@ -344,13 +348,18 @@ def _parser() -> argparse.ArgumentParser:
     cp.add_argument("--vehicle", default=None, metavar="FILE",
                     help="a vehicle file for every scenario (instead of the campaign file's "
                          "fixed.vehicle)")
+    cp.add_argument("--allow-imports", action="store_true",
+                    help="run the Python files the campaign file's import = [...] names (they "
+                         "are code that runs with your rights: only for a file you trust); "
+                         "without it such a file is refused")
     cp.add_argument("--restart", action="store_true",
                     help="the results file holds another specification under this name: "
                          "move it aside (NAME.jsonl.TIMESTAMP) and start over")
 
     tu = sub.add_parser("tune", help="tune w0, wc, b0 from a settling time (or bandwidth) and "
                                      "a phase margin per channel")
-    tu.add_argument("--controller", choices=sorted(CONTROLLERS), default="ladrc")
+    tu.add_argument("--controller", default="ladrc", metavar="NAME",
+                    help=_controller_help(CONTROLLERS))
     tu.add_argument("--settling-time", type=_number("--settling-time", 0.05, 100.0, unit="s"),
                     help="target 2 %% settling time of every channel [s]")
     for ch in CHANNELS:
@@ -449,22 +458,6 @@ def _comparison_md(case: int, metrics: dict, claims: list, kinematics: str = "pa
             f"{verdicts.markdown()}\n")
 
 
-def _read_metrics(path) -> dict:
-    """The metrics.json of an earlier run in the folder (its other controllers' entries are
-    kept); a damaged one is refused, naming it, rather than silently replaced."""
-    if not path.exists():
-        return {}
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(f"{path} is not readable JSON ({type(exc).__name__}); remove it or "
-                         "choose another --out") from None
-    if not isinstance(data, dict):
-        raise InputError(f"{path} is not a metrics file (not a JSON object); remove it or "
-                         "choose another --out")
-    return data
-
-
 def _cmd_simulate(a) -> int:
     from .analysis.claims import claims_for_case
     from .outdir import OutputDir
@@ -504,18 +497,23 @@ def _cmd_simulate(a) -> int:
             results[name] = simulate(case=a.case, controller=name, **kw)
         except InputError as exc:  # library validation, e.g. load larger than allowed
             raise InputError(_option_names(str(exc))) from None
-    mpath = out.path(f"{folder}/metrics.json")
-    metrics_all = _read_metrics(mpath)
+    mine = {}
     for name, res in results.items():
         csv_path = out.path(f"{folder}/{name}.csv")
         out.path(f"{folder}/{name}.json")
         res.save(csv_path)
-        metrics_all[name] = res.metrics | {"run": {
+        mine[name] = res.metrics | {"run": {
             "seed": res.metadata["seed"], "load_mass": res.metadata["vehicle"]["load_mass"],
             "t_final": res.metadata["settings"]["t_final"], "verify": a.verify,
             "kinematics": res.metadata["vehicle"]["kinematics"],
             "allocation": res.metadata["controller"]["allocation"]}}
-    write_atomic(mpath, json.dumps(metrics_all, indent=2))
+    # The other controllers' entries of earlier (or concurrent) runs are kept.
+    metrics_all = {}
+
+    def merge(old):
+        metrics_all.update(old | mine)
+        return metrics_all
+    mpath = out.update_json(f"{folder}/metrics.json", merge)
     if a.controller == "all":
         metrics = {n: metrics_all[n] for n in names}
         # The paper's claims are about its own vehicle (Table 1): not graded on another one.
@@ -741,7 +739,7 @@ def _cmd_campaign(a) -> int:
 
     from .outdir import OutputDir
     from .sim.campaign import load_campaign, read_rows, run_campaign, summary
-    c = load_campaign(a.file)
+    c = load_campaign(a.file, allow_imports=a.allow_imports)
     if a.tuning is not None:
         from .controllers.tuning_file import load_tuning
         load_tuning(a.tuning)                       # checked now, read again by each worker
@@ -911,48 +909,61 @@ def _cmd_report(a) -> int:
     return 0
 
 
-def _pre_import(argv: list[str]) -> None:
-    """Load the files of every ``--import FILE`` before the parser is built, so that the
-    controllers they register are choices of ``--controller``."""
-    files = []
-    for i, a in enumerate(argv):
-        if a == "--import" and i + 1 < len(argv):
-            files.append(argv[i + 1])
-        elif a.startswith("--import="):
-            files.append(a.split("=", 1)[1])
-    if files:
+def _controller_help(names, extra: str = "") -> str:
+    return ("a controller: " + ", ".join(sorted(names)) + " (default %(default)s), or one "
+            "registered by a file of --import" + extra)
+
+
+def _check_controller(a) -> None:
+    """--controller against the registered names (after --import has loaded its files)."""
+    from .controllers import CONTROLLERS
+    name = getattr(a, "controller", None)
+    if name is None or name in CONTROLLERS or (a.command == "simulate" and name == "all"):
+        return
+    allowed = sorted(CONTROLLERS) + (["all"] if a.command == "simulate" else [])
+    raise InputError(f"--controller = {name!r} is not known; allowed: " + ", ".join(allowed)
+                     + ("" if a.imports else " (or a name registered by a file of --import)"))
+
+
+def _run(argv: list[str]) -> int:
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as exc:   # argparse: --help, --version (0) and its refusals (2)
+        return exc.code if isinstance(exc.code, int) else EXIT_USAGE
+    # The files of --import run only now: after the whole command line parsed, for a
+    # command that takes them (never for --help, --version or a refused command line).
+    if getattr(args, "imports", None):
         from .sim.campaign import load_imports
-        load_imports(files)
+        load_imports(args.imports)
+    _check_controller(args)
+    _resolve_vehicle(args)
+    return {"simulate": _cmd_simulate, "report": _cmd_report,
+            "linearize": _cmd_linearize, "lyapunov": _cmd_lyapunov,
+            "codegen": _cmd_codegen, "campaign": _cmd_campaign,
+            "tune": _cmd_tune, "vehicle": _cmd_vehicle}[args.command](args)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit status: 0 done, 1 a run that did not finish ("failed",
-    "diverged", "singular") or an internal error, 2 bad input."""
+    "diverged", "singular"), a disk error or an internal error, 2 bad input or an error in
+    the user's own code, 130 interrupted."""
     argv = sys.argv[1:] if argv is None else list(argv)
     try:
-        _pre_import(argv)
-    except InputError as exc:
-        sys.stderr.write(f"quadadrc: error: --import: {exc}\n")
+        return _run(argv)
+    except SystemExit as exc:    # after the parse only a user's code calls sys.exit
+        sys.stderr.write(f"quadadrc: error in your code: sys.exit({exc.code!r}) was called "
+                         "(quadadrc itself never calls it)\n")
         return EXIT_USAGE
-    except Exception as exc:     # the user's file itself failed: say where, not a traceback
-        sys.stderr.write(f"quadadrc: error: --import: the file raised "
-                         f"{type(exc).__name__}: {one_line(exc)}\n")
-        return EXIT_USAGE
-    args = _parser().parse_args(argv)
-    try:
-        _resolve_vehicle(args)
-        return {"simulate": _cmd_simulate, "report": _cmd_report,
-                "linearize": _cmd_linearize, "lyapunov": _cmd_lyapunov,
-                "codegen": _cmd_codegen, "campaign": _cmd_campaign,
-                "tune": _cmd_tune, "vehicle": _cmd_vehicle}[args.command](args)
     except InputError as exc:
         sys.stderr.write(f"quadadrc: error: {one_line(exc)}\n")
         return EXIT_USAGE
-    except UserCodeError as exc:    # the user's controller file, not quadadrc, not an option
-        sys.stderr.write(f"quadadrc: error in your code: {one_line(exc)}\n")
+    except UserCodeError as exc:    # the user's own file or class, not quadadrc, not an option
+        where = f"file {exc.file}" if exc.file else "code"
+        sys.stderr.write(f"quadadrc: error in your {where}: {one_line(exc)}\n")
         return EXIT_USAGE
-    except KeyboardInterrupt:
-        sys.stderr.write("quadadrc: interrupted\n")
+    except KeyboardInterrupt as exc:
+        why = one_line(exc) if str(exc) else ""
+        sys.stderr.write("quadadrc: interrupted" + (f" ({why})" if why else "") + "\n")
         return 130
     except BrokenPipeError:       # `quadadrc ... | head`: the reader left; nothing to say
         try:

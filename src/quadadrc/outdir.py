@@ -17,9 +17,11 @@ from pathlib import Path, PurePosixPath
 
 from .validation import InputError
 
-__all__ = ["OutputDir", "MANIFEST", "write_atomic", "atomic_target"]
+__all__ = ["OutputDir", "MANIFEST", "LOCK", "write_atomic", "atomic_target"]
 
 MANIFEST = ".quadadrc-manifest.json"
+LOCK = ".quadadrc-lock"                 # flock'ed while the manifest or a shared file changes
+MAX_MANIFEST_BYTES = 64 << 20           # a manifest or metrics.json is a few kB
 
 
 def _fsync_dir(folder: Path) -> None:
@@ -50,7 +52,11 @@ def atomic_target(path: str | Path):
     'done'
     """
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name[:60]}.", suffix=".part",
+                                   dir=path.parent)
+    except OSError as exc:
+        raise _naming(exc, path) from None
     os.close(fd)
     tmp = Path(tmp)
     try:
@@ -60,10 +66,22 @@ def atomic_target(path: str | Path):
         os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
         _fsync_dir(path.parent)
+    except OSError as exc:          # a full or read-only disk: the message names the file
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise _naming(exc, path) from None
     except BaseException:
         with contextlib.suppress(OSError):
             tmp.unlink()
         raise
+
+
+def _naming(exc: OSError, path: Path) -> OSError:
+    """``exc`` with the target's path as its file name (a write to a full disk raises
+    ENOSPC on a descriptor, naming nothing, or names the hidden temporary)."""
+    if exc.filename is not None and Path(exc.filename) == path:
+        return exc
+    return type(exc)(exc.errno, exc.strerror or str(exc), str(path))
 
 
 def _umask() -> int:
@@ -109,10 +127,17 @@ class OutputDir:
             raise InputError(f"{option} = {str(root)!r} is empty; give a folder")
         self.root = Path(root)
         self.option = option
+        try:
+            self.root.resolve()
+        except (RuntimeError, OSError):       # Python 3.11 raises RuntimeError on a loop
+            raise InputError(f"{option} {self.root} is a loop of symbolic links") from None
         if self.root.exists() and not self.root.is_dir():
             raise InputError(f"{option} {self.root} exists and is not a folder")
         probe = self.root
         while not probe.exists():
+            if probe.is_symlink():
+                raise InputError(f"{option} {self.root}: {probe} is a symbolic link to "
+                                 "nothing (or a loop of them)")
             probe = probe.parent
         if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
             raise InputError(f"{option} {self.root}: {probe} is not a writable folder")
@@ -123,14 +148,17 @@ class OutputDir:
         self.overwritten: list[str] = []
 
     def _read_manifest(self) -> set[str]:
+        from .files import read_json
         mf = self.root / MANIFEST
-        if not mf.exists():
+        if not os.path.lexists(mf):
             return set()
+        advice = ("remove it (quadadrc then treats every file there as yours) or choose "
+                  f"another {self.option}")
         why = None
         try:
-            data = json.loads(mf.read_text())
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            why = f"not readable JSON ({type(exc).__name__})"
+            data = read_json(mf, "the manifest", MAX_MANIFEST_BYTES, root=self.root)
+        except InputError as exc:
+            raise InputError(f"{self.option} {self.root}: {exc}; {advice}") from None
         else:
             files = data.get("files") if isinstance(data, dict) else None
             if not isinstance(data, dict) or data.get("generator") != "quadadrc":
@@ -142,9 +170,30 @@ class OutputDir:
                 why = f"it lists {bad!r}, outside the folder"
         if why is not None:
             raise InputError(f"{self.option} {self.root}: the manifest {mf} is damaged ({why}); "
-                             "remove it (quadadrc then treats every file there as yours) or "
-                             f"choose another {self.option}")
+                             + advice)
         return set(files)
+
+    @contextlib.contextmanager
+    def locked(self):
+        """The folder's lock (``flock`` on a hidden file in it, POSIX): read-modify-write of
+        the manifest and of shared files (``metrics.json``) happen under it, so two runs into
+        one folder keep what both wrote. Elsewhere it does nothing (documented)."""
+        try:
+            import fcntl
+        except ImportError:                   # not POSIX: no lock
+            yield
+            return
+        self.root.mkdir(parents=True, exist_ok=True)
+        try:
+            fd = os.open(self.root / LOCK, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o666)
+        except OSError as exc:
+            raise InputError(f"{self.option} {self.root}: its lock file {self.root / LOCK} "
+                             f"cannot be opened ({exc.strerror}); remove it") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+            yield
+        finally:
+            os.close(fd)
 
     def _inside(self, rel: str) -> Path:
         if not _safe_rel(rel):
@@ -165,6 +214,9 @@ class OutputDir:
         ``force``) or the target is not inside the folder. Records nothing: for checking every
         target before anything runs."""
         p = self._inside(rel)
+        if (p.exists() or p.is_symlink()) and rel not in self.known and not self.force:
+            with self.locked():                # another run may have written it since
+                self.known |= self._read_manifest()
         if (p.exists() or p.is_symlink()) and rel not in self.known and not self.force:
             hint = (f"pass {self.force_option} to overwrite it or choose another {self.option}"
                     if self.force_option else f"move it or choose another {self.option}")
@@ -208,8 +260,29 @@ class OutputDir:
         """:meth:`path`, then the file written atomically."""
         return write_atomic(self.path(rel), text)
 
+    def update_json(self, rel: str, update, what: str = "metrics file") -> Path:
+        """Read-modify-write of a JSON file that several runs share (``metrics.json``), under
+        the folder's lock: ``update(old)`` gets what is there now (``{}`` if nothing) and
+        returns the new data. What is there must be a JSON object quadadrc could have written;
+        anything else is refused, naming the file."""
+        from .files import read_json
+        p = self.path(rel)
+        with self.locked():
+            old = {}
+            if os.path.lexists(p):
+                old = read_json(p, what, MAX_MANIFEST_BYTES, root=self.root)
+                if not isinstance(old, dict):
+                    raise InputError(f"{p} is not a JSON object; remove it or choose another "
+                                     f"{self.option}")
+            write_atomic(p, json.dumps(update(old), indent=2))
+        return p
+
     def save_manifest(self) -> None:
+        """Write the manifest: what it lists now (another run may have added to it) and
+        what this run knows and wrote, under the folder's lock."""
         self.root.mkdir(parents=True, exist_ok=True)
-        files = sorted(self.known | set(self.written))
-        write_atomic(self.root / MANIFEST,
-                     json.dumps({"generator": "quadadrc", "files": files}, indent=1))
+        with self.locked():
+            self.known |= self._read_manifest()
+            files = sorted(self.known | set(self.written))
+            write_atomic(self.root / MANIFEST,
+                         json.dumps({"generator": "quadadrc", "files": files}, indent=1))

@@ -15,6 +15,8 @@ internal error (exit 1, "internal error:"): it never blames an option.
 - :func:`plain_name`: a name that becomes a file name (no folder, no ``..``);
 - :func:`check_size`: the memory a run would allocate, estimated before it starts.
 
+Files are read by :mod:`quadadrc.files`, whose refusals are the same ``InputError``.
+
 Examples
 --------
 >>> number("load_mass", 2, 0.0, 6.0, unit="kg")
@@ -47,7 +49,7 @@ from typing import Any
 
 __all__ = ["InputError", "UserCodeError", "user_code", "user_error", "one_line", "Range",
            "RANGES", "number", "integer", "boolean", "choice", "text", "checked", "parse_number",
-           "plain_name", "check_types", "check_field", "check_size", "read_user_file",
+           "plain_name", "check_types", "check_field", "check_size",
            "MAX_RESULT_BYTES", "MAX_SCENARIOS", "MAX_LYAPUNOV_SAMPLES", "MAX_SEED"]
 
 
@@ -56,9 +58,14 @@ class InputError(ValueError):
 
 
 class UserCodeError(RuntimeError):
-    """A user's own code (a controller class from the user's file) raised: the message names
-    the class and what it was asked to do. Neither bad input of an option nor a bug of
-    quadadrc's; the CLI reports it as an error (exit 2), not as an internal one."""
+    """A user's own code (a controller class, a file given to ``--import`` or a campaign's
+    ``import``) raised: the message names the class and what it was asked to do, ``file``
+    the user's file when the error is one of loading it. Neither bad input of an option nor
+    a bug of quadadrc's; the CLI reports it as an error (exit 2), not as an internal one."""
+
+    def __init__(self, message: str, file: str | None = None):
+        super().__init__(message)
+        self.file = file
 
 
 def one_line(exc: BaseException) -> str:
@@ -119,7 +126,7 @@ def user_code(obj, doing: str):
         yield
     except (InputError, UserCodeError):
         raise
-    except Exception as exc:
+    except (Exception, SystemExit) as exc:     # a user's sys.exit() is theirs too
         cls = type(obj)
         try:
             own = os.path.realpath(inspect.getfile(cls))
@@ -127,7 +134,7 @@ def user_code(obj, doing: str):
             own = None
         if not _user_frame(exc.__traceback__, own):
             raise
-        msg = one_line(exc)
+        msg = f"sys.exit({exc.code!r})" if isinstance(exc, SystemExit) else one_line(exc)
         hint = ""
         if "truth value" in msg and ("SX" in msg or "MX" in msg):
             hint = (" -- its numbers are CasADi symbols while the graph is built: branch with "
@@ -292,13 +299,15 @@ def number(name: str, value: Any, lo: float | None = None, hi: float | None = No
     # range) costs no Range object and no ABC instance check; the messages are built only for
     # a value that fails.
     t = type(value)
-    if (t is float or t is int or _real(value)) and math.isfinite(v := float(value)) and \
+    if (t is float or t is int or _real(value)) and math.isfinite(v := _float(value)) and \
             _inside(v, lo, hi, lo_open, hi_open):
         return v
     r = Range(lo, hi, lo_open, hi_open, unit)
     if not _real(value):
-        raise InputError(f"{name} = {value!r} is not a number{r.allowed()}")
-    v = float(value)
+        raise InputError(f"{name} = {_short(value)} is not a number{r.allowed()}")
+    v = _float(value)
+    if math.isinf(v) and not (isinstance(value, float) and math.isinf(value)):
+        raise InputError(f"{name} = {_short(value)} is out of range; allowed range {r.text()}")
     if not math.isfinite(v):
         raise InputError(f"{name} = {value!r} is not finite{r.allowed()}")
     if not r.contains(v):
@@ -310,15 +319,35 @@ def integer(name: str, value: Any, lo: int | None = None, hi: int | None = None)
     """``value`` as an int: an int, or a float with a whole value (``1e4``); not a bool, not
     ``1.5``; within [lo, hi]."""
     r = Range(lo, hi, whole=True)
-    bad = not _real(value) or not math.isfinite(float(value)) or float(value) != int(value)
-    if not bad and isinstance(value, float) and abs(value) > 2 ** 53:
-        bad = True                  # beyond 2^53 a float is not a trustworthy whole number
-    if bad:
-        raise InputError(f"{name} = {value!r} is not a whole number{r.allowed()}")
-    v = int(value)
+    if _real(value) and isinstance(value, numbers.Integral):
+        v = int(value)              # exact, however many digits (compared, never converted)
+    else:
+        f = _float(value) if _real(value) else math.nan
+        if not math.isfinite(f) or f != int(f) or abs(f) > 2 ** 53:
+            # beyond 2^53 a float is not a trustworthy whole number
+            raise InputError(f"{name} = {_short(value)} is not a whole number{r.allowed()}")
+        v = int(f)
     if not r.contains(v):
-        raise InputError(f"{name} = {v} is out of range; allowed range {r.text()}")
+        raise InputError(f"{name} = {_short(v)} is out of range; allowed range {r.text()}")
     return v
+
+
+def _float(value) -> float:
+    """``float(value)``, with an integer too large for a float as an infinity of its sign
+    (Python raises ``OverflowError`` there)."""
+    try:
+        return float(value)
+    except OverflowError:
+        return math.inf if value > 0 else -math.inf
+
+
+def _short(value) -> str:
+    """``repr(value)`` for a message, an integer of many digits abbreviated (its repr alone
+    may exceed Python's 4300-digit limit)."""
+    if isinstance(value, numbers.Integral) and not isinstance(value, bool) and \
+            abs(int(value)) >= 10 ** 19:
+        return f"an integer of {int(value).bit_length() * 0.30103:.0f} digits"
+    return repr(value)
 
 
 def boolean(name: str, value: Any) -> bool:
@@ -484,43 +513,3 @@ def check_types(obj, prefix: str = "") -> None:
     hints = _hints(type(obj))
     for f in dataclasses.fields(obj):
         _check(f"{prefix}{f.name}", getattr(obj, f.name), hints.get(f.name, Any))
-
-
-def read_user_file(path, what: str, max_bytes: int) -> str:
-    """The text of a small file a user names (a tuning, vehicle or campaign file), or an
-    ``InputError`` naming ``what`` and the path: empty path, missing, a folder, not a regular
-    file (a FIFO would block the read, /dev/zero would never end it), larger than
-    ``max_bytes`` (at most that many bytes are ever read), or not UTF-8 text."""
-    import os
-    import stat
-    where = f"{what} {path}"
-    if not str(path).strip():
-        raise InputError(f"{what} '' is empty; give the path of a {what}")
-    try:
-        # O_NONBLOCK: opening a FIFO must not wait for a writer; a regular file ignores it.
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
-    except FileNotFoundError:
-        raise InputError(f"{where} does not exist") from None
-    except IsADirectoryError:
-        raise InputError(f"{where} is a folder; give the path of a {what}") from None
-    except OSError as exc:
-        raise InputError(f"{where} cannot be read ({exc.strerror or type(exc).__name__})"
-                         ) from None
-    mode = os.fstat(fd).st_mode
-    if not stat.S_ISREG(mode):
-        os.close(fd)
-        if stat.S_ISDIR(mode):
-            raise InputError(f"{where} is a folder; give the path of a {what}")
-        raise InputError(f"{where} is not a regular file (a device, pipe or socket)")
-    with os.fdopen(fd, "rb") as fh:
-        try:
-            data = fh.read(max_bytes + 1)
-        except OSError as exc:
-            raise InputError(f"{where} cannot be read ({exc.strerror or type(exc).__name__})"
-                             ) from None
-    if len(data) > max_bytes:
-        raise InputError(f"{where} is larger than {max_bytes} bytes: not a {what}")
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError:
-        raise InputError(f"{where} is not text (UTF-8)") from None
