@@ -25,6 +25,7 @@ __all__ = ["OperatingPoint", "OPERATING_POINTS", "operating_point", "Trim", "tri
            "analyse", "loop_transfer", "plant_transfer", "closed_loop_transfer", "LoopPoles",
            "loop_poles", "loop_matrix", "ADMISSIBLE_RESIDUAL", "hold_lift", "margins",
            "controller_transfer", "controller_paths", "discrete_model", "max_stable_w0_ts",
+           "SampledLimit", "sampled_limit",
            "DiscreteModel", "ParameterModesActive", "stable_gain_band", "OMEGA"]
 
 # States that never feed back into the controlled outputs (horizontal position and velocity):
@@ -773,9 +774,11 @@ def analyse(controller="ladrc", op="hover", ts: float | None = None,
     With ``ts``, each channel also carries the sampled-data figures: ``ts``, ``discrete``
     (the margins of the discrete loop broken at the plant input, and the spectral radius of
     the whole sampled loop) and, for a controller with the ``tuning`` capability,
-    ``max_stable_w0_ts`` (that channel's w0 varied at its own w0/wc; None: stable up to the
-    end of the search) -- or ``max_stable_w0_ts_not_found`` with the reason, when the search
-    meets a point where the parameter states act on the loop.
+    ``max_stable_w0_ts`` (that channel's w0 varied at its own w0/wc and b0; None: no limit
+    within the allowed bandwidths) with ``max_stable_w0_ts_search``
+    (:class:`SampledLimit` as a dict: the status, the bracket searched, ratio and b0) -- or
+    ``max_stable_w0_ts_not_found`` with the reason, when the search meets a point where the
+    parameter states act on the loop.
     """
     lm = linear_model(controller, op, **overrides)
     lp = lm.loop_poles()
@@ -802,10 +805,13 @@ def analyse(controller="ladrc", op="hover", ts: float | None = None,
             c["ts"] = ts
             if vary:
                 try:
-                    c["max_stable_w0_ts"] = max_stable_w0_ts(controller, ch, ts, discretization,
-                                                             op=op, **overrides)
+                    lim = sampled_limit(controller, ch, ts, discretization, op=op,
+                                        **overrides)
                 except ParameterModesActive as exc:     # e.g. bp-ladrc at a faster LESO
                     c["max_stable_w0_ts_not_found"] = f"{exc} (at a trial bandwidth)"
+                else:
+                    c["max_stable_w0_ts"] = lim.w0_ts
+                    c["max_stable_w0_ts_search"] = lim.as_dict()
             c["discrete"] = margins(dm.loop(ch)) | {"spectral_radius": rho}
     return out
 
@@ -882,40 +888,127 @@ def discrete_model(controller="ladrc", op="hover", ts: float = 0.01,
                          kept=kept)
 
 
-def max_stable_w0_ts(controller: str = "ladrc", ch: str = "phi", ts: float = 0.01,
-                     discretization: str = "euler", ratio: float | None = None,
-                     op="hover", hi: float = 6.0, iters: int = 22,
-                     **overrides) -> float | None:
-    """The largest w0 Ts for which the sampled-data closed loop is stable (spectral radius
-    below 1), varying w0 of channel ``ch`` with wc = w0 / ratio (default: the controller's own
-    ratio) and the other channels as tuned. Bisection on w0 Ts in (0, hi]; ``None`` when the
-    loop is still stable at ``hi`` (no limit found in the range searched), 0 when it is
-    unstable at the smallest bandwidths allowed."""
-    from ..controllers import ChannelTuning, default_tuning
-    from ..model.vehicle_file import as_vehicle
+@dataclass(frozen=True)
+class SampledLimit:
+    """The largest w0 Ts at which the sampled-data loop stays stable, for one channel.
+
+    The channel's w0 is varied with its own ratio w0/wc and b0 (the controller's tuning of
+    that channel, or ``ratio`` as asked), the other channels as tuned, by bisection on the
+    spectral radius over the w0 Ts the allowed bandwidths reach at this Ts
+    (``validation.RANGES``: w0 and wc in [1e-3, 1e3] rad/s). ``status``:
+
+    - ``"found"``: ``w0_ts`` is the limit (to ``resolution``);
+    - ``"stable in the allowed range"``: stable up to ``searched[1]``: no limit within the
+      allowed bandwidths (``w0_ts`` None);
+    - ``"unstable in the allowed range"``: unstable already at ``searched[0]`` (another
+      channel, or the loop itself, is unstable at this Ts; ``w0_ts`` None).
+    """
+
+    channel: str
+    ts: float                       # s
+    discretization: str
+    ratio: float                    # w0/wc kept while w0 varies
+    b0: float
+    w0_ts: float | None
+    status: str
+    searched: tuple[float, float]   # the w0 Ts bracket
+    resolution: float               # width of the last bisection interval (w0 Ts)
+    evaluations: int                # spectral radii computed
+
+    STATUSES = ("found", "stable in the allowed range", "unstable in the allowed range")
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["searched"] = list(self.searched)
+        return d
+
+    def cell(self, f=lambda v: f"{v:.3g}") -> str:
+        """The table cell: the limit, '> hi' (none within the range) or '< lo'."""
+        if self.status == "found":
+            return f(self.w0_ts)
+        if self.status == "stable in the allowed range":
+            return "> " + f(self.searched[1])
+        return "< " + f(self.searched[0])
+
+
+def sampled_limit(controller="ladrc", ch: str = "phi", ts: float = 0.01,
+                  discretization: str = "euler", ratio: float | None = None, op="hover",
+                  iters: int = 22, **overrides) -> SampledLimit:
+    """The sampled-data stability limit of channel ``ch`` (:class:`SampledLimit`).
+
+    Parameters
+    ----------
+    controller : str or Controller
+        A controller with the ``tuning`` capability (per-channel w0, wc, b0).
+    ch : str
+        The channel whose observer bandwidth is varied.
+    ts : float
+        Sample time [s].
+    discretization : str
+        ``"euler"`` or ``"zoh"`` (sim/sampled.py).
+    ratio : float, optional
+        w0/wc while w0 varies (default: the channel's own, from its tuning).
+    op : str or OperatingPoint
+    iters : int
+        Bisection steps (the work is bounded: ``iters + 2`` spectral radii).
+    **overrides
+        As in :func:`linear_model`, ``tuning`` included (its channel ``ch`` is what varies).
+
+    Examples
+    --------
+    >>> lim = sampled_limit("ladrc", "phi", 0.01, iters=10)
+    >>> lim.status, round(lim.w0_ts, 1), lim.ratio
+    ('found', 0.8, 5.0)
+    """
+    from ..controllers import ChannelTuning
+    from ..sim.api import with_tuning
+    from ..validation import RANGES, checked, integer, number
     require(controller, "tuning", "the sampled-data stability limit (max w0 Ts, varying w0)")
-    base = default_tuning(as_vehicle(overrides.get("vehicle")))[ch]
-    ratio = base.w0 / base.wc if ratio is None else ratio
+    if ch not in CHANNELS:
+        raise InputError(f"ch = {ch!r} is not a channel; allowed: " + ", ".join(CHANNELS))
+    ts = checked("ts", ts)
+    iters = integer("iters", iters, 1, 200)
+    overrides = with_tuning(overrides)          # the trial tuning replaces the file's channel
+    own = linear_model(controller, op, **overrides).closed_loop.controller.tuning(ch)
+    ratio = own.w0 / own.wc if ratio is None else number("ratio", ratio, 0.0, None,
+                                                         lo_open=True)
+    lo = ts * max(RANGES["w0"].lo, RANGES["wc"].lo * ratio)
+    hi = ts * min(RANGES["w0"].hi, RANGES["wc"].hi * ratio)
+    n = 0
 
     def rho(w0ts: float) -> float:
+        nonlocal n
+        n += 1
         w0 = w0ts / ts
-        t = ChannelTuning(w0=w0, wc=w0 / ratio, b0=base.b0)
+        t = ChannelTuning(w0=w0, wc=w0 / ratio, b0=own.b0)
         return discrete_model(controller, op, ts, discretization, **(overrides | {ch: t})
                               ).spectral_radius()
 
-    from ..validation import RANGES
-    # The bandwidths stay in their allowed ranges (a long Ts would otherwise take wc below
-    # 1e-3 rad/s): the search starts at the smallest w0 Ts they allow.
-    lo = ts * max(RANGES["w0"].lo, RANGES["wc"].lo * ratio)
-    up = hi
-    if lo >= hi or rho(hi) < 1.0:
-        return None if rho(hi) < 1.0 else 0.0
+    def result(value, status, width):
+        return SampledLimit(channel=ch, ts=ts, discretization=discretization, ratio=ratio,
+                            b0=own.b0, w0_ts=value, status=status, searched=(lo, hi),
+                            resolution=width, evaluations=n)
+
+    if rho(hi) < 1.0:
+        return result(None, "stable in the allowed range", 0.0)
     if rho(lo) >= 1.0:
-        return 0.0                  # unstable at every allowed bandwidth
+        return result(None, "unstable in the allowed range", 0.0)
+    a, b = lo, hi
     for _ in range(iters):
-        mid = 0.5 * (lo + up)
+        # In log space across decades (a long Ts spans w0 Ts from 1e-3 to 1e3), then plain.
+        mid = math.sqrt(a * b) if b > 4 * a else 0.5 * (a + b)
         if rho(mid) < 1.0:
-            lo = mid
+            a = mid
         else:
-            up = mid
-    return lo
+            b = mid
+    return result(a, "found", b - a)
+
+
+def max_stable_w0_ts(controller: str = "ladrc", ch: str = "phi", ts: float = 0.01,
+                     discretization: str = "euler", ratio: float | None = None,
+                     op="hover", iters: int = 22, **overrides) -> float | None:
+    """:func:`sampled_limit`'s ``w0_ts``: the largest stable w0 Ts, or None when there is
+    none within the allowed bandwidths (stable throughout, or unstable throughout: the
+    :class:`SampledLimit` says which)."""
+    return sampled_limit(controller, ch, ts, discretization, ratio, op, iters,
+                         **overrides).w0_ts

@@ -19,7 +19,8 @@ from .references import ReferenceSet
 from .simulator import SimSettings, run
 from ..validation import InputError, check_field, check_size, checked
 
-__all__ = ["simulate", "prepare", "Scenario", "check_overrides", "resolve_controller"]
+__all__ = ["simulate", "prepare", "Scenario", "check_overrides", "resolve_controller",
+           "with_tuning"]
 
 DEFAULT_SEED = 0
 _CASE_OVERRIDES = {"noise_variance", "noise_hold"}
@@ -134,14 +135,8 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
     if noise_kw:    # the case's own noise (mean, channels kept), or the default one
         noise = replace(noise or WhiteNoise(),
                         **{k.removeprefix("noise_"): v for k, v in noise_kw.items()})
-    tuning = overrides.pop("tuning", None)
-    if tuning is not None:
-        from ..controllers.tuning_file import load_tuning
-        for ch, t in load_tuning(tuning).items():
-            if ch in overrides:
-                raise InputError(f"{ch} is given both as an override and in the tuning; give "
-                                 "one")
-            overrides[ch] = t
+    tuning = overrides.get("tuning")
+    overrides = with_tuning(overrides)
     # Per-channel w0, wc, b0 (a tuning file, --w0/--wc, a design) are for a controller with
     # the tuning capability: another is refused naming it, before its parameters meet values
     # of a type they do not know.
@@ -245,6 +240,23 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
                            "swing_rad": vehicle.swing_angle,
                            "cut_s": vehicle.cable_cut_time}
     return Scenario(closed_loop=cl, settings=settings, metadata=meta, disturbance=dist)
+
+
+def with_tuning(overrides: dict) -> dict:
+    """``overrides`` with its ``tuning`` (a tuning file, its dict or a ``SpecTuning``) read
+    into per-channel ``ChannelTuning`` overrides: the one place a tuning meets the other
+    overrides, so a channel given twice is refused here and an analysis that varies one
+    channel's tuning (the sampled-data limit) replaces it after this, never beside it."""
+    out = dict(overrides)
+    tuning = out.pop("tuning", None)
+    if tuning is not None:
+        from ..controllers.tuning_file import load_tuning
+        for ch, t in load_tuning(tuning).items():
+            if ch in out:
+                raise InputError(f"{ch} is given both as an override and in the tuning; give "
+                                 "one")
+            out[ch] = t
+    return out
 
 
 def _wind_of(overrides: dict):

@@ -548,7 +548,8 @@ def _cmd_simulate(a) -> int:
 
 
 def _cmd_linearize(a) -> int:
-    from .analysis.linear import OperatingPoint, analyse, operating_point
+    from .analysis.linear import OperatingPoint, SampledLimit, analyse, operating_point
+    from .validation import RANGES
     from .controllers import scaled_tuning
     from .model.params import VehicleParams
 
@@ -622,8 +623,9 @@ def _cmd_linearize(a) -> int:
                  "[" + f(band[0]) + ", " + f(band[1]) + "]"]
         if a.ts:
             # n/a: no LESO bandwidth to vary, or the search met active parameter states
-            lim = ("n/a" if "max_stable_w0_ts" not in c else "> 6"
-                   if c["max_stable_w0_ts"] is None else f(c["max_stable_w0_ts"]))
+            search = c.get("max_stable_w0_ts_search")
+            lim = "n/a" if search is None else SampledLimit(**(
+                search | {"searched": tuple(search["searched"])})).cell(f)
             cells += [f(c['discrete']['phase_margin_deg']), f(c['discrete']['gain_margin_db']),
                       lim]
         print(row(f"{ch:<8}", cells))
@@ -631,6 +633,19 @@ def _cmd_linearize(a) -> int:
         print(f"sampled at Ts = {a.ts:g} s ({a.discretization}): spectral radius "
               f"{res['spectral_radius']:.6f}, fixed-point residual "
               f"{res['fixed_point_residual']:.1e}")
+        brackets: dict = {}
+        for ch, c in res["channels"].items():
+            if "max_stable_w0_ts_search" in c:
+                lo, hi = c["max_stable_w0_ts_search"]["searched"]
+                brackets.setdefault(f"{lo:.3g} to {hi:.3g}", []).append(ch)
+        if brackets:
+            print(f"max w0 Ts: each channel's w0 varied at its own w0/wc and b0, over the "
+                  f"w0 Ts that w0 and wc in [{RANGES['w0'].lo:g}, {RANGES['w0'].hi:g}] rad/s "
+                  "reach at this Ts (" + "; ".join(f"{', '.join(chs)}: {b}" for b, chs in
+                                                    brackets.items())
+                  + "); '> X': stable throughout, no limit within the allowed range; "
+                  "'< X': unstable even at the channel's slowest allowed bandwidths (the "
+                  "other channels, as tuned, or the plant make the loop unstable at this Ts)")
     return 0
 
 
