@@ -26,7 +26,7 @@ __all__ = ["OperatingPoint", "OPERATING_POINTS", "operating_point", "Trim", "tri
            "loop_poles", "loop_matrix", "ADMISSIBLE_RESIDUAL", "hold_lift", "margins",
            "controller_transfer", "controller_paths", "discrete_model", "max_stable_w0_ts",
            "SampledLimit", "sampled_limit",
-           "DiscreteModel", "ParameterModesActive", "stable_gain_band", "OMEGA"]
+           "DiscreteModel", "ParameterModesActive", "stable_gain_band", "OMEGA", "plant_gain"]
 
 # States that never feed back into the controlled outputs (horizontal position and velocity):
 # a tilted attitude accelerates them for ever, so they are left out of the trim and the model.
@@ -468,18 +468,14 @@ def loop_poles(cl, A: np.ndarray, kept) -> LoopPoles:
 def linear_model(controller="ladrc", op="hover", **overrides) -> LinearModel:
     """Trim and linearise; ``controller`` a name or an object, overrides as in
     :func:`quadadrc.simulate` (vehicle, controller)."""
-    from ..sim.api import prepare
-    from ..sim.simulator import SETTING_NAMES
-    # A setting of the simulator would be accepted by prepare and then do nothing here: the
-    # model is the continuous loop's Jacobian (sampled data: analyse(ts=...) or
-    # discrete_model).
-    for name in overrides:
-        if name in SETTING_NAMES:
-            raise InputError(f"{name} is a simulator setting; linearisation does not integrate"
-                             + (" (the sampled-data loop: analyse(..., ts=...) or "
-                                "discrete_model, the CLI's linearize --ts)" if name in
-                                ("ts", "discretization") else "")
-                             + "; allowed: the vehicle's and the controller's parameters")
+    from ..sim.api import check_model_overrides, prepare
+    # What prepare would accept and this model ignore (a simulator setting, a held wind or
+    # noise, a reference or a release in time) is refused: the model is the continuous
+    # loop's Jacobian at the trim (sampled data: analyse(ts=...) or discrete_model).
+    check_model_overrides(overrides, "linearize", {
+        "reference": "the trim pins the outputs at the operating point",
+        "drop_time": "the loop is linearised at a fixed load (load_mass), not along a run",
+        "release": "the loop is linearised at a fixed load (load_mass), not along a run"})
     opp = operating_point(op)
     if opp.load_mass is not None:
         overrides.setdefault("load_mass", opp.load_mass)
@@ -710,6 +706,9 @@ class ChannelAnalysis:
     disk_margin: float
     closed_loop_poles: list
     b_ratio_stable_band: list = field(default_factory=list)
+    # 1 + L = 0 stable with this channel's loop broken at its plant input (the band is
+    # [None, None] both when it is not and when it holds over all of [1e-3, 1e3])
+    loop_stable: bool = True
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -731,7 +730,7 @@ def analyse_channel(lm: LinearModel, ch: str) -> ChannelAnalysis:
     den = np.atleast_1d(np.squeeze(Ptf.den[0][0]))
     num, den = num / den[0], den / den[0]
     num = np.trim_zeros(np.where(np.abs(num) < 1e-12 * np.abs(num).max(), 0.0, num), "f")
-    b = float((P.C @ P.A @ P.B)[0, 0]) if np.abs(P.C @ P.B).max() < 1e-12 else float((P.C @ P.B)[0, 0])
+    b = plant_gain(lm, ch)
     ctrl = lm.closed_loop.controller
     # The tuning summary (w0, wc, b0, kp, kd) is an optional capability: without it the band
     # is in loop-gain factors k (b/b0 unknown) and the tuning fields are None.
@@ -739,6 +738,7 @@ def analyse_channel(lm: LinearModel, ch: str) -> ChannelAnalysis:
     ratio = 1.0 if tune is None else b / tune.b0
     # The band of loop-gain factors k around this point, expressed as b/b0 = k (b/b0 here).
     band = tuple(None if k is None else k * ratio for k in stable_gain_band(L))
+    loop_stable = bool(L.A.size == 0 or np.linalg.eigvals(L.A - L.B @ L.C).real.max() < 0)
     try:
         bw = _finite(control.bandwidth(T))
     except Exception:  # python-control raises when |T| never falls 3 dB below DC
@@ -751,7 +751,47 @@ def analyse_channel(lm: LinearModel, ch: str) -> ChannelAnalysis:
         plant_num=[float(c) for c in num], plant_den=[float(c) for c in den],
         **margins(L), bandwidth_rad_s=bw, disk_margin=float(dm),
         closed_loop_poles=[[float(p.real), float(p.imag)] for p in sorted(poles, key=lambda p: (p.real, p.imag))],
-        b_ratio_stable_band=[band[0], band[1]])
+        b_ratio_stable_band=[band[0], band[1]], loop_stable=loop_stable)
+
+
+def plant_gain(lm: LinearModel, ch: str) -> float:
+    """The plant gain b of channel ``ch`` (y'' = b u + ..., what ADRC's b0 stands for): the
+    first non-zero Markov parameter of the plant u_ch -> y_ch (every loop open) once the
+    rotor-lag and sensor-delay states are residualised -- set to their steady state, which
+    keeps the plant's DC behaviour (both have unit DC gain) and removes the extra relative
+    degree they add (with them the first Markov parameters vanish: the input reaches the
+    output only through the lag).
+
+    Examples
+    --------
+    >>> lm = linear_model("ladrc", "hover", motor_tau=0.05, sensor_delay=0.03)
+    >>> round(plant_gain(lm, "z"), 9), round(plant_gain(lm, "phi"), 9)
+    (1.0, 0.15)
+    """
+    from ..model.environment import ROTOR_STATE_NAMES, SENSOR_STATE_NAMES
+    P = lm.opened(CHANNELS)
+    i = list(P.input_labels).index(f"du_{ch}")
+    o = list(P.output_labels).index(ch)
+    A, B, C = P.A, P.B[:, [i]], P.C[[o], :]
+    lag = set(ROTOR_STATE_NAMES) | set(SENSOR_STATE_NAMES)
+    fast = [k for k, n in enumerate(P.state_labels) if n in lag]
+    if fast:
+        slow = [k for k in range(len(A)) if k not in set(fast)]
+        A22 = A[np.ix_(fast, fast)]
+        X = np.linalg.solve(A22, A[np.ix_(fast, slow)])          # A22^-1 A21
+        y = np.linalg.solve(A22, B[fast])                         # A22^-1 B2
+        A, B, C = (A[np.ix_(slow, slow)] - A[np.ix_(slow, fast)] @ X,
+                   B[slow] - A[np.ix_(slow, fast)] @ y,
+                   C[:, slow] - C[:, fast] @ X)
+    Ar, Br, Cr, _ = _reduce(A, B, C, np.zeros((1, 1)))
+    scale = max(1.0, float(np.abs(Cr).max(initial=0.0) * np.abs(Br).max(initial=0.0)))
+    markov = Br
+    for _ in range(max(1, len(Ar))):
+        m = float((Cr @ markov)[0, 0])
+        if abs(m) > 1e-12 * scale:
+            return m
+        markov = Ar @ markov
+    return 0.0
 
 
 def margins(L) -> dict:

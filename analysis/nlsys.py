@@ -74,6 +74,15 @@ def to_nlsys(controller="ladrc", case=1, plant: bool = False,
     >>> p.input_labels[:4]
     ['L1', 'L2', 'L3', 'L4']
     """
+    from ..sim.api import check_model_overrides
+    from ..validation import boolean
+    plant = boolean("plant", plant)
+    why = {"reference": "the references are the system's inputs r_z, r_phi, r_theta, r_psi"}
+    if plant:
+        from ..sim.api import HELD_INPUT_OVERRIDES
+        why |= {k: "the plant system's inputs wind_u, wind_v, wind_w carry the wind"
+                for k in HELD_INPUT_OVERRIDES if k.startswith(("wind", "gust"))}
+    check_model_overrides(overrides, "to_nlsys", why)
     cl = _closed_loop(controller, case, overrides)
     if plant:
         return _plant_system(cl)
@@ -120,4 +129,6 @@ def _plant_system(cl) -> control.NonlinearIOSystem:
 def hover_state(controller="ladrc", **overrides) -> np.ndarray:
     """The closed loop's equilibrium in level hover at 6 m (the hover case's start, the trim of
     ``quadadrc.linearize``), a starting point for ``find_eqpt`` and responses."""
+    from ..sim.api import check_model_overrides
+    check_model_overrides(overrides, "hover_state")
     return np.asarray(_closed_loop(controller, "hover", overrides).x0, float)

@@ -8,7 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
-from ..validation import InputError, check_types, checked, choice, number
+from ..validation import RANGES, InputError, check_types, checked, choice, number
 
 __all__ = ["LoadRelease", "VehicleParams", "check_range", "check_choice", "ARM_MODELS",
            "KINEMATICS", "RELEASE_KINDS", "PAYLOADS", "VEHICLE_UNITS", "VEHICLE_NOTES"]
@@ -172,7 +172,7 @@ class VehicleParams:
         check_range("load_centroid_z", self.load_centroid_z, -2.0, 2.0)
         # The rotors must at least hold the heaviest rated vehicle in hover.
         check_range("lift_max", self.lift_max, self.hover_lift(self.vehicle_mass + self.max_load),
-                    None, lo_open=True)
+                    RANGES["lift_max"].hi, lo_open=True)
         check_choice("arm_model", self.arm_model, ARM_MODELS)
         check_choice("kinematics", self.kinematics, KINEMATICS)
         for n in ("motor_tau", "lift_rate_max", "sensor_noise_z", "sensor_noise_att",

@@ -55,17 +55,20 @@ def build_report(out_dir: str | Path, force: bool = False, verify: bool = True,
     """Run the analyses and write ``index.html`` and ``report.md`` into ``out_dir``.
 
     ``sections``: ids of ``reports.sections.SECTION_IDS`` or section functions (default all,
-    in order). ``progress``: called as ``progress(i, n, name, seconds)`` before each section
-    (seconds None) and after it. Returns a dict with the written paths and the per-section
-    titles.
+    in order); a section that needs others (``SECTION_NEEDS``: the claims' summary needs the
+    case studies that judge them) brings them, in report order, and ``added`` says which.
+    ``progress``: called as ``progress(i, n, name, seconds)`` before each section (seconds
+    None) and after it. Returns a dict with the written paths, the per-section titles and
+    ``added`` ({section: [the sections it brought]}).
     """
     import time
     from .. import __version__
     from ..outdir import OutputDir
     from ..validation import InputError
-    from .sections import SECTION_IDS
+    from .sections import SECTION_IDS, with_needs
 
     chosen = list(SECTION_IDS.items()) if sections is None else []
+    added: dict = {}
     for item in sections or ():
         if isinstance(item, str):
             if item not in SECTION_IDS:
@@ -74,6 +77,12 @@ def build_report(out_dir: str | Path, force: bool = False, verify: bool = True,
             chosen.append((item, SECTION_IDS[item]))
         else:
             chosen.append((getattr(item, "__name__", "section"), item))
+    if sections is not None:
+        # The report's own order for its sections (a dependency before what reads it);
+        # section functions given by the caller keep their place at the end.
+        named, added = with_needs(item for item in sections if isinstance(item, str))
+        chosen = ([(n, SECTION_IDS[n]) for n in named]
+                  + [c for c, item in zip(chosen, sections) if not isinstance(item, str)])
     out = OutputDir(out_dir, force=force)
     # Every target is checked before 2 minutes of work: the pages, and whatever is already
     # in the report's own folders (figures/, data/).
@@ -95,4 +104,4 @@ def build_report(out_dir: str | Path, force: bool = False, verify: bool = True,
     page = tpl.substitute(title=html.escape(title), subtitle=html.escape(subtitle), body=to_html(built))
     md_path, html_path = out.write_text("report.md", md), out.write_text("index.html", page)
     return {"markdown": md_path, "html": html_path, "sections": [s.title for s in built],
-            "overwritten": out.overwritten}
+            "overwritten": out.overwritten, "added": added}

@@ -20,7 +20,7 @@ from .simulator import SimSettings, run
 from ..validation import InputError, check_field, check_size, checked
 
 __all__ = ["simulate", "prepare", "Scenario", "check_overrides", "resolve_controller",
-           "with_tuning"]
+           "with_tuning", "check_model_overrides", "HELD_INPUT_OVERRIDES", "WIND_FIELDS_USED"]
 
 DEFAULT_SEED = 0
 _CASE_OVERRIDES = {"noise_variance", "noise_hold"}
@@ -132,6 +132,9 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
     noise_kw = {k: overrides.pop(k) for k in list(overrides) if k in _CASE_OVERRIDES}
     for k, v in noise_kw.items():
         check_field(WhiteNoise, k.removeprefix("noise_"), v, k)
+    if "noise_hold" in noise_kw and noise is None and "noise_variance" not in noise_kw:
+        raise InputError(f"noise_hold does nothing in Case {cs.number}, which has no noise: "
+                         "give noise_variance too (or run Case 2)")
     if noise_kw:    # the case's own noise (mean, channels kept), or the default one
         noise = replace(noise or WhiteNoise(),
                         **{k.removeprefix("noise_"): v for k, v in noise_kw.items()})
@@ -156,6 +159,11 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
         check_field(SimSettings, k, v)
     for k, v in g["vehicle"].items():
         check_field(VehicleParams, k, v)
+    st = g["settings"]
+    if "discretization" in st and st.get("ts") is None:
+        raise InputError("discretization applies to the sampled-data loop: give ts too")
+    if "verify_factor" in st and not st.get("verify"):
+        raise InputError("verify_factor applies to verify = True (the re-integration)")
     load = g["vehicle"].get("load_mass", base.load_mass)
     if cs.release.kind != "none" and load < cs.release.final_load:
         what = (f"load_mass = {load:g}" if "load_mass" in g["vehicle"] else
@@ -166,6 +174,9 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
     # One construction with the case's release and the overrides together (an override of
     # release wins): checked against the overridden load, not the base vehicle's.
     vehicle = base.with_overrides(**({"release": cs.release} | g["vehicle"]))
+    for k in g["vehicle"]:
+        if k in _NEEDS and not _NEEDS[k][1](vehicle):
+            raise InputError(f"{k} does nothing without {_NEEDS[k][0]}: give that too")
     if drop is not None:
         vehicle = vehicle.with_overrides(release=LoadRelease(kind="drop", final_load=0.0,
                                                              t_start=drop))
@@ -259,21 +270,67 @@ def with_tuning(overrides: dict) -> dict:
     return out
 
 
+# The fields of sim.wind.Wind each model reads: any other one given would do nothing.
+WIND_FIELDS_USED = {"none": (), "constant": ("speed", "direction"),
+                    "dryden": ("speed", "direction", "altitude"),
+                    "gust": ("speed", "direction", "gust_amplitude", "gust_start",
+                             "gust_duration")}
+
+
 def _wind_of(overrides: dict):
-    """The Wind of a run from its overrides (removed from ``overrides``)."""
-    from .wind import Wind
+    """The Wind of a run from its overrides (removed from ``overrides``). An override the
+    model does not read (a speed with wind = 'none', a gust without the gust model) is
+    refused, naming the model it needs."""
+    from .wind import WIND_MODELS, Wind
     model = overrides.pop("wind", None)
     kw = {f: overrides.pop(k) for k, f in _WIND_OVERRIDES.items() if k in overrides}
-    if isinstance(model, Wind):
-        return replace(model, **kw) if kw else model
+    option = {f: k for k, f in _WIND_OVERRIDES.items()}
     if model is None:
         model = "constant" if "speed" in kw else "none"
-        if kw and "speed" not in kw:
-            raise InputError(f"{next(k for k in _WIND_OVERRIDES if _WIND_OVERRIDES[k] in kw)} "
-                             "needs a wind model: wind = 'constant', 'dryden' or 'gust'")
+    name = model.model if isinstance(model, Wind) else model
+    if name in WIND_FIELDS_USED:
+        unused = [f for f in kw if f not in WIND_FIELDS_USED[name]]
+        if unused:
+            needs = [m for m in WIND_MODELS if unused[0] in WIND_FIELDS_USED[m]]
+            raise InputError(f"{option[unused[0]]} does nothing with wind = {name!r}; it "
+                             "applies to wind = " + " or ".join(repr(m) for m in needs))
+    if isinstance(model, Wind):
+        return replace(model, **kw) if kw else model
     for k, v in kw.items():
-        check_field(Wind, k, v, next(o for o, f in _WIND_OVERRIDES.items() if f == k))
+        check_field(Wind, k, v, option[k])
     return Wind(model=model, **kw)
+
+
+# Vehicle fields that do nothing unless another one is set: field -> (what it needs, test).
+_NEEDS = {
+    **{f: ("payload = 'suspended'", lambda v: v.payload == "suspended")
+       for f in ("payload_mass", "cable_length", "swing_angle", "hook_z", "cable_cut_time")},
+    "lift_rate_max": ("a rotor lag, motor_tau > 0", lambda v: v.motor_tau > 0),
+}
+# Overrides that are held inputs of a run (drawn or generated over its output grid): a
+# model without those inputs (a linearisation, a NonlinearIOSystem) cannot take them.
+HELD_INPUT_OVERRIDES = ("wind", *_WIND_OVERRIDES, "noise_variance", "noise_hold",
+                        "sensor_noise_z", "sensor_noise_att", "lift_noise_std")
+
+
+def check_model_overrides(overrides, what: str, extra: dict | None = None) -> None:
+    """``InputError`` for the first override that ``what`` (a model that does not integrate
+    a run: ``linearize``, ``to_nlsys``) would accept and then ignore: a simulator setting, a
+    held input (wind, noise), or a name of ``extra`` (name -> why)."""
+    from .simulator import SETTING_NAMES
+    reasons = dict(extra or {})
+    for name in overrides:
+        if name in reasons:
+            raise InputError(f"{name} does nothing in {what}: {reasons[name]}")
+        if name in SETTING_NAMES:
+            raise InputError(f"{name} is a simulator setting; {what} does not integrate"
+                             + (" (the sampled-data loop: analyse(..., ts=...) or "
+                                "discrete_model, the CLI's linearize --ts)" if name in
+                                ("ts", "discretization") and what == "linearize" else "")
+                             + "; allowed: the vehicle's and the controller's parameters")
+        if name in HELD_INPUT_OVERRIDES:
+            raise InputError(f"{name} is a held input of a simulated run (wind, noise); "
+                             f"{what} has no such input")
 
 
 def _check_times(vehicle: VehicleParams, settings: SimSettings) -> None:

@@ -180,3 +180,23 @@ def test_default_b0_is_the_plant_gain_for_any_lift_coefficient():
     for ch in CHANNELS:
         a = analyse_channel(lm, ch)
         assert a.b == pytest.approx(a.b0, rel=1e-12), ch
+
+
+def test_plant_gain_and_band_with_rotor_lag_and_sensor_delay():
+    # With the lag and the delay the command reaches the output only through their states
+    # (CB = CAB = 0): b is read with them residualised, so it is the rigid body's gain, and
+    # the stable band of b/b0 is in b/b0 (it holds the nominal point 1; its upper end is
+    # the gain margin, the loop being broken at the plant input).
+    from quadadrc.analysis.linear import plant_gain
+    lm = linear_model("ladrc", "hover", motor_tau=0.02, sensor_delay=0.005)
+    plain = linear_model("ladrc", "hover")
+    for ch in ("z", "phi", "psi"):
+        assert plant_gain(lm, ch) == pytest.approx(plant_gain(plain, ch), rel=1e-9)
+        a = analyse_channel(lm, ch)
+        assert a.b == pytest.approx(a.b0, rel=1e-9)         # the default b0 is the plant's b
+        lo, hi = a.b_ratio_stable_band
+        assert a.loop_stable and lo < 1.0 < hi
+        assert hi == pytest.approx(a.gain_margin, rel=1e-3)
+    # the README's lag and delay take the default tuning past its margin: the band says so
+    a = analyse_channel(linear_model("ladrc", "hover", motor_tau=0.05, sensor_delay=0.03), "phi")
+    assert a.b == pytest.approx(0.15, rel=1e-9) and not a.loop_stable and a.phase_margin_deg < 0

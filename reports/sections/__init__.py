@@ -24,7 +24,8 @@ __all__ = ["SECTIONS", "metrics_table", "section_overview", "section_vehicle",
            "section_tuning", "section_case", "section_linear", "section_rigid_body",
            "section_lyapunov", "section_campaign", "section_disturbances", "section_spec_tuning",
            "section_limit_cycles", "section_closed_form", "section_robust_tuning",
-           "SECTION_IDS", "section_claims", "section_reproducibility"]
+           "SECTION_IDS", "SECTION_NEEDS", "with_needs", "section_claims",
+           "section_reproducibility"]
 
 # The report, in order, by the ids `quadadrc report --sections` takes. The claims' summary
 # comes after every section that judges claims.
@@ -38,3 +39,26 @@ SECTION_IDS = {
     "claims": section_claims, "reproducibility": section_reproducibility,
 }
 SECTIONS = list(SECTION_IDS.values())
+# Sections that read what others leave in the report's context: the claims' summary collects
+# the verdicts the case studies judge. ``report --sections claims`` builds these too.
+SECTION_NEEDS = {"claims": ("case1", "case2", "case3")}
+
+
+def with_needs(ids) -> tuple[list[str], dict]:
+    """The section ids ``ids`` with the sections they need (``SECTION_NEEDS``), in the
+    report's order, and {section: [the ids it brought]}.
+
+    Examples
+    --------
+    >>> with_needs(["claims", "overview"])
+    (['overview', 'case1', 'case2', 'case3', 'claims'], {'claims': ['case1', 'case2', 'case3']})
+    """
+    ids = list(ids)
+    added = {}
+    for name in list(ids):
+        missing = [d for d in SECTION_NEEDS.get(name, ()) if d not in ids]
+        if missing:
+            added[name] = missing
+            ids += missing
+    order = list(SECTION_IDS)
+    return sorted(set(ids), key=order.index), added

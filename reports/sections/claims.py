@@ -11,6 +11,9 @@ __all__ = ['section_claims']
 def section_claims(ctx: ReportContext) -> Section:
     claims = [c for case in sorted(ctx.cache.get("claims", {}))
               for c in ctx.cache["claims"][case]]
+    if not claims:        # never "0 claims checked": build_report brings the case studies
+        raise RuntimeError("the claims' summary needs the case sections (case1, case2, "
+                           "case3) built before it; reports.sections.with_needs adds them")
     counts = {v: sum(c.verdict == v for c in claims)
               for v in ("holds", "does not hold", "not comparable")}
     return Section("The paper's claims: summary", [

@@ -620,7 +620,8 @@ def _cmd_linearize(a) -> int:
         cells = [f(c['b0']), f(c['b']), f(c['gain_margin']), f(c['gain_margin_db']),
                  f(c['phase_margin_deg']), f(c['gain_crossover_rad_s']),
                  f(c['bandwidth_rad_s']), f(c['ms']), f(c['disk_margin']),
-                 "[" + f(band[0]) + ", " + f(band[1]) + "]"]
+                 "[" + f(band[0]) + ", " + f(band[1]) + "]" if c.get("loop_stable", True)
+                 else "unstable"]
         if a.ts:
             # n/a: no LESO bandwidth to vary, or the search met active parameter states
             search = c.get("max_stable_w0_ts_search")
@@ -916,6 +917,11 @@ def _cmd_report(a) -> int:
         else:
             sys.stderr.write(f"report: [{i}/{n}] {name} done in {seconds:.1f} s\n")
         sys.stderr.flush()
+    if ids is not None:
+        from .reports.sections import with_needs
+        for name, missing in with_needs(ids)[1].items():    # said before the work
+            sys.stderr.write(f"report: --sections {name} needs {', '.join(missing)} "
+                             f"(what {name} collects): building them too\n")
     info = build_report(a.out, force=a.force, verify=not a.no_verify, sections=ids,
                         progress=None if a.quiet else progress)
     print(f"wrote {info['html']} and {info['markdown']} ({len(info['sections'])} sections)")

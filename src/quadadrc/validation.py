@@ -172,12 +172,16 @@ class Range:
     hi_open: bool = False
     unit: str = ""
     whole: bool = False            # a whole number
+    # 0 is allowed besides [lo, hi] (a model switched off), and this says what it means:
+    # a time constant is either 0 or one the integrator resolves (motor_tau, sensor_delay).
+    zero: str | None = None
 
     def text(self) -> str:
         lo = "-inf" if self.lo is None else _bound(self.lo, self.whole)
         hi = "inf" if self.hi is None else _bound(self.hi, self.whole)
         s = (f"{'(' if self.lo_open or self.lo is None else '['}{lo}, {hi}"
              f"{')' if self.hi_open or self.hi is None else ']'}")
+        s = f"0 ({self.zero}) or {s}" if self.zero else s
         return s + (f" {self.unit}" if self.unit else "")
 
     @property
@@ -189,7 +193,8 @@ class Range:
         return "" if self.unbounded else f"; allowed range {self.text()}"
 
     def contains(self, v: float) -> bool:
-        return _inside(v, self.lo, self.hi, self.lo_open, self.hi_open)
+        return (self.zero is not None and v == 0) or _inside(v, self.lo, self.hi,
+                                                              self.lo_open, self.hi_open)
 
 
 def _inside(v: float, lo, hi, lo_open: bool, hi_open: bool) -> bool:
@@ -254,15 +259,21 @@ RANGES: dict[str, Range] = {
     "lift_coeff": Range(1e-3, 1e3),
     "yaw_coeff": Range(0.0, 10.0, lo_open=True, unit="m"),
     # beyond the paper's disturbances (issue 13): rotors, sensors, payload, wind
-    "motor_tau": Range(0.0, 1.0, unit="s"),
-    "lift_rate_max": Range(0.0, None, lo_open=True, unit="N/s"),
+    # A lag or delay below 1 ms is below what the controllers' bandwidths (at most 1e3
+    # rad/s) and the 5 ms output grid resolve, while CVODES' steps grow as 1/tau (measured:
+    # Case 1 takes 0.12 s at 1 ms, 13 s at 10 us; the trim fails below 1e-6): 0 models it.
+    "motor_tau": Range(1e-3, 1.0, unit="s", zero="ideal rotors"),
+    # 1e4 N a rotor (a tonne-force) is 40 times the hover lift of the heaviest vehicle the
+    # ranges allow (100 kg); 1e7 N/s takes it from 0 to full in a millisecond.
+    "lift_max": Range(0.0, 1e4, lo_open=True, unit="N"),
+    "lift_rate_max": Range(0.0, 1e7, lo_open=True, unit="N/s"),
     "sensor_noise_z": Range(0.0, 10.0, unit="m"),
     "sensor_noise_att": Range(0.0, 0.5, unit="rad"),
     "sensor_bias_z": Range(-10.0, 10.0, unit="m"),
     "sensor_bias_phi": Range(-0.5, 0.5, unit="rad"),
     "sensor_bias_theta": Range(-0.5, 0.5, unit="rad"),
     "sensor_bias_psi": Range(-0.5, 0.5, unit="rad"),
-    "sensor_delay": Range(0.0, 0.5, unit="s"),
+    "sensor_delay": Range(1e-3, 0.5, unit="s", zero="no delay"),
     "pressure_center_z": Range(-1.0, 1.0, unit="m"),
     "payload_mass": Range(0.0, 20.0, lo_open=True, unit="kg"),
     "cable_length": Range(0.05, 20.0, unit="m"),
@@ -378,6 +389,11 @@ def checked(name: str, value: Any, key: str | None = None) -> float | int:
     r = RANGES[key or name]
     if r.whole:
         return integer(name, value, r.lo, r.hi)
+    if r.zero is not None:
+        v = number(name, value, unit=r.unit)
+        if not r.contains(v):
+            raise InputError(f"{name} = {v:g} is out of range; allowed: {r.text()}")
+        return v
     return number(name, value, r.lo, r.hi, r.lo_open, r.hi_open, r.unit)
 
 
