@@ -470,10 +470,10 @@ def linear_model(controller="ladrc", op="hover", **overrides) -> LinearModel:
     :func:`quadadrc.simulate` (vehicle, controller)."""
     from ..sim.api import check_model_overrides, prepare
     # What prepare would accept and this model ignore (a simulator setting, a held wind or
-    # noise, a reference or a release in time) is refused: the model is the continuous
-    # loop's Jacobian at the trim (sampled data: analyse(ts=...) or discrete_model).
+    # noise, a release in time) is refused: the model is the continuous loop's Jacobian at
+    # the trim (sampled data: analyse(ts=...) or discrete_model). A reference is taken: the
+    # closed loop the model carries (``closed_loop``, to simulate from the trim) follows it.
     check_model_overrides(overrides, "linearize", {
-        "reference": "the trim pins the outputs at the operating point",
         "drop_time": "the loop is linearised at a fixed load (load_mass), not along a run",
         "release": "the loop is linearised at a fixed load (load_mass), not along a run"})
     opp = operating_point(op)
@@ -808,7 +808,7 @@ def margins(L) -> dict:
 
 
 def analyse(controller="ladrc", op="hover", ts: float | None = None,
-            discretization: str = "euler", **overrides) -> dict:
+            discretization: str = "euler", progress=None, **overrides) -> dict:
     """Linearise and analyse every channel; a plain-data dict (the CLI's ``--json``).
 
     With ``ts``, each channel also carries the sampled-data figures: ``ts``, ``discrete``
@@ -818,7 +818,8 @@ def analyse(controller="ladrc", op="hover", ts: float | None = None,
     within the allowed bandwidths) with ``max_stable_w0_ts_search``
     (:class:`SampledLimit` as a dict: the status, the bracket searched, ratio and b0) -- or
     ``max_stable_w0_ts_not_found`` with the reason, when the search meets a point where the
-    parameter states act on the loop.
+    parameter states act on the loop. ``progress(line)``, if given, is called as each
+    channel's limit search (a bisection of at most 24 spectral radii) starts.
     """
     lm = linear_model(controller, op, **overrides)
     lp = lm.loop_poles()
@@ -844,6 +845,8 @@ def analyse(controller="ladrc", op="hover", ts: float | None = None,
             c = out["channels"][ch]
             c["ts"] = ts
             if vary:
+                if progress is not None:
+                    progress(f"max w0 Ts of {ch} (bisection on the spectral radius)")
                 try:
                     lim = sampled_limit(controller, ch, ts, discretization, op=op,
                                         **overrides)

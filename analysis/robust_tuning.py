@@ -43,7 +43,7 @@ import casadi as ca
 import numpy as np
 
 __all__ = ["N_LOADS", "RobustProblem", "RobustResult", "robust_tune", "grid_search",
-           "LIFT_TOLERANCE"]
+           "LIFT_TOLERANCE", "Infeasible", "margin_grid", "margin_infeasible", "GRID_MAX"]
 
 N_LOADS = 4                            # loads on board, from 0 to max_load (the paper's:
                                        # 0, 2, 4, 6 kg)
@@ -223,31 +223,102 @@ class RobustResult:
 
 def _evaluate(prob: RobustProblem, theta, label: str, evaluations: int,
               seconds: float) -> RobustResult:
-    import control
-    from .ladrc_sympy import fast_tf
     th = np.asarray(theta, float)
     by = {lab: float(f(th)[0]) for lab, f in prob.scenarios}
     lifts = float(sum(float(f(th)[1]) for _, f in prob.scenarios))
     w0, wc = float(np.exp(th[0])), float(np.exp(th[1]))
+    circle = float(np.min(np.asarray(prob.C(th))))
+    ok = circle >= -1e-8 and lifts <= LIFT_TOLERANCE
+    return RobustResult(label, w0, wc, prob.b0, sum(by.values()), by,
+                        _evaluate_margin(prob, th), lifts, evaluations, seconds, ok)
+
+
+GRID_MAX = 64          # points per axis of the margin grid (4096 closed-form checks, one call)
+MAX_SECONDS = 900.0    # IPOPT's CPU-time bound (a full problem takes about a minute)
+
+
+def margin_grid(prob: RobustProblem, n: int = GRID_MAX) -> tuple[np.ndarray, np.ndarray]:
+    """The soft circle condition of every load over an n x n log grid of the box, in one
+    mapped call: (theta points 2 x n^2, their smallest margin over the loads n^2; >= 0 meets
+    the phase margin at every load)."""
+    w0s = np.geomspace(BOX[0][0], BOX[1][0], n)
+    wcs = np.geomspace(BOX[0][1], BOX[1][1], n)
+    TH = np.log(np.array([[w0, wc] for w0 in w0s for wc in wcs])).T
+    G = np.asarray(prob.C.map(TH.shape[1])(TH))
+    return TH, G.min(axis=0)
+
+
+@dataclass(frozen=True)
+class Infeasible:
+    """Why no tuning can be had: the constraint that cannot hold, and the best the box
+    offers against it (the margin grid's best point, python-control's margin there)."""
+
+    constraint: str
+    target: float
+    best: float
+    w0: float
+    wc: float
+    grid: int
+
+    def message(self) -> str:
+        return (f"no (w0, wc) in the box [{BOX[0][0]:g}, {BOX[1][0]:g}] x [{BOX[0][1]:g}, "
+                f"{BOX[1][1]:g}] rad/s gives a phase margin of {self.target:g} deg at every "
+                f"load: the best of a {self.grid} x {self.grid} grid is {self.best:.1f} deg "
+                f"(w0 {self.w0:.3g}, wc {self.wc:.3g} rad/s); ask for a smaller margin")
+
+
+def margin_infeasible(prob: RobustProblem, n: int = GRID_MAX) -> Infeasible | None:
+    """An :class:`Infeasible` when no point of the margin grid meets the phase margin at
+    every load (then no point of the box does, to the grid's resolution), else None."""
+    TH, g = margin_grid(prob, n)
+    if np.any(g >= 0):
+        return None
+    k = int(np.argmax(g))
+    best = _evaluate_margin(prob, TH[:, k])
+    w0, wc = np.exp(TH[:, k])
+    return Infeasible("phase margin at every load", prob.pm_target, best, float(w0),
+                      float(wc), n)
+
+
+def _evaluate_margin(prob: RobustProblem, th) -> float:
+    """The smallest phase margin over the loads [deg] (python-control, closed form)."""
+    import control
+    from .ladrc_sympy import fast_tf
+    w0, wc = np.exp(np.asarray(th, float))
     pms = []
     for _, b, a in prob.plants:
         pm = control.stability_margins(fast_tf("L", w0, wc, prob.b0, b, a))[1]
         pms.append(float(pm) if np.isfinite(pm) else 180.0)
-    circle = float(np.min(np.asarray(prob.C(th))))
-    ok = circle >= -1e-8 and lifts <= LIFT_TOLERANCE
-    return RobustResult(label, w0, wc, prob.b0, sum(by.values()), by, min(pms), lifts,
-                        evaluations, seconds, ok)
+    return min(pms)
 
 
-def robust_tune(prob: RobustProblem | None = None, max_iter: int = 60) -> dict:
+def robust_tune(prob: RobustProblem | None = None, max_iter: int = 60,
+                max_seconds: float = MAX_SECONDS, progress=None) -> dict:
     """Solve the problem with IPOPT from the default tuning; returns {"default", "optimum"}
-    as :class:`RobustResult` and the solver's statistics."""
+    as :class:`RobustResult`, the solver's statistics and ``stopped`` (None when IPOPT
+    converged, else why it stopped).
+
+    The work is bounded: at most ``max_iter`` IPOPT iterations and ``max_seconds`` of CPU
+    time. A phase-margin target that no point of the box meets (checked first, on the margin
+    grid, in closed form) is not handed to IPOPT: ``infeasible`` then says so
+    (:class:`Infeasible`) and ``optimum`` is None. ``progress(stage)`` is called with a line
+    before each stage.
+    """
+    say = progress or (lambda line: None)
     prob = prob or RobustProblem.build()
+    say(f"checking the phase margin over a {GRID_MAX} x {GRID_MAX} grid of the box")
+    infeasible = margin_infeasible(prob)
+    default = _evaluate(prob, prob.default, "default tuning", 0, 0.0)
+    if infeasible is not None:
+        return {"default": default, "optimum": None, "status": "Infeasible_Problem_Detected",
+                "iterations": 0, "calls": {"f": 0, "grad_f": 0}, "infeasible": infeasible,
+                "stopped": infeasible.message()}
     th = ca.MX.sym("th", 2)
     g = prob.G(th)
     n_circle = g.numel() - 1
     nlp = {"x": th, "f": prob.J(th), "g": g}
     opts = {"ipopt.hessian_approximation": "limited-memory", "ipopt.max_iter": max_iter,
+            "ipopt.max_cpu_time": float(max_seconds),
             "ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-6,
             "ipopt.acceptable_tol": 1e-4,
             # IPOPT relaxes bounds by 1e-8 and accepts constraints violated by up to 1e-4:
@@ -259,35 +330,47 @@ def robust_tune(prob: RobustProblem | None = None, max_iter: int = 60) -> dict:
     lbg = np.concatenate([[-np.inf], np.full(n_circle, 1e-6)])
     ubg = np.concatenate([[LIFT_TOLERANCE * (1.0 - 1e-3)], np.full(n_circle, np.inf)])
     lo, hi = np.log(BOX[0]), np.log(BOX[1])
+    say(f"IPOPT with CVODES sensitivities ({len(prob.scenarios)} scenarios; at most "
+        f"{max_iter} iterations, {max_seconds:g} s)")
     t0 = time.perf_counter()
-    sol = S(x0=prob.default, lbg=lbg, ubg=ubg, lbx=lo, ubx=hi)
+    from ..sim.stepping import solver_output
+    with solver_output():
+        sol = S(x0=prob.default, lbg=lbg, ubg=ubg, lbx=lo, ubx=hi)
     secs = time.perf_counter() - t0
     st = S.stats()
+    status = st.get("return_status")
     n_eval = int(st.get("n_call_nlp_f", 0)) + int(st.get("n_call_nlp_grad_f", 0))
     opt = _evaluate(prob, np.asarray(sol["x"]).ravel(), "gradient (IPOPT, CVODES sensitivities)",
                     n_eval, secs)
-    return {"default": _evaluate(prob, prob.default, "default tuning", 0, 0.0),
-            "optimum": opt, "status": st.get("return_status"),
+    converged = status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+    stopped = None
+    if not converged:
+        stopped = f"IPOPT stopped: {status} after {int(st.get('iter_count', 0))} iterations"
+    if not opt.feasible:
+        why = ("the lifts leave [0, lift_max] in some scenario" if opt.lift_excess >
+               LIFT_TOLERANCE else "the phase margin is not met at every load")
+        stopped = (stopped + "; " if stopped else "") + f"its point is infeasible: {why}"
+    return {"default": default, "optimum": opt, "status": status,
             "iterations": int(st.get("iter_count", 0)),
             "calls": {"f": int(st.get("n_call_nlp_f", 0)),
-                      "grad_f": int(st.get("n_call_nlp_grad_f", 0))}}
+                      "grad_f": int(st.get("n_call_nlp_grad_f", 0))},
+            "infeasible": None, "stopped": stopped}
 
 
 def grid_search(prob: RobustProblem, budget: int) -> RobustResult:
     """The best point of a log grid over the same box with the same constraints, spending
     ``budget`` cost evaluations (the gradient method's count) on points that meet the margin
-    constraint: the grid is refined until that many of its points do (checking the margin is
-    closed form and costs no simulation)."""
+    constraint: the coarsest grid of at most ``GRID_MAX`` points per axis with that many
+    feasible points (the margin is closed form: all of a grid's points are checked in one
+    mapped call); with fewer, every feasible point of the finest grid."""
     t0 = time.perf_counter()
-    pts = []
-    for n in range(2, 200):
-        w0s = np.geomspace(BOX[0][0], BOX[1][0], n)
-        wcs = np.geomspace(BOX[0][1], BOX[1][1], n)
-        pts = [np.log([w0, wc]) for w0 in w0s for wc in wcs
-               if float(np.min(np.asarray(prob.C(np.log([w0, wc]))))) >= 0]
+    pts, n = [], 2
+    for n in range(2, GRID_MAX + 1):
+        TH, g = margin_grid(prob, n)
+        pts = [TH[:, k] for k in np.flatnonzero(g >= 0)]
         if len(pts) >= budget:
             break
-    pts = pts[:: max(1, len(pts) // budget)][:budget]
+    pts = pts[:: max(1, len(pts) // max(budget, 1))][:budget]
     best, best_th = math.inf, None
     for th in pts:
         J = float(prob.J(th))
@@ -295,7 +378,8 @@ def grid_search(prob: RobustProblem, budget: int) -> RobustResult:
             best, best_th = J, th
     secs = time.perf_counter() - t0
     if best_th is None:
-        return RobustResult("grid search", math.nan, math.nan, prob.b0, math.nan, {},
-                            math.nan, math.nan, len(pts), secs, False)
+        return RobustResult(f"grid search ({n} x {n} grid: no feasible point)", math.nan,
+                            math.nan, prob.b0, math.nan, {}, math.nan, math.nan, len(pts),
+                            secs, False)
     return _evaluate(prob, best_th, f"grid search ({n} x {n} grid, {len(pts)} feasible "
                                     "points evaluated)", len(pts), secs)

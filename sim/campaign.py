@@ -171,7 +171,14 @@ def _check_values(c: "Campaign") -> None:
         for i, v in enumerate(vals):
             probes.append((f"grid.{k}[{i}]", first | {k: v}))
     first = {k: v[0] for k, v in c.grid.items()}
+    from ..validation import RANGES
     for k, spec in c.random.items():
+        r = RANGES.get(k)
+        if spec["dist"] == "uniform" and r is not None and r.zero is not None and \
+                spec["low"] < r.lo and spec["high"] > 0:
+            # 0 and [lo, hi] are allowed, the gap between them is not: a draw can fall there
+            raise InputError(f"random.{k}: uniform over [{spec['low']:g}, {spec['high']:g}] "
+                             f"draws values that {k} does not allow; allowed: {r.text()}")
         if spec["dist"] == "uniform":
             at = [("low", spec["low"]), ("high", spec["high"])]
         elif spec["dist"] == "normal":

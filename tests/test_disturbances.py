@@ -373,7 +373,7 @@ def test_campaign_over_wind_and_payload(tmp_path):
     run = campaign({"name": "wp", "case": "hover", "controller": "ladrc",
                     "fixed": {"t_final": 2.0, "wind": "dryden", "payload": "suspended"},
                     "grid": {"wind_speed": [2.0, 6.0], "payload_mass": [0.5, 2.0]},
-                    "random": {"motor_tau": {"dist": "uniform", "low": 0.0, "high": 0.05}},
+                    "random": {"motor_tau": {"dist": "uniform", "low": 0.005, "high": 0.05}},
                     "samples": 1}, workers=1)
     assert len(run.rows) == 4 and all(r["status"] == "ok" for r in run.rows)
     one = run.rows[0]

@@ -128,7 +128,7 @@ def test_decoupled_allocation_gives_the_demanded_euler_accelerations(feedforward
     """Unsaturated and without drag, the rigid body's Euler accelerations are exactly b0 u
     with the feed-forward, and b0 u less W^-1 times it without (the W' eta' and gyroscopic
     terms it cancels); the observers see u itself either way."""
-    v = VehicleParams(kinematics="rigid-body", lift_max=1e6, drag=0.0)
+    v = VehicleParams(kinematics="rigid-body", lift_max=1e4, drag=0.0)
     ctrl = LADRC(v, LADRC.params_class(allocation="decoupled",
                                        allocation_feedforward=feedforward))
     rng = np.random.default_rng(3)

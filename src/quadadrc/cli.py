@@ -590,8 +590,11 @@ def _cmd_linearize(a) -> int:
     if a.discretization is not None and a.ts is None:
         raise InputError("--discretization applies to the sampled-data analysis: give --ts too")
     a.discretization = a.discretization or "euler"
+    def say(line: str) -> None:
+        sys.stderr.write(f"linearize: {line} ...\n")
+        sys.stderr.flush()
     res = analyse(a.controller, op, ts=a.ts, discretization=a.discretization,
-                  **(kw | _physics(a)))
+                  progress=say, **(kw | _physics(a)))
     if a.json:
         print(json.dumps(res, indent=2))
         return 0
@@ -808,30 +811,48 @@ def _cmd_tune_robust(a) -> int:
     from .analysis.robust_tuning import RobustProblem, grid_search, robust_tune
     from .controllers.tuning_file import TUNING_FORMAT
     pm = 35.0 if a.phase_margin_deg is None else a.phase_margin_deg
+
+    def say(line: str) -> None:       # progress on stderr: the stages of its work
+        sys.stderr.write(f"tune --robust: {line} ...\n")
+        sys.stderr.flush()
+    say("building the scenarios (CVODES with sensitivities)")
     prob = RobustProblem.build(pm_target=pm, controller=a.controller, vehicle=a.vehicle)
-    r = robust_tune(prob)
+    r = robust_tune(prob, progress=say)
     opt = r["optimum"]
+    if r["infeasible"] is not None:
+        if a.json:
+            print(json.dumps({"robust": {"status": r["status"], "stopped": r["stopped"],
+                                         "pm_target_deg": pm, "loads_kg": list(prob.loads),
+                                         "default": r["default"].as_dict()}}, indent=2))
+        sys.stderr.write(f"quadadrc: tune --robust: {r['stopped']}\n")
+        return EXIT_FAILED
+    say("the grid search of the same budget")
     grid = grid_search(prob, opt.evaluations)
+    rc = 0 if r["stopped"] is None else EXIT_FAILED
     if a.json:
         print(json.dumps({"format": TUNING_FORMAT, "controller": a.controller,
                           "channels": {"z": {"w0": opt.w0, "wc": opt.wc, "b0": opt.b0}},
                           "robust": {"default": r["default"].as_dict(), "gradient": opt.as_dict(),
                                      "grid": grid.as_dict(), "status": r["status"],
+                                     "stopped": r["stopped"],
                                      "pm_target_deg": pm, "loads_kg": list(prob.loads)},
                           "vehicle": prob.vehicle}, indent=2))
-        return 0
-    print(f"{a.controller}: robust altitude tuning, PM >= {pm:g} deg at every load of "
-          + ", ".join(f"{m:g}" for m in prob.loads) + " kg on board"
-          + (f" (vehicle file {a.vehicle})" if a.vehicle else "")
-          + (" and the release" if any(lab.startswith("release") for lab, _ in prob.scenarios)
-             else " (no load to release)")
-          + f" ({r['status']}, {r['iterations']} iterations)")
-    print(f"{'tuning':<44}{'w0':>8}{'wc':>8}{'ITAE':>9}{'min PM':>9}{'ok':>5}{'evals':>7}")
-    for x in (r["default"], grid, opt):
-        print(f"{x.label[:43]:<44}{x.w0:>8.3g}{x.wc:>8.3g}{x.itae:>9.4g}"
-              f"{x.min_phase_margin_deg:>9.3g}{'yes' if x.feasible else 'no':>5}"
-              f"{x.evaluations:>7}")
-    return 0
+    else:
+        print(f"{a.controller}: robust altitude tuning, PM >= {pm:g} deg at every load of "
+              + ", ".join(f"{m:g}" for m in prob.loads) + " kg on board"
+              + (f" (vehicle file {a.vehicle})" if a.vehicle else "")
+              + (" and the release" if any(lab.startswith("release")
+                                           for lab, _ in prob.scenarios)
+                 else " (no load to release)")
+              + f" ({r['status']}, {r['iterations']} iterations)")
+        print(f"{'tuning':<44}{'w0':>8}{'wc':>8}{'ITAE':>9}{'min PM':>9}{'ok':>5}{'evals':>7}")
+        for x in (r["default"], grid, opt):
+            print(f"{x.label[:43]:<44}{x.w0:>8.3g}{x.wc:>8.3g}{x.itae:>9.4g}"
+                  f"{x.min_phase_margin_deg:>9.3g}{'yes' if x.feasible else 'no':>5}"
+                  f"{x.evaluations:>7}")
+    if rc:
+        sys.stderr.write(f"quadadrc: tune --robust: {r['stopped']}\n")
+    return rc
 
 
 def _cmd_tune(a) -> int:
