@@ -270,6 +270,16 @@ def hold_lift(vehicle, phi: float, theta: float) -> float:
 def _inadmissible(cl, op: OperatingPoint, tr: Trim) -> str:
     v = cl.vehicle
     need = hold_lift(v, op.phi, op.theta)
+    if need < v.lift_max and tr.lifts is not None and np.all(tr.lifts > 0) and \
+            np.all(tr.lifts < v.lift_max):
+        # The rotors could hold the attitude: the closed loop has no rest point with its
+        # outputs there (a law without integral action on a wrong mass settles elsewhere).
+        return (f"op {op.name!r} (roll {math.degrees(op.phi):g} deg, pitch "
+                f"{math.degrees(op.theta):g} deg): the closed loop of {cl.controller.name} "
+                f"has no equilibrium with its outputs there (trim residual "
+                f"{tr.residual:.1e} after Gauss-Newton and continuation, its lifts "
+                f"{float(np.max(tr.lifts)):.1f} N within (0, {v.lift_max:g}) N): it settles "
+                "with a steady-state error")
     what = (f"{need:.1f} N per rotor" if need < 100 * v.lift_max else
             f"more lift than any rotor gives (cos(phi) cos(theta) = "
             f"{math.cos(op.phi) * math.cos(op.theta):.2g})")

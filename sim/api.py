@@ -392,9 +392,9 @@ def _at_equilibrium(cl: ClosedLoop, cs, vehicle: VehicleParams, ctrl, reference)
                                  reference, x0_plant=cs.x0_plant)
     tr = trim(base, OperatingPoint("hover", ref["z"], ref["phi"], ref["theta"], ref["psi"]))
     if not tr.admissible:
-        raise InputError(f"the hover case has no equilibrium for this vehicle (trim residual "
-                         f"{tr.residual:.2g}, lifts {np.max(tr.lifts):.3g} N of "
-                         f"{vehicle.lift_max:g} N)")
+        from ..analysis.linear import _inadmissible
+        raise InputError(f"the hover case starts at the closed loop's equilibrium, and there "
+                         f"is none here: {_inadmissible(base, OperatingPoint('hover', ref['z']), tr)}")
     x0 = np.asarray(tr.x, float).copy()
     if vehicle.payload == "suspended":
         j = cl.state_names.index("cable_beta")

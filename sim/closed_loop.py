@@ -13,6 +13,7 @@ import copy
 import dataclasses
 import functools
 import hashlib
+import re
 import types
 from collections import OrderedDict
 from dataclasses import dataclass, field
@@ -317,6 +318,29 @@ def _symbolic_twin(controller: Controller, vehicle_sym):
     return twin, theta
 
 
+_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")
+
+
+def _check_names(controller, doing: str, what: str, names: tuple, taken: tuple) -> None:
+    """A controller's state or signal names become CSV columns, CasADi names and C
+    identifiers (codegen writes them into its header): each must be an identifier (letters,
+    digits, '_', at most 64), once, and not a name the loop already has (``t``, the plant's
+    states, the loop's signals), whose column it would overwrite."""
+    seen = set()
+    taken_set = set(taken)
+    for n in names:
+        if not isinstance(n, str) or not _IDENTIFIER.fullmatch(n):
+            raise user_error(controller, doing, f"gave the {what} {n!r}, which is not an "
+                             "identifier (letters, digits and '_', not starting with a digit, "
+                             "at most 64): it becomes a CSV column and a C identifier")
+        if n in seen:
+            raise user_error(controller, doing, f"gave the {what} {n!r} twice")
+        if n in taken_set:
+            raise user_error(controller, doing, f"gave the {what} {n!r}, a name the closed "
+                             "loop already has (its CSV column would be overwritten)")
+        seen.add(n)
+
+
 def _check_shape(controller, doing: str, what: str, value, n: int, per: str) -> None:
     """A law's output has the length the loop needs (a user's controller that returns
     another is told so, before CasADi's own assertion deep in the integrator)."""
@@ -372,7 +396,10 @@ def _build_graph(vehicle: VehicleParams, controller: Controller, reference: Refe
         names += parameters.parameter_names(params, "controller")
     n_p = len(plant_state_names(vehicle))           # the plant: everything before the law
     with user_code(controller, "asked for its state names"):
-        nc = len(controller.state_names())
+        own_names = tuple(controller.state_names())
+    _check_names(controller, "asked for its state names", "state name", own_names,
+                 ("t",) + plant_state_names(vehicle))
+    nc = len(own_names)
     t = ca.SX.sym("t")
     x = ca.SX.sym("x", n_p + nc)
     d = ca.SX.sym("d", N_DIST)
@@ -422,6 +449,8 @@ def _build_graph(vehicle: VehicleParams, controller: Controller, reference: Refe
         sig |= {f"payload_{a}": ca.if_else(attached, pos[i], float("nan"))
                 for i, a in enumerate("xyz")}
         sig |= {"cable_tension": ca.norm_2(cable)}
+    _check_names(controller, doing, "signal name (law.signals)", tuple(dict(law.signals)),
+                 ("t",) + plant_state_names(vehicle) + own_names + tuple(sig))
     sig |= dict(law.signals)
     signal_names = tuple(sig)
     sig_vec = ca.vertcat(*[ca.SX(val) if not isinstance(val, ca.SX) else val
@@ -451,8 +480,7 @@ def _build_graph(vehicle: VehicleParams, controller: Controller, reference: Refe
                            reference=reference, dae=dae, rhs=rhs, core=core, signals=signals,
                            metric_signals=metric_signals,
                            guard=guard, theta=theta, signal_names=signal_names,
-                           state_names=plant_state_names(vehicle)
-                           + tuple(controller.state_names()), n_plant=n_p)
+                           state_names=plant_state_names(vehicle) + own_names, n_plant=n_p)
 
 
 def pad_held(d: np.ndarray) -> np.ndarray:
