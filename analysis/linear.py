@@ -120,7 +120,9 @@ def _newton(cl):
     ``F[all_unknowns](x, ref) -> (residual over the kept states, its Jacobian in the free
     unknowns, commanded lifts)``; ``held`` are the positions in ``unknown`` of the parameter
     states (network weights, adapted gains), which ``F[False]`` keeps fixed."""
-    if cl.analysis.trim_newton is None:
+    cache = cl.graph.cache.analysis
+    if "trim_newton" not in cache:
+        g = cl.graph
         names = cl.state_names
         free = [names.index(n) for n in FREE_STATES]
         pinned = [names.index(n) for n in OUTPUT_NAMES]
@@ -129,14 +131,16 @@ def _newton(cl):
         held = [k for k, i in enumerate(unknown) if PARAMETER_STATES.match(names[i])]
         xs = ca.SX.sym("x", cl.n_states)
         ref = ca.SX.sym("ref", 4, 3)
-        xdot, _, _, lifts = cl.core(0.0, xs, ca.DM.zeros(4), ref, ca.DM.zeros(4), ca.DM.ones(4))
+        th = ca.SX.sym("theta", g.n_theta)
+        xdot, _, _, lifts = g.core(0.0, xs, ca.DM.zeros(N_DIST), ref, ca.DM.zeros(4),
+                                   ca.DM.ones(4), th)
         r = xdot[list(kept)]
         J = ca.jacobian(r, xs)
         fast = [unknown[k] for k in range(len(unknown)) if k not in set(held)]
-        F = {flag: ca.Function("trim_newton", [xs, ref], [r, J[:, cols], lifts])
+        F = {flag: ca.Function("trim_newton", [xs, ref, th], [r, J[:, cols], lifts])
              for flag, cols in ((True, unknown), (False, fast))}
-        cl.analysis.trim_newton = (F, kept, pinned, unknown, held)
-    return cl.analysis.trim_newton
+        cache["trim_newton"] = (F, kept, pinned, unknown, held)
+    return cache["trim_newton"]
 
 
 def _newton_solve(cl, x0: np.ndarray, ref: np.ndarray, tol: float, max_iter: int,
@@ -155,7 +159,8 @@ def _newton_solve(cl, x0: np.ndarray, ref: np.ndarray, tol: float, max_iter: int
     x = x0.copy()
     best, stalled = (math.inf, x.copy(), np.full(4, np.nan)), 0
     for _ in range(max_iter):
-        res, J, lifts = numpy_call(F, {0: x, 1: ref}, [0, 1, 2], cl.analysis.buffers)
+        res, J, lifts = numpy_call(F, {0: x, 1: ref, 2: cl.theta}, [0, 1, 2],
+                                   cl.graph.cache.buffers)
         r = float(np.abs(res).max()) if np.all(np.isfinite(res)) else math.inf
         if not math.isfinite(r):
             break
@@ -291,19 +296,23 @@ def _inadmissible(cl, op: OperatingPoint, tr: Trim) -> str:
 
 def _jacobians(cl):
     """Exact Jacobians of (xdot, y, u) w.r.t. x, the reference values, d and du."""
-    if cl.analysis.linear_jac is None:
+    cache = cl.graph.cache.analysis
+    if "linear_jac" not in cache:
+        g = cl.graph
         t = ca.SX.sym("t")
         x = ca.SX.sym("x", cl.n_states)
         d, du, closed = ca.SX.sym("d", 4), ca.SX.sym("du", 4), ca.SX.sym("closed", 4)
         ref = ca.SX.sym("ref", 4, 3)
-        xdot, y, u, _ = cl.core(t, x, d, ref, du, closed)
+        th = ca.SX.sym("theta", g.n_theta)
+        xdot, y, u, _ = g.core(t, x, ca.vertcat(d, ca.DM.zeros(N_DIST - 4)), ref, du, closed,
+                               th)
         w = ca.vertcat(ref[:, 0], d, du)
         outs = ca.vertcat(y, u)
-        cl.analysis.linear_jac = ca.Function(
-            "linear_jac", [t, x, ref, d, du, closed],
+        cache["linear_jac"] = ca.Function(
+            "linear_jac", [t, x, ref, d, du, closed, th],
             [ca.jacobian(xdot, x), ca.jacobian(xdot, w), ca.jacobian(outs, x),
              ca.jacobian(outs, w)])
-    return cl.analysis.linear_jac
+    return cache["linear_jac"]
 
 
 INPUT_NAMES = tuple(f"r_{ch}" for ch in CHANNELS) + tuple(f"d_{ch}" for ch in CHANNELS) + \
@@ -323,7 +332,8 @@ def _matrices(cl, tr: Trim, closed) -> tuple[np.ndarray, ...]:
     du = _held_input(cl, tr, closed)
     from ..sim.simulator import numpy_call
     A, B, C, D = numpy_call(_jacobians(cl), {0: 0.0, 1: tr.x, 2: tr.ref, 3: np.zeros(4), 4: du,
-                                             5: closed}, [0, 1, 2, 3], cl.analysis.buffers)
+                                             5: closed, 6: cl.theta}, [0, 1, 2, 3],
+                            cl.graph.cache.buffers)
     k = list(tr.kept)
     kept = set(k)
     free = [i for i in range(cl.n_states) if i not in kept]
@@ -354,16 +364,19 @@ def loop_matrix(cl, tr: Trim) -> np.ndarray:
     True
     """
     from ..sim.simulator import numpy_call
-    if cl.analysis.loop_A is None:
+    cache = cl.graph.cache.analysis
+    if "loop_A" not in cache:
+        g = cl.graph
         x, ref = ca.SX.sym("x", cl.n_states), ca.SX.sym("ref", 4, 3)
-        xdot = cl.core(0.0, x, ca.DM.zeros(4), ref, ca.DM.zeros(4), ca.DM.ones(4))[0]
+        th = ca.SX.sym("theta", g.n_theta)
+        xdot = g.core(0.0, x, ca.DM.zeros(N_DIST), ref, ca.DM.zeros(4), ca.DM.ones(4), th)[0]
         k = list(tr.kept)
         kept = set(k)
         free = [i for i in range(cl.n_states) if i not in kept]
         J = ca.jacobian(xdot, x)
-        cl.analysis.loop_A = ca.Function("loop_A", [x, ref], [J[k, k], J[k, free]])
-    A, coupling = numpy_call(cl.analysis.loop_A, {0: tr.x, 1: tr.ref}, [0, 1],
-                             cl.analysis.buffers)
+        cache["loop_A"] = ca.Function("loop_A", [x, ref, th], [J[k, k], J[k, free]])
+    A, coupling = numpy_call(cache["loop_A"], {0: tr.x, 1: tr.ref, 2: cl.theta}, [0, 1],
+                             cl.graph.cache.buffers)
     if np.abs(coupling).max(initial=0.0) > 0:
         raise RuntimeError("a dropped state (x, y, vx, vy) feeds back; the reduced model is wrong")
     return A
@@ -888,17 +901,17 @@ class DiscreteModel:
         S = sampled_step(cl, self.ts, self.discretization)
         closed = np.asarray(closed, float)
         q0 = S.q(np.zeros(4), 0.0, cl.theta, _held_input(cl, self.linear.trim, closed), closed)
-        key = (self.ts, self.discretization)
-        if key not in cl.analysis.sampled_jac:
+        key = ("sampled_jac", self.ts, self.discretization)
+        cache = cl.graph.cache.analysis        # theta is part of q: one per structure
+        if key not in cache:
             x = ca.MX.sym("x", cl.n_states)
             q = ca.MX.sym("q", N_DIST + 9 + cl.graph.n_theta)
             R = ca.MX.sym("ref", 4, 3)
             xn, out = S.core(x, q, R)
-            cl.analysis.sampled_jac[key] = ca.Function("sampled_jac", [x, q, R],
-                                        [ca.jacobian(xn, x), ca.jacobian(xn, q),
-                                         ca.jacobian(out, x)])
-        Jx, Jq, Cx = (np.asarray(M) for M in
-                      cl.analysis.sampled_jac[key](self.x, q0, self.linear.trim.ref))
+            cache[key] = ca.Function("sampled_jac", [x, q, R],
+                                     [ca.jacobian(xn, x), ca.jacobian(xn, q),
+                                      ca.jacobian(out, x)])
+        Jx, Jq, Cx = (np.asarray(M) for M in cache[key](self.x, q0, self.linear.trim.ref))
         k = list(self.kept)
         du = slice(N_DIST + 1, N_DIST + 5)           # q = [d; t; du; closed; theta]
         return Jx[np.ix_(k, k)], Jq[k][:, du], Cx[4:8][:, k]

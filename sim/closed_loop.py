@@ -31,7 +31,7 @@ from ..validation import user_code, user_error
 from .allocation import allocate, decoupling
 from .references import ReferenceSet
 
-__all__ = ["ClosedLoop", "ClosedLoopGraph", "GraphCache", "AnalysisCache", "build_closed_loop",
+__all__ = ["ClosedLoop", "ClosedLoopGraph", "GraphCache", "build_closed_loop",
            "initial_controller_state", "describe_controller",
            "graph_for", "structure_key", "theta_values", "allocate", "plant_input",
            "extra_state_names", "plant_state_names", "measured_outputs", "plant_dynamics",
@@ -70,6 +70,9 @@ class GraphCache:
     signal_maps: dict = field(default_factory=dict)   # (samples, compiled) -> mapped signals
     blocks: dict = field(default_factory=dict)        # step -> {block size: mapaccum}
     buffers: dict = field(default_factory=dict)       # numpy_call's function buffers
+    # The analyses' Functions of the structure, with theta an input (analysis/linear.py):
+    # "trim_newton", "linear_jac", "loop_A", ("sampled_jac", ts, discretisation)
+    analysis: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -110,17 +113,6 @@ class ClosedLoopGraph:
         return len(self.theta_names)
 
 
-@dataclass
-class AnalysisCache:
-    """Per scenario: the analysis functions built on its numbers (linear/, lyapunov)."""
-
-    trim_newton: tuple | None = None
-    linear_jac: ca.Function | None = None
-    loop_A: ca.Function | None = None
-    sampled_jac: dict = field(default_factory=dict)
-    buffers: dict = field(default_factory=dict)
-
-
 @dataclass(frozen=True)
 class ClosedLoop:
     """One scenario: the shared :class:`ClosedLoopGraph` of its structure and its numbers.
@@ -138,7 +130,6 @@ class ClosedLoop:
     controller: Controller
     reference: ReferenceSet
     x0: np.ndarray
-    analysis: AnalysisCache = field(default_factory=AnalysisCache, compare=False, repr=False)
 
     @property
     def state_names(self) -> tuple[str, ...]:
