@@ -54,3 +54,49 @@ def hover_channel_blocks():
         return c, blocks
 
     return build
+
+
+# -- the full report, built once in the background ------------------------------------------
+# `make report`'s report takes about 4 minutes on one core: the suite starts it in a second
+# process as soon as the tests are collected (when a selected test asks for it) and runs the
+# tests that read it last, so that it is built on the second core while the rest runs.
+
+@pytest.hookimpl(trylast=True)
+def pytest_collection_finish(session):
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+    wanted = [it for it in session.items if "full_report" in getattr(it, "fixturenames", ())]
+    if not wanted:
+        return
+    session.items[:] = [it for it in session.items if it not in wanted] + wanted
+    out = Path(tempfile.mkdtemp(prefix="quadadrc-report-"))
+    log = open(out.parent / f"{out.name}.log", "w")
+    session.config._quadadrc_report = (out, log, subprocess.Popen(
+        [sys.executable, "-m", "quadadrc", "report", "--out", str(out / "report")],
+        stdout=log, stderr=subprocess.STDOUT))
+
+
+def pytest_sessionfinish(session, exitstatus):
+    import shutil
+    job = getattr(session.config, "_quadadrc_report", None)
+    if job is not None:
+        out, log, proc = job
+        if proc.poll() is None:
+            proc.kill()
+        log.close()
+        shutil.rmtree(out, ignore_errors=True)
+
+
+@pytest.fixture(scope="session")
+def full_report(pytestconfig):
+    """The folder of the full report (`quadadrc report --out`), built in the background."""
+    job = getattr(pytestconfig, "_quadadrc_report", None)
+    assert job is not None, "the background report was not started"
+    out, log, proc = job
+    rc = proc.wait(timeout=3600)
+    log.flush()
+    text = open(log.name).read()
+    assert rc == 0, text[-3000:]
+    return out / "report"

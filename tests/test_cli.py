@@ -73,18 +73,6 @@ def test_rerun_overwrites_own_output_and_says_so(tmp_path, capsys):
     assert "overwrote" in capsys.readouterr().out
 
 
-def test_report(tmp_path):
-    assert main(["report", "--out", str(tmp_path)]) == 0
-    html = (tmp_path / "index.html").read_text()
-    md = (tmp_path / "report.md").read_text()
-    for fig in ("outputs", "errors", "lifts"):
-        png = tmp_path / "figures" / "case1" / f"{fig}.png"
-        assert png.stat().st_size > 10_000
-        assert f"figures/case1/{fig}.png" in html and f"figures/case1/{fig}.png" in md
-    assert "settling time" in md and "Case Study 1" in html
-    assert (tmp_path / "data" / "case1" / "ladrc.csv").exists()
-
-
 def test_console_script_version():
     p = subprocess.run(QUADADRC + ["--version"], capture_output=True, text=True)
     assert p.returncode == 0 and p.stdout.startswith("quadadrc ")

@@ -1,4 +1,4 @@
-"""The report as a browser shows it: headless Chromium renders index.html (its scripts run),
+"""The full report as a browser shows it: headless Chromium renders index.html (its scripts run),
 and the test checks that every image loaded, no LaTeX source is visible (the formulas are
 MathML), and every contents link has its target. Skipped, saying so, where Chromium is not
 installed (Debian's `chromium`; .ci/run installs it)."""
@@ -27,11 +27,9 @@ def _render(index, profile, extra=()):
 
 
 @needs_chromium
-def test_report_renders_in_chromium(tmp_path):
-    from quadadrc.reports.builder import build_report
-    out = tmp_path / "report"
-    info = build_report(out, verify=False, sections=["overview", "closed-form", "spec-tuning"])
-    index = info["html"].resolve()
+def test_report_renders_in_chromium(tmp_path, full_report):
+    from quadadrc.reports.sections import SECTION_IDS
+    index = (full_report / "index.html").resolve()
     p = _render(index, tmp_path / "profile", ["--dump-dom"])
     dom = p.stdout
     assert "<body" in dom, p.stderr[-2000:]
@@ -49,7 +47,7 @@ def test_report_renders_in_chromium(tmp_path):
     # Every contents link has its target, and every section is in the contents.
     links = re.findall(r'<a href="#([^"]+)"', dom)
     ids = set(re.findall(r'id="([^"]+)"', dom))
-    assert len(links) == len(info["sections"]) and set(links) <= ids
+    assert len(links) == len(SECTION_IDS) and set(links) <= ids
     shot = tmp_path / "shot.png"
     _render(index, tmp_path / "profile2", [f"--screenshot={shot}", "--window-size=1280,3000"])
     assert shot.exists() and shot.stat().st_size > 10_000

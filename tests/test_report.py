@@ -1,0 +1,23 @@
+"""The full report, as `make report` builds it (`quadadrc report --out DIR`), built once per
+test session in the background (tests/conftest.py: `full_report`)."""
+
+from __future__ import annotations
+
+import re
+
+
+def test_report(full_report):
+    html = (full_report / "index.html").read_text()
+    md = (full_report / "report.md").read_text()
+    for fig in ("outputs", "errors", "lifts"):
+        png = full_report / "figures" / "case1" / f"{fig}.png"
+        assert png.stat().st_size > 10_000
+        assert f"figures/case1/{fig}.png" in html and f"figures/case1/{fig}.png" in md
+    assert "settling time" in md and "Case Study 1" in html
+    assert (full_report / "data" / "case1" / "ladrc.csv").exists()
+    # every section of the report, and the claims' verdicts counted
+    from quadadrc.reports.sections import SECTION_IDS
+    assert md.count("\n## ") >= len(SECTION_IDS)
+    m = re.search(r"(\d+) claims checked: (\d+) hold, (\d+) do not hold, (\d+) are not "
+                  r"comparable", md)
+    assert m and int(m[1]) == int(m[2]) + int(m[3]) + int(m[4]) > 0
