@@ -231,15 +231,18 @@ def plot_maps(maps: dict, w0s, wcs, path: Path, title: str) -> Path:
 
 
 def plot_discrete_limits(ratios, limits: dict, path: Path, title: str, hi: float) -> Path:
-    """Largest stable w0 Ts of the sampled loop against w0/wc, one line per discretisation."""
+    """Largest stable w0 Ts of the sampled loop against w0/wc, one line per discretisation;
+    ``hi`` the top of the search (what the allowed bandwidths reach: a limit beyond it is
+    drawn there, labelled)."""
     fig, ax = plt.subplots(figsize=(10, 4), constrained_layout=True)
     for label, vals in limits.items():
         v = np.array([hi if x is None else x for x in vals], float)
         line, = ax.plot(ratios, v, "o-", lw=1.5, label=label)
         for r, x in zip(ratios, vals):
-            if x is None:
-                ax.annotate(f"≥ {hi:g}", (r, hi), xytext=(0, 6), textcoords="offset points",
-                            ha="center", fontsize=8, color=line.get_color())
+            if x is None:      # stable up to the largest w0 Ts the allowed bandwidths reach
+                ax.annotate(f"> {hi:g}: none within the allowed ω0", (r, hi), xytext=(0, 6),
+                            textcoords="offset points", ha="center", fontsize=8,
+                            color=line.get_color())
     ax.axhline(2.0, color="k", ls=":", lw=1, label="Euler observer alone: ω0 Ts < 2")
     ax.set_xlabel("ω0 / ωc [-]")
     ax.set_ylabel("largest stable ω0 Ts [-]")

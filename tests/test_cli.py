@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from quadadrc.cli import main
+from quadadrc.cli import main, run as run_cli
 from quadadrc.sim.result import LEADING_COLUMNS, SimResult
 
 QUADADRC = [str(Path(sys.executable).with_name("quadadrc"))]
@@ -47,8 +47,7 @@ def test_load_mass_option(tmp_path):
     (["--t-final", "-3"], "--t-final"),
 ])
 def test_bad_input_one_line_exit_2(tmp_path, args, needle):
-    p = subprocess.run(QUADADRC + ["simulate", "--out", str(tmp_path)] + args,
-                       capture_output=True, text=True)
+    p = run_cli(["simulate", "--out", str(tmp_path)] + args)
     assert p.returncode == 2
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0] and "Traceback" not in p.stderr
@@ -59,8 +58,7 @@ def test_user_file_is_not_overwritten(tmp_path):
     mine = tmp_path / "case1" / "ladrc.csv"
     mine.parent.mkdir(parents=True)
     mine.write_text("my data\n")
-    p = subprocess.run(QUADADRC + ["simulate", "--out", str(tmp_path), "--t-final", "1"],
-                       capture_output=True, text=True)
+    p = run_cli(["simulate", "--out", str(tmp_path), "--t-final", "1"])
     assert p.returncode == 2 and "--force" in p.stderr and "Traceback" not in p.stderr
     assert mine.read_text() == "my data\n"
     assert main(["simulate", "--out", str(tmp_path), "--t-final", "1", "--force"]) == 0
@@ -95,8 +93,7 @@ def test_controller_all_writes_comparison(tmp_path):
 
 @pytest.mark.parametrize("args", [["--seed", "-1"], ["--seed", "x"], ["--controller", "nope"]])
 def test_bad_seed_and_controller(tmp_path, args):
-    p = subprocess.run(QUADADRC + ["simulate", "--out", str(tmp_path)] + args,
-                       capture_output=True, text=True)
+    p = run_cli(["simulate", "--out", str(tmp_path)] + args)
     assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1
     if "--controller" in args:
         assert "bp-aladrc" in p.stderr and "dsadrc" in p.stderr   # the valid names are listed
@@ -122,8 +119,8 @@ def test_report_shows_a_failed_run_instead_of_crashing(tmp_path):
 
 
 def test_linearize_json_has_the_documented_fields():
-    p = subprocess.run(QUADADRC + ["linearize", "--controller", "ladrc", "--op", "case1-final",
-                                   "--json"], capture_output=True, text=True)
+    p = run_cli(["linearize", "--controller", "ladrc", "--op", "case1-final",
+                                   "--json"])
     assert p.returncode == 0, p.stderr
     res = json.loads(p.stdout)
     assert res["trim_residual"] < 1e-9 and res["op"]["name"] == "case1-final"
@@ -139,7 +136,7 @@ def test_linearize_json_has_the_documented_fields():
 @pytest.mark.parametrize("args", [["--op", "moon"], ["--w0", "0"], ["--w0", "-5"],
                                   ["--op", "custom", "--roll-deg", "80"]])
 def test_linearize_bad_input(args):
-    p = subprocess.run(QUADADRC + ["linearize"] + args, capture_output=True, text=True)
+    p = run_cli(["linearize"] + args)
     assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1
     assert "Traceback" not in p.stderr
 
@@ -147,8 +144,7 @@ def test_linearize_bad_input(args):
 def test_out_below_a_regular_file_is_a_clean_error(tmp_path):
     f = tmp_path / "afile"
     f.write_text("x")
-    p = subprocess.run(QUADADRC + ["simulate", "--out", str(f / "sub"), "--t-final", "1"],
-                       capture_output=True, text=True)
+    p = run_cli(["simulate", "--out", str(f / "sub"), "--t-final", "1"])
     assert p.returncode == 2 and "Traceback" not in p.stderr and "--out" in p.stderr
 
 
@@ -166,14 +162,13 @@ def test_blocked_target_refuses_before_writing(tmp_path):
 
 
 def test_case3_load_below_final_load_names_the_option(tmp_path):
-    p = subprocess.run(QUADADRC + ["simulate", "--case", "3", "--load-mass", "0.2", "--out",
-                                   str(tmp_path)], capture_output=True, text=True)
+    p = run_cli(["simulate", "--case", "3", "--load-mass", "0.2", "--out",
+                                   str(tmp_path)])
     assert p.returncode == 2 and "--load-mass = 0.2 is below Case 3's final load" in p.stderr
 
 
 def test_lyapunov_json_fields():
-    p = subprocess.run(QUADADRC + ["lyapunov", "--samples", "10000", "--seed", "4", "--json"],
-                       capture_output=True, text=True)
+    p = run_cli(["lyapunov", "--samples", "10000", "--seed", "4", "--json"])
     assert p.returncode == 0, p.stderr
     res = json.loads(p.stdout)
     for k in ("setting", "samples", "seed", "region", "excluded_radius",
@@ -188,7 +183,7 @@ def test_lyapunov_json_fields():
 @pytest.mark.parametrize("args", [["--setting", "proof"], ["--samples", "0"],
                                   ["--region-scale", "-1"]])
 def test_lyapunov_bad_input(args):
-    p = subprocess.run(QUADADRC + ["lyapunov"] + args, capture_output=True, text=True)
+    p = run_cli(["lyapunov"] + args)
     assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1
 
 
@@ -198,7 +193,6 @@ def test_codegen_cli_writes_the_files(tmp_path):
               "replay.c", "README.md"):
         assert (tmp_path / f).stat().st_size > 0
     assert "#define QUADADRC_TS 0.002" in (tmp_path / "quadadrc_data.h").read_text()
-    p = subprocess.run(QUADADRC + ["codegen", "--controller", "bp-ladrc", "--discretization",
-                                   "zoh", "--out", str(tmp_path / "x")], capture_output=True,
-                       text=True)
+    p = run_cli(["codegen", "--controller", "bp-ladrc", "--discretization",
+                                   "zoh", "--out", str(tmp_path / "x")])
     assert p.returncode == 2 and "use 'euler'" in p.stderr

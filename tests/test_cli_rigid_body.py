@@ -4,13 +4,12 @@
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
-from quadadrc.cli import main
+from quadadrc.cli import main, run as run_cli
 from quadadrc.sim.campaign import Campaign, read_rows, run_campaign
 from quadadrc.sim.result import SimResult
 
@@ -18,7 +17,7 @@ QUADADRC = [str(Path(sys.executable).with_name("quadadrc"))]
 
 
 def _run(args):
-    return subprocess.run(QUADADRC + args, capture_output=True, text=True)
+    return run_cli(args)                      # in process: no interpreter start per call
 
 
 def test_simulate_names_the_physics_and_keeps_runs_apart(tmp_path, capsys):

@@ -4,12 +4,12 @@
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
+
+from quadadrc.cli import run as run_cli
 
 import quadadrc
 from quadadrc.controllers import CONTROLLERS, LADRC, controller, has_capability, register_controller
@@ -80,17 +80,15 @@ def test_campaign_of_a_user_s_controller_has_single_call_rows(pid, tmp_path):
 
 
 def test_cli_imports_a_user_s_file(tmp_path):
-    p = subprocess.run(QUADADRC + ["simulate", "--import", str(EXAMPLE), "--controller", "pid",
-                                   "--out", str(tmp_path), "--t-final", "2"],
-                       capture_output=True, text=True)
+    p = run_cli(["simulate", "--import", str(EXAMPLE), "--controller", "pid",
+                                   "--out", str(tmp_path), "--t-final", "2"])
     assert p.returncode == 0, p.stderr
     assert (tmp_path / "case1" / "pid.csv").exists()
     toml = tmp_path / "c.toml"
     toml.write_text(f'name = "c"\ncontroller = "pid"\nimport = ["{EXAMPLE}"]\n'
                     '[fixed]\nt_final = 2.0\n[grid]\nload_mass = [1.0, 2.0]\n')
-    p = subprocess.run(QUADADRC + ["campaign", str(toml), "--out", str(tmp_path / "c"),
-                                   "--allow-imports"],
-                       capture_output=True, text=True)
+    p = run_cli(["campaign", str(toml), "--out", str(tmp_path / "c"),
+                                   "--allow-imports"])
     assert p.returncode == 0, p.stderr
     rows = [json.loads(x) for x in (tmp_path / "c" / "c.jsonl").read_text().splitlines()]
     assert [r["status"] for r in rows] == ["ok", "ok"]
@@ -121,8 +119,7 @@ def test_lyapunov_capability_needs_the_adaptive_laws_switched_on():
         assert not has_capability(controller(name), "lyapunov")
         with pytest.raises(ValueError, match=f"'{name}' has no 'lyapunov' capability"):
             quadadrc.lyapunov("full", 50, controller=name)
-    p = subprocess.run(QUADADRC + ["lyapunov", "--controller", "bp-ladrc", "--samples", "50"],
-                       capture_output=True, text=True)
+    p = run_cli(["lyapunov", "--controller", "bp-ladrc", "--samples", "50"])
     assert p.returncode == 2 and p.stderr.count("\n") == 1 and "'lyapunov' capability" in p.stderr
 
 
@@ -147,8 +144,8 @@ def test_per_channel_tunings_need_the_tuning_capability(pid, tmp_path):
     res = analyse(pid, "hover", ts=0.01)
     assert "max_stable_w0_ts" not in res["channels"]["phi"]
     assert res["channels"]["phi"]["discrete"]["phase_margin_deg"] > 30
-    p = subprocess.run(QUADADRC + ["linearize", "--import", str(EXAMPLE), "--controller", "pid",
-                                   "--w0", "30"], capture_output=True, text=True)
+    p = run_cli(["linearize", "--import", str(EXAMPLE), "--controller", "pid",
+                                   "--w0", "30"])
     assert p.returncode == 2 and cap in p.stderr and "Traceback" not in p.stderr
 
 
@@ -166,9 +163,8 @@ def test_an_error_in_a_user_s_law_is_blamed_on_it(tmp_path):
         "            pass\n"
         "        return super().law(inp)\n"
         "quadadrc.register_controller('branchy', Branchy)\n")
-    p = subprocess.run(QUADADRC + ["simulate", "--import", str(src), "--controller", "branchy",
-                                   "--t-final", "1", "--out", str(tmp_path / "o")],
-                       capture_output=True, text=True)
+    p = run_cli(["simulate", "--import", str(src), "--controller", "branchy",
+                                   "--t-final", "1", "--out", str(tmp_path / "o")])
     assert p.returncode == 2 and p.stderr.count("\n") == 1, p.stderr
     assert "error in your code: controller 'branchy'" in p.stderr
     assert "casadi.if_else" in p.stderr and "bug in quadadrc" not in p.stderr

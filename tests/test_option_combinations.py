@@ -147,7 +147,7 @@ def test_campaign_files_in_combination(tmp_path, capsys, tuning_file, row):
     if row["vehicle"]:
         fixed["vehicle"] = VEHICLE
     fixed |= DISTURBANCES[row["disturbance"]][1]
-    lines = [f'name = "c"', f'controller = "{row["controller"]}"', "[fixed]"]
+    lines = ['name = "c"', f'controller = "{row["controller"]}"', "[fixed]"]
     lines += [f"{k} = {json.dumps(v)}" for k, v in fixed.items()]
     lines += ["[grid]", "load_mass = [0.1]"]
     f = tmp_path / "c.toml"

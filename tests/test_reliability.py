@@ -15,6 +15,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from quadadrc.cli import run as run_cli
+
 from quadadrc.outdir import MANIFEST, OutputDir
 from quadadrc.sim.campaign import Campaign, _locked, read_rows, run_campaign
 from quadadrc.sim.result import SimResult
@@ -194,8 +196,7 @@ def test_a_campaign_name_cannot_leave_the_folder(tmp_path):
     out = tmp_path / "out"
     for name in ("../x", "/tmp/x", "a/b", ".hidden", ""):
         f.write_text(f'name = "{name}"\n[grid]\nload_mass = [1.0]\n')
-        p = subprocess.run(QUADADRC + ["campaign", str(f), "--out", str(out)],
-                           capture_output=True, text=True)
+        p = run_cli(["campaign", str(f), "--out", str(out)])
         assert p.returncode == 2 and "plain file name" in p.stderr, name
     assert not (tmp_path / "x.jsonl").exists() and not out.exists()
 
@@ -222,16 +223,14 @@ def test_a_link_out_of_the_folder_is_refused(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
     (out / "case1").symlink_to(elsewhere)
-    p = subprocess.run(QUADADRC + ["simulate", "--out", str(out), "--t-final", "1"],
-                       capture_output=True, text=True)
+    p = run_cli(["simulate", "--out", str(out), "--t-final", "1"])
     assert p.returncode == 2 and "outside --out" in p.stderr
     assert not list(elsewhere.iterdir())
 
 
 def test_a_damaged_manifest_is_named(tmp_path):
     (tmp_path / MANIFEST).write_text("{not json")
-    p = subprocess.run(QUADADRC + ["simulate", "--out", str(tmp_path), "--t-final", "1"],
-                       capture_output=True, text=True)
+    p = run_cli(["simulate", "--out", str(tmp_path), "--t-final", "1"])
     assert p.returncode == 2 and str(tmp_path / MANIFEST) in p.stderr
 
 
@@ -239,8 +238,7 @@ def test_report_checks_its_folder_before_working(tmp_path):
     (tmp_path / "figures" / "case1").mkdir(parents=True)
     (tmp_path / "figures" / "case1" / "outputs.png").write_bytes(b"mine")
     t0 = time.time()
-    p = subprocess.run(QUADADRC + ["report", "--out", str(tmp_path)], capture_output=True,
-                       text=True)
+    p = run_cli(["report", "--out", str(tmp_path)])
     assert p.returncode == 2 and "outputs.png exists" in p.stderr and "--force" in p.stderr
     assert time.time() - t0 < 20.0              # not after the 2 minutes of the report
     assert (tmp_path / "figures" / "case1" / "outputs.png").read_bytes() == b"mine"
@@ -251,8 +249,7 @@ def test_campaign_refusal_does_not_offer_a_force_it_lacks(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
     (out / "mine.jsonl").write_text("my notes\n")
-    p = subprocess.run(QUADADRC + ["campaign", str(f), "--out", str(out)], capture_output=True,
-                       text=True)
+    p = run_cli(["campaign", str(f), "--out", str(out)])
     assert p.returncode == 2 and "--force" not in p.stderr and "another --out" in p.stderr
     assert (out / "mine.jsonl").read_text() == "my notes\n"
 

@@ -5,7 +5,6 @@ full linearised loop and against simulated settling times, which the design neve
 from __future__ import annotations
 
 import json
-import math
 
 import numpy as np
 import pytest

@@ -6,12 +6,13 @@ import contextlib
 import io
 import json
 import re
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 import pytest
+
+from quadadrc.cli import run as run_cli
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -192,7 +193,7 @@ def test_nonsense_is_refused_in_one_line(tmp_path, argv, needle):
     if argv[0] == "simulate" and "--out" not in argv:
         argv += ["--out", str(tmp_path / "out")]
     t0 = time.time()
-    p = subprocess.run(QUADADRC + argv, capture_output=True, text=True, cwd=tmp_path)
+    p = run_cli(argv, cwd=tmp_path)
     assert p.returncode == 2, (argv, p.stderr)
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0] and "Traceback" not in p.stderr
@@ -219,8 +220,8 @@ def test_api_nonsense_is_an_input_error_naming_the_field(kw, field):
 def test_the_cli_and_the_library_take_the_same_ranges(tmp_path):
     # One table: the CLI's message for the noise hold is the library's range.
     r = RANGES["noise_hold"]
-    p = subprocess.run(QUADADRC + ["simulate", "--case", "2", "--noise-hold", "5e-5", "--out",
-                                   str(tmp_path)], capture_output=True, text=True)
+    p = run_cli(["simulate", "--case", "2", "--noise-hold", "5e-5", "--out",
+                                   str(tmp_path)])
     assert p.returncode == 2 and r.text() in p.stderr
     with pytest.raises(InputError, match=re.escape(r.text())):
         quadadrc.simulate(2, "ladrc", noise_hold=5e-5)

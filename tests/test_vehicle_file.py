@@ -6,7 +6,6 @@ import hashlib
 import json
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +18,7 @@ from quadadrc.model.params import LoadRelease, VehicleParams
 from quadadrc.files import parse_toml as _toml
 from quadadrc.model.vehicle_file import (MAX_VEHICLE_BYTES, VEHICLE_FORMAT,
                                          load_vehicle, vehicle_text)
+from quadadrc.cli import run as run_cli
 from quadadrc.validation import InputError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -26,8 +26,7 @@ LIGHT = ROOT / "examples" / "light_quad.toml"
 
 
 def _cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "quadadrc", *map(str, args)],
-                          capture_output=True, text=True, cwd=cwd, timeout=300)
+    return run_cli(list(args), cwd=cwd)        # in process: no interpreter start per call
 
 
 def _label(path) -> str:

@@ -85,16 +85,19 @@ def section_linear(ctx: ReportContext) -> Section:
                   ctx.out.path(f"{d}/maps_{ch}.png"),
                   f"LADRC {CHANNEL_LABELS[ch][0]}: margins over (ω0, ωc), b = b0, at hover")
     # Sampled data (Remark 3): the discrete loop's limit and margins.
-    from ...analysis.linear import analyse, discrete_model, max_stable_w0_ts
+    from ...analysis.linear import analyse, discrete_model, sampled_limit
     from ...analysis.linear import margins as loop_margins
     from ..figures import plot_discrete_limits
     ratios = [2.0, 3.0, 5.0, 8.0, 12.0]
-    limits = {disc: [max_stable_w0_ts("ladrc", "phi", 0.01, disc, ratio=k, iters=16) for k in ratios] for disc in ("euler", "zoh")}
+    searches = {disc: [sampled_limit("ladrc", "phi", 0.01, disc, ratio=k, iters=16)
+                       for k in ratios] for disc in ("euler", "zoh")}
+    limits = {disc: [s.w0_ts for s in found] for disc, found in searches.items()}
+    top = max(s.searched[1] for found in searches.values() for s in found)
     plot_discrete_limits(ratios, {"forward Euler LESO": limits["euler"],
                                   "ZOH current-estimator LESO": limits["zoh"]},
                          ctx.out.path(f"{d}/discrete_limit.png"),
                          "LADRC roll, Ts = 0.01 s: largest stable ω0·Ts of the sampled closed loop",
-                         6.0)
+                         top)
     drows = [["continuous", "—", fmt(margins["phi"]["phase_margin_deg"]),
               fmt(margins["phi"]["gain_margin_db"]), "—"]]
     for ts in (0.001, 0.01):
@@ -155,13 +158,15 @@ def section_linear(ctx: ReportContext) -> Section:
                   "the spectral radius of the exact Jacobian of one sample of the whole loop "
                   "(plant flow through CVODES included) reaching 1, found by bisection on ω0 "
                   "with ωc = ω0 / ratio; a simulation test checks that a perturbation decays just "
-                  f"below it and grows just above. At the default ratio 5: {lim_txt} (no limit up "
-                  "to 6 is shown as ≥ 6). The forward-Euler observer alone would allow ω0 Ts < 2; "
+                  f"below it and grows just above. At the default ratio 5: {lim_txt}. The search "
+                  f"covers what the allowed bandwidths reach at this Ts (ω0, ωc ≤ 1000 rad/s: ω0 "
+                  f"Ts ≤ {top:g}); a loop still stable there has no limit within the allowed "
+                  f"range, drawn at {top:g}. The forward-Euler observer alone would allow ω0 Ts < 2; "
                   f"the closed loop allows at most {euler_max:.2f} over the ratios shown, and it "
                   "is the observer that limits it. With the ZOH current estimator the observer "
                   "is stable at any Ts and the limit moves to ωc·Ts between "
-                  f"{min(zoh_wc):.2f} and {max(zoh_wc):.2f} (over the ratios with a limit below "
-                  "6): the PD loop sets it."),
+                  f"{min(zoh_wc):.2f} and {max(zoh_wc):.2f} (over the ratios with a limit within "
+                  "the range): the PD loop sets it."),
         Figure(f"{d}/discrete_limit.png", "Largest stable ω0·Ts of the sampled LADRC roll loop "
                "against ω0/ωc, for both observer discretisations."),
         Table(["loop (roll, LADRC at hover)", "discretisation", "PM [deg]", "GM [dB]",

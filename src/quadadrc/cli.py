@@ -10,11 +10,12 @@ import argparse
 import json
 import math
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 from .validation import InputError, UserCodeError, one_line
 
-__all__ = ["main"]
+__all__ = ["main", "run", "CliResult"]
 
 EXIT_USAGE = 2
 EXIT_FAILED = 1
@@ -207,12 +208,7 @@ def _disturbances(a) -> dict:
         v = getattr(a, opt[2:].replace("-", "_"), None)
         if v is not None:
             kw[key] = math.radians(v) if opt in _DEGREE_OPTIONS else v
-    needs = {"--payload-mass", "--cable-length", "--swing-deg", "--cut-time", "--hook-z"}
-    given = [o for o in needs if getattr(a, o[2:].replace("-", "_"), None) is not None]
-    if given and kw.get("payload") != "suspended":
-        raise InputError(f"{sorted(given)[0]} applies to the suspended payload: give "
-                         "--payload suspended too")
-    return kw
+    return kw           # what needs what (--payload-mass, --payload suspended) is the API's
 
 
 def _option_names(msg: str) -> str:
@@ -1022,6 +1018,54 @@ def main(argv: list[str] | None = None) -> int:
                          "(a bug in quadadrc, not in your input; please report it with the "
                          "command line)\n")
         return EXIT_FAILED
+
+
+@dataclass(frozen=True)
+class CliResult:
+    """What :func:`run` returns: the exit status and what the command wrote (the fields of
+    ``subprocess.CompletedProcess`` that a caller reads)."""
+
+    args: list
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+def run(argv, cwd=None) -> CliResult:
+    """Run a ``quadadrc`` command in this process, its output captured: what ``quadadrc
+    ARGS`` prints and returns, without a new interpreter's start (about 2.6 s of imports).
+
+    Parameters
+    ----------
+    argv : list of str
+        The command line after ``quadadrc`` (``["linearize", "--json"]``).
+    cwd : path, optional
+        The folder to run it in (the process's, restored after).
+
+    Returns
+    -------
+    CliResult
+
+    Examples
+    --------
+    >>> r = run(["--version"])
+    >>> r.returncode, r.stdout.startswith("quadadrc ")
+    (0, True)
+    """
+    import contextlib
+    import io
+    import os
+    argv = [str(a) for a in argv]
+    out, err = io.StringIO(), io.StringIO()
+    here = os.getcwd()
+    try:
+        if cwd is not None:
+            os.chdir(cwd)
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            rc = main(argv)
+    finally:
+        os.chdir(here)
+    return CliResult(argv, rc, out.getvalue(), err.getvalue())
 
 
 if __name__ == "__main__":
