@@ -236,13 +236,14 @@ def plot_discrete_limits(ratios, limits: dict, path: Path, title: str, hi: float
     drawn there, labelled)."""
     fig, ax = plt.subplots(figsize=(10, 4), constrained_layout=True)
     for label, vals in limits.items():
-        v = np.array([hi if x is None else x for x in vals], float)
-        line, = ax.plot(ratios, v, "o-", lw=1.5, label=label)
-        for r, x in zip(ratios, vals):
-            if x is None:      # stable up to the largest w0 Ts the allowed bandwidths reach
-                ax.annotate(f"> {hi:g}: none within the allowed ω0", (r, hi), xytext=(0, 6),
-                            textcoords="offset points", ha="center", fontsize=8,
-                            color=line.get_color())
+        v = np.array([np.nan if x is None else x for x in vals], float)
+        line, = ax.plot(ratios, v, "o-", lw=1.5, label=label)      # the limits found only
+        beyond = [r for r, x in zip(ratios, vals) if x is None]
+        if beyond:             # stable up to the largest w0 Ts the allowed bandwidths reach
+            ax.plot(beyond, [hi] * len(beyond), "^", ms=10, mfc="white",
+                    color=line.get_color(), label=f"{label}: no limit below {hi:g}")
+    ax.axhline(hi, color="0.5", ls="--", lw=1,
+               label=f"top of the search: the allowed bandwidths (ω0 Ts = {hi:g})")
     ax.axhline(2.0, color="k", ls=":", lw=1, label="Euler observer alone: ω0 Ts < 2")
     ax.set_xlabel("ω0 / ωc [-]")
     ax.set_ylabel("largest stable ω0 Ts [-]")
