@@ -11,6 +11,8 @@ Examples
 
 from __future__ import annotations
 
+import functools
+
 from dataclasses import dataclass, field, fields, is_dataclass
 
 from .base import (ALLOCATIONS, CAPABILITIES, CHANNELS, ChannelTuning, Controller, ControlLaw,
@@ -125,7 +127,16 @@ def default_params(name: str, **overrides):
     if unknown:
         raise InputError(f"unknown {name} parameter {unknown[0]!r}; allowed: "
                          + ", ".join(sorted(known)))
-    return reg.params_class(**(reg.defaults | overrides))
+    kw = reg.defaults | overrides
+    try:            # frozen: the same few parameter sets, built once (checks included)
+        return _params_of(reg.params_class, tuple(sorted(kw.items())))
+    except TypeError:
+        return reg.params_class(**kw)
+
+
+@functools.lru_cache(maxsize=512)
+def _params_of(cls, items: tuple):
+    return cls(**dict(items))
 
 
 def make_controller(name: str, vehicle, params=None, seed: int | None = None) -> Controller:

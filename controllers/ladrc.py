@@ -3,6 +3,8 @@ reference feed-forward per channel, u = (u_p - z3) / b0 (Eq. 20)."""
 
 from __future__ import annotations
 
+import functools
+
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
@@ -103,6 +105,31 @@ class LADRCParams:
         return replace(self, mass=mass, **kw)
 
 
+@functools.lru_cache(maxsize=512)
+def _resolved_cached(spec, vehicle):
+    return spec.resolved(vehicle)
+
+
+def _resolved(spec, vehicle):
+    """``spec.resolved(vehicle)``, remembered (both frozen: a loop of runs resolves the same
+    parameters for the same few vehicles); unhashable ones are resolved each time."""
+    try:
+        return _resolved_cached(spec, vehicle)
+    except TypeError:
+        return spec.resolved(vehicle)
+
+
+@functools.lru_cache(maxsize=512)
+def _described(name: str, params) -> dict:
+    """What ``LADRC.describe`` gives for a name and its resolved parameters (plain data;
+    remembered: every result's metadata carries it)."""
+    out: dict[str, Any] = {"name": name}
+    for f in fields(params):
+        v = getattr(params, f.name)
+        out[f.name] = asdict(v) | {"kp": v.kp, "kd": v.kd} if isinstance(v, ChannelTuning) else v
+    return out
+
+
 class LADRC:
     """Linear ADRC on the four channels z, phi, theta, psi.
 
@@ -139,7 +166,7 @@ class LADRC:
         self.seed = seed
         # What the user gave (channels left None follow the vehicle), kept for rebuild().
         self.spec = params or self.params_class()
-        self.params = self.spec.resolved(vehicle)
+        self.params = _resolved(self.spec, vehicle)
 
     def rebuild(self, vehicle: VehicleParams | None = None, seed: int | None = None,
                 **params) -> "LADRC":
@@ -234,8 +261,8 @@ class LADRC:
                           rates=ca.vertcat(*[z[1] for z in xs["leso"]]))
 
     def describe(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"name": self.name}
-        for f in fields(self.params):
-            v = getattr(self.params, f.name)
-            out[f.name] = asdict(v) | {"kp": v.kp, "kd": v.kd} if isinstance(v, ChannelTuning) else v
-        return out
+        try:
+            d = _described(self.name, self.params)
+        except TypeError:                 # unhashable parameters: not remembered
+            d = _described.__wrapped__(self.name, self.params)
+        return {k: (dict(v) if isinstance(v, dict) else v) for k, v in d.items()}

@@ -82,14 +82,35 @@ def _values(obj, out: list) -> None:
             out.append(float(v))
 
 
+def _per_object(fn):
+    """``fn(obj)`` remembered per object (frozen dataclasses hash and compare by value; a loop
+    of runs builds the same few vehicles and parameter sets again and again). An object that
+    cannot be hashed (an array in a field) is answered uncached."""
+    cached = functools.lru_cache(maxsize=512)(fn)
+
+    @functools.wraps(fn)
+    def call(obj):
+        try:
+            return cached(obj)
+        except TypeError:
+            return fn(obj)
+    return call
+
+
+@_per_object
+def _values_tuple(obj) -> tuple:
+    out: list = []
+    _values(obj, out)
+    return tuple(out)
+
+
 def values(obj) -> np.ndarray:
     """The numeric parameters of ``obj`` as a float vector (the order of
     :func:`parameter_names`; no names built: a scenario's vector on the hot path)."""
-    out: list = []
-    _values(obj, out)
-    return np.array(out, dtype=float)
+    return np.array(_values_tuple(obj), dtype=float)
 
 
+@_per_object
 def structure(obj) -> tuple:
     """Hashable signature of everything in ``obj`` that is not a numeric parameter: two
     objects with the same signature share one graph (their numbers are its inputs)."""

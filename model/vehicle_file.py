@@ -79,11 +79,14 @@ def load_vehicle(spec) -> VehicleParams:
         raise InputError(f"{where}: {exc}") from None
 
 
+_PAPER = VehicleParams()         # frozen: one object serves every call that asks for it
+
+
 def as_vehicle(v) -> VehicleParams:
     """``v`` as a :class:`VehicleParams`: None is the paper's vehicle, an object is kept, a
     path or table is read by :func:`load_vehicle`; anything else is refused."""
     if v is None:
-        return VehicleParams()
+        return _PAPER
     if isinstance(v, VehicleParams):
         return v
     if isinstance(v, (str, Path, dict)):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, fields, is_dataclass, replace
 from typing import Any
 
@@ -200,7 +201,7 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
                 "the noise hold noise_hold" if noise is not None else "the output step dt_out")
         raise InputError(f"t_final = {set_kw['t_final']:g} is shorter than {what} = {dt:g} s; "
                          f"allowed range [{dt:g}, 3600] s")
-    settings = SimSettings(**set_kw)
+    settings = _settings(set_kw)
     ctrl = resolve_controller(controller, vehicle,
                               seed if isinstance(controller, str) else seed_given,
                               g["controller"])
@@ -277,6 +278,20 @@ WIND_FIELDS_USED = {"none": (), "constant": ("speed", "direction"),
                              "gust_duration")}
 
 
+@functools.lru_cache(maxsize=256)
+def _settings_cached(items: tuple) -> SimSettings:
+    return SimSettings(**dict(items))
+
+
+def _settings(kw: dict) -> SimSettings:
+    """``SimSettings(**kw)``, remembered (frozen; a loop of runs asks for the same few, and
+    their checks are a tenth of a compiled run's Python time)."""
+    try:
+        return _settings_cached(tuple(sorted(kw.items())))
+    except TypeError:
+        return SimSettings(**kw)
+
+
 def _wind_of(overrides: dict):
     """The Wind of a run from its overrides (removed from ``overrides``). An override the
     model does not read (a speed with wind = 'none', a gust without the gust model) is
@@ -298,7 +313,16 @@ def _wind_of(overrides: dict):
         return replace(model, **kw) if kw else model
     for k, v in kw.items():
         check_field(Wind, k, v, option[k])
-    return Wind(model=model, **kw)
+    try:
+        return _wind(model, tuple(sorted(kw.items())))
+    except TypeError:
+        return Wind(model=model, **kw)
+
+
+@functools.lru_cache(maxsize=256)
+def _wind(model, items: tuple):
+    from .wind import Wind
+    return Wind(model=model, **dict(items))
 
 
 # Vehicle fields that do nothing unless another one is set: field -> (what it needs, test).

@@ -73,6 +73,8 @@ class GraphCache:
     # The analyses' Functions of the structure, with theta an input (analysis/linear.py):
     # "trim_newton", "linear_jac", "loop_A", ("sampled_jac", ts, discretisation)
     analysis: dict = field(default_factory=dict)
+    # The whole-run compiled integrators (sim/native.py): "continuous", ("sampled", ts, disc)
+    native: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

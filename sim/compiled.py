@@ -9,6 +9,7 @@ or planted file is rebuilt, never loaded."""
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -21,7 +22,8 @@ from ..validation import InputError
 
 import casadi as ca
 
-__all__ = ["cache_dir", "private_cache_dir", "compiled_dae", "compiled_function"]
+__all__ = ["cache_dir", "private_cache_dir", "compiled_dae", "compiled_function",
+           "build_library", "c_compiler"]
 
 FLAGS = ("-O2", "-fPIC", "-shared", "-fno-semantic-interposition")
 
@@ -83,21 +85,34 @@ def compiled_function(f: ca.Function) -> ca.Function:
     return _load(f, (f,))
 
 
-def _load(f: ca.Function, functions) -> ca.Function:
-    cc = shutil.which("cc") or shutil.which("gcc")
+@functools.lru_cache(maxsize=1)
+def c_compiler() -> str | None:
+    """The system C compiler (``cc`` or ``gcc`` on the PATH), or None (looked up once a
+    process: a PATH search costs about 0.2 ms, a compiled run less than a millisecond)."""
+    return shutil.which("cc") or shutil.which("gcc")
+
+
+def build_library(name: str, src: str) -> Path:
+    """The shared library of C source ``src``, compiled once and cached under a hash of the
+    source (and the flags and CasADi's version); its recorded SHA-256 is checked before it is
+    handed out, a file that fails the check is rebuilt."""
+    cc = c_compiler()
     if cc is None:
         raise InputError("compiled = True needs a C compiler (cc or gcc) on the PATH")
-    name = f.name()
-    cg = ca.CodeGenerator(f"{name}.c")
-    for g in functions:
-        cg.add(g)
-    src = cg.dump()
     key = hashlib.sha1((src + " ".join(FLAGS) + ca.__version__).encode()).hexdigest()[:20]
     d = private_cache_dir()
     lib = d / f"{name}_{key}.so"
     if not _verified(lib, key):
         _build(cc, src, name, key, lib)
-    return ca.external(name, str(lib))
+    return lib
+
+
+def _load(f: ca.Function, functions) -> ca.Function:
+    name = f.name()
+    cg = ca.CodeGenerator(f"{name}.c")
+    for g in functions:
+        cg.add(g)
+    return ca.external(name, str(build_library(name, cg.dump())))
 
 
 def _sidecar(lib: Path) -> Path:
@@ -138,7 +153,7 @@ def _build(cc: str, src: str, name: str, key: str, lib: Path) -> None:
         c_file = Path(tmp) / f"{name}.c"
         c_file.write_text(src)
         out = Path(tmp) / lib.name
-        subprocess.run([cc, *FLAGS, "-o", str(out), str(c_file)], check=True)
+        subprocess.run([cc, *FLAGS, "-o", str(out), str(c_file), "-lm"], check=True)
         digest = _sha256(out)
         os.replace(out, lib)            # atomic: parallel runs never see half a library
     # Written after the library: a reader between the two sees a mismatch and rebuilds.

@@ -17,7 +17,7 @@ from .closed_loop import (N_DIST, ClosedLoop, measured_outputs, pad_held, plant_
 from ..validation import InputError
 
 __all__ = ["DISCRETIZATIONS", "zoh_current_gains", "zoh_matrices", "controller_sample",
-           "sampled_step", "SampledStep", "integrate_sampled"]
+           "sampled_step", "SampledStep", "integrate_sampled", "SampledParts", "sampled_parts"]
 
 DISCRETIZATIONS = ("euler", "zoh")
 
@@ -127,6 +127,40 @@ def controller_sample(cl: ClosedLoop, ts: float, discretization: str = "euler") 
     return ctrl_fn
 
 
+@dataclass(frozen=True)
+class SampledParts:
+    """The pieces of one sample of the loop, as SX Functions of the graph's structure (its
+    numbers, theta, are inputs): ``controller`` (:func:`controller_sample`), ``plant``
+    ``(t, xp, [lifts; d; theta]) -> xp'`` (the rigid body with whatever the vehicle carries,
+    the lifts and held inputs held), ``measure`` ``(xp, d, theta) -> y``, ``guard`` (the rigid
+    body's singularity excursion, or None) and ``reference`` ``(t) -> ref[4x3]``. The CVODES
+    step (:func:`sampled_step`) and the compiled whole run (sim/native.py) are built from
+    them."""
+
+    controller: ca.Function
+    plant: ca.Function
+    measure: ca.Function
+    guard: ca.Function | None
+    reference: ca.Function
+
+
+def sampled_parts(cl: ClosedLoop, ts: float, discretization: str = "euler") -> SampledParts:
+    """:class:`SampledParts` of ``cl``'s structure at sample time ``ts``."""
+    g = cl.graph
+    ctrl_fn = controller_sample(cl, ts, discretization)    # validates the discretisation
+    v = g.vehicle
+    xp, t = ca.SX.sym("xp", cl.n_plant), ca.SX.sym("t")
+    L, d = ca.SX.sym("L", 4), ca.SX.sym("d", N_DIST)
+    pin = ca.vertcat(L, d, g.theta)
+    f = ca.Function("plant", [t, xp, pin], [plant_dynamics(t, xp, L, d, v, cl.vehicle)[0]])
+    measure = ca.Function("measure", [xp, d, g.theta],
+                          [measured_outputs(xp, d, v, cl.vehicle)])
+    excursion = dyn.singularity_excursion(xp, v)
+    guard = None if excursion is None else ca.Function("guard", [t, xp, pin], [excursion])
+    ref_fn = ca.Function("reference", [t], [g.reference.expr(t)])
+    return SampledParts(ctrl_fn, f, measure, guard, ref_fn)
+
+
 def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol: float = 1e-10,
                  atol: float = 1e-12, method: str = "adams", compiled: bool = False
                  ) -> SampledStep:
@@ -147,27 +181,17 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
     key = (ts, discretization, rtol, atol, method, compiled)
     if key in g.cache.sampled:
         return g.cache.sampled[key]
-    ctrl_fn = controller_sample(cl, ts, discretization)    # validates the discretisation
-    v = g.vehicle
+    parts = sampled_parts(cl, ts, discretization)
+    ctrl_fn, f, measure, guard, ref_fn = (parts.controller, parts.plant, parts.measure,
+                                          parts.guard, parts.reference)
     n_p = cl.n_plant
     # The plant over one sample with the lifts held, restarted at every sample. With dopri
     # and compiled, the whole step is compiled below instead.
-    xp, t = ca.SX.sym("xp", n_p), ca.SX.sym("t")
-    L, d = ca.SX.sym("L", 4), ca.SX.sym("d", N_DIST)
-    pin = ca.vertcat(L, d, g.theta)
-    # The plant between samples: the rigid body with whatever the vehicle carries (rotor
-    # lag, sensor filter, payload), the held lifts and held inputs (closed_loop).
-    f = ca.Function("plant", [t, xp, pin], [plant_dynamics(t, xp, L, d, v, cl.vehicle)[0]])
-    measure = ca.Function("measure", [xp, d, g.theta],
-                          [measured_outputs(xp, d, v, cl.vehicle)])
-    excursion = dyn.singularity_excursion(xp, v)
-    guard = None if excursion is None else ca.Function("guard", [t, xp, pin], [excursion])
     plant = interval_step(f, ts, rtol, atol, method, compiled and method != "dopri",
                           name="plant_hold", guard=guard)
     if compiled and method != "dopri":
         from .compiled import compiled_function
         ctrl_fn = compiled_function(ctrl_fn)
-    ref_fn = ca.Function("reference", [t], [g.reference.expr(t)])
     # The step in MX: controller at t_k, plant over [t_k, t_k + ts]. ``core`` takes the
     # references as an input (analysis); ``step`` evaluates the case's references at t_k and
     # also returns the plant solver's statistics.

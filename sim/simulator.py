@@ -25,7 +25,7 @@ from .result import LEADING_COLUMNS, SimResult
 
 __all__ = ["SimSettings", "integrate", "run", "assemble", "scaled_deviation", "versions",
            "METHODS", "CVODES_METHODS", "BLOCK", "numpy_call", "interval_step", "accumulate",
-           "onestep_stats", "Run", "SETTING_NAMES"]
+           "onestep_stats", "Run", "SETTING_NAMES", "uses_native", "plain"]
 
 
 # The most output samples one run may have (a 3600 s run at the default 5 ms output step has
@@ -132,9 +132,31 @@ def _hold_step(g: ClosedLoopGraph, h: float, rtol: float, atol: float, max_steps
     return g.cache.hold_steps[key]
 
 
+def uses_native(settings: SimSettings, method: str | None = None) -> bool:
+    """Whether a run with these settings goes through the whole-run compiled integrator
+    (sim/native.py): ``compiled=True`` with any method but ``"bdf"`` (which keeps compiled
+    CVODES, for stiff settings), and a C compiler on the machine. Without one, compiled runs
+    take the interpreted path, and a warning says so once."""
+    method = settings.method if method is None else method
+    if not settings.compiled or method == "bdf":
+        return False
+    from .native import native_available
+    if native_available():
+        return True
+    _warn_no_compiler()
+    return False
+
+
+@functools.lru_cache(maxsize=1)
+def _warn_no_compiler() -> None:
+    import warnings
+    warnings.warn("compiled=True: no C compiler (cc or gcc) on the PATH; the run takes the "
+                  "interpreted CVODES path", RuntimeWarning, stacklevel=4)
+
+
 def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
               rtol: float | None = None, atol: float | None = None,
-              method: str | None = None) -> Run:
+              method: str | None = None, native: bool | None = None) -> Run:
     """Integrate ``cl`` over ``settings.grid()``; on a solver failure keep what was reached.
 
     ``p`` is either one disturbance vector (held over the whole run: with CVODES, one call over
@@ -147,6 +169,11 @@ def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None
     SUNDIALS its own error lines) is kept off the terminal: the failure's ``reason`` says in
     one line what the solver reported (``failure["solver_output"]`` keeps the first lines).
     """
+    if native is None:
+        native = uses_native(settings, method)
+    if native:
+        from .native import integrate_native
+        return integrate_native(cl, settings, p, rtol, atol)[0]
     with solver_output() as captured:
         run = _integrate(cl, settings, p, rtol, atol, method)
     if run.failure is not None:
@@ -270,6 +297,10 @@ def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
     state beyond the divergence bound or not finite), ``"failed"`` (the integrator stopped);
     ``"ok"`` otherwise. The trajectory is kept up to that point.
     """
+    if uses_native(settings):
+        from .native import integrate_native
+        main, S = integrate_native(cl, settings, p, which=1 if metrics_only else 2)
+        return assemble(cl, settings, main, p, metadata, signals=S, metrics_only=metrics_only)
     return assemble(cl, settings, integrate(cl, settings, p), p, metadata,
                     metrics_only=metrics_only)
 
@@ -289,24 +320,24 @@ def assemble(cl: ClosedLoop, settings: SimSettings, main: Run, p: np.ndarray | N
     status, failure = "ok", None
     if main.failure is not None:
         status, failure = "failed", main.failure
+    # The compiled integrator checked every row it wrote for what _divergence looks for
+    # (and stopped at the first): with none found, there is nothing to look for here.
+    diverged = None if main.rows_checked else _divergence(X, grid, cl.state_names,
+                                                          settings.divergence_bound)
     events = [("singular", _singular(main.excursion, X, grid, cl.state_names)),
-              ("diverged", _divergence(X, grid, cl.state_names, settings.divergence_bound))]
+              ("diverged", diverged)]
     events = [(e["t"], k, e) for k, e in events if e is not None]
     if events:
         _, status, failure = min(events, key=lambda e: e[0])   # earliest; singular on a tie
         keep = max(int(np.searchsorted(grid, failure["t"])), 1)
         X, grid = X[:keep], grid[:keep]
-    P = np.zeros((len(grid), N_DIST)) if p is None else pad_held(np.asarray(p, float).T).T
-    if P.ndim == 1:
-        P = np.tile(P, (len(grid), 1))
-    else:  # sample k carries the value held on [t_k, t_k+1); the last sample repeats it
-        P = np.vstack([P, P[-1:]])[: len(grid)]
     names = METRIC_SIGNALS if metrics_only else cl.signal_names
-    if signals is not None and signals.shape[0] == len(grid):
-        S = signals
-    else:
+    if signals is None or signals.shape[0] < len(grid):
+        P = held_rows(p, len(grid))
         S = numpy_call(_signal_map(cl.graph, len(grid), settings.compiled, metrics_only),
                        {0: grid, 1: X.T, 2: cl.p(P.T)}, 0, cl.graph.cache.buffers).T
+    else:
+        S = signals[:len(grid)]
 
     columns = {"t": grid}
     columns |= {n: X[:, i] for i, n in enumerate(cl.state_names)}
@@ -316,12 +347,13 @@ def assemble(cl: ClosedLoop, settings: SimSettings, main: Run, p: np.ndarray | N
         # (the last sample repeats); the continuous-law columns L*_cmd do not apply.
         H = np.vstack([held_out, held_out[-1:]])[: len(grid)] if len(held_out) else \
             np.full((len(grid), 8), np.nan)
+        lift_noise = held_rows(p, len(grid))[:, 7:11]
         for i, n in enumerate(LIFT_NAMES):
             if f"rotor_{n}" in cl.state_names:      # lagging rotors: the states are the lifts
                 columns[n] = X[:, cl.state_names.index(f"rotor_{n}")]
                 columns[f"{n}_cmd"] = H[:, i]
             else:                                   # ideal rotors: the held lift plus noise
-                columns[n] = H[:, i] + P[:, 7 + i]
+                columns[n] = H[:, i] + lift_noise[:, i]
                 columns.pop(f"{n}_cmd", None)
         for i, ch in enumerate(CHANNELS):
             columns[f"u_{ch}"] = H[:, 4 + i]
@@ -334,25 +366,53 @@ def assemble(cl: ClosedLoop, settings: SimSettings, main: Run, p: np.ndarray | N
     meta |= {
         "status": status,
         "failure": failure,
-        "settings": asdict(settings),
-        "integrator": {"plugin": "cvodes" if settings.method in CVODES_METHODS else
-                       "quadadrc.sim.onestep (Dormand-Prince 5(4), bisection, max norm)",
-                       "method": settings.method, **CVODES_METHODS.get(settings.method, {}),
+        "settings": plain(settings),
+        "integrator": ({"plugin": main.solver, "method": "dopri5"} if main.solver else
+                       {"plugin": "cvodes" if settings.method in CVODES_METHODS else
+                        "quadadrc.sim.onestep (Dormand-Prince 5(4), bisection, max norm)",
+                        "method": settings.method, **CVODES_METHODS.get(settings.method, {})})
+                      | {
                        "rtol": settings.rtol, "atol": settings.atol,
                        "stats": main.stats, "wall_time_s": main.wall_s},
         "controller": describe_controller(cl.controller),
-        "vehicle": asdict(cl.vehicle),
+        "vehicle": plain(cl.vehicle),
         "versions": versions(),
     }
     if settings.verify and status == "ok":
         f = settings.verify_factor
-        # A dopri run is checked against CVODES: a second, independent integrator.
+        # A dopri or compiled run is checked against CVODES: a second, independent
+        # integrator.
         vm = "adams" if settings.method == "dopri" else settings.method
         tight = integrate(cl, settings, p, rtol=settings.rtol / f, atol=settings.atol / f,
-                          method=vm)
+                          method=vm, native=False)
         meta["verification"] = _deviation(X, tight.X, cl.state_names, cl.n_plant, settings, tight,
                                           vm)
     return SimResult(columns=ordered, metadata=meta)
+
+
+def held_rows(p: np.ndarray | None, n: int) -> np.ndarray:
+    """The held inputs at each of ``n`` output samples, (n, N_DIST): sample k carries the
+    value held on [t_k, t_k+1), the last sample repeats it."""
+    P = np.zeros((n, N_DIST)) if p is None else pad_held(np.asarray(p, float).T).T
+    if P.ndim == 1:
+        return np.tile(P, (n, 1))
+    return np.vstack([P, P[-1:]])[:n]
+
+
+def plain(obj) -> dict:
+    """``dataclasses.asdict(obj)`` of a frozen dataclass (the settings, the vehicle), built
+    once per object and copied (nested dicts too) for each result's metadata: ``asdict``
+    deep-copies every field, a fifth of a compiled run's Python time."""
+    try:
+        d = _plain(obj)
+    except TypeError:                 # unhashable: not remembered
+        d = asdict(obj)
+    return {k: (dict(v) if isinstance(v, dict) else v) for k, v in d.items()}
+
+
+@functools.lru_cache(maxsize=256)
+def _plain(obj) -> dict:
+    return asdict(obj)
 
 
 def scaled_deviation(X: np.ndarray, X_ref: np.ndarray) -> np.ndarray:

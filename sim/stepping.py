@@ -220,6 +220,11 @@ class Run:
     held: np.ndarray | None = None   # sampled data: (k, 8) lifts and u held over each sample
     # Rigid body: (k,) time integral of max(0, |theta| - limit) over each interval [rad s]
     excursion: np.ndarray | None = None
+    # The integrator when it is not the settings' method (the compiled whole-run one)
+    solver: str | None = None
+    # Every row was checked for a non-finite value and a bounded state beyond the bound,
+    # and none held one (the compiled integrator stops at the first it finds)
+    rows_checked: bool = False
 
 
 def onestep_stats(S: np.ndarray, grid: np.ndarray, method: str) -> dict:

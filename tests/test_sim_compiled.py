@@ -11,9 +11,11 @@ pytestmark = pytest.mark.skipif(not (shutil.which("cc") or shutil.which("gcc")),
 
 
 def test_compiled_rhs_gives_the_same_trajectory_and_is_cached(tmp_path, monkeypatch):
+    # CVODES on the compiled right-hand side (native=False: compiled=True alone runs the
+    # whole-run integrator of sim/native.py) is CVODES on the graph, to rounding.
     monkeypatch.setenv("QUADADRC_CACHE", str(tmp_path))
     c = prepare(1, "ladrc", compiled=True)
-    a = integrate(c.closed_loop, c.settings)
+    a = integrate(c.closed_loop, c.settings, native=False)
     libs = list(tmp_path.glob("*.so"))
     assert len(libs) == 1
     sc = prepare(1, "ladrc")
@@ -21,7 +23,7 @@ def test_compiled_rhs_gives_the_same_trajectory_and_is_cached(tmp_path, monkeypa
     np.testing.assert_allclose(a.X, b.X, rtol=1e-12, atol=1e-12)
     assert a.stats["nfevals"] == b.stats["nfevals"]
     mtime = libs[0].stat().st_mtime
-    integrate(prepare(1, "ladrc", compiled=True).closed_loop, c.settings)
+    integrate(prepare(1, "ladrc", compiled=True).closed_loop, c.settings, native=False)
     assert list(tmp_path.glob("*.so")) == libs and libs[0].stat().st_mtime == mtime   # reused
 
 

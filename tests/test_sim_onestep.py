@@ -100,7 +100,7 @@ def test_compiled_dopri_step_gives_the_same_run(tmp_path, monkeypatch):
     kw = {"noise_hold": 0.001, "t_final": 0.5, "method": "dopri"}
     a = prepare(2, "ladrc", compiled=True, **kw)
     b = prepare(2, "ladrc", **kw)
-    ra = integrate(a.closed_loop, a.settings, a.disturbance)
+    ra = integrate(a.closed_loop, a.settings, a.disturbance, native=False)   # CasADi's dopri
     rb = integrate(b.closed_loop, b.settings, b.disturbance)
     assert len(list(tmp_path.glob("*.so"))) == 1
     np.testing.assert_allclose(ra.X, rb.X, rtol=1e-12, atol=1e-12)

@@ -39,7 +39,9 @@ _WHERE = {"simulate": "sim.api", "SimResult": "sim.result", "VehicleParams": "mo
 def __getattr__(name):
     if name in _WHERE:
         import importlib
-        return getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+        value = getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+        globals()[name] = value          # found once: later lookups do not come here
+        return value
     raise AttributeError(f"module 'quadadrc' has no attribute {name!r}")
 
 

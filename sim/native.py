@@ -1,0 +1,239 @@
+"""The whole run in one compiled call: the closed loop's right-hand side and signals as the C
+that CasADi generates for them, with an integration loop in C (``native_dopri.c``) that
+integrates the whole horizon -- Dormand-Prince 5(4) with first-same-as-last stages, dense
+output on the output grid, PI step control, the max norm of the weighted error -- and
+evaluates the signals at the outputs in the same call. What ``compiled=True`` runs
+(``SimSettings.compiled``; ``method="bdf"`` keeps compiled CVODES for stiff settings).
+
+Why not CVODES: CasADi's CVODES interface costs about 9 us a right-hand-side call in plumbing
+(two process-clock reads among it, casadi/casadi#2703) against 0.08 us of arithmetic for
+ladrc, and restarts at every hold interval or sample; here a call costs what the generated
+code costs, and an input that jumps (a hold interval, a controller sample, a load drop, a
+cable cut) is a step boundary where one stage is evaluated again, the step size kept.
+
+One library per structure (the numbers are inputs), built once, cached on disk
+(sim/compiled.py), loaded with ctypes: the call from Python is one foreign call with the
+arrays.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import time
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from .closed_loop import METRIC_SIGNALS, N_DIST, ClosedLoop, ClosedLoopGraph
+from .stepping import Run
+
+__all__ = ["NativeLoop", "native_loop", "native_sampled", "integrate_native",
+           "native_available", "breakpoints", "STATUS", "SOLVER"]
+
+# What qa_run returns (native_dopri.c).
+STATUS = {0: "ok", 1: "event", 2: "singular", 3: "max_steps", 4: "underflow", 5: "memory"}
+# Horizontal position and velocity drift without bound whenever an attitude is held (they
+# never feed back): only non-finite values count as divergence for them (simulator.py).
+_DRIFTING = ("x", "y", "vx", "vy")
+
+SOLVER = ("quadadrc.sim.native (compiled Dormand-Prince 5(4), first same as last, dense "
+          "output, PI step control, max norm of |err| / (atol + rtol max(|x|, |x5|)))")
+
+_D = ctypes.POINTER(ctypes.c_double)
+_L = ctypes.POINTER(ctypes.c_long)
+_U8 = ctypes.POINTER(ctypes.c_ubyte)
+
+
+@dataclass(frozen=True)
+class NativeLoop:
+    """A loaded whole-run integrator of one structure: ``run`` is the C entry ``qa_run``;
+    the shapes are those of its arrays."""
+
+    run: object            # the ctypes function
+    path: Path             # the library
+    nx: int                # states
+    nq: int                # states integrated (the guard's integral too)
+    nd: int                # held inputs
+    n_theta: int
+    ns: int                # signals
+    nms: int               # the metrics' signals
+    bounded: np.ndarray    # uint8 per state: checked against the divergence bound
+    guard: bool            # the rigid body's singularity guard is integrated (as one state)
+
+
+def native_available() -> bool:
+    """Whether a C compiler is there to build the compiled integrators."""
+    from .compiled import c_compiler
+    return c_compiler() is not None
+
+
+def _template() -> str:
+    return resources.files("quadadrc.sim").joinpath("native_dopri.c").read_text()
+
+
+def native_loop(g: ClosedLoopGraph) -> NativeLoop:
+    """The whole-run integrator of the continuous loop of graph ``g``'s structure (built on
+    first use, then taken from the graph and the disk cache)."""
+    if "continuous" in g.cache.native:
+        return g.cache.native["continuous"]
+    from .compiled import build_library
+    t, x, p = g.dae["t"], g.dae["x"], g.dae["p"]
+    nx = x.numel()
+    guard = g.dae.get("quad")
+    if guard is not None:
+        q = ca.SX.sym("q")
+        f = ca.Function("qa_f", [t, ca.vertcat(x, q), p], [ca.vertcat(g.dae["ode"], guard)])
+    else:
+        f = ca.Function("qa_f", [t, x, p], [g.dae["ode"]])
+    sig = ca.Function("qa_sig", [t, x, p], [g.signals(t, x, p)])
+    msig = ca.Function("qa_msig", [t, x, p], [g.metric_signals(t, x, p)])
+    cg = ca.CodeGenerator("qa_native.c", {"with_header": False})
+    for fn in (f, sig, msig):
+        cg.add(fn)
+    n_theta = p.numel() - N_DIST
+    defines = {"QA_NX": nx, "QA_NQ": f.size1_in(1), "QA_ND": N_DIST, "QA_NP": p.numel(),
+               "QA_NTH": n_theta}
+    loop = _build(g, "qa_native", cg, defines, "qa_run", nx, f.size1_in(1), n_theta,
+                  guard is not None)
+    g.cache.native["continuous"] = loop
+    return loop
+
+
+def native_sampled(cl: ClosedLoop, ts: float, discretization: str) -> NativeLoop:
+    """The whole-run integrator of the sampled-data loop of ``cl``'s structure at ``ts``
+    (the controller's discrete step and the plant between samples, sim/sampled.py's pieces)."""
+    g = cl.graph
+    key = ("sampled", ts, discretization)
+    if key in g.cache.native:
+        return g.cache.native[key]
+    from .sampled import sampled_parts
+    parts = sampled_parts(cl, ts, discretization)
+    t, xp, pin = parts.plant.sx_in()
+    rhs = parts.plant(t, xp, pin)
+    if parts.guard is not None:
+        q = ca.SX.sym("q")
+        f = ca.Function("qa_f", [t, ca.vertcat(xp, q), pin],
+                        [ca.vertcat(rhs, parts.guard(t, xp, pin))])
+    else:
+        f = ca.Function("qa_f", [t, xp, pin], [rhs])
+    tt, x, p = g.dae["t"], g.dae["x"], g.dae["p"]
+    cg = ca.CodeGenerator("qa_sampled.c", {"with_header": False})
+    for fn in (f, ca.Function("qa_sig", [tt, x, p], [g.signals(tt, x, p)]),
+               ca.Function("qa_msig", [tt, x, p], [g.metric_signals(tt, x, p)]),
+               _renamed(parts.measure, "qa_measure"), _renamed(parts.controller, "qa_ctrl"),
+               _renamed(parts.reference, "qa_ref")):
+        cg.add(fn)
+    n_theta = g.n_theta
+    nxp = cl.n_plant
+    defines = {"QA_SAMPLED": 1, "QA_NX": cl.n_states, "QA_NXP": nxp, "QA_NXC": cl.n_states - nxp,
+               "QA_NQ": f.size1_in(1), "QA_ND": N_DIST, "QA_NP": pin.numel(),
+               "QA_NTH": n_theta}
+    loop = _build(g, "qa_sampled", cg, defines, "qa_run_sampled", cl.n_states,
+                  f.size1_in(1), n_theta, parts.guard is not None)
+    g.cache.native[key] = loop
+    return loop
+
+
+def _renamed(fn: ca.Function, name: str) -> ca.Function:
+    args = fn.sx_in()
+    out = fn.call(args)
+    return ca.Function(name, args, out)
+
+
+def _build(g, name: str, cg, defines: dict, entry: str, nx: int, nq: int, n_theta: int,
+           guard: bool) -> NativeLoop:
+    from .compiled import build_library
+    defines = defines | {"QA_NS": len(g.signal_names), "QA_NMS": len(METRIC_SIGNALS)}
+    head = "".join(f"#define {k} {v}\n" for k, v in defines.items())
+    lib_path = build_library(name, cg.dump() + "\n" + head + _template())
+    lib = ctypes.CDLL(str(lib_path))
+    run = getattr(lib, entry)
+    run.restype = ctypes.c_int
+    if entry == "qa_run":
+        run.argtypes = [ctypes.c_int, _D, _D, ctypes.c_int, _D, _D, ctypes.c_int, _D,
+                        ctypes.c_double, ctypes.c_double, ctypes.c_long, ctypes.c_double, _U8,
+                        _D, _D, ctypes.c_int, _D, _L, _D]
+    else:
+        run.argtypes = [ctypes.c_int, _D, _D, ctypes.c_int, _D, _D, ctypes.c_int, _D,
+                        ctypes.c_double, ctypes.c_double, ctypes.c_long, ctypes.c_double, _U8,
+                        _D, _D, _D, ctypes.c_int, _D, _L, _D]
+    bounded = np.array([n not in _DRIFTING for n in g.state_names], np.uint8)
+    return NativeLoop(run=run, path=lib_path, nx=nx, nq=nq, nd=N_DIST, n_theta=n_theta,
+                      ns=len(g.signal_names), nms=len(METRIC_SIGNALS), bounded=bounded,
+                      guard=guard)
+
+
+def _ptr(a: np.ndarray | None, kind=_D):
+    return None if a is None else a.ctypes.data_as(kind)
+
+
+def breakpoints(cl: ClosedLoop, t_final: float) -> np.ndarray:
+    """The times inside (0, t_final) where the right-hand side jumps whatever the inputs: a
+    load dropped at once, a cable cut, a reference step after t = 0."""
+    v = cl.vehicle
+    times = []
+    if v.release.kind == "drop":
+        times.append(v.release.t_start)
+    if v.payload == "suspended":
+        times.append(v.cable_cut_time)
+    for ch in ("z", "phi", "theta", "psi"):
+        t0 = getattr(getattr(cl.reference, ch, None), "t0", 0.0)
+        times.append(t0)
+    return np.array(sorted({t for t in times if 0.0 < t < t_final}), float)
+
+
+def integrate_native(cl: ClosedLoop, settings, p: np.ndarray | None = None,
+                     rtol: float | None = None, atol: float | None = None,
+                     which: int = 0) -> tuple[Run, np.ndarray | None]:
+    """Integrate ``cl`` over ``settings.grid()`` in one compiled call: the :class:`Run` the
+    CVODES path would give (the trajectory kept up to an event or a failure) and, with
+    ``which`` 1 (the metrics' signals) or 2 (all), the signals at the rows kept."""
+    from .closed_loop import pad_held
+    sampled = settings.ts is not None
+    loop = (native_sampled(cl, settings.ts, settings.discretization) if sampled
+            else native_loop(cl.graph))
+    grid = settings.grid()
+    n_out = len(grid)
+    rtol = settings.rtol if rtol is None else rtol
+    atol = settings.atol if atol is None else atol
+    P = np.zeros(N_DIST) if p is None else np.asarray(p, float)
+    D = np.ascontiguousarray(pad_held(P.T).T, float).reshape(-1, N_DIST)
+    if D.shape[0] not in (1, n_out - 1):
+        raise ValueError(f"held inputs have {D.shape[0]} rows; expected 1 or {n_out - 1}")
+    theta = np.ascontiguousarray(cl.theta, float)
+    brk = breakpoints(cl, settings.t_final)
+    x0 = np.ascontiguousarray(cl.x0, float)
+    X = np.empty((n_out, loop.nx))
+    Q = np.empty(n_out) if loop.guard else None
+    S = np.empty((n_out, loop.ns if which == 2 else loop.nms)) if which else None
+    stats = np.zeros(4, np.int64)
+    fail_t = ctypes.c_double(np.nan)
+    H = np.full((n_out - 1, 8), np.nan) if sampled else None
+    head = (n_out, _ptr(grid), _ptr(x0), D.shape[0], _ptr(D), _ptr(theta), len(brk),
+            _ptr(brk), rtol, atol, int(settings.max_num_steps),
+            float(settings.divergence_bound), _ptr(loop.bounded, _U8), _ptr(X), _ptr(Q))
+    tail = (which, _ptr(S), _ptr(stats, _L), ctypes.byref(fail_t))
+    t0 = time.perf_counter()
+    status = loop.run(*head, *((_ptr(H),) if sampled else ()), *tail)
+    wall = time.perf_counter() - t0
+    n_done = int(stats[3])
+    failure = None
+    if status in (3, 4, 5):
+        why = {3: f"more than max_num_steps = {settings.max_num_steps} steps within one "
+                  "output interval",
+               4: "the step size fell below what the time resolves (a jump of the "
+                  "right-hand side in the state, or a stiff loop: try method='bdf')",
+               5: "out of memory"}[status]
+        failure = {"t": float(fail_t.value), "reason": f"the compiled Dormand-Prince "
+                   f"integrator stopped: {why}"}
+    st = {"nsteps": int(stats[0]), "nrejected": int(stats[1]), "nfevals": int(stats[2])}
+    if sampled:
+        st = {"samples": n_done - 1} | st
+    run = Run(X=X[:n_done], stats=st, failure=failure, wall_s=wall,
+              held=None if H is None else H[:n_done - 1],
+              excursion=None if Q is None else np.diff(Q[:n_done]), solver=SOLVER,
+              rows_checked=status in (0, 2, 3, 4))
+    return run, (None if S is None else S[:n_done])

@@ -1,0 +1,484 @@
+/* quadadrc: the whole-run integrator of a closed loop (sim/native.py).
+ *
+ * Appended to the C that CasADi generates for the closed loop of one structure:
+ *   qa_f(t, x, p) -> xdot     the right-hand side (with the rigid body's singularity guard as
+ *                             one more state when QA_GUARD: its integral over an output
+ *                             interval is positive when |theta| passed the limit in it)
+ *   qa_sig(t, x, p) -> s      every signal column; qa_msig the metrics' subset
+ * and, for the sampled-data loop (QA_SAMPLED),
+ *   qa_measure(xp, d, theta) -> y,  qa_ref(t) -> ref (4x3),
+ *   qa_ctrl(t, xc, y, ref, du, closed, theta) -> (lifts, u, xc_next),
+ *   qa_f(t, xp, [lifts; d; theta]) -> xpdot (and the guard).
+ *
+ * The integrator: Dormand and Prince's RK5(4)7M with its first-same-as-last stage, the
+ * continuous extension of Hairer, Norsett and Wanner (Solving ODEs I, dopri5) for outputs
+ * between steps, and their PI step-size controller (beta 0.04). Error norm: the largest
+ * component of |err_i| / (atol + rtol max(|x_i|, |x5_i|)) (max norm); a step is accepted at
+ * err <= 1. A step boundary is put at every time the inputs jump (each hold interval when the
+ * held inputs vary, each controller sample, the events of the run): the stage at the
+ * boundary is evaluated again with the new inputs, the step size is kept (no restart).
+ *
+ * Statuses (what the CVODES path reports, sim/simulator.py, from the rows kept):
+ *   0 ok; 1 a row is not finite or a bounded state passed the bound (stopped after that
+ *   row); 2 the singularity guard fired (stopped after that row); 3 more than max_steps
+ *   steps within one output interval; 4 the step size fell below what t can resolve.
+ */
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define QA_OK 0
+#define QA_EVENT 1
+#define QA_SINGULAR 2
+#define QA_MAX_STEPS 3
+#define QA_UNDERFLOW 4
+#define QA_NO_MEMORY 5
+
+typedef struct {
+    const casadi_real **arg;
+    casadi_real **res;
+    casadi_int *iw;
+    casadi_real *w;
+} qa_work;
+
+static int qa_work_alloc(qa_work *k, int (*work)(casadi_int*, casadi_int*, casadi_int*,
+                                                 casadi_int*)) {
+    casadi_int sz_arg, sz_res, sz_iw, sz_w;
+    work(&sz_arg, &sz_res, &sz_iw, &sz_w);
+    k->arg = (const casadi_real **) malloc(sizeof(casadi_real *) * (sz_arg + 1));
+    k->res = (casadi_real **) malloc(sizeof(casadi_real *) * (sz_res + 1));
+    k->iw = (casadi_int *) malloc(sizeof(casadi_int) * (sz_iw + 1));
+    k->w = (casadi_real *) malloc(sizeof(casadi_real) * (sz_w + 1));
+    return k->arg && k->res && k->iw && k->w;
+}
+
+static void qa_work_free(qa_work *k) {
+    free(k->arg); free(k->res); free(k->iw); free(k->w);
+}
+
+/* Dormand and Prince (1980), Table 2; dense output: Hairer, dopri5.f */
+static const double A21 = 1.0 / 5.0;
+static const double A31 = 3.0 / 40.0, A32 = 9.0 / 40.0;
+static const double A41 = 44.0 / 45.0, A42 = -56.0 / 15.0, A43 = 32.0 / 9.0;
+static const double A51 = 19372.0 / 6561.0, A52 = -25360.0 / 2187.0, A53 = 64448.0 / 6561.0,
+                    A54 = -212.0 / 729.0;
+static const double A61 = 9017.0 / 3168.0, A62 = -355.0 / 33.0, A63 = 46732.0 / 5247.0,
+                    A64 = 49.0 / 176.0, A65 = -5103.0 / 18656.0;
+static const double A71 = 35.0 / 384.0, A73 = 500.0 / 1113.0, A74 = 125.0 / 192.0,
+                    A75 = -2187.0 / 6784.0, A76 = 11.0 / 84.0;
+static const double C2 = 0.2, C3 = 0.3, C4 = 0.8, C5 = 8.0 / 9.0;
+static const double E1 = 71.0 / 57600.0, E3 = -71.0 / 16695.0, E4 = 71.0 / 1920.0,
+                    E5 = -17253.0 / 339200.0, E6 = 22.0 / 525.0, E7 = -1.0 / 40.0;
+static const double D1 = -12715105075.0 / 11282082432.0, D3 = 87487479700.0 / 32700410799.0,
+                    D4 = -10690763975.0 / 1880347072.0, D5 = 701980252875.0 / 199316789632.0,
+                    D6 = -1453857185.0 / 822651844.0, D7 = 69997945.0 / 29380423.0;
+
+typedef struct {
+    int n;                          /* states integrated */
+    qa_work wk;
+    int (*f)(const casadi_real **, casadi_real **, casadi_int *, casadi_real *, int);
+    double *k1, *k2, *k3, *k4, *k5, *k6, *k7, *ys, *y5, *rc;   /* stages, work, dense */
+    double rtol, atol;
+    long nfev, nsteps, nrej;
+    double errold;
+} qa_rk;
+
+static int qa_rk_alloc(qa_rk *r, int n) {
+    r->n = n;
+    r->k1 = (double *) calloc((size_t) n * 14 + 1, sizeof(double));
+    if (!r->k1) return 0;
+    r->k2 = r->k1 + n; r->k3 = r->k2 + n; r->k4 = r->k3 + n; r->k5 = r->k4 + n;
+    r->k6 = r->k5 + n; r->k7 = r->k6 + n; r->ys = r->k7 + n; r->y5 = r->ys + n;
+    r->rc = r->y5 + n;                                            /* 5 n: rcont1..5 */
+    r->nfev = r->nsteps = r->nrej = 0;
+    r->errold = 1e-4;
+    return 1;
+}
+
+static void qa_f_eval(qa_rk *r, double t, const double *x, const double *p, double *xdot) {
+    r->wk.arg[0] = &t; r->wk.arg[1] = x; r->wk.arg[2] = p; r->wk.res[0] = xdot;
+    r->f(r->wk.arg, r->wk.res, r->wk.iw, r->wk.w, 0);
+    r->nfev++;
+}
+
+/* One trial step from (t, y) with k1 = f(t, y): y5 and k7 = f(t + h, y5) and the error. */
+static double qa_try(qa_rk *r, double t, const double *y, const double *p, double h) {
+    int i, n = r->n;
+    double *ys = r->ys, err = 0.0;
+    for (i = 0; i < n; i++) ys[i] = y[i] + h * A21 * r->k1[i];
+    qa_f_eval(r, t + C2 * h, ys, p, r->k2);
+    for (i = 0; i < n; i++) ys[i] = y[i] + h * (A31 * r->k1[i] + A32 * r->k2[i]);
+    qa_f_eval(r, t + C3 * h, ys, p, r->k3);
+    for (i = 0; i < n; i++) ys[i] = y[i] + h * (A41 * r->k1[i] + A42 * r->k2[i] + A43 * r->k3[i]);
+    qa_f_eval(r, t + C4 * h, ys, p, r->k4);
+    for (i = 0; i < n; i++)
+        ys[i] = y[i] + h * (A51 * r->k1[i] + A52 * r->k2[i] + A53 * r->k3[i] + A54 * r->k4[i]);
+    qa_f_eval(r, t + C5 * h, ys, p, r->k5);
+    for (i = 0; i < n; i++)
+        ys[i] = y[i] + h * (A61 * r->k1[i] + A62 * r->k2[i] + A63 * r->k3[i] + A64 * r->k4[i]
+                            + A65 * r->k5[i]);
+    qa_f_eval(r, t + h, ys, p, r->k6);
+    for (i = 0; i < n; i++)
+        r->y5[i] = y[i] + h * (A71 * r->k1[i] + A73 * r->k3[i] + A74 * r->k4[i]
+                               + A75 * r->k5[i] + A76 * r->k6[i]);
+    qa_f_eval(r, t + h, r->y5, p, r->k7);
+    r->nsteps++;
+    for (i = 0; i < n; i++) {
+        double e = h * (E1 * r->k1[i] + E3 * r->k3[i] + E4 * r->k4[i] + E5 * r->k5[i]
+                        + E6 * r->k6[i] + E7 * r->k7[i]);
+        double sc = r->atol + r->rtol * fmax(fabs(y[i]), fabs(r->y5[i]));
+        double q = fabs(e) / sc;
+        if (!(q <= err)) err = q;       /* a NaN wins: the step is then judged not finite */
+    }
+    return err;
+}
+
+/* The continuous extension of the step just accepted, from y to y5 over h. */
+static void qa_dense_prepare(qa_rk *r, const double *y, double h) {
+    int i, n = r->n;
+    double *c1 = r->rc, *c2 = c1 + n, *c3 = c2 + n, *c4 = c3 + n, *c5 = c4 + n;
+    for (i = 0; i < n; i++) {
+        double d = r->y5[i] - y[i], b = h * r->k1[i] - d;
+        c1[i] = y[i]; c2[i] = d; c3[i] = b; c4[i] = d - h * r->k7[i] - b;
+        c5[i] = h * (D1 * r->k1[i] + D3 * r->k3[i] + D4 * r->k4[i] + D5 * r->k5[i]
+                     + D6 * r->k6[i] + D7 * r->k7[i]);
+    }
+}
+
+static void qa_dense(const qa_rk *r, double theta, double *out) {
+    int i, n = r->n;
+    const double *c1 = r->rc, *c2 = c1 + n, *c3 = c2 + n, *c4 = c3 + n, *c5 = c4 + n;
+    double t1 = 1.0 - theta;
+    for (i = 0; i < n; i++)
+        out[i] = c1[i] + theta * (c2[i] + t1 * (c3[i] + theta * (c4[i] + t1 * c5[i])));
+}
+
+/* Hairer's first step from (t, y), k1 = f(t, y) given: the step whose Euler error would be
+ * about the tolerance, at most hmax. */
+static double qa_first_step(qa_rk *r, double t, const double *y, const double *p, double hmax) {
+    int i, n = r->n;
+    double d0 = 0.0, d1 = 0.0, d2 = 0.0, h0, h1;
+    for (i = 0; i < n; i++) {
+        double sc = r->atol + r->rtol * fabs(y[i]);
+        d0 = fmax(d0, fabs(y[i]) / sc);
+        d1 = fmax(d1, fabs(r->k1[i]) / sc);
+    }
+    h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
+    h0 = fmin(h0, hmax);
+    for (i = 0; i < n; i++) r->ys[i] = y[i] + h0 * r->k1[i];
+    qa_f_eval(r, t + h0, r->ys, p, r->k2);
+    for (i = 0; i < n; i++) {
+        double sc = r->atol + r->rtol * fabs(y[i]);
+        d2 = fmax(d2, fabs(r->k2[i] - r->k1[i]) / sc);
+    }
+    d2 /= h0;
+    h1 = (fmax(d1, d2) <= 1e-15) ? fmax(1e-6, h0 * 1e-3) : pow(0.01 / fmax(d1, d2), 0.2);
+    return fmin(fmin(100.0 * h0, h1), hmax);
+}
+
+/* The next step size after one of error err (PI control; Hairer's dopri5 constants). */
+static double qa_next_h(qa_rk *r, double h, double err, int accepted) {
+    const double beta = 0.04, expo = 0.2 - 0.75 * beta, safe = 0.9;
+    double fac11 = pow(err > 0.0 ? err : 1e-10, expo), fac;
+    if (accepted) {
+        fac = fac11 / pow(r->errold, beta);
+        fac = fmax(0.1, fmin(5.0, fac / safe));
+        r->errold = fmax(err, 1e-4);
+        return h / fac;
+    }
+    return h / fmin(5.0, fac11 / safe);
+}
+
+typedef struct {
+    int nx;                 /* states of the loop (written to X) */
+    int nq;                 /* + 1 with the guard */
+    int np;                 /* p = [d; theta] */
+    int nd;                 /* held inputs */
+    double bound;
+    const unsigned char *bounded;
+} qa_shape;
+
+/* A row's check: not finite anywhere, or a bounded state beyond the bound. */
+static int qa_row_event(const qa_shape *s, const double *x) {
+    int i;
+    for (i = 0; i < s->nx; i++) {
+        double v = x[i];
+        if (!isfinite(v)) return 1;
+        if (s->bounded[i] && fabs(v) > s->bound) return 1;
+    }
+    return 0;
+}
+
+/* Integrate from (t, y) to tb with inputs p, writing the output rows grid[*next..] that fall
+ * in (t, tb] (the one at tb exactly, the others by dense output) into X (rows of nx) and the
+ * guard's value there into Q. On return t == tb unless failed. */
+static int qa_segment(qa_rk *r, const qa_shape *s, double *t, double *y, const double *p,
+                      double tb, double *h, const double *grid, int n_out, int *next,
+                      double *X, double *Q, long max_steps, double *fail_t) {
+    int n = r->n, i;
+    long steps_here = 0;
+    qa_f_eval(r, *t, y, p, r->k1);             /* inputs may have jumped at *t */
+    while (*t < tb) {
+        double hh = *h, err;
+        int last = 0;
+        if (*t + 1.01 * hh >= tb) { hh = tb - *t; last = 1; }   /* no sliver of a step */
+        if (hh <= 1e-14 * fmax(1.0, fabs(*t))) {
+            if (last) { *t = tb; break; }           /* a boundary closer than t resolves */
+            *fail_t = *t;
+            return QA_UNDERFLOW;
+        }
+        err = qa_try(r, *t, y, p, hh);
+        if (++steps_here > max_steps) {     /* per output interval, as CVODES counts */
+            *fail_t = *t;
+            return QA_MAX_STEPS;
+        }
+        if (err <= 1.0 || !isfinite(err)) {
+            double t_new = last ? tb : *t + hh;
+            /* rows inside the step, by dense output; the row at the step's end exactly */
+            int prepared = 0;
+            while (grid && *next < n_out
+                   && grid[*next] <= t_new + 1e-12 * fmax(1.0, fabs(t_new))) {
+                double *row = X + (size_t) (*next) * s->nx;
+                if (fabs(grid[*next] - t_new) <= 1e-12 * fmax(1.0, fabs(t_new))) {
+                    memcpy(row, r->y5, sizeof(double) * s->nx);
+                    if (Q) Q[*next] = s->nq > s->nx ? r->y5[s->nx] : 0.0;
+                } else {
+                    if (!prepared) { qa_dense_prepare(r, y, hh); prepared = 1; }
+                    qa_dense(r, (grid[*next] - *t) / hh, r->ys);
+                    memcpy(row, r->ys, sizeof(double) * s->nx);
+                    if (Q) Q[*next] = s->nq > s->nx ? r->ys[s->nx] : 0.0;
+                }
+                (*next)++;
+                steps_here = 0;
+                if (qa_row_event(s, row)) {
+                    memcpy(y, r->y5, sizeof(double) * n);
+                    *t = t_new;
+                    return QA_EVENT;
+                }
+                if (Q && s->nq > s->nx && *next >= 2 && Q[*next - 1] - Q[*next - 2] > 0.0) {
+                    memcpy(y, r->y5, sizeof(double) * n);
+                    *t = t_new;
+                    return QA_SINGULAR;
+                }
+            }
+            memcpy(y, r->y5, sizeof(double) * n);
+            memcpy(r->k1, r->k7, sizeof(double) * n);        /* first same as last */
+            *t = t_new;
+            if (isfinite(err)) {       /* not finite: the next row shows it; keep h */
+                /* a step cut short at a boundary keeps the size proposed before it */
+                double hn = qa_next_h(r, hh, err, 1);
+                if (!last || hn > *h) *h = hn;
+            }
+        } else {
+            r->nrej++;
+            *h = qa_next_h(r, hh, err, 0);
+        }
+    }
+    return QA_OK;
+}
+
+static int qa_signals(int which, int rows, const double *grid, const double *X, int n_hold,
+                      const double *D, const double *theta, double *S);
+
+#ifndef QA_SAMPLED
+/* The continuous loop over the output grid.
+ *   grid[n_out]; x0[nx]; D[n_hold * nd] the held inputs of each output interval (n_hold 1:
+ *   held over the whole run) ; theta[np - nd]; breaks[n_breaks] sorted times inside
+ *   (grid[0], grid[n_out-1]) where the right-hand side jumps (events); bounded[nx];
+ *   out: X[n_out * nx], Q[n_out] (the guard's integral; may be NULL without a guard),
+ *   S[n_out * ns] (signals: which 0 none, 1 the metrics' subset, 2 all),
+ *   stats[4] = steps, rejected, evaluations, rows written; fail_t.
+ * Returns a status (QA_*). */
+int qa_run(int n_out, const double *grid, const double *x0, int n_hold, const double *D,
+           const double *theta, int n_breaks, const double *breaks, double rtol,
+           double atol, long max_steps, double bound, const unsigned char *bounded,
+           double *X, double *Q, int which, double *S, long *stats, double *fail_t) {
+    qa_rk r;
+    qa_shape s;
+    double *y, *p, t, h;
+    int next = 1, status = QA_OK, k, b = 0;
+    s.nx = QA_NX; s.nq = QA_NQ; s.nd = QA_ND; s.np = QA_NP; s.bound = bound;
+    s.bounded = bounded;
+    if (!qa_rk_alloc(&r, QA_NQ) || !qa_work_alloc(&r.wk, qa_f_work)) return QA_NO_MEMORY;
+    r.f = qa_f; r.rtol = rtol; r.atol = atol;
+    y = (double *) calloc(QA_NQ + QA_NP + 1, sizeof(double));
+    p = y + QA_NQ;
+    memcpy(y, x0, sizeof(double) * QA_NX);
+    if (QA_NQ > QA_NX) y[QA_NX] = 0.0;
+    memcpy(p + QA_ND, theta, sizeof(double) * QA_NTH);
+    memcpy(X, x0, sizeof(double) * QA_NX);
+    if (Q) Q[0] = 0.0;
+    t = grid[0];
+    memcpy(p, D, sizeof(double) * QA_ND);
+    qa_f_eval(&r, t, y, p, r.k1);
+    h = qa_first_step(&r, t, y, p, grid[n_out - 1] - grid[0]);
+    if (qa_row_event(&s, X)) { status = QA_EVENT; goto done; }
+    if (n_hold > 1) {          /* a segment per output interval, its own inputs */
+        for (k = 0; k + 1 < n_out && status == QA_OK; k++) {
+            double tb = grid[k + 1];
+            memcpy(p, D + (size_t) k * QA_ND, sizeof(double) * QA_ND);
+            while (b < n_breaks && breaks[b] <= t) b++;
+            while (status == QA_OK && b < n_breaks && breaks[b] < tb) {
+                status = qa_segment(&r, &s, &t, y, p, breaks[b], &h, grid, n_out, &next, X,
+                                    Q, max_steps, fail_t);
+                b++;
+            }
+            if (status == QA_OK)
+                status = qa_segment(&r, &s, &t, y, p, tb, &h, grid, n_out, &next, X, Q,
+                                    max_steps, fail_t);
+        }
+    } else {                   /* one input over the run: segments between the events */
+        double tend = grid[n_out - 1];
+        while (status == QA_OK && b < n_breaks) {
+            if (breaks[b] > t && breaks[b] < tend)
+                status = qa_segment(&r, &s, &t, y, p, breaks[b], &h, grid, n_out, &next, X,
+                                    Q, max_steps, fail_t);
+            b++;
+        }
+        if (status == QA_OK)
+            status = qa_segment(&r, &s, &t, y, p, tend, &h, grid, n_out, &next, X, Q,
+                                max_steps, fail_t);
+    }
+done:
+    stats[0] = r.nsteps; stats[1] = r.nrej; stats[2] = r.nfev; stats[3] = next;
+    if (qa_signals(which, next, grid, X, n_hold, D, theta, S) != QA_OK) status = QA_NO_MEMORY;
+    free(y);
+    free(r.k1);
+    qa_work_free(&r.wk);
+    return status;
+}
+#endif
+
+/* The signals at the rows kept, p_k = [d_k; theta] (the last row repeats the last hold). */
+static int qa_signals(int which, int rows, const double *grid, const double *X, int n_hold,
+                      const double *D, const double *theta, double *S) {
+    qa_work ws;
+    double *p;
+    int k;
+    int (*sig)(const casadi_real **, casadi_real **, casadi_int *, casadi_real *, int) =
+        which == 2 ? qa_sig : qa_msig;
+    int ns = which == 2 ? QA_NS : QA_NMS;
+    if (!which || !S) return QA_OK;
+    if (!qa_work_alloc(&ws, which == 2 ? qa_sig_work : qa_msig_work)) return QA_NO_MEMORY;
+    p = (double *) calloc(QA_ND + QA_NTH + 1, sizeof(double));
+    memcpy(p + QA_ND, theta, sizeof(double) * QA_NTH);
+    for (k = 0; k < rows; k++) {
+        double tk = grid[k];
+        int j = n_hold > 1 ? (k < n_hold ? k : n_hold - 1) : 0;
+        memcpy(p, D + (size_t) j * QA_ND, sizeof(double) * QA_ND);
+        ws.arg[0] = &tk; ws.arg[1] = X + (size_t) k * QA_NX; ws.arg[2] = p;
+        ws.res[0] = S + (size_t) k * ns;
+        sig(ws.arg, ws.res, ws.iw, ws.w, 0);
+    }
+    free(p);
+    qa_work_free(&ws);
+    return QA_OK;
+}
+
+#ifdef QA_SAMPLED
+/* The sampled-data loop: at each sample t_k the controller's discrete step (observer
+ * update, law, allocation, saturation: qa_ctrl) on what the sensors give (qa_measure), then
+ * the plant (qa_f, its states and the guard) over [t_k, t_k+1] with the lifts and the held
+ * inputs held. Arrays as in qa_run; H[(n_out - 1) * 8]: the lifts and controls held over
+ * each sample. */
+int qa_run_sampled(int n_out, const double *grid, const double *x0, int n_hold,
+                   const double *D, const double *theta, int n_breaks, const double *breaks,
+                   double rtol, double atol, long max_steps, double bound,
+                   const unsigned char *bounded, double *X, double *Q, double *H, int which,
+                   double *S, long *stats, double *fail_t) {
+    qa_rk r;
+    qa_shape s;
+    qa_work wm, wc, wr;
+    double *y, *pin, *xc, *meas, *ref, *du, *closed, t, h;
+    int k, b = 0, status = QA_OK, rows = 1, dummy = 0;
+    s.nx = QA_NXP; s.nq = QA_NQ; s.nd = QA_ND; s.np = QA_NP; s.bound = bound;
+    s.bounded = bounded;
+    if (!qa_rk_alloc(&r, QA_NQ) || !qa_work_alloc(&r.wk, qa_f_work)
+        || !qa_work_alloc(&wm, qa_measure_work) || !qa_work_alloc(&wc, qa_ctrl_work)
+        || !qa_work_alloc(&wr, qa_ref_work)) return QA_NO_MEMORY;
+    r.f = qa_f; r.rtol = rtol; r.atol = atol;
+    y = (double *) calloc(QA_NQ + QA_NP + QA_NXC + 4 + 12 + 8 + 1, sizeof(double));
+    pin = y + QA_NQ; xc = pin + QA_NP; meas = xc + QA_NXC; ref = meas + 4; du = ref + 12;
+    closed = du + 4;
+    for (k = 0; k < 4; k++) closed[k] = 1.0;
+    memcpy(y, x0, sizeof(double) * QA_NXP);
+    if (QA_NQ > QA_NXP) y[QA_NXP] = 0.0;
+    memcpy(xc, x0 + QA_NXP, sizeof(double) * QA_NXC);
+    memcpy(pin + 4 + QA_ND, theta, sizeof(double) * QA_NTH);
+    memcpy(X, x0, sizeof(double) * QA_NX);
+    if (Q) Q[0] = 0.0;
+    t = grid[0];
+    h = -1.0;
+    {
+        /* the row check covers the whole state: plant and controller */
+        qa_shape all = s; all.nx = QA_NX;
+        if (qa_row_event(&all, X)) { status = QA_EVENT; goto done; }
+    }
+    for (k = 0; k + 1 < n_out && status == QA_OK; k++) {
+        const double *dk = D + (size_t) (n_hold > 1 ? k : 0) * QA_ND;
+        double tk = grid[k], tb = grid[k + 1];
+        double *row = X + (size_t) (k + 1) * QA_NX;
+        wm.arg[0] = y; wm.arg[1] = dk; wm.arg[2] = theta; wm.res[0] = meas;
+        qa_measure(wm.arg, wm.res, wm.iw, wm.w, 0);
+        wr.arg[0] = &tk; wr.res[0] = ref;
+        qa_ref(wr.arg, wr.res, wr.iw, wr.w, 0);
+        wc.arg[0] = &tk; wc.arg[1] = xc; wc.arg[2] = meas; wc.arg[3] = ref; wc.arg[4] = du;
+        wc.arg[5] = closed; wc.arg[6] = theta;
+        wc.res[0] = H + (size_t) k * 8; wc.res[1] = H + (size_t) k * 8 + 4;
+        wc.res[2] = row + QA_NXP;            /* xc_next goes straight into the next row */
+        qa_ctrl(wc.arg, wc.res, wc.iw, wc.w, 0);
+        memcpy(pin, H + (size_t) k * 8, sizeof(double) * 4);
+        memcpy(pin + 4, dk, sizeof(double) * QA_ND);
+        if (h < 0.0) {
+            qa_f_eval(&r, t, y, pin, r.k1);
+            h = qa_first_step(&r, t, y, pin, tb - tk);
+        }
+        while (b < n_breaks && breaks[b] <= t) b++;
+        while (status == QA_OK && b < n_breaks && breaks[b] < tb) {
+            status = qa_segment(&r, &s, &t, y, pin, breaks[b], &h, NULL, 0, &dummy, NULL,
+                                NULL, max_steps, fail_t);
+            b++;
+        }
+        if (status == QA_OK)
+            status = qa_segment(&r, &s, &t, y, pin, tb, &h, NULL, 0, &dummy, NULL, NULL,
+                                max_steps, fail_t);
+        if (status != QA_OK) break;
+        memcpy(row, y, sizeof(double) * QA_NXP);
+        memcpy(xc, row + QA_NXP, sizeof(double) * QA_NXC);
+        if (Q) Q[k + 1] = QA_NQ > QA_NXP ? y[QA_NXP] : 0.0;
+        rows = k + 2;
+        {
+            qa_shape all = s; all.nx = QA_NX;
+            if (qa_row_event(&all, row)) { status = QA_EVENT; break; }
+        }
+        if (Q && QA_NQ > QA_NXP && Q[k + 1] - Q[k] > 0.0) { status = QA_SINGULAR; break; }
+    }
+done:
+    stats[0] = r.nsteps; stats[1] = r.nrej; stats[2] = r.nfev; stats[3] = rows;
+    if (qa_signals(which, rows, grid, X, n_hold, D, theta, S) != QA_OK) status = QA_NO_MEMORY;
+    free(y);
+    free(r.k1);
+    qa_work_free(&r.wk); qa_work_free(&wm); qa_work_free(&wc); qa_work_free(&wr);
+    return status;
+}
+#endif
+
+/* The arithmetic limit's unit, for benchmarks/: n evaluations of the right-hand side at
+ * (t, x, p) (the state nudged each time so that nothing is hoisted out of the loop). */
+double qa_bench_f(long n, double t, const double *x, const double *p) {
+    qa_rk r;
+    double acc = 0.0;
+    long i;
+    if (!qa_rk_alloc(&r, QA_NQ) || !qa_work_alloc(&r.wk, qa_f_work)) return NAN;
+    r.f = qa_f;
+    memcpy(r.ys, x, sizeof(double) * QA_NQ);
+    for (i = 0; i < n; i++) {
+        r.ys[0] = x[0] + 1e-12 * (double) (i & 7);
+        qa_f_eval(&r, t, r.ys, p, r.k2);
+        acc += r.k2[0];
+    }
+    free(r.k1);
+    qa_work_free(&r.wk);
+    return acc;
+}
