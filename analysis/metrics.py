@@ -3,12 +3,13 @@ IAE, ITAE, and the control energy of the rotor lifts."""
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..model.dynamics import CHANNELS
-__all__ = ["StepMetrics", "step_metrics", "trajectory_metrics", "iae_after", "METRIC_UNITS"]
+__all__ = ["StepMetrics", "step_metrics", "step_metrics_rows", "trajectory_metrics", "iae_after",
+           "METRIC_UNITS"]
 
 METRIC_UNITS = {
     "rise_time": "s (10-90 %)", "settling_time": "s (2 % band of the step)",
@@ -33,21 +34,68 @@ def _trapz(y, t) -> float:
     return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t))) if len(t) > 1 else 0.0
 
 
+def _trapz_rows(Y, t) -> np.ndarray:
+    """:func:`_trapz` of every row of ``Y`` (shape (..., n)) over ``t``."""
+    if len(t) < 2:
+        return np.zeros(Y.shape[:-1])
+    return (0.5 * (Y[..., 1:] + Y[..., :-1]) * np.diff(t)).sum(axis=-1)
+
+
 def iae_after(r, t0: float, channel: str = "z") -> float:
     """IAE of ``channel`` from ``t0`` to the end of result ``r`` (SI units times s)."""
     sel = r.t >= t0
     return _trapz(np.abs(r[f"{channel}_ref"][sel] - r[channel][sel]), r.t[sel])
 
 
-def _crossing(t, s, level):
-    """First time the normalised response s crosses ``level`` (linear interpolation)."""
-    idx = np.nonzero(s >= level)[0]
-    if idx.size == 0:
-        return None
-    k = int(idx[0])
-    if k == 0:
-        return float(t[0])
-    return float(t[k - 1] + (level - s[k - 1]) * (t[k] - t[k - 1]) / (s[k] - s[k - 1]))
+def _crossings(t, S, level) -> np.ndarray:
+    """First time each row of the normalised responses S crosses ``level`` (linear
+    interpolation); NaN where it never does."""
+    hit = S >= level
+    k = hit.argmax(axis=-1)
+    rows = np.arange(S.shape[0])
+    km = np.maximum(k - 1, 0)
+    s0, s1 = S[rows, km], S[rows, k]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tc = t[km] + (level - s0) * (t[k] - t[km]) / (s1 - s0)
+    tc = np.where(k == 0, t[0], tc)
+    return np.where(hit.any(axis=-1), tc, np.nan)
+
+
+def step_metrics_rows(t: np.ndarray, Y: np.ndarray, R: np.ndarray, band: float = 0.02
+                      ) -> dict[str, np.ndarray]:
+    """:func:`step_metrics` of every row of ``Y`` against the same row of ``R`` (shape (B, n),
+    one time axis ``t``): a dict of arrays of B values, NaN where :class:`StepMetrics` has
+    None. What a campaign's batch of rows and a single run's metrics both compute."""
+    t = np.asarray(t, float)
+    Y, R = np.atleast_2d(np.asarray(Y, float)), np.atleast_2d(np.asarray(R, float))
+    n = Y.shape[-1]
+    step = R[:, -1] - Y[:, 0]
+    E = R - Y
+    iae = _trapz_rows(np.abs(E), t)
+    itae = _trapz_rows(t * np.abs(E), t)
+    moving = step != 0.0
+    safe = np.where(moving, step, 1.0)[:, None]
+    S = (Y - Y[:, :1]) / safe
+    t10, t90 = _crossings(t, S, 0.1), _crossings(t, S, 0.9)
+    rise = t90 - t10
+    dev = np.abs(E) / np.abs(safe)
+    outside = dev > band
+    last = n - 1 - outside[:, ::-1].argmax(axis=-1)
+    rows = np.arange(Y.shape[0])
+    nxt = np.minimum(last + 1, n - 1)
+    d0, d1 = dev[rows, last], dev[rows, nxt]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        settle = t[last] + (d0 - band) * (t[nxt] - t[last]) / (d0 - d1)
+    settle = np.where(~outside.any(axis=-1), 0.0, np.where(last == n - 1, np.nan, settle))
+    overshoot = np.maximum(0.0, S.max(axis=-1) - 1.0) * 100.0
+    return {"rise_time": np.where(moving, rise, np.nan),
+            "settling_time": np.where(moving, settle, np.nan),
+            "overshoot": np.where(moving, overshoot, 0.0),
+            "steady_state_error": E[:, -1], "iae": iae, "itae": itae}
+
+
+def _value(v: float) -> float | None:
+    return None if np.isnan(v) else float(v)
 
 
 def step_metrics(t: np.ndarray, y: np.ndarray, r: np.ndarray, band: float = 0.02) -> StepMetrics:
@@ -64,33 +112,17 @@ def step_metrics(t: np.ndarray, y: np.ndarray, r: np.ndarray, band: float = 0.02
     >>> round(m.rise_time, 3), round(m.settling_time, 2)
     (2.197, 3.91)
     """
-    t, y, r = (np.asarray(a, float) for a in (t, y, r))
-    step = r[-1] - y[0]
-    e = r - y
-    iae = _trapz(np.abs(e), t)
-    itae = _trapz(t * np.abs(e), t)
-    if step == 0.0:
-        return StepMetrics(None, None, 0.0, float(e[-1]), iae, itae)
-    s = (y - y[0]) / step
-    t10, t90 = _crossing(t, s, 0.1), _crossing(t, s, 0.9)
-    rise = None if t10 is None or t90 is None else t90 - t10
-    dev = np.abs(e) / abs(step)
-    outside = np.nonzero(dev > band)[0]
-    if outside.size == 0:
-        settle = 0.0
-    elif outside[-1] == len(t) - 1:
-        settle = None
-    else:
-        k = int(outside[-1])
-        settle = float(t[k] + (dev[k] - band) * (t[k + 1] - t[k]) / (dev[k] - dev[k + 1]))
-    overshoot = max(0.0, float(s.max()) - 1.0) * 100.0
-    return StepMetrics(rise, settle, overshoot, float(e[-1]), iae, itae)
+    m = step_metrics_rows(t, y, r, band)
+    return StepMetrics(**{k: _value(v[0]) for k, v in m.items()})
 
 
 def trajectory_metrics(result) -> dict:
     """Per-channel :class:`StepMetrics` and the control energy of a :class:`SimResult`."""
     t = result.t
-    out = {ch: asdict(step_metrics(t, result[ch], result[f"{ch}_ref"])) for ch in CHANNELS}
+    ys = np.vstack([result[ch] for ch in CHANNELS])
+    rs = np.vstack([result[f"{ch}_ref"] for ch in CHANNELS])
+    m = step_metrics_rows(t, ys, rs)          # the four channels as one batch
+    out = {ch: {k: _value(v[i]) for k, v in m.items()} for i, ch in enumerate(CHANNELS)}
     lifts = np.vstack([result[n] for n in ("L1", "L2", "L3", "L4")])
     out["control_energy"] = _trapz((lifts ** 2).sum(axis=0), t)
     out["peak_lift"] = float(lifts.max())

@@ -23,7 +23,7 @@ from ..validation import InputError
 import casadi as ca
 
 __all__ = ["cache_dir", "private_cache_dir", "compiled_dae", "compiled_function",
-           "build_library", "c_compiler"]
+           "build_library", "c_compiler", "native_flags", "cpu_signature"]
 
 FLAGS = ("-O2", "-fPIC", "-shared", "-fno-semantic-interposition")
 
@@ -92,18 +92,46 @@ def c_compiler() -> str | None:
     return shutil.which("cc") or shutil.which("gcc")
 
 
-def build_library(name: str, src: str) -> Path:
+@functools.lru_cache(maxsize=1)
+def cpu_signature() -> str | None:
+    """What ``-march=native`` compiles for, as a hash (Linux: the CPU's model and flags), so
+    that a cache shared by machines of other CPUs (a home folder on a cluster) never hands
+    one code for another's instructions; None where it cannot be read (then no
+    ``-march=native``)."""
+    try:
+        with open("/proc/cpuinfo", encoding="ascii", errors="replace") as fh:
+            info = fh.read(1 << 20)
+    except OSError:
+        return None
+    keep = [ln for ln in info.splitlines() if ln.startswith(("model name", "flags"))][:2]
+    return hashlib.sha1("\n".join(keep).encode()).hexdigest()[:12] if keep else None
+
+
+def native_flags() -> tuple:
+    """The flags for code that only this machine runs: ``-O3 -march=native`` (measured: the
+    whole-run integrators 10-20 % faster), keyed by :func:`cpu_signature`; nothing more
+    where the CPU cannot be identified. ``-ffp-contract=off`` always: with fused
+    multiply-adds the compiler may round one expression differently in two functions (the
+    signals and the metrics' subset of them differed in the last bit), and results would
+    depend on the CPU."""
+    sig = cpu_signature()
+    base = ("-ffp-contract=off",)
+    return base if sig is None else base + ("-O3", "-march=native", f"-DQA_CPU_{sig}")
+
+
+def build_library(name: str, src: str, flags: tuple = ()) -> Path:
     """The shared library of C source ``src``, compiled once and cached under a hash of the
-    source (and the flags and CasADi's version); its recorded SHA-256 is checked before it is
-    handed out, a file that fails the check is rebuilt."""
+    source (and the flags, ``flags`` added to ``FLAGS``, and CasADi's version); its recorded
+    SHA-256 is checked before it is handed out, a file that fails the check is rebuilt."""
     cc = c_compiler()
     if cc is None:
         raise InputError("compiled = True needs a C compiler (cc or gcc) on the PATH")
-    key = hashlib.sha1((src + " ".join(FLAGS) + ca.__version__).encode()).hexdigest()[:20]
+    all_flags = FLAGS + tuple(flags)
+    key = hashlib.sha1((src + " ".join(all_flags) + ca.__version__).encode()).hexdigest()[:20]
     d = private_cache_dir()
     lib = d / f"{name}_{key}.so"
     if not _verified(lib, key):
-        _build(cc, src, name, key, lib)
+        _build(cc, src, name, key, lib, all_flags)
     return lib
 
 
@@ -146,14 +174,14 @@ def _verified(lib: Path, key: str) -> bool:
         return False
 
 
-def _build(cc: str, src: str, name: str, key: str, lib: Path) -> None:
+def _build(cc: str, src: str, name: str, key: str, lib: Path, flags: tuple = FLAGS) -> None:
     """Compile under a temporary name, record its SHA-256, rename it into place."""
     from ..outdir import write_atomic
     with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
         c_file = Path(tmp) / f"{name}.c"
         c_file.write_text(src)
         out = Path(tmp) / lib.name
-        subprocess.run([cc, *FLAGS, "-o", str(out), str(c_file), "-lm"], check=True)
+        subprocess.run([cc, *flags, "-o", str(out), str(c_file), "-lm"], check=True)
         digest = _sha256(out)
         os.replace(out, lib)            # atomic: parallel runs never see half a library
     # Written after the library: a reader between the two sees a mismatch and rebuilds.

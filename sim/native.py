@@ -33,6 +33,14 @@ from .stepping import Run
 __all__ = ["NativeLoop", "native_loop", "native_sampled", "integrate_native",
            "native_available", "breakpoints", "STATUS", "SOLVER"]
 
+# The local error the compiled integrator holds, as a fraction of the run's rtol and atol.
+# At a kink of the right-hand side (a rotor lift entering or leaving saturation, a clamp) the
+# embedded 5(4) estimate under-counts the error of a step across it: at the tolerances
+# themselves the global error reached 40x CVODES' own on random Case-1 scenarios (11 of 60
+# above 2x); at a twentieth it stayed at most 0.86x over 300 (median 0.03x), for about 1.8x
+# the steps. tests/test_sim_native.py holds the 2x bound.
+TOLERANCE_FACTOR = 0.05
+
 # What qa_run returns (native_dopri.c).
 STATUS = {0: "ok", 1: "event", 2: "singular", 3: "max_steps", 4: "underflow", 5: "memory"}
 # Horizontal position and velocity drift without bound whenever an attitude is held (they
@@ -40,7 +48,8 @@ STATUS = {0: "ok", 1: "event", 2: "singular", 3: "max_steps", 4: "underflow", 5:
 _DRIFTING = ("x", "y", "vx", "vy")
 
 SOLVER = ("quadadrc.sim.native (compiled Dormand-Prince 5(4), first same as last, dense "
-          "output, PI step control, max norm of |err| / (atol + rtol max(|x|, |x5|)))")
+          "output, PI step control, max norm of |err| / (atol + rtol max(|x|, |x5|)) at "
+          "rtol and atol times 0.05)")
 
 _D = ctypes.POINTER(ctypes.c_double)
 _L = ctypes.POINTER(ctypes.c_long)
@@ -148,7 +157,8 @@ def _build(g, name: str, cg, defines: dict, entry: str, nx: int, nq: int, n_thet
     from .compiled import build_library
     defines = defines | {"QA_NS": len(g.signal_names), "QA_NMS": len(METRIC_SIGNALS)}
     head = "".join(f"#define {k} {v}\n" for k, v in defines.items())
-    lib_path = build_library(name, cg.dump() + "\n" + head + _template())
+    from .compiled import native_flags
+    lib_path = build_library(name, cg.dump() + "\n" + head + _template(), native_flags())
     lib = ctypes.CDLL(str(lib_path))
     run = getattr(lib, entry)
     run.restype = ctypes.c_int
@@ -197,8 +207,8 @@ def integrate_native(cl: ClosedLoop, settings, p: np.ndarray | None = None,
             else native_loop(cl.graph))
     grid = settings.grid()
     n_out = len(grid)
-    rtol = settings.rtol if rtol is None else rtol
-    atol = settings.atol if atol is None else atol
+    rtol = TOLERANCE_FACTOR * (settings.rtol if rtol is None else rtol)
+    atol = TOLERANCE_FACTOR * (settings.atol if atol is None else atol)
     P = np.zeros(N_DIST) if p is None else np.asarray(p, float)
     D = np.ascontiguousarray(pad_held(P.T).T, float).reshape(-1, N_DIST)
     if D.shape[0] not in (1, n_out - 1):

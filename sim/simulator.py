@@ -383,8 +383,11 @@ def assemble(cl: ClosedLoop, settings: SimSettings, main: Run, p: np.ndarray | N
         # A dopri or compiled run is checked against CVODES: a second, independent
         # integrator.
         vm = "adams" if settings.method == "dopri" else settings.method
-        tight = integrate(cl, settings, p, rtol=settings.rtol / f, atol=settings.atol / f,
-                          method=vm, native=False)
+        # ... on the graph itself, not on code compiled from it (an independent check, and
+        # no second library to build for a compiled run).
+        plain_settings = dataclasses.replace(settings, compiled=False)
+        tight = integrate(cl, plain_settings, p, rtol=settings.rtol / f,
+                          atol=settings.atol / f, method=vm, native=False)
         meta["verification"] = _deviation(X, tight.X, cl.state_names, cl.n_plant, settings, tight,
                                           vm)
     return SimResult(columns=ordered, metadata=meta)
