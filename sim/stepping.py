@@ -25,7 +25,16 @@ __all__ = ["CVODES_METHODS", "METHODS", "BLOCK", "Run", "numpy_call", "cvodes_op
            "interval_step", "accumulate", "trajectory", "onestep_stats"]
 
 CVODES_METHODS = {
-    "adams": {"linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional"},
+    # Adams at most order 5: above it the method's stability region shrinks below the
+    # observers' fast poles (about -3 w0), and CVODES' order selection, having climbed to
+    # order 7-12, is held to steps that stability (not accuracy) allows, at about one
+    # evaluation a step: Case 1 LADRC took 2549 evaluations at 5 kg and 2983 at 6 kg against
+    # 1143-1436 at the other loads. At order 5 it takes 1114-1179 at every load of 0-6 kg,
+    # with the same error against an rtol 1e-12 solution (7e-7 at most, 5.9e-7 before).
+    # CasADi's CVODES option is "max_order" ("max_multistep_order" is IDAS' and does nothing
+    # here).
+    "adams": {"linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional",
+              "max_order": 5},
     "bdf": {"linear_multistep_method": "bdf", "nonlinear_solver_iteration": "newton"},
 }
 METHODS = (*CVODES_METHODS, "dopri")
