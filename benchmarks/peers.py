@@ -132,12 +132,18 @@ def bench_case1(name, repeat, quick):
     # The same with the right-hand side compiled to C (cached on disk after the first build).
     t0 = time.perf_counter()
     scc = prepare(1, name, compiled=True)
-    integrate(scc.closed_loop, scc.settings)
+    integrate(scc.closed_loop, scc.settings, native=False)
     build_c = time.perf_counter() - t0
-    tc, resc = _median_time(lambda: integrate(scc.closed_loop, scc.settings).X[-1], repeat)
+    tc, resc = _median_time(lambda: integrate(scc.closed_loop, scc.settings,
+                                              native=False).X[-1], repeat)
     rows.append({"case": f"Case 1, {name}", "method": "quadadrc CVODES, compiled RHS (disk cache)",
                  "wall_ms": 1e3 * tc, "build_plus_first_ms": 1e3 * build_c,
                  "error": _err(resc, ref), "rtf": 10.0 / tc})
+    # compiled=True: the whole run in one compiled call (sim/native.py)
+    tn, resn = _median_time(lambda: integrate(scc.closed_loop, scc.settings).X[-1], repeat)
+    rows.append({"case": f"Case 1, {name}", "method": "quadadrc compiled=True (whole-run "
+                 "Dormand-Prince in C)", "wall_ms": 1e3 * tn, "error": _err(resn, ref),
+                 "rtf": 10.0 / tn})
     if name == "ladrc":
         f = numpy_ladrc_rhs(cl)
         xt = cl.x0 + 0.01 * np.arange(cl.n_states)
@@ -210,7 +216,7 @@ def bench_other(repeat):
              ("sampled data 1 kHz, bp-aladrc", 1, "bp-aladrc", {"ts": 0.001}))
     configs = (("quadadrc CVODES adams (default), restarted per interval", "adams", False),
                ("quadadrc dopri 5(4), one-step", "dopri", False),
-               ("quadadrc dopri 5(4), compiled step (disk cache)", "dopri", True))
+               ("quadadrc compiled=True (whole run in C, disk cache)", "dopri", True))
     old_cache = os.environ.get("QUADADRC_CACHE")
     with tempfile.TemporaryDirectory() as cache:
         os.environ["QUADADRC_CACHE"] = cache
