@@ -8,8 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.dynamics import CHANNELS
-__all__ = ["StepMetrics", "step_metrics", "step_metrics_rows", "trajectory_metrics", "iae_after",
-           "METRIC_UNITS"]
+__all__ = ["StepMetrics", "step_metrics", "step_metrics_rows", "run_metrics",
+           "trajectory_metrics", "iae_after", "METRIC_UNITS"]
 
 METRIC_UNITS = {
     "rise_time": "s (10-90 %)", "settling_time": "s (2 % band of the step)",
@@ -116,16 +116,31 @@ def step_metrics(t: np.ndarray, y: np.ndarray, r: np.ndarray, band: float = 0.02
     return StepMetrics(**{k: _value(v[0]) for k, v in m.items()})
 
 
+def run_metrics(t: np.ndarray, ys: np.ndarray, rs: np.ndarray, lifts: np.ndarray
+                ) -> list[dict]:
+    """The metrics of B runs on one time axis: ``ys`` and ``rs`` the outputs and references
+    of the four channels (B, 4, n), ``lifts`` the rotor lifts (B, 4, n); per run the dict
+    :func:`trajectory_metrics` gives (without status and units). Every run's numbers are
+    those of the run alone (the work is row by row), computed for the batch at once."""
+    B, _, n = ys.shape
+    m = step_metrics_rows(t, ys.reshape(B * 4, n), rs.reshape(B * 4, n))
+    out = []
+    for b in range(B):
+        d = {ch: {k: _value(v[4 * b + i]) for k, v in m.items()}
+             for i, ch in enumerate(CHANNELS)}
+        d["control_energy"] = _trapz((lifts[b] ** 2).sum(axis=0), t)
+        d["peak_lift"] = float(lifts[b].max())
+        out.append(d)
+    return out
+
+
 def trajectory_metrics(result) -> dict:
     """Per-channel :class:`StepMetrics` and the control energy of a :class:`SimResult`."""
     t = result.t
     ys = np.vstack([result[ch] for ch in CHANNELS])
     rs = np.vstack([result[f"{ch}_ref"] for ch in CHANNELS])
-    m = step_metrics_rows(t, ys, rs)          # the four channels as one batch
-    out = {ch: {k: _value(v[i]) for k, v in m.items()} for i, ch in enumerate(CHANNELS)}
     lifts = np.vstack([result[n] for n in ("L1", "L2", "L3", "L4")])
-    out["control_energy"] = _trapz((lifts ** 2).sum(axis=0), t)
-    out["peak_lift"] = float(lifts.max())
+    out = run_metrics(t, ys[None], rs[None], lifts[None])[0]
     ver = result.metadata.get("verification")
     if ver:
         out["verification_deviation"] = ver.get("max_deviation")

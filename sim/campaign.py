@@ -437,10 +437,75 @@ def _valid_row(r) -> bool:
 
 def run_chunk(c: Campaign, chunk: list[Scenario]) -> list[dict]:
     """The rows of a batch of scenarios, in order (a local worker's or a Dask task's work):
-    the structure's graph is built at most once in this process, every scenario runs on it."""
+    the structure's graph is built at most once in this process, every scenario runs on it.
+    Compiled scenarios (``compiled = true``) of one structure and settings run in one
+    compiled call (sim/native.py ``integrate_batch``), their metrics computed together; a
+    row is still exactly that of a single run (a scenario whose run stops early takes the
+    single path)."""
     _keep_large_blocks()
     load_imports(c.imports)
-    return [run_scenario(c, sc) for sc in chunk]
+    rows: list = [None] * len(chunk)
+    groups: dict = {}
+    for i, sc in enumerate(chunk):
+        s = _batchable(c, sc)
+        if s is None:
+            rows[i] = run_scenario(c, sc)
+        else:
+            key = (id(s.closed_loop.graph), s.settings,
+                   None if s.disturbance is None else np.shape(s.disturbance))
+            groups.setdefault(key, []).append((i, sc, s))
+    for members in groups.values():
+        for (i, sc, s), row in zip(members, _batch_rows(c, members)):
+            rows[i] = row
+    return rows
+
+
+def _batchable(c: Campaign, sc: Scenario):
+    """The prepared scenario when its run can join a compiled batch, else None (then
+    :func:`run_scenario` runs it, errors included)."""
+    from .api import prepare
+    from .simulator import uses_native
+    if (c.fixed | sc.params).get("compiled") is not True:
+        return None            # not compiled: no batch (and no second prepare)
+    try:
+        s = prepare(c.case, c.controller, seed=sc.seed, **(c.fixed | sc.params))
+    except Exception:
+        return None            # run_scenario makes the error row
+    st = s.settings
+    return s if uses_native(st) and st.ts is None and not st.verify else None
+
+
+def _batch_rows(c: Campaign, members) -> list[dict]:
+    from ..analysis.metrics import run_metrics
+    from ..model.dynamics import CHANNELS
+    from .closed_loop import METRIC_SIGNALS
+    from .native import integrate_batch
+    s0 = members[0][2]
+    names = s0.closed_loop.state_names
+    cols = [names.index(ch) for ch in CHANNELS]
+    runs = integrate_batch([(s.closed_loop, s.disturbance) for _, _, s in members],
+                           s0.settings, cols)
+    grid = s0.settings.grid()
+    whole = [k for k, r in enumerate(runs) if r.status == "ok" and r.rows == len(grid)]
+    ref = [METRIC_SIGNALS.index(f"{ch}_ref") for ch in CHANNELS]
+    lift = [METRIC_SIGNALS.index(n) for n in ("L1", "L2", "L3", "L4")]
+    metrics = {}
+    if whole:
+        ys = np.stack([runs[k].columns.T for k in whole])
+        rs = np.stack([runs[k].metric_signals[:, ref].T for k in whole])
+        ls = np.stack([runs[k].metric_signals[:, lift].T for k in whole])
+        metrics = dict(zip(whole, run_metrics(grid, ys, rs, ls)))
+    out = []
+    for k, (_, sc, s) in enumerate(members):
+        if k not in metrics:              # stopped early: the single path says how
+            out.append(run_scenario(c, sc))
+            continue
+        cl = s.closed_loop
+        out.append({"id": sc.id, "params": sc.params, "seed": sc.seed, "spec": spec_hash(c),
+                    "status": "ok", "reason": None, "metrics": metrics[k] | {"status": "ok"},
+                    "kinematics": cl.vehicle.kinematics,
+                    "allocation": cl.controller.allocation})
+    return out
 
 
 _MALLOC_TUNED = False

@@ -31,7 +31,7 @@ from .closed_loop import METRIC_SIGNALS, N_DIST, ClosedLoop, ClosedLoopGraph
 from .stepping import Run
 
 __all__ = ["NativeLoop", "native_loop", "native_sampled", "integrate_native",
-           "native_available", "breakpoints", "STATUS", "SOLVER"]
+           "integrate_batch", "BatchRun", "native_available", "breakpoints", "STATUS", "SOLVER"]
 
 # The local error the compiled integrator holds, as a fraction of the run's rtol and atol.
 # At a kink of the right-hand side (a rotor lift entering or leaving saturation, a clamp) the
@@ -54,6 +54,7 @@ SOLVER = ("quadadrc.sim.native (compiled Dormand-Prince 5(4), first same as last
 _D = ctypes.POINTER(ctypes.c_double)
 _L = ctypes.POINTER(ctypes.c_long)
 _U8 = ctypes.POINTER(ctypes.c_ubyte)
+_I = ctypes.POINTER(ctypes.c_int)
 
 
 @dataclass(frozen=True)
@@ -71,6 +72,7 @@ class NativeLoop:
     nms: int               # the metrics' signals
     bounded: np.ndarray    # uint8 per state: checked against the divergence bound
     guard: bool            # the rigid body's singularity guard is integrated (as one state)
+    batch: object = None   # the C entry qa_run_batch (continuous loops)
 
 
 def native_available() -> bool:
@@ -170,10 +172,18 @@ def _build(g, name: str, cg, defines: dict, entry: str, nx: int, nq: int, n_thet
         run.argtypes = [ctypes.c_int, _D, _D, ctypes.c_int, _D, _D, ctypes.c_int, _D,
                         ctypes.c_double, ctypes.c_double, ctypes.c_long, ctypes.c_double, _U8,
                         _D, _D, _D, ctypes.c_int, _D, _L, _D]
+    batch = None
+    if entry == "qa_run":
+        batch = lib.qa_run_batch
+        batch.restype = ctypes.c_int
+        batch.argtypes = [ctypes.c_int, ctypes.c_int, _D, _D, ctypes.c_int, _D, _D,
+                          ctypes.c_int, _D, _I, ctypes.c_double, ctypes.c_double,
+                          ctypes.c_long, ctypes.c_double, _U8, ctypes.c_int, _I, _D, _D, _L,
+                          _D, _I]
     bounded = np.array([n not in _DRIFTING for n in g.state_names], np.uint8)
     return NativeLoop(run=run, path=lib_path, nx=nx, nq=nq, nd=N_DIST, n_theta=n_theta,
                       ns=len(g.signal_names), nms=len(METRIC_SIGNALS), bounded=bounded,
-                      guard=guard)
+                      guard=guard, batch=batch)
 
 
 def _ptr(a: np.ndarray | None, kind=_D):
@@ -247,3 +257,67 @@ def integrate_native(cl: ClosedLoop, settings, p: np.ndarray | None = None,
               excursion=None if Q is None else np.diff(Q[:n_done]), solver=SOLVER,
               rows_checked=status in (0, 2, 3, 4))
     return run, (None if S is None else S[:n_done])
+
+
+@dataclass(frozen=True)
+class BatchRun:
+    """One run of :func:`integrate_batch`: its status (``STATUS``), the rows written, the
+    output columns asked for and the metrics' signals at them, its statistics."""
+
+    status: str
+    rows: int
+    columns: np.ndarray          # (rows, len(cols))
+    metric_signals: np.ndarray   # (rows, len(METRIC_SIGNALS))
+    stats: dict
+    fail_t: float
+
+
+def integrate_batch(items, settings, cols: list[int]) -> list[BatchRun]:
+    """Runs of one structure and one settings in one compiled call: ``items`` is a list of
+    (closed loop, held inputs or None) sharing ``settings`` and their graph, with held inputs
+    of one shape; ``cols`` the state columns to return. What a campaign's batch of rows
+    needs (their metrics), without a call from Python per run."""
+    from .closed_loop import pad_held
+    cl0 = items[0][0]
+    loop = native_loop(cl0.graph)
+    grid = settings.grid()
+    n_out, B = len(grid), len(items)
+    Ds = []
+    for _, p in items:
+        P = np.zeros(N_DIST) if p is None else np.asarray(p, float)
+        Ds.append(np.ascontiguousarray(pad_held(P.T).T, float).reshape(-1, N_DIST))
+    n_hold = Ds[0].shape[0]
+    if any(d.shape[0] != n_hold for d in Ds) or n_hold not in (1, n_out - 1):
+        raise ValueError("the runs of a batch hold their inputs over one grid")
+    D = np.ascontiguousarray(np.stack(Ds))
+    TH = np.ascontiguousarray(np.stack([cl.theta for cl, _ in items]), float)
+    X0 = np.ascontiguousarray(np.stack([cl.x0 for cl, _ in items]), float)
+    brks = [breakpoints(cl, settings.t_final) for cl, _ in items]
+    mb = max(1, max(len(b) for b in brks))
+    BRK = np.full((B, mb), np.inf)
+    for i, b in enumerate(brks):
+        BRK[i, :len(b)] = b
+    NBRK = np.array([len(b) for b in brks], np.intc)
+    c = np.ascontiguousarray(cols, np.intc)
+    OUTC = np.empty((B, n_out, len(c)))
+    SM = np.empty((B, n_out, loop.nms))
+    STATS = np.zeros((B, 4), np.int64)
+    FAIL = np.full(B, np.nan)
+    STATUS = np.zeros(B, np.intc)
+    rtol = TOLERANCE_FACTOR * settings.rtol
+    atol = TOLERANCE_FACTOR * settings.atol
+    loop.batch(B, n_out, _ptr(grid), _ptr(X0), n_hold, _ptr(D), _ptr(TH), mb, _ptr(BRK),
+               _ptr(NBRK, _I), rtol, atol, int(settings.max_num_steps),
+               float(settings.divergence_bound), _ptr(loop.bounded, _U8), len(c), _ptr(c, _I),
+               _ptr(OUTC), _ptr(SM), _ptr(STATS, _L), _ptr(FAIL), _ptr(STATUS, _I))
+    out = []
+    for b in range(B):
+        rows = int(STATS[b, 3])
+        out.append(BatchRun(status=STATUS_NAMES.get(int(STATUS[b]), "memory"), rows=rows,
+                            columns=OUTC[b, :rows], metric_signals=SM[b, :rows],
+                            stats={"nsteps": int(STATS[b, 0]), "nrejected": int(STATS[b, 1]),
+                                   "nfevals": int(STATS[b, 2])}, fail_t=float(FAIL[b])))
+    return out
+
+
+STATUS_NAMES = STATUS

@@ -482,3 +482,36 @@ double qa_bench_f(long n, double t, const double *x, const double *p) {
     qa_work_free(&r.wk);
     return acc;
 }
+
+#ifndef QA_SAMPLED
+/* B runs of one structure in one call (a campaign's batch): run b starts at X0[b], holds
+ * D[b] (n_hold rows each), has the numbers TH[b] and its own NBRK[b] events BRK[b]
+ * (max_breaks a row). Out: for each run the chosen state columns cols[ncols] at every row
+ * (OUTC, B x n_out x ncols) and the metrics' signals (SM, B x n_out x QA_NMS), its stats,
+ * failure time and status (rows written: STATS[4 b + 3]). */
+int qa_run_batch(int B, int n_out, const double *grid, const double *X0, int n_hold,
+                 const double *D, const double *TH, int max_breaks, const double *BRK,
+                 const int *NBRK, double rtol, double atol, long max_steps, double bound,
+                 const unsigned char *bounded, int ncols, const int *cols, double *OUTC,
+                 double *SM, long *STATS, double *FAIL, int *STATUS) {
+    int b, k, j;
+    double *X = (double *) malloc(sizeof(double) * (size_t) n_out * QA_NX);
+    double *Q = QA_NQ > QA_NX ? (double *) malloc(sizeof(double) * (size_t) n_out) : NULL;
+    if (!X || (QA_NQ > QA_NX && !Q)) return QA_NO_MEMORY;
+    for (b = 0; b < B; b++) {
+        long *st = STATS + 4 * (size_t) b;
+        int rows;
+        STATUS[b] = qa_run(n_out, grid, X0 + (size_t) b * QA_NX, n_hold,
+                           D + (size_t) b * n_hold * QA_ND, TH + (size_t) b * QA_NTH, NBRK[b],
+                           BRK + (size_t) b * max_breaks, rtol, atol, max_steps, bound,
+                           bounded, X, Q, 1, SM + (size_t) b * n_out * QA_NMS, st, FAIL + b);
+        rows = (int) st[3];
+        for (k = 0; k < rows; k++)
+            for (j = 0; j < ncols; j++)
+                OUTC[((size_t) b * n_out + k) * ncols + j] = X[(size_t) k * QA_NX + cols[j]];
+    }
+    free(X);
+    free(Q);
+    return QA_OK;
+}
+#endif
