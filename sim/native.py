@@ -90,7 +90,6 @@ def native_loop(g: ClosedLoopGraph) -> NativeLoop:
     first use, then taken from the graph and the disk cache)."""
     if "continuous" in g.cache.native:
         return g.cache.native["continuous"]
-    from .compiled import build_library
     t, x, p = g.dae["t"], g.dae["x"], g.dae["p"]
     nx = x.numel()
     guard = g.dae.get("quad")
@@ -303,21 +302,19 @@ def integrate_batch(items, settings, cols: list[int]) -> list[BatchRun]:
     SM = np.empty((B, n_out, loop.nms))
     STATS = np.zeros((B, 4), np.int64)
     FAIL = np.full(B, np.nan)
-    STATUS = np.zeros(B, np.intc)
+    STATUS_ = np.zeros(B, np.intc)
     rtol = TOLERANCE_FACTOR * settings.rtol
     atol = TOLERANCE_FACTOR * settings.atol
     loop.batch(B, n_out, _ptr(grid), _ptr(X0), n_hold, _ptr(D), _ptr(TH), mb, _ptr(BRK),
                _ptr(NBRK, _I), rtol, atol, int(settings.max_num_steps),
                float(settings.divergence_bound), _ptr(loop.bounded, _U8), len(c), _ptr(c, _I),
-               _ptr(OUTC), _ptr(SM), _ptr(STATS, _L), _ptr(FAIL), _ptr(STATUS, _I))
+               _ptr(OUTC), _ptr(SM), _ptr(STATS, _L), _ptr(FAIL), _ptr(STATUS_, _I))
     out = []
     for b in range(B):
         rows = int(STATS[b, 3])
-        out.append(BatchRun(status=STATUS_NAMES.get(int(STATUS[b]), "memory"), rows=rows,
+        out.append(BatchRun(status=STATUS.get(int(STATUS_[b]), "memory"), rows=rows,
                             columns=OUTC[b, :rows], metric_signals=SM[b, :rows],
                             stats={"nsteps": int(STATS[b, 0]), "nrejected": int(STATS[b, 1]),
                                    "nfevals": int(STATS[b, 2])}, fail_t=float(FAIL[b])))
     return out
 
-
-STATUS_NAMES = STATUS
