@@ -29,7 +29,6 @@ import ctypes
 import json
 import os
 import platform
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -39,6 +38,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import quadadrc  # noqa: E402
+from user_calls import bench_first_call  # noqa: E402
 from quadadrc.sim import native  # noqa: E402
 from quadadrc.sim.api import prepare  # noqa: E402
 from quadadrc.sim.simulator import integrate, scaled_deviation  # noqa: E402
@@ -146,15 +146,6 @@ def bench_simulate(name: str, repeat: int) -> dict:
             "ms": 1e3 * t["simulate"], "peer_ms": peer_t}
 
 
-def bench_first_call(name: str) -> dict:
-    code = ("import time; t0 = time.perf_counter(); import quadadrc; "
-            f"quadadrc.simulate(1, {name!r}, compiled=True); print(time.perf_counter() - t0)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True).stdout
-    return {"row": f"first call of a process, {name}, compiled, cache warm (import included)",
-            "ms": 1e3 * float(out.split()[-1])}
-
-
 def bench_campaign(name: str, n: int) -> dict:
     spec = {"name": "bench", "controller": name, "fixed": {"compiled": True},
             "grid": {"load_mass": list(np.round(np.linspace(0.0, 6.0, n), 9))}}
@@ -198,7 +189,7 @@ def main() -> None:
         rows += bench_case1(name, repeat)
     for name in ("ladrc", "bp-aladrc"):
         rows.append(bench_simulate(name, repeat * 4))
-        rows.append(bench_first_call(name))
+        rows.append(bench_first_call(name, compiled=True))
     n = 2000 if a.quick else 20000
     rows += [bench_campaign("ladrc", n), bench_campaign("bp-aladrc", n // 4)]
     rows += bench_rtf(repeat)

@@ -60,12 +60,14 @@ def bench_simulate(name: str, compiled: bool, repeat: int) -> dict:
             "rtf_integration": 10.0 / alone}
 
 
-def bench_first_call(name: str) -> dict:
+def bench_first_call(name: str, compiled: bool = False) -> dict:
     code = ("import time; t0 = time.perf_counter(); import quadadrc; "
-            f"quadadrc.simulate(1, {name!r}); print(time.perf_counter() - t0)")
+            f"quadadrc.simulate(1, {name!r}, compiled={compiled}); "
+            "print(time.perf_counter() - t0)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
-    return {"row": f"first call of a process, Case 1, {name} (import included)",
+    return {"row": f"first call of a process, Case 1, {name}"
+                   + (", compiled, cache warm" if compiled else "") + " (import included)",
             "call_ms": 1e3 * float(out.split()[-1])}
 
 

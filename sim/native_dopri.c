@@ -281,6 +281,24 @@ static int qa_segment(qa_rk *r, const qa_shape *s, double *t, double *y, const d
 static int qa_signals(int which, int rows, const double *grid, const double *X, int n_hold,
                       const double *D, const double *theta, double *S);
 
+/* From t to tb with inputs p, a segment boundary at each event breaks[*b..] inside (t, tb)
+ * (the right-hand side jumps there); *b moves past the events used. */
+static int qa_through(qa_rk *r, const qa_shape *s, double *t, double *y, const double *p,
+                      double tb, double *h, const double *grid, int n_out, int *next,
+                      double *X, double *Q, long max_steps, double *fail_t,
+                      const double *breaks, int n_breaks, int *b) {
+    int status = QA_OK;
+    while (*b < n_breaks && breaks[*b] <= *t) (*b)++;
+    while (status == QA_OK && *b < n_breaks && breaks[*b] < tb) {
+        status = qa_segment(r, s, t, y, p, breaks[*b], h, grid, n_out, next, X, Q, max_steps,
+                            fail_t);
+        (*b)++;
+    }
+    if (status == QA_OK)
+        status = qa_segment(r, s, t, y, p, tb, h, grid, n_out, next, X, Q, max_steps, fail_t);
+    return status;
+}
+
 #ifndef QA_SAMPLED
 /* The continuous loop over the output grid.
  *   grid[n_out]; x0[nx]; D[n_hold * nd] the held inputs of each output interval (n_hold 1:
@@ -316,29 +334,13 @@ int qa_run(int n_out, const double *grid, const double *x0, int n_hold, const do
     if (qa_row_event(&s, X)) { status = QA_EVENT; goto done; }
     if (n_hold > 1) {          /* a segment per output interval, its own inputs */
         for (k = 0; k + 1 < n_out && status == QA_OK; k++) {
-            double tb = grid[k + 1];
             memcpy(p, D + (size_t) k * QA_ND, sizeof(double) * QA_ND);
-            while (b < n_breaks && breaks[b] <= t) b++;
-            while (status == QA_OK && b < n_breaks && breaks[b] < tb) {
-                status = qa_segment(&r, &s, &t, y, p, breaks[b], &h, grid, n_out, &next, X,
-                                    Q, max_steps, fail_t);
-                b++;
-            }
-            if (status == QA_OK)
-                status = qa_segment(&r, &s, &t, y, p, tb, &h, grid, n_out, &next, X, Q,
-                                    max_steps, fail_t);
+            status = qa_through(&r, &s, &t, y, p, grid[k + 1], &h, grid, n_out, &next, X, Q,
+                                max_steps, fail_t, breaks, n_breaks, &b);
         }
     } else {                   /* one input over the run: segments between the events */
-        double tend = grid[n_out - 1];
-        while (status == QA_OK && b < n_breaks) {
-            if (breaks[b] > t && breaks[b] < tend)
-                status = qa_segment(&r, &s, &t, y, p, breaks[b], &h, grid, n_out, &next, X,
-                                    Q, max_steps, fail_t);
-            b++;
-        }
-        if (status == QA_OK)
-            status = qa_segment(&r, &s, &t, y, p, tend, &h, grid, n_out, &next, X, Q,
-                                max_steps, fail_t);
+        status = qa_through(&r, &s, &t, y, p, grid[n_out - 1], &h, grid, n_out, &next, X, Q,
+                            max_steps, fail_t, breaks, n_breaks, &b);
     }
 done:
     stats[0] = r.nsteps; stats[1] = r.nrej; stats[2] = r.nfev; stats[3] = next;
@@ -434,15 +436,8 @@ int qa_run_sampled(int n_out, const double *grid, const double *x0, int n_hold,
             qa_f_eval(&r, t, y, pin, r.k1);
             h = qa_first_step(&r, t, y, pin, tb - tk);
         }
-        while (b < n_breaks && breaks[b] <= t) b++;
-        while (status == QA_OK && b < n_breaks && breaks[b] < tb) {
-            status = qa_segment(&r, &s, &t, y, pin, breaks[b], &h, NULL, 0, &dummy, NULL,
-                                NULL, max_steps, fail_t);
-            b++;
-        }
-        if (status == QA_OK)
-            status = qa_segment(&r, &s, &t, y, pin, tb, &h, NULL, 0, &dummy, NULL, NULL,
-                                max_steps, fail_t);
+        status = qa_through(&r, &s, &t, y, pin, tb, &h, NULL, 0, &dummy, NULL, NULL,
+                            max_steps, fail_t, breaks, n_breaks, &b);
         if (status != QA_OK) break;
         memcpy(row, y, sizeof(double) * QA_NXP);
         memcpy(xc, row + QA_NXP, sizeof(double) * QA_NXC);
