@@ -25,6 +25,14 @@ def section_reproducibility(ctx: ReportContext) -> Section:
                   "by max(1, max |x|) per state; times are this machine's, uncompiled."),
         Table(["noise hold", "CVODES [s]", "dopri [s]", "dopri steps / interval",
                "max scaled deviation"], _integrator_rows(ctx)),
+        Paragraph("The compiled path (`compiled=True`, sim/native.py: the whole run in one call "
+                  "of compiled C, Dormand-Prince 5(4) with dense output, its local error held at "
+                  "1/20 of rtol and atol) against CVODES, the reference every number of this "
+                  "report comes from, on the cases' comparison sets: the largest scaled "
+                  "deviation of the outputs over the run, and both integrations' times on this "
+                  "machine."),
+        Table(["run", "CVODES [ms]", "compiled [ms]", "max scaled deviation (z, φ, θ, ψ)"],
+              _compiled_rows(ctx)),
         Code("make report    # this report\nmake test      # the test suite\n"
              "quadadrc simulate --case 2 --controller all --out out --verify --seed 0"),
     ])
@@ -47,4 +55,28 @@ def _integrator_rows(ctx: ReportContext) -> list[list[str]]:
                      fmt(cv.metadata["integrator"]["wall_time_s"]),
                      fmt(dp.metadata["integrator"]["wall_time_s"]),
                      fmt(st["nsteps"] / st["intervals"]), f"{dev:.1e}"])
+    return rows
+
+
+def _compiled_rows(ctx: ReportContext) -> list[list[str]]:
+    import numpy as np
+
+    from ...sim.api import prepare
+    from ...sim.cases import CASES
+    from ...sim.native import native_available
+    from ...sim.simulator import scaled_deviation
+    if not native_available():
+        return [["(no C compiler on this machine: the compiled path was not run)", "", "", ""]]
+    rows = []
+    outs = ("z", "phi", "theta", "psi")
+    for case in (1, 2, 3):
+        for name in CASES[case].controllers:
+            cv = ctx.result(case, name, save=False)
+            fast = prepare(case, name, compiled=True).run()
+            fast = prepare(case, name, compiled=True).run()       # the library built: its time
+            a, b = (np.column_stack([r[o] for o in outs]) for r in (fast, cv))
+            rows.append([f"Case {case}, {name}",
+                         fmt(1e3 * cv.metadata["integrator"]["wall_time_s"]),
+                         fmt(1e3 * fast.metadata["integrator"]["wall_time_s"]),
+                         f"{scaled_deviation(a, b).max():.1e}"])
     return rows
