@@ -7,10 +7,9 @@ Rows:
 - the arithmetic limit of a Case-1 run: the compiled right-hand side's measured cost times
   the evaluations a Dormand-Prince 5(4) integration needs at rtol 1e-8, atol 1e-10 (max
   norm): the numba peer's count for ladrc; for bp-aladrc (nobody writes its 201 states by
-  hand) the count of the same method at the same tolerance, quadadrc's own integrator with
-  its tolerance factor set to 1;
-- the integration: quadadrc compiled (at its tolerance factor, 0.05), the same at factor 1,
-  the numba peer (benchmarks/numba_peer.py) at 1e-8 and at the tolerance that reaches
+  hand) the count of quadadrc's own compiled run (the same method at the same tolerance,
+  its kink location's evaluations included);
+- the integration: quadadrc compiled, the numba peer (benchmarks/numba_peer.py) at 1e-8 and at the tolerance that reaches
   quadadrc's accuracy, and CVODES (the interpreted default);
 - ``simulate(compiled=True)`` in a loop, a new load each call, and the first call of a new
   process with the compile cache warm;
@@ -72,13 +71,8 @@ def rhs_ns(cl) -> float:
     return 1e9 * min(best) / n
 
 
-def _native(cl, st, factor):
-    old = native.TOLERANCE_FACTOR
-    native.TOLERANCE_FACTOR = factor
-    try:
-        return native.integrate_native(cl, st)[0]
-    finally:
-        native.TOLERANCE_FACTOR = old
+def _native(cl, st):
+    return native.integrate_native(cl, st)[0]
 
 
 def bench_case1(name: str, repeat: int) -> list[dict]:
@@ -86,11 +80,9 @@ def bench_case1(name: str, repeat: int) -> list[dict]:
     cl, st = sc.closed_loop, sc.settings
     ref = integrate(cl, st, rtol=1e-12, atol=1e-14, native=False).X
     cv = integrate(cl, st, native=False)
-    fast = _native(cl, st, native.TOLERANCE_FACTOR)
-    at1 = _native(cl, st, 1.0)
+    fast = _native(cl, st)
     ns = rhs_ns(cl)
-    fns = {"compiled": lambda: _native(cl, st, native.TOLERANCE_FACTOR),
-           "compiled_factor1": lambda: _native(cl, st, 1.0),
+    fns = {"compiled": lambda: _native(cl, st),
            "cvodes": lambda: integrate(cl, st, native=False)}
     peer = None
     if name == "ladrc":
@@ -109,20 +101,16 @@ def bench_case1(name: str, repeat: int) -> list[dict]:
             fns["numba_1e-8"] = lambda: npr.run_peer(cl, st, 1e-8, 1e-10)
             fns["numba_equal"] = lambda: npr.run_peer(cl, st, tol, tol / 100)
     t = _interleaved(fns, repeat)
-    evals_limit = peer["evals_1e-8"] if peer else at1.stats["nfevals"]
+    evals_limit = peer["evals_1e-8"] if peer else fast.stats["nfevals"]
     limit_ms = 1e-6 * ns * evals_limit
     rows = [{"row": f"Case 1 {name}: the arithmetic limit", "rhs_ns": ns,
              "evaluations": evals_limit, "ms": limit_ms,
              "evaluations_from": "numba peer at 1e-8" if peer else
-                                 "Dormand-Prince at 1e-8 (quadadrc's, factor 1)"},
-            {"row": f"Case 1 {name}: compiled (tolerance factor "
-                    f"{native.TOLERANCE_FACTOR:g})", "ms": 1e3 * t["compiled"],
+                                 "Dormand-Prince at 1e-8 (quadadrc's compiled run)"},
+            {"row": f"Case 1 {name}: compiled", "ms": 1e3 * t["compiled"],
              "evaluations": fast.stats["nfevals"],
              "error": float(scaled_deviation(fast.X, ref).max()),
              "x_limit": 1e3 * t["compiled"] / limit_ms},
-            {"row": f"Case 1 {name}: compiled at factor 1", "ms": 1e3 * t["compiled_factor1"],
-             "evaluations": at1.stats["nfevals"],
-             "error": float(scaled_deviation(at1.X, ref).max())},
             {"row": f"Case 1 {name}: CVODES (interpreted, default)", "ms": 1e3 * t["cvodes"],
              "evaluations": cv.stats.get("nfevals"),
              "error": float(scaled_deviation(cv.X, ref).max())}]

@@ -33,14 +33,6 @@ from .stepping import Run
 __all__ = ["NativeLoop", "native_loop", "native_sampled", "integrate_native",
            "integrate_batch", "BatchRun", "native_available", "breakpoints", "STATUS", "SOLVER"]
 
-# The local error the compiled integrator holds, as a fraction of the run's rtol and atol.
-# At a kink of the right-hand side (a rotor lift entering or leaving saturation, a clamp) the
-# embedded 5(4) estimate under-counts the error of a step across it: at the tolerances
-# themselves the global error reached 40x CVODES' own on random Case-1 scenarios (11 of 60
-# above 2x); at a twentieth it stayed at most 0.86x over 300 (median 0.03x), for about 1.8x
-# the steps. tests/test_sim_native.py holds the 2x bound.
-TOLERANCE_FACTOR = 0.05
-
 # What qa_run returns (native_dopri.c).
 STATUS = {0: "ok", 1: "event", 2: "singular", 3: "max_steps", 4: "underflow", 5: "memory"}
 # Horizontal position and velocity drift without bound whenever an attitude is held (they
@@ -48,8 +40,8 @@ STATUS = {0: "ok", 1: "event", 2: "singular", 3: "max_steps", 4: "underflow", 5:
 _DRIFTING = ("x", "y", "vx", "vy")
 
 SOLVER = ("quadadrc.sim.native (compiled Dormand-Prince 5(4), first same as last, dense "
-          "output, PI step control, max norm of |err| / (atol + rtol max(|x|, |x5|)) at "
-          "rtol and atol times 0.05)")
+          "output, PI step control, max norm of |err| / (atol + rtol max(|x|, |x5|)), "
+          "the right-hand side's kinks located as step boundaries)")
 
 _D = ctypes.POINTER(ctypes.c_double)
 _L = ctypes.POINTER(ctypes.c_long)
@@ -93,21 +85,17 @@ def native_loop(g: ClosedLoopGraph) -> NativeLoop:
     t, x, p = g.dae["t"], g.dae["x"], g.dae["p"]
     nx = x.numel()
     guard = g.dae.get("quad")
-    if guard is not None:
-        q = ca.SX.sym("q")
-        f = ca.Function("qa_f", [t, ca.vertcat(x, q), p], [ca.vertcat(g.dae["ode"], guard)])
-    else:
-        f = ca.Function("qa_f", [t, x, p], [g.dae["ode"]])
+    f, nsw = _rhs_with_kinks(t, x, p, g.dae["ode"], guard)
     sig = ca.Function("qa_sig", [t, x, p], [g.signals(t, x, p)])
     msig = ca.Function("qa_msig", [t, x, p], [g.metric_signals(t, x, p)])
     cg = ca.CodeGenerator("qa_native.c", {"with_header": False})
     for fn in (f, sig, msig):
         cg.add(fn)
     n_theta = p.numel() - N_DIST
-    defines = {"QA_NX": nx, "QA_NQ": f.size1_in(1), "QA_ND": N_DIST, "QA_NP": p.numel(),
-               "QA_NTH": n_theta}
-    loop = _build(g, "qa_native", cg, defines, "qa_run", nx, f.size1_in(1), n_theta,
-                  guard is not None)
+    nq = f.size1_in(1)
+    defines = {"QA_NX": nx, "QA_NQ": nq, "QA_ND": N_DIST, "QA_NP": p.numel(),
+               "QA_NTH": n_theta, "QA_NSW": nsw}
+    loop = _build(g, "qa_native", cg, defines, "qa_run", nx, nq, n_theta, guard is not None)
     g.cache.native["continuous"] = loop
     return loop
 
@@ -122,13 +110,8 @@ def native_sampled(cl: ClosedLoop, ts: float, discretization: str) -> NativeLoop
     from .sampled import sampled_parts
     parts = sampled_parts(cl, ts, discretization)
     t, xp, pin = parts.plant.sx_in()
-    rhs = parts.plant(t, xp, pin)
-    if parts.guard is not None:
-        q = ca.SX.sym("q")
-        f = ca.Function("qa_f", [t, ca.vertcat(xp, q), pin],
-                        [ca.vertcat(rhs, parts.guard(t, xp, pin))])
-    else:
-        f = ca.Function("qa_f", [t, xp, pin], [rhs])
+    f, nsw = _rhs_with_kinks(t, xp, pin, parts.plant(t, xp, pin),
+                             None if parts.guard is None else parts.guard(t, xp, pin))
     tt, x, p = g.dae["t"], g.dae["x"], g.dae["p"]
     cg = ca.CodeGenerator("qa_sampled.c", {"with_header": False})
     for fn in (f, ca.Function("qa_sig", [tt, x, p], [g.signals(tt, x, p)]),
@@ -140,11 +123,75 @@ def native_sampled(cl: ClosedLoop, ts: float, discretization: str) -> NativeLoop
     nxp = cl.n_plant
     defines = {"QA_SAMPLED": 1, "QA_NX": cl.n_states, "QA_NXP": nxp, "QA_NXC": cl.n_states - nxp,
                "QA_NQ": f.size1_in(1), "QA_ND": N_DIST, "QA_NP": pin.numel(),
-               "QA_NTH": n_theta}
+               "QA_NTH": n_theta, "QA_NSW": nsw}
     loop = _build(g, "qa_sampled", cg, defines, "qa_run_sampled", cl.n_states,
                   f.size1_in(1), n_theta, parts.guard is not None)
     g.cache.native[key] = loop
     return loop
+
+
+# Locate the right-hand side's kinks (a rotor lift entering or leaving saturation, a clamp,
+# a projection) as step boundaries (native_dopri.c). Without, the embedded 5(4) estimate
+# under-counts the error of a step across one: at the run's tolerances the global error
+# reached 40x CVODES' own on random Case-1 scenarios (11 of 60 above 2x), and it took a
+# twentieth of the tolerances (1.8x the steps) to stay below. With them, at the tolerances
+# themselves: at most 0.28x over 100 random scenarios (median 0.02x), in about two thirds the
+# evaluations of that twentieth. tests/test_sim_native.py holds the 2x bound.
+KINKS = True
+
+
+def switching_functions(expr: ca.SX, x: ca.SX) -> list:
+    """The switching functions of ``expr``'s kinks in the state ``x``, found by walking its
+    expression graph (each once): for every fmin and fmax a - b, for every fabs its
+    argument, and for every conditional (``if_else``) its condition as +1 / -1 -- the branch
+    taken, not the comparisons inside it (a projection's ``rate > 0`` changes sign all the
+    time while its ``value >= hi`` keeps the branch). Only those that depend on ``x``: where
+    one changes sign the right-hand side switches branch, and the integrator puts a step
+    boundary there."""
+    if not KINKS:
+        return []
+    seen, out = set(), {}
+    stack = [expr[i] for i in range(expr.numel())]
+    while stack:
+        e = stack.pop()
+        h = e.element_hash()
+        if h in seen:
+            continue
+        seen.add(h)
+        n = e.n_dep()
+        if n == 0:
+            continue
+        op = e.op()
+        s = None
+        if op in (ca.OP_FMIN, ca.OP_FMAX):
+            s = e.dep(0) - e.dep(1)
+        elif op == ca.OP_FABS:
+            s = e.dep(0)
+        elif op == ca.OP_IF_ELSE_ZERO:
+            c = e.dep(0)
+            if ca.depends_on(c, x):
+                out.setdefault(("c", c.element_hash()), 2 * c - 1)
+            stack.append(e.dep(1))      # the value: its own kinks; the condition: done
+            continue
+        if s is not None and ca.depends_on(s, x):
+            out.setdefault(s.element_hash() if s.n_dep() else h, s)
+        stack.extend(e.dep(k) for k in range(n))
+    return list(out.values())
+
+
+def _rhs_with_kinks(t, x, p, ode, guard) -> tuple[ca.Function, int]:
+    """``qa_f(t, x_a, p) -> [x'; guard; kinks]``: the right-hand side (with the rigid body's
+    guard as one more state, x_a = [x; q], when there is one) and then its switching
+    functions, which are its own subexpressions (so their values at every stage cost no
+    second evaluation); and how many switching functions there are."""
+    xa = x
+    out = ode
+    if guard is not None:
+        xa = ca.vertcat(x, ca.SX.sym("q"))
+        out = ca.vertcat(ode, guard)
+    sw = switching_functions(out, xa)
+    f = ca.Function("qa_f", [t, xa, p], [ca.vertcat(out, *sw)])
+    return f, len(sw)
 
 
 def _renamed(fn: ca.Function, name: str) -> ca.Function:
@@ -216,8 +263,8 @@ def integrate_native(cl: ClosedLoop, settings, p: np.ndarray | None = None,
             else native_loop(cl.graph))
     grid = settings.grid()
     n_out = len(grid)
-    rtol = TOLERANCE_FACTOR * (settings.rtol if rtol is None else rtol)
-    atol = TOLERANCE_FACTOR * (settings.atol if atol is None else atol)
+    rtol = settings.rtol if rtol is None else rtol
+    atol = settings.atol if atol is None else atol
     P = np.zeros(N_DIST) if p is None else np.asarray(p, float)
     D = np.ascontiguousarray(pad_held(P.T).T, float).reshape(-1, N_DIST)
     if D.shape[0] not in (1, n_out - 1):
@@ -228,7 +275,7 @@ def integrate_native(cl: ClosedLoop, settings, p: np.ndarray | None = None,
     X = np.empty((n_out, loop.nx))
     Q = np.empty(n_out) if loop.guard else None
     S = np.empty((n_out, loop.ns if which == 2 else loop.nms)) if which else None
-    stats = np.zeros(4, np.int64)
+    stats = np.zeros(5, np.int64)
     fail_t = ctypes.c_double(np.nan)
     H = np.full((n_out - 1, 8), np.nan) if sampled else None
     head = (n_out, _ptr(grid), _ptr(x0), D.shape[0], _ptr(D), _ptr(theta), len(brk),
@@ -248,7 +295,8 @@ def integrate_native(cl: ClosedLoop, settings, p: np.ndarray | None = None,
                5: "out of memory"}[status]
         failure = {"t": float(fail_t.value), "reason": f"the compiled Dormand-Prince "
                    f"integrator stopped: {why}"}
-    st = {"nsteps": int(stats[0]), "nrejected": int(stats[1]), "nfevals": int(stats[2])}
+    st = {"nsteps": int(stats[0]), "nrejected": int(stats[1]), "nfevals": int(stats[2]),
+          "kinks": int(stats[4])}
     if sampled:
         st = {"samples": n_done - 1} | st
     run = Run(X=X[:n_done], stats=st, failure=failure, wall_s=wall,
@@ -300,11 +348,11 @@ def integrate_batch(items, settings, cols: list[int]) -> list[BatchRun]:
     c = np.ascontiguousarray(cols, np.intc)
     OUTC = np.empty((B, n_out, len(c)))
     SM = np.empty((B, n_out, loop.nms))
-    STATS = np.zeros((B, 4), np.int64)
+    STATS = np.zeros((B, 5), np.int64)
     FAIL = np.full(B, np.nan)
     STATUS_ = np.zeros(B, np.intc)
-    rtol = TOLERANCE_FACTOR * settings.rtol
-    atol = TOLERANCE_FACTOR * settings.atol
+    rtol = settings.rtol
+    atol = settings.atol
     loop.batch(B, n_out, _ptr(grid), _ptr(X0), n_hold, _ptr(D), _ptr(TH), mb, _ptr(BRK),
                _ptr(NBRK, _I), rtol, atol, int(settings.max_num_steps),
                float(settings.divergence_bound), _ptr(loop.bounded, _U8), len(c), _ptr(c, _I),

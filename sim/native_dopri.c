@@ -34,6 +34,13 @@
 #define QA_MAX_STEPS 3
 #define QA_UNDERFLOW 4
 #define QA_NO_MEMORY 5
+#ifndef QA_MAX_EVENTS
+#define QA_MAX_EVENTS 16        /* kinks located per output interval; beyond (chattering),
+                                   steps cross them */
+#endif
+#ifndef QA_NSW
+#define QA_NSW 0
+#endif
 
 typedef struct {
     const casadi_real **arg;
@@ -80,20 +87,41 @@ typedef struct {
     int (*f)(const casadi_real **, casadi_real **, casadi_int *, casadi_real *, int);
     double *k1, *k2, *k3, *k4, *k5, *k6, *k7, *ys, *y5, *rc;   /* stages, work, dense */
     double rtol, atol;
-    long nfev, nsteps, nrej;
+    long nfev, nsteps, nrej, nevents;
     double errold;
+    /* Kinks: the switching functions of the right-hand side (the arguments of its fmin,
+     * fmax, comparisons and fabs, as a - b). qa_f returns them after the derivatives (they
+     * are its own subexpressions): a stage buffer holds n derivatives and then nsw values,
+     * so k1's tail is their value at the step's start, k7's at the trial end. */
+    int nsw;
 } qa_rk;
 
-static int qa_rk_alloc(qa_rk *r, int n) {
+static int qa_rk_alloc(qa_rk *r, int n, int nsw) {
+    size_t m = (size_t) n + (size_t) nsw;           /* a stage: derivatives, then kinks */
     r->n = n;
-    r->k1 = (double *) calloc((size_t) n * 14 + 1, sizeof(double));
+    r->nsw = nsw;
+    r->k1 = (double *) calloc(7 * m + 7 * (size_t) n + 1, sizeof(double));
     if (!r->k1) return 0;
-    r->k2 = r->k1 + n; r->k3 = r->k2 + n; r->k4 = r->k3 + n; r->k5 = r->k4 + n;
-    r->k6 = r->k5 + n; r->k7 = r->k6 + n; r->ys = r->k7 + n; r->y5 = r->ys + n;
+    r->k2 = r->k1 + m; r->k3 = r->k2 + m; r->k4 = r->k3 + m; r->k5 = r->k4 + m;
+    r->k6 = r->k5 + m; r->k7 = r->k6 + m; r->ys = r->k7 + m; r->y5 = r->ys + n;
     r->rc = r->y5 + n;                                            /* 5 n: rcont1..5 */
-    r->nfev = r->nsteps = r->nrej = 0;
+    r->nfev = r->nsteps = r->nrej = r->nevents = 0;
     r->errold = 1e-4;
     return 1;
+}
+
+static void qa_rk_free(qa_rk *r) {
+    free(r->k1);
+    qa_work_free(&r->wk);
+}
+
+/* Whether a switching function changed sign between stage buffers a and b (strictly: a
+ * value at zero, on the surface, is no crossing). */
+static int qa_crossed(const qa_rk *r, const double *a, const double *b) {
+    int i;
+    for (i = 0; i < r->nsw; i++)
+        if (a[r->n + i] * b[r->n + i] < 0.0) return 1;
+    return 0;
 }
 
 static void qa_f_eval(qa_rk *r, double t, const double *x, const double *p, double *xdot) {
@@ -218,11 +246,14 @@ static int qa_segment(qa_rk *r, const qa_shape *s, double *t, double *y, const d
                       double *X, double *Q, long max_steps, double *fail_t) {
     int n = r->n, i;
     long steps_here = 0;
+    int events_here = 0, forced = 0;
     qa_f_eval(r, *t, y, p, r->k1);             /* inputs may have jumped at *t */
     while (*t < tb) {
         double hh = *h, err;
         int last = 0;
-        if (*t + 1.01 * hh >= tb) { hh = tb - *t; last = 1; }   /* no sliver of a step */
+        /* no sliver of a step before tb (but a step cut at a kink is taken as cut) */
+        if (*t + (forced ? 1.0 : 1.01) * hh >= tb) { hh = tb - *t; last = 1; }
+        forced = 0;
         if (hh <= 1e-14 * fmax(1.0, fabs(*t))) {
             if (last) { *t = tb; break; }           /* a boundary closer than t resolves */
             *fail_t = *t;
@@ -232,6 +263,51 @@ static int qa_segment(qa_rk *r, const qa_shape *s, double *t, double *y, const d
         if (++steps_here > max_steps) {     /* per output interval, as CVODES counts */
             *fail_t = *t;
             return QA_MAX_STEPS;
+        }
+        if ((err <= 1.0 || !isfinite(err)) && r->nsw && events_here < QA_MAX_EVENTS
+            && qa_crossed(r, r->k1, r->k7)) {
+            /* A kink inside the step (a switching function changed sign): the step is taken
+             * again to just past the first crossing, so that no step straddles one (the
+             * embedded estimate under-counts the error of a step across a kink). The
+             * crossing: the earliest linear estimate over the functions that changed sign,
+             * refined on the continuous extension by bisection. */
+            int i, it;
+            double lo = 0.0, hi = 1.0;
+            for (i = 0; i < r->nsw; i++) {
+                double a = r->k1[r->n + i], b = r->k7[r->n + i];
+                if (a * b < 0.0) hi = fmin(hi, a / (a - b));
+            }
+            hi = fmin(1.0, hi * 1.05 + 1e-6);        /* the linear estimate, padded */
+            qa_dense_prepare(r, y, hh);
+            for (it = 0; it < 48; it++) {
+                double mid;
+                if (it == 0) {
+                    mid = hi;                      /* is the padded estimate past it? */
+                } else {
+                    /* to 1e-4 of the step: what a step straddles then (a sliver past the
+                     * kink) is below its error estimate's reach */
+                    if (hi - lo <= 1e-4) break;
+                    mid = 0.5 * (lo + hi);
+                }
+                qa_dense(r, mid, r->ys);
+                qa_f_eval(r, *t + mid * hh, r->ys, p, r->k2);
+                if (qa_crossed(r, r->k1, r->k2)) hi = mid;
+                else if (it == 0) hi = 1.0, lo = mid;   /* not yet: bisect above it */
+                else lo = mid;
+            }
+            /* a kink at the very start (a state on the surface) or at the very end is no
+             * straddle: the sliver is below what the step's error can see. Nor is one within
+             * 1e-9 s: a loop that slides along a jump of its right-hand side (a projection
+             * held at its bound) would otherwise be chased in ever shorter steps toward the
+             * surface (Zeno) until the step underflows; there the error control takes over,
+             * as without kinks. */
+            if (hi < 1.0 - 1e-9 && hi > 1e-6 && hi * hh > 1e-9 * fmax(1.0, fabs(*t))) {
+                *h = hi * hh;                /* again, to just past the kink */
+                forced = 1;
+                events_here++;
+                r->nevents++;
+                continue;
+            }
         }
         if (err <= 1.0 || !isfinite(err)) {
             double t_new = last ? tb : *t + hh;
@@ -251,6 +327,7 @@ static int qa_segment(qa_rk *r, const qa_shape *s, double *t, double *y, const d
                 }
                 (*next)++;
                 steps_here = 0;
+                events_here = 0;
                 if (qa_row_event(s, row)) {
                     memcpy(y, r->y5, sizeof(double) * n);
                     *t = t_new;
@@ -263,7 +340,7 @@ static int qa_segment(qa_rk *r, const qa_shape *s, double *t, double *y, const d
                 }
             }
             memcpy(y, r->y5, sizeof(double) * n);
-            memcpy(r->k1, r->k7, sizeof(double) * n);        /* first same as last */
+            memcpy(r->k1, r->k7, sizeof(double) * ((size_t) n + r->nsw));  /* FSAL */
             *t = t_new;
             if (isfinite(err)) {       /* not finite: the next row shows it; keep h */
                 /* a step cut short at a boundary keeps the size proposed before it */
@@ -306,7 +383,7 @@ static int qa_through(qa_rk *r, const qa_shape *s, double *t, double *y, const d
  *   (grid[0], grid[n_out-1]) where the right-hand side jumps (events); bounded[nx];
  *   out: X[n_out * nx], Q[n_out] (the guard's integral; may be NULL without a guard),
  *   S[n_out * ns] (signals: which 0 none, 1 the metrics' subset, 2 all),
- *   stats[4] = steps, rejected, evaluations, rows written; fail_t.
+ *   stats[5] = steps, rejected, evaluations, rows written, kinks located; fail_t.
  * Returns a status (QA_*). */
 int qa_run(int n_out, const double *grid, const double *x0, int n_hold, const double *D,
            const double *theta, int n_breaks, const double *breaks, double rtol,
@@ -318,7 +395,8 @@ int qa_run(int n_out, const double *grid, const double *x0, int n_hold, const do
     int next = 1, status = QA_OK, k, b = 0;
     s.nx = QA_NX; s.nq = QA_NQ; s.nd = QA_ND; s.np = QA_NP; s.bound = bound;
     s.bounded = bounded;
-    if (!qa_rk_alloc(&r, QA_NQ) || !qa_work_alloc(&r.wk, qa_f_work)) return QA_NO_MEMORY;
+    if (!qa_rk_alloc(&r, QA_NQ, QA_NSW) || !qa_work_alloc(&r.wk, qa_f_work))
+        return QA_NO_MEMORY;
     r.f = qa_f; r.rtol = rtol; r.atol = atol;
     y = (double *) calloc(QA_NQ + QA_NP + 1, sizeof(double));
     p = y + QA_NQ;
@@ -344,10 +422,10 @@ int qa_run(int n_out, const double *grid, const double *x0, int n_hold, const do
     }
 done:
     stats[0] = r.nsteps; stats[1] = r.nrej; stats[2] = r.nfev; stats[3] = next;
+    stats[4] = r.nevents;
     if (qa_signals(which, next, grid, X, n_hold, D, theta, S) != QA_OK) status = QA_NO_MEMORY;
     free(y);
-    free(r.k1);
-    qa_work_free(&r.wk);
+    qa_rk_free(&r);
     return status;
 }
 #endif
@@ -396,7 +474,7 @@ int qa_run_sampled(int n_out, const double *grid, const double *x0, int n_hold,
     int k, b = 0, status = QA_OK, rows = 1, dummy = 0;
     s.nx = QA_NXP; s.nq = QA_NQ; s.nd = QA_ND; s.np = QA_NP; s.bound = bound;
     s.bounded = bounded;
-    if (!qa_rk_alloc(&r, QA_NQ) || !qa_work_alloc(&r.wk, qa_f_work)
+    if (!qa_rk_alloc(&r, QA_NQ, QA_NSW) || !qa_work_alloc(&r.wk, qa_f_work)
         || !qa_work_alloc(&wm, qa_measure_work) || !qa_work_alloc(&wc, qa_ctrl_work)
         || !qa_work_alloc(&wr, qa_ref_work)) return QA_NO_MEMORY;
     r.f = qa_f; r.rtol = rtol; r.atol = atol;
@@ -451,10 +529,11 @@ int qa_run_sampled(int n_out, const double *grid, const double *x0, int n_hold,
     }
 done:
     stats[0] = r.nsteps; stats[1] = r.nrej; stats[2] = r.nfev; stats[3] = rows;
+    stats[4] = r.nevents;
     if (qa_signals(which, rows, grid, X, n_hold, D, theta, S) != QA_OK) status = QA_NO_MEMORY;
     free(y);
-    free(r.k1);
-    qa_work_free(&r.wk); qa_work_free(&wm); qa_work_free(&wc); qa_work_free(&wr);
+    qa_rk_free(&r);
+    qa_work_free(&wm); qa_work_free(&wc); qa_work_free(&wr);
     return status;
 }
 #endif
@@ -465,7 +544,7 @@ double qa_bench_f(long n, double t, const double *x, const double *p) {
     qa_rk r;
     double acc = 0.0;
     long i;
-    if (!qa_rk_alloc(&r, QA_NQ) || !qa_work_alloc(&r.wk, qa_f_work)) return NAN;
+    if (!qa_rk_alloc(&r, QA_NQ, QA_NSW) || !qa_work_alloc(&r.wk, qa_f_work)) return NAN;
     r.f = qa_f;
     memcpy(r.ys, x, sizeof(double) * QA_NQ);
     for (i = 0; i < n; i++) {
@@ -473,8 +552,7 @@ double qa_bench_f(long n, double t, const double *x, const double *p) {
         qa_f_eval(&r, t, r.ys, p, r.k2);
         acc += r.k2[0];
     }
-    free(r.k1);
-    qa_work_free(&r.wk);
+    qa_rk_free(&r);
     return acc;
 }
 
@@ -483,7 +561,7 @@ double qa_bench_f(long n, double t, const double *x, const double *p) {
  * D[b] (n_hold rows each), has the numbers TH[b] and its own NBRK[b] events BRK[b]
  * (max_breaks a row). Out: for each run the chosen state columns cols[ncols] at every row
  * (OUTC, B x n_out x ncols) and the metrics' signals (SM, B x n_out x QA_NMS), its stats,
- * failure time and status (rows written: STATS[4 b + 3]). */
+ * failure time and status (rows written: STATS[5 b + 3]). */
 int qa_run_batch(int B, int n_out, const double *grid, const double *X0, int n_hold,
                  const double *D, const double *TH, int max_breaks, const double *BRK,
                  const int *NBRK, double rtol, double atol, long max_steps, double bound,
@@ -494,7 +572,7 @@ int qa_run_batch(int B, int n_out, const double *grid, const double *X0, int n_h
     double *Q = QA_NQ > QA_NX ? (double *) malloc(sizeof(double) * (size_t) n_out) : NULL;
     if (!X || (QA_NQ > QA_NX && !Q)) return QA_NO_MEMORY;
     for (b = 0; b < B; b++) {
-        long *st = STATS + 4 * (size_t) b;
+        long *st = STATS + 5 * (size_t) b;
         int rows;
         STATUS[b] = qa_run(n_out, grid, X0 + (size_t) b * QA_NX, n_hold,
                            D + (size_t) b * n_hold * QA_ND, TH + (size_t) b * QA_NTH, NBRK[b],

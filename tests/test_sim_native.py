@@ -143,3 +143,39 @@ def test_a_compiled_campaign_s_rows_are_single_compiled_runs():
         expected = {k: v for k, v in single.items() if k != "units"}
         assert json.dumps(row["metrics"], sort_keys=True) == json.dumps(expected,
                                                                         sort_keys=True)
+
+
+def test_the_switching_functions_are_the_kinks_in_the_state():
+    import casadi as ca
+
+    from quadadrc.sim.native import switching_functions
+    x, p = ca.SX.sym("x"), ca.SX.sym("p")
+    expr = ca.vertcat(ca.fmin(x, 1.0) + ca.fabs(x - 2.0), ca.if_else(x > 3.0, x * x, 0.0),
+                      ca.fmax(p, 0.5))                  # p's clamp is no kink in time of x
+    fns = ca.Function("s", [x, p], switching_functions(expr, x))
+    # each function's zero is where its kink is, with a sign change across it
+    zeros = sorted(float(z) for z in (1.0, 2.0, 3.0))
+    found = []
+    for k in range(fns.n_out()):
+        f = lambda v, k=k: float(fns(v, 0.0)[k])
+        assert np.sign(f(-10.0)) != np.sign(f(10.0))
+        a, b = -10.0, 10.0
+        for _ in range(60):
+            m = 0.5 * (a + b)
+            a, b = (m, b) if np.sign(f(m)) == np.sign(f(a)) else (a, m)
+        found.append(0.5 * (a + b))
+    assert sorted(found) == pytest.approx(zeros, abs=1e-9)
+
+
+@pytest.mark.parametrize("case, name", [(1, "ladrc"), (1, "bp-aladrc"), (2, "ladrc")])
+def test_every_lift_saturation_entry_and_exit_is_a_located_kink(case, name):
+    # counted on the CVODES trajectory (the reference): a lift clamped where its command is not
+    r = quadadrc.simulate(case, name)
+    changes = sum(int(np.count_nonzero(np.diff((np.abs(r[f"L{k}_cmd"] - r[f"L{k}"]) > 1e-9)
+                                               .astype(int)))) for k in "1234")
+    assert changes >= 1
+    sc = prepare(case, name)
+    run = integrate(sc.closed_loop, sc.settings.__class__(**(sc.settings.__dict__
+                                                               | {"compiled": True})),
+                    sc.disturbance)
+    assert run.stats["kinks"] >= changes

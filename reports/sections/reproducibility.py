@@ -26,8 +26,8 @@ def section_reproducibility(ctx: ReportContext) -> Section:
         Table(["noise hold", "CVODES [s]", "dopri [s]", "dopri steps / interval",
                "max scaled deviation"], _integrator_rows(ctx)),
         Paragraph("The compiled path (`compiled=True`, sim/native.py: the whole run in one call "
-                  "of compiled C, Dormand-Prince 5(4) with dense output, its local error held at "
-                  "1/20 of rtol and atol) against CVODES, the reference every number of this "
+                  "of compiled C, Dormand-Prince 5(4) with dense output at the same rtol and atol, "
+                  "the right-hand side's kinks located as step boundaries) against CVODES, the reference every number of this "
                   "report comes from, on the cases' comparison sets: the largest scaled "
                   "deviation of the outputs over the run, and both integrations' times on this "
                   "machine."),
