@@ -36,11 +36,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import quadadrc  # noqa: E402
-from user_calls import bench_first_call  # noqa: E402
-from quadadrc.sim import native  # noqa: E402
-from quadadrc.sim.api import prepare  # noqa: E402
-from quadadrc.sim.simulator import integrate, scaled_deviation  # noqa: E402
+from quadadrc.sim import native
+from quadadrc.sim.api import prepare
+from quadadrc.sim.simulator import integrate, scaled_deviation
+from user_calls import bench_first_call
+
+import quadadrc
 
 
 def _interleaved(fns: dict, repeat: int) -> dict:
@@ -154,8 +155,8 @@ def bench_rtf(repeat: int) -> list[dict]:
         for name in ("ladrc", "dsadrc", "bp-ladrc", "bp-aladrc"):
             sc = prepare(case, name, compiled=True, **kw)
             integrate(sc.closed_loop, sc.settings, sc.disturbance)
-            t = _interleaved({"c": lambda: integrate(sc.closed_loop, sc.settings,
-                                                     sc.disturbance)}, max(3, repeat // 3))
+            t = _interleaved({"c": lambda sc=sc: integrate(sc.closed_loop, sc.settings,
+                                                           sc.disturbance)}, max(3, repeat // 3))
             rows.append({"row": f"{label}, {name}: integration", "ms": 1e3 * t["c"],
                          "real_time_factor": T / t["c"]})
     return rows

@@ -30,8 +30,18 @@ import numpy as np
 from .closed_loop import METRIC_SIGNALS, N_DIST, ClosedLoop, ClosedLoopGraph
 from .stepping import Run
 
-__all__ = ["NativeLoop", "native_loop", "native_sampled", "integrate_native",
-           "integrate_batch", "BatchRun", "native_available", "breakpoints", "STATUS", "SOLVER"]
+__all__ = [
+    "SOLVER",
+    "STATUS",
+    "BatchRun",
+    "NativeLoop",
+    "breakpoints",
+    "integrate_batch",
+    "integrate_native",
+    "native_available",
+    "native_loop",
+    "native_sampled",
+]
 
 # What qa_run returns (native_dopri.c).
 STATUS = {0: "ok", 1: "event", 2: "singular", 3: "max_steps", 4: "underflow", 5: "memory"}

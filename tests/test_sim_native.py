@@ -12,11 +12,10 @@ import warnings
 
 import numpy as np
 import pytest
-
-import quadadrc
-from quadadrc.controllers import ChannelTuning
 from quadadrc.sim.api import prepare
 from quadadrc.sim.simulator import integrate, scaled_deviation
+
+import quadadrc
 
 pytestmark = pytest.mark.skipif(not (shutil.which("cc") or shutil.which("gcc")),
                                 reason="no C compiler")
@@ -113,8 +112,7 @@ def test_the_signals_are_the_graph_s():
 
 
 def test_without_a_compiler_it_runs_as_before_and_says_so(monkeypatch):
-    import quadadrc.sim.native as native
-    import quadadrc.sim.simulator as simulator
+    from quadadrc.sim import native, simulator
     monkeypatch.setattr(native, "native_available", lambda: False)
     simulator._warn_no_compiler.cache_clear()
     with warnings.catch_warnings(record=True) as caught:
@@ -147,7 +145,6 @@ def test_a_compiled_campaign_s_rows_are_single_compiled_runs():
 
 def test_the_switching_functions_are_the_kinks_in_the_state():
     import casadi as ca
-
     from quadadrc.sim.native import switching_functions
     x, p = ca.SX.sym("x"), ca.SX.sym("p")
     expr = ca.vertcat(ca.fmin(x, 1.0) + ca.fabs(x - 2.0), ca.if_else(x > 3.0, x * x, 0.0),
