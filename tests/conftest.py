@@ -76,10 +76,18 @@ def pytest_collection_finish(session):
     session.config._quadadrc_report = (out, log, subprocess.Popen(
         [sys.executable, "-m", "quadadrc", "report", "--out", str(out / "report")],
         stdout=log, stderr=subprocess.STDOUT))
+    # and the compiled libraries the compiled-path tests use, on the same second core: on a
+    # fresh machine (an empty compile cache) they cost the tests' core about 45 s otherwise
+    session.config._quadadrc_prewarm = subprocess.Popen(
+        [sys.executable, str(Path(__file__).with_name("prewarm_compiled.py"))],
+        stdout=log, stderr=subprocess.STDOUT)
 
 
 def pytest_sessionfinish(session, exitstatus):
     import shutil
+    warm = getattr(session.config, "_quadadrc_prewarm", None)
+    if warm is not None and warm.poll() is None:
+        warm.kill()
     job = getattr(session.config, "_quadadrc_report", None)
     if job is not None:
         out, log, proc = job
