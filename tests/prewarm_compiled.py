@@ -16,9 +16,10 @@ from __future__ import annotations
 import sys
 import warnings
 
-import quadadrc
 from quadadrc.sim.api import prepare
 from quadadrc.sim.simulator import assemble, integrate
+
+import quadadrc
 
 # (case, controller, options), in about the order the tests reach them
 RUNS = [
@@ -42,14 +43,14 @@ def main() -> int:
         try:
             opts = {"t_final": 0.05} | kw
             quadadrc.simulate(case, name, compiled=True, **opts)
-        except Exception as exc:             # a test will meet it and say so; keep warming
+        except Exception as exc:  # noqa: BLE001 -- a test will meet it and say so; keep warming
             print(f"prewarm: {case} {name} {kw}: {exc}", file=sys.stderr)
     for case, name in ((1, "ladrc"), (3, "bp-aladrc")):
         try:                                 # compiled CVODES: right-hand side and signals
             sc = prepare(case, name, compiled=True, t_final=0.05)
             run = integrate(sc.closed_loop, sc.settings, native=False)
             assemble(sc.closed_loop, sc.settings, run, sc.disturbance, sc.metadata)
-        except Exception as exc:
+        except Exception as exc:  # noqa: BLE001 -- as above
             print(f"prewarm: compiled CVODES {case} {name}: {exc}", file=sys.stderr)
     return 0
 
