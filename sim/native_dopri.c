@@ -358,6 +358,19 @@ static int qa_segment(qa_rk *r, const qa_shape *s, double *t, double *y, const d
 static int qa_signals(int which, int rows, const double *grid, const double *X, int n_hold,
                       const double *D, const double *theta, double *S);
 
+/* A run's end: its counters into stats (the rows written: stats[3]), the signals at those
+ * rows, the integrator's memory freed; the run's status (out of memory if the signals'
+ * was). */
+static int qa_finish(qa_rk *r, int status, int rows, long *stats, int which, const double *grid,
+                     const double *X, int n_hold, const double *D, const double *theta,
+                     double *S) {
+    stats[0] = r->nsteps; stats[1] = r->nrej; stats[2] = r->nfev; stats[3] = rows;
+    stats[4] = r->nevents;
+    if (qa_signals(which, rows, grid, X, n_hold, D, theta, S) != QA_OK) status = QA_NO_MEMORY;
+    qa_rk_free(r);
+    return status;
+}
+
 /* From t to tb with inputs p, a segment boundary at each event breaks[*b..] inside (t, tb)
  * (the right-hand side jumps there); *b moves past the events used. */
 static int qa_through(qa_rk *r, const qa_shape *s, double *t, double *y, const double *p,
@@ -421,11 +434,8 @@ int qa_run(int n_out, const double *grid, const double *x0, int n_hold, const do
                             max_steps, fail_t, breaks, n_breaks, &b);
     }
 done:
-    stats[0] = r.nsteps; stats[1] = r.nrej; stats[2] = r.nfev; stats[3] = next;
-    stats[4] = r.nevents;
-    if (qa_signals(which, next, grid, X, n_hold, D, theta, S) != QA_OK) status = QA_NO_MEMORY;
+    status = qa_finish(&r, status, next, stats, which, grid, X, n_hold, D, theta, S);
     free(y);
-    qa_rk_free(&r);
     return status;
 }
 #endif
@@ -528,11 +538,8 @@ int qa_run_sampled(int n_out, const double *grid, const double *x0, int n_hold,
         if (Q && QA_NQ > QA_NXP && Q[k + 1] - Q[k] > 0.0) { status = QA_SINGULAR; break; }
     }
 done:
-    stats[0] = r.nsteps; stats[1] = r.nrej; stats[2] = r.nfev; stats[3] = rows;
-    stats[4] = r.nevents;
-    if (qa_signals(which, rows, grid, X, n_hold, D, theta, S) != QA_OK) status = QA_NO_MEMORY;
+    status = qa_finish(&r, status, rows, stats, which, grid, X, n_hold, D, theta, S);
     free(y);
-    qa_rk_free(&r);
     qa_work_free(&wm); qa_work_free(&wc); qa_work_free(&wr);
     return status;
 }
