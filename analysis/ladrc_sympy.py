@@ -5,10 +5,11 @@ An independent path to the numbers the CasADi linearisation gives."""
 from __future__ import annotations
 
 from functools import lru_cache
-from ..validation import InputError
 
 import control
 import sympy as sp
+
+from ..validation import InputError
 
 __all__ = ["SYMBOLS", "ladrc_channel", "numeric", "fast_tf", "latex", "closed_form"]
 

@@ -88,7 +88,7 @@ def allocation_nonlinearity(cl, ch: str, u_hover: np.ndarray):
     f0 = ca.Function("f0", [du], [app[i], cmd, ca.jacobian(cmd, du)])
     base, L0, c = (np.asarray(v, float).ravel() for v in f0(0.0))
     lmax = cl.vehicle.lift_max
-    kinks = sorted({float(b / ck) for ck, l0 in zip(c, L0) if abs(ck) > 1e-12
+    kinks = sorted({float(b / ck) for ck, l0 in zip(c, L0, strict=True) if abs(ck) > 1e-12
                     for b in (-l0, lmax - l0)})
     threshold = float(min(abs(k) for k in kinks))
     far = 2.0 * max(abs(k) for k in kinks) + 1.0

@@ -14,10 +14,9 @@ import casadi as ca
 import control
 import numpy as np
 
-from ..sim.closed_loop import N_DIST, initial_controller_state
-
 from ..controllers.base import CHANNELS, has_capability, require
 from ..model.dynamics import OUTPUT_INDEX, OUTPUT_NAMES, PITCH_LIMIT
+from ..sim.closed_loop import N_DIST, initial_controller_state
 from ..validation import InputError
 
 __all__ = ["OperatingPoint", "OPERATING_POINTS", "operating_point", "Trim", "trim",
@@ -54,7 +53,7 @@ class OperatingPoint:
 
     def __post_init__(self) -> None:
         from ..model.params import check_range
-        from ..validation import checked, check_types
+        from ..validation import check_types, checked
         check_types(self, "op.")
         checked("op.z", self.z)
         check_range("op.phi", self.phi, -math.pi / 2, math.pi / 2)

@@ -13,8 +13,8 @@ import control
 import numpy as np
 
 from ..controllers import ControllerInputs, require
-from ..controllers.ladrc import LawContext
 from ..controllers.base import CHANNELS
+from ..controllers.ladrc import LawContext
 from ..model import dynamics as dyn
 from ..model.params import VehicleParams, check_range
 from ..model.vehicle_file import as_vehicle
@@ -344,7 +344,7 @@ def _consistent_observer(g: LyapunovGraph, X: np.ndarray, m_true: float) -> np.n
     for i, ch in enumerate(CHANNELS):
         X[:, idx[f"z1_{ch}"]] = X[:, idx[ch]] + d[ch][0]
         X[:, idx[f"z2_{ch}"]] = rates[:, i] + d[ch][1]
-    beta2 = dict(zip(CHANNELS, g.beta2))
+    beta2 = dict(zip(CHANNELS, g.beta2, strict=True))
     for _ in range(60):
         Xd, acc = (v.T for v in (numpy_call(maps[k], args | {0: X.T}, 0, cache)
                                  for k in ("rhs", "accel")))
@@ -423,7 +423,7 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
            for i in range(len(masses))]
     rows = []
     names = None
-    for m_true, n in zip(masses, per):
+    for m_true, n in zip(masses, per, strict=True):
         if n == 0:
             continue
         g = (exact_observer_graph(m_true, kinematics, controller, v, **params)
@@ -434,7 +434,7 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
         Vs, Ds, Bs, Ls = evaluate(g, X, m_true)
         sat = (Ls < 0).any(axis=1) | (Ls > g.lift_max).any(axis=1)
         rows.append((X, rad, Vs, Ds, Bs, np.full(n, m_true), sat))
-    X, rad, Vs, Ds, Bs, Ms, Sat = (np.concatenate(c) for c in zip(*rows))
+    X, rad, Vs, Ds, Bs, Ms, Sat = (np.concatenate(c) for c in zip(*rows, strict=True))
     keep = rad >= region.excluded
     X, Vs, Ds, Bs, Ms, Sat = X[keep], Vs[keep], Ds[keep], Bs[keep], Ms[keep], Sat[keep]
     slack = tolerance * (1.0 + np.abs(Bs) + np.abs(Ds))
@@ -461,7 +461,7 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
         "fraction_vdot_nonpositive": float(nonpos.mean()),
         "fraction_claim_holds": float(holds.mean()),
         "tolerance": tolerance,
-        "worst": {"state": dict(zip(names, (float(x) for x in X[w]))), "true_mass": float(Ms[w]),
+        "worst": {"state": dict(zip(names, (float(x) for x in X[w]), strict=True)), "true_mass": float(Ms[w]),
                   "vdot": float(Ds[w]), "claim_margin": float(margin[w]), "V": float(Vs[w])},
         "certified_level": level,
         "fraction_saturated": float(Sat.mean()),

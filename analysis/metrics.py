@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.dynamics import CHANNELS
+
 __all__ = ["StepMetrics", "step_metrics", "step_metrics_rows", "run_metrics",
            "trajectory_metrics", "iae_after", "METRIC_UNITS"]
 

@@ -106,8 +106,7 @@ def to_nlsys(controller="ladrc", case=1, plant: bool = False,
 
 
 def _plant_system(cl) -> control.NonlinearIOSystem:
-    from ..sim.closed_loop import (N_DIST, measured_outputs, plant_dynamics,
-                                   plant_state_names)
+    from ..sim.closed_loop import N_DIST, measured_outputs, plant_dynamics, plant_state_names
     v = cl.vehicle
     names = plant_state_names(v)
     t, x = ca.SX.sym("t"), ca.SX.sym("x", len(names))

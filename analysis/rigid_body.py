@@ -40,8 +40,8 @@ def input_gain_eigenvalues(phi: float, theta: float, allocation: str = "paper") 
     >>> round(max(abs(math.degrees(math.atan2(v.imag, v.real))) for v in ev), 6)
     30.0
     """
-    from ..model.params import check_choice
     from ..controllers.base import ALLOCATIONS
+    from ..model.params import check_choice
     if check_choice("allocation", allocation, ALLOCATIONS) == "decoupled":
         return np.ones(3, complex)
     Wi = np.asarray(ca.DM(dyn.euler_rate_matrix_inverse(phi, theta)))

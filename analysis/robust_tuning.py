@@ -86,10 +86,10 @@ class RobustProblem:
         from dataclasses import asdict
 
         from ..controllers import require
-        from ..sim.api import prepare
-        from ..sim.references import ReferenceSet, Step
         from ..model.params import LoadRelease
         from ..model.vehicle_file import as_vehicle
+        from ..sim.api import prepare
+        from ..sim.references import ReferenceSet, Step
         from .spec_tuning import _plant
         # It varies the altitude channel's w0 and wc, parameters of the graph by those names.
         require(controller, "tuning", "robust tuning (the altitude channel's w0 and wc)")
@@ -129,14 +129,14 @@ class RobustProblem:
             e = x[iz] - zref
             quad = ca.vertcat(t * ca.sqrt(e ** 2 + EPS ** 2), excess)
             dae = {"x": x, "t": t, "p": p, "ode": g.dae["ode"], "quad": quad}
-            I = ca.integrator(f"robust_{len(scen)}", "cvodes", dae, 0.0, t_final,
+            integ = ca.integrator(f"robust_{len(scen)}", "cvodes", dae, 0.0, t_final,
                               {"abstol": 1e-9, "reltol": 1e-8, "max_num_steps": 200000,
                                "fsens_err_con": True, "ad_weight": 0, "ad_weight_sp": 0})
             n_d = p.numel() - len(names)
             pv = ca.DM(np.concatenate([np.zeros(n_d), cl.theta]))
             pth = ca.vertcat(pv[:n_d + iw0], ca.exp(th[0]), pv[n_d + iw0 + 1:n_d + iwc],
                              ca.exp(th[1]), pv[n_d + iwc + 1:])
-            q = I(x0=ca.DM(cl.x0), p=pth)["qf"]
+            q = integ(x0=ca.DM(cl.x0), p=pth)["qf"]
             scen.append((label, ca.Function(f"scenario_{len(scen)}", [th], [q], FORWARD)))
             if default is None:            # the tuning is the same in every scenario
                 default = np.log([float(cl.theta[iw0]), float(cl.theta[iwc])])
@@ -283,6 +283,7 @@ def margin_infeasible(prob: RobustProblem, n: int = GRID_MAX) -> Infeasible | No
 def _evaluate_margin(prob: RobustProblem, th) -> float:
     """The smallest phase margin over the loads [deg] (python-control, closed form)."""
     import control
+
     from .ladrc_sympy import fast_tf
     w0, wc = np.exp(np.asarray(th, float))
     pms = []

@@ -259,8 +259,7 @@ def tune_from_specs(specs: dict, controller: str = "ladrc", check: bool = True,
     >>> abs(r.linear_pm_deg["z"] - 45.0) < 1.0
     True
     """
-    from ..controllers import ChannelTuning
-    from ..controllers import require
+    from ..controllers import ChannelTuning, require
     require(controller, "tuning", "a tuning design (w0, wc, b0 from specifications)")
     for ch in specs:
         if ch not in CHANNELS:

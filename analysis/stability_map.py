@@ -11,8 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .linear import OperatingPoint, loop_matrix, loop_poles, trim
 from ..validation import InputError
+from .linear import OperatingPoint, loop_matrix, loop_poles, trim
 
 __all__ = ["StabilityMap", "stability_map", "max_real_part", "boundary_along", "CASE1_ATTITUDE",
            "MAP_LIMIT"]

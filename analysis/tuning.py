@@ -15,7 +15,6 @@ import json
 import math
 import time
 
-
 __all__ = ["GRID", "cost", "grid_search"]
 
 GRID = {
@@ -48,7 +47,7 @@ def grid_search(grid: dict = GRID, cases=CASES, progress: bool = True) -> dict:
     rows = []
     combos = list(itertools.product(*grid.values()))
     for combo in tqdm(combos, disable=not progress, desc="bp-aladrc rates"):
-        kw = dict(zip(keys, combo))
+        kw = dict(zip(keys, combo, strict=True))
         res = {c: simulate(c, "bp-aladrc", **kw) for c in cases}
         per_case = {c: cost(r) for c, r in res.items()}
         row = kw | {f"cost_case{c}": v for c, v in per_case.items()}

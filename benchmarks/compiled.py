@@ -36,12 +36,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from quadadrc.sim import native
-from quadadrc.sim.api import prepare
-from quadadrc.sim.simulator import integrate, scaled_deviation
 from user_calls import bench_first_call
 
 import quadadrc
+from quadadrc.sim import native
+from quadadrc.sim.api import prepare
+from quadadrc.sim.simulator import integrate, scaled_deviation
 
 
 def _interleaved(fns: dict, repeat: int) -> dict:

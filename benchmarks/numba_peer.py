@@ -45,7 +45,7 @@ def _make():
 
     @nj
     def rhs(t, x, P, dx):
-        m, g, kf, l, Ix, Iy, Iz, b1, b2, lmax, floor = P[0:11]
+        m, g, kf, arm, Ix, Iy, Iz, b1, b2, lmax, floor = P[0:11]
         phi, th, psi = x[3], x[4], x[5]
         vx, vy, vz, p, q, rr = x[6], x[7], x[8], x[9], x[10], x[11]
         cph, sph = math.cos(phi), math.sin(phi)
@@ -78,8 +78,8 @@ def _make():
         dx[6] = (-kf * vx + Lt * (cps * sth * cph + sps * sph)) / m
         dx[7] = (-kf * vy + Lt * (sps * sth * cph - cps * sph)) / m
         dx[8] = (-kf * vz + Lt * cph * cth) / m - g
-        dx[9] = (-l * kf * p + b1 * l * R + (Iy - Iz) * q * rr) / Ix
-        dx[10] = (-l * kf * q + b1 * l * Pt + (Iz - Ix) * p * rr) / Iy
+        dx[9] = (-arm * kf * p + b1 * arm * R + (Iy - Iz) * q * rr) / Ix
+        dx[10] = (-arm * kf * q + b1 * arm * Pt + (Iz - Ix) * p * rr) / Iy
         dx[11] = (-kf * rr + b2 * Y + (Ix - Iy) * p * q) / Iz
         ys = (x[2], x[3], x[4], x[5])
         for i in range(4):

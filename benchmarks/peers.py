@@ -48,7 +48,7 @@ def numpy_ladrc_rhs(cl):
     kd = np.array([t.kd for t in tun])
     b0 = np.array([t.b0 for t in tun])
     r = np.array([cl.reference.final_values()[ch] for ch in CHANNELS])
-    m, g, kf, l = v.total_mass, v.g, v.drag, v.arm
+    m, g, kf, arm = v.total_mass, v.g, v.drag, v.arm
     H = np.vstack([np.ones(4), ROLL, PITCH, YAW])
     scale = np.array([m, v.Ix / v.lift_coeff, v.Iy / v.lift_coeff, v.Iz / v.yaw_coeff])
     Minv = H.T * scale / 4.0
@@ -74,8 +74,8 @@ def numpy_ladrc_rhs(cl):
         dx[6] = (-kf * vx + Lt * (cps * sth * cph + sps * sph)) / m
         dx[7] = (-kf * vy + Lt * (sps * sth * cph - cps * sph)) / m
         dx[8] = (-kf * vz + Lt * cph * cth) / m - g
-        dx[9] = (-l * kf * p + v.lift_coeff * l * ROLL @ L + (v.Iy - v.Iz) * q * rr) / v.Ix
-        dx[10] = (-l * kf * q + v.lift_coeff * l * PITCH @ L + (v.Iz - v.Ix) * p * rr) / v.Iy
+        dx[9] = (-arm * kf * p + v.lift_coeff * arm * ROLL @ L + (v.Iy - v.Iz) * q * rr) / v.Ix
+        dx[10] = (-arm * kf * q + v.lift_coeff * arm * PITCH @ L + (v.Iz - v.Ix) * p * rr) / v.Iy
         dx[11] = (-kf * rr + v.yaw_coeff * YAW @ L + (v.Ix - v.Iy) * p * q) / v.Iz
         e = y - Z[:, 0]
         dZ = np.column_stack([Z[:, 1] + beta[:, 0] * e, Z[:, 2] + beta[:, 1] * e + b0 * ua,
@@ -207,6 +207,7 @@ def bench_other(repeat):
     compile) and again in a fresh scenario (warm: the library is loaded from the cache)."""
     import os
     import tempfile
+
     from quadadrc.sim.simulator import scaled_deviation
     rows = []
     cases = (("Case 2 (1 kHz noise hold), bp-aladrc", 2, "bp-aladrc", {"noise_hold": 0.001}),

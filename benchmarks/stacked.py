@@ -27,13 +27,13 @@ import argparse
 
 import casadi as ca
 import numpy as np
+from user_calls import _median  # benchmarks/ is this script's own folder on sys.path
 
 from quadadrc.sim.api import prepare
 from quadadrc.sim.closed_loop import N_DIST
 from quadadrc.sim.compiled import compiled_dae
 from quadadrc.sim.simulator import integrate, scaled_deviation
 from quadadrc.sim.stepping import cvodes_options
-from user_calls import _median          # benchmarks/ is this script's own folder on sys.path
 
 
 def stacked_dae(dae: dict, n: int) -> dict:

@@ -12,15 +12,23 @@ Examples
 from __future__ import annotations
 
 import functools
-
 from dataclasses import dataclass, field, fields, is_dataclass
 
-from .base import (ALLOCATIONS, CAPABILITIES, CHANNELS, ChannelTuning, Controller, ControlLaw,
-                   ControllerInputs, has_capability, require)
-from .aladrc import BPALADRC, BPALADRCParams, VARIANTS
+from ..validation import InputError
+from .aladrc import BPALADRC, VARIANTS, BPALADRCParams
+from .base import (
+    ALLOCATIONS,
+    CAPABILITIES,
+    CHANNELS,
+    ChannelTuning,
+    ControlLaw,
+    Controller,
+    ControllerInputs,
+    has_capability,
+    require,
+)
 from .dsadrc import DSADRC, DSADRCParams
 from .ladrc import LADRC, LADRCParams, LawContext, default_tuning, scaled_tuning
-from ..validation import InputError
 
 __all__ = ["CHANNELS", "ALLOCATIONS", "CAPABILITIES", "ChannelTuning", "Controller",
            "ControlLaw", "ControllerInputs", "LawContext", "LADRC", "LADRCParams",

@@ -13,10 +13,10 @@ import casadi as ca
 import numpy as np
 
 from ..model.params import VehicleParams, check_range
+from ..validation import InputError
 from . import bp_network as bp
 from .base import CHANNELS, ControllerInputs
 from .ladrc import LADRC, LADRCParams
-from ..validation import InputError
 
 __all__ = ["BPALADRCParams", "BPALADRC", "ERROR_SCALES", "VARIANTS"]
 

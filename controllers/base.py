@@ -14,7 +14,6 @@ import casadi as ca
 import numpy as np
 
 from ..model.dynamics import CHANNELS
-from ..model.params import check_range
 from ..validation import InputError, checked
 
 __all__ = ["CHANNELS", "ALLOCATIONS", "ChannelTuning", "ControllerInputs", "ControlLaw",

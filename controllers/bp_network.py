@@ -78,7 +78,7 @@ def weight_rhs(w, v, S, innovation, beta0, delta, eta, lam, scale):
     dJ/dbeta_k = -(innovation / scale^2) S[0, k] (from the sensitivities, held fixed), and
     beta_k = beta0_k (1 + delta O_k); the rest of the chain rule is CasADi's exact gradient.
     """
-    O = forward(w, v)
+    out = forward(w, v)
     dJ_dbeta = -(innovation / scale ** 2) * S[0, :].T   # held fixed: no w inside
-    surrogate = ca.dot(dJ_dbeta, beta0 * (1 + delta * O)) + 0.5 * lam * ca.sumsqr(O)
+    surrogate = ca.dot(dJ_dbeta, beta0 * (1 + delta * out)) + 0.5 * lam * ca.sumsqr(out)
     return -eta * ca.gradient(surrogate, w)

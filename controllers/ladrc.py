@@ -4,14 +4,13 @@ reference feed-forward per channel, u = (u_p - z3) / b0 (Eq. 20)."""
 from __future__ import annotations
 
 import functools
-
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from ..model.params import VehicleParams, check_choice, check_range
+from ..model.params import VehicleParams, check_choice
 from ..validation import InputError, check_types, checked
 from .base import ALLOCATIONS, CHANNELS, ChannelTuning, ControlLaw, ControllerInputs
 from .leso import leso_rhs

@@ -23,8 +23,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..model.dynamics import CHANNELS
 from ..files import read_json
+from ..model.dynamics import CHANNELS
 from ..validation import InputError
 from .base import ChannelTuning
 

@@ -22,7 +22,6 @@ load, and the generated C of its discrete step. From the CLI::
 from __future__ import annotations
 
 import argparse
-import math
 import tempfile
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path

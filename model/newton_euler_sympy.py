@@ -14,8 +14,8 @@ from typing import Callable, NamedTuple
 import numpy as np
 import sympy as sp
 
-from .params import VehicleParams
 from ..validation import InputError
+from .params import VehicleParams
 
 __all__ = [
     "PlantSymbols", "rot_x", "rot_y", "rot_z", "rotation_body_to_world",
@@ -229,7 +229,7 @@ def body_rates_from_rotation(phi, theta, psi, eta_dot) -> sp.Matrix:
     Matrix([[da, db, dc]])
     """
     R = rotation_body_to_world(phi, theta, psi)
-    R_dot = sum((sp.diff(R, a) * ad for a, ad in zip((phi, theta, psi), eta_dot)),
+    R_dot = sum((sp.diff(R, a) * ad for a, ad in zip((phi, theta, psi), eta_dot, strict=True)),
                 sp.zeros(3, 3))
     S = R.T * R_dot             # exact as is: the tests compare numbers, not forms
     return sp.Matrix([S[2, 1], S[0, 2], S[1, 0]])
@@ -292,7 +292,7 @@ def derive(params: VehicleParams, arm_model: str | None = None,
     w = x[9:12, 0]
 
     # Symbolic parameters first, numbers substituted at the end.
-    l, drag, g, b1, b2, zc, M = sp.symbols("l k_f g b_1 b_2 z_c M_total", positive=True)
+    arm, drag, g, b1, b2, zc, M = sp.symbols("l k_f g b_1 b_2 z_c M_total", positive=True)
     Ix, Iy, Iz = sp.symbols("I_x I_y I_z", positive=True)
     dm_sym = sp.Symbol("Delta_m", real=True)
 
@@ -308,15 +308,15 @@ def derive(params: VehicleParams, arm_model: str | None = None,
 
     # --- Euler: rotation in B.
     F = [sp.Matrix([0, 0, Li]) for Li in L]
-    r = rotor_positions(l, z_a)
-    M_lift = b1 * sum((ri.cross(Fi) for ri, Fi in zip(r, F)), sp.zeros(3, 1))
+    r = rotor_positions(arm, z_a)
+    M_lift = b1 * sum((ri.cross(Fi) for ri, Fi in zip(r, F, strict=True)), sp.zeros(3, 1))
     if arm_model == "paper":
-        scale = sp.sqrt(l ** 2 + z_a ** 2) / l
+        scale = sp.sqrt(arm ** 2 + z_a ** 2) / arm
         M_lift = sp.Matrix([M_lift[0] * scale, M_lift[1] * scale, M_lift[2]])
-    M_yaw = sp.Matrix([0, 0, b2 * sum(si * Li for si, Li in zip(SPIN_SIGNS, L))])
-    M_drag = sp.Matrix([-l * drag * w[0], -l * drag * w[1], -drag * w[2]])
-    I = sp.diag(Ix, Iy, Iz)
-    w_dot = I.inv() * (M_lift + M_yaw + M_drag - w.cross(I * w)) + sp.Matrix(d[1:4])
+    M_yaw = sp.Matrix([0, 0, b2 * sum(si * Li for si, Li in zip(SPIN_SIGNS, L, strict=True))])
+    M_drag = sp.Matrix([-arm * drag * w[0], -arm * drag * w[1], -drag * w[2]])
+    J = sp.diag(Ix, Iy, Iz)
+    w_dot = J.inv() * (M_lift + M_yaw + M_drag - w.cross(J * w)) + sp.Matrix(d[1:4])
 
     if kinematics == "rigid-body":
         eta_dot = sp.Matrix(sp.symbols("phi_dot theta_dot psi_dot", real=True))
@@ -327,7 +327,7 @@ def derive(params: VehicleParams, arm_model: str | None = None,
         angles_dot = w
     xdot = sp.Matrix.vstack(v, angles_dot, acc, w_dot)
 
-    values = {l: p.arm, drag: p.drag, g: p.g, b1: p.lift_coeff, b2: p.yaw_coeff,
+    values = {arm: p.arm, drag: p.drag, g: p.g, b1: p.lift_coeff, b2: p.yaw_coeff,
               zc: p.load_centroid_z, M: p.total_mass, Ix: p.Ix, Iy: p.Iy, Iz: p.Iz}
     values = {k: sp.Float(val, 17) for k, val in values.items()}
     xdot = xdot.subs(values).subs(dm_sym, released_mass_expr(t, p))

@@ -41,9 +41,9 @@ __all__ = ["derive", "energy"]
 def _symbols():
     t = sp.Symbol("t")
     x, y, z, al, be = (sp.Function(n)(t) for n in ("x", "y", "z", "alpha", "beta"))
-    mv, mp, l, g = sp.symbols("m_v m_p l g", positive=True)
+    mv, mp, ell, g = sp.symbols("m_v m_p l g", positive=True)
     F = sp.Matrix(sp.symbols("F_x F_y F_z"))
-    return t, (x, y, z, al, be), mv, mp, l, g, F
+    return t, (x, y, z, al, be), mv, mp, ell, g, F
 
 
 def _cable(al, be):
@@ -55,28 +55,28 @@ def derive() -> Callable:
     """A numeric function ``(angles (2,), rates (2,), F (3,), m_v, m_p, l, g) ->`` the
     accelerations (x'', y'', z'', alpha'', beta'') of the vehicle and the cable angles, from
     the Euler-Lagrange equations of the two-body system."""
-    t, q, mv, mp, l, g, F = _symbols()
+    t, q, mv, mp, ell, g, F = _symbols()
     r = sp.Matrix(q[:3])
-    pos_p = r + l * _cable(q[3], q[4])
+    pos_p = r + ell * _cable(q[3], q[4])
     v_v, v_p = r.diff(t), pos_p.diff(t)
     lag = (mv * v_v.dot(v_v) + mp * v_p.dot(v_p)) / 2 - mv * g * q[2] - mp * g * pos_p[2]
     Q = list(F) + [0, 0]
-    eqs = [sp.diff(lag.diff(qi.diff(t)), t) - lag.diff(qi) - Qi for qi, Qi in zip(q, Q)]
+    eqs = [sp.diff(lag.diff(qi.diff(t)), t) - lag.diff(qi) - Qi for qi, Qi in zip(q, Q, strict=True)]
     # Plain symbols for the coordinates, rates and accelerations (the order matters:
     # accelerations first, then rates, then coordinates).
     acc = sp.symbols("ddx ddy ddz ddalpha ddbeta")
     rate = sp.symbols("dx dy dz dalpha dbeta")
     pos = sp.symbols("px py pz alpha_ beta_")
     subs = {}
-    for qi, a, v, c in zip(q, acc, rate, pos):
+    for qi, a, v, c in zip(q, acc, rate, pos, strict=True):
         subs[qi.diff(t, 2)] = a
     eqs = [e.subs(subs) for e in eqs]
-    subs = {qi.diff(t): v for qi, v in zip(q, rate)}
+    subs = {qi.diff(t): v for qi, v in zip(q, rate, strict=True)}
     eqs = [e.subs(subs) for e in eqs]
-    subs = {qi: c for qi, c in zip(q, pos)}
+    subs = {qi: c for qi, c in zip(q, pos, strict=True)}
     eqs = [sp.expand(e.subs(subs)) for e in eqs]
     M, rhs = sp.linear_eq_to_matrix(eqs, acc)
-    args = (pos[3], pos[4], rate[3], rate[4], *F, mv, mp, l, g)
+    args = (pos[3], pos[4], rate[3], rate[4], *F, mv, mp, ell, g)
     fM = sp.lambdify(args, M, "numpy")
     frhs = sp.lambdify(args, rhs, "numpy")
 

@@ -5,12 +5,11 @@ from __future__ import annotations
 
 import datetime as _dt
 import html
-import math
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from string import Template
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING
 
 from .document import Code, Figure, Paragraph, Section, Table, fmt, markdown, to_html
 
@@ -62,6 +61,7 @@ def build_report(out_dir: str | Path, force: bool = False, verify: bool = True,
     ``added`` ({section: [the sections it brought]}).
     """
     import time
+
     from .. import __version__
     from ..outdir import OutputDir
     from ..validation import InputError
@@ -82,7 +82,7 @@ def build_report(out_dir: str | Path, force: bool = False, verify: bool = True,
         # section functions given by the caller keep their place at the end.
         named, added = with_needs(item for item in sections if isinstance(item, str))
         chosen = ([(n, SECTION_IDS[n]) for n in named]
-                  + [c for c, item in zip(chosen, sections) if not isinstance(item, str)])
+                  + [c for c, item in zip(chosen, sections, strict=True) if not isinstance(item, str)])
     out = OutputDir(out_dir, force=force)
     # Every target is checked before 2 minutes of work: the pages, and whatever is already
     # in the report's own folders (figures/, data/).

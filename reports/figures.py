@@ -13,6 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..model.dynamics import CHANNELS
+
 __all__ = ["plot_outputs", "plot_errors", "plot_lifts", "plot_disturbance_responses",
            "CHANNEL_LABELS"]
 
@@ -51,7 +52,7 @@ def plot_outputs(results: dict, path: Path, title: str) -> Path:
     ended early (status not ok) is marked with × where it ended and says so in the legend."""
     fig, axes = _grid(title)
     longest = max(results.values(), key=lambda r: r.t[-1])
-    for ax, ch in zip(axes, CHANNELS):
+    for ax, ch in zip(axes, CHANNELS, strict=True):
         name, unit, k = CHANNEL_LABELS[ch]
         ax.plot(longest.t, longest[f"{ch}_ref"] * k, "k--", lw=1.2, label="reference")
         for label, r in results.items():
@@ -68,7 +69,7 @@ def plot_outputs(results: dict, path: Path, title: str) -> Path:
 def plot_errors(results: dict, path: Path, title: str, t_from: float = 0.0) -> Path:
     """Tracking errors (reference - output) per channel, from ``t_from`` on."""
     fig, axes = _grid(title)
-    for ax, ch in zip(axes, CHANNELS):
+    for ax, ch in zip(axes, CHANNELS, strict=True):
         name, unit, k = CHANNEL_LABELS[ch]
         for label, r in results.items():
             sel = r.t >= t_from
@@ -103,7 +104,7 @@ def plot_noise(result, path: Path, title: str) -> Path:
     """The held disturbance sequence per channel (Case Study 2, the paper's Figure 6)."""
     fig, axes = _grid(title)
     units = {"d_z": "m/s²", "d_phi": "rad/s²", "d_theta": "rad/s²", "d_psi": "rad/s²"}
-    for ax, (n, unit) in zip(axes, units.items()):
+    for ax, (n, unit) in zip(axes, units.items(), strict=True):
         ax.step(result.t, result[n], where="post", lw=0.6)
         ax.set_ylabel(f"{n} [{unit}]")
     return _finish(fig, axes, path)
@@ -129,9 +130,9 @@ def plot_gains(result, path: Path, title: str) -> Path:
 def plot_leso_gains(results: dict, path: Path, title: str) -> Path:
     """LESO gains chosen by the BP network, relative to the nominal [3w0, 3w0², w0³]."""
     fig, axes = _grid(title)
-    for ax, ch in zip(axes, CHANNELS):
+    for ax, ch in zip(axes, CHANNELS, strict=True):
         for label, r in results.items():
-            for k, ls in zip((1, 2, 3), ("-", "--", ":")):
+            for k, ls in zip((1, 2, 3), ("-", "--", ":"), strict=True):
                 b = r[f"beta{k}_{ch}"]
                 ax.plot(r.t, b / b[0], ls, lw=1.2, label=f"{label} β{k}")
         ax.set_ylabel(f"β / β0, {CHANNEL_LABELS[ch][0]} [-]")
@@ -217,7 +218,7 @@ def plot_maps(maps: dict, w0s, wcs, path: Path, title: str) -> Path:
     """Contour maps over (w0, wc): one panel per entry of ``maps`` (name -> (Z, unit))."""
     fig, axes = plt.subplots(1, len(maps), figsize=(5 * len(maps), 4), constrained_layout=True)
     fig.suptitle(title)
-    for ax, (name, (Z, unit)) in zip(np.atleast_1d(axes), maps.items()):
+    for ax, (name, (Z, unit)) in zip(np.atleast_1d(axes), maps.items(), strict=True):
         cs = ax.contourf(wcs, w0s, Z, levels=14, cmap="viridis")
         ax.contour(wcs, w0s, Z, levels=cs.levels, colors="k", linewidths=0.3)
         fig.colorbar(cs, ax=ax, label=f"{name} [{unit}]")
@@ -238,7 +239,7 @@ def plot_discrete_limits(ratios, limits: dict, path: Path, title: str, hi: float
     for label, vals in limits.items():
         v = np.array([np.nan if x is None else x for x in vals], float)
         line, = ax.plot(ratios, v, "o-", lw=1.5, label=label)      # the limits found only
-        beyond = [r for r, x in zip(ratios, vals) if x is None]
+        beyond = [r for r, x in zip(ratios, vals, strict=True) if x is None]
         if beyond:             # stable up to the largest w0 Ts the allowed bandwidths reach
             ax.plot(beyond, [hi] * len(beyond), "^", ms=10, mfc="white",
                     color=line.get_color(), label=f"{label}: no limit below {hi:g}")
@@ -312,7 +313,7 @@ def plot_robustness(rows: list, xkey: str, ykey: str, metrics: dict, path: Path,
     fig, axes = plt.subplots(1, len(metrics), figsize=(5.2 * len(metrics), 4),
                              constrained_layout=True)
     fig.suptitle(title)
-    for ax, (label, (ch, m, k, unit)) in zip(np.atleast_1d(axes), metrics.items()):
+    for ax, (label, (ch, m, k, unit)) in zip(np.atleast_1d(axes), metrics.items(), strict=True):
         Z = np.full((len(ys), len(xs)), np.nan)
         for i, yv in enumerate(ys):
             for j, xv in enumerate(xs):
@@ -452,7 +453,7 @@ def plot_describing_function(items: list, path: Path, title: str) -> Path:
                              constrained_layout=True)
     fig.suptitle(title)
     w = np.geomspace(0.3, 300, 3000)
-    for ax, (label, c) in zip(axes[0], items):
+    for ax, (label, c) in zip(axes[0], items, strict=True):
         H = np.squeeze(c.loop(1j * w))
         ax.plot(H.real, H.imag, lw=1.4, label="H(jω)")
         A = np.geomspace(1.0001 * c.threshold, 100 * c.threshold, 400)
@@ -480,8 +481,8 @@ def plot_cycle_runs(checks: list, path: Path, title: str) -> Path:
     fig, axes = plt.subplots(len(checks), 1, figsize=(10, 2.6 * len(checks) + 0.6),
                              squeeze=False, constrained_layout=True)
     fig.suptitle(title)
-    for ax, c in zip(axes[:, 0], checks):
-        for (a, *_), r in zip(c.starts, c.results):
+    for ax, c in zip(axes[:, 0], checks, strict=True):
+        for (a, *_), r in zip(c.starts, c.results, strict=True):
             ax.plot(r.t, r[f"u_{c.channel}"], lw=1.0, label=f"start at u ≈ {a:.3g}")
         if c.predicted:
             r = c.results[-1]
@@ -504,7 +505,7 @@ def plot_channel_runs(panels: dict, ch: str, path: Path, title: str) -> Path:
                              constrained_layout=True)
     fig.suptitle(title)
     name, unit, k = CHANNEL_LABELS[ch]
-    for ax, (ptitle, runs) in zip(axes[0], panels.items()):
+    for ax, (ptitle, runs) in zip(axes[0], panels.items(), strict=True):
         first = next(iter(runs.values()))
         ax.plot(first.t, first[f"{ch}_ref"] * k, "k--", lw=1.1, label="reference")
         for label, r in runs.items():

@@ -8,17 +8,24 @@ from typing import Any
 
 import numpy as np
 
-from ..controllers import (CONTROLLERS, ChannelTuning, Controller, default_params,
-                           make_controller, params_class, require)
+from ..controllers import (
+    CONTROLLERS,
+    ChannelTuning,
+    Controller,
+    default_params,
+    make_controller,
+    params_class,
+    require,
+)
 from ..model.params import LoadRelease, VehicleParams
 from ..model.vehicle_file import as_vehicle, vehicle_source
+from ..validation import InputError, check_field, check_size, checked
 from .cases import get_case
 from .closed_loop import ClosedLoop, build_closed_loop
 from .disturbances import WhiteNoise, noise_sequence
-from .result import SimResult
 from .references import ReferenceSet
+from .result import SimResult
 from .simulator import SimSettings, run
-from ..validation import InputError, check_field, check_size, checked
 
 __all__ = ["simulate", "prepare", "Scenario", "check_overrides", "resolve_controller",
            "with_tuning", "check_model_overrides", "HELD_INPUT_OVERRIDES", "WIND_FIELDS_USED"]
@@ -407,6 +414,7 @@ def _at_equilibrium(cl: ClosedLoop, cs, vehicle: VehicleParams, ctrl, reference)
     vehicle settles at the reference minus it). The payload's initial swing is applied
     after."""
     import dataclasses as _dc
+
     from ..analysis.linear import OperatingPoint, trim
     ref = cs.reference.final_values()
     biases = ("sensor_bias_z", "sensor_bias_phi", "sensor_bias_theta", "sensor_bias_psi")

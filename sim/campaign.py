@@ -20,9 +20,10 @@ import os
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from ..validation import InputError
 
 import numpy as np
+
+from ..validation import InputError
 
 __all__ = ["Campaign", "CampaignRun", "Scenario", "campaign", "load_campaign", "load_imports",
            "scenarios", "iter_scenarios", "count_scenarios", "spec_hash", "run_scenario",
@@ -329,7 +330,7 @@ def iter_scenarios(c: Campaign):
     rng = np.random.default_rng(c.seed)
     keys = list(c.grid)
     for point in itertools.product(*c.grid.values()):
-        base = dict(zip(keys, point))
+        base = dict(zip(keys, point, strict=True))
         for _ in range(max(c.samples, 1) if c.random else 1):
             params = base | {k: _draw(s, rng) for k, s in c.random.items()}
             seed = int(rng.integers(0, 2 ** 31 - 1))
@@ -455,7 +456,7 @@ def run_chunk(c: Campaign, chunk: list[Scenario]) -> list[dict]:
                    None if s.disturbance is None else np.shape(s.disturbance))
             groups.setdefault(key, []).append((i, sc, s))
     for members in groups.values():
-        for (i, sc, s), row in zip(members, _batch_rows(c, members)):
+        for (i, sc, s), row in zip(members, _batch_rows(c, members), strict=True):
             rows[i] = row
     return rows
 
@@ -494,7 +495,7 @@ def _batch_rows(c: Campaign, members) -> list[dict]:
         ys = np.stack([runs[k].columns.T for k in whole])
         rs = np.stack([runs[k].metric_signals[:, ref].T for k in whole])
         ls = np.stack([runs[k].metric_signals[:, lift].T for k in whole])
-        metrics = dict(zip(whole, run_metrics(grid, ys, rs, ls)))
+        metrics = dict(zip(whole, run_metrics(grid, ys, rs, ls), strict=True))
     out = []
     for k, (_, sc, s) in enumerate(members):
         if k not in metrics:              # stopped early: the single path says how

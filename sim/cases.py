@@ -5,9 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..model.params import LoadRelease
+from ..validation import InputError
 from .disturbances import WhiteNoise
 from .references import ReferenceSet, Step
-from ..validation import InputError
 
 __all__ = ["CaseStudy", "CASES", "get_case", "run_folder"]
 

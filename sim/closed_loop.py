@@ -24,8 +24,8 @@ import numpy as np
 from ..controllers.base import CHANNELS, Controller, ControllerInputs
 from ..model import dynamics as dyn
 from ..model import environment as env
-from ..model import payload as pl
 from ..model import parameters
+from ..model import payload as pl
 from ..model.params import VehicleParams
 from ..validation import user_code, user_error
 from .allocation import allocate, decoupling

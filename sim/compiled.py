@@ -18,9 +18,10 @@ import stat
 import subprocess
 import tempfile
 from pathlib import Path
-from ..validation import InputError
 
 import casadi as ca
+
+from ..validation import InputError
 
 __all__ = ["cache_dir", "private_cache_dir", "compiled_dae", "compiled_function",
            "build_library", "c_compiler", "native_flags", "cpu_signature"]

@@ -7,7 +7,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.dynamics import DISTURBANCE_NAMES
-from ..model.params import check_range
 from ..validation import InputError, checked
 
 __all__ = ["WhiteNoise", "noise_sequence"]

@@ -57,10 +57,10 @@ def dopri_step(f: ca.Function, rtol: float, atol: float) -> ca.Function:
     # solution itself (row 7 of A is b5), so it is not summed twice.
     k, xi = [k1], x
     for i in range(1, 7):
-        xi = x + sum(((a * h) * kj for a, kj in zip(_A[i], k) if a != 0.0), ca.SX.zeros(nx))
+        xi = x + sum(((a * h) * kj for a, kj in zip(_A[i], k, strict=True) if a != 0.0), ca.SX.zeros(nx))
         k.append(f(t + _C[i] * h, xi, p))
     x5 = xi
-    e = sum((((b5 - b4) * h) * kj for b5, b4, kj in zip(_B5, _B4, k) if b5 != b4),
+    e = sum((((b5 - b4) * h) * kj for b5, b4, kj in zip(_B5, _B4, k, strict=True) if b5 != b4),
             ca.SX.zeros(nx))
     err = _max_abs(e / (rtol * ca.fabs(x) + atol))    # weights at the step start (CVODES)
     return ca.Function("dopri_step", [x, k1, p, t, h], [x5, k[6], err],
@@ -73,7 +73,7 @@ def _max_abs(v: ca.SX) -> ca.SX:
     gives NaN (fmax would drop it)."""
     terms = [ca.fabs(v[i]) for i in range(v.numel())]
     while len(terms) > 1:
-        pairs = [0.5 * (a + b + ca.fabs(a - b)) for a, b in zip(terms[::2], terms[1::2])]
+        pairs = [0.5 * (a + b + ca.fabs(a - b)) for a, b in zip(terms[::2], terms[1::2], strict=True)]
         terms = pairs + ([terms[-1]] if len(terms) % 2 else [])
     return terms[0]
 

@@ -12,9 +12,8 @@ import numpy as np
 
 from ..controllers.base import CHANNELS, ControllerInputs
 from ..model import dynamics as dyn
-from .closed_loop import (N_DIST, ClosedLoop, measured_outputs, pad_held, plant_dynamics,
-                          plant_input)
 from ..validation import InputError
+from .closed_loop import N_DIST, ClosedLoop, measured_outputs, pad_held, plant_dynamics, plant_input
 
 __all__ = ["DISCRETIZATIONS", "zoh_current_gains", "zoh_matrices", "controller_sample",
            "sampled_step", "SampledStep", "integrate_sampled", "SampledParts", "sampled_parts"]
@@ -229,6 +228,7 @@ def integrate_sampled(cl: ClosedLoop, settings, P: np.ndarray | None = None,
     over each sample, stats, failure or None and wall time, k the samples completed.
     """
     import time
+
     from .stepping import Run, accumulate, onestep_stats, trajectory
     rtol = settings.rtol if rtol is None else rtol
     atol = settings.atol if atol is None else atol

@@ -13,15 +13,32 @@ from dataclasses import asdict, dataclass, fields
 import casadi as ca
 import numpy as np
 
+from ..model.dynamics import CHANNELS, LIFT_NAMES, PITCH_LIMIT
 from ..model.params import check_range
 from ..validation import InputError, check_types, checked, choice
-from ..model.dynamics import CHANNELS, LIFT_NAMES, PITCH_LIMIT
-from .closed_loop import (METRIC_SIGNALS, N_DIST, ClosedLoop, ClosedLoopGraph,
-                          describe_controller, pad_held)
-from .stepping import (BLOCK, CVODES_METHODS, METHODS, Run, accumulate, cvodes_options,
-                       explained, interval_step, numpy_call, onestep_stats, solver_output,
-                       trajectory)
+from .closed_loop import (
+    METRIC_SIGNALS,
+    N_DIST,
+    ClosedLoop,
+    ClosedLoopGraph,
+    describe_controller,
+    pad_held,
+)
 from .result import LEADING_COLUMNS, SimResult
+from .stepping import (
+    BLOCK,
+    CVODES_METHODS,
+    METHODS,
+    Run,
+    accumulate,
+    cvodes_options,
+    explained,
+    interval_step,
+    numpy_call,
+    onestep_stats,
+    solver_output,
+    trajectory,
+)
 
 __all__ = ["SimSettings", "integrate", "run", "assemble", "scaled_deviation", "versions",
            "METHODS", "CVODES_METHODS", "BLOCK", "numpy_call", "interval_step", "accumulate",

@@ -14,7 +14,6 @@ from __future__ import annotations
 import contextlib
 import io
 import re
-
 from dataclasses import dataclass
 
 import casadi as ca
@@ -207,11 +206,11 @@ def accumulate(step: ca.Function, x0: np.ndarray, Q: np.ndarray, cache,
                     return X[:, :k], [o[:, :k] for o in outs], k, msg
                 res = [np.asarray(r).ravel() for r in res]
                 x = X[:, k] = res[0]
-                for o, r in zip(outs, res[1:]):
+                for o, r in zip(outs, res[1:], strict=True):
                     o[:, k] = r
             return X[:, :k0 + nb], [o[:, :k0 + nb] for o in outs], None, None
         X[:, k0:k0 + nb] = res[0]
-        for o, r in zip(outs, res[1:]):
+        for o, r in zip(outs, res[1:], strict=True):
             o[:, k0:k0 + nb] = r
         x = res[0][:, -1]
     return X, outs, None, None

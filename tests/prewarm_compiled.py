@@ -16,10 +16,9 @@ from __future__ import annotations
 import sys
 import warnings
 
+import quadadrc
 from quadadrc.sim.api import prepare
 from quadadrc.sim.simulator import assemble, integrate
-
-import quadadrc
 
 # (case, controller, options), in about the order the tests reach them
 RUNS = [

@@ -6,9 +6,16 @@ import pytest
 import sympy as sp
 
 from quadadrc.analysis import ladrc_sympy as ls
-from quadadrc.analysis.linear import (OperatingPoint, analyse_channel, linear_model, linearize,
-                                      loop_transfer, operating_point, plant_transfer,
-                                      stable_gain_band)
+from quadadrc.analysis.linear import (
+    OperatingPoint,
+    analyse_channel,
+    linear_model,
+    linearize,
+    loop_transfer,
+    operating_point,
+    plant_transfer,
+    stable_gain_band,
+)
 from quadadrc.controllers import CHANNELS
 from quadadrc.model.params import VehicleParams
 
@@ -30,7 +37,7 @@ def test_linearize_returns_named_statespace(hover):
 def test_trim_at_case1_final_holds_the_tilted_vehicle():
     lm = linear_model("ladrc", "case1-final")
     assert lm.trim.residual < 1e-9
-    x = dict(zip(lm.closed_loop.state_names, lm.trim.x))
+    x = dict(zip(lm.closed_loop.state_names, lm.trim.x, strict=True))
     assert x["phi"] == pytest.approx(math.radians(45)) and x["vz"] == pytest.approx(0, abs=1e-12)
     # The observer's disturbance estimate holds gravity: z3 = -g at the trim.
     assert x["z3_z"] == pytest.approx(-9.8, rel=1e-9)

@@ -59,11 +59,13 @@ def test_region_estimate_is_recovered_in_simulation():
     # Independent check of the estimate: start the full nonlinear loop at hover with a roll
     # error of 90 % of the estimated extent and see it return.
     import math
+
     from quadadrc.sim.references import ReferenceSet, Step
     q = ly.quadratic(samples=1000)
     phi0 = 0.9 * q["roa_largest_error"]["phi"]
     hover = ReferenceSet(z=Step(6.0), phi=Step(0.0), theta=Step(0.0), psi=Step(0.0))
     import dataclasses
+
     from quadadrc.analysis.linear import linear_model
     lm = linear_model("bp-aladrc", "hover", reference=hover)
     x0 = lm.trim.x.copy()

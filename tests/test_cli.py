@@ -6,7 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from quadadrc.cli import main, run as run_cli
+from quadadrc.cli import main
+from quadadrc.cli import run as run_cli
 from quadadrc.sim.result import LEADING_COLUMNS, SimResult
 
 QUADADRC = [str(Path(sys.executable).with_name("quadadrc"))]

@@ -2,7 +2,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from quadadrc.controllers import CHANNELS, ChannelTuning, ControllerInputs, LADRC, make_controller
+from quadadrc.controllers import CHANNELS, LADRC, ChannelTuning, ControllerInputs, make_controller
 from quadadrc.model.dynamics import STATE_NAMES
 from quadadrc.model.params import VehicleParams
 

@@ -9,9 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from quadadrc.cli import run as run_cli
-
 import quadadrc
+from quadadrc.cli import run as run_cli
 from quadadrc.controllers import CONTROLLERS, LADRC, controller, has_capability, register_controller
 from quadadrc.sim.campaign import load_imports
 

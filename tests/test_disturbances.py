@@ -15,9 +15,14 @@ import pytest
 from quadadrc.model import payload as pl
 from quadadrc.model.params import VehicleParams
 from quadadrc.sim.api import simulate
-from quadadrc.sim.wind import (Wind, dryden_autocorrelation, dryden_parameters, dryden_psd,
-                               dryden_samples, wind_sequence)
-
+from quadadrc.sim.wind import (
+    Wind,
+    dryden_autocorrelation,
+    dryden_parameters,
+    dryden_psd,
+    dryden_samples,
+    wind_sequence,
+)
 
 # ---- Dryden turbulence ------------------------------------------------------------------
 
@@ -444,7 +449,7 @@ def test_hook_below_the_centre_of_mass_conserves_energy_momentum_and_angular_mom
     x0[ix["cable_alpha"]], x0[ix["cable_beta"]], x0[ix["cable_beta_dot"]] = 0.3, 0.6, 0.7
     X = np.asarray(F(x0=x0)["xf"])
     M, m, ell, g = v.total_mass, 2.0, 1.2, v.g
-    I = np.diag([v.Ix, v.Iy, v.Iz])
+    J = np.diag([v.Ix, v.Iy, v.Iz])
 
     def parts(c):
         R = np.asarray(ca.DM(rotation(c[ix["phi"]], c[ix["theta"]], c[ix["psi"]])))
@@ -458,10 +463,10 @@ def test_hook_below_the_centre_of_mass_conserves_energy_momentum_and_angular_mom
         v_ = c[[ix["vx"], ix["vy"], ix["vz"]]]
         p_pos = r + rh + ell * e
         p_vel = v_ + R @ np.cross(w, [0, 0, -0.3]) + ell * de
-        E = (0.5 * M * v_ @ v_ + 0.5 * w @ I @ w + 0.5 * m * p_vel @ p_vel
+        E = (0.5 * M * v_ @ v_ + 0.5 * w @ J @ w + 0.5 * m * p_vel @ p_vel
              + M * g * r[2] + m * g * p_pos[2])
         com = (M * r + m * p_pos) / (M + m)
-        Lam = (np.cross(r - com, M * v_) + np.cross(p_pos - com, m * p_vel) + R @ (I @ w))
+        Lam = (np.cross(r - com, M * v_) + np.cross(p_pos - com, m * p_vel) + R @ (J @ w))
         return E, M * v_ + m * p_vel, Lam
     E0, P0, L0 = parts(X[:, 0])
     for k in range(X.shape[1]):

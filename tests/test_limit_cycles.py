@@ -8,8 +8,12 @@ import control
 import numpy as np
 import pytest
 
-from quadadrc.analysis.limit_cycles import (allocation_nonlinearity, analyse_limit_cycles,
-                                            nonlinearity_loop, simulate_cycle)
+from quadadrc.analysis.limit_cycles import (
+    allocation_nonlinearity,
+    analyse_limit_cycles,
+    nonlinearity_loop,
+    simulate_cycle,
+)
 from quadadrc.analysis.linear import _siso, linear_model
 from quadadrc.model.dynamics import CHANNELS
 

@@ -1,7 +1,8 @@
 import casadi as ca
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from quadadrc.model import dynamics as dyn
 from quadadrc.model.params import LoadRelease, VehicleParams

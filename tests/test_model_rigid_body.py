@@ -64,14 +64,14 @@ def _free_motion(kinematics: str, omega0, t_final: float = 5.0, n: int = 101):
 
 
 def _momentum_energy(p, X, rates_are_body: bool):
-    I = np.diag([p.Ix, p.Iy, p.Iz])
+    J = np.diag([p.Ix, p.Iy, p.Iz])
     H, E = [], []
     for x in X:
         R = np.array(rotation_body_to_world(*x[3:6]).evalf(), dtype=float)
         w = x[9:12] if rates_are_body else \
             np.asarray(ca.DM(dyn.euler_rate_matrix(x[3], x[4]))).dot(x[9:12])
-        H.append(R @ I @ w)
-        E.append(0.5 * w @ I @ w)
+        H.append(R @ J @ w)
+        E.append(0.5 * w @ J @ w)
     return np.array(H), np.array(E)
 
 

@@ -16,7 +16,6 @@ import numpy as np
 import pytest
 
 from quadadrc.cli import run as run_cli
-
 from quadadrc.outdir import MANIFEST, OutputDir
 from quadadrc.sim.campaign import Campaign, _locked, read_rows, run_campaign
 from quadadrc.sim.result import SimResult

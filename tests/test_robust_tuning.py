@@ -27,6 +27,7 @@ def test_constraint_is_sufficient_for_the_phase_margin(problem):
     """Where the soft circle condition holds, python-control's margin of every load's loop
     is at least the target."""
     import control
+
     from quadadrc.analysis.ladrc_sympy import fast_tf
     for w0, wc in [(20.0, 2.0), (40.0, 3.0), (60.0, 3.3), (10.0, 1.0)]:
         th = np.log([w0, wc])

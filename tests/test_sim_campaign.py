@@ -1,8 +1,14 @@
 
 import pytest
 
-from quadadrc.sim.campaign import (Campaign, load_campaign, read_rows, run_campaign, scenarios,
-                                   summary)
+from quadadrc.sim.campaign import (
+    Campaign,
+    load_campaign,
+    read_rows,
+    run_campaign,
+    scenarios,
+    summary,
+)
 
 SMALL = Campaign(name="t", case=1, controller="ladrc", fixed={"t_final": 2.0},
                  grid={"load_mass": [1.0, 3.0], "w0_scale": [0.7, 1.0]},

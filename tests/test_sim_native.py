@@ -12,10 +12,10 @@ import warnings
 
 import numpy as np
 import pytest
-from quadadrc.sim.api import prepare
-from quadadrc.sim.simulator import integrate, scaled_deviation
 
 import quadadrc
+from quadadrc.sim.api import prepare
+from quadadrc.sim.simulator import integrate, scaled_deviation
 
 pytestmark = pytest.mark.skipif(not (shutil.which("cc") or shutil.which("gcc")),
                                 reason="no C compiler")
@@ -145,6 +145,7 @@ def test_a_compiled_campaign_s_rows_are_single_compiled_runs():
 
 def test_the_switching_functions_are_the_kinks_in_the_state():
     import casadi as ca
+
     from quadadrc.sim.native import switching_functions
     x, p = ca.SX.sym("x"), ca.SX.sym("p")
     expr = ca.vertcat(ca.fmin(x, 1.0) + ca.fabs(x - 2.0), ca.if_else(x > 3.0, x * x, 0.0),

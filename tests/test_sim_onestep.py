@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from quadadrc.sim.api import prepare
+from quadadrc.sim.closed_loop import GraphCache
 from quadadrc.sim.onestep import dopri_step, interval_solver
 from quadadrc.sim.sampled import integrate_sampled
-from quadadrc.sim.closed_loop import GraphCache
 from quadadrc.sim.simulator import SimSettings, accumulate, integrate
 
 t, x, p = ca.SX.sym("t"), ca.SX.sym("x"), ca.SX.sym("p")
@@ -33,9 +33,9 @@ def test_dopri_step_is_fifth_order_with_a_fourth_order_estimate():
         est.append(float(e) * (1e-8 * 1.0 + 1e-10))     # back from the weighted norm
     # local error of an order-5 step ~ h^6 (ratio 64 per halving); the embedded estimate is
     # the order-4 local error ~ h^5 (ratio 32)
-    for a, b in zip(err, err[1:]):
+    for a, b in zip(err, err[1:], strict=True):
         assert 50 < a / b < 80
-    for a, b in zip(est, est[1:]):
+    for a, b in zip(est, est[1:], strict=True):
         assert 26 < a / b < 38
 
 

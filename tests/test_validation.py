@@ -11,13 +11,12 @@ import time
 from pathlib import Path
 
 import pytest
-
-from quadadrc.cli import run as run_cli
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import quadadrc
 from quadadrc import cli
+from quadadrc.cli import run as run_cli
 from quadadrc.sim.campaign import load_campaign
 from quadadrc.validation import RANGES, InputError
 

@@ -10,15 +10,20 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import quadadrc
 from quadadrc.analysis.linear import linear_model
-from quadadrc.model.params import LoadRelease, VehicleParams
-from quadadrc.files import parse_toml as _toml
-from quadadrc.model.vehicle_file import (MAX_VEHICLE_BYTES, VEHICLE_FORMAT,
-                                         load_vehicle, vehicle_text)
 from quadadrc.cli import run as run_cli
+from quadadrc.files import parse_toml as _toml
+from quadadrc.model.params import LoadRelease, VehicleParams
+from quadadrc.model.vehicle_file import (
+    MAX_VEHICLE_BYTES,
+    VEHICLE_FORMAT,
+    load_vehicle,
+    vehicle_text,
+)
 from quadadrc.validation import InputError
 
 ROOT = Path(__file__).resolve().parents[1]

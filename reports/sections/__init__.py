@@ -7,9 +7,9 @@ from __future__ import annotations
 
 from .campaign import section_campaign
 from .cases import metrics_table, section_case
+from .claims import section_claims
 from .disturbances import section_disturbances
 from .limit_cycles import section_limit_cycles
-from .claims import section_claims
 from .linear import section_closed_form, section_linear
 from .lyapunov import section_lyapunov
 from .overview import section_overview

@@ -8,8 +8,16 @@ from ...model.dynamics import CHANNELS
 from ...sim.cases import CASES
 from ..builder import ReportContext
 from ..document import Figure, Paragraph, Section, Table, fmt
-from ..figures import (CHANNEL_LABELS, plot_errors, plot_gains, plot_leso_gains, plot_lifts,
-                       plot_mass, plot_noise, plot_outputs)
+from ..figures import (
+    CHANNEL_LABELS,
+    plot_errors,
+    plot_gains,
+    plot_leso_gains,
+    plot_lifts,
+    plot_mass,
+    plot_noise,
+    plot_outputs,
+)
 
 __all__ = ['metrics_table', 'section_case']
 

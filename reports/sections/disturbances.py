@@ -18,8 +18,12 @@ DEG = 180 / math.pi
 
 
 def section_disturbances(ctx: ReportContext) -> Section:
-    from ...analysis.disturbance_study import (CENTRE_OF_PRESSURE, disturbance_study,
-                                               rank_controllers, robustness_map)
+    from ...analysis.disturbance_study import (
+        CENTRE_OF_PRESSURE,
+        disturbance_study,
+        rank_controllers,
+        robustness_map,
+    )
     from ...analysis.linear import analyse
     from ...sim.cases import CASES
     from ...sim.wind import Wind, dryden_parameters
@@ -136,7 +140,7 @@ def section_disturbances(ctx: ReportContext) -> Section:
             + ", ".join(f"{c} {s:.3f}" for c, s in ranking) + "; the smallest altitude IAE "
             f"of the {len(moved)} scenarios that move the altitude is "
             + ", ".join(f"{c}'s in {n}" for c, n in z_best.items()) + ". "
-            f"The load dropped at once moves the altitude by at most "
+            "The load dropped at once moves the altitude by at most "
             + ", ".join(f"{100 * drop[c]:.1f} cm ({c})" for c in drop)
             + "; through rotors lagging by 50 ms by "
             + ", ".join(f"{100 * lag[c]:.1f} cm" for c in lag)

@@ -107,7 +107,7 @@ def section_linear(ctx: ReportContext) -> Section:
             drows.append([f"Ts = {ts:g} s", disc, fmt(mm["phase_margin_deg"]),
                           fmt(mm["gain_margin_db"]), f"{dm.spectral_radius():.5f}"])
     lim_txt = ", ".join(f"{disc} {fmt(limits[disc][ratios.index(5.0)])}" for disc in limits)
-    zoh_wc = [x / k for x, k in zip(limits["zoh"], ratios) if x is not None]
+    zoh_wc = [x / k for x, k in zip(limits["zoh"], ratios, strict=True) if x is not None]
     euler_max = max(x for x in limits["euler"] if x is not None)
     # The paper's model at the Case-1 attitude against hover (LADRC, every channel)
     c1 = analyse("ladrc", "case1-final")["channels"]

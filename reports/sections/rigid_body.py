@@ -22,13 +22,17 @@ def section_rigid_body(ctx: ReportContext) -> Section:
     import numpy as np
 
     from ...analysis.linear import analyse, hold_lift, linear_model
-    from ...analysis.rigid_body import (PHYSICS, input_gain_eigenvalues, input_gain_phase_deg,
-                                       summarise)
+    from ...analysis.rigid_body import (
+        PHYSICS,
+        input_gain_eigenvalues,
+        input_gain_phase_deg,
+        summarise,
+    )
     from ...analysis.stability_map import CASE1_ATTITUDE, boundary_along, stability_map
     from ...analysis.tuning import cost
     from ...controllers import CONTROLLERS
     from ...sim.api import prepare, simulate
-    from ..figures import plot_outputs, plot_stability_maps
+    from ..figures import plot_stability_maps
 
     d = "figures/rigid_body"
     names = list(CONTROLLERS)

@@ -12,8 +12,13 @@ __all__ = ["section_robust_tuning"]
 
 
 def section_robust_tuning(ctx: ReportContext) -> Section:
-    from ...analysis.robust_tuning import (BOX, LIFT_TOLERANCE, RobustProblem,
-                                           grid_search, robust_tune)
+    from ...analysis.robust_tuning import (
+        BOX,
+        LIFT_TOLERANCE,
+        RobustProblem,
+        grid_search,
+        robust_tune,
+    )
     from ...controllers import ChannelTuning
     from ...model.params import LoadRelease, VehicleParams
     from ...sim.api import simulate
@@ -26,7 +31,7 @@ def section_robust_tuning(ctx: ReportContext) -> Section:
     grid = grid_search(prob, opt.evaluations)
     import numpy as np
     circle = np.asarray(prob.C(prob.default)).ravel()
-    short = [m for (m, _, _), c in zip(prob.plants, circle) if c < 0]
+    short = [m for (m, _, _), c in zip(prob.plants, circle, strict=True) if c < 0]
     ctx.out.write_text("data/robust_tuning/result.json", json.dumps(
         {"default": dflt.as_dict(), "gradient": opt.as_dict(), "grid": grid.as_dict(),
          "solver": {k: r[k] for k in ("status", "iterations", "calls")},

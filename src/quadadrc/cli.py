@@ -545,9 +545,9 @@ def _cmd_simulate(a) -> int:
 
 def _cmd_linearize(a) -> int:
     from .analysis.linear import OperatingPoint, SampledLimit, analyse, operating_point
-    from .validation import RANGES
     from .controllers import scaled_tuning
     from .model.params import VehicleParams
+    from .validation import RANGES
 
     custom = {"--altitude": a.altitude, "--roll-deg": a.roll_deg, "--pitch-deg": a.pitch_deg,
               "--yaw-deg": a.yaw_deg}
@@ -612,7 +612,7 @@ def _cmd_linearize(a) -> int:
     # Every cell keeps a space before it: a value wider than its column (a gain margin of
     # 3.45e+15) pushes the row on instead of running into its neighbour.
     row = lambda first, cells: first + "".join(  # noqa: E731
-        " " + str(v).rjust(w - 1) for v, (_, w) in zip(cells, heads))
+        " " + str(v).rjust(w - 1) for v, (_, w) in zip(cells, heads, strict=True))
     print(row(f"{'channel':<8}", [h for h, _ in heads]))
     for ch, c in res["channels"].items():
         band = c["b_ratio_stable_band"]
