@@ -1,12 +1,18 @@
 # make report: create .venv if missing, install quadadrc with its test extras, write the report.
-# make test:   same set-up, then the test suite.
+# make test:   same set-up, then the test suite (under 6 minutes on 2 cores).
+# make test-fast: the library's tests without subprocesses (-m "not cli") and long studies
+#              (-m "not slow"): under a minute on 2 cores, for the edit-test loop.
+# make check:  ruff (rules F, E, B, I) over the tree, mypy over the library as it installs
+#              (tools/typecheck.py: a non-editable install into build/typecheck, since mypy
+#              cannot follow the editable install's package-dir mapping), the layer order
+#              (tests/test_layers.py). Zero findings; .ci/run runs it before make test.
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 OUT    ?= out/report
 STAMP  := $(VENV)/.installed
 
-.PHONY: report test bench install clean
+.PHONY: report test test-fast check bench install clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -23,6 +29,20 @@ report: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
+
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow and not cli"
+
+CHECK_STAMP := $(VENV)/.installed-check
+
+$(CHECK_STAMP): $(STAMP)
+	$(BIN)/python -m pip install --quiet -e ".[test,check]"
+	touch $(CHECK_STAMP)
+
+check: $(CHECK_STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/python tools/typecheck.py
+	$(BIN)/python -m pytest -q -p no:cacheprovider tests/test_layers.py
 
 bench: $(STAMP)
 	mkdir -p out

@@ -2,9 +2,9 @@
 stability maps over held attitudes, the paper's model against the rigid body, the paper's
 claims, the adaptive-rate grid search.
 
-The names below are loaded on first use: importing ``quadadrc.analysis.metrics`` (every
-simulate() result computes its metrics) must not import python-control and SciPy's signal
-package, which take two seconds.
+The names below are loaded on first use: importing the package must not import
+python-control and SciPy's signal package, which take two seconds. The step metrics are
+the simulator's (``quadadrc.sim.metrics``) and are named here too.
 """
 
 from __future__ import annotations
@@ -14,15 +14,16 @@ import importlib
 __all__ = ["state_jacobian", "StepMetrics", "step_metrics", "trajectory_metrics", "linearize",
            "linear_model", "analyse", "StabilityMap", "stability_map", "boundary_along"]
 
-_WHERE = {"state_jacobian": "jacobian", "StepMetrics": "metrics", "step_metrics": "metrics",
-          "trajectory_metrics": "metrics", "linearize": "linear", "linear_model": "linear",
-          "analyse": "linear", "StabilityMap": "stability_map",
-          "stability_map": "stability_map", "boundary_along": "stability_map"}
+_WHERE = {"state_jacobian": ".jacobian", "StepMetrics": "..sim.metrics",
+          "step_metrics": "..sim.metrics", "trajectory_metrics": "..sim.metrics",
+          "linearize": ".linear", "linear_model": ".linear",
+          "analyse": ".linear", "StabilityMap": ".stability_map",
+          "stability_map": ".stability_map", "boundary_along": ".stability_map"}
 
 
 def __getattr__(name: str):
     if name in _WHERE:
-        return getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+        return getattr(importlib.import_module(_WHERE[name], __name__), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 

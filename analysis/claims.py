@@ -11,7 +11,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..model.dynamics import CHANNELS
-from .metrics import iae_after, step_metrics
+from ..sim.metrics import iae_after, step_metrics
 
 __all__ = ["Claim", "SIGNIFICANT", "claims_for_case", "LABELS"]
 
@@ -51,7 +51,8 @@ def _fluctuation(r, t_from: float = 4.0) -> dict:
     late = r.t >= t_from
     if not late.any():
         return {ch: float("nan") for ch in CHANNELS}
-    return {ch: float(np.sqrt(np.mean((r[f"{ch}_ref"][late] - r[ch][late]) ** 2))) for ch in CHANNELS}
+    return {ch: float(np.sqrt(np.mean((r[f"{ch}_ref"][late] - r[ch][late]) ** 2)))
+            for ch in CHANNELS}
 
 
 def _better(a: float, others: list[float]) -> bool:
@@ -79,7 +80,8 @@ def _case1(res) -> list[Claim]:
     rise = {n: _m(res, n, "z").rise_time for n in names}
     fastest = min(rise, key=lambda n: rise[n] if rise[n] is not None else np.inf)
     out.append(Claim(1, "Altitude: BP-ALADRC has the fastest tracking speed",
-                     "rise time 10-90 %: " + ", ".join(f"{LABELS[n]} {_fmt(v)}" for n, v in rise.items()),
+                     "rise time 10-90 %: " + ", ".join(f"{LABELS[n]} {_fmt(v)}"
+                                                       for n, v in rise.items()),
                      "holds" if fastest == "bp-aladrc" else "does not hold", fail))
     for ch, word in (("phi", "roll"), ("theta", "pitch")):
         os_ = {n: _m(res, n, ch).overshoot for n in names}
@@ -93,12 +95,15 @@ def _case1(res) -> list[Claim]:
             verdict = "holds" if _better(os_["bp-aladrc"], others) else "does not hold"
             note = ""
         out.append(Claim(1, f"{word.capitalize()}: BP-ALADRC has significantly less overshoot "
-                            "than DSADRC and LADRC", measured, verdict, "; ".join(x for x in (note, fail) if x)))
+                            "than DSADRC and LADRC", measured, verdict,
+                         "; ".join(x for x in (note, fail) if x)))
     rise = {n: _m(res, n, "psi").rise_time for n in names}
     valid = all(v is not None for v in rise.values())
     out.append(Claim(1, "Yaw: BP-ALADRC was significantly faster to respond",
-                     "rise time 10-90 %: " + ", ".join(f"{LABELS[n]} {_fmt(v)}" for n, v in rise.items()),
-                     ("holds" if valid and _better(rise["bp-aladrc"], [rise["dsadrc"], rise["ladrc"]])
+                     "rise time 10-90 %: " + ", ".join(f"{LABELS[n]} {_fmt(v)}"
+                                                       for n, v in rise.items()),
+                     ("holds" if valid and _better(rise["bp-aladrc"],
+                                                   [rise["dsadrc"], rise["ladrc"]])
                       else "does not hold"), fail))
     return out
 
@@ -112,21 +117,27 @@ def _case2(res) -> list[Claim]:
     out = [Claim(2, "When disturbed, the tracking-curve fluctuation of BP-ALADRC is the smallest",
                  "RMS error for t >= 4 s, summed over channels relative to each step: "
                  + ", ".join(f"{LABELS[n]} {v:.2e}" for n, v in score.items()),
-                 "holds" if min(score, key=score.get) == "bp-aladrc" else "does not hold", fail)]
+                 "holds" if min(score, key=score.__getitem__) == "bp-aladrc" else "does not hold",
+                 fail)]
     rise = {n: np.mean([(_m(res, n, ch).rise_time or np.inf) for ch in CHANNELS]) for n in names}
-    order = sorted(rise, key=rise.get)
+    order = sorted(rise, key=rise.__getitem__)
     out.append(Claim(2, "BP-ALADRC has the fastest tracking speed, while LADRC has the slowest",
-                     "mean rise time over channels: " + ", ".join(f"{LABELS[n]} {v:.3f} s" for n, v in rise.items()),
-                     "holds" if order[0] == "bp-aladrc" and order[-1] == "ladrc" else "does not hold",
+                     "mean rise time over channels: " + ", ".join(f"{LABELS[n]} {v:.3f} s"
+                                                                  for n, v in rise.items()),
+                     "holds" if order[0] == "bp-aladrc" and order[-1] == "ladrc"
+                     else "does not hold",
                      fail))
     os_ = {n: max(_m(res, n, ch).overshoot for ch in CHANNELS) for n in names}
     out.append(Claim(2, "The overshoot of BP-ALADRC is significantly smaller than that of BP-LADRC "
                         "without the PD adaptive law",
-                     "largest overshoot over channels: " + ", ".join(f"{LABELS[n]} {v:.2f} %" for n, v in os_.items()),
-                     "holds" if _better(os_["bp-aladrc"], [os_["bp-ladrc"]]) else "does not hold", fail))
+                     "largest overshoot over channels: " + ", ".join(f"{LABELS[n]} {v:.2f} %"
+                                                                     for n, v in os_.items()),
+                     "holds" if _better(os_["bp-aladrc"], [os_["bp-ladrc"]]) else "does not hold",
+                     fail))
     out.append(Claim(2, "The introduction of BP can reduce the overshoot and speed up the response",
                      f"BP-LADRC vs LADRC: largest overshoot {os_['bp-ladrc']:.2f} % vs "
-                     f"{os_['ladrc']:.2f} %, mean rise time {rise['bp-ladrc']:.3f} s vs {rise['ladrc']:.3f} s",
+                     f"{os_['ladrc']:.2f} %, mean rise time {rise['bp-ladrc']:.3f} s vs "
+                     f"{rise['ladrc']:.3f} s",
                      "holds" if os_["bp-ladrc"] < os_["ladrc"] and rise["bp-ladrc"] < rise["ladrc"]
                      else "does not hold", fail))
     r = res["bp-aladrc"]
@@ -135,7 +146,8 @@ def _case2(res) -> list[Claim]:
     moved = all(hi - lo > 0.01 for lo, hi in moves.values())
     out.append(Claim(2, "kp and kd of the PD controller are adjusted timely on the basis of the "
                         "system state (Fig. 9)",
-                     "kp_hat / kp0 range: " + ", ".join(f"{ch} [{lo:.3f}, {hi:.3f}]" for ch, (lo, hi) in moves.items()),
+                     "kp_hat / kp0 range: " + ", ".join(f"{ch} [{lo:.3f}, {hi:.3f}]"
+                                                        for ch, (lo, hi) in moves.items()),
                      "holds" if moved else "does not hold",
                      "qualitative claim: holds if kp_hat moves by more than 1 % in every channel; "
                      "the adaptation rates were tuned on this seed (in-sample)"
@@ -167,7 +179,8 @@ def _case3(res) -> list[Claim]:
     out.append(Claim(3, "The mass adaptive law effectively reduces the error caused by the load "
                         "mass change", f"altitude IAE from the start of the release (2 s): with "
                         f"{iae['bp-aladrc']:.3f} m s, without {iae['bp-aladrc-nomass']:.3f} m s",
-                     "holds" if _better(iae["bp-aladrc"], [iae["bp-aladrc-nomass"]]) else "does not hold",
+                     "holds" if _better(iae["bp-aladrc"], [iae["bp-aladrc-nomass"]])
+                     else "does not hold",
                      fail))
     return out
 

@@ -5,10 +5,10 @@ run shows is the disturbance's effect alone. :data:`SCENARIOS` are the report's 
 Dryden turbulence and a gust (with the centre of pressure 5 cm above the centre of mass, so
 that the wind also tilts the vehicle), a dropped load as it is and through lagging rotors or a
 sensor delay, a step of sensor bias alone and through lag and delay together, sensor noise,
-and a swinging payload hung at the centre of mass and below it. :func:`disturbance_study` runs them and
-returns the peak and integrated deviations; :func:`rank_controllers` orders the controllers
-by them (the rule is in its docstring), and :func:`robustness_map` runs a campaign over wind
-speed and payload mass for the controllers it is given.
+and a swinging payload hung at the centre of mass and below it. :func:`disturbance_study`
+runs them and returns the peak and integrated deviations; :func:`rank_controllers` orders
+the controllers by them (the rule is in its docstring), and :func:`robustness_map` runs a
+campaign over wind speed and payload mass for the controllers it is given.
 
 Examples
 --------
@@ -139,7 +139,7 @@ def rank_controllers(study: DisturbanceStudy, floor: float = 1e-6) -> list[tuple
     scores infinity."""
     names = list(dict.fromkeys(d.controller for d in study.deviations))
     scen = list(dict.fromkeys(d.scenario for d in study.deviations))
-    logs = {c: [] for c in names}
+    logs: dict[str, list[float]] = {c: [] for c in names}
     for s in scen:
         for key in ("iae_z", "iae_attitude"):
             vals = {c: getattr(study.get(s, c), key) if study.get(s, c).status == "ok"

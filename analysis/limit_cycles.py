@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import casadi as ca
 import control
@@ -97,7 +98,9 @@ def allocation_nonlinearity(cl, ch: str, u_hover: np.ndarray):
 
     def F(x):
         return np.interp(x, bp, vals)       # flat beyond the last kink: every lift clipped
-    F._isstatic = lambda: True              # python-control: no internal state to warm up
+    # python-control: no internal state to warm up. It looks the attribute up on the
+    # function, which mypy does not let a function have.
+    F._isstatic = lambda: True  # type: ignore[attr-defined]
     return F, threshold
 
 
@@ -139,14 +142,16 @@ def analyse_limit_cycles(controller="ladrc", channels=CHANNELS, amplitudes=None,
 def simulate_cycle(controller, ch: str, amplitude: float, t_final: float = 20.0,
                    **overrides) -> dict:
     """Start the hover case with an error in ``ch`` that makes its u start at about
-    ``amplitude`` (u = kp e / b0) and measure u's oscillation over the last quarter of the run: amplitude
-    (half the peak-to-peak), frequency (from zero crossings of u minus its mean), and whether
-    it is still oscillating (amplitude above 1 % of the start's)."""
+    ``amplitude`` (u = kp e / b0) and measure u's oscillation over the last quarter of the
+    run: amplitude (half the peak-to-peak), frequency (from zero crossings of u minus its
+    mean), and whether it is still oscillating (amplitude above 1 % of the start's)."""
     from ..sim.api import prepare
     sc = prepare("hover", controller, t_final=t_final, **overrides)
     cl = sc.closed_loop
     x0 = np.asarray(cl.x0, float).copy()
-    tune = getattr(cl.controller.params, ch)
+    # Any: params is an optional attribute, not in the Controller protocol.
+    ctrl: Any = cl.controller
+    tune = getattr(ctrl.params, ch)
     kp, b0 = tune.kp, tune.b0
     # An error of A b0 / kp that the observer already sees (its z1 moved with the output), so
     # that u = kp (r - z1) / b0 starts at A instead of the observer's transient.

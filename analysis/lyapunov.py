@@ -22,7 +22,8 @@ from ..sim.simulator import numpy_call
 from ..validation import InputError, checked
 
 __all__ = ["Region", "SETTINGS", "LyapunovGraph", "exact_observer_graph", "full_graph",
-           "check", "lyapunov", "sample", "evaluate", "quadratic", "samples_needed", "printed_law_terms"]
+           "check", "lyapunov", "sample", "evaluate", "quadratic", "samples_needed",
+           "printed_law_terms"]
 
 SETTINGS = ("exact-observer", "full")
 TOLERANCE = 1e-9          # absolute + relative slack of the claimed bound (round-off)
@@ -215,7 +216,7 @@ def exact_observer_graph(m_true: float, kinematics: str | None = None, controlle
 
 def _plant_spec(names) -> list:
     """Per plant state: what the sampler draws (rates: Euler or body rates alike)."""
-    spec = []
+    spec: list[tuple[str, float | None]] = []
     for n in names:
         if n in ("x", "y", "vx", "vy"):
             spec.append(("fixed", 0.0))
@@ -403,8 +404,9 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
     """
     if setting not in SETTINGS:
         raise InputError(f"setting = {setting!r} is not known; allowed: " + ", ".join(SETTINGS))
-    samples = checked("samples", samples)
-    seed = checked("seed", seed)
+    # Both ranges are whole: checked() gives ints.
+    samples = int(checked("samples", samples))
+    seed = int(checked("seed", seed))
     region = region or Region()
     v = as_vehicle(vehicle)
     kinematics = kinematics or v.kinematics        # None: the vehicle's ("paper" for the paper's)
@@ -434,6 +436,7 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
         Vs, Ds, Bs, Ls = evaluate(g, X, m_true)
         sat = (Ls < 0).any(axis=1) | (Ls > g.lift_max).any(axis=1)
         rows.append((X, rad, Vs, Ds, Bs, np.full(n, m_true), sat))
+    assert names is not None        # samples >= 10: some mass gets a share
     X, rad, Vs, Ds, Bs, Ms, Sat = (np.concatenate(c) for c in zip(*rows, strict=True))
     keep = rad >= region.excluded
     X, Vs, Ds, Bs, Ms, Sat = X[keep], Vs[keep], Ds[keep], Bs[keep], Ms[keep], Sat[keep]
@@ -461,7 +464,8 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
         "fraction_vdot_nonpositive": float(nonpos.mean()),
         "fraction_claim_holds": float(holds.mean()),
         "tolerance": tolerance,
-        "worst": {"state": dict(zip(names, (float(x) for x in X[w]), strict=True)), "true_mass": float(Ms[w]),
+        "worst": {"state": dict(zip(names, (float(x) for x in X[w]), strict=True)),
+                  "true_mass": float(Ms[w]),
                   "vdot": float(Ds[w]), "claim_margin": float(margin[w]), "V": float(Vs[w])},
         "certified_level": level,
         "fraction_saturated": float(Sat.mean()),
@@ -481,8 +485,9 @@ def quadratic(controller="bp-aladrc", op="hover", samples: int = 4000, seed: int
     The network weights and adapted PD gains are set aside: at the equilibrium they do not act
     on the rest of the loop (checked) and their own modes are neutral. Everything else stays in
     A: plant, observers, filters, the network's sensitivities and the mass estimate (coupled
-    at first order: m_hat' = kappa chi (a + g) with a + g = g there). P solves A^T P + P A = -Q in coordinates scaled by the physical sizes of the states;
-    the region-of-attraction estimate is the largest level of x^T P x on which the nonlinear
+    at first order: m_hat' = kappa chi (a + g) with a + g = g there). P solves
+    A^T P + P A = -Q in coordinates scaled by the physical sizes of the states; the
+    region-of-attraction estimate is the largest level of x^T P x on which the nonlinear
     V_P' = 2 dx^T P f(x* + dx) stays negative on samples.
     """
     from .linear import linear_model
@@ -602,6 +607,7 @@ def trajectory(g: LyapunovGraph, x0: np.ndarray, t_final: float = 5.0, n: int = 
     """Integrate the setting's own closed loop (CVODES, one call) from ``x0`` and return
     (t, V(t)) for the hover reference."""
     x = ca.SX.sym("x", len(g.state_names))
+    assert g.rhs is not None        # both settings' graphs have one
     xdot = g.rhs(x, ca.DM(g.ref), m_true)
     grid = np.linspace(0, t_final, n)
     F = ca.integrator("lyap_traj", "cvodes", {"x": x, "ode": xdot}, 0.0, grid[1:],

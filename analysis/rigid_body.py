@@ -12,7 +12,7 @@ import numpy as np
 
 from ..controllers.base import CHANNELS
 from ..model import dynamics as dyn
-from .metrics import step_metrics
+from ..sim.metrics import step_metrics
 
 __all__ = ["PHYSICS", "RunSummary", "summarise", "input_gain_eigenvalues",
            "input_gain_phase_deg"]

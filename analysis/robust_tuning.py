@@ -38,6 +38,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -69,9 +70,10 @@ class RobustProblem:
     default: np.ndarray                  # theta of the default tuning
     pm_target: float
     t_final: float
-    J: ca.Function = field(repr=False, default=None)       # theta -> summed ITAE
-    G: ca.Function = field(repr=False, default=None)       # theta -> constraints
-    C: ca.Function = field(repr=False, default=None)       # theta -> circle condition
+    # Set by build() once the problem exists (C needs its plants and target).
+    J: ca.Function | None = field(repr=False, default=None)    # theta -> summed ITAE
+    G: ca.Function | None = field(repr=False, default=None)    # theta -> constraints
+    C: ca.Function | None = field(repr=False, default=None)    # theta -> circle condition
     calls: dict = field(default_factory=lambda: {"f": 0, "grad": 0})
     loads: tuple = ()                    # kg on board, one scenario each
     vehicle: dict | None = None          # the vehicle tuned for (VehicleParams fields)
@@ -81,8 +83,9 @@ class RobustProblem:
               pm_target: float = 35.0, controller: str = "ladrc",
               vehicle=None) -> "RobustProblem":
         """The problem on ``vehicle`` (the paper's, or a user's ``VehicleParams`` or vehicle
-        file): ``loads`` default ``N_LOADS`` from 0 to its ``max_load``; the release goes from the vehicle's take-off load to a sixth of it (3 to
-        0.5 kg for the paper's, as in Case 3)."""
+        file): ``loads`` default ``N_LOADS`` from 0 to its ``max_load``; the release goes
+        from the vehicle's take-off load to a sixth of it (3 to 0.5 kg for the paper's, as in
+        Case 3)."""
         from dataclasses import asdict
 
         from ..controllers import require
@@ -90,6 +93,7 @@ class RobustProblem:
         from ..model.vehicle_file import as_vehicle
         from ..sim.api import prepare
         from ..sim.references import ReferenceSet, Step
+        from ..validation import InputError
         from .spec_tuning import _plant
         # It varies the altitude channel's w0 and wc, parameters of the graph by those names.
         require(controller, "tuning", "robust tuning (the altitude channel's w0 and wc)")
@@ -111,7 +115,7 @@ class RobustProblem:
                           {"load_mass": m1, "release": LoadRelease(
                               kind="ramp", final_load=m2, t_start=2.0, t_end=8.0)} | m0, 6.0))
         th = ca.MX.sym("theta", 2)
-        scen = []
+        scen: list[tuple[str, ca.Function]] = []
         b0 = default = None
         for label, kw, zref in specs:
             sc = prepare("hover", controller, t_final=t_final, **kw)
@@ -140,6 +144,9 @@ class RobustProblem:
             scen.append((label, ca.Function(f"scenario_{len(scen)}", [th], [q], FORWARD)))
             if default is None:            # the tuning is the same in every scenario
                 default = np.log([float(cl.theta[iw0]), float(cl.theta[iwc])])
+        if b0 is None or default is None:   # no load given and no release: no scenario ran
+            raise InputError(f"loads = {tuple(loads)!r} and no release leave no scenario to "
+                             "tune over; give at least one load")
         plants = [(m, *_plant(controller, "z", load_mass=m, **m0)) for m in loads]
         prob = cls(scen, plants, b0, default, pm_target, t_final, loads=tuple(loads),
                    vehicle=asdict(base))
@@ -174,6 +181,7 @@ class RobustProblem:
         return ca.vertcat(*out)
 
     def cost_and_gradient(self, theta) -> tuple[float, np.ndarray]:
+        assert self.J is not None          # set by build()
         th = ca.MX.sym("th", 2)
         f = ca.Function("jg", [th], [self.J(th), ca.jacobian(self.J(th), th).T], FORWARD)
         J, g = f(np.asarray(theta, float))
@@ -227,6 +235,7 @@ def _evaluate(prob: RobustProblem, theta, label: str, evaluations: int,
     by = {lab: float(f(th)[0]) for lab, f in prob.scenarios}
     lifts = float(sum(float(f(th)[1]) for _, f in prob.scenarios))
     w0, wc = float(np.exp(th[0])), float(np.exp(th[1]))
+    assert prob.C is not None              # set by build()
     circle = float(np.min(np.asarray(prob.C(th))))
     ok = circle >= -1e-8 and lifts <= LIFT_TOLERANCE
     return RobustResult(label, w0, wc, prob.b0, sum(by.values()), by,
@@ -244,6 +253,7 @@ def margin_grid(prob: RobustProblem, n: int = GRID_MAX) -> tuple[np.ndarray, np.
     w0s = np.geomspace(BOX[0][0], BOX[1][0], n)
     wcs = np.geomspace(BOX[0][1], BOX[1][1], n)
     TH = np.log(np.array([[w0, wc] for w0 in w0s for wc in wcs])).T
+    assert prob.C is not None              # set by build()
     G = np.asarray(prob.C.map(TH.shape[1])(TH))
     return TH, G.min(axis=0)
 
@@ -315,18 +325,20 @@ def robust_tune(prob: RobustProblem | None = None, max_iter: int = 60,
                 "iterations": 0, "calls": {"f": 0, "grad_f": 0}, "infeasible": infeasible,
                 "stopped": infeasible.message()}
     th = ca.MX.sym("th", 2)
+    assert prob.G is not None and prob.J is not None      # set by build()
     g = prob.G(th)
     n_circle = g.numel() - 1
     nlp = {"x": th, "f": prob.J(th), "g": g}
-    opts = {"ipopt.hessian_approximation": "limited-memory", "ipopt.max_iter": max_iter,
-            "ipopt.max_cpu_time": float(max_seconds),
-            "ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-6,
-            "ipopt.acceptable_tol": 1e-4,
-            # IPOPT relaxes bounds by 1e-8 and accepts constraints violated by up to 1e-4:
-            # the box exactly, and the constraints with a margin, so that the answer passes
-            # the same strict check as the default and the grid (measured on a light
-            # vehicle: w0 = 60.0000024 and a lift excess 1e-8 above its bound otherwise).
-            "ipopt.bound_relax_factor": 0.0}
+    opts: dict[str, Any] = {
+        "ipopt.hessian_approximation": "limited-memory", "ipopt.max_iter": max_iter,
+        "ipopt.max_cpu_time": float(max_seconds),
+        "ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-6,
+        "ipopt.acceptable_tol": 1e-4,
+        # IPOPT relaxes bounds by 1e-8 and accepts constraints violated by up to 1e-4:
+        # the box exactly, and the constraints with a margin, so that the answer passes
+        # the same strict check as the default and the grid (measured on a light
+        # vehicle: w0 = 60.0000024 and a lift excess 1e-8 above its bound otherwise).
+        "ipopt.bound_relax_factor": 0.0}
     S = ca.nlpsol("robust", "ipopt", nlp, opts)
     lbg = np.concatenate([[-np.inf], np.full(n_circle, 1e-6)])
     ubg = np.concatenate([[LIFT_TOLERANCE * (1.0 - 1e-3)], np.full(n_circle, np.inf)])
@@ -373,6 +385,7 @@ def grid_search(prob: RobustProblem, budget: int) -> RobustResult:
             break
     pts = pts[:: max(1, len(pts) // max(budget, 1))][:budget]
     best, best_th = math.inf, None
+    assert prob.G is not None and prob.J is not None      # set by build()
     for th in pts:
         J = float(prob.J(th))
         if float(prob.G(th)[0]) <= LIFT_TOLERANCE and J < best:

@@ -63,7 +63,8 @@ class SpecTuning:
     the two checks (full linearised loop, simulation)."""
 
     controller: str
-    specs: dict                   # channel -> {"settling_time"|"bandwidth", "phase_margin_deg", "ratio"}
+    # channel -> {"settling_time"|"bandwidth", "phase_margin_deg", "ratio"}
+    specs: dict
     channels: dict                # channel -> ChannelDesign
     linear_pm_deg: dict = field(default_factory=dict)        # full loop, every channel closed
     simulated_settling: dict = field(default_factory=dict)   # s, hover step, 2 % band
@@ -208,7 +209,11 @@ def design_channel(b: float, a: float, settling_time: float | None = None,
     if ratio is not None:
         ratio = number("ratio", ratio, 1.5, 50.0)
     # First guess: the nominal loop (s + wc)^2 settles in 5.83 / wc, its bandwidth 0.64 wc.
-    wc = 5.8335 / settling_time if settling_time is not None else bandwidth / 0.6436
+    if settling_time is not None:
+        wc = 5.8335 / settling_time
+    else:
+        assert bandwidth is not None       # exactly one of the two is given (checked above)
+        wc = bandwidth / 0.6436
     k, g = (ratio, 1.0) if ratio is not None else (4.0, 1.0)       # g = b0 / b
     for _ in range(12):
         if ratio is None:
@@ -223,6 +228,7 @@ def design_channel(b: float, a: float, settling_time: float | None = None,
                 raise InputError("the designed loop does not settle; relax the phase margin")
             new = wc * got / settling_time
         else:
+            assert bandwidth is not None   # exactly one of the two is given (checked above)
             new = wc * bandwidth / float(control.bandwidth(T))
         done = abs(new - wc) < 1e-6 * wc
         wc = new

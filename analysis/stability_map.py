@@ -8,11 +8,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..validation import InputError
 from .linear import OperatingPoint, loop_matrix, loop_poles, trim
+
+if TYPE_CHECKING:
+    from ..sim.closed_loop import ClosedLoop
 
 __all__ = ["StabilityMap", "stability_map", "max_real_part", "boundary_along", "CASE1_ATTITUDE",
            "MAP_LIMIT"]
@@ -129,14 +133,14 @@ class StabilityMap:
                 "units": {"max_real_part": "1/s", "phi_deg": "deg", "theta_deg": "deg"}}
 
 
-def stability_map(controller: str = "ladrc", kinematics: str | None = None,
+def stability_map(controller: str | ClosedLoop = "ladrc", kinematics: str | None = None,
                   allocation: str = "paper", limit: float = MAP_LIMIT, n: int = 25,
                   psi: float = 0.0, z: float = 6.0, **overrides) -> StabilityMap:
     """:class:`StabilityMap` on an ``n`` x ``n`` grid of (phi, theta) in [-limit, limit]^2.
 
     ``controller`` is a name (built with ``kinematics``, default the vehicle's, ``allocation``
-    and ``overrides``) or a :class:`~quadadrc.sim.closed_loop.ClosedLoop`. One closed loop is built; each grid
-    point is a trim and a linearisation of it.
+    and ``overrides``) or a :class:`~quadadrc.sim.closed_loop.ClosedLoop`. One closed loop is
+    built; each grid point is a trim and a linearisation of it.
 
     Examples
     --------
@@ -146,7 +150,7 @@ def stability_map(controller: str = "ladrc", kinematics: str | None = None,
     """
     from ..validation import checked
     checked("limit", limit, "map_limit")
-    n = checked("n", n, "map_points")
+    n = int(checked("n", n, "map_points"))     # a whole range: checked() gives an int
     cl = _closed_loop(controller, kinematics, allocation, **overrides)
     phis = np.linspace(-limit, limit, int(n))
     thetas = np.linspace(-limit, limit, int(n))
@@ -165,7 +169,7 @@ def stability_map(controller: str = "ladrc", kinematics: str | None = None,
                         phis, thetas, psi, M)
 
 
-def boundary_along(controller: str = "ladrc", kinematics: str = "rigid-body",
+def boundary_along(controller: str | ClosedLoop = "ladrc", kinematics: str = "rigid-body",
                    allocation: str = "paper", direction=CASE1_ATTITUDE, s_max: float = 1.5,
                    iters: int = 30, **overrides) -> float | None:
     """The smallest scale s at which the loop held at s x ``direction`` (phi, theta, psi) is

@@ -28,7 +28,7 @@ MASS_TOLERANCE = 0.01    # an estimator must end within 1 % of the true mass in 
 
 def cost(result) -> float:
     """Sum over channels of ITAE / |final reference| (inf for a failed or diverged run)."""
-    from .metrics import step_metrics
+    from ..sim.metrics import step_metrics
     if not result.ok:
         return math.inf
     total = 0.0

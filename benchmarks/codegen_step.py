@@ -17,8 +17,8 @@ import tempfile
 from pathlib import Path
 
 from quadadrc.controllers import CONTROLLERS
-from quadadrc.controllers.codegen import generate
 from quadadrc.outdir import OutputDir
+from quadadrc.sim.codegen import generate
 
 TIMER = r"""
 #include <stdio.h>

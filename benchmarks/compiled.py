@@ -9,8 +9,8 @@ Rows:
   norm): the numba peer's count for ladrc; for bp-aladrc (nobody writes its 201 states by
   hand) the count of quadadrc's own compiled run (the same method at the same tolerance,
   its kink location's evaluations included);
-- the integration: quadadrc compiled, the numba peer (benchmarks/numba_peer.py) at 1e-8 and at the tolerance that reaches
-  quadadrc's accuracy, and CVODES (the interpreted default);
+- the integration: quadadrc compiled, the numba peer (benchmarks/numba_peer.py) at 1e-8 and
+  at the tolerance that reaches quadadrc's accuracy, and CVODES (the interpreted default);
 - ``simulate(compiled=True)`` in a loop, a new load each call, and the first call of a new
   process with the compile cache warm;
 - campaigns of Case 1 (``compiled = true``) on 2 local workers, start-up included;

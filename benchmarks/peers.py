@@ -176,7 +176,7 @@ def bench_case1(name, repeat, quick):
                          "wall_ms": float("nan"), "note": "no tolerance finished"})
             continue
         rt, err = found
-        tp, _ = _median_time(lambda: at(rt), 1 if quick else 3)
+        tp, _ = _median_time(lambda rt=rt: at(rt), 1 if quick else 3)
         rows.append({"case": f"Case 1, {name}", "method": f"solve_ivp {method}, {label}",
                      "wall_ms": 1e3 * tp, "rtol": rt, "error": err, "rtf": 10.0 / tp,
                      "speedup": tp / tq, "reached": err <= target})
@@ -193,7 +193,7 @@ def bench_case1(name, repeat, quick):
                                                                   "atol": rtol * 1e-2})
             return np.asarray(resp.states)[:, -1]
         rt, err = _equal_accuracy(at, target, ref)
-        tp, _ = _median_time(lambda: at(rt), 1 if quick else 3)
+        tp, _ = _median_time(lambda rt=rt: at(rt), 1 if quick else 3)
         rows.append({"case": "Case 1, ladrc", "method": "python-control nlsys + "
                      "input_output_response (LSODA)", "wall_ms": 1e3 * tp, "rtol": rt,
                      "error": err, "rtf": 10.0 / tp, "speedup": tp / tq})

@@ -78,7 +78,7 @@ def main() -> None:
                                   cvodes_options(st.rtol / scale, st.atol / scale,
                                                  st.max_num_steps, st.method))
                 xf = np.array(F(x0=x0, p=p)["xf"])
-                dt = _median(lambda: F(x0=x0, p=p), a.repeat)
+                dt = _median(lambda F=F, x0=x0, p=p: F(x0=x0, p=p), a.repeat)
                 stats = F.stats()
                 nx = len(s0.closed_loop.x0)
                 dev_alone = dev_tight = own = 0.0

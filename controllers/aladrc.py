@@ -63,7 +63,7 @@ class BPALADRCParams(LADRCParams):
 
 
 # CLI name -> (description, parameter defaults). One class, four configurations.
-VARIANTS = {
+VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "bp-ladrc": ("LADRC with BP-tuned LESO gains", dict(adaptive_pd=False, altitude_law="leso",
                                                        mass_adaptive=False)),
     "bp-aladrc": ("BP-ALADRC: BP network + adaptive PD + mass-adaptive altitude law", {}),

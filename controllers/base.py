@@ -69,7 +69,9 @@ class ControllerInputs:
     t: ca.SX
     xc: ca.SX     # controller states
     y: ca.SX      # measured outputs [z, phi, theta, psi] (m, rad)
-    ref: ca.SX    # references, rows in CHANNELS order, columns r, r', r''
+    # references, rows in CHANNELS order, columns r, r', r''; numbers (a DM) where the law
+    # is linearised at a trim (analysis/linear.py)
+    ref: ca.SX | ca.DM
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import asdict, dataclass, fields, replace
-from typing import Any
+from typing import Any, TypeVar
 
 import casadi as ca
 import numpy as np
@@ -16,6 +16,9 @@ from .base import ALLOCATIONS, CHANNELS, ChannelTuning, ControlLaw, ControllerIn
 from .leso import leso_rhs
 
 __all__ = ["LADRCParams", "LADRC", "LawContext", "default_tuning", "scaled_tuning"]
+
+# LADRCParams or a subclass: ``resolved`` returns the class it is called on (``replace``)
+_P = TypeVar("_P", bound="LADRCParams")
 
 
 def default_tuning(vehicle: VehicleParams) -> dict[str, ChannelTuning]:
@@ -57,7 +60,7 @@ class LawContext:
 
     inp: ControllerInputs
     xs: dict
-    betas: list
+    betas: list | None      # None: the observer taken as exact (analysis/lyapunov.py)
     kp: list
     kd: list
     mass: Any
@@ -87,11 +90,11 @@ class LADRCParams:
     def __post_init__(self) -> None:
         check_types(self)        # every subclass's fields too: a wrong type fails here
 
-    def resolved(self, vehicle: VehicleParams) -> "LADRCParams":
+    def resolved(self: _P, vehicle: VehicleParams) -> _P:
         checked("w0_scale", self.w0_scale)
         checked("wc_scale", self.wc_scale)
         d = scaled_tuning(vehicle, self.w0_scale, self.wc_scale)
-        kw = {ch: getattr(self, ch) or d[ch] for ch in CHANNELS}
+        kw: dict[str, Any] = {ch: getattr(self, ch) or d[ch] for ch in CHANNELS}
         mass = vehicle.total_mass if self.mass is None else self.mass
         checked("mass", mass)
         checked("tilt_floor", self.tilt_floor)

@@ -198,8 +198,8 @@ def main() -> None:
           + ", ".join(f"{m:g} kg {t:.2f}" for m, t in st))
 
     print("5. the generated C of its 100 Hz step")
-    from quadadrc.controllers.codegen import generate
     from quadadrc.outdir import OutputDir
+    from quadadrc.sim.codegen import generate
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(a.out or tmp)
         info = generate(pid, OutputDir(out), 0.01)

@@ -28,9 +28,9 @@ import numpy as np
 import quadadrc
 from quadadrc.analysis.linear import analyse, linear_model
 from quadadrc.analysis.spec_tuning import tune_from_specs
-from quadadrc.controllers.codegen import generate
 from quadadrc.model.vehicle_file import load_vehicle
 from quadadrc.outdir import OutputDir
+from quadadrc.sim.codegen import generate
 
 HERE = Path(__file__).resolve().parent
 

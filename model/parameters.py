@@ -59,7 +59,7 @@ def _fields_of(cls) -> tuple[tuple[str, bool], ...]:
 
 def _walk(obj, prefix: str):
     """(dotted name, value, is parameter) for every leaf field of a dataclass, in order."""
-    for fname, fixed in _fields_of(type(obj)):
+    for fname, fixed in _fields_of(type(obj)):  # type: ignore[arg-type]  # mypy#11470: classes hash
         v = getattr(obj, fname)
         name = f"{prefix}.{fname}" if prefix else fname
         if dataclasses.is_dataclass(v) and not isinstance(v, type):
@@ -74,7 +74,7 @@ def parameter_names(obj, prefix: str = "") -> tuple[str, ...]:
 
 
 def _values(obj, out: list) -> None:
-    for fname, fixed in _fields_of(type(obj)):
+    for fname, fixed in _fields_of(type(obj)):  # type: ignore[arg-type]  # mypy#11470: classes hash
         v = getattr(obj, fname)
         if dataclasses.is_dataclass(v) and not isinstance(v, type):
             _values(v, out)
@@ -114,11 +114,11 @@ def values(obj) -> np.ndarray:
 def structure(obj) -> tuple:
     """Hashable signature of everything in ``obj`` that is not a numeric parameter: two
     objects with the same signature share one graph (their numbers are its inputs)."""
-    out = [type(obj).__qualname__]
+    out: list[object] = [type(obj).__qualname__]
     extra = getattr(obj, "__structure_extra__", None)
     if callable(extra):           # what a class's numbers decide about the graph's shape
         out.append(("extra", extra()))
-    for fname, fixed in _fields_of(type(obj)):
+    for fname, fixed in _fields_of(type(obj)):  # type: ignore[arg-type]  # mypy#11470: classes hash
         v = getattr(obj, fname)
         if dataclasses.is_dataclass(v) and not isinstance(v, type):
             out.append((fname, structure(v)))
@@ -142,8 +142,12 @@ class Symbolic:
         fields = object.__getattribute__(self, "_fields")
         if name in fields:
             return fields[name]
-        attr = getattr(object.__getattribute__(self, "_cls"), name)
+        cls = object.__getattribute__(self, "_cls")
+        attr = getattr(cls, name)
         if isinstance(attr, property):
+            if attr.fget is None:     # write-only: unreadable, as on an instance of the class
+                raise AttributeError(f"property {name!r} of {cls.__name__!r} object has no "
+                                     "getter")
             return attr.fget(self)
         if isinstance(attr, types.FunctionType):
             return types.MethodType(attr, self)

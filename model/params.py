@@ -177,8 +177,8 @@ class VehicleParams:
         check_choice("kinematics", self.kinematics, KINEMATICS)
         for n in ("motor_tau", "lift_rate_max", "sensor_noise_z", "sensor_noise_att",
                   "sensor_bias_z", "sensor_bias_phi", "sensor_bias_theta", "sensor_bias_psi",
-                  "sensor_delay", "pressure_center_z", "payload_mass", "cable_length", "swing_angle",
-                  "hook_z",
+                  "sensor_delay", "pressure_center_z", "payload_mass", "cable_length",
+                  "swing_angle", "hook_z",
                   "cable_cut_time"):
             checked(n, getattr(self, n))
         number("lift_noise_std", self.lift_noise_std, 0.0, self.lift_max, unit="N")

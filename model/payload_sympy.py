@@ -61,14 +61,15 @@ def derive() -> Callable:
     v_v, v_p = r.diff(t), pos_p.diff(t)
     lag = (mv * v_v.dot(v_v) + mp * v_p.dot(v_p)) / 2 - mv * g * q[2] - mp * g * pos_p[2]
     Q = list(F) + [0, 0]
-    eqs = [sp.diff(lag.diff(qi.diff(t)), t) - lag.diff(qi) - Qi for qi, Qi in zip(q, Q, strict=True)]
+    eqs = [sp.diff(lag.diff(qi.diff(t)), t) - lag.diff(qi) - Qi
+           for qi, Qi in zip(q, Q, strict=True)]
     # Plain symbols for the coordinates, rates and accelerations (the order matters:
     # accelerations first, then rates, then coordinates).
     acc = sp.symbols("ddx ddy ddz ddalpha ddbeta")
     rate = sp.symbols("dx dy dz dalpha dbeta")
     pos = sp.symbols("px py pz alpha_ beta_")
     subs = {}
-    for qi, a, v, c in zip(q, acc, rate, pos, strict=True):
+    for qi, a, _v, _c in zip(q, acc, rate, pos, strict=True):
         subs[qi.diff(t, 2)] = a
     eqs = [e.subs(subs) for e in eqs]
     subs = {qi.diff(t): v for qi, v in zip(q, rate, strict=True)}

@@ -8,8 +8,8 @@ import html
 import math
 from dataclasses import dataclass
 
-__all__ = ["Paragraph", "Table", "Figure", "Code", "Math", "Section", "fmt", "markdown",
-           "to_html", "slug", "is_number"]
+__all__ = ["Paragraph", "Table", "Figure", "Code", "Math", "Block", "Section", "fmt",
+           "markdown", "to_html", "slug", "is_number"]
 
 
 @dataclass(frozen=True)
@@ -54,10 +54,13 @@ class Math:
         return cls(label, sp.printing.mathml(expr, printer="presentation"), sp.latex(expr))
 
 
+Block = Paragraph | Table | Figure | Code | Math
+
+
 @dataclass(frozen=True)
 class Section:
     title: str
-    blocks: list
+    blocks: list[Block]
 
 
 def fmt(v, digits: int = 3) -> str:
@@ -81,7 +84,8 @@ def is_number(cell: str) -> bool:
     """A table cell that holds a number (or the em dash of a missing one): right-aligned."""
     import re
     c = cell.strip()
-    return c == "—" or re.fullmatch(r"[-+−]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?( ?%)?", c) is not None
+    return c == "—" or re.fullmatch(r"[-+−]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?( ?%)?",
+                                     c) is not None
 
 
 def markdown(sections: list[Section]) -> str:
@@ -134,7 +138,8 @@ def to_html(sections: list[Section]) -> str:
             elif isinstance(b, Table):
                 out.append(_table_html(b))
             elif isinstance(b, Figure):
-                out.append(f'<figure><img src="{html.escape(b.path)}" alt="{html.escape(b.caption)}">'
+                out.append(f'<figure><img src="{html.escape(b.path)}" '
+                           f'alt="{html.escape(b.caption)}">'
                            f"<figcaption>{_inline(b.caption)}</figcaption></figure>")
             elif isinstance(b, Code):
                 out.append(f"<pre>{html.escape(b.text)}</pre>")

@@ -18,7 +18,8 @@ __all__ = ["plot_outputs", "plot_errors", "plot_lifts", "plot_disturbance_respon
            "CHANNEL_LABELS"]
 
 CHANNEL_LABELS = {"z": ("altitude z", "m", 1.0), "phi": ("roll φ", "deg", 180 / math.pi),
-                  "theta": ("pitch θ", "deg", 180 / math.pi), "psi": ("yaw ψ", "deg", 180 / math.pi)}
+                  "theta": ("pitch θ", "deg", 180 / math.pi),
+                  "psi": ("yaw ψ", "deg", 180 / math.pi)}
 
 
 def _grid(title: str):
@@ -262,7 +263,8 @@ def plot_hist(values: dict, path: Path, title: str, xlabel: str) -> Path:
     top = max(np.abs(v).max() for v in tr.values()) * 1.05 + 0.05
     bins = np.linspace(-top, top, 101)
     for label, v in tr.items():
-        ax.hist(v, bins=bins, alpha=0.55, label=label)
+        # the stub asks for Sequence[float]; hist takes any 1-D array of edges
+        ax.hist(v, bins=bins, alpha=0.55, label=label)  # type: ignore[arg-type]
     ax.axvline(0, color="k", lw=1)
     ax.set_xlabel(xlabel + "  [sign(v) log10(1 + |v|)]")
     ax.set_ylabel("samples")
@@ -387,6 +389,7 @@ def plot_stability_maps(maps: dict, path: Path, title: str, mark=(45.0, 35.0)) -
             if j == 0:
                 ax.set_ylabel("pitch θ [deg]")
             ax.set_aspect("equal")
+    assert im is not None     # maps is not empty (vals) and every key of it is a panel
     fig.colorbar(im, ax=axes, shrink=0.8,
                  label="largest real part of the\nclosed-loop poles [1/s] (> 0: unstable)")
     from matplotlib.lines import Line2D

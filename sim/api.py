@@ -26,6 +26,7 @@ from .disturbances import WhiteNoise, noise_sequence
 from .references import ReferenceSet
 from .result import SimResult
 from .simulator import SimSettings, run
+from .trim import OperatingPoint, no_equilibrium_reason, trim
 
 __all__ = ["simulate", "prepare", "Scenario", "check_overrides", "resolve_controller",
            "with_tuning", "check_model_overrides", "HELD_INPUT_OVERRIDES", "WIND_FIELDS_USED"]
@@ -112,10 +113,11 @@ def resolve_controller(controller, vehicle: VehicleParams, seed: int | None,
         return controller
     require(controller, "rebuild", "running it on this case's vehicle or with these "
                                    "parameters or seed")
-    return controller.rebuild(vehicle=vehicle, seed=seed, **params)
+    # An optional capability, required above: not in the Controller protocol
+    return controller.rebuild(vehicle=vehicle, seed=seed, **params)  # type: ignore[attr-defined]
 
 
-def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
+def prepare(case: int | str = 1, controller="ladrc", **overrides: Any) -> Scenario:
     """Build the :class:`Scenario` of a case without integrating it.
 
     ``controller`` is a registered name or a controller object (``quadadrc.controller``, or
@@ -125,7 +127,8 @@ def prepare(case: int = 1, controller="ladrc", **overrides: Any) -> Scenario:
     """
     cs = get_case(case)
     if isinstance(controller, str) and controller not in CONTROLLERS:
-        raise InputError(f"controller = {controller!r} is not known; allowed: " + ", ".join(CONTROLLERS))
+        raise InputError(f"controller = {controller!r} is not known; allowed: "
+                         + ", ".join(CONTROLLERS))
     given = overrides.pop("vehicle", None)
     base = as_vehicle(given)                   # the paper's, an object, or a vehicle file
     reference = overrides.pop("reference", None)
@@ -388,7 +391,9 @@ def _held_inputs(dist, wind, vehicle: VehicleParams, settings: SimSettings, seed
                or vehicle.sensor_noise_att > 0)
     if not varying:
         if wind.model == "constant" and wind.speed > 0:
-            w = wind_sequence(wind, settings.grid()[:2], seed)[0]
+            seq = wind_sequence(wind, settings.grid()[:2], seed)
+            assert seq is not None          # only "none" has no sequence
+            w = seq[0]
             return np.concatenate([np.zeros(4), w, np.zeros(N_DIST - 7)])
         return None
     P = np.zeros((n, N_DIST))
@@ -415,7 +420,6 @@ def _at_equilibrium(cl: ClosedLoop, cs, vehicle: VehicleParams, ctrl, reference)
     after."""
     import dataclasses as _dc
 
-    from ..analysis.linear import OperatingPoint, trim
     ref = cs.reference.final_values()
     biases = ("sensor_bias_z", "sensor_bias_phi", "sensor_bias_theta", "sensor_bias_psi")
     base = cl
@@ -424,9 +428,9 @@ def _at_equilibrium(cl: ClosedLoop, cs, vehicle: VehicleParams, ctrl, reference)
                                  reference, x0_plant=cs.x0_plant)
     tr = trim(base, OperatingPoint("hover", ref["z"], ref["phi"], ref["theta"], ref["psi"]))
     if not tr.admissible:
-        from ..analysis.linear import _inadmissible
+        why = no_equilibrium_reason(base, OperatingPoint("hover", ref["z"]), tr)
         raise InputError(f"the hover case starts at the closed loop's equilibrium, and there "
-                         f"is none here: {_inadmissible(base, OperatingPoint('hover', ref['z']), tr)}")
+                         f"is none here: {why}")
     x0 = np.asarray(tr.x, float).copy()
     if vehicle.payload == "suspended":
         j = cl.state_names.index("cable_beta")
@@ -445,7 +449,7 @@ def _check_result_size(cl: ClosedLoop, settings: SimSettings) -> None:
                "shorten t_final or lengthen the output step (dt_out, or ts in sampled data)")
 
 
-def simulate(case: int = 1, controller="ladrc", **overrides: Any) -> SimResult:
+def simulate(case: int | str = 1, controller="ladrc", **overrides: Any) -> SimResult:
     """Simulate a case study with one controller.
 
     The closed loop's graph is built once per process for each structure (controller kind,

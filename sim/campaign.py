@@ -18,8 +18,10 @@ import itertools
 import json
 import os
 import sys
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
 
@@ -45,7 +47,7 @@ class Campaign:
     """
 
     name: str
-    case: int = 1
+    case: int | str = 1
     controller: object = "ladrc"                   # a registered name or a controller object
     fixed: dict = field(default_factory=dict)      # overrides for every scenario
     grid: dict = field(default_factory=dict)       # name -> list of values (full factorial)
@@ -250,6 +252,8 @@ def load_imports(paths) -> None:
         source = read_text(p, "import", MAX_IMPORT_BYTES)
         name = f"quadadrc_user_{len(_LOADED)}"
         spec = importlib.util.spec_from_file_location(name, p)
+        if spec is None:                      # a link named *.py to a file that is not one
+            raise InputError(f"import {path}: not a Python file (*.py): it leads to {p}")
         module = importlib.util.module_from_spec(spec)
         sys.modules[name] = module            # dataclasses and pickling look it up here
         try:
@@ -456,7 +460,7 @@ def run_chunk(c: Campaign, chunk: list[Scenario]) -> list[dict]:
                    None if s.disturbance is None else np.shape(s.disturbance))
             groups.setdefault(key, []).append((i, sc, s))
     for members in groups.values():
-        for (i, sc, s), row in zip(members, _batch_rows(c, members), strict=True):
+        for (i, _, _), row in zip(members, _batch_rows(c, members), strict=True):
             rows[i] = row
     return rows
 
@@ -477,9 +481,9 @@ def _batchable(c: Campaign, sc: Scenario):
 
 
 def _batch_rows(c: Campaign, members) -> list[dict]:
-    from ..analysis.metrics import run_metrics
     from ..model.dynamics import CHANNELS
     from .closed_loop import METRIC_SIGNALS
+    from .metrics import run_metrics
     from .native import integrate_batch
     s0 = members[0][2]
     names = s0.closed_loop.state_names
@@ -646,8 +650,8 @@ def _locked(path: Path, name: str):
         try:
             import fcntl
         except ImportError:           # not POSIX: no lock (documented)
-            fcntl = None
-        if fcntl is not None:
+            pass
+        else:
             try:
                 fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
@@ -676,10 +680,11 @@ def run_campaign(c: Campaign, results: str | Path, workers: int | None = None,
     from tqdm import tqdm
 
     from ..validation import checked
+    # Both ranges are whole: checked returns an int for them
     if workers is not None:
-        workers = checked("workers", workers)
+        workers = cast(int, checked("workers", workers))
     if limit is not None:
-        limit = checked("limit", limit)
+        limit = cast(int, checked("limit", limit))
     _tqdm.tqdm.monitor_interval = 0      # no monitor thread: the pool may fork this process
     load_imports(c.imports)
     path = Path(results)
@@ -706,7 +711,7 @@ def run_campaign(c: Campaign, results: str | Path, workers: int | None = None,
     with _locked(path, c.name) as fh:
         done = {r["id"] for r in read_rows(path)}
         n_all = count_scenarios(c)
-        todo = (s for s in iter_scenarios(c) if s.id not in done)
+        todo: Iterator[Scenario] = (s for s in iter_scenarios(c) if s.id not in done)
         n_todo = n_all - len(done)
         if limit is not None:
             todo = itertools.islice(todo, limit)
@@ -735,6 +740,7 @@ def run_campaign(c: Campaign, results: str | Path, workers: int | None = None,
 def summary(rows: list[dict], metrics=("overshoot", "settling_time", "iae")) -> dict:
     """Distribution of each channel metric over the successful rows, and the failures."""
     ok = [r for r in rows if r.get("status") == "ok"]
+    out: dict[str, Any]
     out = {"rows": len(rows), "ok": len(ok), "failed": [{"id": r["id"], "params": r["params"],
                                                           "status": r["status"],
                                                           "reason": r.get("reason")}

@@ -55,7 +55,7 @@ def get_case(number) -> CaseStudy:
     return CASES[number]
 
 
-def run_folder(case: int, kinematics: str = "paper", allocation: str = "paper",
+def run_folder(case: int | str, kinematics: str = "paper", allocation: str = "paper",
                vehicle: str | None = None) -> str:
     """Output folder of a case's runs: ``case1`` for the paper's vehicle, kinematics and
     allocation (the reproduction), ``case1_rigid-body``, ``case1_rigid-body_decoupled``,

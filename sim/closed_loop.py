@@ -16,7 +16,9 @@ import hashlib
 import re
 import types
 from collections import OrderedDict
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any, cast
 
 import casadi as ca
 import numpy as np
@@ -95,8 +97,8 @@ class ClosedLoopGraph:
 
     structure: tuple
     theta_names: tuple[str, ...]
-    controller: object           # the controller with its parameters as symbols
-    vehicle: object              # the vehicle with its parameters as symbols
+    controller: Controller       # the controller with its parameters as symbols
+    vehicle: VehicleParams       # the vehicle with its parameters as symbols (a Symbolic)
     reference: ReferenceSet
     dae: dict
     rhs: ca.Function             # (t, x, p) -> xdot
@@ -168,9 +170,12 @@ class ClosedLoop:
         dfull = ca.vertcat(d, ca.DM.zeros(N_DIST - 4))
         p = ca.vertcat(dfull, th)
         xdot = g.rhs(t, x, p)
+        out: dict[str, Any]
+        # A call of core returns the tuple of its four outputs (the stubs say one SX).
         out = {"rhs": ca.Function("closed_loop", [t, x, d], [xdot], ["t", "x", "p"], ["xdot"]),
                "core": ca.Function("closed_loop_core", [t, x, d, ref, du, closed],
-                                   g.core(t, x, dfull, ref, du, closed, th),
+                                   cast(tuple[ca.SX, ...],
+                                        g.core(t, x, dfull, ref, du, closed, th)),
                                    ["t", "x", "d", "ref", "du", "closed"],
                                    ["xdot", "y", "u", "lifts_cmd"]),
                "signals": ca.Function("signals", [t, x, d], [g.signals(t, x, p)],
@@ -205,7 +210,7 @@ class ClosedLoop:
 
 
 N_DIST = env.N_HELD        # the held inputs: disturbances, wind, rotor and sensor noise
-# The signals the step metrics need (analysis/metrics.py): references and rotor lifts.
+# The signals the step metrics need (sim/metrics.py): references and rotor lifts.
 METRIC_SIGNALS = tuple(f"{ch}_ref" for ch in CHANNELS) + tuple(dyn.LIFT_NAMES)
 # Graphs by structure, most recent last; a process keeps at most this many.
 _GRAPHS: "OrderedDict[tuple, ClosedLoopGraph]" = OrderedDict()
@@ -380,7 +385,10 @@ class _NotInLaw:
 
 def _build_graph(vehicle: VehicleParams, controller: Controller, reference: ReferenceSet,
                  key: tuple) -> ClosedLoopGraph:
-    v, vtheta = parameters.symbolic(vehicle, "vehicle")
+    v_sym, vtheta = parameters.symbolic(vehicle, "vehicle")
+    # The stand-in answers every field, property and method of the vehicle (its numbers as
+    # SX symbols): what the plant and allocation functions taking a VehicleParams read.
+    v = cast(VehicleParams, v_sym)
     ctrl, ctheta = _symbolic_twin(controller, v)
     theta = ca.vertcat(vtheta, ctheta)
     names = parameters.parameter_names(vehicle, "vehicle")
@@ -489,7 +497,7 @@ def pad_held(d: np.ndarray) -> np.ndarray:
 def extra_state_names(vehicle: VehicleParams) -> tuple[str, ...]:
     """The plant's states beyond the rigid body, in order: the actual lifts (rotor lag),
     the sensor delay's Pade states, the suspended payload's cable angles."""
-    out = ()
+    out: tuple[str, ...] = ()
     if vehicle.motor_tau > 0:
         out += env.ROTOR_STATE_NAMES
     if vehicle.sensor_delay > 0:
@@ -583,7 +591,7 @@ def _thrust_force(xp, lifts, wind, d_acc, m_v, v):
 
 
 def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference: ReferenceSet,
-                      x0_plant: np.ndarray | None = None) -> ClosedLoop:
+                      x0_plant: np.ndarray | Sequence[float] | None = None) -> ClosedLoop:
     """The closed loop of ``controller`` on ``vehicle`` tracking ``reference``: its structure's
     graph (built on the first call of the process, then shared) with this scenario's numbers.
 

@@ -128,7 +128,9 @@ def build_library(name: str, src: str, flags: tuple = ()) -> Path:
     if cc is None:
         raise InputError("compiled = True needs a C compiler (cc or gcc) on the PATH")
     all_flags = FLAGS + tuple(flags)
-    key = hashlib.sha1((src + " ".join(all_flags) + ca.__version__).encode()).hexdigest()[:20]
+    # casadi's stubs leave out __version__ (set by its __init__.py at import)
+    version = ca.__version__  # type: ignore[attr-defined]
+    key = hashlib.sha1((src + " ".join(all_flags) + version).encode()).hexdigest()[:20]
     d = private_cache_dir()
     lib = d / f"{name}_{key}.so"
     if not _verified(lib, key):

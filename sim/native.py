@@ -23,6 +23,7 @@ import time
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import Callable
 
 import casadi as ca
 import numpy as np
@@ -64,7 +65,7 @@ class NativeLoop:
     """A loaded whole-run integrator of one structure: ``run`` is the C entry ``qa_run``;
     the shapes are those of its arrays."""
 
-    run: object            # the ctypes function
+    run: Callable[..., int]  # the ctypes function
     path: Path             # the library
     nx: int                # states
     nq: int                # states integrated (the guard's integral too)
@@ -74,7 +75,7 @@ class NativeLoop:
     nms: int               # the metrics' signals
     bounded: np.ndarray    # uint8 per state: checked against the divergence bound
     guard: bool            # the rigid body's singularity guard is integrated (as one state)
-    batch: object = None   # the C entry qa_run_batch (continuous loops)
+    batch: Callable[..., int] | None = None   # the C entry qa_run_batch (continuous loops)
 
 
 def native_available() -> bool:
@@ -160,7 +161,8 @@ def switching_functions(expr: ca.SX, x: ca.SX) -> list:
     boundary there."""
     if not KINKS:
         return []
-    seen, out = set(), {}
+    seen: set[int] = set()
+    out: dict[int | tuple[str, int], ca.SX] = {}
     stack = [expr[i] for i in range(expr.numel())]
     while stack:
         e = stack.pop()
@@ -352,8 +354,8 @@ def integrate_batch(items, settings, cols: list[int]) -> list[BatchRun]:
     brks = [breakpoints(cl, settings.t_final) for cl, _ in items]
     mb = max(1, max(len(b) for b in brks))
     BRK = np.full((B, mb), np.inf)
-    for i, b in enumerate(brks):
-        BRK[i, :len(b)] = b
+    for i, brk in enumerate(brks):
+        BRK[i, :len(brk)] = brk
     NBRK = np.array([len(b) for b in brks], np.intc)
     c = np.ascontiguousarray(cols, np.intc)
     OUTC = np.empty((B, n_out, len(c)))
@@ -363,6 +365,7 @@ def integrate_batch(items, settings, cols: list[int]) -> list[BatchRun]:
     STATUS_ = np.zeros(B, np.intc)
     rtol = settings.rtol
     atol = settings.atol
+    assert loop.batch is not None       # native_loop builds the continuous entries
     loop.batch(B, n_out, _ptr(grid), _ptr(X0), n_hold, _ptr(D), _ptr(TH), mb, _ptr(BRK),
                _ptr(NBRK, _I), rtol, atol, int(settings.max_num_steps),
                float(settings.divergence_bound), _ptr(loop.bounded, _U8), len(c), _ptr(c, _I),

@@ -36,9 +36,9 @@ def dopri_step(f: ca.Function, rtol: float, atol: float) -> ca.Function:
     ``(x, k1, p, t, h) -> (x5, k7, err)``, with ``k1 = f(t, x, p)`` given (first same as last:
     ``k7 = f(t + h, x5, p)`` is the next step's ``k1``, so a step costs six evaluations).
     ``err`` is the largest weighted component of the embedded error estimate (weights
-    1 / (rtol |x| + atol) at the step start), so a step is good when err <= 1. The max norm rather than CVODES'
-    RMS norm: in a 213-state loop the RMS hides an error confined to one state (the mass
-    estimate at its projection bound) by a factor sqrt(213).
+    1 / (rtol |x| + atol) at the step start), so a step is good when err <= 1. The max norm
+    rather than CVODES' RMS norm: in a 213-state loop the RMS hides an error confined to one
+    state (the mass estimate at its projection bound) by a factor sqrt(213).
 
     Examples
     --------
@@ -57,7 +57,8 @@ def dopri_step(f: ca.Function, rtol: float, atol: float) -> ca.Function:
     # solution itself (row 7 of A is b5), so it is not summed twice.
     k, xi = [k1], x
     for i in range(1, 7):
-        xi = x + sum(((a * h) * kj for a, kj in zip(_A[i], k, strict=True) if a != 0.0), ca.SX.zeros(nx))
+        xi = x + sum(((a * h) * kj for a, kj in zip(_A[i], k, strict=False) if a != 0.0),
+                     ca.SX.zeros(nx))
         k.append(f(t + _C[i] * h, xi, p))
     x5 = xi
     e = sum((((b5 - b4) * h) * kj for b5, b4, kj in zip(_B5, _B4, k, strict=True) if b5 != b4),
@@ -73,7 +74,8 @@ def _max_abs(v: ca.SX) -> ca.SX:
     gives NaN (fmax would drop it)."""
     terms = [ca.fabs(v[i]) for i in range(v.numel())]
     while len(terms) > 1:
-        pairs = [0.5 * (a + b + ca.fabs(a - b)) for a, b in zip(terms[::2], terms[1::2], strict=True)]
+        pairs = [0.5 * (a + b + ca.fabs(a - b))
+                 for a, b in zip(terms[::2], terms[1::2], strict=False)]
         terms = pairs + ([terms[-1]] if len(terms) % 2 else [])
     return terms[0]
 

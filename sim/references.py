@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import cast
 
 import casadi as ca
 
@@ -19,7 +20,8 @@ def _evaluate(signal, t: float) -> tuple[float, float, float]:
     """Numeric r, r', r'' at time t, from the same expression the closed loop uses."""
     ts = ca.SX.sym("t")
     f = ca.Function("r", [ts], list(signal.expr(ts)))
-    return tuple(float(v) for v in f(t))
+    # f has the three outputs of signal.expr (r, r', r''); the stubs type a call as one value
+    return cast(tuple[float, float, float], tuple(float(v) for v in f(t)))
 
 
 @dataclass(frozen=True)

@@ -82,7 +82,7 @@ class SimResult:
     def metrics(self) -> dict:
         """Per-channel step metrics, the control energy, the peak lift and the status: the
         dict ``metrics.json`` and campaign rows hold (computed once, on first use)."""
-        from ..analysis.metrics import trajectory_metrics
+        from .metrics import trajectory_metrics
         return trajectory_metrics(self)
 
     def save(self, csv_path: str | Path) -> tuple[Path, Path]:

@@ -6,6 +6,7 @@ over blocks of samples with ``mapaccum``, and its exact Jacobian gives the discr
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import casadi as ca
 import numpy as np
@@ -25,7 +26,7 @@ def _column(v):
     return v if isinstance(v, ca.SX) else ca.DM(v)
 
 
-def zoh_matrices(ts: float, b0) -> tuple[np.ndarray, np.ndarray]:
+def zoh_matrices(ts: float, b0) -> tuple[np.ndarray, np.ndarray | ca.SX]:
     """Exact (ZOH) discretisation of the LESO model x' = A x + B b0 u over ``ts`` (b0 a number
     or a symbol)."""
     Phi = np.array([[1.0, ts, ts ** 2 / 2], [0.0, 1.0, ts], [0.0, 0.0, 1.0]])
@@ -88,7 +89,8 @@ def controller_sample(cl: ClosedLoop, ts: float, discretization: str = "euler") 
                          + ", ".join(DISCRETIZATIONS))
     g = cl.graph
     ctrl = g.controller
-    if discretization == "zoh" and getattr(ctrl, "nw", 0):
+    # mypy checks the default in the bool context of the `and` (python/mypy#7192)
+    if discretization == "zoh" and getattr(ctrl, "nw", 0):  # type: ignore[arg-type]
         raise InputError(f"discretization 'zoh' needs fixed observer gains; {ctrl.name} retunes "
                          "them online: use 'euler'")
     if discretization == "zoh":
@@ -102,11 +104,12 @@ def controller_sample(cl: ClosedLoop, ts: float, discretization: str = "euler") 
     du, closed = ca.SX.sym("du", 4), ca.SX.sym("closed", 4)
     ref = ca.SX.sym("ref", len(CHANNELS), 3)
     if discretization == "zoh":
-        xs = ctrl.split_states(xc)
+        # The "leso" capability, required above: not in the Controller protocol
+        xs = ctrl.split_states(xc)  # type: ignore[attr-defined]
         corrected = []
         for i, ch in enumerate(CHANNELS):
             zb = xs["leso"][i]
-            Lc = zoh_current_gains(ctrl.tuning(ch).w0, ts)
+            Lc = zoh_current_gains(ctrl.tuning(ch).w0, ts)  # type: ignore[attr-defined]
             corrected.append(zb + _column(Lc) * (y[i] - zb[0]))
         xc_used = ca.vertcat(*corrected, xc[3 * len(CHANNELS):])
     else:
@@ -118,7 +121,8 @@ def controller_sample(cl: ClosedLoop, ts: float, discretization: str = "euler") 
     if discretization == "zoh":
         pred = []
         for i, ch in enumerate(CHANNELS):
-            Phi, Gam = zoh_matrices(ts, ctrl.tuning(ch).b0)
+            # "leso" again, as in the correction above
+            Phi, Gam = zoh_matrices(ts, ctrl.tuning(ch).b0)  # type: ignore[attr-defined]
             pred.append(ca.mtimes(ca.DM(Phi), corrected[i]) + _column(Gam) * u_obs[i])
         xc_next = ca.vertcat(*pred, xc_next[3 * len(CHANNELS):])
     ctrl_fn = ca.Function("controller_sample", [t, xc, y, ref, du, closed, g.theta],
@@ -205,10 +209,12 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
     xp_k1, st, *exc = plant(xpk, ca.vertcat(lifts_k, dk, thk, tk))
     core_st = ca.Function("sampled_core_stats", [x, q, R],
                           [ca.vertcat(xp_k1, xc_k1), ca.vertcat(lifts_k, u_k), st, *exc])
-    core = ca.Function("sampled_core", [x, q, R], core_st(x, q, R)[:2],
+    # A call of core_st returns the tuple of its outputs (the stubs say one MX).
+    core = ca.Function("sampled_core", [x, q, R], cast(tuple[ca.MX, ...], core_st(x, q, R))[:2],
                        ["x", "q", "ref"], ["x_next", "out"])
     # The rigid body's step also returns the singularity excursion over the sample.
-    step = ca.Function("sampled_step", [x, q], core_st(x, q, ref_fn(q[nd])),
+    step = ca.Function("sampled_step", [x, q],
+                       cast(tuple[ca.MX, ...], core_st(x, q, ref_fn(q[nd]))),
                        ["x", "q"], ["x_next", "out", "stats"] + ["excursion"] * len(exc))
     if compiled and method == "dopri":
         from .compiled import compiled_function

@@ -226,10 +226,10 @@ def _integrate(cl: ClosedLoop, settings: SimSettings, p, rtol, atol, method) -> 
         except RuntimeError as exc:
             first_error = str(exc).strip().splitlines()[-1]
         else:
-            exc = np.diff(np.r_[0.0, qf.ravel()]) if g.guard is not None else None
+            excursion = np.diff(np.r_[0.0, qf.ravel()]) if g.guard is not None else None
             return Run(X=X,
                         stats=_stats_of(g.cache.buffers[("buffer", id(F))][1].stats()),
-                        failure=None, wall_s=time.perf_counter() - t0, excursion=exc)
+                        failure=None, wall_s=time.perf_counter() - t0, excursion=excursion)
     # Held inputs (or, after a failed one-call run, to find where it failed): interval steps.
     step = _hold_step(g, float(grid[1] - grid[0]), rtol, atol, settings.max_num_steps, method,
                       settings.compiled)
@@ -341,9 +341,9 @@ def assemble(cl: ClosedLoop, settings: SimSettings, main: Run, p: np.ndarray | N
     # (and stopped at the first): with none found, there is nothing to look for here.
     diverged = None if main.rows_checked else _divergence(X, grid, cl.state_names,
                                                           settings.divergence_bound)
-    events = [("singular", _singular(main.excursion, X, grid, cl.state_names)),
-              ("diverged", diverged)]
-    events = [(e["t"], k, e) for k, e in events if e is not None]
+    found = [("singular", _singular(main.excursion, X, grid, cl.state_names)),
+             ("diverged", diverged)]
+    events = [(e["t"], k, e) for k, e in found if e is not None]
     if events:
         _, status, failure = min(events, key=lambda e: e[0])   # earliest; singular on a tie
         keep = max(int(np.searchsorted(grid, failure["t"])), 1)
@@ -451,7 +451,8 @@ def _deviation(X, Xt, names, n_plant, settings, tight, method) -> dict:
     jp = int(np.argmax(D[:, :n_plant].max(axis=0)))
     return {
         "method": method,
-        "rtol": settings.rtol / settings.verify_factor, "atol": settings.atol / settings.verify_factor,
+        "rtol": settings.rtol / settings.verify_factor,
+        "atol": settings.atol / settings.verify_factor,
         "max_deviation": float(rel.max()),          # max |x - x_tight| / max(1, max|x_tight|)
         "max_deviation_state": names[j], "max_deviation_t": float(settings.grid()[k]),
         "max_abs_deviation_plant": float(D[:, :n_plant].max()),
@@ -463,7 +464,7 @@ def _deviation(X, Xt, names, n_plant, settings, tight, method) -> dict:
 @functools.lru_cache(maxsize=1)
 def _versions() -> tuple:
     import importlib.metadata as md
-    out = {"python": platform.python_version()}
+    out: dict[str, str | None] = {"python": platform.python_version()}
     for pkg in ("quadadrc", "casadi", "numpy", "scipy", "control", "sympy"):
         try:
             out[pkg] = md.version(pkg)

@@ -15,6 +15,7 @@ import contextlib
 import io
 import re
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -23,7 +24,7 @@ __all__ = ["CVODES_METHODS", "METHODS", "BLOCK", "Run", "numpy_call", "cvodes_op
            "solver_output", "explained",
            "interval_step", "accumulate", "trajectory", "onestep_stats"]
 
-CVODES_METHODS = {
+CVODES_METHODS: dict[str, dict[str, Any]] = {
     # Adams at most order 5: above it the method's stability region shrinks below the
     # observers' fast poles (about -3 w0), and CVODES' order selection, having climbed to
     # order 7-12, is held to steps that stability (not accuracy) allows, at about one
@@ -72,8 +73,8 @@ def numpy_call(F: ca.Function, args: dict, out, cache: dict | None = None,
     output name or index (returns one (rows, cols) array) or a list of them (returns a tuple,
     all from one evaluation). Sparse outputs (Jacobians) come back dense. A buffer owns solver
     memory (CVODES is set up once per buffer), so pass ``cache`` to reuse it across calls.
-    ``into`` maps dense outputs (names or indices) to caller-owned, Fortran-contiguous arrays of their
-    shape that the buffer writes into (a trajectory lands in its final array, uncopied).
+    ``into`` maps dense outputs (names or indices) to caller-owned, Fortran-contiguous arrays of
+    their shape that the buffer writes into (a trajectory lands in its final array, uncopied).
     """
     if cache is not None:
         if ("buffer", id(F)) not in cache:
@@ -95,7 +96,8 @@ def numpy_call(F: ca.Function, args: dict, out, cache: dict | None = None,
         else:
             a = np.zeros(nnz)
         keep.append(a)
-        buf.set_arg(i, memoryview(a))
+        # numpy's stubs give ndarray __buffer__ only for Python >= 3.12; mypy targets 3.10
+        buf.set_arg(i, memoryview(a))  # type: ignore[arg-type]
     outs = out if isinstance(out, (list, tuple)) else [out]
     want = [plan["index_out"][o] if isinstance(o, str) else o for o in outs]
     bufs = [np.empty(nnz) for nnz, _, _ in plan["outs"]]     # structural nonzeros only
@@ -107,7 +109,7 @@ def numpy_call(F: ca.Function, args: dict, out, cache: dict | None = None,
                                f"Fortran-contiguous {shape} array")
         bufs[j] = a.reshape(-1, order="F")                       # a view: no copy
     for j, r in enumerate(bufs):
-        buf.set_res(j, memoryview(r))
+        buf.set_res(j, memoryview(r))  # type: ignore[arg-type]  # as set_arg above
     trigger()
     res = []
     for j in want:
@@ -163,10 +165,12 @@ def interval_step(f: ca.Function, h: float, rtol: float, atol: float, method: st
     dae = {"x": x, "t": tau, "p": ca.vertcat(p, t0), "ode": f(t0 + tau, x, p)}
     if guard is not None:
         dae["quad"] = guard(t0 + tau, x, p)
+    problem: dict[str, ca.SX] | ca.Function = dae
     if compiled:
         from .compiled import compiled_dae
-        dae = compiled_dae(dae, f"qa_{name}_dae", jacobian=method == "bdf")
-    G = ca.integrator(f"{name}_cvodes", "cvodes", dae, 0.0, h, cvodes_options(rtol, atol, max_steps, method))
+        problem = compiled_dae(dae, f"qa_{name}_dae", jacobian=method == "bdf")
+    G = ca.integrator(f"{name}_cvodes", "cvodes", problem, 0.0, h,
+                      cvodes_options(rtol, atol, max_steps, method))
     xm, qm = ca.MX.sym("x", nx), ca.MX.sym("q", p.numel() + 1)
     sol = G(x0=xm, p=qm)
     if guard is None:
@@ -181,8 +185,8 @@ def accumulate(step: ca.Function, x0: np.ndarray, Q: np.ndarray, cache,
     """Run ``step(x, q) -> (x_next, *outs)`` over the columns of ``Q``, feeding x back.
 
     Blocks of ``block`` steps are one ``mapaccum`` call each (through function buffers; the
-    maps and buffers are kept in ``cache``, a ``GraphCache``). A solver error inside a block is located by
-    walking that block alone, one step at a time. Returns (X (nx, k), [outs (m, k)],
+    maps and buffers are kept in ``cache``, a ``GraphCache``). A solver error inside a block is
+    located by walking that block alone, one step at a time. Returns (X (nx, k), [outs (m, k)],
     k_failed or None, message or None), with k the number of steps completed.
     """
     n = Q.shape[1]
@@ -253,6 +257,7 @@ def trajectory(x0: np.ndarray, XT: np.ndarray | None = None, n: int | None = Non
     map reads, so neither the solver's output nor the signals' input is copied. Without ``XT``
     the array is returned with only x0 filled, for a solver to write ``out.T[:, 1:]`` into."""
     n = XT.shape[1] if XT is not None else n
+    assert n is not None, "trajectory: give XT or n"
     out = np.empty((len(x0), n + 1), order="F")
     out[:, 0] = x0
     if XT is not None:

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -76,7 +77,7 @@ class Wind:
         check_types(self)
 
     def describe(self) -> dict:
-        out = {"model": self.model}
+        out: dict[str, Any] = {"model": self.model}
         if self.model == "none":
             return out
         out |= {"speed_m_s": self.speed, "direction_rad": self.direction}

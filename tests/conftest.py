@@ -47,7 +47,8 @@ def hover_channel_blocks():
         blocks = {}
         for ch in CHANNELS:
             dot = {"z": "vz"}.get(ch, f"{ch}_dot")
-            names = (ch, dot, f"z1_{ch}", f"z2_{ch}", f"z3_{ch}") + tuple(f"{e}_{ch}" for e in extra)
+            names = ((ch, dot, f"z1_{ch}", f"z2_{ch}", f"z3_{ch}")
+                     + tuple(f"{e}_{ch}" for e in extra))
             idx = [cl.state_names.index(n) for n in names]
             rest = [k for k in range(A.shape[0]) if k not in idx]
             blocks[ch] = (A[np.ix_(idx, idx)], np.abs(A[np.ix_(idx, rest)]).max())
@@ -60,6 +61,14 @@ def hover_channel_blocks():
 # `make report`'s report takes about 4 minutes on one core: the suite starts it in a second
 # process as soon as the tests are collected (when a selected test asks for it) and runs the
 # tests that read it last, so that it is built on the second core while the rest runs.
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(items):
+    # a test that reads the whole report waits for it: slow, whatever its own cost
+    for it in items:
+        if "full_report" in getattr(it, "fixturenames", ()):
+            it.add_marker(pytest.mark.slow)
+
 
 @pytest.hookimpl(trylast=True)
 def pytest_collection_finish(session):

@@ -157,6 +157,7 @@ def test_controller_alone_times_plant_is_the_loop(hover, ch):
     np.testing.assert_allclose(C(1j * w), Cs(1j * w), rtol=1e-9)
 
 
+@pytest.mark.slow
 def test_discrete_mode_of_analyse():
     from quadadrc.analysis.linear import analyse
     res = analyse("ladrc", "hover", ts=0.01, discretization="zoh")
@@ -189,6 +190,7 @@ def test_default_b0_is_the_plant_gain_for_any_lift_coefficient():
         assert a.b == pytest.approx(a.b0, rel=1e-12), ch
 
 
+@pytest.mark.slow
 def test_plant_gain_and_band_with_rotor_lag_and_sensor_delay():
     # With the lag and the delay the command reaches the output only through their states
     # (CB = CAB = 0): b is read with them residualised, so it is the rigid body's gain, and

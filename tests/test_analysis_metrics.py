@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from quadadrc.analysis.metrics import step_metrics
+from quadadrc.sim.metrics import step_metrics
 
 
 def test_first_order_response():
@@ -20,7 +20,8 @@ def test_second_order_overshoot():
     zeta, wn = 0.3, 2.0
     wd = wn * math.sqrt(1 - zeta ** 2)
     t = np.linspace(0, 30, 300001)
-    y = 1 - np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta / math.sqrt(1 - zeta ** 2) * np.sin(wd * t))
+    y = 1 - np.exp(-zeta * wn * t) * (np.cos(wd * t)
+                                      + zeta / math.sqrt(1 - zeta ** 2) * np.sin(wd * t))
     m = step_metrics(t, 2.0 * y, np.full_like(t, 2.0))
     assert m.overshoot == pytest.approx(100 * math.exp(-zeta * math.pi / math.sqrt(1 - zeta ** 2)),
                                         rel=1e-6)

@@ -10,6 +10,8 @@ from quadadrc.cli import main
 from quadadrc.cli import run as run_cli
 from quadadrc.sim.result import LEADING_COLUMNS, SimResult
 
+pytestmark = pytest.mark.cli
+
 QUADADRC = [str(Path(sys.executable).with_name("quadadrc"))]
 
 
@@ -110,9 +112,8 @@ def test_report_shows_a_failed_run_instead_of_crashing(tmp_path):
 
     ctx = ReportContext(out=OutputDir(tmp_path), verify=False)
     sc = prepare(3, "bp-aladrc-nomass")
-    ctx.cache[(3, "bp-aladrc-nomass", "paper", "paper")] = run(sc.closed_loop, SimSettings(t_final=12.0,
-                                                                         max_num_steps=2),
-                                             metadata=sc.metadata)
+    ctx.cache[(3, "bp-aladrc-nomass", "paper", "paper")] = run(
+        sc.closed_loop, SimSettings(t_final=12.0, max_num_steps=2), metadata=sc.metadata)
     sec = section_case(3)(ctx)
     text = _md([sec])
     assert "FAILED runs" in text and "run failed: bp-aladrc-nomass" in text

@@ -14,6 +14,8 @@ from quadadrc.cli import run as run_cli
 from quadadrc.sim.campaign import Campaign, read_rows, run_campaign
 from quadadrc.sim.result import SimResult
 
+pytestmark = pytest.mark.cli
+
 QUADADRC = [str(Path(sys.executable).with_name("quadadrc"))]
 
 

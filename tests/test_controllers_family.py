@@ -101,6 +101,7 @@ def test_mass_estimate_converges_in_case3():
     assert np.all(nomass["mass_hat"] == 8.0)
 
 
+@pytest.mark.slow
 def test_adapted_pd_gains_respect_projection_bounds():
     r = simulate(2, "bp-aladrc")
     p = default_params("bp-aladrc")

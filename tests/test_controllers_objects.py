@@ -47,11 +47,12 @@ def test_linearize_and_lyapunov_and_codegen_take_objects(tmp_path):
     assert r["fraction_claim_holds"] == 1.0
     with pytest.raises(ValueError, match="'ladrc' has no 'lyapunov' capability"):
         quadadrc.lyapunov("exact-observer", 200, controller=c)
-    from quadadrc.controllers.codegen import generate
     from quadadrc.outdir import OutputDir
+    from quadadrc.sim.codegen import generate
     assert generate(c, OutputDir(tmp_path), 0.01)["n_states"] == 12
 
 
+@pytest.mark.slow
 def test_a_user_s_controller_gets_every_capability_it_has(pid):
     assert not has_capability(pid, "tuning") and has_capability(pid, "rebuild")
     r = quadadrc.simulate(1, pid, t_final=4.0)
@@ -78,6 +79,7 @@ def test_campaign_of_a_user_s_controller_has_single_call_rows(pid, tmp_path):
         assert json.dumps(row["metrics"], sort_keys=True) == json.dumps(expected, sort_keys=True)
 
 
+@pytest.mark.cli
 def test_cli_imports_a_user_s_file(tmp_path):
     p = run_cli(["simulate", "--import", str(EXAMPLE), "--controller", "pid",
                                    "--out", str(tmp_path), "--t-final", "2"])
@@ -122,6 +124,7 @@ def test_lyapunov_capability_needs_the_adaptive_laws_switched_on():
     assert p.returncode == 2 and p.stderr.count("\n") == 1 and "'lyapunov' capability" in p.stderr
 
 
+@pytest.mark.slow
 def test_per_channel_tunings_need_the_tuning_capability(pid, tmp_path):
     """A tuning file, --w0/--wc (ChannelTuning values), a tuning design and the sampled-data
     stability limit set LESO bandwidths: a controller without them is refused naming the
@@ -204,8 +207,8 @@ def test_what_a_user_s_controller_returns_is_checked_and_blamed_on_it(pid, tmp_p
         c = cls(v, pid.params)
         with pytest.raises(UserCodeError, match=f"{cls.__qualname__}.*{match}"):
             quadadrc.simulate(1, c, t_final=0.5)
-    from quadadrc.controllers.codegen import generate
     from quadadrc.outdir import OutputDir
+    from quadadrc.sim.codegen import generate
     for call in (lambda c: quadadrc.linearize(c),
                  lambda c: generate(c, OutputDir(tmp_path / "cg"), 0.01)):
         with pytest.raises(UserCodeError, match="returned 7 values"):
@@ -244,6 +247,7 @@ def test_a_law_reading_what_its_class_declares_not_in_law_is_stopped():
         quadadrc.simulate(1, SpecReader(quadadrc.VehicleParams()), t_final=0.5)
 
 
+@pytest.mark.slow
 def test_tuning_paths_name_an_unknown_controller_and_refuse_one_without_tuning(pid):
     from quadadrc.analysis.linear import max_stable_w0_ts
     from quadadrc.analysis.robust_tuning import RobustProblem

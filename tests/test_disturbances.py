@@ -122,6 +122,7 @@ def _payload_function():
     return ca.Function("pay", [q, F, mv, mp, length], [ca.vertcat(acc, qdot[2:]), cable])
 
 
+@pytest.mark.slow
 def test_payload_matches_the_sympy_lagrangian_on_random_states():
     from quadadrc.model.payload_sympy import derive
     lag = derive()
@@ -340,6 +341,7 @@ def test_drag_at_the_centre_of_pressure_tilts_the_vehicle():
     (["--case", "hover", "--payload", "suspended", "--cut-time", "25"], "--cut-time"),
     (["--case", "4"], "--case"),
 ])
+@pytest.mark.cli
 def test_cli_bad_disturbance_options_exit_2_naming_the_option(tmp_path, capsys, args, needle):
     from quadadrc.cli import main
     with pytest.raises(SystemExit) as e:       # argparse's own refusals
@@ -351,6 +353,7 @@ def test_cli_bad_disturbance_options_exit_2_naming_the_option(tmp_path, capsys, 
     assert not any(tmp_path.iterdir())         # nothing computed, nothing written
 
 
+@pytest.mark.cli
 def test_cli_hover_with_disturbances_writes_their_columns(tmp_path, capsys):
     from quadadrc.cli import main
     from quadadrc.sim.result import SimResult

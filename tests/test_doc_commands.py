@@ -23,6 +23,8 @@ import pytest
 
 from quadadrc.cli import _parser, main
 
+pytestmark = pytest.mark.cli
+
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = [ROOT / "README.md"] + sorted((ROOT / "docs").glob("*.md"))
 T_SHORT = "1"

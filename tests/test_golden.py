@@ -31,6 +31,7 @@ def _leaves(d, prefix=""):
             yield f"{prefix}{k}", v
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("run", sorted(STORED))
 def test_metrics_equal_the_stored_ones(now, run):
     assert run in now, f"{run} is no longer simulated"

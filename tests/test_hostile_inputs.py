@@ -26,6 +26,8 @@ from quadadrc.sim.campaign import Campaign, load_campaign, read_rows
 from quadadrc.sim.result import SimResult
 from quadadrc.validation import InputError
 
+pytestmark = pytest.mark.cli
+
 QUADADRC = [str(Path(sys.executable).with_name("quadadrc"))]
 
 
@@ -479,7 +481,8 @@ def test_report_sections_bring_what_they_need(tmp_path, capsys, monkeypatch):
 
 # -- controller names that would corrupt what is written --------------------------------------
 
-@pytest.mark.parametrize("names, why", [(("t", "i_z"), "already has"), (("z", "i_z"), "already has"),
+@pytest.mark.parametrize("names, why", [(("t", "i_z"), "already has"),
+                                         (("z", "i_z"), "already has"),
                                          (("i*/x", "i_z"), "not an identifier"),
                                          (("i\nz", "i_z"), "not an identifier"),
                                          (("i_z", "i_z"), "twice")])

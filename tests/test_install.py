@@ -6,6 +6,8 @@ import sys
 
 import pytest
 
+pytestmark = pytest.mark.cli
+
 
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory):

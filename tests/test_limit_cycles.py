@@ -50,6 +50,7 @@ def test_allocation_nonlinearity_is_linear_below_its_threshold_and_bends_after()
     assert thr == pytest.approx(v.total_mass * v.g / 4 / col.max(), rel=1e-9)
 
 
+@pytest.mark.slow
 def test_no_cycle_predicted_or_seen_for_the_nominal_loop():
     a = analyse_limit_cycles("ladrc", channels=("z", "psi"))
     for ch in ("z", "psi"):
@@ -58,6 +59,7 @@ def test_no_cycle_predicted_or_seen_for_the_nominal_loop():
         assert r["status"] == "ok" and not r["oscillating"]
 
 
+@pytest.mark.slow
 def test_predicted_cycle_with_lag_and_delay_is_seen_in_simulation():
     a = analyse_limit_cycles("ladrc", channels=("phi",), **LAG_DELAY)
     (c,) = a["phi"].cycles

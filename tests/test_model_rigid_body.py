@@ -21,6 +21,7 @@ VARIANTS = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(VARIANTS))
 def test_sympy_rigid_body_matches_casadi(name):
     p = VARIANTS[name]

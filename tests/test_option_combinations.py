@@ -15,6 +15,8 @@ import pytest
 from quadadrc.cli import main
 from quadadrc.controllers import CONTROLLERS
 
+pytestmark = pytest.mark.cli
+
 ROOT = Path(__file__).resolve().parents[1]
 VEHICLE = str(ROOT / "examples" / "light_quad.toml")
 BUILT_IN = ("ladrc", "dsadrc", "bp-ladrc", "bp-aladrc", "bp-aladrc-nomass")
@@ -53,7 +55,7 @@ def pairwise(factors: dict) -> list[dict]:
         for k in range(len(names)):
             if k in row:
                 continue
-            def gain(v, k=k):
+            def gain(v, k=k, row=row, uncovered=uncovered):
                 return sum((min(k, m), v if k < m else w, max(k, m), w if k < m else v)
                            in uncovered for m, w in row.items())
             row[k] = max(range(len(factors[names[k]])), key=gain)
@@ -111,7 +113,8 @@ def _judge(rc: int, err: str, options: list[str], where: str) -> None:
         assert " at t = " in lines[0], f"{where}: {err}"
     else:
         assert rc == 2 and any(o in lines[0] or o.lstrip("-").replace("-", "_") in lines[0]
-                               for o in options), f"{where}: refused without naming an option: {err}"
+                               for o in options), \
+            f"{where}: refused without naming an option: {err}"
 
 
 @pytest.mark.parametrize("row", SIMULATE, ids=lambda r: "-".join(str(v) for v in r.values()))

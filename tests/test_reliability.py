@@ -21,6 +21,8 @@ from quadadrc.sim.campaign import Campaign, _locked, read_rows, run_campaign
 from quadadrc.sim.result import SimResult
 from quadadrc.validation import InputError
 
+pytestmark = pytest.mark.cli
+
 QUADADRC = [str(Path(sys.executable).with_name("quadadrc"))]
 
 

@@ -59,6 +59,7 @@ def test_case1_with_the_decoupled_allocation_reaches_the_references(controller):
     assert summarise(r).converged
 
 
+@pytest.mark.slow
 def test_linearisation_at_the_case1_attitude():
     paper = analyse("ladrc", "case1-final")
     rigid = analyse("ladrc", "case1-final", kinematics="rigid-body")
@@ -91,6 +92,7 @@ def test_input_gain_eigenvalues():
     np.testing.assert_allclose(input_gain_eigenvalues(0.7, 0.5, "decoupled"), 1.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("controller", ["ladrc", "dsadrc"])
 def test_pure_roll_boundary_is_the_phase_margin(controller):
     """On the rigid body with the paper's allocation a held roll phi rotates the pitch and yaw

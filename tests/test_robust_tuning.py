@@ -13,6 +13,7 @@ def problem():
     return RobustProblem.build(loads=(0.0, 6.0), release=True, t_final=4.0)
 
 
+@pytest.mark.slow
 def test_gradient_matches_central_differences(problem):
     th = problem.default + np.array([0.1, -0.2])
     J, g = problem.cost_and_gradient(th)
@@ -37,6 +38,7 @@ def test_constraint_is_sufficient_for_the_phase_margin(problem):
                 assert pm >= problem.pm_target
 
 
+@pytest.mark.slow
 def test_gradient_optimum_is_feasible_and_beats_the_grid_of_the_same_budget(problem):
     r = robust_tune(problem)
     opt = r["optimum"]
@@ -44,3 +46,9 @@ def test_gradient_optimum_is_feasible_and_beats_the_grid_of_the_same_budget(prob
     g = grid_search(problem, opt.evaluations)
     assert g.evaluations <= opt.evaluations
     assert opt.itae <= g.itae
+
+
+def test_no_load_and_no_release_is_refused_naming_the_loads():
+    from quadadrc.validation import InputError
+    with pytest.raises(InputError, match=r"loads = \(\) and no release leave no scenario"):
+        RobustProblem.build(loads=(), release=False)

@@ -118,6 +118,7 @@ def test_the_hand_made_channel_is_right_where_it_is_known():
             assert _stable(w, 5.0, 1.0, disc) == (np.abs(np.linalg.eigvals(M)).max() < 1)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("ts", [0.001, 0.01, 0.1])
 @pytest.mark.parametrize("with_file", [False, True])
 def test_limit_is_the_jury_limit_of_the_channel(tmp_path, ts, with_file):
@@ -156,6 +157,7 @@ def test_a_limit_beyond_the_allowed_bandwidths_is_none_within_the_range():
     assert _jury_limit(5.0, 1.0, "zoh", 0.01, 50.0)[1] > 4.0          # it lies beyond
 
 
+@pytest.mark.cli
 def test_cli_linearize_ts_at_1khz_and_with_a_tuning_file(tmp_path, capsys):
     assert main(["linearize", "--controller", "ladrc", "--op", "hover", "--ts", "0.001"]) == 0
     out = capsys.readouterr().out

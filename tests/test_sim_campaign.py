@@ -27,6 +27,7 @@ def test_scenarios_are_stable_and_seeded():
     assert all(-0.3 <= s.params["load_centroid_z"] <= 0.0 for s in a)
 
 
+@pytest.mark.slow
 def test_local_pool_and_dask_cluster_give_identical_rows(tmp_path):
     distributed = pytest.importorskip("distributed")
     run_campaign(SMALL, tmp_path / "seq.jsonl", workers=1, progress=False)
@@ -91,3 +92,14 @@ def test_toml_campaign_and_bad_keys(tmp_path):
 def test_a_misspelt_parameter_is_refused_before_anything_runs():
     with pytest.raises(ValueError, match="unknown override 'load_mas'"):
         Campaign(name="typo", grid={"load_mas": [1.0, 2.0]})
+
+
+def test_an_import_linked_to_a_file_that_is_not_python_is_refused_naming_it(tmp_path):
+    from quadadrc.sim.campaign import load_imports
+    from quadadrc.validation import InputError
+    real = tmp_path / "real.txt"
+    real.write_text("x = 1\n")
+    link = tmp_path / "plug.py"
+    link.symlink_to(real)
+    with pytest.raises(InputError, match=r"import .*plug\.py: not a Python file .*real\.txt"):
+        load_imports([str(link)])

@@ -27,6 +27,7 @@ def test_compiled_rhs_gives_the_same_trajectory_and_is_cached(tmp_path, monkeypa
     assert list(tmp_path.glob("*.so")) == libs and libs[0].stat().st_mtime == mtime   # reused
 
 
+@pytest.mark.slow
 def test_compiled_bdf_carries_its_jacobian(tmp_path, monkeypatch):
     # Adams needs only forward derivatives in the library; BDF's Newton iteration needs the
     # Jacobian as well. The library's Jacobian is not the one CVODES builds itself from the

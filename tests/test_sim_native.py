@@ -36,6 +36,7 @@ def _outputs(r, n=None):
     (1, "ladrc", {"drop_time": 4.0}), (1, "ladrc", {"ts": 0.001}),
     (1, "bp-ladrc", {"ts": 0.01}), (2, "ladrc", {"ts": 0.002, "discretization": "zoh"}),
 ])
+@pytest.mark.slow
 def test_error_at_the_default_tolerances_is_at_most_twice_cvodes(case, name, kw):
     sc = prepare(case, name, **kw)
     cl, st, P = sc.closed_loop, sc.settings, sc.disturbance
@@ -48,6 +49,7 @@ def test_error_at_the_default_tolerances_is_at_most_twice_cvodes(case, name, kw)
     assert e_fast <= 2.0 * max(e_cvodes, 1e-12), (e_fast, e_cvodes)
 
 
+@pytest.mark.slow
 def test_random_campaign_scenarios_are_as_accurate_as_cvodes():
     rng = np.random.default_rng(7)
     worst = 0.0
@@ -84,6 +86,7 @@ def test_every_status_comes_the_same_with_the_trajectory_kept(case, kw, status):
     assert np.all(np.isfinite(_outputs(b)))      # kept up to the event, not beyond
 
 
+@pytest.mark.slow
 def test_a_compiled_run_is_one_library_built_once_and_verified_by_cvodes(tmp_path, monkeypatch):
     monkeypatch.setenv("QUADADRC_CACHE", str(tmp_path))
     from quadadrc.sim.closed_loop import _GRAPHS
@@ -124,6 +127,7 @@ def test_without_a_compiler_it_runs_as_before_and_says_so(monkeypatch):
     assert a.metadata["integrator"]["plugin"] == "cvodes"
 
 
+@pytest.mark.slow
 def test_a_compiled_campaign_s_rows_are_single_compiled_runs():
     # 1000 random scenarios; a row is the metrics of a single compiled simulate() with the
     # same parameters and seed, to the last bit (one code path: the rows' metrics come from
@@ -155,7 +159,8 @@ def test_the_switching_functions_are_the_kinks_in_the_state():
     zeros = sorted(float(z) for z in (1.0, 2.0, 3.0))
     found = []
     for k in range(fns.n_out()):
-        f = lambda v, k=k: float(fns(v, 0.0)[k])
+        def f(v, k=k):
+            return float(fns(v, 0.0)[k])
         assert np.sign(f(-10.0)) != np.sign(f(10.0))
         a, b = -10.0, 10.0
         for _ in range(60):

@@ -33,9 +33,9 @@ def test_dopri_step_is_fifth_order_with_a_fourth_order_estimate():
         est.append(float(e) * (1e-8 * 1.0 + 1e-10))     # back from the weighted norm
     # local error of an order-5 step ~ h^6 (ratio 64 per halving); the embedded estimate is
     # the order-4 local error ~ h^5 (ratio 32)
-    for a, b in zip(err, err[1:], strict=True):
+    for a, b in zip(err, err[1:], strict=False):
         assert 50 < a / b < 80
-    for a, b in zip(est, est[1:], strict=True):
+    for a, b in zip(est, est[1:], strict=False):
         assert 26 < a / b < 38
 
 
@@ -56,6 +56,7 @@ def _scaled(a, b):
     return float(np.max(np.abs(a - b) / np.maximum(1.0, np.abs(b).max(axis=0))))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["ladrc", "bp-aladrc"])
 def test_case2_fast_hold_matches_cvodes(name):
     sc = prepare(2, name, noise_hold=0.001, t_final=1.0)
@@ -94,6 +95,7 @@ def test_verification_of_a_dopri_run_uses_cvodes():
     assert v["max_deviation"] < 1e-6
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not (shutil.which("cc") or shutil.which("gcc")), reason="no C compiler")
 def test_compiled_dopri_step_gives_the_same_run(tmp_path, monkeypatch):
     monkeypatch.setenv("QUADADRC_CACHE", str(tmp_path))

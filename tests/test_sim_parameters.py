@@ -154,6 +154,6 @@ def test_an_array_kept_outside_params_is_keyed_by_its_values(change):
 
 
 def test_metrics_are_the_result_s_and_computed_once():
-    from quadadrc.analysis.metrics import trajectory_metrics
+    from quadadrc.sim.metrics import trajectory_metrics
     r = quadadrc.simulate(1, "ladrc", t_final=3.0)
     assert r.metrics is r.metrics and r.metrics == trajectory_metrics(r)

@@ -70,6 +70,7 @@ def test_zoh_observer_outlasts_euler():
     assert z == pytest.approx(5.0, rel=0.01)
 
 
+@pytest.mark.slow
 def test_bp_controllers_have_a_finite_discrete_limit():
     # The network weights and adapted gains are neutral at the equilibrium; the limit must
     # come from the loop, not collapse to 0 or run off to the search bound.

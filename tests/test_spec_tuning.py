@@ -15,6 +15,7 @@ from quadadrc.controllers import ChannelTuning
 from quadadrc.controllers.tuning_file import load_tuning
 
 
+@pytest.mark.slow
 def test_double_integrator_design_scales_with_the_settling_time():
     """With a = 0 and b0 = b the loop is scale-free: the ratio w0/wc that gives a margin is
     the same for every settling time, and wc scales as 1 / Ts."""
@@ -26,6 +27,7 @@ def test_double_integrator_design_scales_with_the_settling_time():
     assert d1.b0 == 2.0 and d1.settling_time == pytest.approx(1.0, rel=1e-6)
 
 
+@pytest.mark.slow
 def test_bandwidth_specification_and_a_fixed_ratio():
     d = design_channel(b=1.0, a=0.03, bandwidth=3.0, phase_margin_deg=35.0, ratio=4.0)
     assert d.w0 / d.wc == pytest.approx(4.0)
@@ -35,6 +37,7 @@ def test_bandwidth_specification_and_a_fixed_ratio():
         design_channel(b=1.0, a=0.03, settling_time=2.0, phase_margin_deg=60.0, ratio=4.0)
 
 
+@pytest.mark.slow
 def test_specs_met_on_the_full_linear_loop_and_in_simulation():
     specs = {"z": {"settling_time": 2.5, "phase_margin_deg": 50.0},
              "phi": {"settling_time": 1.2, "phase_margin_deg": 45.0}}
@@ -46,6 +49,7 @@ def test_specs_met_on_the_full_linear_loop_and_in_simulation():
     assert r.channels["phi"].wc != pytest.approx(quadadrc.controller("ladrc").params.phi.wc)
 
 
+@pytest.mark.slow
 def test_tuning_file_round_trip(tmp_path):
     r = tune_from_specs({"theta": {"settling_time": 1.0, "phase_margin_deg": 40.0}},
                         check=False)
@@ -81,6 +85,7 @@ def test_bad_tuning_files_are_refused_naming_the_file_and_field(tmp_path, conten
     assert str(f) in str(e.value)
 
 
+@pytest.mark.cli
 def test_cli_tune_json_then_linearize_with_it(tmp_path, capsys):
     from quadadrc.cli import main
     assert main(["tune", "--settling-time", "1.5", "--phase-margin-deg", "50", "--channels",
@@ -95,6 +100,7 @@ def test_cli_tune_json_then_linearize_with_it(tmp_path, capsys):
     assert "--settling-time" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_ratio_search_where_the_margin_is_not_monotonic_in_the_ratio():
     # A plant pole a near wc (a light vehicle's yaw: a = drag / Iz = 1.25 1/s) makes the
     # margin dip and rise again with w0/wc (56.6 deg at 1, 49.5 at 4, 69.7 at 200): bisecting

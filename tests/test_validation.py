@@ -99,6 +99,7 @@ def _cli(argv):
     return rc, err.getvalue()
 
 
+@pytest.mark.cli
 @settings(max_examples=120, deadline=None, suppress_health_check=list(HealthCheck))
 @given(command=st.sampled_from(sorted(CLI_OPTIONS)), data=st.data())
 def test_cli_answers_every_token_cleanly(tmp_path_factory, command, data):

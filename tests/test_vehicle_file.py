@@ -26,6 +26,8 @@ from quadadrc.model.vehicle_file import (
 )
 from quadadrc.validation import InputError
 
+pytestmark = pytest.mark.cli
+
 ROOT = Path(__file__).resolve().parents[1]
 LIGHT = ROOT / "examples" / "light_quad.toml"
 

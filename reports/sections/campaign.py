@@ -17,7 +17,9 @@ def section_campaign(ctx: ReportContext) -> Section:
     from ..figures import plot_robustness
 
     f = _res.files("quadadrc.reports").joinpath("data/campaign_demo.toml")
-    c = load_campaign(f)
+    # load_campaign opens a file by its path: as_file gives one (from a zip, a temporary copy)
+    with _res.as_file(f) as demo:
+        c = load_campaign(demo)
     path = ctx.out.path(f"data/campaign/{c.name}.jsonl")
     if path.exists():
         path.unlink()          # the report reruns its own campaign from scratch

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 from ...analysis.claims import LABELS, claims_for_case
-from ...analysis.metrics import trajectory_metrics
 from ...model.dynamics import CHANNELS
 from ...sim.cases import CASES
+from ...sim.metrics import trajectory_metrics
 from ..builder import ReportContext
-from ..document import Figure, Paragraph, Section, Table, fmt
+from ..document import Block, Figure, Paragraph, Section, Table, fmt
 from ..figures import (
     CHANNEL_LABELS,
     plot_errors,
@@ -50,7 +50,8 @@ def section_case(case: int):
         results = {LABELS[n]: ctx.result(case, n) for n in cs.controllers}
         by_name = {n: ctx.result(case, n) for n in cs.controllers}
         d = f"figures/case{case}"
-        blocks = [Paragraph(cs.title + ". Model: the paper's kinematics and allocation.")]
+        blocks: list[Block] = [Paragraph(cs.title + ". Model: the paper's kinematics and "
+                                                    "allocation.")]
         failed = [LABELS[n] for n, r in by_name.items() if not r.ok]
         if failed:
             f = {n: r.metadata.get("failure") for n, r in by_name.items() if not r.ok}
@@ -100,8 +101,8 @@ def section_case(case: int):
                       "Case Study 3: load release and mass estimate")
             r = by_name["bp-aladrc"]
             err = abs(r["mass_hat"][-1] - r["total_mass"][-1])
-            from ...analysis.metrics import iae_after
             from ...sim.api import simulate
+            from ...sim.metrics import iae_after
             ctx_runs = {"LADRC": ctx.result(3, "ladrc"),
                         "BP-ALADRC without mass law, LESO altitude law":
                             simulate(3, "bp-aladrc-nomass", altitude_law="leso")}
@@ -113,7 +114,8 @@ def section_case(case: int):
                 + ", " + ", ".join(f"{k} {iae_after(v, 2.0):.3f} m·s" for k, v in ctx_runs.items())
                 + ". " + ("The plain LESO (LADRC) rejects the load change at least as well as "
                           "the mass law (BP-ALADRC)."
-                          if iae_after(ctx_runs["LADRC"], 2.0) <= iae_after(by_name["bp-aladrc"], 2.0)
+                          if (iae_after(ctx_runs["LADRC"], 2.0)
+                              <= iae_after(by_name["bp-aladrc"], 2.0))
                           else "The mass law (BP-ALADRC) rejects the load change better than "
                                "the plain LESO (LADRC).")))
             blocks += [Figure(f"{d}/mass.png", "Case 3: the true total mass (the paper's Figure "
@@ -124,7 +126,8 @@ def section_case(case: int):
         metrics = {n: trajectory_metrics(r) for n, r in by_name.items()}
         blocks.append(metrics_table(metrics))
         ver = [f"{LABELS[n]} {fmt(r.metadata['verification']['max_deviation'])}"
-               for n, r in by_name.items() if r.metadata.get("verification", {}).get("max_deviation") is not None]
+               for n, r in by_name.items()
+               if r.metadata.get("verification", {}).get("max_deviation") is not None]
         if ver:
             blocks.append(Paragraph("Verification (largest deviation from the 100x tighter run, "
                                     "scaled by max(1, |x|)): " + ", ".join(ver) + "."))

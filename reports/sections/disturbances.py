@@ -6,11 +6,12 @@ from __future__ import annotations
 
 import json
 import math
+from typing import Any
 
 import numpy as np
 
 from ..builder import ReportContext
-from ..document import Figure, Paragraph, Section, Table, fmt
+from ..document import Block, Figure, Paragraph, Section, Table, fmt
 
 __all__ = ["section_disturbances"]
 
@@ -67,9 +68,10 @@ def section_disturbances(ctx: ReportContext) -> Section:
 
     # The margins of the vehicle simulated: the rotor lag and the sensor delay of the
     # scenarios enter the linearisation as states (docs/model.md).
-    margin_cases = {"ideal rotors and sensors": {}, "rotor lag τ = 50 ms": {"motor_tau": 0.05},
-                    "sensor delay 30 ms": {"sensor_delay": 0.03},
-                    "both": {"motor_tau": 0.05, "sensor_delay": 0.03}}
+    margin_cases: dict[str, dict[str, Any]] = {"ideal rotors and sensors": {},
+                                               "rotor lag τ = 50 ms": {"motor_tau": 0.05},
+                                               "sensor delay 30 ms": {"sensor_delay": 0.03},
+                                               "both": {"motor_tau": 0.05, "sensor_delay": 0.03}}
     margins = {}
     for c in best2:
         for label, kw in margin_cases.items():
@@ -108,7 +110,7 @@ def section_disturbances(ctx: ReportContext) -> Section:
     worst = {c: max((r for r in rws if r.get("status") == "ok"),
                     key=lambda r: r["metrics"]["z"]["iae"]) for c, rws in rmap.rows.items()}
 
-    blocks = [
+    blocks: list[Block] = [
         Paragraph(
             "The paper tests its controllers against Gaussian noise on the accelerations and "
             "a smooth release of a rigid load. Here every controller of the hover case (level "
@@ -132,8 +134,8 @@ def section_disturbances(ctx: ReportContext) -> Section:
                "peak lift [N]"], rows),
         Figure(f"{d}/responses.png",
                "Each disturbance alone in hover: altitude error (left) and the error of the "
-               "attitude channel that moved most (right; where no angle moved, the total lift or the "
-               "cable angle until the cut), every controller."),
+               "attitude channel that moved most (right; where no angle moved, the total lift "
+               "or the cable angle until the cut), every controller."),
         Paragraph(
             "Ranking (the geometric mean, over the scenarios and the channels each reaches, of "
             "a controller's IAE divided by the best controller's there; 1 is best everywhere): "
@@ -165,7 +167,8 @@ def section_disturbances(ctx: ReportContext) -> Section:
             "roll error's peak goes "
             + "; ".join(f"from {grow[c][0]:.2f}° (2-4 s) to {grow[c][1]:.2f}° (last 2 s), "
                         f"{'growing' if grow[c][1] > grow[c][0] else 'decaying'}, for {c}"
-                        for c in best2)            + " (the linearisation holds an adaptive controller's parameter states, its "
+                        for c in best2)
+            + " (the linearisation holds an adaptive controller's parameter states, its "
             "network weights and adapted gains, at their trim values; the simulation lets them "
             "move). Each lag multiplies the loop by exactly "
             "1/(τs + 1) and each delay by its Padé factor (tested on the frequency "

@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, cast
+
 from ...analysis.claims import LABELS
 from ...model.dynamics import CHANNELS
 from ...model.params import VehicleParams
 from ..builder import ReportContext
 from ..document import Figure, Math, Paragraph, Section, Table, fmt
 from ..figures import CHANNEL_LABELS
+
+if TYPE_CHECKING:
+    from ...controllers import LADRC
 
 __all__ = ['section_linear', 'section_closed_form']
 
@@ -66,12 +71,14 @@ def section_linear(ctx: ReportContext) -> Section:
                "roll φ (arm sqrt(l² + z_a²) / l as the 3 kg load is released)":
                    (loads, [control.stability_margins(k * loops["phi"])[1] for k in k_att])}
     plot_margin_vs_ratio(pm_load, ctx.out.path(f"{d}/pm_vs_load.png"),
-                         "LADRC: phase margin against the load on board (controller tuned for 3 kg)",
+                         "LADRC: phase margin against the load on board (controller tuned for "
+                         "3 kg)",
                          "load mass on board [kg]", marks={"3 kg (tuning)": 3.0})
     w0s = np.linspace(5, 80, 16)
     wcs = np.linspace(1, 10, 13)
     for ch in ("z", "phi"):
-        t = lm.closed_loop.controller.tuning(ch)
+        # lm is lms["ladrc"]; tuning() is an optional capability, not in the protocol
+        t = cast("LADRC", lm.closed_loop.controller).tuning(ch)
         a_ = margins[ch]["plant_den"][1]
         PM = np.full((len(w0s), len(wcs)), np.nan)
         BW = np.full_like(PM, np.nan)
@@ -138,7 +145,8 @@ def section_linear(ctx: ReportContext) -> Section:
                   "the altitude channel tolerates and the arm change the attitude channels "
                   "tolerate."),
         Figure(f"{d}/bode_ladrc.png", "LADRC at hover: Bode plots of the four loops, phase "
-               "margin (green) at the gain crossover and gain margin (red) at the phase crossover."),
+               "margin (green) at the gain crossover and gain margin (red) at the phase "
+               "crossover."),
         Figure(f"{d}/pm_vs_ratio.png", "Phase margin of each LADRC loop across its stable band of "
                "b/b0 (b = b0 marked). Altitude, roll and pitch lie within "
                f"{spread:.2f}° of each other for b/b0 in [0.5, 2]: with ω0 = 5 ωc their "
@@ -161,10 +169,10 @@ def section_linear(ctx: ReportContext) -> Section:
                   f"below it and grows just above. At the default ratio 5: {lim_txt}. The search "
                   f"covers what the allowed bandwidths reach at this Ts (ω0, ωc ≤ 1000 rad/s: ω0 "
                   f"Ts ≤ {top:g}); a loop still stable there has no limit within the allowed "
-                  f"range, drawn at {top:g}. The forward-Euler observer alone would allow ω0 Ts < 2; "
-                  f"the closed loop allows at most {euler_max:.2f} over the ratios shown, and it "
-                  "is the observer that limits it. With the ZOH current estimator the observer "
-                  "is stable at any Ts and the limit moves to ωc·Ts between "
+                  f"range, drawn at {top:g}. The forward-Euler observer alone would allow ω0 "
+                  f"Ts < 2; the closed loop allows at most {euler_max:.2f} over the ratios shown, "
+                  "and it is the observer that limits it. With the ZOH current estimator the "
+                  "observer is stable at any Ts and the limit moves to ωc·Ts between "
                   f"{min(zoh_wc):.2f} and {max(zoh_wc):.2f} (over the ratios with a limit within "
                   "the range): the PD loop sets it."),
         Figure(f"{d}/discrete_limit.png", "Largest stable ω0·Ts of the sampled LADRC roll loop "

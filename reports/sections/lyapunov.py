@@ -83,7 +83,8 @@ def section_lyapunov(ctx: ReportContext) -> Section:
         Table(["setting", "samples", "saturated", "claim holds (all)", "V' ≤ 0 (unsaturated)",
                "claim holds (unsaturated)", "worst margin (unsat.)", "all pass below V ="],
               rows),
-        Paragraph(f"In the proof's setting the claim holds on {100 * ex['fraction_claim_holds']:.2f} % "
+        Paragraph("In the proof's setting the claim holds on "
+                  f"{100 * ex['fraction_claim_holds']:.2f} % "
                   f"of the samples (worst margin {ex['worst']['claim_margin']:.1e}, round-off), "
                   f"including the {100 * ex['fraction_saturated']:.0f} % whose lifts leave the "
                   "rotor range, which the proof's algebra does not see. The full loop with zero "
@@ -92,7 +93,8 @@ def section_lyapunov(ctx: ReportContext) -> Section:
                   f"on only {100 * full['unsaturated']['fraction_claim_holds']:.1f} % of the "
                   "unsaturated samples: the proof's neglect of the observer error is not "
                   "harmless. The observer-correction terms in σ' grow with the gains β: for the "
-                  f"same error box, V' ≤ 0 holds on {100 * full['unsaturated']['fraction_vdot_nonpositive']:.1f} % "
+                  "same error box, V' ≤ 0 holds on "
+                  f"{100 * full['unsaturated']['fraction_vdot_nonpositive']:.1f} % "
                   f"of the unsaturated samples at the nominal ω0 and on "
                   f"{100 * low['unsaturated']['fraction_vdot_nonpositive']:.1f} % at ω0 × 0.2 "
                   "(in practice a higher ω0 also makes the errors smaller). The sublevel "

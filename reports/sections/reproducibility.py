@@ -27,10 +27,10 @@ def section_reproducibility(ctx: ReportContext) -> Section:
                "max scaled deviation"], _integrator_rows(ctx)),
         Paragraph("The compiled path (`compiled=True`, sim/native.py: the whole run in one call "
                   "of compiled C, Dormand-Prince 5(4) with dense output at the same rtol and atol, "
-                  "the right-hand side's kinks located as step boundaries) against CVODES, the reference every number of this "
-                  "report comes from, on the cases' comparison sets: the largest scaled "
-                  "deviation of the outputs over the run, and both integrations' times on this "
-                  "machine."),
+                  "the right-hand side's kinks located as step boundaries) against CVODES, the "
+                  "reference every number of this report comes from, on the cases' comparison "
+                  "sets: the largest scaled deviation of the outputs over the run, and both "
+                  "integrations' times on this machine."),
         Table(["run", "CVODES [ms]", "compiled [ms]", "max scaled deviation (z, φ, θ, ψ)"],
               _compiled_rows(ctx)),
         Code("make report    # this report\nmake test      # the test suite\n"

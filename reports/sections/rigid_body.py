@@ -9,7 +9,7 @@ from ...model.dynamics import CHANNELS
 from ...model.params import VehicleParams
 from ...sim.cases import CASES
 from ..builder import ReportContext
-from ..document import Figure, Paragraph, Section, Table, fmt
+from ..document import Block, Figure, Paragraph, Section, Table, fmt
 from ..figures import plot_outputs
 
 __all__ = ['section_rigid_body']
@@ -57,13 +57,14 @@ def section_rigid_body(ctx: ReportContext) -> Section:
             return f"no: {s.status} at {s.t_end:.2f} s"
         return "no: not within 2 % at the end"
 
-    conv = {k: sum(summ[(c, n, *k)].converged for c in (1, 2, 3) for n in names) for k in PHYSICS}
+    # (c, n) + k, not (c, n, *k): mypy takes the latter for the a[*b] of Python 3.11
+    conv = {k: sum(summ[(c, n) + k].converged for c in (1, 2, 3) for n in names) for k in PHYSICS}
     total = 3 * len(names)
     ver = {key: r.metadata["verification"]["max_deviation"] for key, r in runs.items()
            if r.metadata.get("verification", {}).get("max_deviation") is not None}
     ver_conv = [v for key, v in ver.items() if summ[key].converged]
     ver_rest = [v for key, v in ver.items() if not summ[key].converged]
-    blocks = [Paragraph(
+    blocks: list[Block] = [Paragraph(
         "Every other section uses the paper's model (Eqs. 8-11), where the Euler-angle rates "
         "stand in for the body rates. The rigid body obeys I ω̇ + ω × Iω = τ in the body rates "
         "ω = (p, q, r), and the Euler angles follow η̇ = W(η)⁻¹ ω (Z-Y-X; `--kinematics "
@@ -173,7 +174,7 @@ def section_rigid_body(ctx: ReportContext) -> Section:
     claim_rows = []
     for case in (1, 2, 3):
         cs = CASES[case]
-        verdicts = {k: claims_for_case(case, {n: runs[(case, n, *k)] for n in cs.controllers})
+        verdicts = {k: claims_for_case(case, {n: runs[(case, n) + k] for n in cs.controllers})
                     for k in PHYSICS[:3]}
         for i, c in enumerate(verdicts[PHYSICS[0]]):
             claim_rows.append([str(case), c.paper] + [verdicts[k][i].verdict.upper()

@@ -30,6 +30,7 @@ def section_robust_tuning(ctx: ReportContext) -> Section:
     opt, dflt = r["optimum"], r["default"]
     grid = grid_search(prob, opt.evaluations)
     import numpy as np
+    assert prob.C is not None              # set by RobustProblem.build()
     circle = np.asarray(prob.C(prob.default)).ravel()
     short = [m for (m, _, _), c in zip(prob.plants, circle, strict=True) if c < 0]
     ctx.out.write_text("data/robust_tuning/result.json", json.dumps(

@@ -12,7 +12,7 @@ from ...controllers.aladrc import ERROR_SCALES
 from ...model.dynamics import CHANNELS
 from ...model.params import VehicleParams
 from ..builder import ReportContext
-from ..document import Paragraph, Section, Table, fmt
+from ..document import Block, Paragraph, Section, Table, fmt
 
 __all__ = ['section_tuning']
 
@@ -32,13 +32,13 @@ def section_tuning(ctx: ReportContext) -> Section:
             for ch, base_t in ((ch, getattr(base, ch)) for ch in CHANNELS)]
     p = default_params("bp-aladrc")
     ds = default_params("dsadrc")
-    blocks = [
+    blocks: list[Block] = [
         Paragraph("One rule for every controller: the same observer bandwidth ω0 and controller "
-                  "bandwidth ωc per channel (ω0 = 5 ωc), the same input-gain estimates b0, the same "
-                  "rotor lift limits (0 to 60 N) and the same allocation and tilt compensation. "
-                  "LADRC uses kp = ωc², kd = 2ωc; DSADRC uses c1 = c2 = ωc; the adaptive laws of "
-                  "BP-ALADRC start at LADRC's gains (ξ = μ = ωc makes them the ideal gains of "
-                  "Eq. 46)."),
+                  "bandwidth ωc per channel (ω0 = 5 ωc), the same input-gain estimates b0, the "
+                  "same rotor lift limits (0 to 60 N) and the same allocation and tilt "
+                  "compensation. LADRC uses kp = ωc², kd = 2ωc; DSADRC uses c1 = c2 = ωc; the "
+                  "adaptive laws of BP-ALADRC start at LADRC's gains (ξ = μ = ωc makes them the "
+                  "ideal gains of Eq. 46)."),
         Table(["channel", "ω0 [rad/s]", "ωc [rad/s]", "b0", "kp", "kd"], rows),
         Table(["parameter", "value", "used by"], [
             ["DSADRC filter time constant τ", f"{ds.filter_tau:g} s", "dsadrc"],
@@ -60,11 +60,12 @@ def section_tuning(ctx: ReportContext) -> Section:
     tune = _tuning_file()
     if tune:
         best = tune["best"]
-        rows = sorted(tune["rows"], key=lambda r: r["cost"])[:10]
+        best_rows = sorted(tune["rows"], key=lambda r: r["cost"])[:10]
         blocks.append(Paragraph(
             "The paper gives no adaptation rates. They were chosen by a grid search "
             f"(`python -m quadadrc.analysis.tuning`, {len(tune['rows'])} combinations of "
-            + ", ".join(f"{k} ∈ {{{', '.join(f'{x:g}' for x in v)}}}" for k, v in tune["grid"].items())
+            + ", ".join(f"{k} ∈ {{{', '.join(f'{x:g}' for x in v)}}}"
+                        for k, v in tune["grid"].items())
             + f"; rule: {tune['rule']}). Best admissible point: η = {best['bp_learning_rate']:g}, "
             f"γ = {best['pd_rate']:g}, γm = {best['mass_rate']:g} (cost {best['cost']:.3f})."))
         if best["bp_learning_rate"] == 0.0:
@@ -92,5 +93,6 @@ def section_tuning(ctx: ReportContext) -> Section:
             [[fmt(r["bp_learning_rate"]), fmt(r["pd_rate"]), fmt(r["mass_rate"]),
               fmt(r["cost_case1"]), fmt(r["cost_case2"]), fmt(r["cost_case3"]), fmt(r["cost"]),
               f"{100 * r.get('mass_error_case3', 0):.2f} %",
-              "yes" if r.get("mass_error_case3", 0) <= MASS_TOLERANCE else "no"] for r in rows]))
+              "yes" if r.get("mass_error_case3", 0) <= MASS_TOLERANCE else "no"]
+             for r in best_rows]))
     return Section("Controller tuning", blocks)

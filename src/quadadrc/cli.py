@@ -32,6 +32,7 @@ def _arg(option: str, check):
     quadadrc.validation); its message, minus the library's "NAME = ", follows the option."""
     def parse(text: str):
         from .validation import InputError, parse_number
+        v: float | str
         try:
             v = parse_number(option, text)
         except InputError:
@@ -243,7 +244,8 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--out", type=_out, required=True, help="output folder")
     s.add_argument("--verify", action="store_true",
                    help="re-integrate with tolerances 100x tighter and record the deviation")
-    s.add_argument("--load-mass", type=_number("--load-mass", 0.0, VehicleParams().max_load, unit="kg"),
+    s.add_argument("--load-mass", type=_number("--load-mass", 0.0, VehicleParams().max_load,
+                                               unit="kg"),
                    help="initial load mass [kg] (default 3)")
     s.add_argument("--t-final", type=_ranged("--t-final", "t_final"),
                    help="simulated duration [s] (default: the case's)")
@@ -729,7 +731,8 @@ def _cmd_lyapunov(a) -> int:
               "1/s)")
         return 0
     e = q["roa_largest_error_deg"]
-    print(f"  quadratic (linearised, adaptive states frozen): P > 0 (min eig {q['P_min_eig']:.3g}), "
+    print("  quadratic (linearised, adaptive states frozen): P > 0 "
+          f"(min eig {q['P_min_eig']:.3g}), "
           f"Lyapunov residual {q['lyap_residual_relative']:.1e}; region of attraction on samples: "
           f"x'Px <= {q['roa_level']:.3g}, i.e. an error alone of roll {e['phi']:.1f} deg, pitch "
           f"{e['theta']:.1f} deg, yaw {e['psi']:.1f} deg or altitude {e['z']:.2f} m")
@@ -737,8 +740,8 @@ def _cmd_lyapunov(a) -> int:
 
 
 def _cmd_codegen(a) -> int:
-    from .controllers.codegen import generate
     from .outdir import OutputDir
+    from .sim.codegen import generate
     tk = {} if a.tuning is None else {"tuning": a.tuning}
     info = generate(a.controller, OutputDir(a.out, force=a.force), a.ts,
                     a.discretization or "euler",

@@ -53,12 +53,12 @@ def atomic_target(path: str | Path):
     """
     path = Path(path)
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name[:60]}.", suffix=".part",
-                                   dir=path.parent)
+        fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name[:60]}.", suffix=".part",
+                                        dir=path.parent)
     except OSError as exc:
         raise _naming(exc, path) from None
     os.close(fd)
-    tmp = Path(tmp)
+    tmp = Path(tmp_name)
     try:
         yield tmp
         with open(tmp, "rb+") as fh:
@@ -171,6 +171,7 @@ class OutputDir:
         if why is not None:
             raise InputError(f"{self.option} {self.root}: the manifest {mf} is damaged ({why}); "
                              + advice)
+        assert isinstance(files, list)        # why is None only for a list of names
         return set(files)
 
     @contextlib.contextmanager

@@ -326,7 +326,7 @@ def number(name: str, value: Any, lo: float | None = None, hi: float | None = No
     return v      # not reached: a value that passes the checks passes the fast path
 
 
-def integer(name: str, value: Any, lo: int | None = None, hi: int | None = None) -> int:
+def integer(name: str, value: Any, lo: float | None = None, hi: float | None = None) -> int:
     """``value`` as an int: an int, or a float with a whole value (``1e4``); not a bool, not
     ``1.5``; within [lo, hi]."""
     r = Range(lo, hi, whole=True)
@@ -526,6 +526,6 @@ def check_types(obj, prefix: str = "") -> None:
     number, not a bool; ``int``: a whole number; ``bool``: True or False; ``str``: text;
     ``X | None``; ``tuple[T, ...]``; a dataclass: an instance of it). Fields annotated
     otherwise are the class's own business."""
-    hints = _hints(type(obj))
+    hints = _hints(type(obj))  # type: ignore[arg-type]  # mypy#11470: classes hash
     for f in dataclasses.fields(obj):
         _check(f"{prefix}{f.name}", getattr(obj, f.name), hints.get(f.name, Any))

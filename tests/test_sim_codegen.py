@@ -6,14 +6,15 @@ import subprocess
 import numpy as np
 import pytest
 
-from quadadrc.controllers.codegen import generate
 from quadadrc.outdir import OutputDir
 from quadadrc.sim.api import simulate
+from quadadrc.sim.codegen import generate
 
 CC = shutil.which("cc") or shutil.which("gcc")
 pytestmark = pytest.mark.skipif(CC is None, reason="no C compiler on this machine")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name, disc, alloc", [("bp-aladrc", "euler", "paper"),
                                                ("ladrc", "zoh", "paper"),
                                                ("dsadrc", "euler", "decoupled")])

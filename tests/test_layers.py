@@ -1,0 +1,125 @@
+"""The package's layer order, read from the source (``make check`` runs this file).
+
+validation, files, outdir < model < controllers < sim < analysis < reports < cli: a module
+imports only from its own layer or below, at module level or inside a function alike (a
+function-level import is still a dependency; it only hides it). ``quadadrc/__init__.py`` is
+the facade over all of them and is not in the order. And the first ``simulate()`` stays
+light: none of the analysis libraries is imported by it.
+"""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+# installed subpackage -> source folder (pyproject.toml's package-dir)
+FOLDERS = {"model": "model", "controllers": "controllers", "sim": "sim", "analysis": "analysis",
+           "reports": "reports", "": "src/quadadrc"}
+ORDER = {"validation": 0, "files": 0, "outdir": 0, "model": 1, "controllers": 2, "sim": 3,
+         "analysis": 4, "reports": 5, "cli": 6, "__main__": 6}
+# Modules kept for one release where they used to live: each re-exports its new home (above
+# it in the order) and warns (CHANGELOG.md has the table).
+SHIMS = {"quadadrc.analysis.metrics": "quadadrc.sim.metrics",
+         "quadadrc.controllers.codegen": "quadadrc.sim.codegen"}
+
+
+def _modules():
+    """(dotted module name, path) of every library module."""
+    for sub, folder in FOLDERS.items():
+        base = ROOT / folder
+        paths = base.glob("*.py") if not sub else base.rglob("*.py")
+        for p in sorted(paths):
+            parts = list(p.relative_to(base).with_suffix("").parts)
+            if parts[-1] == "__init__":
+                parts = parts[:-1]
+            yield ".".join(["quadadrc", *([sub] if sub else []), *parts]), p
+
+
+def _imports(name: str, path: Path):
+    """(imported quadadrc module, line) for every import statement of the module."""
+    package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")[:len(package.split(".")) - node.level + 1]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            if node.module is None:        # from . import x: x is a module of the package
+                for a in node.names:
+                    yield f"{target}.{a.name}", node.lineno
+            else:
+                yield target, node.lineno
+        elif isinstance(node, ast.Import):
+            for a in node.names:
+                yield a.name, node.lineno
+
+
+def _layer(module: str) -> int | None:
+    parts = module.split(".")
+    return ORDER.get(parts[1]) if len(parts) > 1 and parts[0] == "quadadrc" else None
+
+
+def upward_imports() -> list[str]:
+    found = []
+    for name, path in _modules():
+        own = _layer(name)
+        if own is None or name in SHIMS:
+            continue
+        for target, line in _imports(name, path):
+            other = _layer(target)
+            if other is not None and other > own:
+                found.append(f"{path.relative_to(ROOT)}:{line}: {name} imports {target}")
+    return found
+
+
+def test_the_walk_sees_every_library_module():
+    names = {n for n, _ in _modules()}
+    assert {"quadadrc.cli", "quadadrc.sim.api", "quadadrc.analysis.linear",
+            "quadadrc.reports.sections.cases", "quadadrc.model.params"} <= names
+    assert len(names) > 60
+
+
+def test_the_walk_resolves_relative_imports(tmp_path):
+    # a check that cannot see an upward import would pass for the wrong reason
+    p = tmp_path / "api.py"
+    p.write_text("from ..analysis.linear import trim\n\ndef f():\n    from . import wind\n")
+    assert list(_imports("quadadrc.sim.api", p)) == [("quadadrc.analysis.linear", 1),
+                                                      ("quadadrc.sim.wind", 4)]
+    assert _layer("quadadrc.analysis.linear") > _layer("quadadrc.sim.api")
+
+
+def test_no_module_imports_from_a_layer_above_its_own():
+    found = upward_imports()
+    assert not found, "imports against the layer order:\n" + "\n".join(found)
+
+
+@pytest.mark.cli
+@pytest.mark.parametrize("compiled", [False, True])
+def test_a_first_simulate_imports_no_analysis_library(compiled):
+    code = ("import sys, quadadrc\n"
+            f"quadadrc.simulate(1, 'ladrc', t_final=0.5, compiled={compiled})\n"
+            "print(' '.join(m for m in ('control', 'sympy', 'matplotlib', 'scipy', 'pandas',"
+            " 'dask') if m in sys.modules))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == ""
+
+
+@pytest.mark.cli
+@pytest.mark.parametrize("old, new", sorted(SHIMS.items()))
+def test_a_moved_module_warns_and_is_its_new_home(old, new):
+    import importlib
+    code = (f"import warnings\nwarnings.simplefilter('error')\nimport {old}\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode != 0 and "DeprecationWarning" in proc.stderr and new in proc.stderr
+    with pytest.warns(DeprecationWarning):
+        shim = importlib.reload(importlib.import_module(old))
+    home = importlib.import_module(new)
+    assert shim.__all__ == home.__all__
+    assert all(getattr(shim, n) is getattr(home, n) for n in home.__all__)
