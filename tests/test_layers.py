@@ -32,8 +32,7 @@ def _modules():
     """(dotted module name, path) of every library module."""
     for sub, folder in FOLDERS.items():
         base = ROOT / folder
-        paths = base.glob("*.py") if not sub else base.rglob("*.py")
-        for p in sorted(paths):
+        for p in sorted(base.rglob("*.py")):
             parts = list(p.relative_to(base).with_suffix("").parts)
             if parts[-1] == "__init__":
                 parts = parts[:-1]
@@ -80,7 +79,7 @@ def upward_imports() -> list[str]:
 
 def test_the_walk_sees_every_library_module():
     names = {n for n, _ in _modules()}
-    assert {"quadadrc.cli", "quadadrc.sim.api", "quadadrc.analysis.linear",
+    assert {"quadadrc.cli", "quadadrc.cli.simulate", "quadadrc.sim.api", "quadadrc.analysis.linear",
             "quadadrc.reports.sections.cases", "quadadrc.model.params"} <= names
     assert len(names) > 60
 

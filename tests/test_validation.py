@@ -231,7 +231,7 @@ def test_an_internal_error_says_so_and_blames_no_option(monkeypatch):
     def broken(a):
         import numpy as np
         return np.max(np.array([]))       # "zero-size array to reduction operation"
-    monkeypatch.setattr(cli, "_cmd_lyapunov", broken)
+    monkeypatch.setattr(cli.lyapunov, "run", broken)
     rc, err = _cli(["lyapunov", "--samples", "100"])
     assert rc == 1 and err.startswith("quadadrc: internal error: ValueError")
     assert "--samples" not in err and len(err.strip().splitlines()) == 1

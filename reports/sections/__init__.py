@@ -6,7 +6,7 @@ the sections format its results and quote their numbers."""
 from __future__ import annotations
 
 from .campaign import section_campaign
-from .cases import metrics_table, section_case
+from .cases import comparison_markdown, metrics_table, section_case
 from .claims import section_claims
 from .disturbances import section_disturbances
 from .limit_cycles import section_limit_cycles
@@ -20,7 +20,8 @@ from .spec_tuning import section_spec_tuning
 from .tuning import section_tuning
 from .vehicle import section_vehicle
 
-__all__ = ["SECTIONS", "metrics_table", "section_overview", "section_vehicle",
+__all__ = ["SECTIONS", "comparison_markdown", "metrics_table", "section_overview",
+           "section_vehicle",
            "section_tuning", "section_case", "section_linear", "section_rigid_body",
            "section_lyapunov", "section_campaign", "section_disturbances", "section_spec_tuning",
            "section_limit_cycles", "section_closed_form", "section_robust_tuning",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ...analysis.claims import LABELS, claims_for_case
+from ...analysis.comparison import Comparison
 from ...model.dynamics import CHANNELS
 from ...sim.cases import CASES
 from ...sim.metrics import trajectory_metrics
@@ -19,7 +20,26 @@ from ..figures import (
     plot_outputs,
 )
 
-__all__ = ['metrics_table', 'section_case']
+__all__ = ['comparison_markdown', 'metrics_table', 'section_case']
+
+
+def comparison_markdown(comp: Comparison) -> str:
+    """``comparison.md`` of a :class:`~quadadrc.analysis.comparison.Comparison`: the metrics
+    table (angles in degrees) and the paper's claims with their verdicts."""
+    verdicts = Table(["the paper says", "measured", "verdict"],
+                     [[c.paper, c.measured, c.verdict] for c in comp.claims])
+    if comp.not_graded == "not the paper's vehicle":
+        verdicts = Table(["the paper says"], [["its claims are about its own vehicle (Table 1): "
+                                               "not graded on this one"]])
+    elif not comp.graded:
+        verdicts = Table(["the paper says"], [[f"not graded: {comp.not_graded}"]])
+    elif not comp.claims:
+        verdicts = Table(["the paper says"], [["nothing about this case (not in the paper)"]])
+    title = f"Case Study {comp.case}" if isinstance(comp.case, int) else f"The {comp.case} case"
+    on = "" if comp.vehicle_file is None else f"Vehicle file `{comp.vehicle_file}`. "
+    return (f"# {title}: comparison\n\n{on}Kinematics `{comp.kinematics}`, allocation "
+            f"`{comp.allocation}`.\n\n{metrics_table(comp.metrics).markdown()}\n\n"
+            f"{verdicts.markdown()}\n")
 
 
 def metrics_table(metrics: dict) -> Table:
