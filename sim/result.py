@@ -9,11 +9,16 @@ import io
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-__all__ = ["SimResult", "EXIT_STATUSES", "LEADING_COLUMNS"]
+if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.figure import Figure
+
+__all__ = ["SimResult", "EXIT_STATUSES", "LEADING_COLUMNS", "CHANNEL_UNITS", "metric_units",
+           "column_unit"]
 
 # Exit status of a simulation: "ok"; "failed" (the integrator stopped, see metadata["failure"]);
 # "diverged" (a state left the divergence bound or became non-finite); "singular" (a rigid-body
@@ -23,14 +28,93 @@ EXIT_STATUSES = ("ok", "failed", "diverged", "singular")
 LEADING_COLUMNS = ("t", "z", "phi", "theta", "psi", "z_ref", "phi_ref", "theta_ref", "psi_ref",
                    "L1", "L2", "L3", "L4", "load_mass")
 
+# The one unit convention of the API: SI, angles in radians. ``result.columns`` and
+# ``result.metrics`` hold SI values; the CLI and the report convert angles to degrees and say
+# so in their labels ("deg", "deg·s"); SimResult.plot does too (degrees=True) and labels them.
+CHANNEL_UNITS = {"z": "m", "phi": "rad", "theta": "rad", "psi": "rad"}
+# The reports' names of the channels (reports/figures.py CHANNEL_LABELS; sim may not import it).
+_CHANNEL_NAMES = {"z": "altitude z", "phi": "roll φ", "theta": "pitch θ", "psi": "yaw ψ"}
+# SI unit of every top-level number of ``result.metrics`` besides the channels.
+_RUN_METRIC_UNITS = {"control_energy": "N²·s", "peak_lift": "N",
+                     "verification_deviation": "1 (scaled by the tolerances)"}
 
-@dataclass(frozen=True)
+
+def metric_units(channel: str | None = None) -> dict[str, str]:
+    """The SI unit of every number ``result.metrics[channel]`` holds (``channel`` one of z,
+    phi, theta, psi), or with ``channel=None`` of the run-wide ones (control energy, peak lift,
+    verification deviation).
+
+    Angles are in radians: the IAE of a roll step is in rad·s (the CLI and the report show
+    it in deg·s, labelled). The settling time is that of the 2 % band of the step, the rise
+    time 10 to 90 %, the overshoot in % of the step.
+
+    Examples
+    --------
+    >>> metric_units("phi")["iae"]
+    'rad·s'
+    >>> metric_units("z")["steady_state_error"], metric_units()["control_energy"]
+    ('m', 'N²·s')
+    """
+    if channel is None:
+        return dict(_RUN_METRIC_UNITS)
+    u = _channel_unit(channel, "metric_units")
+    return {"rise_time": "s", "settling_time": "s", "overshoot": "%", "steady_state_error": u,
+            "iae": f"{u}·s", "itae": f"{u}·s²"}
+
+
+def _channel_unit(channel: Any, who: str) -> str:
+    if not isinstance(channel, str) or channel not in CHANNEL_UNITS:
+        from ..validation import InputError
+        raise InputError(f"{who}: unknown channel {channel!r}; allowed channels: "
+                         f"{', '.join(CHANNEL_UNITS)}")
+    return CHANNEL_UNITS[channel]
+
+
+# SI units of the columns a run writes, by name (column_unit); per channel as its pattern.
+_COLUMN_UNITS = {"t": "s", "x": "m", "y": "m", "vx": "m/s", "vy": "m/s", "vz": "m/s",
+                 "p": "rad/s", "q": "rad/s", "r": "rad/s",
+                 "load_mass": "kg", "total_mass": "kg", "mass_hat": "kg", "z_a": "m",
+                 "wind_u": "m/s", "wind_v": "m/s", "wind_w": "m/s",
+                 "payload_x": "m", "payload_y": "m", "payload_z": "m", "cable_tension": "N"}
+for _n in ("L1", "L2", "L3", "L4"):
+    _COLUMN_UNITS |= {_n: "N", f"{_n}_cmd": "N", f"noise_{_n}": "N", f"rotor_{_n}": "N"}
+for _ch, _u in CHANNEL_UNITS.items():
+    _COLUMN_UNITS |= {
+        _ch: _u, f"{_ch}_ref": _u, f"{_ch}_meas": _u, f"noise_{_ch}_meas": _u,
+        f"{_ch}_dot": f"{_u}/s", f"{_ch}_ref_dot": f"{_u}/s", f"{_ch}_ref_ddot": f"{_u}/s²",
+        f"d_{_ch}": f"{_u}/s²",
+        # the extended state observer: the output, its rate, the total disturbance
+        f"z1_{_ch}": _u, f"z2_{_ch}": f"{_u}/s", f"z3_{_ch}": f"{_u}/s²"}
+del _n, _ch, _u
+
+
+def column_unit(name: str) -> str | None:
+    """The SI unit of a result column, or None for a column without a fixed one (the virtual
+    controls ``u_*`` are in their channel's b0 units; a controller's own states and signals
+    are what it defines).
+
+    Examples
+    --------
+    >>> column_unit("phi"), column_unit("vz"), column_unit("L1_cmd"), column_unit("u_z")
+    ('rad', 'm/s', 'N', None)
+    """
+    return _COLUMN_UNITS.get(name)
+
+
+@dataclass(frozen=True, repr=False)
 class SimResult:
     """A simulated trajectory.
 
     ``columns`` maps names to arrays over ``t`` (SI units, radians); ``metadata`` is plain JSON
     data (controller and its parameters, vehicle, tolerances, integrator statistics, package
     versions, seed, exit status and, on failure, where and why).
+
+    One unit convention: everything a result holds is SI, angles in radians -- the columns
+    (:func:`column_unit`) and the metrics (:func:`metric_units`; a roll IAE is in rad·s).
+    The CLI and the report convert angles to degrees and label them so ("deg", "deg·s");
+    :meth:`plot` does too unless ``degrees=False``. ``repr(result)`` is a short summary
+    (status, samples, the headline metrics with their units), never the arrays;
+    :meth:`to_pandas` gives the trajectory as a DataFrame.
 
     Attributes
     ----------
@@ -47,6 +131,7 @@ class SimResult:
     metrics : dict
         Per-channel step metrics (rise, settling, overshoot, steady-state error, IAE, ...),
         the control energy and the peak lift: what ``metrics.json`` and campaign rows hold.
+        SI: :func:`metric_units` gives the unit of every key.
 
     Examples
     --------
@@ -84,6 +169,223 @@ class SimResult:
         dict ``metrics.json`` and campaign rows hold (computed once, on first use)."""
         from .metrics import trajectory_metrics
         return trajectory_metrics(self)
+
+    metric_units = staticmethod(metric_units)
+
+    @property
+    def _case(self) -> Any:
+        return self.metadata.get("case")
+
+    @property
+    def _controller(self) -> str | None:
+        name = self.metadata.get("controller_name")
+        ctrl = self.metadata.get("controller")
+        if name is None and isinstance(ctrl, dict):
+            name = ctrl.get("name")
+        return None if name is None else str(name)
+
+    def _failure_note(self, limit: int = 90) -> str | None:
+        """The line "failed at t = 1.2 s: REASON" (the reason cut to ``limit`` characters) of
+        a run that stopped, or None."""
+        if self.ok:
+            return None
+        failure = self.metadata.get("failure")
+        if not isinstance(failure, dict):
+            return self.status
+        note = self.status
+        if isinstance(failure.get("t"), (int, float)):
+            note += f" at t = {failure['t']:.4g} s"
+        reason = str(failure.get("reason") or "").strip().splitlines()
+        if not reason and isinstance(failure.get("state"), str) and \
+                isinstance(failure.get("value"), (int, float)):      # a divergence
+            reason = [f"{failure['state']} = {failure['value']:.4g}"
+                      + (f", beyond the bound {failure['bound']:.4g}"
+                         if isinstance(failure.get("bound"), (int, float)) else "")]
+        if reason:
+            why = reason[0]
+            note += ": " + (why if len(why) <= limit else why[:limit - 3] + "...")
+        return note
+
+    def _has_metric_columns(self) -> bool:
+        from ..model.dynamics import CHANNELS, LIFT_NAMES
+        need = ("t", *CHANNELS, *(f"{ch}_ref" for ch in CHANNELS), *LIFT_NAMES)
+        return all(n in self.columns for n in need) and len(self.columns["t"]) > 0
+
+    def __repr__(self) -> str:
+        """A few lines: case, controller, status (and why it stopped), samples and time span,
+        the column count, and per channel the headline metrics with their SI units.
+
+        Examples
+        --------
+        >>> import quadadrc
+        >>> quadadrc.simulate(1, "ladrc", t_final=1.0)    # doctest: +ELLIPSIS
+        SimResult: case 1, controller 'ladrc', status ok
+          201 samples, t = 0 to 1 s; 71 columns of states and signals besides t
+          metrics, SI (angles in rad; the CLI and the report show degrees):
+            z      rise ..., settling ..., overshoot ... %, IAE ... m·s
+            phi    rise ..., settling ..., overshoot ... %, IAE ... rad·s
+            theta  rise ..., settling ..., overshoot ... %, IAE ... rad·s
+            psi    rise ..., settling ..., overshoot ... %, IAE ... rad·s
+          control energy ... N²·s, peak lift ... N
+        """
+        head = [f"case {self._case}"] if self._case is not None else []
+        if self._controller is not None:
+            head.append(f"controller {self._controller!r}")
+        head.append(f"status {self.status}")
+        lines = ["SimResult: " + ", ".join(head)]
+        note = self._failure_note()
+        if note is not None:
+            lines.append(f"  {note}")
+        t = self.columns.get("t")
+        others = len(self.columns) - ("t" in self.columns)
+        if t is None:
+            span = "no t column"
+        elif len(t) == 0:
+            span = "0 samples"
+        else:
+            span = (f"{len(t)} sample{'s' if len(t) != 1 else ''}, "
+                    f"t = {float(t[0]):.4g} to {float(t[-1]):.4g} s")
+        lines.append(f"  {span}; {others} column{'s' if others != 1 else ''} of states and "
+                     "signals besides t")
+        if self._has_metric_columns():
+            m = self.metrics
+            lines.append("  metrics, SI (angles in rad; the CLI and the report show degrees):")
+
+            def f(v: float | None, unit: str) -> str:
+                return "n/a" if v is None else f"{v:.4g} {unit}"
+
+            for ch, u in CHANNEL_UNITS.items():
+                c = m[ch]
+                lines.append(f"    {ch:<6} rise {f(c['rise_time'], 's')}, "
+                             f"settling {f(c['settling_time'], 's')}, "
+                             f"overshoot {f(c['overshoot'], '%')}, IAE {f(c['iae'], u + '·s')}")
+            lines.append(f"  control energy {m['control_energy']:.4g} N²·s, "
+                         f"peak lift {m['peak_lift']:.4g} N")
+        return "\n".join(lines)
+
+    def _title(self) -> str:
+        what = [f"case {self._case}"] if self._case is not None else []
+        if self._controller is not None:
+            what.append(self._controller)
+        status = self.status
+        failure = self.metadata.get("failure")
+        if not self.ok and isinstance(failure, dict) and isinstance(failure.get("t"),
+                                                                    (int, float)):
+            status += f" at t = {failure['t']:.4g} s"
+        return (", ".join(what) + ": " if what else "") + status
+
+    def to_pandas(self) -> pd.DataFrame:
+        """The trajectory as a :class:`pandas.DataFrame`: indexed by time ``t`` [s], one
+        column per other column of the result (states and signals, same names), SI units.
+
+        ``df.attrs`` holds ``case``, ``controller``, ``status``, ``failure`` and ``units``
+        (column name to SI unit, :func:`column_unit`; the index ``t`` is in s; a column
+        without a fixed unit is left out). pandas is an optional dependency
+        (``pip install 'quadadrc[pandas]'``).
+
+        Returns
+        -------
+        pandas.DataFrame
+            A copy: changing it leaves the result as it is.
+
+        Raises
+        ------
+        ImportError
+            Without pandas.
+
+        Examples
+        --------
+        >>> import quadadrc
+        >>> df = quadadrc.simulate(1, "ladrc", t_final=1.0).to_pandas()
+        >>> df.index.name, len(df), df.attrs["status"], df.attrs["units"]["phi"]
+        ('t', 201, 'ok', 'rad')
+        >>> df[["z", "z_ref"]].iloc[-1].round(2).tolist()
+        [4.26, 6.0]
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("SimResult.to_pandas needs pandas: pip install 'quadadrc[pandas]'"
+                              ) from None
+        names = [n for n in self.columns if n != "t"]
+        df = pd.DataFrame({n: np.array(self.columns[n], copy=True) for n in names},
+                          index=pd.Index(np.array(self.t, dtype=float), name="t"), columns=names)
+        units = {"t": "s"} | {n: u for n in names if (u := column_unit(n)) is not None}
+        failure = self.metadata.get("failure")
+        df.attrs = {"case": self._case, "controller": self._controller, "status": self.status,
+                    "failure": dict(failure) if isinstance(failure, dict) else None,
+                    "units": units}
+        return df
+
+    def plot(self, channels: str | tuple[str, ...] | list[str] = ("z", "phi", "theta", "psi"),
+             degrees: bool = True) -> Figure:
+        """A figure of the outputs and their references over time, one axes per channel.
+
+        Parameters
+        ----------
+        channels : str or sequence of str
+            Which of z, phi, theta, psi (default all four, in this order).
+        degrees : bool
+            Angles in degrees (the report's convention, labelled "deg"); False: radians, as
+            the result holds them (labelled "rad"). The altitude is in m either way.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            Not registered with pyplot (no global state; works without a display): save it
+            with ``fig.savefig(path)``, or show it in a notebook. Each axes holds the output
+            (solid), its reference (dashed, labelled "reference") and, for a run that
+            stopped, an x where it stopped; the title names case, controller and status.
+
+        Raises
+        ------
+        InputError
+            A channel that is not one of z, phi, theta, psi.
+
+        Examples
+        --------
+        >>> import quadadrc
+        >>> fig = quadadrc.simulate(1, "ladrc", t_final=1.0).plot(("z", "phi"))
+        >>> [ax.get_ylabel() for ax in fig.axes], fig.axes[-1].get_xlabel()
+        (['altitude z [m]', 'roll φ [deg]'], 't [s]')
+        >>> fig.get_suptitle()
+        'case 1, ladrc: ok'
+        """
+        from ..validation import InputError
+        chosen = (channels,) if isinstance(channels, str) else tuple(channels)
+        if not chosen:
+            raise InputError(f"plot: channels is empty; allowed channels: "
+                             f"{', '.join(CHANNEL_UNITS)}")
+        for ch in chosen:
+            _channel_unit(ch, "plot")
+        if not isinstance(degrees, (bool, np.bool_)):
+            raise InputError(f"plot: degrees must be True or False, not {degrees!r}")
+        missing = [n for n in ("t", *chosen, *(f"{ch}_ref" for ch in chosen))
+                   if n not in self.columns]
+        if missing:
+            raise InputError(f"plot: the result has no column {missing[0]!r}")
+        from matplotlib.figure import Figure
+        fig = Figure(figsize=(8.0, 1.0 + 2.0 * len(chosen)), layout="constrained")
+        axes = fig.subplots(len(chosen), 1, sharex=True, squeeze=False)[:, 0]
+        t = self.t
+        label = self._controller or "output"
+        for ax, ch in zip(axes, chosen, strict=True):
+            unit = CHANNEL_UNITS[ch]
+            k = 1.0
+            if degrees and unit == "rad":
+                unit, k = "deg", 180.0 / np.pi
+            y, ref = self[ch] * k, self[f"{ch}_ref"] * k
+            ax.plot(t, ref, "k--", lw=1.2, label="reference")
+            line, = ax.plot(t, y, lw=1.5, label=label if self.ok else f"{label} ({self.status})")
+            if not self.ok and len(t):
+                ax.plot(t[-1:], y[-1:], "x", color=line.get_color(), ms=9, mew=2,
+                        label=f"stopped at {float(t[-1]):.4g} s")
+            ax.set_ylabel(f"{_CHANNEL_NAMES[ch]} [{unit}]")
+            ax.grid(True, alpha=0.3)
+            ax.legend(loc="best", fontsize=8)
+        axes[-1].set_xlabel("t [s]")
+        fig.suptitle(self._title())
+        return fig
 
     def save(self, csv_path: str | Path) -> tuple[Path, Path]:
         """Write ``NAME.csv`` (17 significant digits: floats round-trip exactly) and
