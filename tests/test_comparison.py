@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 
 import quadadrc
-from quadadrc.analysis.claims import claims_for_case
-from quadadrc.analysis.comparison import compare
+from quadadrc.analysis.studies.claims import claims_for_case
+from quadadrc.analysis.studies.comparison import compare
 from quadadrc.reports.sections import comparison_markdown
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -391,7 +391,7 @@ def test_campaign_over_wind_and_payload(tmp_path):
 
 
 def test_rank_controllers_rule():
-    from quadadrc.analysis.disturbance_study import Deviation, DisturbanceStudy, rank_controllers
+    from quadadrc.analysis.studies.disturbances import Deviation, DisturbanceStudy, rank_controllers
     z = dict.fromkeys(("z", "phi", "theta", "psi"), 0.0)
     devs = [Deviation("a", "p", "ok", z, 1.0, 0.0, 0), Deviation("a", "q", "ok", z, 2.0, 0.0, 0),
             Deviation("b", "p", "ok", z, 8.0, 1.0, 0), Deviation("b", "q", "ok", z, 1.0, 1.0, 0),

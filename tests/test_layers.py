@@ -1,6 +1,7 @@
 """The package's layer order, read from the source (``make check`` runs this file).
 
-validation, files, outdir < model < controllers < sim < analysis < reports < cli: a module
+validation, files, outdir < model < controllers < sim < analysis < analysis.studies < reports
+< cli: a module
 imports only from its own layer or below, at module level or inside a function alike (a
 function-level import is still a dependency; it only hides it). ``quadadrc/__init__.py`` is
 the facade over all of them and is not in the order. And the first ``simulate()`` stays
@@ -25,7 +26,11 @@ ORDER = {"validation": 0, "files": 0, "outdir": 0, "model": 1, "controllers": 2,
 # Modules kept for one release where they used to live: each re-exports its new home (above
 # it in the order) and warns (CHANGELOG.md has the table).
 SHIMS = {"quadadrc.analysis.metrics": "quadadrc.sim.metrics",
-         "quadadrc.controllers.codegen": "quadadrc.sim.codegen"}
+         "quadadrc.controllers.codegen": "quadadrc.sim.codegen",
+         "quadadrc.analysis.claims": "quadadrc.analysis.studies.claims",
+         "quadadrc.analysis.tuning": "quadadrc.analysis.studies.rate_search",
+         "quadadrc.analysis.rigid_body": "quadadrc.analysis.studies.rigid_body",
+         "quadadrc.analysis.disturbance_study": "quadadrc.analysis.studies.disturbances"}
 
 
 def _modules():
@@ -59,9 +64,13 @@ def _imports(name: str, path: Path):
                 yield a.name, node.lineno
 
 
-def _layer(module: str) -> int | None:
+def _layer(module: str) -> float | None:
     parts = module.split(".")
-    return ORDER.get(parts[1]) if len(parts) > 1 and parts[0] == "quadadrc" else None
+    if len(parts) < 2 or parts[0] != "quadadrc":
+        return None
+    if parts[1:3] == ["analysis", "studies"]:
+        return ORDER["analysis"] + 0.5    # the studies stand on the generic analyses
+    return ORDER.get(parts[1])
 
 
 def upward_imports() -> list[str]:

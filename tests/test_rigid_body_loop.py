@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from quadadrc.analysis.linear import OperatingPoint, analyse, analyse_channel, linear_model
-from quadadrc.analysis.rigid_body import input_gain_eigenvalues, summarise
 from quadadrc.analysis.stability_map import boundary_along, stability_map
+from quadadrc.analysis.studies.rigid_body import input_gain_eigenvalues, summarise
 from quadadrc.controllers import CONTROLLERS, LADRC
 from quadadrc.controllers.base import CHANNELS
 from quadadrc.model import dynamics as dyn

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from ...analysis.claims import LABELS, claims_for_case
-from ...analysis.comparison import Comparison
+from ...analysis.studies.claims import LABELS, claims_for_case
+from ...analysis.studies.comparison import Comparison
 from ...model.dynamics import CHANNELS
 from ...sim.cases import CASES
 from ...sim.metrics import trajectory_metrics
@@ -24,7 +24,7 @@ __all__ = ['comparison_markdown', 'metrics_table', 'section_case']
 
 
 def comparison_markdown(comp: Comparison) -> str:
-    """``comparison.md`` of a :class:`~quadadrc.analysis.comparison.Comparison`: the metrics
+    """``comparison.md`` of a :class:`~quadadrc.analysis.studies.comparison.Comparison`: the metrics
     table (angles in degrees) and the paper's claims with their verdicts."""
     verdicts = Table(["the paper says", "measured", "verdict"],
                      [[c.paper, c.measured, c.verdict] for c in comp.claims])

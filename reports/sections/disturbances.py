@@ -19,13 +19,13 @@ DEG = 180 / math.pi
 
 
 def section_disturbances(ctx: ReportContext) -> Section:
-    from ...analysis.disturbance_study import (
+    from ...analysis.linear import analyse
+    from ...analysis.studies.disturbances import (
         CENTRE_OF_PRESSURE,
         disturbance_study,
         rank_controllers,
         robustness_map,
     )
-    from ...analysis.linear import analyse
     from ...sim.cases import CASES
     from ...sim.wind import Wind, dryden_parameters
     from ..figures import plot_disturbance_responses, plot_robustness

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, cast
 
-from ...analysis.claims import LABELS
+from ...analysis.studies.claims import LABELS
 from ...model.dynamics import CHANNELS
 from ...model.params import VehicleParams
 from ..builder import ReportContext

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from ...analysis.claims import LABELS, claims_for_case
+from ...analysis.studies.claims import LABELS, claims_for_case
 from ...model.dynamics import CHANNELS
 from ...model.params import VehicleParams
 from ...sim.cases import CASES
@@ -22,14 +22,14 @@ def section_rigid_body(ctx: ReportContext) -> Section:
     import numpy as np
 
     from ...analysis.linear import analyse, hold_lift, linear_model
-    from ...analysis.rigid_body import (
+    from ...analysis.stability_map import CASE1_ATTITUDE, boundary_along, stability_map
+    from ...analysis.studies.rate_search import cost
+    from ...analysis.studies.rigid_body import (
         PHYSICS,
         input_gain_eigenvalues,
         input_gain_phase_deg,
         summarise,
     )
-    from ...analysis.stability_map import CASE1_ATTITUDE, boundary_along, stability_map
-    from ...analysis.tuning import cost
     from ...controllers import CONTROLLERS
     from ...sim.api import prepare, simulate
     from ..figures import plot_stability_maps

@@ -5,8 +5,8 @@ from __future__ import annotations
 import json
 from importlib import resources
 
-from ...analysis.claims import LABELS
-from ...analysis.tuning import MASS_TOLERANCE
+from ...analysis.studies.claims import LABELS
+from ...analysis.studies.rate_search import MASS_TOLERANCE
 from ...controllers import default_params
 from ...controllers.aladrc import ERROR_SCALES
 from ...model.dynamics import CHANNELS
@@ -63,7 +63,8 @@ def section_tuning(ctx: ReportContext) -> Section:
         best_rows = sorted(tune["rows"], key=lambda r: r["cost"])[:10]
         blocks.append(Paragraph(
             "The paper gives no adaptation rates. They were chosen by a grid search "
-            f"(`python -m quadadrc.analysis.tuning`, {len(tune['rows'])} combinations of "
+            "(`python -m quadadrc.analysis.studies.rate_search`, "
+            f"{len(tune['rows'])} combinations of "
             + ", ".join(f"{k} ∈ {{{', '.join(f'{x:g}' for x in v)}}}"
                         for k, v in tune["grid"].items())
             + f"; rule: {tune['rule']}). Best admissible point: η = {best['bp_learning_rate']:g}, "
@@ -78,7 +79,7 @@ def section_tuning(ctx: ReportContext) -> Section:
                 f"{100 * (alt['cost'] / best['cost'] - 1):.2f} % worse), since a network that "
                 "never learns is not the paper's method: the BP retuning of the LESO gains does "
                 "not measurably improve tracking in these cases."))
-        from ...analysis.tuning import cost
+        from ...analysis.studies.rate_search import cost
         totals = {n: sum(cost(ctx.result(c, n)) for c in (1, 2, 3))
                   for n in ("ladrc", "dsadrc", "bp-ladrc", "bp-aladrc")}
         blocks.append(Paragraph(

@@ -64,7 +64,7 @@ def add_parser(sub) -> None:
 
 
 def run(a) -> int:
-    from ..analysis.comparison import compare, run_info
+    from ..analysis.studies.comparison import compare, run_info
     from ..outdir import OutputDir
     from ..reports.sections import comparison_markdown
     from ..sim.cases import get_case, run_folder

@@ -1,0 +1,86 @@
+"""Grid search of the adaptation rates of bp-aladrc (the paper gives none).
+
+The rule (docs/controllers.md, "Fair tuning"): every controller shares LADRC's bandwidths
+and the rotor lift limits; the extra knobs of the paper's method (network learning rate, PD
+adaptation rate, mass adaptation rate) are chosen on a stated grid to minimise one cost over
+the three case studies, so the paper's method gets its best shot and no baseline is detuned.
+Run: python -m quadadrc.analysis.studies.rate_search --out reports/data/adaptive_rates.json
+(the report shows the stored file; rerun it when a law or a default changes)."""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import math
+import time
+
+__all__ = ["GRID", "MASS_TOLERANCE", "cost", "grid_search"]
+
+GRID = {
+    "bp_learning_rate": (0.0, 5.0, 20.0, 50.0),
+    "pd_rate": (0.0, 0.01, 0.03, 0.1),
+    "mass_rate": (0.3, 1.0, 3.0, 10.0),
+}
+CASES = (1, 2, 3)
+MASS_TOLERANCE = 0.01    # an estimator must end within 1 % of the true mass in Case 3
+
+
+def cost(result) -> float:
+    """Sum over channels of ITAE / |final reference| (inf for a failed or diverged run)."""
+    from ...sim.metrics import step_metrics
+    if not result.ok:
+        return math.inf
+    total = 0.0
+    from ...model.dynamics import CHANNELS
+    for ch in CHANNELS:
+        r = result[f"{ch}_ref"]
+        total += step_metrics(result.t, result[ch], r).itae / abs(r[-1])
+    return total
+
+
+def grid_search(grid: dict = GRID, cases=CASES, progress: bool = True) -> dict:
+    from tqdm import tqdm
+
+    from ...sim.api import simulate
+    keys = list(grid)
+    rows = []
+    combos = list(itertools.product(*grid.values()))
+    for combo in tqdm(combos, disable=not progress, desc="bp-aladrc rates"):
+        kw = dict(zip(keys, combo, strict=True))
+        res = {c: simulate(c, "bp-aladrc", **kw) for c in cases}
+        per_case = {c: cost(r) for c, r in res.items()}
+        row = kw | {f"cost_case{c}": v for c, v in per_case.items()}
+        row["cost"] = float(sum(per_case.values()))
+        if 3 in res:
+            r3 = res[3]
+            row["mass_error_case3"] = float(abs(r3["mass_hat"][-1] - r3["total_mass"][-1])
+                                            / r3["total_mass"][-1])
+        rows.append(row)
+    admissible = [r for r in rows if r.get("mass_error_case3", 0.0) <= MASS_TOLERANCE]
+    best = min(admissible or rows, key=lambda r: r["cost"])
+    return {"rule": "minimise the sum over Cases 1-3 of sum_ch ITAE_ch / |r_ch|, among the "
+                    f"rates whose Case-3 mass estimate ends within {MASS_TOLERANCE:.0%} of the "
+                    "true mass",
+            "grid": {k: list(v) for k, v in grid.items()}, "rows": rows,
+            "best": best}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--out", default="adaptive_rates.json")
+    a = ap.parse_args()
+    t0 = time.perf_counter()
+    res = grid_search()
+    res["wall_time_s"] = time.perf_counter() - t0
+    for row in res["rows"]:    # strict JSON: a failed combination's infinite cost is null
+        for k, v in row.items():
+            if isinstance(v, float) and not math.isfinite(v):
+                row[k] = None
+    from ...outdir import write_atomic
+    write_atomic(a.out, json.dumps(res, indent=1, allow_nan=False))
+    print(json.dumps(res["best"], indent=1))
+
+
+if __name__ == "__main__":
+    main()
