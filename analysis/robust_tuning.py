@@ -20,7 +20,8 @@ excess as quadratures; ``nlpsol("ipopt")`` gets the cost's and constraints' exac
 (CasADi differentiates the integrator: CVODES forward sensitivities) and a limited-memory
 Hessian. |e| is smoothed as sqrt(e^2 + eps^2), eps = 1e-4 m. The gradient is tested against
 central finite differences. ``grid_search`` spends the same number of cost evaluations on a
-grid for comparison.
+grid for comparison. ``tune_robust`` (``quadadrc.tune(robust=True)``, ``quadadrc tune
+--robust``) does all three and returns a :class:`RobustTuning`.
 
 The equilibrium the scenarios start from does not depend on w0 and wc (the observer at rest
 holds z1 = z, z2 = 0, z3 = -b0 u), so the start is the default tuning's trim.
@@ -43,8 +44,11 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-__all__ = ["N_LOADS", "RobustProblem", "RobustResult", "robust_tune", "grid_search",
-           "LIFT_TOLERANCE", "Infeasible", "margin_grid", "margin_infeasible", "GRID_MAX"]
+from ..controllers.tuning_file import TUNING_FORMAT
+
+__all__ = ["N_LOADS", "RobustProblem", "RobustResult", "RobustTuning", "robust_tune",
+           "tune_robust", "grid_search", "LIFT_TOLERANCE", "Infeasible", "margin_grid",
+           "margin_infeasible", "GRID_MAX"]
 
 N_LOADS = 4                            # loads on board, from 0 to max_load (the paper's:
                                        # 0, 2, 4, 6 kg)
@@ -397,3 +401,92 @@ def grid_search(prob: RobustProblem, budget: int) -> RobustResult:
                             secs, False)
     return _evaluate(prob, best_th, f"grid search ({n} x {n} grid, {len(pts)} feasible "
                                     "points evaluated)", len(pts), secs)
+
+
+@dataclass(frozen=True)
+class RobustTuning:
+    """The result of :func:`tune_robust` (``quadadrc.tune(robust=True)``): the default
+    tuning, the gradient optimum and the grid search of the same budget, with the solver's
+    statistics. ``optimum`` and ``grid`` are None when no tuning meets the phase margin
+    (``infeasible`` says why); ``stopped`` is None when IPOPT converged to a feasible point,
+    else why not. Its fields are also read as ``r["optimum"]``, the keys of
+    :func:`robust_tune`'s dict."""
+
+    controller: str
+    pm_target_deg: float
+    loads_kg: tuple
+    scenarios: tuple                   # the scenarios' labels (the loads, the release)
+    default: RobustResult
+    optimum: RobustResult | None
+    grid: RobustResult | None
+    status: str | None                 # IPOPT's return status
+    stopped: str | None
+    iterations: int
+    calls: dict
+    infeasible: Infeasible | None
+    vehicle: dict | None               # the vehicle tuned for (VehicleParams fields)
+
+    @property
+    def ok(self) -> bool:
+        """Whether IPOPT converged to a point that meets every constraint."""
+        return self.stopped is None
+
+    def __getitem__(self, key: str):
+        if key not in self.__dataclass_fields__:
+            raise KeyError(key)
+        return getattr(self, key)
+
+    def tuning(self) -> dict:
+        """{"z": {"w0", "wc", "b0"}} of the optimum (the ``tuning=`` of ``simulate``); {}
+        without one."""
+        o = self.optimum
+        return {} if o is None else {"z": {"w0": o.w0, "wc": o.wc, "b0": o.b0}}
+
+    def as_dict(self) -> dict:
+        """What ``quadadrc tune --robust --json`` prints: the tuning file (``--tuning FILE``,
+        ``tuning=``) with the comparison under "robust"; without an optimum, only "robust"
+        (the status, the target, the loads and the default tuning: not a tuning file)."""
+        robust = {"status": self.status, "stopped": self.stopped,
+                  "pm_target_deg": self.pm_target_deg, "loads_kg": list(self.loads_kg),
+                  "default": self.default.as_dict()}
+        if self.optimum is None or self.grid is None:
+            return {"robust": robust}
+        return {"format": TUNING_FORMAT, "controller": self.controller,
+                "channels": self.tuning(),
+                "robust": {"default": robust["default"], "gradient": self.optimum.as_dict(),
+                           "grid": self.grid.as_dict(), "status": self.status,
+                           "stopped": self.stopped, "pm_target_deg": self.pm_target_deg,
+                           "loads_kg": list(self.loads_kg)},
+                "vehicle": self.vehicle}
+
+
+def tune_robust(pm_target: float = 35.0, controller="ladrc", vehicle=None,
+                progress=None, max_iter: int = 60,
+                max_seconds: float = MAX_SECONDS) -> RobustTuning:
+    """Robust altitude tuning over the loads and the release of ``vehicle`` (the paper's, or
+    a user's ``VehicleParams`` or vehicle file): :meth:`RobustProblem.build`, then
+    :func:`robust_tune` (IPOPT) and :func:`grid_search` of the same budget, as ``quadadrc
+    tune --robust`` does. ``progress(line)`` is called before each stage.
+
+    Examples
+    --------
+    >>> r = tune_robust(pm_target=75.0)      # no tuning of the box has that margin
+    >>> r.optimum, r.ok, r["infeasible"].target, sorted(r.as_dict())
+    (None, False, 75.0, ['robust'])
+    """
+    from ..validation import checked
+    pm_target = checked("pm_target", pm_target, "tune.phase_margin_deg")
+    say = progress or (lambda line: None)
+    say("building the scenarios (CVODES with sensitivities)")
+    prob = RobustProblem.build(pm_target=pm_target, controller=controller, vehicle=vehicle)
+    r = robust_tune(prob, max_iter=max_iter, max_seconds=max_seconds, progress=say)
+    grid = None
+    if r["infeasible"] is None:
+        say("the grid search of the same budget")
+        grid = grid_search(prob, r["optimum"].evaluations)
+    name = controller if isinstance(controller, str) else getattr(controller, "name",
+                                                                  type(controller).__name__)
+    return RobustTuning(name, float(pm_target), tuple(prob.loads),
+                        tuple(lab for lab, _ in prob.scenarios), r["default"], r["optimum"],
+                        grid, r["status"], r["stopped"], r["iterations"], r["calls"],
+                        r["infeasible"], prob.vehicle)

@@ -17,6 +17,9 @@ The result is checked twice, independently of the design: on the full linearised
 and in simulation (the hover case with a small step on each channel: 0.5 m, 5 deg), whose
 settling times are measured from the trajectories.
 
+:func:`tune` (``quadadrc.tune``) is ``quadadrc tune`` in Python: the command's options as
+keywords, with its defaults and refusals, in SI units.
+
 Examples
 --------
 >>> t = design_channel(b=0.125, a=0.026, settling_time=2.0, phase_margin_deg=45.0)
@@ -28,16 +31,20 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
+from typing import TYPE_CHECKING, Any, Callable
 
 import control
 import numpy as np
 
 from ..controllers.tuning_file import TUNING_FORMAT
 from ..model.dynamics import CHANNELS
-from ..validation import InputError, number
+from ..validation import InputError, boolean, checked, choice, number, unknown_name
 
-__all__ = ["ChannelDesign", "SpecTuning", "design_channel", "tune_from_specs",
-           "STEP_SIZES", "TUNING_FORMAT"]
+if TYPE_CHECKING:
+    from .robust_tuning import RobustTuning
+
+__all__ = ["ChannelDesign", "SpecTuning", "design_channel", "tune_from_specs", "tune",
+           "CLI_OPTIONS", "STEP_SIZES", "TUNING_FORMAT"]
 
 STEP_SIZES = {"z": 0.5, "phi": math.radians(5.0), "theta": math.radians(5.0),
               "psi": math.radians(5.0)}          # the simulated check's steps [m, rad]
@@ -301,3 +308,195 @@ def simulated_settling(controller: str, tuned: dict, channels, **overrides) -> d
                      **(overrides | tuned))
         out[ch] = r.metrics[ch]["settling_time"] if r.ok else None
     return out
+
+
+# The keywords of tune() and the options of `quadadrc tune` they mirror (--json and --import
+# are the command's own; vehicle, kinematics and allocation are overrides of tune).
+CLI_OPTIONS = {"controller": "--controller", "settling_time": "--settling-time",
+               **{f"settling_time_{ch}": f"--settling-time-{ch}" for ch in CHANNELS},
+               "bandwidth": "--bandwidth", "phase_margin_deg": "--phase-margin-deg",
+               "ratio": "--ratio", "channels": "--channels", "robust": "--robust",
+               "check": "--no-check", "vehicle": "--vehicle", "kinematics": "--kinematics",
+               "allocation": "--allocation"}
+_KEYWORDS = ("controller", "settling_time", "bandwidth", "phase_margin_deg", "ratio",
+             "channels", *(f"settling_time_{ch}" for ch in CHANNELS), "robust", "check",
+             "progress")
+_ROBUST_NOTE = ("(it tunes the altitude loop over the loads; only phase_margin_deg, controller "
+                "and vehicle are taken)")
+
+
+def _channels(channels) -> tuple[str, ...]:
+    """``channels`` (a tuple or list of channel names, or one comma-separated string as on
+    the command line) checked, repeats dropped, in the order given."""
+    if isinstance(channels, str):
+        chans: list = [c.strip() for c in channels.split(",") if c.strip()]
+    elif isinstance(channels, (tuple, list)):
+        chans = list(channels)
+    else:
+        raise InputError(f"channels = {channels!r} is not allowed; allowed: a tuple of "
+                         "channels (" + ", ".join(CHANNELS) + ")")
+    bad = [c for c in chans if c not in CHANNELS]
+    if bad or not chans:
+        raise InputError(f"channels: {(bad or [''])[0]!r} is not a channel; allowed: "
+                         + ", ".join(CHANNELS))
+    return tuple(dict.fromkeys(chans))
+
+
+def tune(controller="ladrc", *, settling_time: float | None = None,
+         bandwidth: float | None = None, phase_margin_deg: float | None = None,
+         ratio: float | None = None, channels=CHANNELS,
+         settling_time_z: float | None = None, settling_time_phi: float | None = None,
+         settling_time_theta: float | None = None, settling_time_psi: float | None = None,
+         robust: bool = False, check: bool = True,
+         progress: Callable[[str], None] | None = None,
+         **overrides: Any) -> SpecTuning | RobustTuning:
+    """Tune w0, wc and b0 from specifications: ``quadadrc tune`` in Python, its options as
+    keywords (``--settling-time-z`` is ``settling_time_z``, ``--no-check`` is
+    ``check=False``), with its defaults and its refusals, in SI units.
+
+    Parameters
+    ----------
+    controller : str or Controller
+        A controller with the tuning capability (default ``"ladrc"``).
+    settling_time : float, optional
+        Target 2 % settling time of every channel [s], in [0.05, 100].
+    bandwidth : float, optional
+        Target closed-loop bandwidth of every channel [rad/s], in [0.05, 200] (instead of a
+        settling time; not with ``settling_time``).
+    phase_margin_deg : float, optional
+        Target phase margin [deg], in [10, 80]; default 45, with ``robust`` 35.
+    ratio : float, optional
+        Fix w0/wc, in [1.5, 50] (then b0 is tuned for the margin); default: the ratio is
+        tuned and b0 = b.
+    channels : tuple of str, or str
+        The channels to tune (default all four: ``("z", "phi", "theta", "psi")``; a
+        comma-separated string as on the command line is taken too). Channels left out keep
+        their tuning.
+    settling_time_z, settling_time_phi, settling_time_theta, settling_time_psi : float, optional
+        Target settling time of one channel [s] (overrides ``settling_time``; the channel
+        must be among ``channels``).
+    robust : bool
+        Robust altitude tuning over the loads and the release instead
+        (:func:`quadadrc.analysis.robust_tuning.tune_robust`): only ``phase_margin_deg``,
+        ``controller`` and ``vehicle`` apply.
+    check : bool
+        Run the simulated check (the linear check always runs); spec tuning only.
+    progress : callable, optional
+        Called with a line before each stage of the robust tuning.
+    **overrides
+        The model's overrides, as for :func:`quadadrc.simulate`: ``vehicle`` (a vehicle
+        file or ``VehicleParams``), ``kinematics``, ``allocation``, ...
+
+    Returns
+    -------
+    SpecTuning or RobustTuning
+        :class:`SpecTuning` (what :func:`tune_from_specs` returns); with ``robust``, a
+        :class:`~quadadrc.analysis.robust_tuning.RobustTuning`. Both have ``as_dict()``,
+        the tuning file of ``quadadrc tune --json`` (``simulate(..., tuning=r)`` takes
+        either).
+
+    Raises
+    ------
+    InputError
+        A value out of its range, a keyword that does not apply (``settling_time`` with
+        ``robust``), no time scale, or an unknown keyword (with the closest names).
+
+    Examples
+    --------
+    >>> import quadadrc
+    >>> r = quadadrc.tune(settling_time=2.0, channels=("z",), check=False)
+    >>> round(r.linear_pm_deg["z"], 1), round(r.channels["z"].settling_time, 3)
+    (45.0, 2.0)
+    >>> quadadrc.tune(robust=True, settling_time=2.0)
+    Traceback (most recent call last):
+    ...
+    quadadrc.validation.InputError: settling_time does not apply to robust=True ...
+    """
+    per = {"z": settling_time_z, "phi": settling_time_phi, "theta": settling_time_theta,
+           "psi": settling_time_psi}
+    robust, check = boolean("robust", robust), boolean("check", check)
+    for name, v, key in ([("settling_time", settling_time, "tune.settling_time")]
+                         + [(f"settling_time_{ch}", per[ch], "tune.settling_time")
+                            for ch in CHANNELS]
+                         + [("bandwidth", bandwidth, "tune.bandwidth"),
+                            ("phase_margin_deg", phase_margin_deg, "tune.phase_margin_deg"),
+                            ("ratio", ratio, "tune.ratio")]):
+        if v is not None:
+            checked(name, v, key)
+    if progress is not None and not callable(progress):
+        raise InputError(f"progress = {progress!r} is not callable; allowed: a function of "
+                         "one line of text, or None")
+    chans = _channels(channels)
+    from ..sim.api import allowed_overrides
+    known = set(allowed_overrides(controller))
+    for k in overrides:
+        if k not in known:
+            label = controller if isinstance(controller, str) else \
+                getattr(controller, "name", type(controller).__name__)
+            raise unknown_name("keyword", k, known | set(_KEYWORDS), f" of tune with {label}")
+    if robust:
+        return _tune_robust(controller, chans, phase_margin_deg, progress, overrides,
+                            [o for o, v in (("settling_time", settling_time),
+                                            ("bandwidth", bandwidth), ("ratio", ratio))
+                             + tuple((f"settling_time_{c}", per[c]) for c in CHANNELS)
+                             if v is not None])
+    pm = 45.0 if phase_margin_deg is None else float(phase_margin_deg)
+    if settling_time is not None and bandwidth is not None:
+        raise InputError("give settling_time or bandwidth, not both (settling_time_CH sets "
+                         "one channel's)")
+    unused = [ch for ch in CHANNELS if per[ch] is not None and ch not in chans]
+    if unused:
+        raise InputError(f"settling_time_{unused[0]} does nothing: channels = {chans!r} "
+                         f"leaves {unused[0]} out; add it to channels or drop "
+                         f"settling_time_{unused[0]}")
+    specs: dict[str, dict[str, float]] = {}
+    for ch in chans:
+        ts = settling_time if per[ch] is None else per[ch]
+        if ts is None and bandwidth is None:
+            raise InputError("give settling_time (or settling_time_CH) or bandwidth")
+        sp_ = {"phase_margin_deg": pm}
+        if ts is not None:
+            sp_["settling_time"] = float(ts)
+        else:
+            assert bandwidth is not None
+            sp_["bandwidth"] = float(bandwidth)
+        if ratio is not None:
+            sp_["ratio"] = float(ratio)
+        specs[ch] = sp_
+    try:
+        return tune_from_specs(specs, controller, check=check, **overrides)
+    except InputError as exc:           # the library's names, as the keywords
+        raise InputError(str(exc).replace("phase_margin = ", "phase_margin_deg = ")
+                         .replace("ratio w0/wc", "ratio")) from None
+
+
+def _tune_robust(controller, chans, phase_margin_deg, progress, overrides: dict,
+                 given: list) -> RobustTuning:
+    """tune(robust=True): the refusals of ``quadadrc tune --robust``, then
+    :func:`~quadadrc.analysis.robust_tuning.tune_robust`."""
+    from ..controllers.base import ALLOCATIONS
+    from ..model.params import KINEMATICS
+    from ..model.vehicle_file import as_vehicle
+    if chans != CHANNELS:
+        given.append("channels")
+    # It tunes the altitude loop on the paper's physics (the vehicle may be a user's).
+    vehicle = overrides.get("vehicle")
+    base = as_vehicle(vehicle)
+    kin, alloc = overrides.get("kinematics"), overrides.get("allocation")
+    if kin is not None:
+        choice("kinematics", kin, KINEMATICS)
+    if alloc is not None:
+        choice("allocation", alloc, ALLOCATIONS)
+    if (base.kinematics if kin is None else kin) != "paper":
+        given.append("kinematics" if kin is not None else
+                     f"kinematics = {base.kinematics!r} (the vehicle's)")
+    if alloc not in (None, "paper"):
+        given.append("allocation")
+    given += [k for k in overrides if k not in ("vehicle", "kinematics", "allocation")]
+    if given:
+        raise InputError(f"{given[0]} does not apply to robust=True {_ROBUST_NOTE}")
+    if base.kinematics != "paper":       # kinematics = "paper" given for a rigid-body vehicle
+        vehicle = base.with_overrides(kinematics="paper")
+    from .robust_tuning import tune_robust
+    pm = 35.0 if phase_margin_deg is None else float(phase_margin_deg)
+    return tune_robust(pm_target=pm, controller=controller, vehicle=vehicle, progress=progress)

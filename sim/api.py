@@ -19,7 +19,7 @@ from ..controllers import (
 )
 from ..model.params import LoadRelease, VehicleParams
 from ..model.vehicle_file import as_vehicle, vehicle_source
-from ..validation import InputError, check_field, check_size, checked
+from ..validation import InputError, check_field, check_size, checked, unknown_name
 from .cases import get_case
 from .closed_loop import ClosedLoop, build_closed_loop
 from .disturbances import WhiteNoise, noise_sequence
@@ -28,8 +28,9 @@ from .result import SimResult
 from .simulator import SimSettings, run
 from .trim import OperatingPoint, no_equilibrium_reason, trim
 
-__all__ = ["simulate", "prepare", "Scenario", "check_overrides", "resolve_controller",
-           "with_tuning", "check_model_overrides", "HELD_INPUT_OVERRIDES", "WIND_FIELDS_USED"]
+__all__ = ["simulate", "prepare", "Scenario", "check_overrides", "allowed_overrides",
+           "resolve_controller", "with_tuning", "check_model_overrides", "HELD_INPUT_OVERRIDES",
+           "WIND_FIELDS_USED"]
 
 DEFAULT_SEED = 0
 _CASE_OVERRIDES = {"noise_variance", "noise_hold"}
@@ -79,19 +80,35 @@ def _split_overrides(controller, overrides: dict[str, Any]):
                 out[g][key] = val
                 break
         else:
-            allowed = sorted(set().union(*groups.values()) | {"vehicle", "reference", "seed"}
-                             | _CASE_OVERRIDES | _EVENT_OVERRIDES | {"wind"}
-                             | set(_WIND_OVERRIDES))
-            raise InputError(f"unknown override {key!r}; allowed: " + ", ".join(allowed))
+            raise unknown_name("override", key, set().union(*groups.values()) | _SPECIAL,
+                               f" for {_controller_label(controller)}")
     return out
 
 
+# Overrides that prepare() takes before the groups of _split_overrides see the rest.
+_SPECIAL = ({"vehicle", "reference", "seed", "wind"} | _CASE_OVERRIDES | _EVENT_OVERRIDES
+            | set(_WIND_OVERRIDES))
+
+
+def _controller_label(controller) -> str:
+    if isinstance(controller, str):
+        return controller
+    return f"controller {getattr(controller, 'name', type(controller).__name__)!r}"
+
+
+def allowed_overrides(controller) -> list[str]:
+    """Every override name :func:`simulate` accepts with ``controller`` (a registered name
+    or an object), sorted: the simulator settings, the vehicle's fields, the controller's
+    parameters and the case, event and wind overrides."""
+    return sorted({f.name for f in fields(SimSettings)} | {f.name for f in fields(VehicleParams)}
+                  | _controller_fields(controller) | _SPECIAL)
+
+
 def check_overrides(controller, names) -> None:
-    """``ValueError`` naming the first of ``names`` that :func:`simulate` would not accept
+    """``InputError`` (a ``ValueError``) naming the first of ``names`` that :func:`simulate`
+    would not accept, with the closest allowed names ("did you mean") and every allowed one
     (campaigns check their parameter names before running anything)."""
-    special = ({"vehicle", "reference", "seed", "wind"} | _CASE_OVERRIDES | _EVENT_OVERRIDES
-               | set(_WIND_OVERRIDES))
-    _split_overrides(controller, {n: None for n in names if n not in special})
+    _split_overrides(controller, {n: None for n in names if n not in _SPECIAL})
 
 
 def resolve_controller(controller, vehicle: VehicleParams, seed: int | None,

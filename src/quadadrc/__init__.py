@@ -9,6 +9,8 @@ The top level:
 - :func:`lyapunov`: sample the paper's Lyapunov claim for the adaptive laws;
 - :func:`campaign`: many scenarios (a grid, Monte Carlo) in parallel, resumable;
 - :func:`to_nlsys`: the closed loop or the plant as a python-control ``NonlinearIOSystem``;
+- :func:`tune`: w0, wc, b0 from a settling time (or bandwidth) and a phase margin per
+  channel, or robust altitude tuning (``quadadrc tune``, its options as keywords);
 - :func:`controller` objects by name, :func:`register_controller` for a user's own class;
 - :class:`VehicleParams` (and :class:`LoadRelease`), :class:`SimResult`.
 
@@ -24,7 +26,7 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-__all__ = ["__version__", "simulate", "linearize", "lyapunov", "campaign", "controller",
+__all__ = ["__version__", "simulate", "linearize", "lyapunov", "campaign", "tune", "controller",
            "register_controller", "to_nlsys", "VehicleParams", "LoadRelease", "SimResult"]
 
 # Loaded on first use: `import quadadrc` stays cheap and the CLI can report bad input before
@@ -32,6 +34,7 @@ __all__ = ["__version__", "simulate", "linearize", "lyapunov", "campaign", "cont
 _WHERE = {"simulate": "sim.api", "SimResult": "sim.result", "VehicleParams": "model.params",
           "LoadRelease": "model.params", "linearize": "analysis.linear",
           "lyapunov": "analysis.lyapunov", "campaign": "sim.campaign",
+          "tune": "analysis.spec_tuning",
           "controller": "controllers", "register_controller": "controllers",
           "to_nlsys": "analysis.nlsys"}
 

@@ -12,6 +12,8 @@ internal error (exit 1, "internal error:"): it never blames an option.
   units, that both the library's classes and the CLI's options use;
 - :func:`check_types`: a frozen dataclass's fields against their annotations (called by the
   parameter classes on construction, so a wrong type fails where it is written);
+- :func:`unknown_name`: the refusal of an unknown name (an override, a key), with the
+  closest allowed names ("did you mean") and every allowed one;
 - :func:`plain_name`: a name that becomes a file name (no folder, no ``..``);
 - :func:`check_size`: the memory a run would allocate, estimated before it starts.
 
@@ -29,12 +31,15 @@ quadadrc.validation.InputError: load_mass = True is not a number; allowed range 
 5.0
 >>> integer("samples", 1e4, 10, 10**6)
 10000
+>>> print(unknown_name("override", "load_mas", ["load_mass", "max_load", "t_final"]))
+unknown override 'load_mas'; did you mean 'load_mass'? (allowed: load_mass, max_load, t_final)
 """
 
 from __future__ import annotations
 
 import contextlib
 import dataclasses
+import difflib
 import functools
 import importlib
 import inspect
@@ -49,7 +54,7 @@ from typing import Any
 
 __all__ = ["InputError", "UserCodeError", "user_code", "user_error", "one_line", "Range",
            "RANGES", "number", "integer", "boolean", "choice", "text", "checked", "parse_number",
-           "plain_name", "check_types", "check_field", "check_size",
+           "close_names", "unknown_name", "plain_name", "check_types", "check_field", "check_size",
            "MAX_RESULT_BYTES", "MAX_SCENARIOS", "MAX_LYAPUNOV_SAMPLES", "MAX_SEED"]
 
 
@@ -244,6 +249,12 @@ RANGES: dict[str, Range] = {
     "map_points": Range(2, 401, whole=True),
     "map_limit": Range(0.0, math.radians(80.0), lo_open=True, unit="rad"),
     "op.z": Range(-1e4, 1e4, unit="m"),
+    # tuning from specifications (quadadrc.tune, `quadadrc tune`); the phase margin is in
+    # degrees, as its name says (phase_margin_deg, --phase-margin-deg)
+    "tune.settling_time": Range(0.05, 100.0, unit="s"),
+    "tune.bandwidth": Range(0.05, 200.0, unit="rad/s"),
+    "tune.phase_margin_deg": Range(10.0, 80.0, unit="deg"),
+    "tune.ratio": Range(1.5, 50.0),
     # the vehicle: the arm is also the roll and pitch input gain b0 of the default tuning.
     # Upper bounds well beyond any quadrotor (a total of at most 100 kg, the controllers'
     # own mass range), so that a typo such as 1e308 is named where it is written instead of
@@ -409,6 +420,48 @@ def parse_number(option: str, s: str) -> float:
     if re.fullmatch(r"\s*[+-]?\d+\s*", s):
         return int(s)               # "5" is the whole number 5 (counts and seeds)
     return v
+
+
+def _folded(name: str) -> str:
+    return name.lower().replace("-", "_")
+
+
+def close_names(name: Any, allowed, n: int = 3, cutoff: float = 0.6) -> list[str]:
+    """The (at most ``n``) names of ``allowed`` closest to ``name``, best first, by
+    ``difflib.get_close_matches`` with case and '-' / '_' ignored (``Load-Mas`` finds
+    ``load_mass``); none for a name that is not text."""
+    if not isinstance(name, str):
+        return []
+    by_folded: dict[str, str] = {}
+    for a in allowed:
+        if isinstance(a, str):
+            by_folded.setdefault(_folded(a), a)
+    near = difflib.get_close_matches(_folded(name), list(by_folded), n=n, cutoff=cutoff)
+    return [by_folded[f] for f in near]
+
+
+def _either(names: list[str]) -> str:
+    quoted = [repr(x) for x in names]
+    return quoted[0] if len(quoted) == 1 else ", ".join(quoted[:-1]) + " or " + quoted[-1]
+
+
+def unknown_name(kind: str, name: Any, allowed, where: str = "") -> InputError:
+    """The :class:`InputError` (returned, for the caller to raise) refusing ``name``, one of
+    ``kind`` (``"override"``, ``"key"``) not among ``allowed``: one line naming it, then
+    ``where`` (``" for ladrc"``), the closest allowed names (:func:`close_names`) and every
+    allowed name::
+
+        unknown override 'load_mas' for ladrc; did you mean 'load_mass'? (allowed: Ix, ...)
+        unknown override 'xyz' for ladrc; allowed: Ix, ...
+
+    The CLI, the Python API and campaign files refuse unknown names with it."""
+    names = sorted({str(a) for a in allowed})
+    near = close_names(name, names)
+    head = f"unknown {kind} {_short(name)}{where}"
+    if near:
+        return InputError(f"{head}; did you mean {_either(near)}? (allowed: "
+                          + ", ".join(names) + ")")
+    return InputError(f"{head}; allowed: " + ", ".join(names))
 
 
 _PLAIN = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
