@@ -19,20 +19,21 @@ from ..sim.closed_loop import N_DIST, ClosedLoop
 from ..sim.trim import (
     ADMISSIBLE_RESIDUAL,
     OPERATING_POINTS,
-    PARAMETER_STATES,
     OperatingPoint,
     Trim,
     hold_lift,
     no_equilibrium_reason,
     operating_point,
+    parameter_state_indices,
     trim,
 )
 from ..validation import InputError
 
 __all__ = ["OperatingPoint", "OPERATING_POINTS", "operating_point", "Trim", "trim",
            "LinearModel", "linear_model", "linearize", "ChannelAnalysis", "analyse_channel",
-           "analyse", "loop_transfer", "plant_transfer", "closed_loop_transfer", "LoopPoles",
-           "loop_poles", "loop_matrix", "ADMISSIBLE_RESIDUAL", "hold_lift", "margins",
+           "analyse", "loop_transfer", "channel_loop", "plant_transfer",
+           "closed_loop_transfer", "LoopPoles", "loop_poles", "loop_matrix",
+           "ADMISSIBLE_RESIDUAL", "hold_lift", "margins",
            "controller_transfer", "controller_paths", "discrete_model", "max_stable_w0_ts",
            "SampledLimit", "sampled_limit",
            "DiscreteModel", "ParameterModesActive", "stable_gain_band", "OMEGA", "plant_gain"]
@@ -230,9 +231,7 @@ def loop_poles(cl, A: np.ndarray, kept) -> LoopPoles:
     >>> lp.stable, len(lp.poles), lp.parameter_states_set_aside
     (True, 20, 0)
     """
-    names = [cl.state_names[i] for i in kept]
-    core = _loop_states(names, A)
-    par = [j for j, n in enumerate(names) if PARAMETER_STATES.match(n)]
+    core, par = _loop_states(cl, kept, A)
     ev = np.linalg.eigvals(A[np.ix_(core, core)])
     ev = np.array(sorted(ev, key=lambda p: (p.real, p.imag)))
     return LoopPoles(poles=ev, parameter_poles=_block_eigenvalues(A[np.ix_(par, par)]))
@@ -297,17 +296,23 @@ def linearize(controller="ladrc", op="hover", **overrides) -> control.StateSpace
     return linear_model(controller, op, **overrides).sys
 
 
-def _loop_states(names, A, tol=_TINY) -> list[int]:
-    """Indices of the loop's states: all but the parameter states (network weights, adapted
-    gains), after checking that those do not act on the loop at this point (their columns in
-    the rows of the loop states vanish), so the loop's eigenvalues are its block's."""
-    par = [j for j, n in enumerate(names) if PARAMETER_STATES.match(n)]
-    core = [j for j, n in enumerate(names) if not PARAMETER_STATES.match(n)]
+def _loop_states(cl, kept, A, tol=_TINY) -> tuple[list[int], list[int]]:
+    """Positions in ``kept`` (the rows of ``A``) of the loop's states and of the parameter
+    states the controller of ``cl`` declares (``parameter_states()``: network weights,
+    adapted gains), after checking that those do not act on the loop at this point (their
+    columns in the rows of the loop states vanish), so the loop's eigenvalues are its
+    block's. Only declared states are set aside, whatever the others are called."""
+    declared = set(parameter_state_indices(cl))
+    par = [j for j, i in enumerate(kept) if i in declared]
+    core = [j for j, i in enumerate(kept) if i not in declared]
     scale = max(np.abs(A).max(), 1.0)
     if par and np.abs(A[np.ix_(core, par)]).max() > tol * scale:
-        raise ParameterModesActive("a parameter state acts on the loop at this point; its "
-                                   "modes cannot be set aside")
-    return core
+        worst = par[int(np.argmax(np.abs(A[np.ix_(core, par)]).max(axis=0)))]
+        raise ParameterModesActive(
+            f"a parameter state ({cl.state_names[kept[worst]]}, declared by "
+            f"{cl.controller.name}'s parameter_states()) acts on the loop at this point; its "
+            "modes cannot be set aside")
+    return core, par
 
 
 class ParameterModesActive(RuntimeError):
@@ -318,6 +323,12 @@ class ParameterModesActive(RuntimeError):
 def _reduce(A, B, C, D, tol=_TINY):
     """SISO (B, C column/row) reduced to the states both reachable and observable in the
     structural (graph) sense; entries below ``tol`` times the largest count as zero."""
+    keep = _structural_keep(A, B, C, tol)
+    return A[np.ix_(keep, keep)], B[keep], C[:, keep], D
+
+
+def _structural_keep(A, B, C, tol=_TINY) -> list[int]:
+    """The states :func:`_reduce` keeps, in order."""
     scale = max(np.abs(A).max(), 1.0)
     S = np.abs(A) > tol * scale
     n = A.shape[0]
@@ -335,8 +346,7 @@ def _reduce(A, B, C, D, tol=_TINY):
 
     reach = closure([i for i in range(n) if abs(B[i, 0]) > tol], S)
     obs = closure([i for i in range(n) if abs(C[0, i]) > tol], S.T)
-    keep = sorted(reach & obs)
-    return A[np.ix_(keep, keep)], B[keep], C[:, keep], D
+    return sorted(reach & obs)
 
 
 def _siso(sys: control.StateSpace, inp: str, out: str) -> control.StateSpace:
@@ -350,6 +360,61 @@ def loop_transfer(lm: LinearModel, ch: str) -> control.StateSpace:
     """L(s) of channel ``ch`` broken at the plant input, the other channels closed:
     L = -(du_ch -> u_ch), so that the closed loop is 1 + L = 0."""
     return -_siso(lm.opened([ch]), f"du_{ch}", f"u_{ch}")
+
+
+def channel_loop(controller="ladrc", ch: str = "phi", op="hover",
+                 **overrides) -> control.StateSpace:
+    """The loop transfer function of one channel at an operating point, ready for
+    ``control.margin``, ``control.stability_margins`` and ``control.bode_plot``.
+
+    The closed loop is trimmed and linearised at ``op`` (:func:`linear_model`) and broken at
+    channel ``ch``'s plant input, the other channels closed: L(s) = -(du_ch -> u_ch), the
+    injection at the plant input to the controller's command with its sign turned, so that
+    1 + L = 0 is the closed loop (``control.feedback(L)``, unity negative feedback, closes
+    it) and its margins are the ones :func:`analyse` reports for the channel. (The system
+    :func:`linearize` returns is the closed loop: its margins mean nothing.) States neither
+    reachable from the input nor observable at the output are left out.
+
+    Parameters
+    ----------
+    controller : str or Controller
+        A registered name or a controller object.
+    ch : str
+        The channel: ``"z"``, ``"phi"``, ``"theta"`` or ``"psi"``.
+    op : str or OperatingPoint
+        ``"hover"``, ``"case1-final"`` or an :class:`OperatingPoint`.
+    **overrides
+        As in :func:`linear_model` (vehicle and controller parameters).
+
+    Returns
+    -------
+    control.StateSpace
+        SISO, input ``du_<ch>``, output ``minus_u_<ch>``, states named as in the closed loop,
+        ``name`` ``L_<controller>_<ch>_<op>``.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> L = channel_loop("ladrc", "phi", "hover")
+    >>> L.name, L.input_labels, L.output_labels
+    ('L_ladrc_phi_hover', ['du_phi'], ['minus_u_phi'])
+    >>> gm, pm, wpc, wgc = ct.margin(L)
+    >>> round(float(pm), 1), round(float(wgc), 2)     # phase margin [deg], crossover [rad/s]
+    (41.4, 10.94)
+    """
+    if ch not in CHANNELS:
+        raise InputError(f"ch = {ch!r} is not a channel; allowed: " + ", ".join(CHANNELS))
+    lm = linear_model(controller, op, **overrides)
+    P = lm.opened([ch])
+    i = list(P.input_labels).index(f"du_{ch}")
+    o = list(P.output_labels).index(f"u_{ch}")
+    A, B, C, D = P.A, P.B[:, [i]], P.C[[o], :], P.D[[o]][:, [i]]
+    keep = _structural_keep(A, B, C)
+    # the numbers of loop_transfer(lm, ch): the same reduction, the sign on C and D
+    return control.ss(A[np.ix_(keep, keep)], B[keep], -C[:, keep], -D,
+                      states=[P.state_labels[k] for k in keep], inputs=[f"du_{ch}"],
+                      outputs=[f"minus_u_{ch}"],
+                      name=f"L_{lm.closed_loop.controller.name}_{ch}_{lm.op.name}")
 
 
 def plant_transfer(lm: LinearModel, ch: str) -> control.StateSpace:
@@ -673,8 +738,7 @@ class DiscreteModel:
         modes are neutral (|eigenvalue| = 1: a gradient law has no restoring force at zero
         error) and say nothing about Remark 3."""
         Phi, _, _ = self.matrices(np.ones(4))
-        names = [self.linear.closed_loop.state_names[i] for i in self.kept]
-        core = _loop_states(names, Phi - np.eye(len(Phi)))
+        core, _ = _loop_states(self.linear.closed_loop, self.kept, Phi - np.eye(len(Phi)))
         return float(np.abs(np.linalg.eigvals(Phi[np.ix_(core, core)])).max())
 
     def loop(self, ch: str) -> control.StateSpace:

@@ -98,7 +98,7 @@ def _V_terms(ctrl, e1, e1dot, khat_p, khat_d, m_hat, m_true):
     V, bound = 0, 0
     for i, ch in enumerate(CHANNELS):
         t = ctrl.tuning(ch)
-        xi = ctrl._xi(ch)
+        xi = ctrl.xi(ch)
         sigma = xi * e1[i] + e1dot[i]
         phi, zeta = ctrl.adaptation_gains(ch)
         kp_t, kd_t = t.kp - khat_p[i], t.kd - khat_d[i]   # ideal minus estimate
@@ -152,8 +152,9 @@ def exact_observer_graph(m_true: float, kinematics: str | None = None, controlle
     altitude law (Eq. 37) and the mass law are the controller's own (its methods). The lifts
     are solved for the demanded accelerations, so the allocation plays no part here.
 
-    States: the 12 plant states (``kinematics``), then kp_state/kd_state per channel and
-    mass_state.
+    States: the 12 plant states (``kinematics``), then the adapted gains' states per channel
+    and the mass estimate's, named as the controller names them (``gain_states(ch)``,
+    ``mass_state()``).
     """
     v0 = as_vehicle(vehicle)
     v = _vehicle(m_true, kinematics, v0)
@@ -176,7 +177,7 @@ def exact_observer_graph(m_true: float, kinematics: str | None = None, controlle
     mass = ctrl.mass_value(inp, xs)
     ctx = LawContext(inp=inp, xs=xs, betas=None, kp=kp, kd=kd, mass=mass)
     u_z = ctrl.channel_command(0, ctx)                                # Eq. 37
-    u_p = [ctrl._accel_demand(i, inp, xs, kp[i], kd[i]) for i in (1, 2, 3)]
+    u_p = [ctrl.accel_demand(i, inp, xs, kp[i], kd[i]) for i in (1, 2, 3)]
     # Exact cancellation: lifts that give the demanded angular accelerations (the plant is
     # affine in the lifts) and the Eq.-37 total lift m_hat u_z / (cos phi cos theta).
     Bm = ca.jacobian(acc, L)
@@ -194,9 +195,8 @@ def exact_observer_graph(m_true: float, kinematics: str | None = None, controlle
     m = ca.SX.sym("m")
     V, bound = _V_terms(ctrl, e1, e1dot, k[0::2], k[1::2], mh, m)
     Vdot = ca.dot(ca.gradient(V, x), xdot)
-    names = tuple(plant_names) + tuple(n for ch in CHANNELS
-                                       for n in (f"kp_state_{ch}", f"kd_state_{ch}")) + \
-        ("mass_state",)
+    names = tuple(plant_names) + tuple(n for ch in CHANNELS for n in ctrl.gain_states(ch)) + \
+        (ctrl.mass_state(),)
     refv = np.zeros((4, 3))
     refv[0, 0] = 6.0
     x_eq = np.zeros(len(names))
@@ -255,15 +255,19 @@ def full_graph(m_true: float | None = None, w0_scale: float = 1.0,
     idx = {n: i for i, n in enumerate(names)}
     e1 = ca.vertcat(*[ref[i, 0] - x[idx[f"z1_{ch}"]] for i, ch in enumerate(CHANNELS)])
     e1dot = ca.vertcat(*[ref[i, 1] - x[idx[f"z2_{ch}"]] for i, ch in enumerate(CHANNELS)])
-    kp = [x[idx[f"kp_state_{ch}"]] for ch in CHANNELS]
-    kd = [x[idx[f"kd_state_{ch}"]] for ch in CHANNELS]
+    # The adapted gains' and the mass estimate's states, as the controller names them.
+    gains = {ch: ctrl.gain_states(ch) for ch in CHANNELS}
+    role = {n: (ch, j) for ch, pair in gains.items() for j, n in enumerate(pair)}
+    mass_name = ctrl.mass_state()
+    kp = [x[idx[gains[ch][0]]] for ch in CHANNELS]
+    kd = [x[idx[gains[ch][1]]] for ch in CHANNELS]
     m = ca.SX.sym("m")
-    V, bound = _V_terms(ctrl, e1, e1dot, kp, kd, x[idx["mass_state"]], m)
+    V, bound = _V_terms(ctrl, e1, e1dot, kp, kd, x[idx[mass_name]], m)
     Vdot = ca.dot(ca.gradient(V, x), xdot)
     # Equilibrium: the observer holds gravity in z3_z; everything else at its initial value.
     x_eq = cl.x0.copy()
     x_eq[idx["z3_z"]] = -v.g
-    x_eq[idx["mass_state"]] = v.total_mass
+    x_eq[idx[mass_name]] = v.total_mass
     plant_names = dyn.state_names(v)
     plant_spec = _plant_spec(plant_names)
     spec = []
@@ -272,11 +276,11 @@ def full_graph(m_true: float | None = None, w0_scale: float = 1.0,
             spec.append(plant_spec[plant_names.index(n)])
         elif n.startswith(("z1_", "z2_", "z3_")):
             spec.append((f"obs{n[1]}", n))
-        elif n.startswith(("kp_state_", "kd_state_")):
-            ch = n.split("_")[-1]
+        elif n in role:
+            ch, j = role[n]
             t = ctrl.tuning(ch)
-            spec.append(("gain", t.kp if n.startswith("kp") else t.kd))
-        elif n == "mass_state":
+            spec.append(("gain", t.kp if j == 0 else t.kd))
+        elif n == mass_name:
             spec.append(("mass", None))
         else:                                   # network weights and sensitivities: as initial
             spec.append(("fixed", x_eq[idx[n]]))
@@ -495,7 +499,8 @@ def quadratic(controller="bp-aladrc", op="hover", samples: int = 4000, seed: int
     cl = lm.closed_loop
     from .linear import _loop_states
     names = [cl.state_names[i] for i in lm.trim.kept]
-    sel = _loop_states(names, lm.sys.A)       # network weights and adapted gains set aside
+    # the parameter states the controller declares (network weights, adapted gains) set aside
+    sel, _ = _loop_states(cl, lm.trim.kept, lm.sys.A)
     A = lm.sys.A[np.ix_(sel, sel)]
     snames = [names[j] for j in sel]
     head = {"controller": cl.controller.name, "op": lm.op.name, "state_names": snames,

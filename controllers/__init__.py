@@ -25,6 +25,7 @@ from .base import (
     Controller,
     ControllerInputs,
     has_capability,
+    parameter_states,
     require,
 )
 from .dsadrc import DSADRC, DSADRCParams
@@ -34,7 +35,8 @@ __all__ = ["CHANNELS", "ALLOCATIONS", "CAPABILITIES", "ChannelTuning", "Controll
            "ControlLaw", "ControllerInputs", "LawContext", "LADRC", "LADRCParams",
            "default_tuning", "scaled_tuning", "BPALADRC", "BPALADRCParams", "DSADRC",
            "DSADRCParams", "CONTROLLERS", "Registration", "register_controller", "controller",
-           "make_controller", "default_params", "params_class", "has_capability", "require"]
+           "make_controller", "default_params", "params_class", "has_capability", "require",
+           "parameter_states"]
 
 
 @dataclass(frozen=True)

@@ -145,10 +145,31 @@ class BPALADRC(LADRC):
             names += [f"S{r}{c}_{ch}" for ch in CHANNELS for c in (1, 2, 3) for r in (1, 2, 3)]
         if self.params.adaptive_pd:
             # Integrator states of the laws; the gains used (clamped) are the signals kp_hat_*.
-            names += [n for ch in CHANNELS for n in (f"kp_state_{ch}", f"kd_state_{ch}")]
+            names += [n for ch in CHANNELS for n in self.gain_states(ch)]
         if self.adapt_mass:
-            names += ["mass_state"]
+            names += [self.mass_state()]
         return tuple(names)
+
+    def parameter_states(self) -> tuple[str, ...]:
+        """The network weights and the adapted PD gains' states: at an equilibrium (zero
+        errors and innovation) their laws are at rest and they do not act on the rest of the
+        loop, so their modes are neutral. The sensitivities and the mass estimate are not
+        among them (the mass acts on the lift: L = m_hat u_z)."""
+        names = []
+        if self.nw:
+            names += [f"w{k}_{ch}" for ch in CHANNELS for k in range(self.nw)]
+        if self.params.adaptive_pd:
+            names += [n for ch in CHANNELS for n in self.gain_states(ch)]
+        return tuple(names)
+
+    def gain_states(self, ch: str) -> tuple[str, str]:
+        """Names of channel ``ch``'s adapted-gain states (the integrators of kp_hat, kd_hat;
+        present with ``adaptive_pd``)."""
+        return f"kp_state_{ch}", f"kd_state_{ch}"
+
+    def mass_state(self) -> str:
+        """Name of the mass estimate's state (present with the mass law)."""
+        return "mass_state"
 
     def initial_state(self, y0: np.ndarray) -> np.ndarray:
         parts = [super().initial_state(y0)]
@@ -211,29 +232,36 @@ class BPALADRC(LADRC):
     def adaptation_gains(self, ch: str) -> tuple[float, float]:
         """phi and zeta of Eq. 46 for channel ``ch``: k_hat_p' = phi sigma e1,
         k_hat_d' = zeta sigma e1' (normalised by the channel's error scale)."""
-        t, xi, s_e = self.tuning(ch), self._xi(ch), ERROR_SCALES[ch][0]
+        t, xi, s_e = self.tuning(ch), self.xi(ch), ERROR_SCALES[ch][0]
         return (self.params.pd_rate * t.kp / (xi * s_e ** 2),
                 self.params.pd_rate * t.kd / (xi ** 2 * s_e ** 2))
 
     def mass_gain(self) -> float:
         """kappa of the mass law m_hat' = kappa chi_z (a + g)."""
         p = self.params
-        return p.mass_rate * p.mass / (self._xi("z") * ERROR_SCALES["z"][0] * self.vehicle.g)
+        return p.mass_rate * p.mass / (self.xi("z") * ERROR_SCALES["z"][0] * self.vehicle.g)
 
-    def _xi(self, ch: str) -> float:
-        # sigma = xi e1 + e1' with xi = mu = wc: the ideal gains mu xi = wc^2, mu + xi = 2 wc
-        # are LADRC's, so the adaptive laws start at the ideal point.
+    def xi(self, ch: str) -> float:
+        """xi of channel ``ch``'s sliding variable sigma = xi e1 + e1' (Eq. 46; chi_z for the
+        altitude): the channel's wc, so that the ideal gains mu xi = wc^2, mu + xi = 2 wc are
+        LADRC's and the adaptive laws start at the ideal point (xi = mu = wc)."""
         return self.tuning(ch).wc
 
     def _errors(self, i: int, inp: ControllerInputs, xs: dict):
         z = xs["leso"][i]
         e1 = inp.ref[i, 0] - z[0]
         e1_dot = inp.ref[i, 1] - z[1]
-        return e1, e1_dot, self._xi(CHANNELS[i]) * e1 + e1_dot
+        return e1, e1_dot, self.xi(CHANNELS[i]) * e1 + e1_dot
 
-    def _accel_demand(self, i, inp, xs, kp, kd):
+    def accel_demand(self, i: int, inp: ControllerInputs, xs: dict, kp, kd):
+        """The acceleration channel ``i`` demands, r'' + kp e1 + kd e1' (e1 = r - z1,
+        e1' = r' - z2 from its LESO), with the gains ``kp``, ``kd`` given: the u_p of Eq. 20
+        before the disturbance estimate, and the a of Eq. 37 and of the mass law."""
         e1, e1_dot, _ = self._errors(i, inp, xs)
         return inp.ref[i, 2] + kp * e1 + kd * e1_dot
+
+    def _repr_baseline(self):
+        return BPALADRCParams(**VARIANTS.get(self.name, VARIANTS["bp-aladrc"])[1])
 
     def _make(self, vehicle, spec, seed):
         return type(self)(vehicle, spec, seed, name=self.name)
@@ -241,7 +269,7 @@ class BPALADRC(LADRC):
     def channel_command(self, i: int, ctx):
         if i == 0 and self.eq37:
             # Eq. 37: U1 cos(phi)cos(theta) = a + g + k_f z' / m_hat (tilt division in allocate)
-            a = self._accel_demand(i, ctx.inp, ctx.xs, ctx.kp[i], ctx.kd[i])
+            a = self.accel_demand(i, ctx.inp, ctx.xs, ctx.kp[i], ctx.kd[i])
             return a + self.vehicle.g + self.vehicle.drag * ctx.xs["leso"][0][1] / ctx.mass
         return super().channel_command(i, ctx)
 
@@ -279,7 +307,7 @@ class BPALADRC(LADRC):
                 parts.append(ca.vertcat(dkp, dkd))
         if self.adapt_mass:
             _, _, chi = self._errors(0, inp, xs)
-            a_plus_g = self._accel_demand(0, inp, xs, kp[0], kd[0]) + self.vehicle.g
+            a_plus_g = self.accel_demand(0, inp, xs, kp[0], kd[0]) + self.vehicle.g
             kappa = self.mass_gain()
             parts.append(_project(live[0] * kappa * chi * a_plus_g, xs["mass"][0],
                                   *self._mass_bounds()))

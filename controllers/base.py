@@ -17,7 +17,7 @@ from ..model.dynamics import CHANNELS
 from ..validation import InputError, checked
 
 __all__ = ["CHANNELS", "ALLOCATIONS", "ChannelTuning", "ControllerInputs", "ControlLaw",
-           "Controller", "CAPABILITIES", "has_capability", "require"]
+           "Controller", "CAPABILITIES", "has_capability", "require", "parameter_states"]
 
 # How the attitude channels' virtual controls reach the mixer (sim/allocation.py): "paper" as
 # body angular accelerations (Eq. 12), "decoupled" as Euler-angle accelerations mapped
@@ -113,6 +113,17 @@ class Controller(Protocol):
     ``leso`` capability need), ``seed`` (the seed the object was built with; a run keeps it
     unless given another) and ``allocation_feedforward`` (False).
 
+    Optional method, read with this default when absent (:func:`parameter_states`):
+    ``parameter_states() -> tuple[str, ...]`` (``()``), the names of the controller's own
+    states that are adapted parameters (network weights, adapted gains) whose modes are
+    neutral at an equilibrium: there they do not act on the rest of the loop at first order
+    (a gradient law at zero error), so the trim holds them first and the linear analysis sets
+    their modes apart from the loop's poles (checked: a declared state that does act on the
+    loop stops the analysis with ``ParameterModesActive``). A state that does act there
+    (BP-ALADRC's mass estimate: the lift is m_hat u_z) is not one of them. Only what is
+    declared is set aside: state names carry no meaning of their own.
+    ``controllers/template.py`` is a minimal controller showing every method.
+
     Parameters: a controller that keeps its numbers in a frozen dataclass ``params`` (and
     reads its vehicle from ``vehicle``) has its graph built once per structure, with every
     number of ``params`` a parameter of the graph (model/parameters.py); the law must read
@@ -161,12 +172,14 @@ CAPABILITIES = {
              "the sampled-data 'zoh' discretisation"),
     "lyapunov": ("the adaptive laws of Eq. 46 switched on (eq46_laws, when present: the "
                  "adaptive PD gains and the mass law): adaptation_gains(ch), mass_gain(), "
-                 "pd_gains, mass_value, channel_command, extra_dynamics, _accel_demand, _xi",
+                 "xi(ch), accel_demand(i, inp, xs, kp, kd), gain_states(ch), mass_state(), "
+                 "pd_gains, mass_value, channel_command, extra_dynamics",
                  "the Lyapunov check of the paper's claim (analysis/lyapunov.py)"),
 }
 _NEEDS = {"rebuild": ("rebuild",), "tuning": ("tuning",), "leso": ("split_states", "tuning"),
-          "lyapunov": ("adaptation_gains", "mass_gain", "pd_gains", "mass_value",
-                       "channel_command", "extra_dynamics", "_accel_demand", "_xi")}
+          "lyapunov": ("adaptation_gains", "mass_gain", "xi", "accel_demand", "gain_states",
+                       "mass_state", "pd_gains", "mass_value", "channel_command",
+                       "extra_dynamics")}
 
 
 def has_capability(controller, capability: str) -> bool:
@@ -203,3 +216,53 @@ def require(controller, capability: str, needed_by: str) -> None:
         name = getattr(controller, "name", type(controller).__name__)
         raise InputError(f"controller {name!r} has no {capability!r} capability ({what}); "
                          f"{needed_by} needs it")
+
+
+def parameter_states(controller) -> tuple[str, ...]:
+    """The controller's declared parameter states (``controller.parameter_states()``, or
+    ``()`` for a controller without the method), checked to be names of its own states.
+
+    Parameters
+    ----------
+    controller : Controller
+
+    Returns
+    -------
+    tuple of str
+        Names among ``controller.state_names()``, in the order declared; ``InputError`` (a
+        ``ValueError``) for a name that is not one of its states, or one given twice.
+
+    Examples
+    --------
+    >>> from quadadrc.controllers import controller
+    >>> parameter_states(controller("ladrc"))
+    ()
+    >>> names = parameter_states(controller("bp-aladrc"))
+    >>> len(names), names[0], names[-1]
+    (152, 'w0_z', 'kd_state_psi')
+    """
+    method = getattr(controller, "parameter_states", None)
+    if method is None:
+        return ()
+    if not callable(method):
+        raise InputError(f"{_name(controller)}: parameter_states must be a method returning "
+                         "names of its states, not " + type(method).__name__)
+    got = method()
+    if isinstance(got, str):
+        raise InputError(f"{_name(controller)}: parameter_states() returned the string {got!r}; "
+                         "it returns a tuple of names, e.g. (" + repr(got) + ",)")
+    declared = tuple(got)
+    own = set(controller.state_names())
+    seen: set[str] = set()
+    for n in declared:
+        if not isinstance(n, str) or n not in own:
+            raise InputError(f"{_name(controller)} declares the parameter state {n!r}, which is "
+                             "not one of its states (state_names())")
+        if n in seen:
+            raise InputError(f"{_name(controller)} declares the parameter state {n!r} twice")
+        seen.add(n)
+    return declared
+
+
+def _name(controller) -> str:
+    return f"controller {getattr(controller, 'name', type(controller).__name__)!r}"

@@ -121,6 +121,20 @@ def _resolved(spec, vehicle):
         return spec.resolved(vehicle)
 
 
+def _short(v) -> str:
+    """A parameter value for a repr: numbers to 4 significant digits, the rest by repr."""
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
+        return repr(v)
+    return f"{float(v):.4g}"
+
+
+def _differs(a, b) -> bool:
+    try:
+        return bool(a != b)
+    except Exception:     # values that do not compare (symbols): shown
+        return True
+
+
 @functools.lru_cache(maxsize=512)
 def _described(name: str, params) -> dict:
     """What ``LADRC.describe`` gives for a name and its resolved parameters (plain data;
@@ -261,6 +275,31 @@ class LADRC:
 
         return ControlLaw(u=u, mass=ctx.mass, xc_dot=xc_dot, signals=self.extra_signals(ctx),
                           rates=ca.vertcat(*[z[1] for z in xs["leso"]]))
+
+    def _repr_baseline(self):
+        """The parameters a repr leaves unsaid (their values are the name's defaults)."""
+        return self.params_class()
+
+    def __repr__(self) -> str:
+        """One line: class, name, each channel's w0/wc/b0, mass and allocation, the other
+        parameters that differ from the name's defaults, and the seed if any."""
+        p, cls = self.params, type(self).__name__
+        try:
+            chans = ", ".join(f"{ch} " + "/".join(_short(getattr(self.tuning(ch), k))
+                                                  for k in ("w0", "wc", "b0"))
+                              for ch in CHANNELS)
+            shown = {*CHANNELS, "mass", "allocation", "w0_scale", "wc_scale"}
+            base = self._repr_baseline()
+            other = [f"{f.name}={_short(getattr(p, f.name))}" for f in fields(p)
+                     if f.name not in shown and _differs(getattr(p, f.name),
+                                                         getattr(base, f.name, None))]
+            text = (f"<{cls} {self.name!r} w0/wc/b0: {chans}; mass {_short(p.mass)} kg, "
+                    f"allocation {p.allocation!r}")
+        except Exception:     # a half-built object, or parameters as symbols: say less
+            return f"<{cls} {getattr(self, 'name', '?')!r}>"
+        seed = getattr(self, "seed", None)
+        tail = other + ([f"seed={seed}"] if seed is not None else [])
+        return text + ("; " + ", ".join(tail) if tail else "") + ">"
 
     def describe(self) -> dict[str, Any]:
         try:

@@ -7,45 +7,91 @@ from __future__ import annotations
 
 import functools
 import math
-import re
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
+from ..controllers.base import parameter_states
 from ..model.dynamics import OUTPUT_NAMES, PITCH_LIMIT
 from ..validation import InputError
 from .closed_loop import N_DIST, initial_controller_state
 
-__all__ = ["FREE_STATES", "PARAMETER_STATES", "OperatingPoint", "OPERATING_POINTS",
-           "operating_point", "ADMISSIBLE_RESIDUAL", "Trim", "trim", "hold_lift",
-           "no_equilibrium_reason"]
-
-# The states of network weights and adapted gains (held first by the trim, set aside by the
-# linear analysis: their modes are neutral).
-PARAMETER_STATES = re.compile(r"^(w\d+_|kp_state_|kd_state_)")
+__all__ = ["FREE_STATES", "OperatingPoint", "OPERATING_POINTS", "operating_point",
+           "ADMISSIBLE_RESIDUAL", "Trim", "trim", "hold_lift", "no_equilibrium_reason",
+           "parameter_state_indices"]
 
 # States that never feed back into the controlled outputs (horizontal position and velocity):
 # a tilted attitude accelerates them for ever, so they are left out of the trim and the model.
 FREE_STATES = ("x", "y", "vx", "vy")
 
 
-@dataclass(frozen=True)
+# The angles of an operating point: field (radians), keyword in degrees, what it is called.
+# (The degrees' bounds are the fields' own; the pitch's singularity is checked in radians,
+# its message giving degrees too.)
+_ANGLES = (("phi", "roll_deg", "roll", 90.0), ("theta", "pitch_deg", "pitch", None),
+           ("psi", "yaw_deg", "yaw", 180.0))
+
+
+@dataclass(frozen=True, init=False)
 class OperatingPoint:
-    """A steady attitude and altitude to trim and linearise at (SI units, radians).
+    """A steady attitude and altitude to trim and linearise at (SI units, radians inside).
+
+    Each angle is given in radians (``phi``, ``theta``, ``psi``) or in degrees by keyword
+    (``roll_deg``, ``pitch_deg``, ``yaw_deg``, converted on construction; one angle given both
+    ways is an ``InputError``, a ``ValueError``). The fields stay in radians.
+
+    Parameters
+    ----------
+    name : str
+        What reports call it (default ``"custom"``, as the CLI's ``--op custom``).
+    z : float
+        Altitude [m].
+    phi, theta, psi : float, optional
+        Roll, pitch, yaw [rad] (0 when neither these nor the degrees are given).
+    load_mass : float, optional
+        Load [kg]; None keeps the vehicle's.
+    roll_deg, pitch_deg, yaw_deg : float, optional
+        The same angles in degrees (keyword only).
 
     Examples
     --------
     >>> operating_point("hover").z
     6.0
+    >>> op = OperatingPoint(roll_deg=20, pitch_deg=-10)
+    >>> op.name, round(op.phi, 6), op == OperatingPoint(phi=math.radians(20),
+    ...                                                 theta=math.radians(-10))
+    ('custom', 0.349066, True)
     """
 
     name: str
-    z: float = 6.0                    # m
-    phi: float = 0.0                  # rad
-    theta: float = 0.0                # rad
-    psi: float = 0.0                  # rad
-    load_mass: float | None = None    # kg; None keeps the vehicle's
+    z: float                      # m
+    phi: float                    # rad
+    theta: float                  # rad
+    psi: float                    # rad
+    load_mass: float | None       # kg; None keeps the vehicle's
+
+    def __init__(self, name: str = "custom", z: float = 6.0, phi: float | None = None,
+                 theta: float | None = None, psi: float | None = None,
+                 load_mass: float | None = None, *, roll_deg: float | None = None,
+                 pitch_deg: float | None = None, yaw_deg: float | None = None) -> None:
+        from ..validation import number
+        given = {"phi": phi, "theta": theta, "psi": psi}
+        degrees = {"roll_deg": roll_deg, "pitch_deg": pitch_deg, "yaw_deg": yaw_deg}
+        angles = {}
+        for field_, kw, what, bound in _ANGLES:
+            rad, deg = given[field_], degrees[kw]
+            if rad is not None and deg is not None:
+                raise InputError(f"op.{field_} and op.{kw} are both given: the {what} angle "
+                                 f"once, in radians ({field_}=) or in degrees ({kw}=)")
+            if deg is not None:
+                lo = None if bound is None else -bound
+                angles[field_] = math.radians(number(f"op.{kw}", deg, lo, bound, unit="deg"))
+            else:
+                angles[field_] = 0.0 if rad is None else rad
+        for k, v in (("name", name), ("z", z), *angles.items(), ("load_mass", load_mass)):
+            object.__setattr__(self, k, v)
+        self.__post_init__()
 
     def __post_init__(self) -> None:
         from ..model.params import check_range
@@ -60,6 +106,21 @@ class OperatingPoint:
                 f"singularity (theta = +-90 deg); allowed range (-{PITCH_LIMIT:.4f}, "
                 f"{PITCH_LIMIT:.4f}) rad, i.e. |theta| < {math.degrees(PITCH_LIMIT):g} deg")
         check_range("op.psi", self.psi, -math.pi, math.pi)
+
+    @classmethod
+    def from_degrees(cls, name: str = "custom", z: float = 6.0, roll_deg: float = 0.0,
+                     pitch_deg: float = 0.0, yaw_deg: float = 0.0,
+                     load_mass: float | None = None) -> "OperatingPoint":
+        """The operating point with its attitude in degrees (what the CLI's ``--altitude``,
+        ``--roll-deg``, ``--pitch-deg``, ``--yaw-deg`` give).
+
+        Examples
+        --------
+        >>> OperatingPoint.from_degrees("tilt", 5.0, roll_deg=30).phi == math.radians(30)
+        True
+        """
+        return cls(name, z, load_mass=load_mass, roll_deg=roll_deg, pitch_deg=pitch_deg,
+                   yaw_deg=yaw_deg)
 
     def outputs(self) -> np.ndarray:
         return np.array([self.z, self.phi, self.theta, self.psi])
@@ -81,6 +142,28 @@ def operating_point(op) -> OperatingPoint:
     except (KeyError, TypeError):
         raise InputError(f"op = {op!r} is not known; allowed: " + ", ".join(OPERATING_POINTS)
                          + " (or an OperatingPoint)") from None
+
+
+def parameter_state_indices(cl) -> tuple[int, ...]:
+    """Positions in ``cl.state_names`` of the parameter states its controller declares
+    (``parameter_states()``: network weights, adapted gains; none without the method), which
+    the trim holds first and the linear analysis sets aside (their modes are neutral).
+
+    Examples
+    --------
+    >>> from quadadrc.sim.api import prepare
+    >>> cl = prepare(1, "bp-aladrc").closed_loop
+    >>> idx = parameter_state_indices(cl)
+    >>> len(idx), cl.state_names[idx[0]]
+    (152, 'w0_z')
+    >>> parameter_state_indices(prepare(1, "ladrc").closed_loop)
+    ()
+    """
+    declared = parameter_states(cl.controller)
+    if not declared:
+        return ()
+    own = {n: cl.n_plant + k for k, n in enumerate(cl.state_names[cl.n_plant:])}
+    return tuple(sorted(own[n] for n in declared))
 
 
 # A trim counts as an equilibrium within the rotor limits when its residual is below this
@@ -119,7 +202,8 @@ def _newton(cl):
         pinned = [names.index(n) for n in OUTPUT_NAMES]
         kept = tuple(i for i in range(len(names)) if i not in free)
         unknown = [i for i in kept if i not in pinned]
-        held = [k for k, i in enumerate(unknown) if PARAMETER_STATES.match(names[i])]
+        par = set(parameter_state_indices(cl))
+        held = [k for k, i in enumerate(unknown) if i in par]
         xs = ca.SX.sym("x", cl.n_states)
         ref = ca.SX.sym("ref", 4, 3)
         th = ca.SX.sym("theta", g.n_theta)
