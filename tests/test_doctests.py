@@ -1,6 +1,7 @@
 # Every docstring example of the package runs (imported by its quadadrc.* name).
 import doctest
 import importlib
+import importlib.util
 import pkgutil
 
 import pytest
@@ -23,8 +24,18 @@ SLOW = {"quadadrc.analysis.limit_cycles", "quadadrc.analysis.spec_tuning",
         "quadadrc.analysis.robust_tuning", "quadadrc.model.newton_euler_sympy"}
 
 
+
+
+def _moved(name: str) -> bool:
+    """A module kept where it used to live (it re-exports its new home and warns on import;
+    tests/test_layers.py checks that): its examples are its new home's."""
+    spec = importlib.util.find_spec(name)
+    with open(spec.origin) as fh:
+        return fh.read(12) == '"""Moved to '
+
+
 @pytest.mark.parametrize("name", [pytest.param(m, marks=pytest.mark.slow) if m in SLOW else m
-                                  for m in MODULES])
+                                  for m in MODULES if not _moved(m)])
 def test_docstring_examples(name):
     mod = importlib.import_module(name)
     res = doctest.testmod(mod, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
