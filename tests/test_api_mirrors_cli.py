@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import inspect
 import json
+import math
+import re
 
 import pytest
 
@@ -197,3 +199,32 @@ def test_close_names_ignore_case_and_the_cli_dash():
     msg = str(unknown_name("key", "colr", ["color", "colour", "size"]))
     assert msg == ("unknown key 'colr'; did you mean 'color' or 'colour'? "
                    "(allowed: color, colour, size)")
+
+
+def test_every_top_level_name_resolves_and_the_loop_is_ready_for_margin():
+    import control as ct
+
+    import quadadrc
+    from quadadrc.analysis.linear import analyse
+    for name in quadadrc.__all__:
+        assert getattr(quadadrc, name) is not None, name
+    L = quadadrc.loop_transfer("ladrc", "theta", quadadrc.OperatingPoint(pitch_deg=10.0))
+    gm, pm, _, _ = ct.margin(L)
+    table = analyse("ladrc", quadadrc.OperatingPoint(theta=math.radians(10.0)))
+    assert pm == pytest.approx(table["channels"]["theta"]["phase_margin_deg"], abs=1e-6)
+
+
+@pytest.mark.cli
+@pytest.mark.parametrize("argv, named", [
+    (["--settling-time", "2", "--robust"], "--settling-time does not apply to --robust"),
+    ([], "give --settling-time (or --settling-time-CH) or --bandwidth"),
+    (["--settling-time", "2", "--bandwidth", "3"], "give --settling-time or --bandwidth"),
+    (["--channels", "z", "--settling-time", "1", "--settling-time-phi", "2"],
+     "--settling-time-phi does nothing"),
+    (["--channels", "q", "--settling-time", "2"], "--channels: 'q' is not a channel"),
+])
+def test_the_cli_s_tune_refusals_name_its_options_not_the_keywords(argv, named):
+    from quadadrc.cli import run
+    r = run(["tune", *argv])
+    assert r.returncode == 2 and named in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not re.search(r"\b(settling_time|phase_margin_deg|robust=)", r.stderr), r.stderr

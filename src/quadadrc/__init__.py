@@ -11,6 +11,11 @@ The top level:
 - :func:`to_nlsys`: the closed loop or the plant as a python-control ``NonlinearIOSystem``;
 - :func:`tune`: w0, wc, b0 from a settling time (or bandwidth) and a phase margin per
   channel, or robust altitude tuning (``quadadrc tune``, its options as keywords);
+- :func:`loop_transfer`: one channel's open loop at an operating point, a named
+  ``control.StateSpace`` for ``control.margin`` and ``control.bode_plot``
+  (:class:`OperatingPoint` takes degrees by keyword: ``roll_deg=20``);
+- :func:`compare`: a case's controllers side by side and the paper's claims graded on them
+  (what ``quadadrc simulate --controller all`` writes);
 - :func:`controller` objects by name, :func:`register_controller` for a user's own class;
 - :class:`VehicleParams` (and :class:`LoadRelease`), :class:`SimResult`.
 
@@ -26,23 +31,28 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-__all__ = ["__version__", "simulate", "linearize", "lyapunov", "campaign", "tune", "controller",
-           "register_controller", "to_nlsys", "VehicleParams", "LoadRelease", "SimResult"]
+__all__ = ["__version__", "simulate", "linearize", "lyapunov", "campaign", "tune",
+           "loop_transfer", "compare", "controller", "register_controller", "to_nlsys",
+           "VehicleParams", "LoadRelease", "SimResult", "OperatingPoint"]
 
 # Loaded on first use: `import quadadrc` stays cheap and the CLI can report bad input before
-# CasADi loads.
-_WHERE = {"simulate": "sim.api", "SimResult": "sim.result", "VehicleParams": "model.params",
-          "LoadRelease": "model.params", "linearize": "analysis.linear",
-          "lyapunov": "analysis.lyapunov", "campaign": "sim.campaign",
-          "tune": "analysis.spec_tuning",
-          "controller": "controllers", "register_controller": "controllers",
-          "to_nlsys": "analysis.nlsys"}
+# CasADi loads. A name is its module's attribute of the same name, or (module, attribute).
+_WHERE: dict[str, str | tuple[str, str]] = {
+    "simulate": "sim.api", "SimResult": "sim.result", "VehicleParams": "model.params",
+    "LoadRelease": "model.params", "linearize": "analysis.linear",
+    "lyapunov": "analysis.lyapunov", "campaign": "sim.campaign", "tune": "analysis.spec_tuning",
+    "controller": "controllers", "register_controller": "controllers",
+    "to_nlsys": "analysis.nlsys", "OperatingPoint": "sim.trim",
+    "loop_transfer": ("analysis.linear", "channel_loop"),
+    "compare": "analysis.studies.comparison"}
 
 
 def __getattr__(name):
     if name in _WHERE:
         import importlib
-        value = getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+        where = _WHERE[name]
+        module, attr = where if isinstance(where, tuple) else (where, name)
+        value = getattr(importlib.import_module(f".{module}", __name__), attr)
         globals()[name] = value          # found once: later lookups do not come here
         return value
     raise AttributeError(f"module 'quadadrc' has no attribute {name!r}")

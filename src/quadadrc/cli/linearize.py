@@ -83,9 +83,10 @@ def run(a) -> int:
               "--yaw-deg": a.yaw_deg}
     given = [k for k, v in custom.items() if v is not None]
     if a.op == "custom":
-        op = OperatingPoint("custom", 6.0 if a.altitude is None else a.altitude,
-                            math.radians(a.roll_deg or 0.0), math.radians(a.pitch_deg or 0.0),
-                            math.radians(a.yaw_deg or 0.0), a.load_mass)
+        op = OperatingPoint.from_degrees("custom", 6.0 if a.altitude is None else a.altitude,
+                                         roll_deg=a.roll_deg or 0.0,
+                                         pitch_deg=a.pitch_deg or 0.0,
+                                         yaw_deg=a.yaw_deg or 0.0, load_mass=a.load_mass)
     elif given:
         raise InputError(f"{given[0]} needs --op custom (the op {a.op!r} fixes the attitude)")
     else:

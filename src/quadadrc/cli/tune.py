@@ -53,103 +53,82 @@ def add_parser(sub) -> None:
     _add_imports(tu)
 
 
-def _cmd_tune_robust(a) -> int:
-    from ..analysis.robust_tuning import RobustProblem, grid_search, robust_tune
-    from ..controllers.tuning_file import TUNING_FORMAT
-    pm = 35.0 if a.phase_margin_deg is None else a.phase_margin_deg
+# The library's keywords as the CLI's options, in its messages (quadadrc.tune refuses with
+# its keywords' names).
+_ROBUST_NOTE = ("only phase_margin_deg, controller and vehicle are taken",
+                "only --phase-margin-deg, --controller and --vehicle are taken")
+_FOLLOWED = r"(?= = | does | needs |:|,| or | and | \(|\)|$)"
 
-    def say(line: str) -> None:       # progress on stderr: the stages of its work
-        sys.stderr.write(f"tune --robust: {line} ...\n")
-        sys.stderr.flush()
-    say("building the scenarios (CVODES with sensitivities)")
-    prob = RobustProblem.build(pm_target=pm, controller=a.controller, vehicle=a.vehicle)
-    r = robust_tune(prob, progress=say)
-    opt = r["optimum"]
-    if r["infeasible"] is not None:
-        if a.json:
-            print(json.dumps({"robust": {"status": r["status"], "stopped": r["stopped"],
-                                         "pm_target_deg": pm, "loads_kg": list(prob.loads),
-                                         "default": r["default"].as_dict()}}, indent=2))
-        sys.stderr.write(f"quadadrc: tune --robust: {r['stopped']}\n")
-        return EXIT_FAILED
-    say("the grid search of the same budget")
-    grid = grid_search(prob, opt.evaluations)
-    rc = 0 if r["stopped"] is None else EXIT_FAILED
-    if a.json:
-        print(json.dumps({"format": TUNING_FORMAT, "controller": a.controller,
-                          "channels": {"z": {"w0": opt.w0, "wc": opt.wc, "b0": opt.b0}},
-                          "robust": {"default": r["default"].as_dict(), "gradient": opt.as_dict(),
-                                     "grid": grid.as_dict(), "status": r["status"],
-                                     "stopped": r["stopped"],
-                                     "pm_target_deg": pm, "loads_kg": list(prob.loads)},
-                          "vehicle": prob.vehicle}, indent=2))
-    else:
-        print(f"{a.controller}: robust altitude tuning, PM >= {pm:g} deg at every load of "
-              + ", ".join(f"{m:g}" for m in prob.loads) + " kg on board"
-              + (f" (vehicle file {a.vehicle})" if a.vehicle else "")
-              + (" and the release" if any(lab.startswith("release")
-                                           for lab, _ in prob.scenarios)
-                 else " (no load to release)")
-              + f" ({r['status']}, {r['iterations']} iterations)")
-        print(f"{'tuning':<44}{'w0':>8}{'wc':>8}{'ITAE':>9}{'min PM':>9}{'ok':>5}{'evals':>7}")
-        for x in (r["default"], grid, opt):
-            print(f"{x.label[:43]:<44}{x.w0:>8.3g}{x.wc:>8.3g}{x.itae:>9.4g}"
-                  f"{x.min_phase_margin_deg:>9.3g}{'yes' if x.feasible else 'no':>5}"
-                  f"{x.evaluations:>7}")
-    if rc:
-        sys.stderr.write(f"quadadrc: tune --robust: {r['stopped']}\n")
-    return rc
+
+def _as_options(msg: str) -> str:
+    import re
+
+    from ..analysis.spec_tuning import CLI_OPTIONS
+    msg = msg.replace("robust=True", "--robust").replace(*_ROBUST_NOTE)
+    msg = msg.replace("settling_time_CH", "--settling-time-CH")
+    names = {k: o for k, o in CLI_OPTIONS.items() if k not in ("controller", "vehicle", "check")}
+    return re.sub(r"(?<![\w-])(" + "|".join(sorted(names, key=len, reverse=True)) + r")\b"
+                  + _FOLLOWED, lambda m: names[m.group(1)], msg)
+
+
+def _say(line: str) -> None:           # progress on stderr: the stages of its work
+    sys.stderr.write(f"tune --robust: {line} ...\n")
+    sys.stderr.flush()
 
 
 def run(a) -> int:
-    from ..analysis.spec_tuning import tune_from_specs
+    from ..analysis.spec_tuning import tune
     from ..model.dynamics import CHANNELS
+    kw = {"settling_time": a.settling_time, "bandwidth": a.bandwidth,
+          "phase_margin_deg": a.phase_margin_deg, "ratio": a.ratio, "channels": a.channels,
+          "robust": a.robust, "check": not a.no_check,
+          **{f"settling_time_{c}": getattr(a, f"settling_time_{c}") for c in CHANNELS}}
+    physics = _physics(a)
     if a.robust:
-        given = [o for o, v in (("--settling-time", a.settling_time),
-                                ("--bandwidth", a.bandwidth), ("--ratio", a.ratio))
-                 + tuple((f"--settling-time-{c}", getattr(a, f"settling_time_{c}"))
-                         for c in CHANNELS) if v is not None]
-        if a.channels != "z,phi,theta,psi":
-            given.append("--channels")
-        # It tunes the altitude loop on the paper's physics (the vehicle may be a user's).
-        given += [o for o, v in (("--kinematics", a.kinematics),
-                                 ("--allocation", a.allocation)) if v not in (None, "paper")]
-        if given:
-            raise InputError(f"{given[0]} does not apply to --robust (it tunes the altitude "
-                             "loop over the loads; only --phase-margin-deg is taken)")
-        return _cmd_tune_robust(a)
-    a.phase_margin_deg = 45.0 if a.phase_margin_deg is None else a.phase_margin_deg
-    chans = [c.strip() for c in a.channels.split(",") if c.strip()]
-    bad = [c for c in chans if c not in CHANNELS]
-    if bad or not chans:
-        raise InputError(f"--channels: {(bad or [''])[0]!r} is not a channel; allowed: "
-                         + ", ".join(CHANNELS))
-    specs = {}
-    if a.settling_time is not None and a.bandwidth is not None:
-        raise InputError("give --settling-time or --bandwidth, not both (--settling-time-CH "
-                         "sets one channel's)")
-    for ch in chans:
-        per = getattr(a, f"settling_time_{ch}")
-        ts = a.settling_time if per is None else per
-        if ts is None and a.bandwidth is None:
-            raise InputError("give --settling-time (or --settling-time-CH) or --bandwidth")
-        sp_ = {"phase_margin_deg": a.phase_margin_deg}
-        if ts is not None:
-            sp_["settling_time"] = ts
-        else:
-            sp_["bandwidth"] = a.bandwidth
-        if a.ratio is not None:
-            sp_["ratio"] = a.ratio
-        specs[ch] = sp_
+        kw["progress"] = _say
+        # the altitude loop on the paper's physics: a --kinematics or --allocation other than
+        # the paper's is refused by tune itself, naming it
+        physics = {k: v for k, v in physics.items() if v not in (None, "paper")}
     try:
-        res = tune_from_specs(specs, a.controller, check=not a.no_check, **_physics(a))
-    except InputError as exc:           # the library's names, as the options
-        raise InputError(str(exc).replace("phase_margin = ", "--phase-margin-deg = ")
-                         .replace("ratio w0/wc", "--ratio")) from None
+        res = tune(a.controller, **kw, **physics)
+    except InputError as exc:
+        raise InputError(_as_options(str(exc))) from None
+    return _robust_out(a, res) if a.robust else _spec_out(a, res)
+
+
+def _robust_out(a, r) -> int:
+    pm = r.pm_target_deg
+    if a.json:
+        print(json.dumps(r.as_dict(), indent=2))
+    if r.infeasible is not None:
+        sys.stderr.write(f"quadadrc: tune --robust: {r.stopped}\n")
+        return EXIT_FAILED
+    if not a.json:
+        print(f"{a.controller}: robust altitude tuning, PM >= {pm:g} deg at every load of "
+              + ", ".join(f"{m:g}" for m in r.loads_kg) + " kg on board"
+              + (f" (vehicle file {a.vehicle})" if a.vehicle else "")
+              + (" and the release" if any(lab.startswith("release") for lab in r.scenarios)
+                 else " (no load to release)")
+              + f" ({r.status}, {r.iterations} iterations)")
+        print(f"{'tuning':<44}{'w0':>8}{'wc':>8}{'ITAE':>9}{'min PM':>9}{'ok':>5}{'evals':>7}")
+        for x in (r.default, r.grid, r.optimum):
+            print(f"{x.label[:43]:<44}{x.w0:>8.3g}{x.wc:>8.3g}{x.itae:>9.4g}"
+                  f"{x.min_phase_margin_deg:>9.3g}{'yes' if x.feasible else 'no':>5}"
+                  f"{x.evaluations:>7}")
+    if r.stopped is not None:
+        sys.stderr.write(f"quadadrc: tune --robust: {r.stopped}\n")
+        return EXIT_FAILED
+    return 0
+
+
+def _spec_out(a, res) -> int:
     if a.json:
         print(json.dumps(res.as_dict(), indent=2))
         return 0
-    f = lambda v, p=4: "—" if v is None else f"{v:.{p}g}"  # noqa: E731
+
+    def f(v, p=4):
+        return "—" if v is None else f"{v:.{p}g}"
+    pm_target = 45.0 if a.phase_margin_deg is None else a.phase_margin_deg
     print(f"{a.controller}: tuned from specifications at hover (closed-form LADRC loop on each "
           f"channel's linearised plant); kinematics {a.kinematics}, allocation {a.allocation}")
     print(f"{'channel':<8}{'w0':>9}{'wc':>9}{'b0':>9}{'PM target':>11}{'PM linear':>11}"
@@ -157,9 +136,9 @@ def run(a) -> int:
     for ch, d in res.channels.items():
         pm = res.linear_pm_deg.get(ch)
         # the target is a least margin (met exactly, or exceeded where every ratio meets it)
-        ok = "yes" if pm is not None and pm >= a.phase_margin_deg - 1.0 else "NO"
-        tgt = specs[ch].get("settling_time")
-        print(f"{ch:<8}{f(d.w0):>9}{f(d.wc):>9}{f(d.b0):>9}{a.phase_margin_deg:>11.1f}"
+        ok = "yes" if pm is not None and pm >= pm_target - 1.0 else "NO"
+        tgt = res.specs[ch].get("settling_time")
+        print(f"{ch:<8}{f(d.w0):>9}{f(d.wc):>9}{f(d.b0):>9}{pm_target:>11.1f}"
               f"{f(pm):>11}{ok:>5}{f(tgt):>11}{f(d.settling_time):>11}"
               f"{f(res.simulated_settling.get(ch)):>9}")
     print("PM linear: the full linearised loop (every channel closed) with this tuning; Ts sim: "
