@@ -2,23 +2,23 @@
 each channel's loop, checked against simulations.
 
 Between the controller's output u and what the plant receives stands the allocation: u through
-the mixer to four lifts, each clipped to [0, lift_max], and back (``sim/allocation.py``); the
-observer sees the control that was applied, u_app = F(u), not the command (so an ADRC does not
-wind up). The linear part the nonlinearity sees is therefore u_app -> u: with the controller
-u = G_y(s) y_meas + G_u(s) u_app (linearised from its own law, the observer driven by u_app)
-and the plant y_meas = P(s) u_app (every loop open; the linearisation's outputs are what the
-controller measures, so a sensor delay is in P),
-the loop is u = (G_y P + G_u) F(u), i.e. 1 + H N(A) = 0 with H = -(G_y P + G_u). For N = 1 its
-roots are the channel's closed-loop poles (tested against the full linearisation). At hover
-with the other channels at rest, this is a static nonlinearity u -> F(u) of the channel alone,
-taken here from the allocation itself (not a textbook saturation): for the attitude channels
-one pair of rotors reaches 0 N first and the moment then grows at half the slope until the
-other pair reaches lift_max; for the altitude channel all four reach 0 N (down) or lift_max
-(up) together. python-control's ``describing_function`` gives N(A) of that function (the
-first harmonic; an asymmetric F's mean is neglected, the standard approximation) and
-``describing_function_response`` the intersections L(jw) = -1 / N(A): predicted limit cycles
-of amplitude A (in u, at the nonlinearity's input) and frequency w. Since N(A) <= 1, a loop
-whose linear gain margin is above 1 has none.
+the mixer to four lifts, each clipped to [0, lift_max], and back
+(``controllers/allocation.py``); the observer sees the control that was applied, u_app = F(u),
+not the command (so an ADRC does not wind up). The linear part the nonlinearity sees is
+therefore u_app -> u: with the controller u = G_y(s) y_meas + G_u(s) u_app (linearised from its
+own law, the observer driven by u_app) and the plant y_meas = P(s) u_app (every loop open; the
+linearisation's outputs are what the controller measures, so a sensor delay is in P), the loop
+is u = (G_y P + G_u) F(u), i.e. 1 + H N(A) = 0 with H = -(G_y P + G_u). For N = 1 its roots are
+the channel's closed-loop poles (tested against the full linearisation). At hover with the
+other channels at rest, this is a static nonlinearity u -> F(u) of the channel alone, taken
+here from the allocation itself (not a textbook saturation): for the attitude channels one pair
+of rotors reaches 0 N first and the moment then grows at half the slope until the other pair
+reaches lift_max; for the altitude channel all four reach 0 N (down) or lift_max (up) together.
+python-control's ``describing_function`` gives N(A) of that function (the first harmonic; an
+asymmetric F's mean is neglected, the standard approximation) and
+``describing_function_response`` the intersections L(jw) = -1 / N(A): predicted limit cycles of
+amplitude A (in u, at the nonlinearity's input) and frequency w. Since N(A) <= 1, a loop whose
+linear gain margin is above 1 has none.
 
 A cycle is checked by simulating the hover case started with an attitude (or altitude) error
 that puts u near the predicted amplitude; the amplitude and frequency of u over the last
@@ -78,7 +78,7 @@ def allocation_nonlinearity(cl, ch: str, u_hover: np.ndarray):
     nonlinearity, so F is piecewise linear with its kinks where a lift reaches 0 or lift_max:
     it is evaluated through the allocation at those kinks and interpolated between them
     (exact, and cheap enough for the describing function's thousands of scalar calls)."""
-    from ..sim.allocation import allocate
+    from ..controllers.allocation import allocate
     i = CHANNELS.index(ch)
     du = ca.SX.sym("du")
     u = ca.DM(u_hover) + du * ca.DM(np.eye(4)[i])

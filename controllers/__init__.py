@@ -16,8 +16,8 @@ from dataclasses import dataclass, field, fields, is_dataclass
 
 from ..validation import InputError
 from .aladrc import BPALADRC, VARIANTS, BPALADRCParams
+from .allocation import ALLOCATIONS
 from .base import (
-    ALLOCATIONS,
     CAPABILITIES,
     CHANNELS,
     ChannelTuning,

@@ -15,14 +15,14 @@ import numpy as np
 
 from ..model.dynamics import CHANNELS
 from ..validation import InputError, checked
+from .allocation import ALLOCATIONS
 
 __all__ = ["CHANNELS", "ALLOCATIONS", "ChannelTuning", "ControllerInputs", "ControlLaw",
            "Controller", "CAPABILITIES", "has_capability", "require", "parameter_states"]
 
-# How the attitude channels' virtual controls reach the mixer (sim/allocation.py): "paper" as
-# body angular accelerations (Eq. 12), "decoupled" as Euler-angle accelerations mapped
-# through W(eta).
-ALLOCATIONS = ("paper", "decoupled")
+# ALLOCATIONS, how the attitude channels' virtual controls reach the mixer ("paper",
+# "decoupled"), is defined beside the code implementing each (controllers/allocation.py) and
+# named here too: a controller's ``allocation`` is one of them.
 
 
 @dataclass(frozen=True)

@@ -77,8 +77,9 @@ class LADRCParams:
     mass: float | None = None          # kg, mass value converting U1 to lift; None: take-off mass
     tilt_compensation: bool = True     # divide U1 by cos(phi)cos(theta) (clamped below)
     tilt_floor: float = 0.2            # -, lower clamp of cos(phi)cos(theta)
-    # How the attitude controls reach the mixer (sim/allocation.py): "paper" (Eq. 12, as body
-    # accelerations) or "decoupled" (as Euler-angle accelerations, mapped through W(eta))
+    # How the attitude controls reach the mixer (controllers/allocation.py): "paper" (Eq. 12,
+    # as body accelerations) or "decoupled" (as Euler-angle accelerations, mapped through
+    # W(eta))
     allocation: str = "paper"
     # decoupled only: add W' eta' and the gyroscopic term from the LESOs' rate estimates
     allocation_feedforward: bool = False

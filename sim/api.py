@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import warnings
 from dataclasses import dataclass, fields, is_dataclass, replace
 from typing import Any
 
@@ -28,7 +29,7 @@ from .result import SimResult
 from .simulator import SimSettings, run
 from .trim import OperatingPoint, no_equilibrium_reason, trim
 
-__all__ = ["simulate", "prepare", "Scenario", "check_overrides", "allowed_overrides",
+__all__ = ["simulate", "prepare", "PreparedRun", "check_overrides", "allowed_overrides",
            "resolve_controller", "with_tuning", "check_model_overrides", "HELD_INPUT_OVERRIDES",
            "WIND_FIELDS_USED"]
 
@@ -43,8 +44,10 @@ _WIND_OVERRIDES = {"wind_speed": "speed", "wind_direction": "direction",
 
 
 @dataclass(frozen=True)
-class Scenario:
-    """Everything one run needs: the closed loop, settings, metadata and the disturbance."""
+class PreparedRun:
+    """Everything one run needs: the closed loop, settings, metadata and the disturbance
+    (what :func:`prepare` returns; :meth:`run` integrates it). Named ``Scenario`` up to
+    0.1.0; a scenario is a campaign's member (``quadadrc.sim.campaign.Scenario``)."""
 
     closed_loop: ClosedLoop
     settings: SimSettings
@@ -55,6 +58,21 @@ class Scenario:
         """Integrate; ``metrics_only`` keeps only what ``SimResult.metrics`` reads."""
         return run(self.closed_loop, self.settings, p=self.disturbance, metadata=self.metadata,
                    metrics_only=metrics_only)
+
+
+# Old names kept for one release (removed in 0.3.0): old -> new. Not in __all__; reading
+# one warns. "Scenario" is a campaign's member (quadadrc.sim.campaign.Scenario).
+_RENAMED = {"Scenario": "PreparedRun"}
+
+
+def __getattr__(name: str) -> type:
+    if name in _RENAMED:
+        new = _RENAMED[name]
+        warnings.warn(f"quadadrc.sim.api.{name} is now {new}; import {new} from there "
+                      f"({name} is a campaign's member, quadadrc.sim.campaign.{name}; the "
+                      "old name is removed in 0.3.0)", DeprecationWarning, stacklevel=2)
+        return globals()[new]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _controller_fields(controller) -> set[str]:
@@ -134,8 +152,8 @@ def resolve_controller(controller, vehicle: VehicleParams, seed: int | None,
     return controller.rebuild(vehicle=vehicle, seed=seed, **params)  # type: ignore[attr-defined]
 
 
-def prepare(case: int | str = 1, controller="ladrc", **overrides: Any) -> Scenario:
-    """Build the :class:`Scenario` of a case without integrating it.
+def prepare(case: int | str = 1, controller="ladrc", **overrides: Any) -> PreparedRun:
+    """Build the :class:`PreparedRun` of a case without integrating it.
 
     ``controller`` is a registered name or a controller object (``quadadrc.controller``, or
     a user's class implementing ``quadadrc.controllers.Controller``). ``seed`` (default 0)
@@ -278,7 +296,7 @@ def prepare(case: int | str = 1, controller="ladrc", **overrides: Any) -> Scenar
                            "mass_kg": vehicle.payload_mass, "cable_m": vehicle.cable_length,
                            "swing_rad": vehicle.swing_angle,
                            "cut_s": vehicle.cable_cut_time}
-    return Scenario(closed_loop=cl, settings=settings, metadata=meta, disturbance=dist)
+    return PreparedRun(closed_loop=cl, settings=settings, metadata=meta, disturbance=dist)
 
 
 def with_tuning(overrides: dict) -> dict:

@@ -214,6 +214,12 @@ def _probe_time(kw: dict):
 
 @dataclass(frozen=True)
 class Scenario:
+    """One member of a campaign: its stable ``id`` (a hash of case, controller, fixed
+    values, ``params`` and ``seed``), its own parameter values and seed (:func:`iter_scenarios`
+    makes them; :func:`run_scenario` runs one). The toolkit's one ``Scenario``: a run
+    :func:`quadadrc.sim.api.prepare` builds is a ``PreparedRun``, a disturbance of the
+    disturbance study a ``DisturbanceCase``."""
+
     id: str
     params: dict
     seed: int

@@ -23,6 +23,7 @@ from typing import Any, cast
 import casadi as ca
 import numpy as np
 
+from ..controllers.allocation import allocate, decoupling
 from ..controllers.base import CHANNELS, Controller, ControllerInputs
 from ..model import dynamics as dyn
 from ..model import environment as env
@@ -30,7 +31,6 @@ from ..model import parameters
 from ..model import payload as pl
 from ..model.params import VehicleParams
 from ..validation import user_code, user_error
-from .allocation import allocate, decoupling
 from .references import ReferenceSet
 
 __all__ = ["ClosedLoop", "ClosedLoopGraph", "GraphCache", "build_closed_loop",
@@ -48,7 +48,7 @@ def plant_input(law, controller: Controller, vehicle: VehicleParams, y, du, clos
     input: the plant gets ``du_i`` and the observer its own command (the classic LADRC break);
     opening the altitude channel also takes the mass estimate out of the lift conversion (the
     nominal mass value converts ``du_z``). The continuous loop and the sampled step both use it.
-    The controller's ``allocation`` (sim/allocation.py) decides how the attitude controls
+    The controller's ``allocation`` (controllers/allocation.py) decides how the attitude controls
     reach the mixer; ``du`` enters before it, in the units of the virtual controls.
     """
     u_plant = closed * law.u + du

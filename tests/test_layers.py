@@ -23,14 +23,15 @@ FOLDERS = {"model": "model", "controllers": "controllers", "sim": "sim", "analys
            "reports": "reports", "": "src/quadadrc"}
 ORDER = {"validation": 0, "files": 0, "outdir": 0, "model": 1, "controllers": 2, "sim": 3,
          "analysis": 4, "reports": 5, "cli": 6, "__main__": 6}
-# Modules kept for one release where they used to live: each re-exports its new home (above
-# it in the order) and warns (CHANGELOG.md has the table).
+# Modules kept for one release where they used to live: each re-exports its new home
+# (elsewhere in the order) and warns (CHANGELOG.md has the table).
 SHIMS = {"quadadrc.analysis.metrics": "quadadrc.sim.metrics",
          "quadadrc.controllers.codegen": "quadadrc.sim.codegen",
          "quadadrc.analysis.claims": "quadadrc.analysis.studies.claims",
          "quadadrc.analysis.tuning": "quadadrc.analysis.studies.rate_search",
          "quadadrc.analysis.rigid_body": "quadadrc.analysis.studies.rigid_body",
-         "quadadrc.analysis.disturbance_study": "quadadrc.analysis.studies.disturbances"}
+         "quadadrc.analysis.disturbance_study": "quadadrc.analysis.studies.disturbances",
+         "quadadrc.sim.allocation": "quadadrc.controllers.allocation"}
 
 
 def _modules():

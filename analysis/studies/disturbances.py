@@ -20,53 +20,80 @@ Examples
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ...model.dynamics import CHANNELS
 
-__all__ = ["Scenario", "SCENARIOS", "Deviation", "DisturbanceStudy", "disturbance_study",
+__all__ = ["DisturbanceCase", "SCENARIOS", "Deviation", "DisturbanceStudy", "disturbance_study",
            "rank_controllers", "RobustnessMap", "robustness_map", "CENTRE_OF_PRESSURE"]
 
 CENTRE_OF_PRESSURE = 0.05      # m above the centre of mass: the wind scenarios' drag arm
 
 
 @dataclass(frozen=True)
-class Scenario:
-    """One disturbance on the hover case: a label and the ``simulate`` overrides."""
+class DisturbanceCase:
+    """One disturbance on the hover case: a label and the ``simulate`` overrides. Named
+    ``Scenario`` up to 0.1.0; a scenario is a campaign's member
+    (``quadadrc.sim.campaign.Scenario``)."""
 
     label: str
     overrides: dict = field(default_factory=dict)
 
 
+# Old names kept for one release (removed in 0.3.0): old -> new. Not in __all__; reading
+# one warns.
+_RENAMED = {"Scenario": "DisturbanceCase"}
+
+
+def __getattr__(name: str) -> type:
+    if name in _RENAMED:
+        new = _RENAMED[name]
+        warnings.warn(f"quadadrc.analysis.studies.disturbances.{name} is now {new}; import "
+                      f"{new} from there ({name} is a campaign's member, "
+                      f"quadadrc.sim.campaign.{name}; the old name is removed in 0.3.0)",
+                      DeprecationWarning, stacklevel=2)
+        return globals()[new]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 _WIND = {"pressure_center_z": CENTRE_OF_PRESSURE}
-SCENARIOS: dict[str, Scenario] = {
-    "dryden": Scenario("Dryden turbulence, W20 = 6 m/s (moderate)",
-                       {"wind": "dryden", "wind_speed": 6.0} | _WIND),
-    "gust": Scenario("1 − cos gust of 4 m/s over 1 s at 2 s, on a 2 m/s wind",
-                     {"wind": "gust", "wind_speed": 2.0, "gust_amplitude": 4.0,
-                      "gust_start": 2.0, "gust_duration": 1.0} | _WIND),
-    "drop": Scenario("3 kg load dropped at once at 5 s (ideal rotors, sensors)",
-                     {"drop_time": 5.0}),
-    "drop-lag": Scenario("the drop through rotors lagging with τ = 50 ms",
-                         {"drop_time": 5.0, "motor_tau": 0.05}),
-    "drop-delay": Scenario("the drop seen through a 30 ms sensor delay",
-                           {"drop_time": 5.0, "sensor_delay": 0.03}),
-    "bias": Scenario("0.5° roll sensor bias: a step of what the roll observer sees at 0 s",
-                     {"sensor_bias_phi": math.radians(0.5)}),
-    "bias-lag-delay": Scenario("the bias step through 50 ms rotor lag and a 30 ms sensor "
-                               "delay together", {"sensor_bias_phi": math.radians(0.5),
-                                                  "motor_tau": 0.05, "sensor_delay": 0.03}),
-    "noise": Scenario("sensor noise: 2 cm on z, 0.3° on each angle, held 10 ms",
-                      {"sensor_noise_z": 0.02, "sensor_noise_att": math.radians(0.3)}),
-    "payload": Scenario("1.5 kg payload on a 1 m cable, released from 20° swing, cut at 12 s",
-                        {"payload": "suspended", "payload_mass": 1.5, "cable_length": 1.0,
-                         "swing_angle": math.radians(20.0), "cable_cut_time": 12.0}),
-    "payload-hook": Scenario("the same payload hung from a hook 20 cm below the centre of mass",
-                             {"payload": "suspended", "payload_mass": 1.5, "cable_length": 1.0,
-                              "swing_angle": math.radians(20.0), "cable_cut_time": 12.0,
-                              "hook_z": -0.2}),
+SCENARIOS: dict[str, DisturbanceCase] = {
+    "dryden": DisturbanceCase(
+        "Dryden turbulence, W20 = 6 m/s (moderate)",
+        {"wind": "dryden", "wind_speed": 6.0} | _WIND),
+    "gust": DisturbanceCase(
+        "1 − cos gust of 4 m/s over 1 s at 2 s, on a 2 m/s wind",
+        {"wind": "gust", "wind_speed": 2.0, "gust_amplitude": 4.0, "gust_start": 2.0,
+         "gust_duration": 1.0} | _WIND),
+    "drop": DisturbanceCase(
+        "3 kg load dropped at once at 5 s (ideal rotors, sensors)",
+        {"drop_time": 5.0}),
+    "drop-lag": DisturbanceCase(
+        "the drop through rotors lagging with τ = 50 ms",
+        {"drop_time": 5.0, "motor_tau": 0.05}),
+    "drop-delay": DisturbanceCase(
+        "the drop seen through a 30 ms sensor delay",
+        {"drop_time": 5.0, "sensor_delay": 0.03}),
+    "bias": DisturbanceCase(
+        "0.5° roll sensor bias: a step of what the roll observer sees at 0 s",
+        {"sensor_bias_phi": math.radians(0.5)}),
+    "bias-lag-delay": DisturbanceCase(
+        "the bias step through 50 ms rotor lag and a 30 ms sensor delay together",
+        {"sensor_bias_phi": math.radians(0.5), "motor_tau": 0.05, "sensor_delay": 0.03}),
+    "noise": DisturbanceCase(
+        "sensor noise: 2 cm on z, 0.3° on each angle, held 10 ms",
+        {"sensor_noise_z": 0.02, "sensor_noise_att": math.radians(0.3)}),
+    "payload": DisturbanceCase(
+        "1.5 kg payload on a 1 m cable, released from 20° swing, cut at 12 s",
+        {"payload": "suspended", "payload_mass": 1.5, "cable_length": 1.0,
+         "swing_angle": math.radians(20.0), "cable_cut_time": 12.0}),
+    "payload-hook": DisturbanceCase(
+        "the same payload hung from a hook 20 cm below the centre of mass",
+        {"payload": "suspended", "payload_mass": 1.5, "cable_length": 1.0,
+         "swing_angle": math.radians(20.0), "cable_cut_time": 12.0, "hook_z": -0.2}),
 }
 
 
@@ -117,7 +144,7 @@ def _deviation(scenario: str, controller: str, r) -> Deviation:
 def disturbance_study(controllers=("bp-aladrc", "ladrc", "dsadrc"), scenarios=None,
                       t_final: float = 20.0, seed: int = 0) -> DisturbanceStudy:
     """Run every controller on the hover case under every scenario (``SCENARIOS`` by
-    default; a dict name -> :class:`Scenario`)."""
+    default; a dict name -> :class:`DisturbanceCase`)."""
     from ...sim.api import simulate
     scenarios = SCENARIOS if scenarios is None else scenarios
     devs, results = [], {}
