@@ -15,7 +15,7 @@ import numpy as np
 
 from ..controllers.base import CHANNELS, has_capability, require
 from ..model.dynamics import OUTPUT_INDEX
-from ..sim.closed_loop import N_DIST, ClosedLoop
+from ..sim.closed_loop import N_DIST, ClosedLoop, build_closed_loop
 from ..sim.trim import (
     ADMISSIBLE_RESIDUAL,
     OPERATING_POINTS,
@@ -36,7 +36,8 @@ __all__ = ["OperatingPoint", "OPERATING_POINTS", "operating_point", "Trim", "tri
            "ADMISSIBLE_RESIDUAL", "hold_lift", "margins",
            "controller_transfer", "controller_paths", "discrete_model", "max_stable_w0_ts",
            "SampledLimit", "sampled_limit",
-           "DiscreteModel", "ParameterModesActive", "stable_gain_band", "OMEGA", "plant_gain"]
+           "DiscreteModel", "ParameterModesActive", "stable_gain_band", "OMEGA", "plant_gain",
+           "LinearAnalysis", "SampledChannel"]
 
 OMEGA = np.logspace(-2, 4, 3000)   # rad/s, grid for the disk margin
 _TINY = 1e-11                      # relative size below which a Jacobian entry counts as zero
@@ -238,8 +239,32 @@ def loop_poles(cl, A: np.ndarray, kept) -> LoopPoles:
 
 
 def linear_model(controller="ladrc", op="hover", **overrides) -> LinearModel:
-    """Trim and linearise; ``controller`` a name or an object, overrides as in
-    :func:`quadadrc.simulate` (vehicle, controller)."""
+    """Trim and linearise.
+
+    ``controller`` is a :class:`~quadadrc.sim.closed_loop.ClosedLoop` (linearised as it is:
+    no overrides then), or a name or controller object with overrides as in
+    :func:`quadadrc.simulate` (vehicle, controller), from which the loop is built once.
+    """
+    opp = operating_point(op)
+    if isinstance(controller, ClosedLoop):
+        if overrides or opp.load_mass is not None:
+            what = sorted(overrides)[0] if overrides else "op.load_mass"
+            raise InputError(f"{what} given with a ClosedLoop: the loop is linearised as it "
+                             "was built (build it with that value instead)")
+        cl = controller
+    else:
+        cl = _closed_loop(controller, opp, overrides)
+    tr = trim(cl, opp)
+    if not tr.admissible:
+        raise InputError(no_equilibrium_reason(cl, opp, tr))
+    sys = _named(cl, tr, *_matrices(cl, tr, np.ones(4)),
+                 name=f"{cl.controller.name}_{opp.name}")
+    return LinearModel(closed_loop=cl, op=opp, trim=tr, sys=sys)
+
+
+def _closed_loop(controller, op: OperatingPoint, overrides: dict) -> ClosedLoop:
+    """The loop a name or a controller object with ``overrides`` makes (the one place the
+    linear analyses resolve names)."""
     from ..sim.api import check_model_overrides, prepare
     # What prepare would accept and this model ignore (a simulator setting, a held wind or
     # noise, a release in time) is refused: the model is the continuous loop's Jacobian at
@@ -248,16 +273,9 @@ def linear_model(controller="ladrc", op="hover", **overrides) -> LinearModel:
     check_model_overrides(overrides, "linearize", {
         "drop_time": "the loop is linearised at a fixed load (load_mass), not along a run",
         "release": "the loop is linearised at a fixed load (load_mass), not along a run"})
-    opp = operating_point(op)
-    if opp.load_mass is not None:
-        overrides.setdefault("load_mass", opp.load_mass)
-    cl = prepare(1, controller, **overrides).closed_loop
-    tr = trim(cl, opp)
-    if not tr.admissible:
-        raise InputError(no_equilibrium_reason(cl, opp, tr))
-    sys = _named(cl, tr, *_matrices(cl, tr, np.ones(4)),
-                 name=f"{cl.controller.name}_{opp.name}")
-    return LinearModel(closed_loop=cl, op=opp, trim=tr, sys=sys)
+    if op.load_mass is not None:
+        overrides = {"load_mass": op.load_mass} | overrides
+    return prepare(1, controller, **overrides).closed_loop
 
 
 def linearize(controller="ladrc", op="hover", **overrides) -> control.StateSpace:
@@ -644,57 +662,159 @@ def margins(L) -> dict:
             "phase_crossover_rad_s": _finite(wpc), "ms": float(1.0 / sm) if sm else None}
 
 
-def analyse(controller="ladrc", op="hover", ts: float | None = None,
-            discretization: str = "euler", progress=None, **overrides) -> dict:
-    """Linearise and analyse every channel; a plain-data dict (the CLI's ``--json``).
+@dataclass(frozen=True)
+class SampledChannel:
+    """A channel's sampled-data figures at ``ts`` (:func:`analyse` with ``ts``)."""
 
-    With ``ts``, each channel also carries the sampled-data figures: ``ts``, ``discrete``
-    (the margins of the discrete loop broken at the plant input, and the spectral radius of
-    the whole sampled loop) and, for a controller with the ``tuning`` capability,
-    ``max_stable_w0_ts`` (that channel's w0 varied at its own w0/wc and b0; None: no limit
-    within the allowed bandwidths) with ``max_stable_w0_ts_search``
-    (:class:`SampledLimit` as a dict: the status, the bracket searched, ratio and b0) -- or
-    ``max_stable_w0_ts_not_found`` with the reason, when the search meets a point where the
-    parameter states act on the loop. ``progress(line)``, if given, is called as each
-    channel's limit search (a bisection of at most 24 spectral radii) starts.
+    ts: float                          # s
+    discrete: dict                     # margins of the discrete loop broken at the plant
+                                       # input, and the whole sampled loop's spectral radius
+    limit: "SampledLimit | None" = None   # the w0 Ts limit (a controller with ``tuning``)
+    limit_not_found: str | None = None    # why the limit search stopped, when it did
+    searched: bool = False             # the limit was searched (the tuning capability)
+
+    def as_dict(self) -> dict:
+        """The channel's keys ``analyse`` has always added: ts, the limit, discrete."""
+        out: dict[str, Any] = {"ts": self.ts}
+        if self.limit_not_found is not None:
+            out["max_stable_w0_ts_not_found"] = self.limit_not_found
+        elif self.searched and self.limit is not None:
+            out["max_stable_w0_ts"] = self.limit.w0_ts
+            out["max_stable_w0_ts_search"] = self.limit.as_dict()
+        out["discrete"] = self.discrete
+        return out
+
+
+@dataclass(frozen=True)
+class LinearAnalysis:
+    """What :func:`analyse` finds: the trim, the whole loop's poles and every channel's
+    figures (:class:`ChannelAnalysis`), and with ``ts`` the sampled-data ones
+    (:class:`SampledChannel`). SI units, angles in radians except where a name says deg.
+
+    ``as_dict()`` is the plain data the CLI's ``--json`` prints. Reading it like that dict
+    (``result["stable"]``) still works, for one release (CHANGELOG.md); use the attributes.
+    """
+
+    controller: str
+    kinematics: str
+    allocation: str
+    op: OperatingPoint
+    vehicle: dict                      # the vehicle's fields (VehicleParams)
+    trim_residual: float
+    trim_lifts: list                   # N, the four commanded lifts at the trim
+    closed_loop_poles: list            # (real, imag) pairs, 1/s
+    stable: bool
+    max_real_part: float               # 1/s
+    parameter_states_set_aside: int    # their neutral modes, left out of the poles above
+    parameter_modes_max_real_part: float | None
+    channels: dict                     # channel -> ChannelAnalysis
+    ts: float | None = None            # s; the rest below is None without it
+    discretization: str | None = None
+    fixed_point_residual: float | None = None
+    spectral_radius: float | None = None
+    sampled: dict | None = None        # channel -> SampledChannel
+    model: LinearModel | None = field(default=None, repr=False, compare=False)
+
+    def as_dict(self) -> dict:
+        out: dict[str, Any] = {"controller": self.controller, "kinematics": self.kinematics,
+               "allocation": self.allocation, "op": asdict(self.op), "vehicle": self.vehicle,
+               "trim_residual": self.trim_residual, "trim_lifts": self.trim_lifts,
+               "closed_loop_poles": self.closed_loop_poles, "stable": self.stable,
+               "max_real_part": self.max_real_part,
+               "parameter_states_set_aside": self.parameter_states_set_aside,
+               "parameter_modes_max_real_part": self.parameter_modes_max_real_part,
+               "channels": {ch: c.as_dict() for ch, c in self.channels.items()}}
+        if self.ts is not None:
+            out |= {"ts": self.ts, "discretization": self.discretization,
+                    "fixed_point_residual": self.fixed_point_residual,
+                    "spectral_radius": self.spectral_radius}
+            for ch, sc in (self.sampled or {}).items():
+                out["channels"][ch] |= sc.as_dict()
+        return out
+
+    def __getitem__(self, key: str):
+        # the dict analyse() returned before 0.2 (read-only, for one release)
+        return self.as_dict()[key]
+
+    def __repr__(self) -> str:
+        op = self.op
+        lines = [f"LinearAnalysis: {self.controller} at {op.name!r} (z {op.z:g} m, roll "
+                 f"{math.degrees(op.phi):g} deg, pitch {math.degrees(op.theta):g} deg, yaw "
+                 f"{math.degrees(op.psi):g} deg); kinematics {self.kinematics}, allocation "
+                 f"{self.allocation}",
+                 f"  whole loop {'stable' if self.stable else 'UNSTABLE'}, largest real part "
+                 f"{self.max_real_part:.4g} 1/s; trim residual {self.trim_residual:.2g}"]
+        for ch, c in self.channels.items():
+            pm = "n/a" if c.phase_margin_deg is None else f"{c.phase_margin_deg:.3g} deg"
+            gm = "inf" if c.gain_margin is None else f"{c.gain_margin:.3g}"
+            bw = "n/a" if c.bandwidth_rad_s is None else f"{c.bandwidth_rad_s:.3g} rad/s"
+            line = f"    {ch:<6} PM {pm}, GM {gm}, bandwidth {bw}"
+            sc = (self.sampled or {}).get(ch)
+            if sc is not None and sc.limit is not None:
+                line += f", max w0 Ts {sc.limit.cell()}"
+            lines.append(line)
+        if self.ts is not None:
+            lines.append(f"  sampled at ts {self.ts:g} s ({self.discretization}): spectral "
+                         f"radius {self.spectral_radius:.4g}")
+        return "\n".join(lines)
+
+
+def analyse(controller="ladrc", op="hover", ts: float | None = None,
+            discretization: str = "euler", progress=None, **overrides) -> LinearAnalysis:
+    """Linearise and analyse every channel (:class:`LinearAnalysis`; ``.as_dict()`` is the
+    CLI's ``--json``).
+
+    ``controller``: a name, a controller object (with overrides as in
+    :func:`quadadrc.simulate`) or a ``ClosedLoop``; the loop is built once and every figure
+    below comes from it. With ``ts``, each channel also carries the sampled-data figures
+    (:class:`SampledChannel`): the margins of the discrete loop broken at the plant input,
+    the spectral radius of the whole sampled loop and, for a controller with the ``tuning``
+    capability, the w0 Ts limit (:class:`SampledLimit`: that channel's w0 varied at its own
+    w0/wc and b0; ``w0_ts`` None: no limit within the allowed bandwidths) -- or the reason
+    when the search meets a point where the parameter states act on the loop.
+    ``progress(line)``, if given, is called as each channel's limit search (a bisection of at
+    most 24 spectral radii) starts.
+
+    Examples
+    --------
+    >>> a = analyse("ladrc")
+    >>> a.stable, round(a.channels["phi"].phase_margin_deg, 1)
+    (True, 41.4)
     """
     lm = linear_model(controller, op, **overrides)
     lp = lm.loop_poles()
     cl = lm.closed_loop
     assert lm.trim.lifts is not None      # linear_model() returns admissible trims only
-    out = {"controller": cl.controller.name, "kinematics": cl.vehicle.kinematics,
-           "allocation": cl.controller.allocation, "op": asdict(lm.op),
-           "vehicle": asdict(cl.vehicle),
-           "trim_residual": lm.trim.residual, "trim_lifts": lm.trim.lifts.tolist(),
-           "closed_loop_poles": lp.pairs(), "stable": lp.stable,
-           "max_real_part": lp.max_real,
-           "parameter_states_set_aside": lp.parameter_states_set_aside,
-           "parameter_modes_max_real_part": lp.parameter_max_real,
-           "channels": {ch: analyse_channel(lm, ch).as_dict() for ch in CHANNELS}}
+    fixed: dict[str, Any] = {}
     if ts is not None:
-        dm = discrete_model(controller, op, ts, discretization, **overrides)
+        dm = discrete_model(lm, ts=ts, discretization=discretization)
         rho = dm.spectral_radius()
-        out |= {"ts": ts, "discretization": discretization, "fixed_point_residual": dm.residual,
-                "spectral_radius": rho}
         # The limit varies the LESO bandwidth: only for a controller with per-channel w0, wc
-        # (the tuning capability); the key is left out for the others.
+        # (the tuning capability).
         vary = has_capability(cl.controller, "tuning")
+        sampled = {}
         for ch in CHANNELS:
-            c = out["channels"][ch]
-            c["ts"] = ts
+            lim, why = None, None
             if vary:
                 if progress is not None:
                     progress(f"max w0 Ts of {ch} (bisection on the spectral radius)")
                 try:
-                    lim = sampled_limit(controller, ch, ts, discretization, op=op,
-                                        **overrides)
+                    lim = sampled_limit(cl, ch, ts, discretization, op=lm.op)
                 except ParameterModesActive as exc:     # e.g. bp-ladrc at a faster LESO
-                    c["max_stable_w0_ts_not_found"] = f"{exc} (at a trial bandwidth)"
-                else:
-                    c["max_stable_w0_ts"] = lim.w0_ts
-                    c["max_stable_w0_ts_search"] = lim.as_dict()
-            c["discrete"] = margins(dm.loop(ch)) | {"spectral_radius": rho}
-    return out
+                    why = f"{exc} (at a trial bandwidth)"
+            sampled[ch] = SampledChannel(ts=ts, discrete=margins(dm.loop(ch))
+                                         | {"spectral_radius": rho}, limit=lim,
+                                         limit_not_found=why, searched=vary)
+        fixed = {"ts": ts, "discretization": discretization,
+                 "fixed_point_residual": dm.residual, "spectral_radius": rho, "sampled": sampled}
+    return LinearAnalysis(
+        controller=cl.controller.name, kinematics=cl.vehicle.kinematics,
+        allocation=cl.controller.allocation, op=lm.op, vehicle=asdict(cl.vehicle),
+        trim_residual=lm.trim.residual, trim_lifts=lm.trim.lifts.tolist(),
+        closed_loop_poles=lp.pairs(), stable=lp.stable, max_real_part=lp.max_real,
+        parameter_states_set_aside=lp.parameter_states_set_aside,
+        parameter_modes_max_real_part=lp.parameter_max_real,
+        channels={ch: analyse_channel(lm, ch) for ch in CHANNELS}, model=lm, **fixed)
 
 
 # ---- sampled-data (discrete-time) analysis: the paper's Remark 3 ---------------------------
@@ -754,9 +874,14 @@ class DiscreteModel:
 
 def discrete_model(controller="ladrc", op="hover", ts: float = 0.01,
                    discretization: str = "euler", **overrides) -> DiscreteModel:
-    """Trim, then find the fixed point of the sampled-data step and linearise it."""
+    """Trim, then find the fixed point of the sampled-data step and linearise it.
+
+    ``controller``: a :class:`LinearModel` (its trim is used), a ``ClosedLoop``, or a name or
+    controller object with overrides (:func:`linear_model`).
+    """
     from ..sim.sampled import sampled_step
-    lm = linear_model(controller, op, **overrides)
+    lm = (controller if isinstance(controller, LinearModel) and not overrides
+          else linear_model(controller, op, **overrides))
     cl = lm.closed_loop
     S = sampled_step(cl, ts, discretization)
     x = lm.trim.x.copy()
@@ -818,8 +943,9 @@ def sampled_limit(controller="ladrc", ch: str = "phi", ts: float = 0.01,
 
     Parameters
     ----------
-    controller : str or Controller
-        A controller with the ``tuning`` capability (per-channel w0, wc, b0).
+    controller : str, Controller or ClosedLoop
+        A controller with the ``tuning`` capability (per-channel w0, wc, b0), or a closed
+        loop of one (its own tuning is the one varied from).
     ch : str
         The channel whose observer bandwidth is varied.
     ts : float
@@ -843,14 +969,23 @@ def sampled_limit(controller="ladrc", ch: str = "phi", ts: float = 0.01,
     from ..controllers import ChannelTuning
     from ..sim.api import with_tuning
     from ..validation import RANGES, checked, integer, number
-    require(controller, "tuning", "the sampled-data stability limit (max w0 Ts, varying w0)")
+    what = "the sampled-data stability limit (max w0 Ts, varying w0)"
+    require(controller.controller if isinstance(controller, ClosedLoop) else controller,
+            "tuning", what)
     if ch not in CHANNELS:
         raise InputError(f"ch = {ch!r} is not a channel; allowed: " + ", ".join(CHANNELS))
     ts = checked("ts", ts)
     iters = integer("iters", iters, 1, 200)
-    overrides = with_tuning(overrides)          # the trial tuning replaces the file's channel
-    # Any: tuning() is an optional capability (required above), not in the Controller protocol.
-    ctrl: Any = linear_model(controller, op, **overrides).closed_loop.controller
+    opp = operating_point(op)
+    # The loop is resolved once (a tuning file read into its channels); each trial is that
+    # loop's own controller with channel ch's tuning replaced (the rebuild capability).
+    cl = (controller if isinstance(controller, ClosedLoop)
+          else _closed_loop(controller, opp, with_tuning(overrides)))
+    if isinstance(controller, ClosedLoop) and (overrides or opp.load_mass is not None):
+        linear_model(controller, opp, **overrides)      # refuses, naming what was given
+    # Any: tuning() and rebuild() are optional capabilities, not in the Controller protocol.
+    ctrl: Any = cl.controller
+    require(ctrl, "rebuild", what)
     own: ChannelTuning = ctrl.tuning(ch)
     ratio = own.w0 / own.wc if ratio is None else number("ratio", ratio, 0.0, None,
                                                          lo_open=True)
@@ -867,8 +1002,9 @@ def sampled_limit(controller="ladrc", ch: str = "phi", ts: float = 0.01,
         n += 1
         w0 = w0ts / ts
         t = ChannelTuning(w0=w0, wc=w0 / ratio, b0=own.b0)
-        return discrete_model(controller, op, ts, discretization, **(overrides | {ch: t})
-                              ).spectral_radius()
+        trial = build_closed_loop(cl.vehicle, ctrl.rebuild(**{ch: t}), cl.reference,
+                                  x0_plant=cl.x0[:cl.n_plant])
+        return discrete_model(trial, opp, ts, discretization).spectral_radius()
 
     def result(value, status, width):
         return SampledLimit(channel=ch, ts=ts, discretization=discretization, ratio=ratio,

@@ -288,10 +288,10 @@ def tune_from_specs(specs: dict, controller: str = "ladrc", check: bool = True,
     tuned = {ch: ChannelTuning(w0=d.w0, wc=d.wc, b0=d.b0) for ch, d in designs.items()}
     from .linear import analyse
     lin = analyse(controller, "hover", **(model | tuned))
-    pm = {ch: lin["channels"][ch]["phase_margin_deg"] for ch in designs}
+    pm = {ch: lin.channels[ch].phase_margin_deg for ch in designs}
     sim = simulated_settling(controller, tuned, list(designs), **overrides) if check else {}
     return SpecTuning(controller, {ch: dict(v) for ch, v in specs.items()}, designs, pm, sim,
-                      lin["vehicle"])
+                      lin.vehicle)
 
 
 def simulated_settling(controller: str, tuned: dict, channels, **overrides) -> dict:

@@ -181,11 +181,11 @@ def main() -> None:
     print("3. linearised at hover")
     from quadadrc.analysis.linear import analyse
     res = analyse(pid, "hover")
-    print(f"   whole loop stable: {res['stable']} (largest real part "
-          f"{res['max_real_part']:.3f} 1/s)")
-    for ch, c in res["channels"].items():
-        print(f"   {ch:<6} phase margin {c['phase_margin_deg']:.1f} deg, gain margin "
-              f"{c['gain_margin_db']:.1f} dB, crossover {c['gain_crossover_rad_s']:.2f} rad/s")
+    print(f"   whole loop stable: {res.stable} (largest real part "
+          f"{res.max_real_part:.3f} 1/s)")
+    for ch, c in res.channels.items():
+        print(f"   {ch:<6} phase margin {c.phase_margin_deg:.1f} deg, gain margin "
+              f"{c.gain_margin_db:.1f} dB, crossover {c.gain_crossover_rad_s:.2f} rad/s")
 
     print("4. a campaign over the load on board")
     run = quadadrc.campaign({"name": "pid-load", "controller": "pid",

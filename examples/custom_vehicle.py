@@ -50,10 +50,10 @@ def main() -> None:
     lifts = lm.trim.lifts
     assert np.allclose(lifts, v.total_mass * v.g / 4.0, rtol=1e-9), lifts
     res = analyse("ladrc", "hover", vehicle=v, mass=v.total_mass)
-    assert res["stable"]
+    assert res.stable
     print(f"hover: lifts {lifts[0]:.4f} N each (m g / 4 = {v.total_mass * v.g / 4:.4f} N); "
-          "phase margins " + ", ".join(f"{ch} {c['phase_margin_deg']:.1f}"
-                                      for ch, c in res["channels"].items()) + " deg")
+          "phase margins " + ", ".join(f"{ch} {c.phase_margin_deg:.1f}"
+                                      for ch, c in res.channels.items()) + " deg")
 
     # Tune from specifications for this vehicle (the default bandwidths are the paper's).
     specs = {ch: {"settling_time": 1.5, "phase_margin_deg": 45.0} for ch in ("z", "phi", "theta")}

@@ -167,3 +167,40 @@ def test_cli_linearize_ts_at_1khz_and_with_a_tuning_file(tmp_path, capsys):
                  "--json"]) == 0
     search = json.loads(capsys.readouterr().out)["channels"]["phi"]["max_stable_w0_ts_search"]
     assert search["ratio"] == pytest.approx(10.0) and search["b0"] == pytest.approx(0.3)
+
+
+@pytest.mark.parametrize("ts", [0.01, 0.1])
+def test_a_controller_object_s_own_tuning_is_the_one_searched(tmp_path, ts):
+    """The same tuning (roll at ratio 10, b0 0.3) given as a controller object, as its closed
+    loop and as a tuning file: one limit, the Jury test's, and analyse reports it too."""
+    import quadadrc
+    from quadadrc.controllers import ChannelTuning
+    from quadadrc.sim.api import prepare
+    tuned = {ch: ChannelTuning(**v) for ch, v in TUNING["channels"].items()}
+    obj = quadadrc.controller("ladrc", **tuned)
+    (tmp_path / "t.json").write_text(json.dumps(TUNING))
+    cl = prepare(1, obj, drag=0.0).closed_loop
+    by_object = sampled_limit(obj, "phi", ts, "euler", drag=0.0)
+    by_loop = sampled_limit(cl, "phi", ts, "euler")
+    by_file = sampled_limit("ladrc", "phi", ts, "euler", drag=0.0, tuning=str(tmp_path / "t.json"))
+    assert by_object == by_loop == by_file
+    assert by_object.ratio == pytest.approx(10.0) and by_object.b0 == pytest.approx(0.3)
+    status, expected = _jury_limit(10.0, 0.15 / 0.3, "euler", *by_object.searched)
+    assert by_object.status == status == "found"
+    assert by_object.w0_ts == pytest.approx(expected, abs=by_object.resolution + 1e-6)
+    a = analyse(cl, ts=ts)
+    assert a.sampled["phi"].limit == by_loop
+    assert a["channels"]["phi"]["max_stable_w0_ts"] == by_loop.w0_ts     # the dict form
+
+
+def test_a_closed_loop_is_analysed_as_built_and_refuses_overrides():
+    from quadadrc.analysis.linear import LinearAnalysis, linear_model
+    from quadadrc.sim.api import prepare
+    from quadadrc.validation import InputError
+    cl = prepare(1, "ladrc", load_mass=2.0).closed_loop
+    a = analyse(cl)
+    assert isinstance(a, LinearAnalysis) and a.vehicle["load_mass"] == 2.0
+    assert a.as_dict() == json.loads(json.dumps(analyse("ladrc", load_mass=2.0).as_dict()))
+    assert "ladrc at 'hover'" in repr(a) and len(repr(a).splitlines()) < 10
+    with pytest.raises(InputError, match="load_mass given with a ClosedLoop"):
+        linear_model(cl, load_mass=3.0)

@@ -117,8 +117,8 @@ def section_linear(ctx: ReportContext) -> Section:
     zoh_wc = [x / k for x, k in zip(limits["zoh"], ratios, strict=True) if x is not None]
     euler_max = max(x for x in limits["euler"] if x is not None)
     # The paper's model at the Case-1 attitude against hover (LADRC, every channel)
-    c1 = analyse("ladrc", "case1-final")["channels"]
-    c1_dpm = max(abs(c1[ch]["phase_margin_deg"] - margins[ch]["phase_margin_deg"])
+    c1 = analyse("ladrc", "case1-final").channels
+    c1_dpm = max(abs(c1[ch].phase_margin_deg - margins[ch]["phase_margin_deg"])
                  for ch in CHANNELS)
     ds_z = an[("dsadrc", "z")]
     return Section("Linear analysis at hover", [

@@ -26,7 +26,7 @@ def section_spec_tuning(ctx: ReportContext) -> Section:
 
     res = tune_from_specs(SPECS, "ladrc")
     ctx.out.write_text("data/spec_tuning/tuning.json", json.dumps(res.as_dict(), indent=2))
-    base = analyse("ladrc", "hover")["channels"]
+    base = analyse("ladrc", "hover").channels
     base_ts = simulated_settling("ladrc", {}, CHANNELS)
     rows = []
     for ch in CHANNELS:
@@ -35,8 +35,8 @@ def section_spec_tuning(ctx: ReportContext) -> Section:
         rows.append([CHANNEL_LABELS[ch][0], fmt(sp_["settling_time"]),
                      fmt(sp_["phase_margin_deg"]), fmt(dsg.w0), fmt(dsg.wc), fmt(dsg.b0),
                      fmt(dsg.phase_margin_deg), fmt(res.linear_pm_deg[ch]),
-                     fmt(res.simulated_settling[ch]), fmt(base[ch]["w0"]),
-                     fmt(base[ch]["wc"]), fmt(base[ch]["phase_margin_deg"]),
+                     fmt(res.simulated_settling[ch]), fmt(base[ch].w0),
+                     fmt(base[ch].wc), fmt(base[ch].phase_margin_deg),
                      fmt(base_ts[ch])])
     worst_pm = max(abs(res.linear_pm_deg[ch] - SPECS[ch]["phase_margin_deg"])
                    for ch in CHANNELS)

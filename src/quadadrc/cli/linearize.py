@@ -121,7 +121,7 @@ def run(a) -> int:
         sys.stderr.write(f"linearize: {line} ...\n")
         sys.stderr.flush()
     res = analyse(a.controller, op, ts=a.ts, discretization=a.discretization,
-                  progress=say, **(kw | _physics(a)))
+                  progress=say, **(kw | _physics(a))).as_dict()
     if a.json:
         print(json.dumps(res, indent=2))
         return 0
