@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
+from typing import Any, ClassVar
 
 import casadi as ca
 import control
@@ -23,7 +24,8 @@ from ..validation import InputError, checked
 
 __all__ = ["Region", "SETTINGS", "LyapunovGraph", "exact_observer_graph", "full_graph",
            "check", "lyapunov", "sample", "evaluate", "quadratic", "samples_needed",
-           "printed_law_terms"]
+           "printed_law_terms", "LyapunovCheck", "WorstSample", "UnsaturatedSummary",
+           "SampleBound", "QuadraticLyapunov"]
 
 SETTINGS = ("exact-observer", "full")
 TOLERANCE = 1e-9          # absolute + relative slack of the claimed bound (round-off)
@@ -67,6 +69,327 @@ def samples_needed(eps: float, beta: float) -> int:
     """N >= ln(1/beta)/eps: with N passing i.i.d. samples, the violation probability is below
     eps with confidence 1 - beta."""
     return int(math.ceil(math.log(1.0 / beta) / eps))
+
+
+class _DictView:
+    """Read access by the old dict's keys, for one release (the transitional form).
+
+    ``res["worst"]`` is ``res.as_dict()["worst"]`` (plain data: nested results come back as
+    dicts); ``get``, ``keys``, ``in`` and iteration follow that dict too, so ``dict(res)``
+    is ``res.as_dict()``. New code reads the attributes (``res.worst.vdot``) and calls
+    ``as_dict()`` for JSON; the item access goes in the release after next.
+    """
+
+    def as_dict(self) -> dict[str, Any]:          # pragma: no cover - every subclass has one
+        raise NotImplementedError
+
+    def __getitem__(self, key: str) -> Any:
+        return self.as_dict()[key]
+
+    def get(self, key: str, default: Any = None) -> Any:
+        return self.as_dict().get(key, default)
+
+    def keys(self):
+        return self.as_dict().keys()
+
+    def __contains__(self, key: object) -> bool:
+        return key in self.as_dict()
+
+    def __iter__(self):
+        return iter(self.as_dict())
+
+
+@dataclass(frozen=True)
+class WorstSample(_DictView):
+    """The sample with the largest claim margin V' - bound (the worst for the claim).
+
+    Examples
+    --------
+    >>> w = WorstSample({"z": 6.1}, true_mass=8.0, vdot=-1.5, claim_margin=2e-13, V=3.0)
+    >>> w.as_dict()
+    {'state': {'z': 6.1}, 'true_mass': 8.0, 'vdot': -1.5, 'claim_margin': 2e-13, 'V': 3.0}
+    >>> w
+    WorstSample(vdot=-1.5, claim_margin=2e-13, V=3, true_mass=8; 1 states, outputs z=6.1)
+    """
+
+    state: dict[str, float]   # state name -> value (SI units; angles in rad, rates in rad/s)
+    true_mass: float          # kg, the plant's mass at that sample
+    vdot: float               # V' (units of V per s)
+    claim_margin: float       # V' minus the claimed bound -sum mu sigma^2: > 0 violates it
+    V: float                  # V of Eq. 46 there
+
+    def as_dict(self) -> dict[str, Any]:
+        """The old ``"worst"`` dict: state, true_mass, vdot, claim_margin, V."""
+        return {"state": dict(self.state), "true_mass": self.true_mass, "vdot": self.vdot,
+                "claim_margin": self.claim_margin, "V": self.V}
+
+    def __repr__(self) -> str:
+        outs = ", ".join(f"{n}={self.state[n]:.4g}" for n in CHANNELS if n in self.state)
+        return (f"WorstSample(vdot={self.vdot:.4g}, claim_margin={self.claim_margin:.4g}, "
+                f"V={self.V:.4g}, true_mass={self.true_mass:g}; {len(self.state)} states, "
+                f"outputs {outs})")
+
+
+@dataclass(frozen=True)
+class UnsaturatedSummary(_DictView):
+    """The samples whose commanded lifts stay in [0, lift_max] (the proof assumes the command
+    reaches the plant). The fractions and the margin are None when there is no such sample
+    (they stay in ``as_dict()`` as ``null``).
+
+    Examples
+    --------
+    >>> UnsaturatedSummary(0, None, None, None).as_dict()["fraction_claim_holds"] is None
+    True
+    """
+
+    samples: int                                # how many of the samples are unsaturated
+    fraction_vdot_nonpositive: float | None     # of those, with V' <= 0 (within tolerance)
+    fraction_claim_holds: float | None          # of those, with V' <= -sum mu sigma^2
+    worst_claim_margin: float | None            # their largest V' - bound (> 0: violated)
+
+    def as_dict(self) -> dict[str, Any]:
+        """The old ``"unsaturated"`` dict (every key always there)."""
+        return {"samples": self.samples,
+                "fraction_vdot_nonpositive": self.fraction_vdot_nonpositive,
+                "fraction_claim_holds": self.fraction_claim_holds,
+                "worst_claim_margin": self.worst_claim_margin}
+
+
+@dataclass(frozen=True)
+class SampleBound(_DictView):
+    """N >= ln(1/beta)/eps passing samples bound the violation probability by ``eps`` at
+    confidence 1 - ``beta`` (:func:`samples_needed`).
+
+    Examples
+    --------
+    >>> SampleBound(1e-3, 1e-3, samples_needed(1e-3, 1e-3)).as_dict()
+    {'eps': 0.001, 'beta': 0.001, 'N': 6908}
+    """
+
+    eps: float      # violation probability bounded
+    beta: float     # 1 - confidence
+    N: int          # passing samples needed
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"eps": self.eps, "beta": self.beta, "N": self.N}
+
+
+@dataclass(frozen=True)
+class LyapunovCheck(_DictView):
+    """The result of :func:`check` (and of :func:`lyapunov`, ``quadadrc.lyapunov``): the
+    paper's claim V' <= -sum mu sigma^2 sampled in one setting. Sampled, not certified.
+
+    Every field is always there; ``as_dict()`` is the plain data ``quadadrc lyapunov
+    --json`` prints (with the quadratic function under ``"quadratic"``). Reading it as
+    ``res["fraction_claim_holds"]`` (the old dict's keys) still works for one release.
+
+    Examples
+    --------
+    >>> r = check("exact-observer", samples=100, masses=(8.0,))
+    >>> r.holds, r.violations, r.samples, r.worst.true_mass
+    (True, 0, 100, 8.0)
+    >>> r["fraction_claim_holds"] == r.fraction_claim_holds    # transitional dict access
+    True
+    >>> print(r)                                                # doctest: +ELLIPSIS
+    LyapunovCheck: exact-observer setting, bp-aladrc, sampled, not certified
+      kinematics paper, allocation paper; 100 samples (uniform in the box ..., seed 0)
+      ...
+      verdict: the claim holds on every sample
+    """
+
+    setting: str                # "exact-observer" (the proof's) or "full" (as simulated)
+    samples: int                # samples evaluated (outside the excluded radius)
+    seed: int                   # seeds numpy's PCG64
+    controller: str             # the controller's name
+    kinematics: str             # the plant's: "paper" or "rigid-body"
+    allocation: str             # the controller's: "paper" or "decoupled"
+    vehicle: VehicleParams      # the vehicle checked (with those kinematics)
+    region: Region              # the sampling region's half-widths (m, rad, m/s, rad/s, ...)
+    true_masses_kg: tuple       # kg: the true mass's values, an equal share of samples each
+    gain_bounds: tuple[float, float]          # adapted gains' range, x nominal
+    mass_estimate_kg: tuple[float, float]     # kg: the mass estimate's range
+    fraction_vdot_nonpositive: float          # of the samples, with V' <= 0
+    fraction_claim_holds: float               # of the samples, with V' <= -sum mu sigma^2
+    tolerance: float            # slack: tolerance * (1 + |bound| + |V'|)
+    worst: WorstSample          # the sample with the largest claim margin
+    certified_level: float      # largest c with every sample of V <= c passing
+    fraction_saturated: float   # of the samples, with a commanded lift outside [0, lift_max]
+    unsaturated: UnsaturatedSummary
+    samples_needed: SampleBound
+    w0_scale: float = 1.0       # the observers' bandwidths times this (full setting)
+
+    label: ClassVar[str] = "sampled, not certified"
+    certified_level_note: ClassVar[str] = (
+        "largest c with every sample of V <= c passing (no violation: the largest V sampled)")
+
+    @property
+    def sampler(self) -> str:
+        """How the samples were drawn."""
+        return f"uniform in the {self.region.kind} (numpy PCG64)"
+
+    @property
+    def excluded_radius(self) -> float:
+        """Normalised radius around the equilibrium left out of the samples."""
+        return self.region.excluded
+
+    @property
+    def violations(self) -> int:
+        """How many samples violate the claim (beyond the tolerance)."""
+        return int(round(self.samples * (1.0 - self.fraction_claim_holds)))
+
+    @property
+    def holds(self) -> bool:
+        """Whether the claim holds on every sample (sampled, not certified)."""
+        return self.violations == 0
+
+    @property
+    def verdict(self) -> str:
+        """One line: the claim holds on every sample, or on how many it fails."""
+        if self.holds:
+            return "the claim holds on every sample"
+        return f"the claim fails on {self.violations} of {self.samples} samples"
+
+    def as_dict(self) -> dict[str, Any]:
+        """The plain data (JSON-serialisable) that :func:`check` returned as a dict before
+        this class: the same keys in the same order (``quadadrc lyapunov --json``)."""
+        lo, hi = self.gain_bounds
+        return {
+            "setting": self.setting, "samples": self.samples, "seed": self.seed,
+            "controller": self.controller, "kinematics": self.kinematics,
+            "allocation": self.allocation, "vehicle": asdict(self.vehicle),
+            "region": asdict(self.region) | {"true_mass_kg": list(self.true_masses_kg),
+                                             "gains": f"[{lo:g}, {hi:g}] x nominal",
+                                             "mass_estimate_kg": list(self.mass_estimate_kg)},
+            "sampler": self.sampler,
+            "excluded_radius": self.excluded_radius,
+            "fraction_vdot_nonpositive": self.fraction_vdot_nonpositive,
+            "fraction_claim_holds": self.fraction_claim_holds,
+            "tolerance": self.tolerance,
+            "worst": self.worst.as_dict(),
+            "certified_level": self.certified_level,
+            "fraction_saturated": self.fraction_saturated,
+            "unsaturated": self.unsaturated.as_dict(),
+            "certified_level_note": self.certified_level_note,
+            "label": self.label,
+            "samples_needed": self.samples_needed.as_dict(),
+            "w0_scale": self.w0_scale,
+        }
+
+    def __repr__(self) -> str:
+        w, u = self.worst, self.unsaturated
+        masses = f"{min(self.true_masses_kg):g}-{max(self.true_masses_kg):g} kg" \
+            if len(self.true_masses_kg) > 1 else f"{self.true_masses_kg[0]:g} kg"
+        lines = [
+            f"LyapunovCheck: {self.setting} setting, {self.controller}, {self.label}",
+            f"  kinematics {self.kinematics}, allocation {self.allocation}; {self.samples} "
+            f"samples ({self.sampler}, seed {self.seed})",
+            f"  true mass {masses}, {100 * self.fraction_saturated:.1f} % of the samples "
+            "saturate a rotor",
+            f"  V' <= -sum mu sigma^2 (tolerance {self.tolerance:g}) on "
+            f"{100 * self.fraction_claim_holds:.2f} % ({self.violations} violations); "
+            f"V' <= 0 on {100 * self.fraction_vdot_nonpositive:.2f} %",
+            ("  unsaturated: none" if u.fraction_claim_holds is None else
+             f"  unsaturated ({u.samples} samples): claim on {100 * u.fraction_claim_holds:.2f}"
+             f" %, V' <= 0 on {100 * (u.fraction_vdot_nonpositive or 0.0):.2f} %, worst margin "
+             f"{u.worst_claim_margin:.4g}"),
+            f"  worst sample: V' = {w.vdot:.4g}, claim margin {w.claim_margin:.4g}, "
+            f"V = {w.V:.4g}, true mass {w.true_mass:g} kg",
+            f"  every sample with V <= {self.certified_level:.4g} passes",
+            f"  verdict: {self.verdict}",
+        ]
+        return "\n".join(lines)
+
+
+@dataclass(frozen=True, eq=False)
+class QuadraticLyapunov(_DictView):
+    """The result of :func:`quadratic`: a quadratic Lyapunov function x^T P x of the
+    linearised loop and a sampled region-of-attraction estimate (sampled, not certified).
+
+    When the linearised loop is not asymptotically stable no such P exists (``exists`` is
+    False): the fields from ``A`` on are None then, and ``as_dict()`` leaves their keys out,
+    as :func:`quadratic`'s dict always did. ``q["P"]`` (the old dict's keys, and
+    ``q["_plane_phi_theta"]``) still works for one release.
+
+    Examples
+    --------
+    >>> q = quadratic(samples=100)
+    >>> q.exists, q.P.shape == (len(q.state_names),) * 2, q.P_min_eig > 0
+    (True, True, True)
+    >>> sorted(q.roa_largest_error_deg)
+    ['phi', 'psi', 'theta', 'z']
+    """
+
+    controller: str                  # the controller's name
+    op: str                          # the operating point's name ("hover", ...)
+    state_names: tuple[str, ...]     # the loop states kept in A (parameter states set aside)
+    kinematics: str                  # the plant's
+    allocation: str                  # the controller's
+    vehicle: VehicleParams
+    exists: bool                     # whether the linearised loop is asymptotically stable
+    max_real_part: float             # 1/s, the largest real part of A's eigenvalues
+    A: np.ndarray | None = None      # n x n, the linearised loop (SI units, rad)
+    P: np.ndarray | None = None      # n x n, solves A^T P + P A = -Q
+    Q: np.ndarray | None = None      # n x n, diagonal: 1 / (physical size)^2
+    lyap_residual_relative: float | None = None   # max |A^T P + P A + Q| / max |Q|
+    P_min_eig: float | None = None                # smallest eigenvalue of P (> 0)
+    roa_level: float | None = None   # c: the estimate is x^T P x <= c (x from the equilibrium)
+    roa_samples: int | None = None   # samples of the nonlinear V_P' behind roa_level
+    # output -> the largest error in it alone inside the estimate (m for z, rad for angles)
+    roa_largest_error: dict[str, float] | None = None
+    # the roll-pitch plane for the figure: (grid points (k x 2, rad), V_P' < 0 there (k,),
+    # P's 2 x 2 block); not in as_dict()
+    plane_phi_theta: tuple | None = field(default=None, repr=False)
+
+    @property
+    def roa_largest_error_deg(self) -> dict[str, float] | None:
+        """:attr:`roa_largest_error` with the angles in degrees (z stays in m)."""
+        if self.roa_largest_error is None:
+            return None
+        return {k: (math.degrees(v) if k != "z" else v)
+                for k, v in self.roa_largest_error.items()}
+
+    def as_dict(self) -> dict[str, Any]:
+        """The plain data (JSON-serialisable; the CLI's ``"quadratic"``): :func:`quadratic`'s
+        old dict without its private ``"_plane_phi_theta"``; without a P only the head,
+        ``exists`` and ``max_real_part``."""
+        d: dict[str, Any] = {"controller": self.controller, "op": self.op,
+                             "state_names": list(self.state_names),
+                             "kinematics": self.kinematics, "allocation": self.allocation,
+                             "vehicle": asdict(self.vehicle), "exists": self.exists,
+                             "max_real_part": self.max_real_part}
+        if not self.exists:
+            return d
+        assert self.A is not None and self.P is not None and self.Q is not None
+        return d | {"A": self.A.tolist(), "P": self.P.tolist(), "Q": self.Q.tolist(),
+                    "lyap_residual_relative": self.lyap_residual_relative,
+                    "P_min_eig": self.P_min_eig, "roa_level": self.roa_level,
+                    "roa_samples": self.roa_samples,
+                    "roa_largest_error": self.roa_largest_error,
+                    "roa_largest_error_deg": self.roa_largest_error_deg}
+
+    def __getitem__(self, key: str) -> Any:
+        if key == "_plane_phi_theta" and self.plane_phi_theta is not None:
+            return self.plane_phi_theta     # the old dict's private figure data (transitional)
+        return self.as_dict()[key]
+
+    def __repr__(self) -> str:
+        head = (f"QuadraticLyapunov: {self.controller} at {self.op}, kinematics "
+                f"{self.kinematics}, allocation {self.allocation}; "
+                f"{len(self.state_names)} loop states")
+        if not self.exists:
+            return (f"{head}\n  none exists: the linearised loop is not asymptotically stable "
+                    f"(largest real part {self.max_real_part:.4g} 1/s)")
+        e = self.roa_largest_error_deg or {}
+        reach = ", ".join(f"{k} {v:.2f} m" if k == "z" else f"{k} {v:.1f} deg"
+                          for k, v in e.items())
+        return "\n".join([
+            head,
+            f"  P > 0 (min eig {self.P_min_eig:.3g}), relative residual "
+            f"{self.lyap_residual_relative:.1e}; largest real part {self.max_real_part:.4g} 1/s",
+            f"  region of attraction on {self.roa_samples} samples: x^T P x <= "
+            f"{self.roa_level:.3g}",
+            f"  an error in one output alone up to: {reach}",
+            "  verdict: a quadratic Lyapunov function exists (sampled region, not certified)"])
 
 
 @dataclass(frozen=True)
@@ -396,15 +719,54 @@ def evaluate(g: LyapunovGraph, X: np.ndarray, m_true: float, threads: int = 2):
 def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
           region: Region | None = None, masses=None, w0_scale: float = 1.0,
           tolerance: float = TOLERANCE, kinematics: str | None = None,
-          controller="bp-aladrc", vehicle=None, **params) -> dict:
-    """Sample V' and the claimed bound; a plain-data result (the CLI's ``--json``).
+          controller="bp-aladrc", vehicle=None, **params) -> LyapunovCheck:
+    """Sample V' and the claimed bound -sum mu sigma^2 (Eqs. 46-50) in one setting.
 
-    The true mass takes each of ``masses`` (kg; default five from the frame alone to the
-    frame with its largest load) for an equal share of the samples (the graph is built once
-    per mass and evaluated in one mapped call). ``vehicle``: the paper's (default), or a
-    user's ``VehicleParams`` or vehicle file (model/vehicle_file.py). ``kinematics`` is the plant's;
-    the controller's ``allocation`` is one of ``params``. The rates sampled are the plant's
+    The true mass takes each of ``masses`` for an equal share of the samples (the graph is
+    built once per mass and evaluated in one mapped call). The rates sampled are the plant's
     rate states (Euler rates or body rates, within the same box).
+
+    Parameters
+    ----------
+    setting : {"exact-observer", "full"}
+        The proof's setting (observer states equal the plant's) or the loop as simulated.
+    samples : int
+        Number of samples drawn (those within ``region.excluded`` of the equilibrium are
+        left out).
+    seed : int
+        Seeds numpy's PCG64.
+    region : Region, optional
+        Where the samples are drawn (SI, rad); default ``Region()``.
+    masses : sequence of float, optional
+        The true masses [kg]; default five from the frame alone to the frame with its
+        largest load (5 to 11 kg for the paper's vehicle).
+    w0_scale : float
+        The observers' bandwidths times this (full setting).
+    tolerance : float
+        Relative slack of the claimed bound: tolerance * (1 + |bound| + |V'|).
+    kinematics : {"paper", "rigid-body"}, optional
+        The plant's; default the vehicle's.
+    controller : str or Controller
+        A controller with the ``lyapunov`` capability (the BP-ALADRC family).
+    vehicle : VehicleParams or path, optional
+        The paper's (default), or a user's ``VehicleParams`` or vehicle file
+        (model/vehicle_file.py).
+    **params
+        The controller's parameters (``allocation``, ``pd_rate``, ``tuning``, ...).
+
+    Returns
+    -------
+    LyapunovCheck
+        The fractions of samples with V' <= 0 and with the claim, the worst sample, the
+        unsaturated samples apart, a sublevel every sample of which passes.
+        ``.as_dict()`` is the plain data of ``quadadrc lyapunov --json``. Sampled, not
+        certified.
+
+    Examples
+    --------
+    >>> r = check("exact-observer", samples=100, masses=(8.0,))
+    >>> r.verdict, r.worst.claim_margin < 1e-9
+    ('the claim holds on every sample', True)
     """
     if setting not in SETTINGS:
         raise InputError(f"setting = {setting!r} is not known; allowed: " + ", ".join(SETTINGS))
@@ -452,38 +814,32 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
     bad_V = Vs[~holds]
     level = float(bad_V.min()) if bad_V.size else float(Vs.max())
     uns = ~Sat
-    unsat = {"samples": int(uns.sum()),
-             "fraction_vdot_nonpositive": float(nonpos[uns].mean()) if uns.any() else None,
-             "fraction_claim_holds": float(holds[uns].mean()) if uns.any() else None,
-             "worst_claim_margin": float(margin[uns].max()) if uns.any() else None}
-    return {
-        "setting": setting, "samples": int(keep.sum()), "seed": seed,
-        "controller": ctrl0.name, "kinematics": kinematics, "allocation": p.allocation,
-        "vehicle": asdict(v.with_overrides(kinematics=kinematics)),
-        "region": asdict(region) | {"true_mass_kg": list(masses),
-                                    "gains": f"[{p.pd_lower:g}, {p.pd_upper:g}] x nominal",
-                                    "mass_estimate_kg": [round(b, 12) for b in mass_bounds]},
-        "sampler": f"uniform in the {region.kind} (numpy PCG64)",
-        "excluded_radius": region.excluded,
-        "fraction_vdot_nonpositive": float(nonpos.mean()),
-        "fraction_claim_holds": float(holds.mean()),
-        "tolerance": tolerance,
-        "worst": {"state": dict(zip(names, (float(x) for x in X[w]), strict=True)),
-                  "true_mass": float(Ms[w]),
-                  "vdot": float(Ds[w]), "claim_margin": float(margin[w]), "V": float(Vs[w])},
-        "certified_level": level,
-        "fraction_saturated": float(Sat.mean()),
-        "unsaturated": unsat,
-        "certified_level_note": ("largest c with every sample of V <= c passing (no violation: "
-                                 "the largest V sampled)"),
-        "label": "sampled, not certified",
-        "samples_needed": {"eps": 1e-3, "beta": 1e-3, "N": samples_needed(1e-3, 1e-3)},
-        "w0_scale": w0_scale,
-    }
+    unsat = UnsaturatedSummary(
+        int(uns.sum()),
+        float(nonpos[uns].mean()) if uns.any() else None,
+        float(holds[uns].mean()) if uns.any() else None,
+        float(margin[uns].max()) if uns.any() else None)
+    return LyapunovCheck(
+        setting=setting, samples=int(keep.sum()), seed=seed, controller=ctrl0.name,
+        kinematics=kinematics, allocation=p.allocation,
+        vehicle=v.with_overrides(kinematics=kinematics), region=region,
+        true_masses_kg=tuple(masses), gain_bounds=(p.pd_lower, p.pd_upper),
+        mass_estimate_kg=(round(mass_bounds[0], 12), round(mass_bounds[1], 12)),
+        fraction_vdot_nonpositive=float(nonpos.mean()),
+        fraction_claim_holds=float(holds.mean()),
+        tolerance=tolerance,
+        worst=WorstSample(dict(zip(names, (float(x) for x in X[w]), strict=True)),
+                          true_mass=float(Ms[w]), vdot=float(Ds[w]),
+                          claim_margin=float(margin[w]), V=float(Vs[w])),
+        certified_level=level,
+        fraction_saturated=float(Sat.mean()),
+        unsaturated=unsat,
+        samples_needed=SampleBound(1e-3, 1e-3, samples_needed(1e-3, 1e-3)),
+        w0_scale=w0_scale)
 
 
 def quadratic(controller="bp-aladrc", op="hover", samples: int = 4000, seed: int = 0,
-              **overrides) -> dict:
+              **overrides) -> QuadraticLyapunov:
     """Quadratic Lyapunov function of the linearised loop and a sampled region of attraction.
 
     The network weights and adapted PD gains are set aside: at the equilibrium they do not act
@@ -493,6 +849,33 @@ def quadratic(controller="bp-aladrc", op="hover", samples: int = 4000, seed: int
     A^T P + P A = -Q in coordinates scaled by the physical sizes of the states; the
     region-of-attraction estimate is the largest level of x^T P x on which the nonlinear
     V_P' = 2 dx^T P f(x* + dx) stays negative on samples.
+
+    Parameters
+    ----------
+    controller : str or Controller
+        The controller of the loop, by name or as an object.
+    op : str or OperatingPoint
+        The operating point linearised at (``"hover"``, ``"case1-final"``, ...).
+    samples : int
+        Samples of the nonlinear V_P' behind the region estimate.
+    seed : int
+        Seeds the sampled directions and levels.
+    **overrides
+        Those of :func:`quadadrc.analysis.linear.linear_model` (``kinematics``,
+        ``allocation``, ``vehicle``, ``tuning``, ...).
+
+    Returns
+    -------
+    QuadraticLyapunov
+        P, its residual and smallest eigenvalue, the region estimate; ``exists`` False
+        (and no P) for a linearised loop that is not asymptotically stable.
+        ``.as_dict()`` is the ``"quadratic"`` of ``quadadrc lyapunov --json``.
+
+    Examples
+    --------
+    >>> q = quadratic(samples=100)
+    >>> q.exists, q.roa_level > 0, q.lyap_residual_relative < 1e-9
+    (True, True, True)
     """
     from .linear import linear_model
     lm = linear_model(controller, op, **overrides)
@@ -503,14 +886,14 @@ def quadratic(controller="bp-aladrc", op="hover", samples: int = 4000, seed: int
     sel, _ = _loop_states(cl, lm.trim.kept, lm.sys.A)
     A = lm.sys.A[np.ix_(sel, sel)]
     snames = [names[j] for j in sel]
-    head = {"controller": cl.controller.name, "op": lm.op.name, "state_names": snames,
-            "kinematics": cl.vehicle.kinematics, "allocation": cl.controller.allocation,
-            "vehicle": asdict(cl.vehicle)}
+    head: dict[str, Any] = {"controller": cl.controller.name, "op": lm.op.name,
+                            "state_names": tuple(snames), "kinematics": cl.vehicle.kinematics,
+                            "allocation": cl.controller.allocation, "vehicle": cl.vehicle}
     lead = lm.loop_poles().max_real       # the same loop states as A here (_loop_states)
     if lead >= -1e-9:
         # No quadratic Lyapunov function exists for a loop that is not asymptotically stable:
         # A^T P + P A = -Q would give an indefinite P (a result, not an error).
-        return head | {"exists": False, "max_real_part": lead}
+        return QuadraticLyapunov(**head, exists=False, max_real_part=lead)
     scale = np.array([_phys_scale(n) for n in snames])
     S, Si = np.diag(scale), np.diag(1 / scale)
     At = Si @ A @ S
@@ -551,15 +934,12 @@ def quadratic(controller="bp-aladrc", op="hover", samples: int = 4000, seed: int
     Xp[:, full_idx] += dP
     fp = np.asarray(ca.Function("f", [x], [f[full_idx]]).map(len(G))(Xp.T)).T
     plane_ok = 2 * np.einsum("ij,jk,ik->i", dP, P, fp) < 0
-    return head | {
-            "exists": True, "max_real_part": lead,
-            "_plane_phi_theta": (G, plane_ok, Ps),
-            "A": A.tolist(), "P": P.tolist(), "Q": Q.tolist(),
-            "lyap_residual_relative": float(resid), "P_min_eig": float(eigP.min()),
-            "roa_level": roa, "roa_samples": samples,
-            "roa_largest_error": reach,
-            "roa_largest_error_deg": {k: (math.degrees(v) if k != "z" else v)
-                                      for k, v in reach.items()}}
+    for M in (A, P, Q):
+        M.setflags(write=False)          # the result is frozen: so are its matrices
+    return QuadraticLyapunov(**head, exists=True, max_real_part=lead, A=A, P=P, Q=Q,
+                             lyap_residual_relative=float(resid), P_min_eig=float(eigP.min()),
+                             roa_level=roa, roa_samples=samples, roa_largest_error=reach,
+                             plane_phi_theta=(G, plane_ok, Ps))
 
 
 def _phys_scale(name: str) -> float:
@@ -638,7 +1018,8 @@ def along_result(result) -> np.ndarray:
 
 
 def lyapunov(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
-             controller="bp-aladrc", kinematics: str | None = None, **options) -> dict:
+             controller="bp-aladrc", kinematics: str | None = None,
+             **options) -> LyapunovCheck:
     """Sample the paper's Lyapunov claim (Eq. 46-50: V' <= -sum mu sigma^2) for the adaptive
     laws as implemented.
 
@@ -662,16 +1043,19 @@ def lyapunov(setting: str = "exact-observer", samples: int = 20000, seed: int = 
 
     Returns
     -------
-    dict
+    LyapunovCheck
         The fractions of samples where V' <= 0 and where the claim holds (all and
-        unsaturated), the worst sample, a certified sublevel, ... (``quadadrc lyapunov
-        --json`` prints it). Sampled, not certified.
+        unsaturated), the worst sample, a certified sublevel, ...; ``.as_dict()`` is what
+        ``quadadrc lyapunov --json`` prints (``res["key"]``, the old dict's access, still
+        works for one release). Sampled, not certified.
 
     Examples
     --------
     >>> r = lyapunov("exact-observer", samples=500)
-    >>> r["fraction_claim_holds"], r["controller"]
+    >>> r.fraction_claim_holds, r.controller
     (1.0, 'bp-aladrc')
+    >>> r.unsaturated.samples + round(r.fraction_saturated * r.samples) == r.samples
+    True
     """
     return check(setting, samples, seed, kinematics=kinematics, controller=controller,
                  **options)

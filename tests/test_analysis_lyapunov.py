@@ -6,10 +6,10 @@ from quadadrc.analysis import lyapunov as ly
 
 def test_exact_observer_claim_holds_on_every_sample():
     res = ly.check("exact-observer", samples=12000, seed=3)
-    assert res["samples"] >= 10000
-    assert res["fraction_claim_holds"] == 1.0 and res["fraction_vdot_nonpositive"] == 1.0
-    assert res["worst"]["claim_margin"] <= res["tolerance"] * (1 + abs(res["worst"]["vdot"]))
-    assert res["label"] == "sampled, not certified"
+    assert res.samples >= 10000
+    assert res.fraction_claim_holds == 1.0 and res.fraction_vdot_nonpositive == 1.0
+    assert res.worst.claim_margin <= res.tolerance * (1 + abs(res.worst.vdot))
+    assert res.label == "sampled, not certified" and res.holds and res.violations == 0
 
 
 def test_exact_observer_V_is_non_increasing_along_a_trajectory():
@@ -26,33 +26,37 @@ def test_full_setting_without_observer_error_is_the_exact_setting():
     # loop's V' obeys the claim wherever the rotors do not saturate.
     res = ly.check("full", samples=4000, seed=1,
                    region=ly.Region(obs_pos=0.0, obs_rate=0.0, obs_dist=0.0))
-    assert res["unsaturated"]["samples"] > 1000
-    assert res["unsaturated"]["fraction_claim_holds"] == 1.0
+    assert res.unsaturated.samples > 1000
+    assert res.unsaturated.fraction_claim_holds == 1.0
 
 
 def test_full_setting_finds_violations_with_a_slow_observer():
     res = ly.check("full", samples=4000, seed=1, w0_scale=0.2)
-    u = res["unsaturated"]
-    assert u["fraction_claim_holds"] < 1.0 and u["worst_claim_margin"] > 0
-    w = res["worst"]["state"]
+    u = res.unsaturated
+    assert u.fraction_claim_holds is not None and u.worst_claim_margin is not None
+    assert u.fraction_claim_holds < 1.0 and u.worst_claim_margin > 0
+    assert not res.holds and res.violations > 0
+    w = res.worst.state
     # the worst sample carries an observer error (z1 differs from the output it estimates)
     assert max(abs(w[f"z1_{c}"] - w[c]) for c in ("z", "phi", "theta", "psi")) > 0
 
 
 def test_claim_margin_is_independent_of_the_sampler_shape():
     a = ly.check("exact-observer", samples=2000, seed=2, region=ly.Region(kind="ball"))
-    assert a["fraction_claim_holds"] == 1.0
+    assert a.fraction_claim_holds == 1.0 and a.sampler == "uniform in the ball (numpy PCG64)"
 
 
 def test_quadratic_lyapunov_function():
     q = ly.quadratic(samples=1000)
-    A, P, Q = (np.array(q[k]) for k in ("A", "P", "Q"))
+    A, P, Q = q.A, q.P, q.Q
+    assert A is not None and P is not None and Q is not None
     assert np.all(np.linalg.eigvalsh(0.5 * (P + P.T)) > 0)
     assert np.abs(A.T @ P + P @ A + Q).max() <= 1e-9 * np.abs(Q).max()
     assert np.all(np.linalg.eigvals(A).real < 0)
-    assert 0 < q["roa_level"] and 0 < q["roa_largest_error_deg"]["phi"] < 90
-    assert "mass_state" in q["state_names"] and not any(n.startswith("kp_state")
-                                                         for n in q["state_names"])
+    assert q.roa_level is not None and q.roa_largest_error_deg is not None
+    assert 0 < q.roa_level and 0 < q.roa_largest_error_deg["phi"] < 90
+    assert "mass_state" in q.state_names and not any(n.startswith("kp_state")
+                                                     for n in q.state_names)
 
 
 def test_region_estimate_is_recovered_in_simulation():
@@ -62,7 +66,8 @@ def test_region_estimate_is_recovered_in_simulation():
 
     from quadadrc.sim.references import ReferenceSet, Step
     q = ly.quadratic(samples=1000)
-    phi0 = 0.9 * q["roa_largest_error"]["phi"]
+    assert q.roa_largest_error is not None
+    phi0 = 0.9 * q.roa_largest_error["phi"]
     hover = ReferenceSet(z=Step(6.0), phi=Step(0.0), theta=Step(0.0), psi=Step(0.0))
     import dataclasses
 

@@ -8,6 +8,12 @@ from ..document import Figure, Paragraph, Section, Table
 __all__ = ['section_lyapunov']
 
 
+def _pct(x: float | None, digits: int) -> str:
+    """A fraction as a percentage; "n/a" where there was nothing to count (no unsaturated
+    sample)."""
+    return "n/a" if x is None else f"{100 * x:.{digits}f} %"
+
+
 def section_lyapunov(ctx: ReportContext) -> Section:
     import numpy as np
 
@@ -29,12 +35,12 @@ def section_lyapunov(ctx: ReportContext) -> Section:
                                                               allocation="decoupled")}
     rows = []
     for k, r in res.items():
-        u = r["unsaturated"]
-        rows.append([k, str(r["samples"]), f"{100 * r['fraction_saturated']:.1f} %",
-                     f"{100 * r['fraction_claim_holds']:.2f} %",
-                     f"{100 * u['fraction_vdot_nonpositive']:.2f} %",
-                     f"{100 * u['fraction_claim_holds']:.2f} %",
-                     f"{u['worst_claim_margin']:.3g}", f"{r['certified_level']:.4g}"])
+        u = r.unsaturated
+        rows.append([k, str(r.samples), f"{100 * r.fraction_saturated:.1f} %",
+                     f"{100 * r.fraction_claim_holds:.2f} %",
+                     _pct(u.fraction_vdot_nonpositive, 2), _pct(u.fraction_claim_holds, 2),
+                     "n/a" if u.worst_claim_margin is None else f"{u.worst_claim_margin:.3g}",
+                     f"{r.certified_level:.4g}"])
     # Histogram of the claim margin: re-evaluate the samples of each setting (cheap).
     margins = {}
     for k in ("exact-observer", "full"):
@@ -56,12 +62,13 @@ def section_lyapunov(ctx: ReportContext) -> Section:
     series["exact observer, from a sampled state"] = (t, V)
     plot_V(series, ctx.out.path(f"{d}/V_t.png"), "V(t) of Eq. 46 along trajectories of BP-ALADRC")
     q = ly.quadratic()
-    plot_roa(q["_plane_phi_theta"], q["roa_level"], ctx.out.path(f"{d}/roa.png"),
+    e = q.roa_largest_error_deg
+    assert q.roa_level is not None and e is not None     # hover's loop is stable: P exists
+    plot_roa(q.plane_phi_theta, q.roa_level, ctx.out.path(f"{d}/roa.png"),
              "Roll-pitch plane: sign of the nonlinear V_P' and the region estimate")
     incr = {k: float(np.max(np.diff(v[1]))) for k, v in series.items()}
     ex, z0 = res["exact-observer"], res["full, observer exact (errors 0)"]
     full, low = res["full"], res["full, ω0 × 0.2"]
-    e = q["roa_largest_error_deg"]
     terms = ly.printed_law_terms()
     return Section("Lyapunov conditions (Section 5)", [
         Paragraph("V of Eq. 46 is summed over the four channels (the altitude channel's σ is "
@@ -84,24 +91,24 @@ def section_lyapunov(ctx: ReportContext) -> Section:
                "claim holds (unsaturated)", "worst margin (unsat.)", "all pass below V ="],
               rows),
         Paragraph("In the proof's setting the claim holds on "
-                  f"{100 * ex['fraction_claim_holds']:.2f} % "
-                  f"of the samples (worst margin {ex['worst']['claim_margin']:.1e}, round-off), "
-                  f"including the {100 * ex['fraction_saturated']:.0f} % whose lifts leave the "
+                  f"{100 * ex.fraction_claim_holds:.2f} % "
+                  f"of the samples (worst margin {ex.worst.claim_margin:.1e}, round-off), "
+                  f"including the {100 * ex.fraction_saturated:.0f} % whose lifts leave the "
                   "rotor range, which the proof's algebra does not see. The full loop with zero "
-                  f"observer error gives {100 * z0['fraction_claim_holds']:.2f} % (a cross-check "
+                  f"observer error gives {100 * z0.fraction_claim_holds:.2f} % (a cross-check "
                   "of the two graphs). With observer errors of the stated size the claim holds "
-                  f"on only {100 * full['unsaturated']['fraction_claim_holds']:.1f} % of the "
+                  f"on only {_pct(full.unsaturated.fraction_claim_holds, 1)} of the "
                   "unsaturated samples: the proof's neglect of the observer error is not "
                   "harmless. The observer-correction terms in σ' grow with the gains β: for the "
                   "same error box, V' ≤ 0 holds on "
-                  f"{100 * full['unsaturated']['fraction_vdot_nonpositive']:.1f} % "
+                  f"{_pct(full.unsaturated.fraction_vdot_nonpositive, 1)} "
                   f"of the unsaturated samples at the nominal ω0 and on "
-                  f"{100 * low['unsaturated']['fraction_vdot_nonpositive']:.1f} % at ω0 × 0.2 "
+                  f"{_pct(low.unsaturated.fraction_vdot_nonpositive, 1)} at ω0 × 0.2 "
                   "(in practice a higher ω0 also makes the errors smaller). The sublevel "
                   "sets are dominated by the gain-error terms (k̃²/(2φ) with small φ), so 'all "
                   "pass below V = c' is a weak statement. Near hover (errors within 10°) the "
                   "rigid body changes little: the claim holds on "
-                  + ", ".join(f"{100 * res[k]['unsaturated']['fraction_claim_holds']:.2f} % "
+                  + ", ".join(f"{_pct(res[k].unsaturated.fraction_claim_holds, 2)} "
                               f"({k})" for k in ("full", "full, rigid body, paper allocation",
                                                  "full, rigid body, decoupled allocation"))
                   + " of the unsaturated samples; the rigid body's trouble is at large "
@@ -114,9 +121,9 @@ def section_lyapunov(ctx: ReportContext) -> Section:
         Paragraph(f"Quadratic Lyapunov function of the linearised full loop at hover (network "
                   f"weights and adapted gains set aside: they do not act on the loop there; the "
                   f"mass estimate kept, it does): P from `control.lyap`, min eigenvalue "
-                  f"{q['P_min_eig']:.3g} > 0, relative residual {q['lyap_residual_relative']:.1e}. "
-                  f"Largest level of xᵀPx on which the nonlinear V_P' < 0 on {q['roa_samples']} "
-                  f"samples: {q['roa_level']:.3g}, i.e. an error in one output alone (every other "
+                  f"{q.P_min_eig:.3g} > 0, relative residual {q.lyap_residual_relative:.1e}. "
+                  f"Largest level of xᵀPx on which the nonlinear V_P' < 0 on {q.roa_samples} "
+                  f"samples: {q.roa_level:.3g}, i.e. an error in one output alone (every other "
                   f"state at the equilibrium) of up to roll {e['phi']:.1f}°, pitch "
                   f"{e['theta']:.1f}°, yaw {e['psi']:.1f}° or altitude {e['z']:.2f} m is "
                   "recovered (sampled estimate; the figure shows that the roll-pitch plane alone "

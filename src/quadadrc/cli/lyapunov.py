@@ -42,32 +42,31 @@ def run(a) -> int:
     tk = {} if a.tuning is None else {"tuning": a.tuning}
     res = check(a.setting, int(a.samples), a.seed, Region(kind=a.region).scaled(a.region_scale),
                 w0_scale=a.w0_scale, controller=a.controller, **(_physics(a) | tk))
-    res["quadratic"] = {k: v for k, v in quadratic(a.controller, **(_physics(a) | tk)).items()
-                        if not k.startswith("_")}
+    q = quadratic(a.controller, **(_physics(a) | tk))
     if a.json:
-        print(json.dumps(res, indent=2))
+        print(json.dumps(res.as_dict() | {"quadratic": q.as_dict()}, indent=2))
         return 0
-    w = res["worst"]
-    q = res["quadratic"]
-    print(f"{res['setting']}: {res['samples']} samples ({res['sampler']}, seed {res['seed']}), "
-          f"{res['label']}; kinematics {res['kinematics']}, allocation {res['allocation']}")
-    print(f"  V' <= 0 on {100 * res['fraction_vdot_nonpositive']:.2f} % of the samples; "
-          f"V' <= -mu sigma^2 - alpha chi^2 (tolerance {res['tolerance']:g}) on "
-          f"{100 * res['fraction_claim_holds']:.2f} %")
-    print(f"  worst sample: V' = {w['vdot']:.4g}, claim margin {w['claim_margin']:.4g}, "
-          f"true mass {w['true_mass']:g} kg; every sample with V <= {res['certified_level']:.4g} "
+    w, n = res.worst, res.samples_needed
+    print(f"{res.setting}: {res.samples} samples ({res.sampler}, seed {res.seed}), "
+          f"{res.label}; kinematics {res.kinematics}, allocation {res.allocation}")
+    print(f"  V' <= 0 on {100 * res.fraction_vdot_nonpositive:.2f} % of the samples; "
+          f"V' <= -mu sigma^2 - alpha chi^2 (tolerance {res.tolerance:g}) on "
+          f"{100 * res.fraction_claim_holds:.2f} %")
+    print(f"  worst sample: V' = {w.vdot:.4g}, claim margin {w.claim_margin:.4g}, "
+          f"true mass {w.true_mass:g} kg; every sample with V <= {res.certified_level:.4g} "
           "passes")
-    print(f"  {res['samples_needed']['N']} samples give a violation probability below "
-          f"{res['samples_needed']['eps']:g} at confidence {1 - res['samples_needed']['beta']:g}")
-    if not q["exists"]:
+    print(f"  {n.N} samples give a violation probability below "
+          f"{n.eps:g} at confidence {1 - n.beta:g}")
+    if not q.exists:
         print(f"  quadratic (linearised, adaptive states frozen): none exists, the linearised "
-              f"loop is not asymptotically stable (largest real part {q['max_real_part']:.4g} "
+              f"loop is not asymptotically stable (largest real part {q.max_real_part:.4g} "
               "1/s)")
         return 0
-    e = q["roa_largest_error_deg"]
+    e = q.roa_largest_error_deg
+    assert e is not None                    # there whenever P exists
     print("  quadratic (linearised, adaptive states frozen): P > 0 "
-          f"(min eig {q['P_min_eig']:.3g}), "
-          f"Lyapunov residual {q['lyap_residual_relative']:.1e}; region of attraction on samples: "
-          f"x'Px <= {q['roa_level']:.3g}, i.e. an error alone of roll {e['phi']:.1f} deg, pitch "
+          f"(min eig {q.P_min_eig:.3g}), "
+          f"Lyapunov residual {q.lyap_residual_relative:.1e}; region of attraction on samples: "
+          f"x'Px <= {q.roa_level:.3g}, i.e. an error alone of roll {e['phi']:.1f} deg, pitch "
           f"{e['theta']:.1f} deg, yaw {e['psi']:.1f} deg or altitude {e['z']:.2f} m")
     return 0
