@@ -9,19 +9,22 @@ import pytest
 import quadadrc
 
 # The packages themselves too: quadadrc's and quadadrc.controllers' __init__ hold the
-# top-level functions (controller, register_controller) and their examples.
-PACKAGES = ("model", "controllers", "sim", "analysis", "reports")
+# top-level functions (controller, register_controller) and their examples; and every
+# module of their subpackages.
+PACKAGES = ("model", "controllers", "sim", "analysis", "reports", "cli")
 MODULES = sorted({"quadadrc"} | {f"quadadrc.{sub}" for sub in PACKAGES}
                  | {m.name for m in pkgutil.walk_packages(quadadrc.__path__, "quadadrc.")
                     if not m.name.endswith("__main__")}
-                 | {f"quadadrc.{sub}.{m.name}" for sub in PACKAGES
-                    for m in pkgutil.iter_modules(
-                        importlib.import_module(f"quadadrc.{sub}").__path__)})
+                 | {m.name for sub in PACKAGES       # subpackages too (analysis.studies, ...)
+                    for m in pkgutil.walk_packages(
+                        importlib.import_module(f"quadadrc.{sub}").__path__,
+                        f"quadadrc.{sub}.")})
 
 
 # examples that run a study (a second or more): left out of make test-fast
 SLOW = {"quadadrc.analysis.limit_cycles", "quadadrc.analysis.spec_tuning",
-        "quadadrc.analysis.robust_tuning", "quadadrc.model.newton_euler_sympy"}
+        "quadadrc.analysis.robust_tuning", "quadadrc.model.newton_euler_sympy",
+        "quadadrc.analysis.studies.rigid_body", "quadadrc.analysis.studies.comparison"}
 
 
 
