@@ -41,7 +41,10 @@ import casadi as ca
 import control
 import numpy as np
 
+from ..controllers.allocation import allocate
 from ..model.dynamics import CHANNELS
+from ..sim.api import prepare
+from .linear import controller_paths, linear_model, margins, plant_transfer
 
 __all__ = ["LimitCycle", "ChannelLimitCycles", "analyse_limit_cycles", "simulate_cycle",
            "allocation_nonlinearity", "nonlinearity_loop", "CycleCheck", "check_limit_cycles"]
@@ -78,7 +81,6 @@ def allocation_nonlinearity(cl, ch: str, u_hover: np.ndarray):
     nonlinearity, so F is piecewise linear with its kinks where a lift reaches 0 or lift_max:
     it is evaluated through the allocation at those kinks and interpolated between them
     (exact, and cheap enough for the describing function's thousands of scalar calls)."""
-    from ..controllers.allocation import allocate
     i = CHANNELS.index(ch)
     du = ca.SX.sym("du")
     u = ca.DM(u_hover) + du * ca.DM(np.eye(4)[i])
@@ -113,7 +115,6 @@ def _hover_u(cl, tr) -> np.ndarray:
 def nonlinearity_loop(lm, ch: str) -> control.StateSpace:
     """H(s) = -(G_y P + G_u): the linear part seen by the allocation's nonlinearity in
     channel ``ch`` (module docstring; G_y, G_u from ``linear.controller_paths``)."""
-    from .linear import controller_paths, plant_transfer
     Gy, Gu = controller_paths(lm, ch)
     return -(Gy * plant_transfer(lm, ch) + Gu)
 
@@ -122,7 +123,6 @@ def analyse_limit_cycles(controller="ladrc", channels=CHANNELS, amplitudes=None,
                          **overrides) -> dict:
     """{channel: ChannelLimitCycles} at hover (module docstring); ``overrides`` as in
     ``quadadrc.linearize`` (for example ``motor_tau``, ``sensor_delay``)."""
-    from .linear import linear_model, margins
     lm = linear_model(controller, "hover", **overrides)
     cl = lm.closed_loop
     u0 = _hover_u(cl, lm.trim)
@@ -145,7 +145,6 @@ def simulate_cycle(controller, ch: str, amplitude: float, t_final: float = 20.0,
     ``amplitude`` (u = kp e / b0) and measure u's oscillation over the last quarter of the
     run: amplitude (half the peak-to-peak), frequency (from zero crossings of u minus its
     mean), and whether it is still oscillating (amplitude above 1 % of the start's)."""
-    from ..sim.api import prepare
     sc = prepare("hover", controller, t_final=t_final, **overrides)
     cl = sc.closed_loop
     x0 = np.asarray(cl.x0, float).copy()

@@ -6,16 +6,24 @@ python-control."""
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import casadi as ca
 import control
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
 
-from ..controllers.base import CHANNELS, has_capability, require
+from ..controllers import ChannelTuning
+from ..controllers.base import CHANNELS, ControllerInputs, has_capability, require
 from ..model.dynamics import OUTPUT_INDEX
+from ..model.environment import ROTOR_STATE_NAMES, SENSOR_STATE_NAMES
+from ..sim.api import check_model_overrides, prepare, with_tuning
 from ..sim.closed_loop import N_DIST, ClosedLoop, build_closed_loop
+from ..sim.sampled import sampled_step
+from ..sim.simulator import numpy_call
 from ..sim.trim import (
     ADMISSIBLE_RESIDUAL,
     OPERATING_POINTS,
@@ -27,7 +35,7 @@ from ..sim.trim import (
     parameter_state_indices,
     trim,
 )
-from ..validation import InputError
+from ..validation import RANGES, InputError, checked, integer, number
 
 __all__ = ["OperatingPoint", "OPERATING_POINTS", "operating_point", "Trim", "trim",
            "LinearModel", "linear_model", "linearize", "ChannelAnalysis", "analyse_channel",
@@ -37,6 +45,7 @@ __all__ = ["OperatingPoint", "OPERATING_POINTS", "operating_point", "Trim", "tri
            "controller_transfer", "controller_paths", "discrete_model", "max_stable_w0_ts",
            "SampledLimit", "sampled_limit",
            "DiscreteModel", "ParameterModesActive", "stable_gain_band", "OMEGA", "plant_gain",
+           "hover_plant",
            "LinearAnalysis", "SampledChannel"]
 
 OMEGA = np.logspace(-2, 4, 3000)   # rad/s, grid for the disk margin
@@ -82,7 +91,6 @@ def _held_input(cl, tr: Trim, closed: np.ndarray) -> np.ndarray:
 def _matrices(cl, tr: Trim, closed) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     closed = np.asarray(closed, float)
     du = _held_input(cl, tr, closed)
-    from ..sim.simulator import numpy_call
     A, B, C, D = numpy_call(_jacobians(cl), {0: 0.0, 1: tr.x, 2: tr.ref, 3: np.zeros(4), 4: du,
                                              5: closed, 6: cl.theta}, [0, 1, 2, 3],
                             cl.graph.cache.buffers)
@@ -115,7 +123,6 @@ def loop_matrix(cl, tr: Trim) -> np.ndarray:
     >>> bool(np.allclose(loop_matrix(lm.closed_loop, lm.trim), lm.sys.A))
     True
     """
-    from ..sim.simulator import numpy_call
     cache = cl.graph.cache.analysis
     if "loop_A" not in cache:
         g = cl.graph
@@ -207,8 +214,6 @@ def _block_eigenvalues(A: np.ndarray) -> np.ndarray:
     exact, and ~50 times cheaper than one dense eigenvalue problem)."""
     if A.size == 0:
         return np.zeros(0, complex)
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import connected_components
     n, label = connected_components(csr_matrix(A != 0), directed=True, connection="strong")
     sizes = np.bincount(label, minlength=n)
     single = sizes[label] == 1                    # a 1 x 1 block: its diagonal entry
@@ -265,7 +270,6 @@ def linear_model(controller="ladrc", op="hover", **overrides) -> LinearModel:
 def _closed_loop(controller, op: OperatingPoint, overrides: dict) -> ClosedLoop:
     """The loop a name or a controller object with ``overrides`` makes (the one place the
     linear analyses resolve names)."""
-    from ..sim.api import check_model_overrides, prepare
     # What prepare would accept and this model ignore (a simulator setting, a held wind or
     # noise, a release in time) is refused: the model is the continuous loop's Jacobian at
     # the trim (sampled data: analyse(ts=...) or discrete_model). A reference is taken: the
@@ -449,7 +453,6 @@ def _law_jacobians(lm: LinearModel) -> tuple:
     """The controller's law linearised at the trim with the control its observer is told
     was applied, u_obs, as an input of its own: x_c' = A x_c + B_y y + B_u u_obs,
     u = C x_c + D_y y (A, B_y, B_u, C, D_y as arrays; u_obs taken at the trim's command)."""
-    from ..controllers.base import ControllerInputs
     cl = lm.closed_loop
     n_p = cl.n_plant
     xc = ca.SX.sym("xc", cl.n_states - n_p)
@@ -609,6 +612,15 @@ def analyse_channel(lm: LinearModel, ch: str) -> ChannelAnalysis:
         b_ratio_stable_band=[band[0], band[1]], loop_stable=loop_stable)
 
 
+def hover_plant(controller, ch: str, **overrides) -> tuple[float, float]:
+    """b and a of channel ``ch``'s plant P(s) = b / (s (s + a)) at hover, from the exact
+    linearisation (``overrides`` as in :func:`linear_model`): the plant of the closed-form
+    designs (``spec_tuning``, ``robust_tuning``)."""
+    c = analyse_channel(linear_model(controller, "hover", **overrides), ch)
+    den = c.plant_den
+    a = float(den[1]) if len(den) == 3 else 0.0
+    return float(c.b), a
+
 def plant_gain(lm: LinearModel, ch: str) -> float:
     """The plant gain b of channel ``ch`` (y'' = b u + ..., what ADRC's b0 stands for): the
     first non-zero Markov parameter of the plant u_ch -> y_ch (every loop open) once the
@@ -623,7 +635,6 @@ def plant_gain(lm: LinearModel, ch: str) -> float:
     >>> round(plant_gain(lm, "z"), 9), round(plant_gain(lm, "phi"), 9)
     (1.0, 0.15)
     """
-    from ..model.environment import ROTOR_STATE_NAMES, SENSOR_STATE_NAMES
     P = lm.opened(CHANNELS)
     i = list(P.input_labels).index(f"du_{ch}")
     o = list(P.output_labels).index(ch)
@@ -652,7 +663,6 @@ def plant_gain(lm: LinearModel, ch: str) -> float:
 def margins(L) -> dict:
     """python-control's stability margins of loop ``L`` as plain data (None where infinite):
     gain margin (and in dB), phase margin [deg], both crossovers [rad/s], Ms."""
-    import warnings
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         gm, pm, sm, wpc, wgc, _ = control.stability_margins(L)
@@ -831,7 +841,6 @@ class DiscreteModel:
     kept: tuple[int, ...]
 
     def matrices(self, closed) -> tuple[np.ndarray, ...]:
-        from ..sim.sampled import sampled_step
         cl = self.linear.closed_loop
         S = sampled_step(cl, self.ts, self.discretization)
         closed = np.asarray(closed, float)
@@ -879,7 +888,6 @@ def discrete_model(controller="ladrc", op="hover", ts: float = 0.01,
     ``controller``: a :class:`LinearModel` (its trim is used), a ``ClosedLoop``, or a name or
     controller object with overrides (:func:`linear_model`).
     """
-    from ..sim.sampled import sampled_step
     lm = (controller if isinstance(controller, LinearModel) and not overrides
           else linear_model(controller, op, **overrides))
     cl = lm.closed_loop
@@ -966,9 +974,6 @@ def sampled_limit(controller="ladrc", ch: str = "phi", ts: float = 0.01,
     >>> lim.status, round(lim.w0_ts, 1), lim.ratio
     ('found', 0.8, 5.0)
     """
-    from ..controllers import ChannelTuning
-    from ..sim.api import with_tuning
-    from ..validation import RANGES, checked, integer, number
     what = "the sampled-data stability limit (max w0 Ts, varying w0)"
     require(controller.controller if isinstance(controller, ClosedLoop) else controller,
             "tuning", what)

@@ -37,12 +37,14 @@ import control
 import numpy as np
 
 from ..model.dynamics import CHANNELS, LIFT_NAMES
+from ..sim.api import HELD_INPUT_OVERRIDES, check_model_overrides, prepare
+from ..sim.closed_loop import N_DIST, measured_outputs, plant_dynamics, plant_state_names
+from ..validation import boolean
 
 __all__ = ["to_nlsys", "hover_state"]
 
 
 def _closed_loop(controller, case, overrides):
-    from ..sim.api import prepare
     return prepare(case, controller, **overrides).closed_loop
 
 
@@ -74,12 +76,9 @@ def to_nlsys(controller="ladrc", case=1, plant: bool = False,
     >>> p.input_labels[:4]
     ['L1', 'L2', 'L3', 'L4']
     """
-    from ..sim.api import check_model_overrides
-    from ..validation import boolean
     plant = boolean("plant", plant)
     why = {"reference": "the references are the system's inputs r_z, r_phi, r_theta, r_psi"}
     if plant:
-        from ..sim.api import HELD_INPUT_OVERRIDES
         why |= {k: "the plant system's inputs wind_u, wind_v, wind_w carry the wind"
                 for k in HELD_INPUT_OVERRIDES if k.startswith(("wind", "gust"))}
     check_model_overrides(overrides, "to_nlsys", why)
@@ -106,7 +105,6 @@ def to_nlsys(controller="ladrc", case=1, plant: bool = False,
 
 
 def _plant_system(cl) -> control.NonlinearIOSystem:
-    from ..sim.closed_loop import N_DIST, measured_outputs, plant_dynamics, plant_state_names
     v = cl.vehicle
     names = plant_state_names(v)
     t, x = ca.SX.sym("t"), ca.SX.sym("x", len(names))
@@ -128,6 +126,5 @@ def _plant_system(cl) -> control.NonlinearIOSystem:
 def hover_state(controller="ladrc", **overrides) -> np.ndarray:
     """The closed loop's equilibrium in level hover at 6 m (the hover case's start, the trim of
     ``quadadrc.linearize``), a starting point for ``find_eqpt`` and responses."""
-    from ..sim.api import check_model_overrides
     check_model_overrides(overrides, "hover_state")
     return np.asarray(_closed_loop(controller, "hover", overrides).x0, float)

@@ -38,13 +38,23 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import casadi as ca
+import control
 import numpy as np
 
+from ..controllers import require
 from ..controllers.tuning_file import TUNING_FORMAT
+from ..model.params import LoadRelease
+from ..model.vehicle_file import as_vehicle
+from ..sim.api import prepare
+from ..sim.references import ReferenceSet, Step
+from ..sim.stepping import solver_output
+from ..validation import InputError, checked
+from .ladrc_sympy import _coeff_functions, fast_tf
+from .linear import hover_plant
 
 __all__ = ["N_LOADS", "RobustProblem", "RobustResult", "RobustTuning", "robust_tune",
            "tune_robust", "grid_search", "LIFT_TOLERANCE", "Infeasible", "margin_grid",
@@ -90,15 +100,6 @@ class RobustProblem:
         file): ``loads`` default ``N_LOADS`` from 0 to its ``max_load``; the release goes
         from the vehicle's take-off load to a sixth of it (3 to 0.5 kg for the paper's, as in
         Case 3)."""
-        from dataclasses import asdict
-
-        from ..controllers import require
-        from ..model.params import LoadRelease
-        from ..model.vehicle_file import as_vehicle
-        from ..sim.api import prepare
-        from ..sim.references import ReferenceSet, Step
-        from ..validation import InputError
-        from .spec_tuning import _plant
         # It varies the altitude channel's w0 and wc, parameters of the graph by those names.
         require(controller, "tuning", "robust tuning (the altitude channel's w0 and wc)")
         base = as_vehicle(vehicle)
@@ -151,7 +152,7 @@ class RobustProblem:
         if b0 is None or default is None:   # no load given and no release: no scenario ran
             raise InputError(f"loads = {tuple(loads)!r} and no release leave no scenario to "
                              "tune over; give at least one load")
-        plants = [(m, *_plant(controller, "z", load_mass=m, **m0)) for m in loads]
+        plants = [(m, *hover_plant(controller, "z", load_mass=m, **m0)) for m in loads]
         prob = cls(scen, plants, b0, default, pm_target, t_final, loads=tuple(loads),
                    vehicle=asdict(base))
         total = sum(f(th)[0] for _, f in scen)
@@ -165,7 +166,6 @@ class RobustProblem:
         """Per load, a smooth minimum over the frequency grid of |1 + L(jw)|^2 - (2 sin(PM/2))^2
         (>= 0 is the constraint; L = N/D). The soft minimum -(1/beta) log sum exp(-beta g)
         is below the true minimum by at most log(n)/beta, so the constraint stays sufficient."""
-        from .ladrc_sympy import _coeff_functions
         fn, fd = _coeff_functions("L")
         w0, wc = ca.exp(th[0]), ca.exp(th[1])
         k2 = (2 * math.sin(math.radians(self.pm_target) / 2)) ** 2
@@ -296,9 +296,7 @@ def margin_infeasible(prob: RobustProblem, n: int = GRID_MAX) -> Infeasible | No
 
 def _evaluate_margin(prob: RobustProblem, th) -> float:
     """The smallest phase margin over the loads [deg] (python-control, closed form)."""
-    import control
 
-    from .ladrc_sympy import fast_tf
     w0, wc = np.exp(np.asarray(th, float))
     pms = []
     for _, b, a in prob.plants:
@@ -350,7 +348,6 @@ def robust_tune(prob: RobustProblem | None = None, max_iter: int = 60,
     say(f"IPOPT with CVODES sensitivities ({len(prob.scenarios)} scenarios; at most "
         f"{max_iter} iterations, {max_seconds:g} s)")
     t0 = time.perf_counter()
-    from ..sim.stepping import solver_output
     with solver_output():
         sol = S(x0=prob.default, lbg=lbg, ubg=ubg, lbx=lo, ubx=hi)
     secs = time.perf_counter() - t0
@@ -474,7 +471,6 @@ def tune_robust(pm_target: float = 35.0, controller="ladrc", vehicle=None,
     >>> r.optimum, r.ok, r["infeasible"].target, sorted(r.as_dict())
     (None, False, 75.0, ['robust'])
     """
-    from ..validation import checked
     pm_target = checked("pm_target", pm_target, "tune.phase_margin_deg")
     say = progress or (lambda line: None)
     say("building the scenarios (CVODES with sensitivities)")

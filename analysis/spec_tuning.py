@@ -30,18 +30,27 @@ Examples
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import asdict, dataclass, field
-from typing import TYPE_CHECKING, Any, Callable
+from typing import Any, Callable
 
 import control
 import numpy as np
+from scipy.linalg import expm
 
+from ..controllers import ChannelTuning, require
+from ..controllers.base import ALLOCATIONS
 from ..controllers.tuning_file import TUNING_FORMAT
 from ..model.dynamics import CHANNELS
+from ..model.params import KINEMATICS
+from ..model.vehicle_file import as_vehicle
+from ..sim.api import allowed_overrides, simulate
+from ..sim.references import ReferenceSet, Step
+from ..sim.simulator import SETTING_NAMES
 from ..validation import InputError, boolean, checked, choice, number, unknown_name
-
-if TYPE_CHECKING:
-    from .robust_tuning import RobustTuning
+from .ladrc_sympy import fast_tf
+from .linear import analyse, hover_plant
+from .robust_tuning import RobustTuning, tune_robust
 
 __all__ = ["ChannelDesign", "SpecTuning", "design_channel", "tune_from_specs", "tune",
            "CLI_OPTIONS", "STEP_SIZES", "TUNING_FORMAT"]
@@ -94,7 +103,6 @@ class SpecTuning:
 def _settling(T) -> float | None:
     """2 % settling time of the step response of T: the last band crossing found on a grid,
     then refined by bisection on the exact response x(t) = int_0^t e^(A s) B ds."""
-    from scipy.linalg import expm
     poles = control.poles(T)
     if np.max(poles.real) >= 0:
         return None
@@ -129,12 +137,10 @@ def _settling(T) -> float | None:
 
 
 def _loop(w0, wc, b0, b, a):
-    from .ladrc_sympy import fast_tf
     return fast_tf("L", w0, wc, b0, b, a), fast_tf("T", w0, wc, b0, b, a)
 
 
 def _pm(L) -> float:
-    import warnings
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         pm = control.stability_margins(L)[1]
@@ -251,15 +257,6 @@ def design_channel(b: float, a: float, settling_time: float | None = None,
                          bandwidth_rad_s=float(control.bandwidth(T)))
 
 
-def _plant(controller: str, ch: str, **overrides) -> tuple[float, float]:
-    """b and a of channel ``ch`` at hover, from the exact linearisation."""
-    from .linear import analyse_channel, linear_model
-    c = analyse_channel(linear_model(controller, "hover", **overrides), ch)
-    den = c.plant_den
-    a = float(den[1]) if len(den) == 3 else 0.0
-    return float(c.b), a
-
-
 def tune_from_specs(specs: dict, controller: str = "ladrc", check: bool = True,
                     **overrides) -> SpecTuning:
     """Design every channel of ``specs`` ({channel: {"settling_time" or "bandwidth",
@@ -272,21 +269,18 @@ def tune_from_specs(specs: dict, controller: str = "ladrc", check: bool = True,
     >>> abs(r.linear_pm_deg["z"] - 45.0) < 1.0
     True
     """
-    from ..controllers import ChannelTuning, require
     require(controller, "tuning", "a tuning design (w0, wc, b0 from specifications)")
     for ch in specs:
         if ch not in CHANNELS:
             raise InputError(f"channel {ch!r} is not known; allowed: " + ", ".join(CHANNELS))
-    from ..sim.simulator import SETTING_NAMES
     # The linear design and check take the model's overrides; the simulated check all of them.
     model = {k: v for k, v in overrides.items() if k not in SETTING_NAMES}
     designs = {}
     for ch, sp_ in specs.items():
-        b, a = _plant(controller, ch, **model)
+        b, a = hover_plant(controller, ch, **model)
         designs[ch] = design_channel(b, a, sp_.get("settling_time"), sp_.get("bandwidth"),
                                      sp_.get("phase_margin_deg", 45.0), sp_.get("ratio"))
     tuned = {ch: ChannelTuning(w0=d.w0, wc=d.wc, b0=d.b0) for ch, d in designs.items()}
-    from .linear import analyse
     lin = analyse(controller, "hover", **(model | tuned))
     pm = {ch: lin.channels[ch].phase_margin_deg for ch in designs}
     sim = simulated_settling(controller, tuned, list(designs), **overrides) if check else {}
@@ -297,8 +291,6 @@ def tune_from_specs(specs: dict, controller: str = "ladrc", check: bool = True,
 def simulated_settling(controller: str, tuned: dict, channels, **overrides) -> dict:
     """The 2 % settling time of a small step on each channel in the hover case (one run per
     channel, the others held), measured from the trajectory."""
-    from ..sim.api import simulate
-    from ..sim.references import ReferenceSet, Step
     out = {}
     for ch in channels:
         refs = {c: Step(6.0, initial=6.0) if c == "z" else Step(0.0) for c in CHANNELS}
@@ -427,7 +419,6 @@ def tune(controller="ladrc", *, settling_time: float | None = None,
         raise InputError(f"progress = {progress!r} is not callable; allowed: a function of "
                          "one line of text, or None")
     chans = _channels(channels)
-    from ..sim.api import allowed_overrides
     known = set(allowed_overrides(controller))
     for k in overrides:
         if k not in known:
@@ -474,9 +465,6 @@ def _tune_robust(controller, chans, phase_margin_deg, progress, overrides: dict,
                  given: list) -> RobustTuning:
     """tune(robust=True): the refusals of ``quadadrc tune --robust``, then
     :func:`~quadadrc.analysis.robust_tuning.tune_robust`."""
-    from ..controllers.base import ALLOCATIONS
-    from ..model.params import KINEMATICS
-    from ..model.vehicle_file import as_vehicle
     if chans != CHANNELS:
         given.append("channels")
     # It tunes the altitude loop on the paper's physics (the vehicle may be a user's).
@@ -497,6 +485,5 @@ def _tune_robust(controller, chans, phase_margin_deg, progress, overrides: dict,
         raise InputError(f"{given[0]} does not apply to robust=True {_ROBUST_NOTE}")
     if base.kinematics != "paper":       # kinematics = "paper" given for a rigid-body vehicle
         vehicle = base.with_overrides(kinematics="paper")
-    from .robust_tuning import tune_robust
     pm = 35.0 if phase_margin_deg is None else float(phase_margin_deg)
     return tune_robust(pm_target=pm, controller=controller, vehicle=vehicle, progress=progress)

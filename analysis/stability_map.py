@@ -8,15 +8,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..validation import InputError
+from ..sim.api import prepare
+from ..sim.closed_loop import ClosedLoop
+from ..validation import InputError, checked
 from .linear import OperatingPoint, loop_matrix, loop_poles, trim
-
-if TYPE_CHECKING:
-    from ..sim.closed_loop import ClosedLoop
 
 __all__ = ["StabilityMap", "stability_map", "max_real_part", "boundary_along", "CASE1_ATTITUDE",
            "MAP_LIMIT"]
@@ -29,13 +27,11 @@ PITCH_SAFE = math.radians(80.0)     # rad, largest half-width allowed (the singu
 def _closed_loop(controller, kinematics, allocation, **overrides):
     """``controller`` as a ClosedLoop: a ClosedLoop is taken as it is (its own kinematics and
     allocation), a name is built with ``kinematics``, ``allocation`` and ``overrides``."""
-    from ..sim.closed_loop import ClosedLoop
     if isinstance(controller, ClosedLoop):
         if overrides:
             raise InputError("overrides need a controller name, not a ClosedLoop: "
                              + ", ".join(sorted(overrides)))
         return controller
-    from ..sim.api import prepare
     if kinematics is not None:          # None: the vehicle's own (the paper's: "paper")
         overrides["kinematics"] = kinematics
     return prepare(1, controller, allocation=allocation, **overrides).closed_loop
@@ -148,7 +144,6 @@ def stability_map(controller: str | ClosedLoop = "ladrc", kinematics: str | None
     >>> bool(m.stable[1, 1])      # hover
     True
     """
-    from ..validation import checked
     checked("limit", limit, "map_limit")
     n = int(checked("n", n, "map_points"))     # a whole range: checked() gives an int
     cl = _closed_loop(controller, kinematics, allocation, **overrides)

@@ -12,8 +12,10 @@ Examples
 from __future__ import annotations
 
 import functools
+import re
 from dataclasses import dataclass, field, fields, is_dataclass
 
+from ..model.params import VehicleParams
 from ..validation import InputError
 from .aladrc import BPALADRC, VARIANTS, BPALADRCParams
 from .allocation import ALLOCATIONS
@@ -89,7 +91,6 @@ def register_controller(name: str, cls: type, params_class: type | None = None,
     'mine'
     >>> del CONTROLLERS["mine"]
     """
-    import re
     if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_-]{0,63}", name):
         raise InputError(f"controller name {name!r} is not allowed; letters, digits, '-', '_' "
                          "(at most 64, starting with a letter or digit: it names files)")
@@ -184,6 +185,5 @@ def controller(name: str, vehicle=None, seed: int | None = None, **params) -> Co
     >>> c.params.pd_rate, c.name
     (0.05, 'bp-aladrc')
     """
-    from ..model.params import VehicleParams
     return make_controller(name, vehicle or VehicleParams(), default_params(name, **params),
                            seed)

@@ -90,7 +90,7 @@ def decoupling(controller, vehicle: VehicleParams, y, rates=None):
     """
     if getattr(controller, "allocation", "paper") != "decoupled":
         return None
-    from .base import require
+    from .base import require  # cycle: base imports allocation at load
     require(controller, "tuning", "the decoupled allocation (each channel's b0)")
     b0 = ca.vertcat(*[controller.tuning(ch).b0 for ch in CHANNELS[1:]])
     ff = ca.DM.zeros(3)

@@ -209,7 +209,7 @@ def require(controller, capability: str, needed_by: str) -> None:
     ``controller`` is an object or a registered name (checked on its default object: some
     capabilities depend on the configuration, not the class; an unknown name is refused)."""
     if isinstance(controller, str):
-        from . import controller as build
+        from . import controller as build  # cycle: controllers/__init__ imports base at load
         controller = build(controller)
     if not has_capability(controller, capability):
         what, _ = CAPABILITIES[capability]

@@ -18,6 +18,7 @@ sensors, and the held inputs (disturbance, wind and noise samples) the closed lo
 from __future__ import annotations
 
 import casadi as ca
+import numpy as np
 
 from .dynamics import CHANNELS, DISTURBANCE_NAMES, LIFT_NAMES
 
@@ -61,7 +62,6 @@ def sensor_delay_output(xs, u, delay):
 
 def sensor_delay_initial(y0, delay):
     """The Pade states at rest with measurement y0 (the output then equals y0)."""
-    import numpy as np
     out = []
     for v in np.asarray(y0, float):
         out += [v * delay ** 2 / 12.0, 0.0]

@@ -5,16 +5,19 @@ from __future__ import annotations
 
 import datetime as _dt
 import html
+import time
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from string import Template
-from typing import TYPE_CHECKING
 
+from .. import __version__
+from ..outdir import OutputDir
+from ..sim.api import simulate
+from ..sim.cases import run_folder
+from ..validation import InputError
+from . import sections as _sections
 from .document import Code, Figure, Paragraph, Section, Table, fmt, markdown, to_html
-
-if TYPE_CHECKING:
-    from ..outdir import OutputDir
 
 __all__ = ["Paragraph", "Table", "Figure", "Code", "Section", "ReportContext", "build_report",
            "fmt"]
@@ -24,7 +27,7 @@ __all__ = ["Paragraph", "Table", "Figure", "Code", "Section", "ReportContext", "
 class ReportContext:
     """What sections share: the output folder and a cache of simulations."""
 
-    out: "OutputDir"
+    out: OutputDir
     verify: bool = True
     cache: dict = field(default_factory=dict)
     saved: set = field(default_factory=set)
@@ -35,12 +38,10 @@ class ReportContext:
         ``save`` is False: writing a 250-column CSV costs more than simulating it)."""
         key = (case, controller, kinematics, allocation)
         if key not in self.cache:
-            from ..sim.api import simulate
             r = simulate(case=case, controller=controller, verify=self.verify,
                          kinematics=kinematics, allocation=allocation)
             self.cache[key] = r
         if save and key not in self.saved:
-            from ..sim.cases import run_folder
             folder = run_folder(case, kinematics, allocation)
             csv_path = self.out.path(f"data/{folder}/{controller}.csv")
             self.out.path(f"data/{folder}/{controller}.json")
@@ -60,28 +61,22 @@ def build_report(out_dir: str | Path, force: bool = False, verify: bool = True,
     None) and after it. Returns a dict with the written paths, the per-section titles and
     ``added`` ({section: [the sections it brought]}).
     """
-    import time
-
-    from .. import __version__
-    from ..outdir import OutputDir
-    from ..validation import InputError
-    from .sections import SECTION_IDS, with_needs
-
-    chosen = list(SECTION_IDS.items()) if sections is None else []
+    by_id = _sections.SECTION_IDS       # loaded on first use (reports/sections/__init__.py)
+    chosen = list(by_id.items()) if sections is None else []
     added: dict = {}
     for item in sections or ():
         if isinstance(item, str):
-            if item not in SECTION_IDS:
+            if item not in by_id:
                 raise InputError(f"section {item!r} is not known; allowed: "
-                                 + ", ".join(SECTION_IDS))
-            chosen.append((item, SECTION_IDS[item]))
+                                 + ", ".join(by_id))
+            chosen.append((item, by_id[item]))
         else:
             chosen.append((getattr(item, "__name__", "section"), item))
     if sections is not None:
         # The report's own order for its sections (a dependency before what reads it);
         # section functions given by the caller keep their place at the end.
-        named, added = with_needs(item for item in sections if isinstance(item, str))
-        chosen = ([(n, SECTION_IDS[n]) for n in named]
+        named, added = _sections.with_needs(item for item in sections if isinstance(item, str))
+        chosen = ([(n, by_id[n]) for n in named]
                   + [c for c, item in zip(chosen, sections, strict=True)
                      if not isinstance(item, str)])
     out = OutputDir(out_dir, force=force)

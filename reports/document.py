@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import html
 import math
+import re
 from dataclasses import dataclass
 
 __all__ = ["Paragraph", "Table", "Figure", "Code", "Math", "Block", "Section", "fmt",
@@ -50,6 +51,7 @@ class Math:
 
     @classmethod
     def of(cls, label: str, expr) -> "Math":
+        # heavy: `quadadrc simulate` imports this module (reports.figures -> reports/__init__)
         import sympy as sp
         return cls(label, sp.printing.mathml(expr, printer="presentation"), sp.latex(expr))
 
@@ -76,13 +78,11 @@ def fmt(v, digits: int = 3) -> str:
 
 def slug(title: str) -> str:
     """The anchor of a section: lower case, letters and digits joined by '-'."""
-    import re
     return re.sub(r"[^a-z0-9]+", "-", title.lower()).strip("-") or "section"
 
 
 def is_number(cell: str) -> bool:
     """A table cell that holds a number (or the em dash of a missing one): right-aligned."""
-    import re
     c = cell.strip()
     return c == "—" or re.fullmatch(r"[-+−]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?( ?%)?",
                                      c) is not None

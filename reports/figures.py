@@ -11,8 +11,12 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.colors import TwoSlopeNorm
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 
 from ..model.dynamics import CHANNELS
+from ..outdir import atomic_target
 
 __all__ = ["plot_outputs", "plot_errors", "plot_lifts", "plot_disturbance_responses",
            "CHANNEL_LABELS"]
@@ -29,7 +33,6 @@ def _grid(title: str):
 
 
 def _save(fig, path: Path, dpi: int = 110) -> Path:
-    from ..outdir import atomic_target
     try:
         with atomic_target(path) as tmp:
             # "tight": titles and legends stay inside the saved frame, whatever the layout.
@@ -347,7 +350,6 @@ def plot_stability_maps(maps: dict, path: Path, title: str, mark=(45.0, 35.0)) -
     boundary (0 contour) in black; hatched grey where no equilibrium exists within the rotor
     limits; ``mark`` (deg) is the Case-1 attitude.
     """
-    from matplotlib.colors import TwoSlopeNorm
     keys = list(maps)
     if all(isinstance(k, tuple) for k in keys):
         rows = list(dict.fromkeys(k[0] for k in keys))
@@ -392,8 +394,6 @@ def plot_stability_maps(maps: dict, path: Path, title: str, mark=(45.0, 35.0)) -
     assert im is not None     # maps is not empty (vals) and every key of it is a panel
     fig.colorbar(im, ax=axes, shrink=0.8,
                  label="largest real part of the\nclosed-loop poles [1/s] (> 0: unstable)")
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
     handles = [Line2D([], [], color="k", lw=1.6, label="stability boundary"),
                Patch(facecolor="none", edgecolor="0.4", hatch="////",
                      label="no equilibrium within the rotor limits")]
@@ -451,6 +451,7 @@ def plot_describing_function(items: list, path: Path, title: str) -> Path:
     """Nyquist curves H(jw) of the loops the saturation sees, with the locus -1/N(A) of the
     allocation's describing function and the predicted limit cycles (x). ``items``: (label,
     ChannelLimitCycles)."""
+    # heavy: `quadadrc simulate` imports this module (its metrics' labels), never control
     import control
     fig, axes = plt.subplots(1, len(items), figsize=(5.6 * len(items), 4.6), squeeze=False,
                              constrained_layout=True)

@@ -18,16 +18,18 @@ from ..controllers import (
     params_class,
     require,
 )
+from ..controllers.tuning_file import load_tuning
 from ..model.params import LoadRelease, VehicleParams
 from ..model.vehicle_file import as_vehicle, vehicle_source
 from ..validation import InputError, check_field, check_size, checked, unknown_name
 from .cases import get_case
-from .closed_loop import ClosedLoop, build_closed_loop
+from .closed_loop import N_DIST, ClosedLoop, build_closed_loop
 from .disturbances import WhiteNoise, noise_sequence
 from .references import ReferenceSet
 from .result import SimResult
-from .simulator import SimSettings, run
+from .simulator import SETTING_NAMES, SimSettings, run
 from .trim import OperatingPoint, no_equilibrium_reason, trim
+from .wind import WIND_MODELS, Wind, wind_sequence
 
 __all__ = ["simulate", "prepare", "PreparedRun", "check_overrides", "allowed_overrides",
            "resolve_controller", "with_tuning", "check_model_overrides", "HELD_INPUT_OVERRIDES",
@@ -307,7 +309,6 @@ def with_tuning(overrides: dict) -> dict:
     out = dict(overrides)
     tuning = out.pop("tuning", None)
     if tuning is not None:
-        from ..controllers.tuning_file import load_tuning
         for ch, t in load_tuning(tuning).items():
             if ch in out:
                 raise InputError(f"{ch} is given both as an override and in the tuning; give "
@@ -341,7 +342,6 @@ def _wind_of(overrides: dict):
     """The Wind of a run from its overrides (removed from ``overrides``). An override the
     model does not read (a speed with wind = 'none', a gust without the gust model) is
     refused, naming the model it needs."""
-    from .wind import WIND_MODELS, Wind
     model = overrides.pop("wind", None)
     kw = {f: overrides.pop(k) for k, f in _WIND_OVERRIDES.items() if k in overrides}
     option = {f: k for k, f in _WIND_OVERRIDES.items()}
@@ -366,7 +366,6 @@ def _wind_of(overrides: dict):
 
 @functools.lru_cache(maxsize=256)
 def _wind(model, items: tuple):
-    from .wind import Wind
     return Wind(model=model, **dict(items))
 
 
@@ -386,7 +385,6 @@ def check_model_overrides(overrides, what: str, extra: dict | None = None) -> No
     """``InputError`` for the first override that ``what`` (a model that does not integrate
     a run: ``linearize``, ``to_nlsys``) would accept and then ignore: a simulator setting, a
     held input (wind, noise), or a name of ``extra`` (name -> why)."""
-    from .simulator import SETTING_NAMES
     reasons = dict(extra or {})
     for name in overrides:
         if name in reasons:
@@ -418,8 +416,6 @@ def _held_inputs(dist, wind, vehicle: VehicleParams, settings: SimSettings, seed
     """The held inputs of a run: the case's acceleration noise, the wind, the rotor-lift
     noise and the sensor noise, over each output interval (N_DIST columns); a constant wind
     alone is one vector (the one-call integration), nothing at all is None."""
-    from .closed_loop import N_DIST
-    from .wind import wind_sequence
     n = settings.n_out - 1
     varying = (dist is not None or wind.model in ("dryden", "gust")
                or vehicle.lift_noise_std > 0 or vehicle.sensor_noise_z > 0
@@ -453,8 +449,6 @@ def _at_equilibrium(cl: ClosedLoop, cs, vehicle: VehicleParams, ctrl, reference)
     a disturbance is seen alone, a bias then acting as a step at t = 0 (with a bias the
     vehicle settles at the reference minus it). The payload's initial swing is applied
     after."""
-    import dataclasses as _dc
-
     ref = cs.reference.final_values()
     biases = ("sensor_bias_z", "sensor_bias_phi", "sensor_bias_theta", "sensor_bias_psi")
     base = cl
@@ -470,7 +464,7 @@ def _at_equilibrium(cl: ClosedLoop, cs, vehicle: VehicleParams, ctrl, reference)
     if vehicle.payload == "suspended":
         j = cl.state_names.index("cable_beta")
         x0[j] = vehicle.swing_angle
-    return _dc.replace(cl, x0=x0)
+    return replace(cl, x0=x0)
 
 
 def _check_result_size(cl: ClosedLoop, settings: SimSettings) -> None:

@@ -11,21 +11,52 @@ milliseconds; a row is exactly the row of a single ``simulate()`` call (tested).
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import dataclasses
+import datetime
 import errno
 import hashlib
+import importlib.util
 import itertools
 import json
+import multiprocessing as mp
 import os
+import signal
+import stat
 import sys
+import tempfile
+import threading
+import traceback
 from collections.abc import Iterator
+from concurrent import futures
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, cast
 
 import numpy as np
 
-from ..validation import InputError
+from ..controllers import _BUILT_IN, CONTROLLERS, Controller
+from ..files import open_regular, parse_json, read_text, read_toml
+from ..model.dynamics import CHANNELS
+from ..model.vehicle_file import as_vehicle
+from ..validation import (
+    MAX_SCENARIOS,
+    RANGES,
+    InputError,
+    UserCodeError,
+    boolean,
+    checked,
+    number,
+    one_line,
+    plain_name,
+)
+from .api import check_overrides, prepare
+from .cases import get_case
+from .closed_loop import METRIC_SIGNALS, describe_controller
+from .metrics import run_metrics
+from .native import integrate_batch
+from .result import EXIT_STATUSES
+from .simulator import uses_native
 
 __all__ = ["Campaign", "CampaignRun", "Scenario", "campaign", "load_campaign", "load_imports",
            "scenarios", "iter_scenarios", "count_scenarios", "spec_hash", "run_scenario",
@@ -54,16 +85,13 @@ class Campaign:
     random: dict = field(default_factory=dict)     # name -> {dist, ...}; see DISTRIBUTIONS
     samples: int = 0                               # random draws per grid point
     seed: int = 0                                  # seeds the draws and each scenario's seed
-    imports: tuple = ()                            # Python files to load first (their own
-                                                   # register_controller calls)
+    imports: tuple = ()                            # Python files loaded when it runs (their
+                                                   # own register_controller calls)
     # Permission to run ``imports``: they are code, run inside quadadrc with the user's
     # rights; a campaign with imports is refused without it (not part of the specification).
     allow_imports: bool = field(default=False, compare=False)
 
     def __post_init__(self) -> None:
-        from ..controllers import CONTROLLERS, Controller
-        from ..validation import boolean, checked, plain_name
-        from .cases import get_case
         plain_name("name", self.name)
         get_case(self.case)
         for k in ("fixed", "grid", "random"):
@@ -81,8 +109,9 @@ class Campaign:
             raise InputError("controller must be a registered name or a controller object")
         # Everything that needs no code of the user's is checked before any of it runs
         # (docs/campaigns.md): the imports exist and are files, then the tables, then the
-        # permission, then (a built-in controller's) every value, and only then the imports
-        # load -- a user's controller is checked once they have.
+        # permission, then (a built-in controller's) every value. Constructing a campaign
+        # runs none of the imports: they load when it runs (run_campaign, each worker), and
+        # a user's controller and its values are checked then (_check_user_controller).
         for path in self.imports:
             _check_import_file(path)
         for k, v in self.grid.items():
@@ -94,7 +123,6 @@ class Campaign:
         if "vehicle" in self.fixed:
             # Read now: the rows are tied to what the file held (the specification hash sees
             # every field), not to a path whose contents may change before a rerun.
-            from ..model.vehicle_file import as_vehicle
             object.__setattr__(self, "fixed", self.fixed | {
                 "vehicle": as_vehicle(self.fixed["vehicle"])})
         for k, spec in self.random.items():
@@ -108,7 +136,6 @@ class Campaign:
         if overlap:
             raise InputError(f"{overlap[0]!r} is given twice (fixed, grid, random): give it once")
         n = count_scenarios(self)
-        from ..validation import MAX_SCENARIOS
         if n > MAX_SCENARIOS:
             raise InputError(f"the grid and samples make {n:,} scenarios; allowed at most "
                              f"{MAX_SCENARIOS:,} (split the campaign)")
@@ -118,28 +145,41 @@ class Campaign:
                 "that would run inside quadadrc with your rights: a campaign file with imports "
                 "is code; run it only if you trust it, with --allow-imports (allow_imports="
                 "True in the API)")
-        builtin = not isinstance(self.controller, str) or self.controller in CONTROLLERS
-        if builtin:
-            self._check_parameters()
-        load_imports(self.imports)
+        if self._checked_when_run():
+            return
         if isinstance(self.controller, str) and self.controller not in CONTROLLERS:
             raise InputError(f"controller = {self.controller!r} is not known; allowed: "
                              + ", ".join(CONTROLLERS)
-                             + ("" if self.imports else
-                                " (or one registered by a file of import = [...])"))
-        if not builtin:
-            self._check_parameters()
+                             + " (or one registered by a file of import = [...])")
+        self._check_parameters()
+
+    def _checked_when_run(self) -> bool:
+        """Whether the controller is a name the imports may register (not a built-in one):
+        it and its values are checked once they have loaded, when the campaign runs."""
+        return (bool(self.imports) and isinstance(self.controller, str)
+                and self.controller not in _BUILT_IN)
 
     def _check_parameters(self) -> None:
         # A misspelt name would make every scenario an error row (and a rerun skip them).
-        from .api import check_overrides
         check_overrides(self.controller, [*self.fixed, *self.grid, *self.random])
         _check_values(self)
 
 
+def _check_user_controller(c: Campaign) -> None:
+    """What constructing ``c`` left until its imports have loaded (:func:`load_imports`;
+    :func:`run_campaign` calls this right after): that its controller, a name they
+    register, is known, then every value a scenario can take, with the messages of the
+    construction's checks of a built-in controller. Nothing for any other campaign."""
+    if not c._checked_when_run():
+        return
+    if c.controller not in CONTROLLERS:
+        raise InputError(f"controller = {c.controller!r} is not known; allowed: "
+                         + ", ".join(CONTROLLERS))
+    c._check_parameters()
+
+
 def _check_draw(k: str, spec) -> None:
     """A [random] entry: its distribution and its numbers."""
-    from ..validation import number
     if not isinstance(spec, dict) or spec.get("dist") not in DISTRIBUTIONS:
         raise InputError(f"random.{k}.dist must be one of " + ", ".join(DISTRIBUTIONS))
     need = {"uniform": ("low", "high"), "normal": ("mean", "std"), "choice": ("values",)}
@@ -166,7 +206,6 @@ def _check_values(c: "Campaign") -> None:
     ``prepare``), before anything runs: a bad value is an error naming its place in the file,
     not a column of error rows. Uniform draws are checked at both ends (the ranges are
     intervals); normal draws cannot be bounded and are checked at their mean."""
-    from .api import prepare
     base = dict(c.fixed)
     probes = [("fixed", base)]
     for k, vals in c.grid.items():
@@ -174,7 +213,6 @@ def _check_values(c: "Campaign") -> None:
         for i, v in enumerate(vals):
             probes.append((f"grid.{k}[{i}]", first | {k: v}))
     first = {k: v[0] for k, v in c.grid.items()}
-    from ..validation import RANGES
     for k, spec in c.random.items():
         r = RANGES.get(k)
         if spec["dist"] == "uniform" and r is not None and r.zero is not None and \
@@ -230,7 +268,6 @@ MAX_IMPORT_BYTES = 4 << 20       # a user's Python file
 
 def _check_import_file(path) -> None:
     """An import names a regular Python file that can be read (nothing is executed)."""
-    from ..files import open_regular
     if not str(path).endswith(".py"):
         raise InputError(f"import {path}: not a Python file (*.py)")
     with open_regular(path, "import"):
@@ -245,11 +282,7 @@ def load_imports(paths) -> None:
     file and the line (``sys.exit`` included); a ``KeyboardInterrupt`` stays one, naming the
     file. Only call it for files the user allowed to run (the CLI's ``--import``, a
     campaign's ``allow_imports``)."""
-    import importlib.util
-    import traceback
 
-    from ..files import read_text
-    from ..validation import UserCodeError, one_line
     for path in paths:
         p = Path(path).resolve()
         if str(p) in _LOADED:
@@ -287,10 +320,9 @@ _LOADED: dict = {}
 
 def load_campaign(path: str | Path, allow_imports: bool = False) -> Campaign:
     """Read a campaign from a TOML file (see docs/campaigns.md); ``import`` paths are
-    relative to the file, and run only with ``allow_imports`` (they are code), after the
-    rest of the file is checked. Anything wrong with the file is an ``InputError`` naming
-    it."""
-    from ..files import read_toml
+    relative to the file, and are allowed only with ``allow_imports`` (they are code); they
+    run when the campaign runs, never while it is read. Anything wrong with the file is an
+    ``InputError`` naming it."""
     data = read_toml(path, "campaign file", MAX_CAMPAIGN_BYTES)
     path = Path(path)
     known = {"name", "case", "controller", "fixed", "grid", "random", "samples", "seed",
@@ -375,14 +407,12 @@ def _controller_key(controller):
     if isinstance(controller, str):
         return controller
     cls = type(controller)
-    from .closed_loop import describe_controller
     return {"class": f"{cls.__module__}.{cls.__qualname__}",
             "describe": describe_controller(controller)}
 
 
 def run_scenario(c: Campaign, sc: Scenario) -> dict:
     """One row: parameters, seed, metrics and exit status; a failure is a row with its reason."""
-    from .api import prepare
     row = {"id": sc.id, "params": sc.params, "seed": sc.seed, "spec": spec_hash(c)}
     try:
         s = prepare(c.case, c.controller, seed=sc.seed, **(c.fixed | sc.params))
@@ -406,7 +436,6 @@ def read_rows(path: str | Path) -> list[dict]:
     line that is not a valid row (or longer than ``MAX_ROW_BYTES``) and a repeated id are
     skipped. The file is read through :func:`quadadrc.files.open_regular`: a link, a FIFO or
     a device in its place is refused, naming it."""
-    from ..files import open_regular, parse_json
     p = Path(path)
     if not os.path.lexists(p):
         return []
@@ -431,8 +460,6 @@ def read_rows(path: str | Path) -> list[dict]:
 def _valid_row(r) -> bool:
     """A row as :func:`run_scenario` writes it: a line edited by hand into something else is
     not trusted (it counts as not done, so its scenario runs again)."""
-    from ..model.dynamics import CHANNELS
-    from .result import EXIT_STATUSES
     if not isinstance(r, dict) or not isinstance(r.get("id"), str) or \
             not isinstance(r.get("params"), dict) or r.get("status") not in (*EXIT_STATUSES,
                                                                              "error"):
@@ -474,8 +501,6 @@ def run_chunk(c: Campaign, chunk: list[Scenario]) -> list[dict]:
 def _batchable(c: Campaign, sc: Scenario):
     """The prepared scenario when its run can join a compiled batch, else None (then
     :func:`run_scenario` runs it, errors included)."""
-    from .api import prepare
-    from .simulator import uses_native
     if (c.fixed | sc.params).get("compiled") is not True:
         return None            # not compiled: no batch (and no second prepare)
     try:
@@ -487,10 +512,6 @@ def _batchable(c: Campaign, sc: Scenario):
 
 
 def _batch_rows(c: Campaign, members) -> list[dict]:
-    from ..model.dynamics import CHANNELS
-    from .closed_loop import METRIC_SIGNALS
-    from .metrics import run_metrics
-    from .native import integrate_batch
     s0 = members[0][2]
     names = s0.closed_loop.state_names
     cols = [names.index(ch) for ch in CHANNELS]
@@ -533,7 +554,6 @@ def _keep_large_blocks() -> None:
         return
     _MALLOC_TUNED = True
     try:
-        import ctypes
         libc = ctypes.CDLL("libc.so.6")
         libc.mallopt(-3, 64 << 20)      # M_MMAP_THRESHOLD: blocks up to 64 MiB from the heap
         libc.mallopt(-1, 128 << 20)     # M_TRIM_THRESHOLD: keep up to 128 MiB of free heap
@@ -573,10 +593,8 @@ def _bounded(submit, batches, wait_one, depth: int):
 def _worker_init(parent: int) -> None:
     """A pool worker ends with its parent: the kernel kills it when the parent dies (Linux),
     and it checks the parent is still there."""
-    import signal
     if sys.platform.startswith("linux"):
         try:
-            import ctypes
             ctypes.CDLL("libc.so.6").prctl(1, signal.SIGKILL)     # PR_SET_PDEATHSIG
         except (OSError, AttributeError):
             pass
@@ -591,9 +609,6 @@ def _local_map(c: Campaign, todo, n: int, workers: int):
         for ch in _batches(todo, size):
             yield run_chunk(c, ch)
         return
-    import multiprocessing as mp
-    import threading
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
     todo = iter(todo)
     first = list(itertools.islice(todo, 1))
     # fork, where the platform has it and nothing else runs in this process: the workers
@@ -604,10 +619,10 @@ def _local_map(c: Campaign, todo, n: int, workers: int):
         yield run_chunk(c, first)
         first = []
     ctx = mp.get_context("fork" if fork else "spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,
-                             initargs=(os.getpid(),)) as ex:
+    with futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
+                                     initializer=_worker_init, initargs=(os.getpid(),)) as ex:
         def wait_one(pending):
-            done, rest = wait(pending, return_when=FIRST_COMPLETED)
+            done, rest = futures.wait(pending, return_when=futures.FIRST_COMPLETED)
             return [f.result() for f in done], rest
         yield from _bounded(lambda b: ex.submit(run_chunk, c, b),
                             _batches(itertools.chain(first, todo), size), wait_one,
@@ -636,7 +651,6 @@ def _locked(path: Path, name: str):
     """The results file open for appending, locked against a second run (which refuses at
     once with a one-line message, instead of interleaving rows). A link, FIFO or device in
     its place is refused: rows are never appended anywhere but to a regular file there."""
-    import stat
     flags = (os.O_RDWR | os.O_CREAT | os.O_APPEND | getattr(os, "O_NOFOLLOW", 0)
              | getattr(os, "O_NONBLOCK", 0))
     try:
@@ -680,19 +694,20 @@ def run_campaign(c: Campaign, results: str | Path, workers: int | None = None,
     this process). ``limit`` stops after that many new rows (used to test an interruption).
     The results file is locked while the campaign runs; rows of another specification in it
     are refused unless ``restart``, which moves the file aside (``NAME.jsonl.TIMESTAMP``)
-    and starts over.
+    and starts over. The campaign's imports load here (and in each worker), and a
+    controller they register is checked then, with its values, before any scenario runs.
     """
     import tqdm as _tqdm
     from tqdm import tqdm
 
-    from ..validation import checked
     # Both ranges are whole: checked returns an int for them
     if workers is not None:
         workers = cast(int, checked("workers", workers))
     if limit is not None:
         limit = cast(int, checked("limit", limit))
     _tqdm.tqdm.monitor_interval = 0      # no monitor thread: the pool may fork this process
-    load_imports(c.imports)
+    load_imports(c.imports)              # the user's code runs from here on, not before
+    _check_user_controller(c)
     path = Path(results)
     path.parent.mkdir(parents=True, exist_ok=True)
     spec = spec_hash(c)
@@ -706,8 +721,7 @@ def run_campaign(c: Campaign, results: str | Path, workers: int | None = None,
                              "campaign, choose another --out, or restart (--restart moves "
                              "the old rows aside)")
         if other or (restart and rows):
-            import datetime as _dt
-            stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%S%fZ")
+            stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y%m%dT%H%M%S%fZ")
             moved = path.with_name(f"{path.name}.{stamp}")
             os.replace(path, moved)          # nothing the user had is lost
             rows = []
@@ -752,7 +766,6 @@ def summary(rows: list[dict], metrics=("overshoot", "settling_time", "iae")) -> 
                                                           "reason": r.get("reason")}
                                                          for r in rows if r.get("status") != "ok"],
            "metrics": {}}
-    from ..model.dynamics import CHANNELS
     for ch in CHANNELS:
         for m in metrics:
             v = np.array([r["metrics"][ch][m] for r in ok if r["metrics"][ch][m] is not None],
@@ -813,7 +826,6 @@ def campaign(spec, results: str | Path | None = None, workers: int | None = None
     >>> run.ran, sorted(r["status"] for r in run.rows)
     (2, ['ok', 'ok'])
     """
-    import tempfile
     if isinstance(spec, (str, Path)):
         c = load_campaign(spec)
     elif isinstance(spec, dict):

@@ -5,10 +5,17 @@ allocation and rotor saturation), with a header, an example main.c, a replay too
 
 from __future__ import annotations
 
+import os
+import tempfile
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
+
+from ..outdir import write_atomic
+from .api import prepare
+from .closed_loop import initial_controller_state
+from .sampled import controller_sample
 
 __all__ = ["generate", "step_function", "FILES"]
 
@@ -19,7 +26,6 @@ FILES = ("quadadrc_controller.c", "quadadrc_controller.h", "quadadrc_data.h", "m
 def step_function(cl, ts: float, discretization: str = "euler") -> ca.Function:
     """``quadadrc_step(xc, y, ref, t) -> (lifts, xc_next, u)`` for normal operation, with the
     scenario's numbers (``cl.theta``) written into the step as constants."""
-    from .sampled import controller_sample
     f = controller_sample(cl, ts, discretization)
     nc = cl.n_states - cl.n_plant
     xc = ca.SX.sym("xc", nc)
@@ -32,7 +38,6 @@ def step_function(cl, ts: float, discretization: str = "euler") -> ca.Function:
 
 
 def _data_header(g: ca.Function, cl, ts: float, discretization: str, name: str) -> str:
-    from .closed_loop import initial_controller_state
     xc0 = initial_controller_state(cl.controller, np.zeros(4))
     vals = ",\n    ".join(", ".join(repr(float(v)) for v in xc0[i:i + 4])
                           for i in range(0, len(xc0), 4))
@@ -172,16 +177,11 @@ def generate(controller, out, ts: float = 0.001, discretization: str = "euler",
 
     ``controller`` is a registered name or a controller object; ``overrides`` as in
     ``quadadrc.simulate`` (its numbers are written into the step as constants)."""
-    from .api import prepare
     for f in FILES:                                  # every target checked before the work
         out.check(f)
     cl = prepare(1, controller, **overrides).closed_loop
     g = step_function(cl, ts, discretization)
     paths = {f: out.path(f) for f in FILES}
-    import os
-    import tempfile
-
-    from ..outdir import write_atomic
     cg = ca.CodeGenerator("quadadrc_controller.c", {"with_header": True})
     cg.add(g)
     folder = Path(paths["quadadrc_controller.c"]).parent

@@ -21,6 +21,8 @@ from pathlib import Path
 
 import casadi as ca
 
+from ..files import open_regular, read_json
+from ..outdir import write_atomic
 from ..validation import InputError
 
 __all__ = ["cache_dir", "private_cache_dir", "compiled_dae", "compiled_function",
@@ -154,7 +156,6 @@ MAX_LIBRARY_BYTES = 1 << 30       # a compiled closed loop is a few MB
 
 
 def _sha256(path: Path) -> str:
-    from ..files import open_regular
     h = hashlib.sha256()
     with open_regular(path, "compiled library", root=path.parent) as fh:
         for block in iter(lambda: fh.read(1 << 20), b""):
@@ -166,7 +167,6 @@ def _verified(lib: Path, key: str) -> bool:
     """Whether ``lib`` is the library quadadrc built for ``key``: its SHA-256 is the one
     recorded when it was built (a truncated, replaced or planted file is not, and neither is
     one without a record, nor a link, FIFO or device in either place)."""
-    from ..files import read_json
     try:
         rec = read_json(_sidecar(lib), "library record", 4096, root=lib.parent)
         if os.path.getsize(lib) > MAX_LIBRARY_BYTES:
@@ -179,7 +179,6 @@ def _verified(lib: Path, key: str) -> bool:
 
 def _build(cc: str, src: str, name: str, key: str, lib: Path, flags: tuple = FLAGS) -> None:
     """Compile under a temporary name, record its SHA-256, rename it into place."""
-    from ..outdir import write_atomic
     with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
         c_file = Path(tmp) / f"{name}.c"
         c_file.write_text(src)

@@ -28,7 +28,9 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
-from .closed_loop import METRIC_SIGNALS, N_DIST, ClosedLoop, ClosedLoopGraph
+from .closed_loop import METRIC_SIGNALS, N_DIST, ClosedLoop, ClosedLoopGraph, pad_held
+from .compiled import build_library, c_compiler, native_flags
+from .sampled import sampled_parts
 from .stepping import Run
 
 __all__ = [
@@ -80,7 +82,6 @@ class NativeLoop:
 
 def native_available() -> bool:
     """Whether a C compiler is there to build the compiled integrators."""
-    from .compiled import c_compiler
     return c_compiler() is not None
 
 
@@ -118,7 +119,6 @@ def native_sampled(cl: ClosedLoop, ts: float, discretization: str) -> NativeLoop
     key = ("sampled", ts, discretization)
     if key in g.cache.native:
         return g.cache.native[key]
-    from .sampled import sampled_parts
     parts = sampled_parts(cl, ts, discretization)
     t, xp, pin = parts.plant.sx_in()
     f, nsw = _rhs_with_kinks(t, xp, pin, parts.plant(t, xp, pin),
@@ -214,10 +214,8 @@ def _renamed(fn: ca.Function, name: str) -> ca.Function:
 
 def _build(g, name: str, cg, defines: dict, entry: str, nx: int, nq: int, n_theta: int,
            guard: bool) -> NativeLoop:
-    from .compiled import build_library
     defines = defines | {"QA_NS": len(g.signal_names), "QA_NMS": len(METRIC_SIGNALS)}
     head = "".join(f"#define {k} {v}\n" for k, v in defines.items())
-    from .compiled import native_flags
     lib_path = build_library(name, cg.dump() + "\n" + head + _template(), native_flags())
     lib = ctypes.CDLL(str(lib_path))
     run = getattr(lib, entry)
@@ -269,7 +267,6 @@ def integrate_native(cl: ClosedLoop, settings, p: np.ndarray | None = None,
     """Integrate ``cl`` over ``settings.grid()`` in one compiled call: the :class:`Run` the
     CVODES path would give (the trajectory kept up to an event or a failure) and, with
     ``which`` 1 (the metrics' signals) or 2 (all), the signals at the rows kept."""
-    from .closed_loop import pad_held
     sampled = settings.ts is not None
     loop = (native_sampled(cl, settings.ts, settings.discretization) if sampled
             else native_loop(cl.graph))
@@ -336,7 +333,6 @@ def integrate_batch(items, settings, cols: list[int]) -> list[BatchRun]:
     (closed loop, held inputs or None) sharing ``settings`` and their graph, with held inputs
     of one shape; ``cols`` the state columns to return. What a campaign's batch of rows
     needs (their metrics), without a call from Python per run."""
-    from .closed_loop import pad_held
     cl0 = items[0][0]
     loop = native_loop(cl0.graph)
     grid = settings.grid()

@@ -13,6 +13,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..files import read_bytes, read_json
+from ..model.dynamics import CHANNELS, LIFT_NAMES
+from ..outdir import atomic_target, write_atomic
+from ..validation import InputError
+from .metrics import trajectory_metrics
+
 if TYPE_CHECKING:
     import pandas as pd
     from matplotlib.figure import Figure
@@ -64,7 +70,6 @@ def metric_units(channel: str | None = None) -> dict[str, str]:
 
 def _channel_unit(channel: Any, who: str) -> str:
     if not isinstance(channel, str) or channel not in CHANNEL_UNITS:
-        from ..validation import InputError
         raise InputError(f"{who}: unknown channel {channel!r}; allowed channels: "
                          f"{', '.join(CHANNEL_UNITS)}")
     return CHANNEL_UNITS[channel]
@@ -167,7 +172,6 @@ class SimResult:
     def metrics(self) -> dict:
         """Per-channel step metrics, the control energy, the peak lift and the status: the
         dict ``metrics.json`` and campaign rows hold (computed once, on first use)."""
-        from .metrics import trajectory_metrics
         return trajectory_metrics(self)
 
     metric_units = staticmethod(metric_units)
@@ -207,7 +211,6 @@ class SimResult:
         return note
 
     def _has_metric_columns(self) -> bool:
-        from ..model.dynamics import CHANNELS, LIFT_NAMES
         need = ("t", *CHANNELS, *(f"{ch}_ref" for ch in CHANNELS), *LIFT_NAMES)
         return all(n in self.columns for n in need) and len(self.columns["t"]) > 0
 
@@ -351,7 +354,6 @@ class SimResult:
         >>> fig.get_suptitle()
         'case 1, ladrc: ok'
         """
-        from ..validation import InputError
         chosen = (channels,) if isinstance(channels, str) else tuple(channels)
         if not chosen:
             raise InputError(f"plot: channels is empty; allowed channels: "
@@ -391,7 +393,6 @@ class SimResult:
         """Write ``NAME.csv`` (17 significant digits: floats round-trip exactly) and
         ``NAME.json``, each atomically; the JSON last, carrying the CSV's row count and
         SHA-256, so a reader can tell a complete pair from a mixed or cut one."""
-        from ..outdir import atomic_target, write_atomic
         csv_path = Path(csv_path)
         json_path = csv_path.with_suffix(".json")
         names = list(self.columns)
@@ -421,8 +422,6 @@ class SimResult:
         its ``t_final``; another status carries its failure). A file that breaks any of
         these (a cut or mixed pair, an edit, a checksum recomputed after an edit no run could
         produce) is refused with an ``InputError`` naming the file."""
-        from ..files import read_bytes, read_json
-        from ..validation import InputError
         csv_path = Path(csv_path)
         json_path = csv_path.with_suffix(".json")
 

@@ -5,16 +5,20 @@ over blocks of samples with ``mapaccum``, and its exact Jacobian gives the discr
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from typing import cast
 
 import casadi as ca
 import numpy as np
 
-from ..controllers.base import CHANNELS, ControllerInputs
+from ..controllers.base import CHANNELS, ControllerInputs, require
 from ..model import dynamics as dyn
+from ..model.params import check_range
 from ..validation import InputError
 from .closed_loop import N_DIST, ClosedLoop, measured_outputs, pad_held, plant_dynamics, plant_input
+from .compiled import compiled_function
+from .stepping import Run, accumulate, interval_step, onestep_stats, trajectory
 
 __all__ = ["DISCRETIZATIONS", "zoh_current_gains", "zoh_matrices", "controller_sample",
            "sampled_step", "SampledStep", "integrate_sampled", "SampledParts", "sampled_parts"]
@@ -94,7 +98,6 @@ def controller_sample(cl: ClosedLoop, ts: float, discretization: str = "euler") 
         raise InputError(f"discretization 'zoh' needs fixed observer gains; {ctrl.name} retunes "
                          "them online: use 'euler'")
     if discretization == "zoh":
-        from ..controllers.base import require
         require(cl.controller, "leso", "the 'zoh' discretisation")
     v = g.vehicle
     nc = cl.n_states - cl.n_plant
@@ -177,8 +180,6 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
     one-step Dormand-Prince solver ("dopri", sim/onestep.py). ``compiled`` compiles the
     controller and the plant's right-hand side (CVODES) or the whole step (dopri) to C.
     """
-    from ..model.params import check_range
-    from .stepping import interval_step
     check_range("ts", ts, 0.0, 1.0, lo_open=True)
     g = cl.graph
     key = (ts, discretization, rtol, atol, method, compiled)
@@ -193,7 +194,6 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
     plant = interval_step(f, ts, rtol, atol, method, compiled and method != "dopri",
                           name="plant_hold", guard=guard)
     if compiled and method != "dopri":
-        from .compiled import compiled_function
         ctrl_fn = compiled_function(ctrl_fn)
     # The step in MX: controller at t_k, plant over [t_k, t_k + ts]. ``core`` takes the
     # references as an input (analysis); ``step`` evaluates the case's references at t_k and
@@ -217,7 +217,6 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
                        cast(tuple[ca.MX, ...], core_st(x, q, ref_fn(q[nd]))),
                        ["x", "q"], ["x_next", "out", "stats"] + ["excursion"] * len(exc))
     if compiled and method == "dopri":
-        from .compiled import compiled_function
         step = compiled_function(step)
     out = SampledStep(step=step, core=core, ts=ts, discretization=discretization)
     g.cache.sampled[key] = out
@@ -233,9 +232,6 @@ def integrate_sampled(cl: ClosedLoop, settings, P: np.ndarray | None = None,
     Returns the simulator's run record: X (k + 1, nx), ``held`` (k, 8) the lifts and u held
     over each sample, stats, failure or None and wall time, k the samples completed.
     """
-    import time
-
-    from .stepping import Run, accumulate, onestep_stats, trajectory
     rtol = settings.rtol if rtol is None else rtol
     atol = settings.atol if atol is None else atol
     method = settings.method if method is None else method

@@ -8,6 +8,7 @@ import dataclasses
 import functools
 import platform
 import time
+import warnings
 from dataclasses import asdict, dataclass, fields
 
 import casadi as ca
@@ -16,6 +17,7 @@ import numpy as np
 from ..model.dynamics import CHANNELS, LIFT_NAMES, PITCH_LIMIT
 from ..model.params import check_range
 from ..validation import InputError, check_types, checked, choice
+from . import native as _native  # native_available is looked up at the call (tests patch it)
 from .closed_loop import (
     METRIC_SIGNALS,
     N_DIST,
@@ -24,7 +26,10 @@ from .closed_loop import (
     describe_controller,
     pad_held,
 )
+from .compiled import compiled_dae, compiled_function
+from .native import integrate_native
 from .result import LEADING_COLUMNS, SimResult
+from .sampled import integrate_sampled
 from .stepping import (
     BLOCK,
     CVODES_METHODS,
@@ -135,7 +140,6 @@ def _dae(g: ClosedLoopGraph, compiled: bool, method: str):
     if not compiled:
         return g.dae
     if method not in g.cache.compiled_dae:
-        from .compiled import compiled_dae
         g.cache.compiled_dae[method] = compiled_dae(g.dae, jacobian=method == "bdf")
     return g.cache.compiled_dae[method]
 
@@ -157,8 +161,7 @@ def uses_native(settings: SimSettings, method: str | None = None) -> bool:
     method = settings.method if method is None else method
     if not settings.compiled or method == "bdf":
         return False
-    from .native import native_available
-    if native_available():
+    if _native.native_available():
         return True
     _warn_no_compiler()
     return False
@@ -166,7 +169,6 @@ def uses_native(settings: SimSettings, method: str | None = None) -> bool:
 
 @functools.lru_cache(maxsize=1)
 def _warn_no_compiler() -> None:
-    import warnings
     warnings.warn("compiled=True: no C compiler (cc or gcc) on the PATH; the run takes the "
                   "interpreted CVODES path", RuntimeWarning, stacklevel=4)
 
@@ -189,7 +191,6 @@ def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None
     if native is None:
         native = uses_native(settings, method)
     if native:
-        from .native import integrate_native
         return integrate_native(cl, settings, p, rtol, atol)[0]
     with solver_output() as captured:
         run = _integrate(cl, settings, p, rtol, atol, method)
@@ -200,7 +201,6 @@ def integrate(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None
 
 def _integrate(cl: ClosedLoop, settings: SimSettings, p, rtol, atol, method) -> Run:
     if settings.ts is not None:
-        from .sampled import integrate_sampled
         return integrate_sampled(cl, settings, p, rtol, atol, method)
     grid = settings.grid()
     rtol = settings.rtol if rtol is None else rtol
@@ -280,7 +280,6 @@ def _signal_map(g: ClosedLoopGraph, n: int, compiled: bool, metrics_only: bool =
     if key not in g.cache.signal_maps:
         f = g.metric_signals if metrics_only else g.signals
         if compiled:
-            from .compiled import compiled_function
             f = compiled_function(f)
         g.cache.signal_maps[key] = f.map(n)
     return g.cache.signal_maps[key]
@@ -315,7 +314,6 @@ def run(cl: ClosedLoop, settings: SimSettings, p: np.ndarray | None = None,
     ``"ok"`` otherwise. The trajectory is kept up to that point.
     """
     if uses_native(settings):
-        from .native import integrate_native
         main, S = integrate_native(cl, settings, p, which=1 if metrics_only else 2)
         return assemble(cl, settings, main, p, metadata, signals=S, metrics_only=metrics_only)
     return assemble(cl, settings, integrate(cl, settings, p), p, metadata,
@@ -463,7 +461,7 @@ def _deviation(X, Xt, names, n_plant, settings, tight, method) -> dict:
 
 @functools.lru_cache(maxsize=1)
 def _versions() -> tuple:
-    import importlib.metadata as md
+    import importlib.metadata as md  # ~30 ms to import: only once a run records versions
     out: dict[str, str | None] = {"python": platform.python_version()}
     for pkg in ("quadadrc", "casadi", "numpy", "scipy", "control", "sympy"):
         try:

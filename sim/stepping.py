@@ -20,6 +20,9 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from .compiled import compiled_dae, compiled_function
+from .onestep import interval_solver
+
 __all__ = ["CVODES_METHODS", "METHODS", "BLOCK", "Run", "numpy_call", "cvodes_options",
            "solver_output", "explained",
            "interval_step", "accumulate", "trajectory", "onestep_stats"]
@@ -144,7 +147,6 @@ def interval_step(f: ca.Function, h: float, rtol: float, atol: float, method: st
     t, x, p = f.sx_in()
     nx = x.numel()
     if method == "dopri":
-        from .onestep import interval_solver
         if guard is None:
             step = interval_solver(f, h, rtol, atol, name=name)
         else:
@@ -158,7 +160,6 @@ def interval_step(f: ca.Function, h: float, rtol: float, atol: float, method: st
             step = ca.Function(name, [xm, qm], [xn[:nx], st, xn[nx]],
                                ["x", "q"], ["x_next", "stats", "excursion"])
         if compiled:
-            from .compiled import compiled_function
             step = compiled_function(step)
         return step
     tau, t0 = ca.SX.sym("tau"), ca.SX.sym("t0")
@@ -167,7 +168,6 @@ def interval_step(f: ca.Function, h: float, rtol: float, atol: float, method: st
         dae["quad"] = guard(t0 + tau, x, p)
     problem: dict[str, ca.SX] | ca.Function = dae
     if compiled:
-        from .compiled import compiled_dae
         problem = compiled_dae(dae, f"qa_{name}_dae", jacobian=method == "bdf")
     G = ca.integrator(f"{name}_cvodes", "cvodes", problem, 0.0, h,
                       cvodes_options(rtol, atol, max_steps, method))

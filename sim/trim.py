@@ -13,9 +13,11 @@ import casadi as ca
 import numpy as np
 
 from ..controllers.base import parameter_states
-from ..model.dynamics import OUTPUT_NAMES, PITCH_LIMIT
-from ..validation import InputError
+from ..model.dynamics import OUTPUT_NAMES, PITCH_LIMIT, plant_function
+from ..model.params import check_range
+from ..validation import InputError, check_types, checked, number
 from .closed_loop import N_DIST, initial_controller_state
+from .stepping import numpy_call
 
 __all__ = ["FREE_STATES", "OperatingPoint", "OPERATING_POINTS", "operating_point",
            "ADMISSIBLE_RESIDUAL", "Trim", "trim", "hold_lift", "no_equilibrium_reason",
@@ -75,7 +77,6 @@ class OperatingPoint:
                  theta: float | None = None, psi: float | None = None,
                  load_mass: float | None = None, *, roll_deg: float | None = None,
                  pitch_deg: float | None = None, yaw_deg: float | None = None) -> None:
-        from ..validation import number
         given = {"phi": phi, "theta": theta, "psi": psi}
         degrees = {"roll_deg": roll_deg, "pitch_deg": pitch_deg, "yaw_deg": yaw_deg}
         angles = {}
@@ -94,8 +95,6 @@ class OperatingPoint:
         self.__post_init__()
 
     def __post_init__(self) -> None:
-        from ..model.params import check_range
-        from ..validation import check_types, checked
         check_types(self, "op.")
         checked("op.z", self.z)
         check_range("op.phi", self.phi, -math.pi / 2, math.pi / 2)
@@ -226,7 +225,6 @@ def _newton_solve(cl, x0: np.ndarray, ref: np.ndarray, tol: float, max_iter: int
     equilibrium their laws are at rest anyway (zero errors and innovation), and the
     least-squares steps are then over ~60 unknowns instead of ~200 for bp-aladrc.
     """
-    from .simulator import numpy_call
     Fs, _, _, unknown, held = _newton(cl)
     F = Fs[all_unknowns or not held]
     hs = set(held)
@@ -327,7 +325,6 @@ def trim(cl, op: OperatingPoint, tol: float = 1e-12, max_iter: int = 50,
 
 @functools.lru_cache(maxsize=32)
 def _plant(vehicle) -> ca.Function:
-    from ..model.dynamics import plant_function
     return plant_function(vehicle)
 
 

@@ -22,7 +22,7 @@ import quadadrc
 from quadadrc.cli import main
 from quadadrc.files import MAX_DEPTH, parse_json, parse_toml, read_json
 from quadadrc.outdir import MANIFEST, OutputDir
-from quadadrc.sim.campaign import Campaign, load_campaign, read_rows
+from quadadrc.sim.campaign import Campaign, load_campaign, read_rows, run_campaign
 from quadadrc.sim.result import SimResult
 from quadadrc.validation import InputError
 
@@ -85,8 +85,10 @@ def test_campaign_imports_run_only_when_allowed_and_after_the_file_is_checked(tm
     ok = tmp_path / "ok.toml"
     ok.write_text('name = "x"\nimport = ["evil.py"]\n[fixed]\nt_final = 0.1\n'
                   '[grid]\nload_mass = [1.0]\n')
-    assert load_campaign(ok, allow_imports=True).imports
-    assert (tmp_path / "RAN").exists()                 # allowed, and the file is valid
+    c = load_campaign(ok, allow_imports=True)
+    assert c.imports and not (tmp_path / "RAN").exists()   # allowed: it runs with the campaign
+    run_campaign(c, tmp_path / "r.jsonl", workers=1, progress=False)
+    assert (tmp_path / "RAN").exists()
 
 
 @pytest.mark.parametrize("argv", [

@@ -1,4 +1,6 @@
 
+from pathlib import Path
+
 import pytest
 
 from quadadrc.sim.campaign import (
@@ -103,3 +105,60 @@ def test_an_import_linked_to_a_file_that_is_not_python_is_refused_naming_it(tmp_
     link.symlink_to(real)
     with pytest.raises(InputError, match=r"import .*plug\.py: not a Python file .*real\.txt"):
         load_imports([str(link)])
+
+
+def _user_file(tmp_path, register: bool = False):
+    """A user's file that leaves a marker (and prints) when it runs; ``register`` makes it
+    register a controller of its own, "marked"."""
+    marker = tmp_path / "RAN"
+    body = f"open({str(marker)!r}, 'w').close()\nprint('the user file ran')\n"
+    if register:
+        body += ("import quadadrc\nfrom quadadrc.controllers import LADRC\n\n\n"
+                 "class Marked(LADRC):\n    name = 'marked'\n\n\n"
+                 "quadadrc.register_controller('marked', Marked)\n")
+    f = tmp_path / "user.py"
+    f.write_text(body)
+    return str(f), marker
+
+
+def test_constructing_a_campaign_runs_none_of_its_imports(tmp_path, capsys):
+    import dataclasses
+    f, marker = _user_file(tmp_path)
+    c = Campaign(name="imp", fixed={"t_final": 0.2}, grid={"load_mass": [1.0]},
+                 imports=(f,), allow_imports=True)
+    toml = tmp_path / "c.toml"
+    toml.write_text(f'name = "imp"\nimport = ["{Path(f).name}"]\n[fixed]\nt_final = 0.2\n'
+                    '[grid]\nload_mass = [1.0]\n')
+    assert load_campaign(toml, allow_imports=True).imports == (f,)
+    dataclasses.replace(c, fixed={"t_final": 0.3})       # constructed again: still nothing
+    assert not marker.exists() and capsys.readouterr().out == ""
+    info = run_campaign(c, tmp_path / "r.jsonl", workers=1, progress=False)
+    assert marker.exists() and "the user file ran" in capsys.readouterr().out
+    assert info["ran"] == 1 and read_rows(tmp_path / "r.jsonl")[0]["status"] == "ok"
+
+
+def test_a_controller_of_the_imports_is_checked_when_the_campaign_runs(tmp_path):
+    from quadadrc.controllers import CONTROLLERS
+    f, marker = _user_file(tmp_path, register=True)
+    try:
+        # Not known yet (its file has not run), and not refused for that: checked at the run,
+        # once the file has registered it, with the messages of a built-in controller's.
+        bad = Campaign(name="u", controller="marked", fixed={"t_final": 0.2},
+                       grid={"load_mass": [1.0, 99.0]}, imports=(f,), allow_imports=True)
+        typo = Campaign(name="u", controller="marked", grid={"load_mas": [1.0]},
+                        imports=(f,), allow_imports=True)
+        unknown = Campaign(name="u", controller="no-such", imports=(f,), allow_imports=True)
+        assert not marker.exists()
+        with pytest.raises(ValueError, match=r"grid.load_mass\[1\]: load_mass = 99"):
+            run_campaign(bad, tmp_path / "b.jsonl", workers=1, progress=False)
+        assert marker.exists() and not (tmp_path / "b.jsonl").exists()   # no row, no file
+        with pytest.raises(ValueError, match="unknown override 'load_mas'"):
+            run_campaign(typo, tmp_path / "t.jsonl", workers=1, progress=False)
+        with pytest.raises(ValueError, match="controller = 'no-such' is not known; allowed: "
+                                             ".*marked"):
+            run_campaign(unknown, tmp_path / "n.jsonl", workers=1, progress=False)
+        ok = Campaign(name="u", controller="marked", fixed={"t_final": 0.2},
+                      grid={"load_mass": [1.0]}, imports=(f,), allow_imports=True)
+        assert run_campaign(ok, tmp_path / "ok.jsonl", workers=1, progress=False)["ran"] == 1
+    finally:
+        CONTROLLERS.pop("marked", None)

@@ -13,6 +13,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from ...model.vehicle_file import vehicle_source
+from ...sim.api import simulate
+from ...sim.cases import get_case
 from .claims import Claim, claims_for_case
 
 __all__ = ["Comparison", "compare", "run_info"]
@@ -86,9 +89,6 @@ def compare(case: int | str = 1, controllers=None, **overrides) -> Comparison:
     >>> compare(3, ["bp-aladrc"], t_final=2.0).not_graded
     "without bp-aladrc-nomass, which the paper's Case 3 claims compare"
     """
-    from ...model.vehicle_file import vehicle_source
-    from ...sim.api import simulate
-    from ...sim.cases import get_case
     names = list(get_case(case).controllers) if controllers is None else list(controllers)
     results = {n: simulate(case, n, **overrides) for n in names}
     vehicle = overrides.get("vehicle")

@@ -26,6 +26,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...model.dynamics import CHANNELS
+from ...sim.api import simulate
+from ...sim.campaign import campaign
 
 __all__ = ["DisturbanceCase", "SCENARIOS", "Deviation", "DisturbanceStudy", "disturbance_study",
            "rank_controllers", "RobustnessMap", "robustness_map", "CENTRE_OF_PRESSURE"]
@@ -145,7 +147,6 @@ def disturbance_study(controllers=("bp-aladrc", "ladrc", "dsadrc"), scenarios=No
                       t_final: float = 20.0, seed: int = 0) -> DisturbanceStudy:
     """Run every controller on the hover case under every scenario (``SCENARIOS`` by
     default; a dict name -> :class:`DisturbanceCase`)."""
-    from ...sim.api import simulate
     scenarios = SCENARIOS if scenarios is None else scenarios
     devs, results = [], {}
     for name, sc in scenarios.items():
@@ -198,7 +199,6 @@ def robustness_map(controllers, wind_speeds=(1.0, 3.0, 5.0, 7.0, 9.0),
     """A grid campaign per controller on the hover case: Dryden turbulence at each wind
     speed (centre of pressure as in :data:`SCENARIOS`) with a suspended payload of each mass
     on a 1 m cable, released from a 10° swing."""
-    from ...sim.campaign import campaign
     spec = {"case": "hover", "seed": 0,
             "fixed": {"t_final": t_final, "wind": "dryden", "payload": "suspended",
                       "cable_length": 1.0, "swing_angle": math.radians(10.0)} | _WIND,

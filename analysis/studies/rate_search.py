@@ -15,6 +15,13 @@ import json
 import math
 import time
 
+from tqdm import tqdm
+
+from ...model.dynamics import CHANNELS
+from ...outdir import write_atomic
+from ...sim.api import simulate
+from ...sim.metrics import step_metrics
+
 __all__ = ["GRID", "MASS_TOLERANCE", "cost", "grid_search"]
 
 GRID = {
@@ -28,11 +35,9 @@ MASS_TOLERANCE = 0.01    # an estimator must end within 1 % of the true mass in 
 
 def cost(result) -> float:
     """Sum over channels of ITAE / |final reference| (inf for a failed or diverged run)."""
-    from ...sim.metrics import step_metrics
     if not result.ok:
         return math.inf
     total = 0.0
-    from ...model.dynamics import CHANNELS
     for ch in CHANNELS:
         r = result[f"{ch}_ref"]
         total += step_metrics(result.t, result[ch], r).itae / abs(r[-1])
@@ -40,9 +45,6 @@ def cost(result) -> float:
 
 
 def grid_search(grid: dict = GRID, cases=CASES, progress: bool = True) -> dict:
-    from tqdm import tqdm
-
-    from ...sim.api import simulate
     keys = list(grid)
     rows = []
     combos = list(itertools.product(*grid.values()))
@@ -77,7 +79,6 @@ def main() -> None:
         for k, v in row.items():
             if isinstance(v, float) and not math.isfinite(v):
                 row[k] = None
-    from ...outdir import write_atomic
     write_atomic(a.out, json.dumps(res, indent=1, allow_nan=False))
     print(json.dumps(res["best"], indent=1))
 

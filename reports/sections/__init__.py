@@ -1,24 +1,16 @@
-"""The report's sections, one module per topic, listed in one place (``SECTIONS``): each a
+"""The report's sections, one module per topic, listed in one place (``SECTION_IDS``): each a
 function of the shared :class:`~quadadrc.reports.builder.ReportContext` returning a
 :class:`~quadadrc.reports.document.Section`. Computation lives in ``quadadrc.analysis``;
-the sections format its results and quote their numbers."""
+the sections format its results and quote their numbers.
+
+The section modules are loaded on first use (``SECTION_IDS``, ``SECTIONS`` or a name
+below): ``quadadrc simulate`` takes :func:`comparison_markdown` from here and must not
+import python-control and SymPy, which the other sections need (three seconds).
+"""
 
 from __future__ import annotations
 
-from .campaign import section_campaign
-from .cases import comparison_markdown, metrics_table, section_case
-from .claims import section_claims
-from .disturbances import section_disturbances
-from .limit_cycles import section_limit_cycles
-from .linear import section_closed_form, section_linear
-from .lyapunov import section_lyapunov
-from .overview import section_overview
-from .reproducibility import section_reproducibility
-from .rigid_body import section_rigid_body
-from .robust_tuning import section_robust_tuning
-from .spec_tuning import section_spec_tuning
-from .tuning import section_tuning
-from .vehicle import section_vehicle
+import importlib
 
 __all__ = ["SECTIONS", "comparison_markdown", "metrics_table", "section_overview",
            "section_vehicle",
@@ -28,22 +20,63 @@ __all__ = ["SECTIONS", "comparison_markdown", "metrics_table", "section_overview
            "SECTION_IDS", "SECTION_NEEDS", "with_needs", "section_claims",
            "section_reproducibility"]
 
-# The report, in order, by the ids `quadadrc report --sections` takes. The claims' summary
-# comes after every section that judges claims.
-SECTION_IDS = {
-    "overview": section_overview, "vehicle": section_vehicle, "tuning": section_tuning,
-    "case1": section_case(1), "case2": section_case(2), "case3": section_case(3),
-    "linear": section_linear, "closed-form": section_closed_form,
-    "rigid-body": section_rigid_body, "lyapunov": section_lyapunov,
-    "campaign": section_campaign, "disturbances": section_disturbances,
-    "spec-tuning": section_spec_tuning, "robust-tuning": section_robust_tuning,
-    "limit-cycles": section_limit_cycles,
-    "claims": section_claims, "reproducibility": section_reproducibility,
+# name -> the module that defines it
+_WHERE = {"section_campaign": ".campaign", "comparison_markdown": ".cases",
+          "metrics_table": ".cases", "section_case": ".cases", "section_claims": ".claims",
+          "section_disturbances": ".disturbances", "section_limit_cycles": ".limit_cycles",
+          "section_closed_form": ".linear", "section_linear": ".linear",
+          "section_lyapunov": ".lyapunov", "section_overview": ".overview",
+          "section_reproducibility": ".reproducibility", "section_rigid_body": ".rigid_body",
+          "section_robust_tuning": ".robust_tuning", "section_spec_tuning": ".spec_tuning",
+          "section_tuning": ".tuning", "section_vehicle": ".vehicle"}
+
+# The report, in order, by the ids `quadadrc report --sections` takes: id -> the section
+# function's name (and its argument, for the case studies). The claims' summary comes after
+# every section that judges claims.
+_ORDER: dict[str, tuple] = {
+    "overview": ("section_overview",), "vehicle": ("section_vehicle",),
+    "tuning": ("section_tuning",), "case1": ("section_case", 1),
+    "case2": ("section_case", 2), "case3": ("section_case", 3),
+    "linear": ("section_linear",), "closed-form": ("section_closed_form",),
+    "rigid-body": ("section_rigid_body",), "lyapunov": ("section_lyapunov",),
+    "campaign": ("section_campaign",), "disturbances": ("section_disturbances",),
+    "spec-tuning": ("section_spec_tuning",), "robust-tuning": ("section_robust_tuning",),
+    "limit-cycles": ("section_limit_cycles",),
+    "claims": ("section_claims",), "reproducibility": ("section_reproducibility",),
 }
-SECTIONS = list(SECTION_IDS.values())
 # Sections that read what others leave in the report's context: the claims' summary collects
 # the verdicts the case studies judge. ``report --sections claims`` builds these too.
 SECTION_NEEDS = {"claims": ("case1", "case2", "case3")}
+
+
+def _get(name: str):
+    return globals()[name] if name in globals() else __getattr__(name)
+
+
+def _section_ids() -> dict:
+    """{id: section function}, in the report's order (``SECTION_IDS``)."""
+    ids = {}
+    for sid, (name, *args) in _ORDER.items():
+        f = _get(name)
+        ids[sid] = f(*args) if args else f
+    return ids
+
+
+def __getattr__(name: str):
+    if name in _WHERE:
+        value = getattr(importlib.import_module(_WHERE[name], __name__), name)
+    elif name == "SECTION_IDS":
+        value = _section_ids()
+    elif name == "SECTIONS":
+        value = list(_get("SECTION_IDS").values())
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value             # found once: later lookups do not come here
+    return value
+
+
+def __dir__():
+    return sorted(list(globals()) + __all__)
 
 
 def with_needs(ids) -> tuple[list[str], dict]:
@@ -62,5 +95,5 @@ def with_needs(ids) -> tuple[list[str], dict]:
         if missing:
             added[name] = missing
             ids += missing
-    order = list(SECTION_IDS)
+    order = list(_ORDER)
     return sorted(set(ids), key=order.index), added

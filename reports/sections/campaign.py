@@ -3,19 +3,17 @@
 from __future__ import annotations
 
 import math
+from importlib import resources as _res
 
+from ...sim.campaign import load_campaign, read_rows, run_campaign, summary
 from ..builder import ReportContext
 from ..document import Figure, Paragraph, Section, Table, fmt
+from ..figures import plot_robustness
 
 __all__ = ['section_campaign']
 
 
 def section_campaign(ctx: ReportContext) -> Section:
-    from importlib import resources as _res
-
-    from ...sim.campaign import load_campaign, read_rows, run_campaign, summary
-    from ..figures import plot_robustness
-
     f = _res.files("quadadrc.reports").joinpath("data/campaign_demo.toml")
     # load_campaign opens a file by its path: as_file gives one (from a zip, a temporary copy)
     with _res.as_file(f) as demo:

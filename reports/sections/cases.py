@@ -5,8 +5,9 @@ from __future__ import annotations
 from ...analysis.studies.claims import LABELS, claims_for_case
 from ...analysis.studies.comparison import Comparison
 from ...model.dynamics import CHANNELS
+from ...sim.api import simulate
 from ...sim.cases import CASES
-from ...sim.metrics import trajectory_metrics
+from ...sim.metrics import iae_after, trajectory_metrics
 from ..builder import ReportContext
 from ..document import Block, Figure, Paragraph, Section, Table, fmt
 from ..figures import (
@@ -121,8 +122,6 @@ def section_case(case: int):
                       "Case Study 3: load release and mass estimate")
             r = by_name["bp-aladrc"]
             err = abs(r["mass_hat"][-1] - r["total_mass"][-1])
-            from ...sim.api import simulate
-            from ...sim.metrics import iae_after
             ctx_runs = {"LADRC": ctx.result(3, "ladrc"),
                         "BP-ALADRC without mass law, LESO altitude law":
                             simulate(3, "bp-aladrc-nomass", altitude_law="leso")}

@@ -10,8 +10,18 @@ from typing import Any
 
 import numpy as np
 
+from ...analysis.linear import analyse
+from ...analysis.studies.disturbances import (
+    CENTRE_OF_PRESSURE,
+    disturbance_study,
+    rank_controllers,
+    robustness_map,
+)
+from ...sim.cases import CASES
+from ...sim.wind import Wind, dryden_parameters
 from ..builder import ReportContext
 from ..document import Block, Figure, Paragraph, Section, Table, fmt
+from ..figures import plot_disturbance_responses, plot_robustness
 
 __all__ = ["section_disturbances"]
 
@@ -19,17 +29,6 @@ DEG = 180 / math.pi
 
 
 def section_disturbances(ctx: ReportContext) -> Section:
-    from ...analysis.linear import analyse
-    from ...analysis.studies.disturbances import (
-        CENTRE_OF_PRESSURE,
-        disturbance_study,
-        rank_controllers,
-        robustness_map,
-    )
-    from ...sim.cases import CASES
-    from ...sim.wind import Wind, dryden_parameters
-    from ..figures import plot_disturbance_responses, plot_robustness
-
     d = "figures/disturbances"
     study = disturbance_study(CASES["hover"].controllers)
     ctx.out.write_text("data/disturbances/study.json", json.dumps(

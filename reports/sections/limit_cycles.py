@@ -3,16 +3,15 @@ predictions checked in simulation."""
 
 from __future__ import annotations
 
+from ...analysis.limit_cycles import analyse_limit_cycles, check_limit_cycles
 from ..builder import ReportContext
 from ..document import Figure, Paragraph, Section, Table, fmt
+from ..figures import plot_cycle_runs, plot_describing_function
 
 __all__ = ["section_limit_cycles"]
 
 
 def section_limit_cycles(ctx: ReportContext) -> Section:
-    from ...analysis.limit_cycles import analyse_limit_cycles, check_limit_cycles
-    from ..figures import plot_cycle_runs, plot_describing_function
-
     d = "figures/limit_cycles"
     lag = {"motor_tau": 0.05, "sensor_delay": 0.03}
     checks = check_limit_cycles("ladrc")

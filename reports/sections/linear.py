@@ -4,12 +4,32 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, cast
 
+import control
+import numpy as np
+
+from ...analysis import ladrc_sympy as ls
+from ...analysis.linear import (
+    analyse,
+    analyse_channel,
+    discrete_model,
+    linear_model,
+    loop_transfer,
+    sampled_limit,
+)
+from ...analysis.linear import margins as loop_margins
 from ...analysis.studies.claims import LABELS
+from ...model import dynamics as dyn
 from ...model.dynamics import CHANNELS
 from ...model.params import VehicleParams
 from ..builder import ReportContext
 from ..document import Figure, Math, Paragraph, Section, Table, fmt
-from ..figures import CHANNEL_LABELS
+from ..figures import (
+    CHANNEL_LABELS,
+    plot_bode,
+    plot_discrete_limits,
+    plot_maps,
+    plot_margin_vs_ratio,
+)
 
 if TYPE_CHECKING:
     from ...controllers import LADRC
@@ -20,14 +40,6 @@ _SUPERSCRIPT = str.maketrans("0123456789", "⁰¹²³⁴⁵⁶⁷⁸⁹")
 
 
 def section_linear(ctx: ReportContext) -> Section:
-    import control
-    import numpy as np
-
-    from ...analysis import ladrc_sympy as ls
-    from ...analysis.linear import analyse_channel, linear_model, loop_transfer
-    from ...model import dynamics as dyn
-    from ..figures import plot_bode, plot_maps, plot_margin_vs_ratio
-
     d = "figures/linear"
     v = VehicleParams()
     rows, lms, margins, an = [], {}, {}, {}
@@ -92,9 +104,6 @@ def section_linear(ctx: ReportContext) -> Section:
                   ctx.out.path(f"{d}/maps_{ch}.png"),
                   f"LADRC {CHANNEL_LABELS[ch][0]}: margins over (ω0, ωc), b = b0, at hover")
     # Sampled data (Remark 3): the discrete loop's limit and margins.
-    from ...analysis.linear import analyse, discrete_model, sampled_limit
-    from ...analysis.linear import margins as loop_margins
-    from ..figures import plot_discrete_limits
     ratios = [2.0, 3.0, 5.0, 8.0, 12.0]
     searches = {disc: [sampled_limit("ladrc", "phi", 0.01, disc, ratio=k, iters=16)
                        for k in ratios] for disc in ("euler", "zoh")}
@@ -184,7 +193,6 @@ def section_linear(ctx: ReportContext) -> Section:
 
 def section_closed_form(ctx: ReportContext) -> Section:
     """One LADRC channel in closed form (sympy), rendered as MathML."""
-    from ...analysis import ladrc_sympy as ls
     cf = ls.closed_form()
     return Section("One LADRC channel in closed form", [
         Paragraph("One LADRC channel in closed form (sympy, `quadadrc.analysis.ladrc_sympy`), "

@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+import numpy as np
+
+from ...sim.api import prepare
+from ...sim.cases import CASES
+from ...sim.native import native_available
+from ...sim.simulator import scaled_deviation
 from ..builder import ReportContext
 from ..document import Code, Paragraph, Section, Table, fmt
 
@@ -39,10 +45,6 @@ def section_reproducibility(ctx: ReportContext) -> Section:
 
 
 def _integrator_rows(ctx: ReportContext) -> list[list[str]]:
-    import numpy as np
-
-    from ...sim.api import prepare
-    from ...sim.simulator import scaled_deviation
     rows = []
     for hold in (None, 0.001):
         kw = {} if hold is None else {"noise_hold": hold}
@@ -59,12 +61,6 @@ def _integrator_rows(ctx: ReportContext) -> list[list[str]]:
 
 
 def _compiled_rows(ctx: ReportContext) -> list[list[str]]:
-    import numpy as np
-
-    from ...sim.api import prepare
-    from ...sim.cases import CASES
-    from ...sim.native import native_available
-    from ...sim.simulator import scaled_deviation
     if not native_available():
         return [["(no C compiler on this machine: the compiled path was not run)", "", "", ""]]
     rows = []

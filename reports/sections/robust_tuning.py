@@ -5,31 +5,25 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
+
+from ...analysis.robust_tuning import BOX, LIFT_TOLERANCE, RobustProblem, grid_search, robust_tune
+from ...controllers import ChannelTuning
+from ...model.params import LoadRelease, VehicleParams
+from ...sim.api import simulate
+from ...sim.references import ReferenceSet, Step
 from ..builder import ReportContext
 from ..document import Figure, Paragraph, Section, Table, fmt
+from ..figures import plot_channel_runs
 
 __all__ = ["section_robust_tuning"]
 
 
 def section_robust_tuning(ctx: ReportContext) -> Section:
-    from ...analysis.robust_tuning import (
-        BOX,
-        LIFT_TOLERANCE,
-        RobustProblem,
-        grid_search,
-        robust_tune,
-    )
-    from ...controllers import ChannelTuning
-    from ...model.params import LoadRelease, VehicleParams
-    from ...sim.api import simulate
-    from ...sim.references import ReferenceSet, Step
-    from ..figures import plot_channel_runs
-
     prob = RobustProblem.build()
     r = robust_tune(prob)
     opt, dflt = r["optimum"], r["default"]
     grid = grid_search(prob, opt.evaluations)
-    import numpy as np
     assert prob.C is not None              # set by RobustProblem.build()
     circle = np.asarray(prob.C(prob.default)).ravel()
     short = [m for (m, _, _), c in zip(prob.plants, circle, strict=True) if c < 0]

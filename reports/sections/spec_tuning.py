@@ -5,8 +5,15 @@ from __future__ import annotations
 
 import json
 
+from ...analysis.linear import analyse
+from ...analysis.spec_tuning import STEP_SIZES, simulated_settling, tune_from_specs
+from ...controllers import ChannelTuning
+from ...model.dynamics import CHANNELS
+from ...sim.api import simulate
+from ...sim.references import ReferenceSet, Step
 from ..builder import ReportContext
 from ..document import Figure, Paragraph, Section, Table, fmt
+from ..figures import CHANNEL_LABELS, plot_outputs
 
 __all__ = ["section_spec_tuning", "SPECS"]
 
@@ -18,12 +25,6 @@ SPECS = {"z": {"settling_time": 2.5, "phase_margin_deg": 50.0},
 
 
 def section_spec_tuning(ctx: ReportContext) -> Section:
-    from ...analysis.linear import analyse
-    from ...analysis.spec_tuning import STEP_SIZES, simulated_settling, tune_from_specs
-    from ...controllers import ChannelTuning
-    from ...model.dynamics import CHANNELS
-    from ..figures import CHANNEL_LABELS, plot_outputs
-
     res = tune_from_specs(SPECS, "ladrc")
     ctx.out.write_text("data/spec_tuning/tuning.json", json.dumps(res.as_dict(), indent=2))
     base = analyse("ladrc", "hover").channels
@@ -43,8 +44,6 @@ def section_spec_tuning(ctx: ReportContext) -> Section:
     worst_ts = max(abs(res.simulated_settling[ch] - SPECS[ch]["settling_time"])
                    / SPECS[ch]["settling_time"] for ch in CHANNELS)
     # Step responses (hover, a small step on each channel at once), default and tuned.
-    from ...sim.api import simulate
-    from ...sim.references import ReferenceSet, Step
     ref = ReferenceSet(z=Step(6.0 + STEP_SIZES["z"], initial=6.0),
                        **{c: Step(STEP_SIZES[c]) for c in ("phi", "theta", "psi")})
     tuned = {ch: ChannelTuning(**t) for ch, t in res.tuning().items()}

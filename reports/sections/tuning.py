@@ -6,7 +6,7 @@ import json
 from importlib import resources
 
 from ...analysis.studies.claims import LABELS
-from ...analysis.studies.rate_search import MASS_TOLERANCE
+from ...analysis.studies.rate_search import MASS_TOLERANCE, cost
 from ...controllers import default_params
 from ...controllers.aladrc import ERROR_SCALES
 from ...model.dynamics import CHANNELS
@@ -79,7 +79,6 @@ def section_tuning(ctx: ReportContext) -> Section:
                 f"{100 * (alt['cost'] / best['cost'] - 1):.2f} % worse), since a network that "
                 "never learns is not the paper's method: the BP retuning of the LESO gains does "
                 "not measurably improve tracking in these cases."))
-        from ...analysis.studies.rate_search import cost
         totals = {n: sum(cost(ctx.result(c, n)) for c in (1, 2, 3))
                   for n in ("ladrc", "dsadrc", "bp-ladrc", "bp-aladrc")}
         blocks.append(Paragraph(

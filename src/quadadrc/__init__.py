@@ -29,6 +29,8 @@ Examples
 
 from __future__ import annotations
 
+import importlib
+
 __version__ = "0.1.0"
 
 __all__ = ["__version__", "simulate", "linearize", "lyapunov", "campaign", "tune",
@@ -49,7 +51,6 @@ _WHERE: dict[str, str | tuple[str, str]] = {
 
 def __getattr__(name):
     if name in _WHERE:
-        import importlib
         where = _WHERE[name]
         module, attr = where if isinstance(where, tuple) else (where, name)
         value = getattr(importlib.import_module(f".{module}", __name__), attr)

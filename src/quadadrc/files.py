@@ -39,6 +39,11 @@ from typing import IO, Any
 
 from .validation import InputError
 
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
 __all__ = ["MAX_DEPTH", "MAX_DIGITS", "open_regular", "read_bytes", "read_text", "parse_json",
            "parse_toml", "read_json", "read_toml", "inside"]
 
@@ -185,10 +190,6 @@ def parse_json(text: str, where: str) -> Any:
 def parse_toml(text: str, where: str) -> dict:
     """TOML ``text`` as a dict, with the bounds of :func:`parse_json` (TOML's integers are
     parsed by ``tomllib`` itself: they are bounded on the parsed data)."""
-    if sys.version_info >= (3, 11):
-        import tomllib
-    else:  # pragma: no cover
-        import tomli as tomllib
     if _too_deep(text, "toml"):
         raise InputError(f"{where} nests deeper than {MAX_DEPTH} levels: not a file quadadrc "
                          "reads")

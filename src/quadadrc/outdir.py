@@ -15,6 +15,7 @@ import os
 import tempfile
 from pathlib import Path, PurePosixPath
 
+from .files import read_json
 from .validation import InputError
 
 __all__ = ["OutputDir", "MANIFEST", "LOCK", "write_atomic", "atomic_target"]
@@ -148,7 +149,6 @@ class OutputDir:
         self.overwritten: list[str] = []
 
     def _read_manifest(self) -> set[str]:
-        from .files import read_json
         mf = self.root / MANIFEST
         if not os.path.lexists(mf):
             return set()
@@ -266,7 +266,6 @@ class OutputDir:
         the folder's lock: ``update(old)`` gets what is there now (``{}`` if nothing) and
         returns the new data. What is there must be a JSON object quadadrc could have written;
         anything else is refused, naming the file."""
-        from .files import read_json
         p = self.path(rel)
         with self.locked():
             old = {}

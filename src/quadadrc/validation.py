@@ -47,10 +47,13 @@ import math
 import numbers
 import os
 import re
+import sysconfig
 import types
 import typing
 from dataclasses import dataclass
 from typing import Any
+
+import quadadrc
 
 __all__ = ["InputError", "UserCodeError", "user_code", "user_error", "one_line", "Range",
            "RANGES", "number", "integer", "boolean", "choice", "text", "checked", "parse_number",
@@ -86,7 +89,6 @@ def _who(obj) -> str:
 
 @functools.lru_cache(maxsize=1)
 def _quadadrc_roots() -> tuple[str, ...]:
-    import quadadrc
     roots = set(quadadrc.__path__)
     for sub in ("model", "controllers", "sim", "analysis", "reports"):
         try:
@@ -98,7 +100,6 @@ def _quadadrc_roots() -> tuple[str, ...]:
 
 @functools.lru_cache(maxsize=1)
 def _library_roots() -> tuple[str, ...]:
-    import sysconfig
     paths = {sysconfig.get_paths().get(k) for k in ("stdlib", "platstdlib", "purelib",
                                                       "platlib")}
     return tuple(os.path.join(os.path.realpath(p), "") for p in paths if p)
