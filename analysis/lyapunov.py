@@ -16,11 +16,16 @@ import numpy as np
 from ..controllers import ControllerInputs, require
 from ..controllers.base import CHANNELS
 from ..controllers.ladrc import LawContext
+from ..controllers.tuning_file import load_tuning
 from ..model import dynamics as dyn
 from ..model.params import VehicleParams, check_range
 from ..model.vehicle_file import as_vehicle
+from ..sim.api import resolve_controller
+from ..sim.closed_loop import build_closed_loop
+from ..sim.references import ReferenceSet, Step
 from ..sim.simulator import numpy_call
 from ..validation import InputError, checked
+from .linear import _loop_states, linear_model
 
 __all__ = ["Region", "SETTINGS", "LyapunovGraph", "exact_observer_graph", "full_graph",
            "check", "lyapunov", "sample", "evaluate", "quadratic", "samples_needed",
@@ -444,10 +449,8 @@ def _vehicle(m_true: float, kinematics: str | None = None, base=None) -> Vehicle
 def _controller(w0_scale: float = 1.0, vehicle=None, controller="bp-aladrc", **params):
     """The controller the check runs: a name or an object, for ``vehicle`` and ``params``;
     it must have the adaptive laws of Eq. 46 (the ``lyapunov`` capability)."""
-    from ..sim.api import resolve_controller
     v = as_vehicle(vehicle)
     if params.get("tuning") is not None:
-        from ..controllers.tuning_file import load_tuning
         params = {k: x for k, x in params.items() if k != "tuning"} | load_tuning(
             params["tuning"])
     params.pop("tuning", None)
@@ -560,8 +563,6 @@ def full_graph(m_true: float | None = None, w0_scale: float = 1.0,
     """The full closed loop as simulated (plant + LESO + network + adaptive states), with V
     built from the observer-based errors the laws use (e1 = r - z1, e1' = r' - z2); the
     plant's ``kinematics`` and the controller's ``allocation`` (in ``params``) as simulated."""
-    from ..sim.closed_loop import build_closed_loop
-    from ..sim.references import ReferenceSet, Step
     v0 = as_vehicle(vehicle)
     v = v0.with_overrides(kinematics=kinematics or v0.kinematics) if m_true is None else \
         _vehicle(m_true, kinematics, v0)
@@ -877,10 +878,8 @@ def quadratic(controller="bp-aladrc", op="hover", samples: int = 4000, seed: int
     >>> q.exists, q.roa_level > 0, q.lyap_residual_relative < 1e-9
     (True, True, True)
     """
-    from .linear import linear_model
     lm = linear_model(controller, op, **overrides)
     cl = lm.closed_loop
-    from .linear import _loop_states
     names = [cl.state_names[i] for i in lm.trim.kept]
     # the parameter states the controller declares (network weights, adapted gains) set aside
     sel, _ = _loop_states(cl, lm.trim.kept, lm.sys.A)

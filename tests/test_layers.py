@@ -87,6 +87,78 @@ def upward_imports() -> list[str]:
     return found
 
 
+# Third-party modules a function may import when it needs them: they take a second or more to
+# load and a first simulate() never needs them (test below).
+HEAVY = {"control", "scipy", "matplotlib", "sympy", "pandas", "dask", "distributed", "tqdm",
+         "numba"}
+
+
+def _function_level_imports(name: str, path: Path):
+    """(line, what, why it is not allowed) for each import inside a function of the module
+    that the rule below refuses: a quadadrc module (unless the line says ``# cycle:``), a
+    third-party module that is not heavy, or a name the module already imports at the top."""
+    source = path.read_text()
+    lines = source.splitlines()
+    tree = ast.parse(source, str(path))
+    top = set()
+    for node in tree.body:
+        if isinstance(node, ast.ImportFrom):
+            top |= {(node.level, node.module, a.name) for a in node.names}
+        elif isinstance(node, ast.Import):
+            top |= {(0, a.name, a.name) for a in node.names}
+    package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+    inside = {id(node): node for fn in ast.walk(tree)
+              if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef))
+              for node in ast.walk(fn)}      # a nested function's imports counted once
+    for node in sorted(inside.values(), key=lambda n: getattr(n, "lineno", 0)):
+        if isinstance(node, ast.ImportFrom):
+            names = [(node.level, node.module, a.name) for a in node.names]
+            if node.level:
+                base = package.split(".")[:len(package.split(".")) - node.level + 1]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+        elif isinstance(node, ast.Import):
+            names = [(0, a.name, a.name) for a in node.names]
+            target = node.names[0].name
+        else:
+            continue
+        here = lines[node.lineno - 1] + (lines[node.end_lineno - 1] if node.end_lineno
+                                         else "")
+        root = target.split(".")[0]
+        if any(n in top for n in names):
+            yield node.lineno, target, "already imported at the top"
+        elif root == "quadadrc":
+            if "# cycle:" not in here:
+                yield node.lineno, target, "a quadadrc module (or say '# cycle: ...')"
+        elif root not in HEAVY and root not in sys.stdlib_module_names:
+            yield node.lineno, target, "a third-party module that is not heavy"
+
+
+def test_functions_import_only_heavy_modules_and_cycles():
+    found = []
+    for name, path in _modules():
+        if name.startswith("quadadrc.cli") or name in SHIMS:
+            continue            # the CLI imports the library late: its start-up stays fast
+        for line, what, why in _function_level_imports(name, path):
+            found.append(f"{path.relative_to(ROOT)}:{line}: {what}: {why}")
+    assert not found, "function-level imports:\n" + "\n".join(found)
+
+
+def test_the_function_level_rule_sees_what_it_refuses(tmp_path):
+    p = tmp_path / "m.py"
+    p.write_text("import numpy as np\nfrom .api import prepare\n\n\ndef f():\n"
+                 "    import numpy as np\n    from .closed_loop import ClosedLoop\n"
+                 "    from .native import x  # cycle: native imports m at load\n"
+                 "    import casadi\n    import scipy.linalg\n    import json\n"
+                 "    from .api import prepare\n")
+    got = [(line, why.split(" (")[0]) for line, _, why in
+           _function_level_imports("quadadrc.sim.m", p)]
+    assert got == [(6, "already imported at the top"), (7, "a quadadrc module"),
+                   (9, "a third-party module that is not heavy"),
+                   (12, "already imported at the top")]
+
+
 def test_the_walk_sees_every_library_module():
     names = {n for n, _ in _modules()}
     assert {"quadadrc.cli", "quadadrc.cli.simulate", "quadadrc.sim.api", "quadadrc.analysis.linear",

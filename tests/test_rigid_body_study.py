@@ -176,10 +176,17 @@ def test_the_section_renders_the_study_and_simulates_nothing(case1_set, tmp_path
         raise AssertionError("the section simulated a run itself")
 
     monkeypatch.setattr(section, "rigid_body_study", fake_study)
-    monkeypatch.setattr("quadadrc.sim.api.simulate", no_simulate)
+    # every name simulate() is bound to on the way: the builder's ReportContext.result and
+    # the study import it at load, so patching sim.api alone would not reach them
+    for where in ("quadadrc.sim.api.simulate", "quadadrc.reports.builder.simulate",
+                  "quadadrc.analysis.studies.rigid_body.simulate"):
+        monkeypatch.setattr(where, no_simulate)
     ctx = ReportContext(out=OutputDir(tmp_path), verify=False)
     sec = section.section_rigid_body(ctx)
     assert len(seen) == 1 and callable(seen[0]["runs"]) and seen[0]["verify"] is False
+    assert ctx.cache == {}                   # nothing simulated through the report's cache
+    with pytest.raises(AssertionError, match="simulated a run"):   # the patch reaches it
+        seen[0]["runs"](1, "ladrc", "paper", "paper")
     tables = [b for b in sec.blocks if isinstance(b, Table)]
     # Case 1's table, the poles, the maps, the claims, the feed-forward
     assert len(tables) == 5 and len(tables[0].rows) == 3 * len(CLAIM_PHYSICS)

@@ -9,17 +9,24 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field, replace
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from ...controllers.base import CHANNELS
+from ...controllers import CONTROLLERS
+from ...controllers.base import ALLOCATIONS, CHANNELS
 from ...model import dynamics as dyn
+from ...model.params import VehicleParams, check_choice
+from ...sim.api import prepare, simulate
+from ...sim.cases import CASES
 from ...sim.metrics import step_metrics
-
-if TYPE_CHECKING:
-    from ..stability_map import StabilityMap
+from ...sim.trim import hold_lift
+from ..linear import analyse, linear_model
+from ..stability_map import CASE1_ATTITUDE, MAP_LIMIT, StabilityMap, boundary_along
+from ..stability_map import stability_map as _stability_map
+from .claims import claims_for_case
+from .rate_search import cost
 
 __all__ = ["PHYSICS", "CLAIM_PHYSICS", "RunSummary", "summarise", "input_gain_eigenvalues",
            "input_gain_phase_deg", "HeldPoles", "HeldMap", "InputGain", "FeedforwardCost",
@@ -48,8 +55,6 @@ def input_gain_eigenvalues(phi: float, theta: float, allocation: str = "paper") 
     >>> round(max(abs(math.degrees(math.atan2(v.imag, v.real))) for v in ev), 6)
     30.0
     """
-    from ...controllers.base import ALLOCATIONS
-    from ...model.params import check_choice
     if check_choice("allocation", allocation, ALLOCATIONS) == "decoupled":
         return np.ones(3, complex)
     Wi = np.asarray(ca.DM(dyn.euler_rate_matrix_inverse(phi, theta)))
@@ -395,17 +400,6 @@ def rigid_body_study(runs: Mapping | RunHook | None = None, controllers=None, ca
     >>> s.claims          # Case 1 compares three controllers: not graded on one
     {}
     """
-    from ...analysis.linear import linear_model
-    from ...analysis.stability_map import CASE1_ATTITUDE, MAP_LIMIT, boundary_along
-    from ...analysis.stability_map import stability_map as _stability_map
-    from ...controllers import CONTROLLERS
-    from ...model.params import VehicleParams
-    from ...sim.api import prepare, simulate
-    from ...sim.cases import CASES
-    from ...sim.trim import hold_lift
-    from .claims import claims_for_case
-    from .rate_search import cost
-
     say = progress or (lambda line: None)
     names = tuple(CONTROLLERS) if controllers is None else tuple(controllers)
     cases, physics = tuple(cases), tuple(tuple(p) for p in physics)
@@ -446,7 +440,6 @@ def rigid_body_study(runs: Mapping | RunHook | None = None, controllers=None, ca
     gain = InputGain(ph, th, ps, tuple(complex(v) for v in ev), input_gain_phase_deg(ph, th))
     if cause is not None:
         say(f"phase margins and pure-roll boundary: {cause}")
-        from ...analysis.linear import analyse
         chans = analyse(cause, "hover")["channels"]
         pm = {ch: float(chans[ch]["phase_margin_deg"]) for ch in CHANNELS}
         roll = boundary_along(cause, "rigid-body", "paper", direction=(math.radians(1), 0, 0),

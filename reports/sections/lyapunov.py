@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import numpy as np
+
+from ...analysis import lyapunov as ly
 from ..builder import ReportContext
 from ..document import Figure, Paragraph, Section, Table
+from ..figures import plot_hist, plot_roa, plot_V
 
 __all__ = ['section_lyapunov']
 
@@ -15,11 +19,6 @@ def _pct(x: float | None, digits: int) -> str:
 
 
 def section_lyapunov(ctx: ReportContext) -> Section:
-    import numpy as np
-
-    from ...analysis import lyapunov as ly
-    from ..figures import plot_hist, plot_roa, plot_V
-
     d = "figures/lyapunov"
     res = {"exact-observer": ly.check("exact-observer", 20000, 0),
            "full, observer exact (errors 0)": ly.check("full", 20000, 0, region=ly.Region(
