@@ -38,13 +38,26 @@ import numpy as np
 
 from ..model.dynamics import CHANNELS, LIFT_NAMES
 from ..sim.api import HELD_INPUT_OVERRIDES, check_model_overrides, prepare
-from ..sim.closed_loop import N_DIST, measured_outputs, plant_dynamics, plant_state_names
-from ..validation import boolean
+from ..sim.closed_loop import (
+    N_DIST,
+    ClosedLoop,
+    measured_outputs,
+    plant_dynamics,
+    plant_state_names,
+)
+from ..validation import InputError, boolean
 
 __all__ = ["to_nlsys", "hover_state"]
 
 
 def _closed_loop(controller, case, overrides):
+    """The loop of ``controller``: a ``ClosedLoop`` as it was built (no overrides then), or
+    a name or controller object on ``case``'s vehicle with ``overrides``."""
+    if isinstance(controller, ClosedLoop):
+        if overrides:
+            raise InputError(f"{sorted(overrides)[0]} given with a ClosedLoop: it is used as "
+                             "it was built (build it with that value instead)")
+        return controller
     return prepare(case, controller, **overrides).closed_loop
 
 
@@ -55,8 +68,9 @@ def to_nlsys(controller="ladrc", case=1, plant: bool = False,
 
     Parameters
     ----------
-    controller : str or Controller
-        A registered name or a controller object (ignored with ``plant=True``).
+    controller : str, Controller or ClosedLoop
+        A registered name, a controller object or a closed loop already built (then no
+        overrides; the plant of ``plant=True`` is its vehicle's).
     case : int or str
         The case whose vehicle (load, release) the system carries: 1, 2, 3 or "hover".
     plant : bool

@@ -13,8 +13,9 @@ import casadi as ca
 import numpy as np
 
 from ..outdir import write_atomic
+from ..validation import InputError
 from .api import prepare
-from .closed_loop import initial_controller_state
+from .closed_loop import ClosedLoop, initial_controller_state
 from .sampled import controller_sample
 
 __all__ = ["generate", "step_function", "FILES"]
@@ -175,11 +176,18 @@ def generate(controller, out, ts: float = 0.001, discretization: str = "euler",
              **overrides) -> dict:
     """Write the C files of ``FILES`` into the :class:`~quadadrc.outdir.OutputDir` ``out``.
 
-    ``controller`` is a registered name or a controller object; ``overrides`` as in
-    ``quadadrc.simulate`` (its numbers are written into the step as constants)."""
+    ``controller`` is a registered name or a controller object, with ``overrides`` as in
+    ``quadadrc.simulate``, or a ``ClosedLoop`` already built (no overrides then); its numbers
+    are written into the step as constants."""
     for f in FILES:                                  # every target checked before the work
         out.check(f)
-    cl = prepare(1, controller, **overrides).closed_loop
+    if isinstance(controller, ClosedLoop):
+        if overrides:
+            raise InputError(f"{sorted(overrides)[0]} given with a ClosedLoop: it is used as "
+                             "it was built (build it with that value instead)")
+        cl = controller
+    else:
+        cl = prepare(1, controller, **overrides).closed_loop
     g = step_function(cl, ts, discretization)
     paths = {f: out.path(f) for f in FILES}
     cg = ca.CodeGenerator("quadadrc_controller.c", {"with_header": True})

@@ -55,3 +55,22 @@ def test_example_main_compiles_and_runs(tmp_path):
     out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout
     lifts = [float(v) for v in out.split(":")[1].split()[:4]]
     assert lifts == pytest.approx([8.0 * 9.8 / 4] * 4, rel=1e-9)   # hover: m g / 4 each
+
+
+def test_a_closed_loop_object_is_generated_and_exported_as_built(tmp_path):
+    import quadadrc
+    from quadadrc.analysis.nlsys import to_nlsys
+    from quadadrc.sim.api import prepare
+    from quadadrc.validation import InputError
+    cl = prepare(1, "ladrc", load_mass=2.0).closed_loop
+    a = generate(cl, OutputDir(tmp_path / "a"), 0.01)
+    b = generate("ladrc", OutputDir(tmp_path / "b"), 0.01, load_mass=2.0)
+    assert a["n_states"] == b["n_states"]
+    for f in ("quadadrc_data.h", "quadadrc_controller.c"):     # the same numbers written in
+        assert (tmp_path / "a" / f).read_text() == (tmp_path / "b" / f).read_text()
+    sys_ = to_nlsys(cl)
+    assert sys_.nstates == cl.n_states and sys_.name == quadadrc.to_nlsys("ladrc").name
+    with pytest.raises(InputError, match="load_mass given with a ClosedLoop"):
+        generate(cl, OutputDir(tmp_path / "c"), 0.01, load_mass=3.0)
+    with pytest.raises(InputError, match="load_mass given with a ClosedLoop"):
+        to_nlsys(cl, load_mass=3.0)
