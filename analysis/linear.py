@@ -55,10 +55,19 @@ def _core_args(cl, x, ref, closed, du=None):
     return (0.0, x, np.zeros(4), ref, np.zeros(4) if du is None else du, closed)
 
 
+@dataclass
+class LinearCache:
+    """The linear analyses' Functions of one structure (theta an input), built once."""
+
+    jacobians: ca.Function | None = None    # _jacobians: of (xdot, y, u) in x, r, d, du
+    loop_A: ca.Function | None = None       # loop_matrix: the kept and free columns
+    sampled_jac: dict = field(default_factory=dict)   # (ts, discretization) -> Function
+
+
 def _jacobians(cl):
     """Exact Jacobians of (xdot, y, u) w.r.t. x, the reference values, d and du."""
-    cache = cl.graph.cache.analysis
-    if "linear_jac" not in cache:
+    cache = cl.graph.cache.owned(LinearCache)
+    if cache.jacobians is None:
         g = cl.graph
         t = ca.SX.sym("t")
         x = ca.SX.sym("x", cl.n_states)
@@ -69,11 +78,11 @@ def _jacobians(cl):
                                th)
         w = ca.vertcat(ref[:, 0], d, du)
         outs = ca.vertcat(y, u)
-        cache["linear_jac"] = ca.Function(
+        cache.jacobians = ca.Function(
             "linear_jac", [t, x, ref, d, du, closed, th],
             [ca.jacobian(xdot, x), ca.jacobian(xdot, w), ca.jacobian(outs, x),
              ca.jacobian(outs, w)])
-    return cache["linear_jac"]
+    return cache.jacobians
 
 
 INPUT_NAMES = tuple(f"r_{ch}" for ch in CHANNELS) + tuple(f"d_{ch}" for ch in CHANNELS) + \
@@ -123,8 +132,8 @@ def loop_matrix(cl, tr: Trim) -> np.ndarray:
     >>> bool(np.allclose(loop_matrix(lm.closed_loop, lm.trim), lm.sys.A))
     True
     """
-    cache = cl.graph.cache.analysis
-    if "loop_A" not in cache:
+    cache = cl.graph.cache.owned(LinearCache)
+    if cache.loop_A is None:
         g = cl.graph
         x, ref = ca.SX.sym("x", cl.n_states), ca.SX.sym("ref", 4, 3)
         th = ca.SX.sym("theta", g.n_theta)
@@ -133,8 +142,8 @@ def loop_matrix(cl, tr: Trim) -> np.ndarray:
         kept = set(k)
         free = [i for i in range(cl.n_states) if i not in kept]
         J = ca.jacobian(xdot, x)
-        cache["loop_A"] = ca.Function("loop_A", [x, ref, th], [J[k, k], J[k, free]])
-    A, coupling = numpy_call(cache["loop_A"], {0: tr.x, 1: tr.ref, 2: cl.theta}, [0, 1],
+        cache.loop_A = ca.Function("loop_A", [x, ref, th], [J[k, k], J[k, free]])
+    A, coupling = numpy_call(cache.loop_A, {0: tr.x, 1: tr.ref, 2: cl.theta}, [0, 1],
                              cl.graph.cache.buffers)
     if np.abs(coupling).max(initial=0.0) > 0:
         raise RuntimeError("a dropped state (x, y, vx, vy) feeds back; the reduced model is wrong")
@@ -845,8 +854,8 @@ class DiscreteModel:
         S = sampled_step(cl, self.ts, self.discretization)
         closed = np.asarray(closed, float)
         q0 = S.q(np.zeros(4), 0.0, cl.theta, _held_input(cl, self.linear.trim, closed), closed)
-        key = ("sampled_jac", self.ts, self.discretization)
-        cache = cl.graph.cache.analysis        # theta is part of q: one per structure
+        key = (self.ts, self.discretization)
+        cache = cl.graph.cache.owned(LinearCache).sampled_jac   # theta is in q: one per structure
         if key not in cache:
             x = ca.MX.sym("x", cl.n_states)
             q = ca.MX.sym("q", N_DIST + 9 + cl.graph.n_theta)

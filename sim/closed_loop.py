@@ -18,7 +18,7 @@ import types
 from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, cast
+from typing import Any, TypeVar, cast
 
 import casadi as ca
 import numpy as np
@@ -60,6 +60,9 @@ def plant_input(law, controller: Controller, vehicle: VehicleParams, y, du, clos
     return lifts_cmd, lifts, closed * u_app + (1 - closed) * law.u
 
 
+_T = TypeVar("_T")
+
+
 @dataclass
 class GraphCache:
     """What is built once per graph and reused by every scenario of its structure: CasADi
@@ -72,11 +75,17 @@ class GraphCache:
     signal_maps: dict = field(default_factory=dict)   # (samples, compiled) -> mapped signals
     blocks: dict = field(default_factory=dict)        # step -> {block size: mapaccum}
     buffers: dict = field(default_factory=dict)       # numpy_call's function buffers
-    # The analyses' Functions of the structure, with theta an input (analysis/linear.py):
-    # "trim_newton", "linear_jac", "loop_A", ("sampled_jac", ts, discretisation)
-    analysis: dict = field(default_factory=dict)
-    # The whole-run compiled integrators (sim/native.py): "continuous", ("sampled", ts, disc)
-    native: dict = field(default_factory=dict)
+    # Caches of the modules that fill them, one typed object each (a dataclass with
+    # defaults, defined beside the code that writes it: sim/trim.py's TrimCache,
+    # analysis/linear.py's LinearCache, sim/native.py's NativeCache), by its class.
+    _owned: dict = field(default_factory=dict)
+
+    def owned(self, kind: type[_T]) -> _T:
+        """The cache of type ``kind`` for this structure, created empty on first use."""
+        got = self._owned.get(kind)
+        if got is None:
+            got = self._owned[kind] = kind()
+        return cast(_T, got)
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import ctypes
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Callable
@@ -80,6 +80,14 @@ class NativeLoop:
     batch: Callable[..., int] | None = None   # the C entry qa_run_batch (continuous loops)
 
 
+@dataclass
+class NativeCache:
+    """The whole-run integrators of one structure, loaded once."""
+
+    continuous: NativeLoop | None = None
+    sampled: dict = field(default_factory=dict)      # (ts, discretization) -> NativeLoop
+
+
 def native_available() -> bool:
     """Whether a C compiler is there to build the compiled integrators."""
     return c_compiler() is not None
@@ -92,8 +100,9 @@ def _template() -> str:
 def native_loop(g: ClosedLoopGraph) -> NativeLoop:
     """The whole-run integrator of the continuous loop of graph ``g``'s structure (built on
     first use, then taken from the graph and the disk cache)."""
-    if "continuous" in g.cache.native:
-        return g.cache.native["continuous"]
+    cache = g.cache.owned(NativeCache)
+    if cache.continuous is not None:
+        return cache.continuous
     t, x, p = g.dae["t"], g.dae["x"], g.dae["p"]
     nx = x.numel()
     guard = g.dae.get("quad")
@@ -108,7 +117,7 @@ def native_loop(g: ClosedLoopGraph) -> NativeLoop:
     defines = {"QA_NX": nx, "QA_NQ": nq, "QA_ND": N_DIST, "QA_NP": p.numel(),
                "QA_NTH": n_theta, "QA_NSW": nsw}
     loop = _build(g, "qa_native", cg, defines, "qa_run", nx, nq, n_theta, guard is not None)
-    g.cache.native["continuous"] = loop
+    cache.continuous = loop
     return loop
 
 
@@ -116,9 +125,10 @@ def native_sampled(cl: ClosedLoop, ts: float, discretization: str) -> NativeLoop
     """The whole-run integrator of the sampled-data loop of ``cl``'s structure at ``ts``
     (the controller's discrete step and the plant between samples, sim/sampled.py's pieces)."""
     g = cl.graph
-    key = ("sampled", ts, discretization)
-    if key in g.cache.native:
-        return g.cache.native[key]
+    key = (ts, discretization)
+    cache = g.cache.owned(NativeCache)
+    if key in cache.sampled:
+        return cache.sampled[key]
     parts = sampled_parts(cl, ts, discretization)
     t, xp, pin = parts.plant.sx_in()
     f, nsw = _rhs_with_kinks(t, xp, pin, parts.plant(t, xp, pin),
@@ -137,7 +147,7 @@ def native_sampled(cl: ClosedLoop, ts: float, discretization: str) -> NativeLoop
                "QA_NTH": n_theta, "QA_NSW": nsw}
     loop = _build(g, "qa_sampled", cg, defines, "qa_run_sampled", cl.n_states,
                   f.size1_in(1), n_theta, parts.guard is not None)
-    g.cache.native[key] = loop
+    cache.sampled[key] = loop
     return loop
 
 

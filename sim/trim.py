@@ -187,14 +187,22 @@ class Trim:
                     and np.all(self.lifts > 0.0) and np.all(self.lifts < self.lift_max))
 
 
+@dataclass
+class TrimCache:
+    """The trim's Functions of one structure (theta an input): built once, every operating
+    point and every scenario of the structure reuses them."""
+
+    newton: tuple | None = None        # _newton's (F, kept, pinned, unknown, held)
+
+
 def _newton(cl):
     """The trim's Gauss-Newton data of closed loop ``cl``, built once (every operating point
     of a map reuses it): ``(F, kept, pinned, unknown, held)`` with
     ``F[all_unknowns](x, ref) -> (residual over the kept states, its Jacobian in the free
     unknowns, commanded lifts)``; ``held`` are the positions in ``unknown`` of the parameter
     states (network weights, adapted gains), which ``F[False]`` keeps fixed."""
-    cache = cl.graph.cache.analysis
-    if "trim_newton" not in cache:
+    cache = cl.graph.cache.owned(TrimCache)
+    if cache.newton is None:
         g = cl.graph
         names = cl.state_names
         free = [names.index(n) for n in FREE_STATES]
@@ -213,8 +221,8 @@ def _newton(cl):
         fast = [unknown[k] for k in range(len(unknown)) if k not in set(held)]
         F = {flag: ca.Function("trim_newton", [xs, ref, th], [r, J[:, cols], lifts])
              for flag, cols in ((True, unknown), (False, fast))}
-        cache["trim_newton"] = (F, kept, pinned, unknown, held)
-    return cache["trim_newton"]
+        cache.newton = (F, kept, pinned, unknown, held)
+    return cache.newton
 
 
 def _newton_solve(cl, x0: np.ndarray, ref: np.ndarray, tol: float, max_iter: int,
