@@ -13,10 +13,12 @@ microseconds. This module splits a parameter dataclass into the two:
   fields are the values themselves; the class's properties and methods run on it, so the code
   that builds the graph reads ``p.Ix`` or ``tuning.kp`` whether it holds numbers or symbols.
 
-A dataclass may name fields that are whole numbers but structure (``__structural__ =
-("order",)``); everything else numeric is a parameter. A class whose numbers decide the shape of
-the graph (a time constant of 0 meaning "no state") says so with ``__structure_extra__()``,
-whose result joins the structure.
+A dataclass field's metadata says where its numbers are structure (``STRUCTURE``, the key;
+:func:`structural` builds such a field): ``True`` for a whole number that is structure (an
+order), or a function of the value whose result joins the structure while the value stays a
+parameter (a time constant whose 0 means "no state": ``structural(0.0, lambda tau: tau >
+0)``). Everything else numeric is a parameter. (The class attributes ``__structural__`` and
+``__structure_extra__`` of 0.1 still work, with a warning, for one release.)
 
 Examples
 --------
@@ -35,12 +37,33 @@ from __future__ import annotations
 import dataclasses
 import functools
 import types
+import warnings
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
-__all__ = ["is_parameter", "parameter_names", "values", "structure", "symbolic", "Symbolic"]
+__all__ = ["is_parameter", "parameter_names", "values", "structure", "symbolic", "Symbolic",
+           "STRUCTURE", "structural"]
+
+# The field metadata key: True (the field is structure) or a function of the value whose
+# result joins the structure (the value stays a parameter).
+STRUCTURE = "quadadrc.structure"
+
+
+def structural(default: Any, decides: Any = True, **kwargs: Any) -> Any:
+    """A dataclass field whose number is structure (``decides=True``) or decides part of it
+    (``decides(value)`` joins the structure): ``dataclasses.field`` with that metadata.
+
+    Examples
+    --------
+    >>> @dataclasses.dataclass(frozen=True)
+    ... class Lag:
+    ...     tau: float = structural(0.0, lambda tau: tau > 0)
+    >>> structure(Lag(0.1)) == structure(Lag(0.2)) != structure(Lag(0.0))
+    True
+    """
+    return dataclasses.field(default=default, metadata={STRUCTURE: decides}, **kwargs)
 
 
 def is_parameter(value: Any) -> bool:
@@ -54,7 +77,19 @@ def _fields_of(cls) -> tuple[tuple[str, bool], ...]:
     """(field name, structural by declaration) of a dataclass, asked of ``dataclasses`` once
     per class: a scenario's vector walks the same classes every time."""
     fixed = tuple(getattr(cls, "__structural__", ()))
-    return tuple((f.name, f.name in fixed) for f in dataclasses.fields(cls))
+    if fixed or hasattr(cls, "__structure_extra__"):
+        warnings.warn(f"{cls.__qualname__}: __structural__ and __structure_extra__ are replaced "
+                      "by field metadata (quadadrc.model.parameters.structural); they are "
+                      "removed in 0.3.0", DeprecationWarning, stacklevel=4)
+    return tuple((f.name, f.name in fixed or f.metadata.get(STRUCTURE) is True)
+                 for f in dataclasses.fields(cls))
+
+
+@functools.lru_cache(maxsize=None)
+def _deciders_of(cls) -> tuple[tuple[str, Any], ...]:
+    """(field name, function) of the fields whose value decides part of the structure."""
+    return tuple((f.name, f.metadata[STRUCTURE]) for f in dataclasses.fields(cls)
+                 if callable(f.metadata.get(STRUCTURE)))
 
 
 def _walk(obj, prefix: str):
@@ -115,8 +150,11 @@ def structure(obj) -> tuple:
     """Hashable signature of everything in ``obj`` that is not a numeric parameter: two
     objects with the same signature share one graph (their numbers are its inputs)."""
     out: list[object] = [type(obj).__qualname__]
+    decided = tuple((n, bool(fn(getattr(obj, n)))) for n, fn in _deciders_of(type(obj)))
+    if decided:                   # what a class's numbers decide about the graph's shape
+        out.append(("decided", decided))
     extra = getattr(obj, "__structure_extra__", None)
-    if callable(extra):           # what a class's numbers decide about the graph's shape
+    if callable(extra):           # 0.1's form (warned of in _fields_of)
         out.append(("extra", extra()))
     for fname, fixed in _fields_of(type(obj)):  # type: ignore[arg-type]  # mypy#11470: classes hash
         v = getattr(obj, fname)

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 from ..validation import RANGES, InputError, check_types, checked, choice, number
+from .parameters import structural
 
 __all__ = ["LoadRelease", "VehicleParams", "check_range", "check_choice", "ARM_MODELS",
            "KINEMATICS", "RELEASE_KINDS", "PAYLOADS", "VEHICLE_UNITS", "VEHICLE_NOTES"]
@@ -120,7 +121,8 @@ class VehicleParams:
     # -- beyond the paper (issue 13; every default leaves the paper's model unchanged) --
     # Rotors: a first-order lag from the commanded to the actual lift when motor_tau > 0 (the
     # four lifts are then states), with each lift's rate limited to lift_rate_max.
-    motor_tau: float = 0.0          # s, lag time constant; 0: the lift is the command
+    # s, lag time constant; 0: the lift is the command (a lag's states exist when > 0)
+    motor_tau: float = structural(0.0, lambda tau: tau > 0.0)
     lift_rate_max: float = 1e4      # N/s, rate limit of each actual lift (lag only)
     lift_noise_std: float = 0.0     # N, std of white noise on each lift, held (noise_hold)
     # Sensors: what the observers see is the true output plus bias plus held white noise,
@@ -131,7 +133,7 @@ class VehicleParams:
     sensor_bias_phi: float = 0.0    # rad
     sensor_bias_theta: float = 0.0  # rad
     sensor_bias_psi: float = 0.0    # rad
-    sensor_delay: float = 0.0       # s
+    sensor_delay: float = structural(0.0, lambda d: d > 0.0)   # s (> 0: Pade states)
     # Wind moments: the translational drag acts at the centre of pressure, pressure_center_z
     # above the centre of mass along body z; off the centre it tilts the vehicle (0: the
     # paper's model, where the drag has no moment).
@@ -142,8 +144,9 @@ class VehicleParams:
     payload_mass: float = 1.0       # kg
     cable_length: float = 1.0       # m
     swing_angle: float = 0.0        # rad, initial cable angle in the x-z plane
-    hook_z: float = 0.0             # m, the hook along body z from the centre of mass (< 0:
-                                    # below it; off the centre the cable tilts the vehicle)
+    # m, the hook along body z from the centre of mass (< 0: below it; off the centre the
+    # cable tilts the vehicle, a term of the graph only then)
+    hook_z: float = structural(0.0, lambda h: h != 0.0)
     cable_cut_time: float = 1e9     # s, the cable is cut then (1e9: never)
 
     def __post_init__(self) -> None:
@@ -193,11 +196,6 @@ class VehicleParams:
     def rotor_lag(self) -> bool:
         """Whether the lifts are states (a structural fact: it decides the state vector)."""
         return self.motor_tau > 0.0
-
-    def __structure_extra__(self) -> tuple:
-        # What the numbers decide about the graph's shape (model/parameters.py).
-        return (("rotor_lag", self.motor_tau > 0.0), ("sensor_delay", self.sensor_delay > 0.0),
-                ("hook_offset", self.hook_z != 0.0))
 
     def hover_lift(self, mass: float | None = None) -> float:
         """One rotor's lift in level hover, m g / 4 [N], at ``mass`` (default the take-off

@@ -157,3 +157,33 @@ def test_metrics_are_the_result_s_and_computed_once():
     from quadadrc.sim.metrics import trajectory_metrics
     r = quadadrc.simulate(1, "ladrc", t_final=3.0)
     assert r.metrics is r.metrics and r.metrics == trajectory_metrics(r)
+
+
+def test_structure_exceptions_are_field_metadata_and_the_old_dunders_warn():
+    import dataclasses
+    import warnings
+
+    from quadadrc.model.parameters import parameter_names, structural, structure
+    from quadadrc.model.params import VehicleParams
+
+    # the vehicle's: a rotor lag, a sensor delay, a hook offset decide states and terms
+    assert structure(VehicleParams(motor_tau=0.05)) == structure(VehicleParams(motor_tau=0.2))
+    assert structure(VehicleParams(motor_tau=0.05)) != structure(VehicleParams())
+    assert structure(VehicleParams(hook_z=-0.2)) != structure(VehicleParams())
+    assert "motor_tau" in parameter_names(VehicleParams())       # still a graph parameter
+
+    @dataclasses.dataclass(frozen=True)
+    class Order:
+        n: int = structural(2)               # whole number, structure
+        k: float = 1.0
+    assert "n" not in parameter_names(Order()) and "k" in parameter_names(Order())
+    assert structure(Order(n=3)) != structure(Order(n=2))
+
+    @dataclasses.dataclass(frozen=True)
+    class Old:
+        __structural__ = ("n",)
+        n: int = 2
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        assert "n" not in parameter_names(Old())
+    assert any("field metadata" in str(x.message) for x in w)
