@@ -150,7 +150,7 @@ def structure(obj) -> tuple:
     """Hashable signature of everything in ``obj`` that is not a numeric parameter: two
     objects with the same signature share one graph (their numbers are its inputs)."""
     out: list[object] = [type(obj).__qualname__]
-    decided = tuple((n, bool(fn(getattr(obj, n)))) for n, fn in _deciders_of(type(obj)))
+    decided = tuple((n, bool(fn(getattr(obj, n)))) for n, fn in _deciders_of(type(obj)))  # type: ignore[arg-type]  # mypy#11470
     if decided:                   # what a class's numbers decide about the graph's shape
         out.append(("decided", decided))
     extra = getattr(obj, "__structure_extra__", None)
