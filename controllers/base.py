@@ -126,7 +126,7 @@ class Controller(Protocol):
 
     Parameters: a controller that keeps its numbers in a frozen dataclass ``params`` (and
     reads its vehicle from ``vehicle``) has its graph built once per structure, with every
-    number of ``params`` a parameter of the graph (model/parameters.py); the law must read
+    number of ``params`` a parameter of the graph (model/graph_parameters.py); the law must read
     its numbers from there, never from copies (a number kept elsewhere in the object becomes
     part of the structure: correct, but not shared between scenarios; arrays are keyed by
     their bytes, containers and plain objects by what they hold, the rest by ``repr``).

@@ -201,7 +201,7 @@ class LADRC:
         return type(self)(vehicle, spec, seed)
 
     # Read through ``params``, never copied: the graph is built once with the parameters as
-    # symbols (model/parameters.py), so a number kept elsewhere would be baked into it.
+    # symbols (model/graph_parameters.py), so a number kept elsewhere would be baked into it.
     @property
     def tilt_compensation(self) -> bool:
         return self.params.tilt_compensation

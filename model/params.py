@@ -9,7 +9,7 @@ from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 from ..validation import RANGES, InputError, check_types, checked, choice, number
-from .parameters import structural
+from .graph_parameters import structural
 
 __all__ = ["LoadRelease", "VehicleParams", "check_range", "check_choice", "ARM_MODELS",
            "KINEMATICS", "RELEASE_KINDS", "PAYLOADS", "VEHICLE_UNITS", "VEHICLE_NOTES"]

@@ -27,7 +27,7 @@ from ..controllers.allocation import allocate, decoupling
 from ..controllers.base import CHANNELS, Controller, ControllerInputs
 from ..model import dynamics as dyn
 from ..model import environment as env
-from ..model import parameters
+from ..model import graph_parameters as parameters
 from ..model import payload as pl
 from ..model.params import VehicleParams
 from ..validation import user_code, user_error
@@ -91,7 +91,7 @@ class GraphCache:
 @dataclass(frozen=True)
 class ClosedLoopGraph:
     """The closed loop of one *structure*, built once per process: every number of the
-    vehicle and the controller is a symbol of ``theta`` (model/parameters.py).
+    vehicle and the controller is a symbol of ``theta`` (model/graph_parameters.py).
 
     ``dae`` is the dict CasADi's ``integrator`` takes (x, t, p, ode, and for the rigid body the
     singularity guard as ``quad``) with ``p = [d (4 disturbances); theta]``; ``rhs``,

@@ -31,7 +31,8 @@ SHIMS = {"quadadrc.analysis.metrics": "quadadrc.sim.metrics",
          "quadadrc.analysis.tuning": "quadadrc.analysis.studies.rate_search",
          "quadadrc.analysis.rigid_body": "quadadrc.analysis.studies.rigid_body",
          "quadadrc.analysis.disturbance_study": "quadadrc.analysis.studies.disturbances",
-         "quadadrc.sim.allocation": "quadadrc.controllers.allocation"}
+         "quadadrc.sim.allocation": "quadadrc.controllers.allocation",
+         "quadadrc.model.parameters": "quadadrc.model.graph_parameters"}
 
 
 def _modules():

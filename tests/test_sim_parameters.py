@@ -10,7 +10,7 @@ import pytest
 
 import quadadrc
 from quadadrc.controllers import LADRC, make_controller
-from quadadrc.model import parameters
+from quadadrc.model import graph_parameters as parameters
 from quadadrc.model.params import LoadRelease, VehicleParams
 from quadadrc.sim.api import prepare
 from quadadrc.sim.closed_loop import build_closed_loop
@@ -163,7 +163,7 @@ def test_structure_exceptions_are_field_metadata_and_the_old_dunders_warn():
     import dataclasses
     import warnings
 
-    from quadadrc.model.parameters import parameter_names, structural, structure
+    from quadadrc.model.graph_parameters import parameter_names, structural, structure
     from quadadrc.model.params import VehicleParams
 
     # the vehicle's: a rotor lag, a sensor delay, a hook offset decide states and terms
