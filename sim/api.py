@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import functools
-import warnings
 from dataclasses import dataclass, fields, is_dataclass, replace
 from typing import Any
 
@@ -19,6 +18,7 @@ from ..controllers import (
     require,
 )
 from ..controllers.tuning_file import load_tuning
+from ..deprecation import renamed
 from ..model.params import LoadRelease, VehicleParams
 from ..model.vehicle_file import as_vehicle, vehicle_source
 from ..validation import InputError, check_field, check_size, checked, unknown_name
@@ -67,14 +67,8 @@ class PreparedRun:
 _RENAMED = {"Scenario": "PreparedRun"}
 
 
-def __getattr__(name: str) -> type:
-    if name in _RENAMED:
-        new = _RENAMED[name]
-        warnings.warn(f"quadadrc.sim.api.{name} is now {new}; import {new} from there "
-                      f"({name} is a campaign's member, quadadrc.sim.campaign.{name}; the "
-                      "old name is removed in 0.3.0)", DeprecationWarning, stacklevel=2)
-        return globals()[new]
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = renamed(__name__, _RENAMED, globals(),
+                      "Scenario is a campaign's member, quadadrc.sim.campaign.Scenario")
 
 
 def _controller_fields(controller) -> set[str]:

@@ -21,8 +21,8 @@ ROOT = Path(__file__).resolve().parent.parent
 # installed subpackage -> source folder (pyproject.toml's package-dir)
 FOLDERS = {"model": "model", "controllers": "controllers", "sim": "sim", "analysis": "analysis",
            "reports": "reports", "": "src/quadadrc"}
-ORDER = {"validation": 0, "files": 0, "outdir": 0, "model": 1, "controllers": 2, "sim": 3,
-         "analysis": 4, "reports": 5, "cli": 6, "__main__": 6}
+ORDER = {"validation": 0, "files": 0, "outdir": 0, "deprecation": 0, "model": 1,
+         "controllers": 2, "sim": 3, "analysis": 4, "reports": 5, "cli": 6, "__main__": 6}
 # Modules kept for one release where they used to live: each re-exports its new home
 # (elsewhere in the order) and warns (CHANGELOG.md has the table).
 SHIMS = {"quadadrc.analysis.metrics": "quadadrc.sim.metrics",

@@ -20,11 +20,11 @@ Examples
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ...deprecation import renamed
 from ...model.dynamics import CHANNELS
 from ...sim.api import simulate
 from ...sim.campaign import campaign
@@ -50,15 +50,8 @@ class DisturbanceCase:
 _RENAMED = {"Scenario": "DisturbanceCase"}
 
 
-def __getattr__(name: str) -> type:
-    if name in _RENAMED:
-        new = _RENAMED[name]
-        warnings.warn(f"quadadrc.analysis.studies.disturbances.{name} is now {new}; import "
-                      f"{new} from there ({name} is a campaign's member, "
-                      f"quadadrc.sim.campaign.{name}; the old name is removed in 0.3.0)",
-                      DeprecationWarning, stacklevel=2)
-        return globals()[new]
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = renamed(__name__, _RENAMED, globals(),
+                      "Scenario is a campaign's member, quadadrc.sim.campaign.Scenario")
 
 
 _WIND = {"pressure_center_z": CENTRE_OF_PRESSURE}
