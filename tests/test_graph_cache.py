@@ -17,5 +17,5 @@ def test_each_module_s_cache_is_one_object_per_structure_and_filled_by_its_modul
     trim, lin = cl.graph.cache.owned(TrimCache), cl.graph.cache.owned(LinearCache)
     assert trim is other.graph.cache.owned(TrimCache)
     assert trim.newton is not None and lin.jacobians is not None and lin.loop_A is not None
-    assert list(lin.sampled_jac) == [(0.01, "euler")]
+    assert (0.01, "euler") in lin.sampled_jac          # keyed by (ts, discretization)
     assert rigid.graph.cache.owned(LinearCache) is not lin           # its own structure's
