@@ -286,7 +286,15 @@ def _closed_loop(controller, op: OperatingPoint, overrides: dict) -> ClosedLoop:
     check_model_overrides(overrides, "linearize", {
         "drop_time": "the loop is linearised at a fixed load (load_mass), not along a run",
         "release": "the loop is linearised at a fixed load (load_mass), not along a run"})
+    for k in ("case", "controller"):
+        if k in overrides:
+            raise InputError(f"{k} is not an override of the linear analyses (they run the "
+                             "paper's vehicle with the overrides given; another case's loop: "
+                             "build it and pass the ClosedLoop)")
     if op.load_mass is not None:
+        if "load_mass" in overrides:
+            raise InputError(f"load_mass = {overrides['load_mass']:g} and op.load_mass = "
+                             f"{op.load_mass:g} both give the load: give it once")
         overrides = {"load_mass": op.load_mass} | overrides
     return prepare(1, controller, **overrides).closed_loop
 
@@ -346,7 +354,7 @@ def _loop_states(cl, kept, A, tol=_TINY) -> tuple[list[int], list[int]]:
     return core, par
 
 
-class ParameterModesActive(RuntimeError):
+class ParameterModesActive(InputError):
     """The loop's eigenvalues are not its block's alone: a parameter state (network weight,
     adapted gain) acts on the loop at this point, and their neutral modes would mix in."""
 
@@ -380,6 +388,13 @@ def _structural_keep(A, B, C, tol=_TINY) -> list[int]:
     return sorted(reach & obs)
 
 
+def _channel(ch) -> str:
+    """``ch`` checked: one of CHANNELS (the per-channel functions' one refusal)."""
+    if not isinstance(ch, str) or ch not in CHANNELS:
+        raise InputError(f"ch = {ch!r} is not a channel; allowed: " + ", ".join(CHANNELS))
+    return ch
+
+
 def _siso(sys: control.StateSpace, inp: str, out: str) -> control.StateSpace:
     i = list(sys.input_labels).index(inp)
     o = list(sys.output_labels).index(out)
@@ -390,6 +405,7 @@ def _siso(sys: control.StateSpace, inp: str, out: str) -> control.StateSpace:
 def loop_transfer(lm: LinearModel, ch: str) -> control.StateSpace:
     """L(s) of channel ``ch`` broken at the plant input, the other channels closed:
     L = -(du_ch -> u_ch), so that the closed loop is 1 + L = 0."""
+    _channel(ch)
     return -_siso(lm.opened([ch]), f"du_{ch}", f"u_{ch}")
 
 
@@ -450,11 +466,13 @@ def channel_loop(controller="ladrc", ch: str = "phi", op="hover",
 
 def plant_transfer(lm: LinearModel, ch: str) -> control.StateSpace:
     """The plant seen by channel ``ch``: controller output u_ch -> output ch, every loop open."""
+    _channel(ch)
     return _siso(lm.opened(CHANNELS), f"du_{ch}", ch)
 
 
 def closed_loop_transfer(lm: LinearModel, ch: str) -> control.StateSpace:
     """Reference r_ch -> output ch of the full closed loop."""
+    _channel(ch)
     return _siso(lm.sys, f"r_{ch}", ch)
 
 
@@ -481,6 +499,7 @@ def controller_paths(lm: LinearModel, ch: str) -> tuple[control.StateSpace, cont
     """The controller of channel ``ch`` with its two inputs apart, u = G_y(s) y + G_u(s) u_obs
     (y the channel's measurement, u_obs the control its observer sees), the other outputs held
     at the trim: (G_y, G_u)."""
+    _channel(ch)
     A, By, Bu, C, Dy = _law_jacobians(lm)
     i = CHANNELS.index(ch)
     Gy = control.ss(*_reduce(A, By[:, [i]], C[[i], :], Dy[[i]][:, [i]]))
@@ -586,6 +605,7 @@ def _finite(v):
 
 def analyse_channel(lm: LinearModel, ch: str) -> ChannelAnalysis:
     """All per-channel figures of :class:`ChannelAnalysis` for the linear model ``lm``."""
+    _channel(ch)
     L = loop_transfer(lm, ch)
     P = plant_transfer(lm, ch)
     T = closed_loop_transfer(lm, ch)
@@ -779,7 +799,8 @@ class LinearAnalysis:
 
 
 def analyse(controller="ladrc", op="hover", ts: float | None = None,
-            discretization: str = "euler", progress=None, **overrides) -> LinearAnalysis:
+            discretization: str | None = None, progress=None,
+            **overrides) -> LinearAnalysis:
     """Linearise and analyse every channel (:class:`LinearAnalysis`; ``.as_dict()`` is the
     CLI's ``--json``).
 
@@ -800,6 +821,12 @@ def analyse(controller="ladrc", op="hover", ts: float | None = None,
     >>> a.stable, round(a.channels["phi"].phase_margin_deg, 1)
     (True, 41.4)
     """
+    if progress is not None and not callable(progress):
+        raise InputError(f"progress = {progress!r} is not callable; allowed: a function of one "
+                         "line of text, or None")
+    if ts is None and discretization is not None:
+        raise InputError("discretization applies to the sampled-data analysis: give ts too")
+    discretization = "euler" if discretization is None else discretization
     lm = linear_model(controller, op, **overrides)
     lp = lm.loop_poles()
     cl = lm.closed_loop
@@ -881,6 +908,7 @@ class DiscreteModel:
 
     def loop(self, ch: str) -> control.StateSpace:
         """Discrete loop of channel ``ch`` broken at the plant input: L = -(du_ch -> u_ch)."""
+        _channel(ch)
         closed = np.array([0.0 if c == ch else 1.0 for c in CHANNELS])
         Phi, G, Cu = self.matrices(closed)
         i = CHANNELS.index(ch)
@@ -890,15 +918,22 @@ class DiscreteModel:
         return -control.ss(Ar + np.eye(len(Ar)), Br, Cr, Dr, dt=self.ts)
 
 
-def discrete_model(controller="ladrc", op="hover", ts: float = 0.01,
+def discrete_model(controller="ladrc", op=None, ts: float = 0.01,
                    discretization: str = "euler", **overrides) -> DiscreteModel:
     """Trim, then find the fixed point of the sampled-data step and linearise it.
 
-    ``controller``: a :class:`LinearModel` (its trim is used), a ``ClosedLoop``, or a name or
-    controller object with overrides (:func:`linear_model`).
+    ``controller``: a :class:`LinearModel` (its trim and operating point are used: no ``op``
+    or overrides then), a ``ClosedLoop``, or a name or controller object with overrides
+    (:func:`linear_model`); ``op`` default ``"hover"``.
     """
-    lm = (controller if isinstance(controller, LinearModel) and not overrides
-          else linear_model(controller, op, **overrides))
+    if isinstance(controller, LinearModel):
+        if op is not None or overrides:
+            what = "op" if op is not None else sorted(overrides)[0]
+            raise InputError(f"{what} given with a LinearModel: its trim is used as it is "
+                             "(linearise at that point first)")
+        lm = controller
+    else:
+        lm = linear_model(controller, "hover" if op is None else op, **overrides)
     cl = lm.closed_loop
     S = sampled_step(cl, ts, discretization)
     x = lm.trim.x.copy()
@@ -1009,6 +1044,11 @@ def sampled_limit(controller="ladrc", ch: str = "phi", ts: float = 0.01,
     assert wc_range.lo is not None and wc_range.hi is not None
     lo = ts * max(w0_range.lo, wc_range.lo * ratio)
     hi = ts * min(w0_range.hi, wc_range.hi * ratio)
+    if not lo < hi:                     # no w0 with w0 / ratio inside wc's range
+        raise InputError(f"ratio = {ratio:g} leaves no w0 in [{w0_range.lo:g}, "
+                         f"{w0_range.hi:g}] rad/s with wc = w0 / ratio in [{wc_range.lo:g}, "
+                         f"{wc_range.hi:g}] rad/s; allowed range ({w0_range.lo / wc_range.hi:g}"
+                         f", {w0_range.hi / wc_range.lo:g})")
     n = 0
 
     def rho(w0ts: float) -> float:

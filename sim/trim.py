@@ -31,8 +31,10 @@ FREE_STATES = ("x", "y", "vx", "vy")
 # The angles of an operating point: field (radians), keyword in degrees, what it is called.
 # (The degrees' bounds are the fields' own; the pitch's singularity is checked in radians,
 # its message giving degrees too.)
-_ANGLES = (("phi", "roll_deg", "roll", 90.0), ("theta", "pitch_deg", "pitch", None),
-           ("psi", "yaw_deg", "yaw", 180.0))
+# (field, degree keyword, what, bound in degrees; None: the pitch's, open at the singularity)
+_ANGLES: tuple[tuple[str, str, str, float | None], ...] = (
+    ("phi", "roll_deg", "roll", 90.0), ("theta", "pitch_deg", "pitch", None),
+    ("psi", "yaw_deg", "yaw", 180.0))
 
 
 @dataclass(frozen=True, init=False)
@@ -86,8 +88,16 @@ class OperatingPoint:
                 raise InputError(f"op.{field_} and op.{kw} are both given: the {what} angle "
                                  f"once, in radians ({field_}=) or in degrees ({kw}=)")
             if deg is not None:
-                lo = None if bound is None else -bound
-                angles[field_] = math.radians(number(f"op.{kw}", deg, lo, bound, unit="deg"))
+                if bound is None:        # open at the Euler-angle singularity (+-90 deg)
+                    lim = math.degrees(PITCH_LIMIT)
+                    deg = number(f"op.{kw}", deg, unit="deg")
+                    if abs(deg) >= lim:
+                        raise InputError(f"op.{kw} = {deg:g} deg is at or past the Euler-angle "
+                                         f"singularity; allowed range (-{lim:g}, {lim:g}) deg")
+                    angles[field_] = math.radians(deg)
+                else:
+                    angles[field_] = math.radians(number(f"op.{kw}", deg, -bound, bound,
+                                                         unit="deg"))
             else:
                 angles[field_] = 0.0 if rad is None else rad
         for k, v in (("name", name), ("z", z), *angles.items(), ("load_mass", load_mass)):
@@ -105,6 +115,8 @@ class OperatingPoint:
                 f"singularity (theta = +-90 deg); allowed range (-{PITCH_LIMIT:.4f}, "
                 f"{PITCH_LIMIT:.4f}) rad, i.e. |theta| < {math.degrees(PITCH_LIMIT):g} deg")
         check_range("op.psi", self.psi, -math.pi, math.pi)
+        if self.load_mass is not None:       # the vehicle's max_load bounds it when it is used
+            number("op.load_mass", self.load_mass, 0.0, None, unit="kg")
 
     @classmethod
     def from_degrees(cls, name: str = "custom", z: float = 6.0, roll_deg: float = 0.0,

@@ -120,7 +120,8 @@ def run(a) -> int:
     def say(line: str) -> None:
         sys.stderr.write(f"linearize: {line} ...\n")
         sys.stderr.flush()
-    res = analyse(a.controller, op, ts=a.ts, discretization=a.discretization,
+    res = analyse(a.controller, op, ts=a.ts,
+                  discretization=None if a.ts is None else a.discretization,
                   progress=say, **(kw | _physics(a))).as_dict()
     if a.json:
         print(json.dumps(res, indent=2))
