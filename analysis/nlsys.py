@@ -51,17 +51,21 @@ __all__ = ["to_nlsys", "hover_state"]
 
 
 def _closed_loop(controller, case, overrides):
-    """The loop of ``controller``: a ``ClosedLoop`` as it was built (no overrides then), or
-    a name or controller object on ``case``'s vehicle with ``overrides``."""
+    """The loop of ``controller``: a ``ClosedLoop`` as it was built (no overrides nor case
+    then), or a name or controller object on ``case``'s vehicle (None: Case 1) with
+    ``overrides``."""
     if isinstance(controller, ClosedLoop):
+        if case is not None:
+            raise InputError(f"case = {case!r} given with a ClosedLoop: it is used on the "
+                             "vehicle it was built with (build it on that case instead)")
         if overrides:
             raise InputError(f"{sorted(overrides)[0]} given with a ClosedLoop: it is used as "
                              "it was built (build it with that value instead)")
         return controller
-    return prepare(case, controller, **overrides).closed_loop
+    return prepare(1 if case is None else case, controller, **overrides).closed_loop
 
 
-def to_nlsys(controller="ladrc", case=1, plant: bool = False,
+def to_nlsys(controller="ladrc", case=None, plant: bool = False,
              **overrides) -> control.NonlinearIOSystem:
     """The closed loop of ``controller`` on ``case``'s vehicle (or, with ``plant=True``, the
     plant alone) as a ``control.NonlinearIOSystem``.
@@ -71,8 +75,10 @@ def to_nlsys(controller="ladrc", case=1, plant: bool = False,
     controller : str, Controller or ClosedLoop
         A registered name, a controller object or a closed loop already built (then no
         overrides; the plant of ``plant=True`` is its vehicle's).
-    case : int or str
-        The case whose vehicle (load, release) the system carries: 1, 2, 3 or "hover".
+    case : int, str or None
+        The case whose vehicle (load, release) the system carries: 1, 2, 3 or "hover"
+        (None: 1). Not with a ``ClosedLoop``, which carries the vehicle it was built with
+        (a case given then is refused).
     plant : bool
         The plant alone (lifts in, measured outputs out) instead of the closed loop.
     **overrides
@@ -141,4 +147,5 @@ def hover_state(controller="ladrc", **overrides) -> np.ndarray:
     """The closed loop's equilibrium in level hover at 6 m (the hover case's start, the trim of
     ``quadadrc.linearize``), a starting point for ``find_eqpt`` and responses."""
     check_model_overrides(overrides, "hover_state")
-    return np.asarray(_closed_loop(controller, "hover", overrides).x0, float)
+    case = None if isinstance(controller, ClosedLoop) else "hover"
+    return np.asarray(_closed_loop(controller, case, overrides).x0, float)

@@ -12,11 +12,11 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..outdir import write_atomic
-from ..validation import InputError
-from .api import prepare
+from ..outdir import OutputDir, write_atomic
+from ..validation import InputError, checked, choice
+from .api import check_model_overrides, prepare
 from .closed_loop import ClosedLoop, initial_controller_state
-from .sampled import controller_sample
+from .sampled import DISCRETIZATIONS, controller_sample
 
 __all__ = ["generate", "step_function", "FILES"]
 
@@ -172,19 +172,58 @@ on recorded inputs from stdin (used by quadadrc's test that compares it with Pyt
 """
 
 
+# Overrides that build a run but not the step: what they set is the plant's or the
+# simulation's, and the generated step would be the same without them.
+_NOT_IN_THE_STEP = {
+    "reference": "the references are the step's input ref",
+    "drop_time": "the load's release is the plant's; the step's numbers are the controller's "
+                 "and the vehicle's",
+    "release": "the load's release is the plant's; the step's numbers are the controller's "
+               "and the vehicle's",
+}
+
+
+def _output_dir(out) -> OutputDir:
+    if isinstance(out, OutputDir):
+        return out
+    if isinstance(out, (str, os.PathLike)):
+        return OutputDir(out, force_option=None, option="out")
+    raise InputError(f"out = {out!r} is not an output folder; allowed: an OutputDir, a str or "
+                     "a pathlib.Path")
+
+
 def generate(controller, out, ts: float = 0.001, discretization: str = "euler",
              **overrides) -> dict:
-    """Write the C files of ``FILES`` into the :class:`~quadadrc.outdir.OutputDir` ``out``.
+    """Write the C files of ``FILES`` into the output folder ``out``.
 
     ``controller`` is a registered name or a controller object, with ``overrides`` as in
-    ``quadadrc.simulate``, or a ``ClosedLoop`` already built (no overrides then); its numbers
-    are written into the step as constants."""
+    ``quadadrc.simulate`` (the vehicle's and the controller's parameters), or a
+    ``ClosedLoop`` already built (no overrides then); its numbers are written into the step
+    as constants. ``out`` is a :class:`~quadadrc.outdir.OutputDir`, or a folder's path (a
+    ``str`` or ``pathlib.Path``: files of the user's there are refused). ``ts`` is the sample
+    time in seconds (``RANGES["ts"]``, as ``quadadrc codegen --ts``), ``discretization``
+    ``"euler"`` or ``"zoh"``.
+
+    Refused (``InputError``) before any file is written: a ``ts`` or ``discretization`` out
+    of range, ``case`` (the step has none: its vehicle is the overrides'), and an override
+    that would do nothing in the step: a simulator setting (``t_final``, ...), a held input
+    (wind, noise), ``reference``, ``drop_time`` and ``release``."""
+    ts = float(checked("ts", ts))
+    discretization = choice("discretization", discretization, DISCRETIZATIONS)
+    if "case" in overrides:
+        raise InputError("case is not an override of generate: the step has no case (its "
+                         "vehicle is the paper's, or the one of the vehicle override)")
+    if "controller" in overrides:
+        raise InputError("controller is not an override of generate: give it as the first "
+                         "argument")
+    check_model_overrides(overrides, "generate", _NOT_IN_THE_STEP)
+    if isinstance(controller, ClosedLoop) and overrides:
+        raise InputError(f"{sorted(overrides)[0]} given with a ClosedLoop: it is used as "
+                         "it was built (build it with that value instead)")
+    out = _output_dir(out)
     for f in FILES:                                  # every target checked before the work
         out.check(f)
     if isinstance(controller, ClosedLoop):
-        if overrides:
-            raise InputError(f"{sorted(overrides)[0]} given with a ClosedLoop: it is used as "
-                             "it was built (build it with that value instead)")
         cl = controller
     else:
         cl = prepare(1, controller, **overrides).closed_loop

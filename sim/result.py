@@ -102,7 +102,13 @@ def column_unit(name: str) -> str | None:
     --------
     >>> column_unit("phi"), column_unit("vz"), column_unit("L1_cmd"), column_unit("u_z")
     ('rad', 'm/s', 'N', None)
+
+    Also ``SimResult.column_unit`` (``result.column_unit("z")``). A ``name`` that is not text
+    is an ``InputError``.
     """
+    if not isinstance(name, str):
+        raise InputError(f"column_unit: name = {name!r} is not a column's name; allowed: text "
+                         "(a column of a result: t, z, phi, ..., L1, ...)")
     return _COLUMN_UNITS.get(name)
 
 
@@ -115,7 +121,8 @@ class SimResult:
     versions, seed, exit status and, on failure, where and why).
 
     One unit convention: everything a result holds is SI, angles in radians -- the columns
-    (:func:`column_unit`) and the metrics (:func:`metric_units`; a roll IAE is in rad·s).
+    (:func:`column_unit`, also ``result.column_unit(name)``) and the metrics
+    (:func:`metric_units`, also ``result.metric_units(channel)``; a roll IAE is in rad·s).
     The CLI and the report convert angles to degrees and label them so ("deg", "deg·s");
     :meth:`plot` does too unless ``degrees=False``. ``repr(result)`` is a short summary
     (status, samples, the headline metrics with their units), never the arrays;
@@ -175,6 +182,7 @@ class SimResult:
         return trajectory_metrics(self)
 
     metric_units = staticmethod(metric_units)
+    column_unit = staticmethod(column_unit)
 
     @property
     def _case(self) -> Any:
@@ -326,8 +334,8 @@ class SimResult:
 
         Parameters
         ----------
-        channels : str or sequence of str
-            Which of z, phi, theta, psi (default all four, in this order).
+        channels : str, tuple or list of str
+            Which of z, phi, theta, psi (default all four, in this order), each at most once.
         degrees : bool
             Angles in degrees (the report's convention, labelled "deg"); False: radians, as
             the result holds them (labelled "rad"). The altitude is in m either way.
@@ -343,7 +351,8 @@ class SimResult:
         Raises
         ------
         InputError
-            A channel that is not one of z, phi, theta, psi.
+            ``channels`` not a name nor a tuple or list of names, a channel that is not one
+            of z, phi, theta, psi, or one given twice.
 
         Examples
         --------
@@ -354,12 +363,19 @@ class SimResult:
         >>> fig.get_suptitle()
         'case 1, ladrc: ok'
         """
+        allowed = ", ".join(CHANNEL_UNITS)
+        if not isinstance(channels, (str, tuple, list)):
+            raise InputError(f"plot: channels = {channels!r} is not a channel nor a tuple or "
+                             f"list of them; allowed channels: {allowed}")
         chosen = (channels,) if isinstance(channels, str) else tuple(channels)
         if not chosen:
-            raise InputError(f"plot: channels is empty; allowed channels: "
-                             f"{', '.join(CHANNEL_UNITS)}")
+            raise InputError(f"plot: channels is empty; allowed channels: {allowed}")
         for ch in chosen:
             _channel_unit(ch, "plot")
+        repeated = next((ch for i, ch in enumerate(chosen) if ch in chosen[:i]), None)
+        if repeated is not None:
+            raise InputError(f"plot: channels names {repeated!r} twice; each of {allowed} at "
+                             "most once")
         if not isinstance(degrees, (bool, np.bool_)):
             raise InputError(f"plot: degrees must be True or False, not {degrees!r}")
         missing = [n for n in ("t", *chosen, *(f"{ch}_ref" for ch in chosen))

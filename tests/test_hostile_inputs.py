@@ -502,3 +502,21 @@ def test_state_names_are_checked_against_columns_and_c(names, why):
     from quadadrc.validation import UserCodeError
     with pytest.raises(UserCodeError, match=why):
         quadadrc.simulate(1, Named(quadadrc.model.params.VehicleParams()), t_final=0.1)
+
+
+def test_an_output_folder_that_is_not_a_path_or_cannot_be_made_is_an_input_error(tmp_path,
+                                                                                   capsys):
+    # probe finding 4: OutputDir(None) was a TypeError, a folder under /proc a raw
+    # FileNotFoundError when the first file was written
+    for bad in (None, 5, b"x", ["x"]):
+        with pytest.raises(InputError, match=r"^--out = .* is not a folder's path"):
+            OutputDir(bad)
+        with pytest.raises(InputError, match=r"^out = .* is not a folder's path"):
+            OutputDir(bad, option="out")
+    d = OutputDir("/proc/quadadrc-nope")
+    with pytest.raises(InputError, match=r"^--out /proc/quadadrc-nope: the folder "
+                                         r"/proc/quadadrc-nope cannot be created"):
+        d.write_text("a.txt", "x")
+    assert OutputDir(str(tmp_path / "s")).write_text("a.txt", "x").read_text() == "x"
+    rc, err = run_cli(capsys, "codegen", "--out", "/proc/quadadrc-nope")
+    assert rc == 2 and "cannot be created" in err, err

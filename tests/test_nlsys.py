@@ -65,3 +65,16 @@ def test_plant_alone_in_hover_and_with_lagging_rotors():
     dx = p.dynamics(0.0, x, u2)
     assert dx[p.state_labels.index("rotor_L1")] == pytest.approx(1.0 / 0.05)
     np.testing.assert_allclose(p.output(0.0, x, u), [6.0, 0, 0, 0], atol=1e-12)
+
+
+def test_a_case_given_with_a_closed_loop_is_refused():
+    # probe finding 5: to_nlsys(closed_loop, case=2) was accepted and ignored
+    from quadadrc.sim.api import prepare
+    from quadadrc.validation import InputError
+    cl = prepare(1, "ladrc").closed_loop
+    for case in (1, 2, 99, "hover"):
+        with pytest.raises(InputError, match=r"^case = .* given with a ClosedLoop"):
+            to_nlsys(cl, case=case)
+    assert to_nlsys(cl).nstates == cl.n_states
+    assert to_nlsys("ladrc").nstates == to_nlsys("ladrc", 2).nstates == cl.n_states
+    assert np.array_equal(hover_state(cl), np.asarray(cl.x0, float))

@@ -219,3 +219,22 @@ def test_plot_of_a_stopped_run(failed_run, diverged_run):
     marks = [ln for ln in ax.get_lines() if ln.get_marker() == "x"]
     assert len(marks) == 1 and marks[0].get_xdata()[0] == diverged_run.t[-1]
     assert any("(diverged)" in ln.get_label() for ln in ax.get_lines())
+
+
+def test_plot_and_column_unit_refuse_bad_arguments_with_an_input_error():
+    # probe finding 6: plot(None), plot(5) and column_unit(["z"]) were TypeErrors
+    r = SimResult(columns={"t": np.array([0.0, 1.0]), "z": np.array([0.0, 0.5]),
+                           "z_ref": np.array([6.0, 6.0])}, metadata={"status": "ok"})
+    for bad in (None, 5, {"z"}, b"z"):
+        with pytest.raises(InputError, match=r"^plot: channels = .*allowed channels: z, phi, "
+                                             r"theta, psi$"):
+            r.plot(bad)
+    with pytest.raises(InputError, match=r"^plot: channels names 'z' twice"):
+        r.plot(("z", "z"))
+    assert len(r.plot(["z"]).axes) == 1
+    for bad in (["z"], None, 5):
+        with pytest.raises(InputError, match=r"^column_unit: name = .*allowed: text"):
+            column_unit(bad)
+    assert r.column_unit("phi") == SimResult.column_unit("phi") == column_unit("phi") == "rad"
+    assert r.column_unit("u_z") is None
+    assert "column_unit" in (SimResult.__doc__ or "")

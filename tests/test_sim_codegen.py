@@ -74,3 +74,59 @@ def test_a_closed_loop_object_is_generated_and_exported_as_built(tmp_path):
         generate(cl, OutputDir(tmp_path / "c"), 0.01, load_mass=3.0)
     with pytest.raises(InputError, match="load_mass given with a ClosedLoop"):
         to_nlsys(cl, load_mass=3.0)
+
+
+# -- bad input to generate (probe findings 1-4): an InputError before any file is written ---
+
+@pytest.mark.parametrize("ts", [float("nan"), 5.0, -1.0, 0, True, "0.01", None])
+def test_generate_refuses_a_sample_time_out_of_the_cli_range(tmp_path, ts):
+    from quadadrc.validation import InputError
+    with pytest.raises(InputError, match=r"^ts = .*allowed range \[1e-05, 1\] s"):
+        generate("ladrc", OutputDir(tmp_path / "o"), ts)
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("disc", ["rk4", None, 1, "EULER"])
+def test_generate_refuses_an_unknown_discretization(tmp_path, disc):
+    from quadadrc.validation import InputError
+    with pytest.raises(InputError, match=r"^discretization = .*allowed: 'euler', 'zoh'"):
+        generate("ladrc", OutputDir(tmp_path / "o"), 0.01, disc)
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"t_final": 3}, r"^t_final is a simulator setting; generate does not integrate"),
+    ({"drop_time": 3}, r"^drop_time does nothing in generate"),
+    ({"reference": None}, r"^reference does nothing in generate"),
+    ({"wind_speed": 3.0}, r"^wind_speed is a held input"),
+    ({"noise_variance": 1.0}, r"^noise_variance is a held input"),
+    ({"case": 2}, r"^case is not an override of generate"),
+])
+def test_generate_refuses_overrides_that_do_nothing_in_the_step(tmp_path, kw, match):
+    from quadadrc.validation import InputError
+    with pytest.raises(InputError, match=match):
+        generate("ladrc", OutputDir(tmp_path / "o"), 0.01, **kw)
+    assert not (tmp_path / "o").exists()
+
+
+def test_generate_takes_a_path_and_refuses_what_is_not_a_folder(tmp_path):
+    from quadadrc.validation import InputError
+    info = generate("ladrc", str(tmp_path / "s"), 0.01)
+    assert (tmp_path / "s" / "quadadrc_data.h").is_file() and info["n_states"] == 12
+    generate("ladrc", tmp_path / "p", 0.01)
+    assert (tmp_path / "p" / "README.md").is_file()
+    for bad in (None, 5, b"/tmp/x", ["x"]):
+        with pytest.raises(InputError, match=r"^out = .*allowed: an OutputDir, a str"):
+            generate("ladrc", bad, 0.01)
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "main.c").write_text("mine")
+    with pytest.raises(InputError, match=r"exists and was not written by quadadrc; move it"):
+        generate("ladrc", str(tmp_path / "mine"), 0.01)
+    assert (tmp_path / "mine" / "main.c").read_text() == "mine"
+
+
+def test_generate_into_a_folder_that_cannot_be_made_is_an_input_error():
+    from quadadrc.validation import InputError
+    with pytest.raises(InputError, match=r"^--out /proc/quadadrc-nope: the folder .* cannot be "
+                                         r"created"):
+        generate("ladrc", OutputDir("/proc/quadadrc-nope"), 0.01)

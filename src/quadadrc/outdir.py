@@ -10,6 +10,7 @@ refused, and so is a manifest that lists one."""
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import os
 import tempfile
@@ -111,7 +112,13 @@ class OutputDir:
     is not in the folder's manifest, unless ``force``; ``write_text(rel, s)`` writes it
     atomically. ``overwritten`` lists what was replaced. ``force_option`` is the name of the
     command's option that overrides the refusal (None: the command has none, and the message
-    does not offer one).
+    does not offer one). ``option`` is how messages name the folder (``--out`` for the CLI;
+    the Python API passes the argument's name, ``out``).
+
+    ``root`` is a folder's path (a ``str`` or ``os.PathLike``); anything else, an empty path,
+    a file, a loop of links or a folder that cannot be created (``/proc/x``, a read-only
+    parent) is an ``InputError`` naming ``option``. A full disk stays an ``OSError`` naming
+    the file.
 
     Examples
     --------
@@ -122,9 +129,13 @@ class OutputDir:
     'ladrc.csv'
     """
 
-    def __init__(self, root: str | Path, force: bool = False,
+    def __init__(self, root: str | os.PathLike[str], force: bool = False,
                  force_option: str | None = "--force", option: str = "--out"):
-        if not str(root).strip():
+        fs = os.fspath(root) if isinstance(root, (str, os.PathLike)) else None
+        if not isinstance(fs, str):
+            raise InputError(f"{option} = {root!r} is not a folder's path; allowed: a str or "
+                             "pathlib.Path")
+        if not fs.strip():
             raise InputError(f"{option} = {str(root)!r} is empty; give a folder")
         self.root = Path(root)
         self.option = option
@@ -147,6 +158,18 @@ class OutputDir:
         self.known: set[str] = self._read_manifest()
         self.written: list[str] = []
         self.overwritten: list[str] = []
+
+    def _mkdir(self, folder: Path) -> None:
+        """``folder`` (the root or one under it) created if missing; a folder that cannot be
+        (``/proc/x``, a read-only or removed parent) is an ``InputError`` naming the option,
+        a full disk an ``OSError``."""
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            if exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EIO):
+                raise
+            raise InputError(f"{self.option} {self.root}: the folder {folder} cannot be "
+                             f"created ({exc.strerror or exc})") from None
 
     def _read_manifest(self) -> set[str]:
         mf = self.root / MANIFEST
@@ -184,7 +207,7 @@ class OutputDir:
         except ImportError:                   # not POSIX: no lock
             yield
             return
-        self.root.mkdir(parents=True, exist_ok=True)
+        self._mkdir(self.root)
         try:
             fd = os.open(self.root / LOCK, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o666)
         except OSError as exc:
@@ -241,7 +264,7 @@ class OutputDir:
         p = self.check(rel)
         if p.exists():
             self.overwritten.append(rel)
-        p.parent.mkdir(parents=True, exist_ok=True)
+        self._mkdir(p.parent)
         if rel not in self.written:
             self.written.append(rel)
         # Recorded before the file is written: an interrupted or partly refused run leaves a
@@ -280,7 +303,7 @@ class OutputDir:
     def save_manifest(self) -> None:
         """Write the manifest: what it lists now (another run may have added to it) and
         what this run knows and wrote, under the folder's lock."""
-        self.root.mkdir(parents=True, exist_ok=True)
+        self._mkdir(self.root)
         with self.locked():
             self.known |= self._read_manifest()
             files = sorted(self.known | set(self.written))
