@@ -24,7 +24,7 @@ from ..sim.api import resolve_controller
 from ..sim.closed_loop import build_closed_loop
 from ..sim.references import ReferenceSet, Step
 from ..sim.simulator import numpy_call
-from ..validation import InputError, checked
+from ..validation import InputError, checked, number
 from .linear import _loop_states, linear_model
 
 __all__ = ["Region", "SETTINGS", "LyapunovGraph", "exact_observer_graph", "full_graph",
@@ -34,6 +34,10 @@ __all__ = ["Region", "SETTINGS", "LyapunovGraph", "exact_observer_graph", "full_
 
 SETTINGS = ("exact-observer", "full")
 TOLERANCE = 1e-9          # absolute + relative slack of the claimed bound (round-off)
+# The tolerance's allowed range: a slack for round-off, not for the claim. At 1 every sample
+# passes whatever V' is (V' - bound <= 1 + |bound| + |V'| always), and well before that it
+# hides real violations: 1e-3 (0.1 % of the terms' size) is far above any round-off.
+TOLERANCE_MAX = 1e-3
 
 
 @dataclass(frozen=True)
@@ -737,14 +741,17 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
     seed : int
         Seeds numpy's PCG64.
     region : Region, optional
-        Where the samples are drawn (SI, rad); default ``Region()``.
+        Where the samples are drawn (SI, rad): a :class:`Region`; default ``Region()``.
     masses : sequence of float, optional
-        The true masses [kg]; default five from the frame alone to the frame with its
-        largest load (5 to 11 kg for the paper's vehicle).
+        The true masses [kg], a non-empty sequence, each between the frame alone and the
+        frame with its largest load ([5, 11] kg for the paper's vehicle); default five over
+        that range.
     w0_scale : float
         The observers' bandwidths times this (full setting).
     tolerance : float
-        Relative slack of the claimed bound: tolerance * (1 + |bound| + |V'|).
+        Slack of the claimed bound for round-off, absolute and relative: a sample passes when
+        V' - bound <= tolerance * (1 + |bound| + |V'|); in [0, 1e-3] (default 1e-9; a larger
+        one would pass violations, at 1 every sample).
     kinematics : {"paper", "rigid-body"}, optional
         The plant's; default the vehicle's.
     controller : str or Controller
@@ -774,7 +781,13 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
     # Both ranges are whole: checked() gives ints.
     samples = int(checked("samples", samples))
     seed = int(checked("seed", seed))
-    region = region or Region()
+    tolerance = number("tolerance", tolerance, 0.0, TOLERANCE_MAX)
+    if region is None:
+        region = Region()
+    elif not isinstance(region, Region):
+        raise InputError(f"region = {region!r} is not allowed; allowed: a "
+                         "quadadrc.analysis.lyapunov.Region (Region(kind='ball'), "
+                         "Region().scaled(2.0), ...) or None (the default Region())")
     v = as_vehicle(vehicle)
     kinematics = kinematics or v.kinematics        # None: the vehicle's ("paper" for the paper's)
     if v.max_load <= 0.0:
@@ -784,6 +797,8 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
     mass_bounds = (v.vehicle_mass, v.vehicle_mass + v.max_load)
     if masses is None:      # five, from the frame alone to the largest load (5 to 11 kg)
         masses = tuple(round(float(m), 12) for m in np.linspace(*mass_bounds, 5))
+    else:
+        masses = _masses(masses, *mass_bounds)
     _, ctrl0 = _controller(w0_scale, v.with_overrides(kinematics=kinematics), controller,
                            **params)
     p = ctrl0.params
@@ -839,6 +854,22 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
         w0_scale=w0_scale)
 
 
+def _masses(masses, lo: float, hi: float) -> tuple[float, ...]:
+    """``masses`` of :func:`check` as a tuple of numbers, each in [lo, hi] kg (the frame alone
+    to the frame with its largest load), or an :class:`InputError` naming ``masses``."""
+    allowed = (f"a non-empty sequence of true masses in [{lo:g}, {hi:g}] kg (the frame alone "
+               "to the frame with its largest load)")
+    if not isinstance(masses, (list, tuple, np.ndarray)) or np.ndim(masses) != 1 and \
+            isinstance(masses, np.ndarray):
+        raise InputError(f"masses = {masses!r} is not allowed; allowed: {allowed}")
+    if len(masses) == 0:
+        raise InputError(f"masses = {masses!r} is empty; allowed: {allowed}")
+    checked_ = tuple(number(f"masses[{i}]", m, lo, hi, unit="kg") for i, m in enumerate(masses))
+    # as given where that is plain data (8 stays 8 in as_dict), NumPy's numbers as floats
+    return tuple(m if type(m) in (int, float) else c
+                 for m, c in zip(masses, checked_, strict=True))
+
+
 def quadratic(controller="bp-aladrc", op="hover", samples: int = 4000, seed: int = 0,
               **overrides) -> QuadraticLyapunov:
     """Quadratic Lyapunov function of the linearised loop and a sampled region of attraction.
@@ -858,9 +889,10 @@ def quadratic(controller="bp-aladrc", op="hover", samples: int = 4000, seed: int
     op : str or OperatingPoint
         The operating point linearised at (``"hover"``, ``"case1-final"``, ...).
     samples : int
-        Samples of the nonlinear V_P' behind the region estimate.
+        Samples of the nonlinear V_P' behind the region estimate, in [10, 1e6] (as
+        :func:`check`'s).
     seed : int
-        Seeds the sampled directions and levels.
+        Seeds the sampled directions and levels, in [0, 2^63 - 1].
     **overrides
         Those of :func:`quadadrc.analysis.linear.linear_model` (``kinematics``,
         ``allocation``, ``vehicle``, ``tuning``, ...).
@@ -878,6 +910,8 @@ def quadratic(controller="bp-aladrc", op="hover", samples: int = 4000, seed: int
     >>> q.exists, q.roa_level > 0, q.lyap_residual_relative < 1e-9
     (True, True, True)
     """
+    samples = int(checked("samples", samples))      # whole ranges: ints
+    seed = int(checked("seed", seed))
     lm = linear_model(controller, op, **overrides)
     cl = lm.closed_loop
     names = [cl.state_names[i] for i in lm.trim.kept]

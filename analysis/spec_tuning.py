@@ -47,7 +47,7 @@ from ..model.vehicle_file import as_vehicle
 from ..sim.api import allowed_overrides, simulate
 from ..sim.references import ReferenceSet, Step
 from ..sim.simulator import SETTING_NAMES
-from ..validation import InputError, boolean, checked, choice, number, unknown_name
+from ..validation import RANGES, InputError, boolean, checked, choice, number, unknown_name
 from .ladrc_sympy import fast_tf
 from .linear import analyse, hover_plant
 from .robust_tuning import RobustTuning, tune_robust
@@ -78,7 +78,7 @@ class SpecTuning:
     """The result of :func:`tune_from_specs`: per channel the specification, the design and
     the two checks (full linearised loop, simulation)."""
 
-    controller: str
+    controller: str               # the controller's name (an object's ``name``)
     # channel -> {"settling_time"|"bandwidth", "phase_margin_deg", "ratio"}
     specs: dict
     channels: dict                # channel -> ChannelDesign
@@ -269,6 +269,13 @@ def tune_from_specs(specs: dict, controller: str = "ladrc", check: bool = True,
     >>> abs(r.linear_pm_deg["z"] - 45.0) < 1.0
     True
     """
+    return _tune_from_specs(specs, controller, check, overrides)
+
+
+def _tune_from_specs(specs: dict, controller, check: bool, overrides: dict,
+                     spelled: dict[str, str] | None = None) -> SpecTuning:
+    """:func:`tune_from_specs`; ``spelled`` names each channel's settling time as the caller
+    gave it (``settling_time_z``) for the messages (default ``settling_time``)."""
     require(controller, "tuning", "a tuning design (w0, wc, b0 from specifications)")
     for ch in specs:
         if ch not in CHANNELS:
@@ -280,12 +287,39 @@ def tune_from_specs(specs: dict, controller: str = "ladrc", check: bool = True,
         b, a = hover_plant(controller, ch, **model)
         designs[ch] = design_channel(b, a, sp_.get("settling_time"), sp_.get("bandwidth"),
                                      sp_.get("phase_margin_deg", 45.0), sp_.get("ratio"))
+        _within_ranges(ch, sp_, designs[ch], (spelled or {}).get(ch, "settling_time"))
     tuned = {ch: ChannelTuning(w0=d.w0, wc=d.wc, b0=d.b0) for ch, d in designs.items()}
     lin = analyse(controller, "hover", **(model | tuned))
     pm = {ch: lin.channels[ch].phase_margin_deg for ch in designs}
     sim = simulated_settling(controller, tuned, list(designs), **overrides) if check else {}
-    return SpecTuning(controller, {ch: dict(v) for ch, v in specs.items()}, designs, pm, sim,
+    # The name, not the object: as_dict() is the tuning file (JSON), as the CLI writes it.
+    name = controller if isinstance(controller, str) else getattr(controller, "name",
+                                                                  type(controller).__name__)
+    return SpecTuning(name, {ch: dict(v) for ch, v in specs.items()}, designs, pm, sim,
                       lin.vehicle)
+
+
+def _within_ranges(ch: str, spec: dict, d: ChannelDesign, spelled: str) -> None:
+    """An :class:`InputError` in the terms of what was asked (the settling time or the
+    bandwidth, the ratio) when the design of channel ``ch`` needs a w0 or wc beyond the
+    controllers' ranges (``RANGES``): w0 grows as ratio / settling time."""
+    for what, value in (("w0", d.w0), ("wc", d.wc)):
+        r = RANGES[what]
+        if r.contains(value):
+            continue
+        if spec.get("settling_time") is not None:
+            asked = f"{spelled} = {spec['settling_time']:g} s"
+            fix = f"a longer {spelled}"
+        else:
+            asked = f"bandwidth = {spec['bandwidth']:g} rad/s"
+            fix = "a lower bandwidth"
+        if spec.get("ratio") is not None:
+            at, fix = f"ratio {spec['ratio']:g}", f"{fix} or a lower ratio"
+        else:
+            at, fix = (f"ratio {d.w0 / d.wc:.3g} tuned for the phase margin",
+                       f"{fix}, or give a lower ratio")
+        raise InputError(f"{asked} (channel {ch}, {at}) needs {what} = {value:.4g} rad/s, "
+                         f"beyond the allowed range {r.text()}: ask for {fix}")
 
 
 def simulated_settling(controller: str, tuned: dict, channels, **overrides) -> dict:
@@ -372,9 +406,10 @@ def tune(controller="ladrc", *, settling_time: float | None = None,
         (:func:`quadadrc.analysis.robust_tuning.tune_robust`): only ``phase_margin_deg``,
         ``controller`` and ``vehicle`` apply.
     check : bool
-        Run the simulated check (the linear check always runs); spec tuning only.
+        Run the simulated check (the linear check always runs); spec tuning only
+        (``check=False`` with ``robust`` is refused: it has no such check to skip).
     progress : callable, optional
-        Called with a line before each stage of the robust tuning.
+        Called with a line before each stage of the robust tuning (with ``robust`` only).
     **overrides
         The model's overrides, as for :func:`quadadrc.simulate`: ``vehicle`` (a vehicle
         file or ``VehicleParams``), ``kinematics``, ``allocation``, ...
@@ -391,7 +426,9 @@ def tune(controller="ladrc", *, settling_time: float | None = None,
     ------
     InputError
         A value out of its range, a keyword that does not apply (``settling_time`` with
-        ``robust``), no time scale, or an unknown keyword (with the closest names).
+        ``robust``, ``progress`` without), no time scale, a settling time or bandwidth that
+        needs a w0 beyond its range (1000 rad/s), or an unknown keyword (with the closest
+        names).
 
     Examples
     --------
@@ -430,7 +467,11 @@ def tune(controller="ladrc", *, settling_time: float | None = None,
                             [o for o, v in (("settling_time", settling_time),
                                             ("bandwidth", bandwidth), ("ratio", ratio))
                              + tuple((f"settling_time_{c}", per[c]) for c in CHANNELS)
-                             if v is not None])
+                             if v is not None] + ([] if check else ["check=False"]))
+    if progress is not None:        # only the robust tuning has stages to report
+        raise InputError("progress applies to robust=True only (it reports the stages of the "
+                         "robust tuning; the spec tuning has none): drop it, or give "
+                         "robust=True")
     pm = 45.0 if phase_margin_deg is None else float(phase_margin_deg)
     if settling_time is not None and bandwidth is not None:
         raise InputError("give settling_time or bandwidth, not both (settling_time_CH sets "
@@ -454,8 +495,9 @@ def tune(controller="ladrc", *, settling_time: float | None = None,
         if ratio is not None:
             sp_["ratio"] = float(ratio)
         specs[ch] = sp_
+    spelled = {ch: f"settling_time_{ch}" for ch in chans if per[ch] is not None}
     try:
-        return tune_from_specs(specs, controller, check=check, **overrides)
+        return _tune_from_specs(specs, controller, check, overrides, spelled)
     except InputError as exc:           # the library's names, as the keywords
         raise InputError(str(exc).replace("phase_margin = ", "phase_margin_deg = ")
                          .replace("ratio w0/wc", "ratio")) from None

@@ -84,3 +84,17 @@ def test_samples_needed():
     assert ly.samples_needed(1e-3, 1e-3) == 6908
     with pytest.raises(ValueError, match="setting"):
         ly.check("proof")
+
+
+@pytest.mark.parametrize("kw, says", [
+    ({"samples": 0}, "samples = 0 is out of range; allowed range [10, 1000000]"),
+    ({"samples": -1}, "samples = -1 is out of range; allowed range [10, 1000000]"),
+    ({"samples": 2.5}, "samples = 2.5 is not a whole number"),
+    ({"samples": 50, "seed": "x"}, "seed = 'x' is not a whole number; allowed range [0, 2^63 - 1]"),
+    ({"samples": 50, "seed": -1}, "seed = -1 is out of range"),
+])
+def test_quadratic_checks_samples_and_seed_as_lyapunov_does(kw, says):
+    from quadadrc.validation import InputError
+    with pytest.raises(InputError) as e:
+        ly.quadratic(**kw)
+    assert says in str(e.value)

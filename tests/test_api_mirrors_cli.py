@@ -222,9 +222,52 @@ def test_every_top_level_name_resolves_and_the_loop_is_ready_for_margin():
     (["--channels", "z", "--settling-time", "1", "--settling-time-phi", "2"],
      "--settling-time-phi does nothing"),
     (["--channels", "q", "--settling-time", "2"], "--channels: 'q' is not a channel"),
+    (["--robust", "--no-check"], "--no-check does not apply to --robust"),
 ])
 def test_the_cli_s_tune_refusals_name_its_options_not_the_keywords(argv, named):
     from quadadrc.cli import run
     r = run(["tune", *argv])
     assert r.returncode == 2 and named in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert not re.search(r"\b(settling_time|phase_margin_deg|robust=)", r.stderr), r.stderr
+
+
+# -- tune: what it was given, in the caller's terms
+
+def test_tune_with_a_controller_object_keeps_its_name_in_the_tuning_file():
+    r = quadadrc.tune(quadadrc.controller("ladrc"), settling_time=2, channels="z", check=False)
+    d = json.loads(json.dumps(r.as_dict()))
+    assert d["controller"] == "ladrc" and r.controller == "ladrc"
+
+
+@pytest.mark.parametrize("kw, says", [
+    ({"bandwidth": 100}, "bandwidth = 100 rad/s (channel z, ratio 7.01 tuned for the phase "
+                         "margin) needs w0 = 1091 rad/s, beyond the allowed range "
+                         "[0.001, 1000] rad/s: ask for a lower bandwidth, or give a lower ratio"),
+    ({"settling_time": 0.05, "ratio": 50}, "settling_time = 0.05 s (channel z, ratio 50) needs "
+                                           "w0 = 6310 rad/s, beyond the allowed range [0.001, "
+                                           "1000] rad/s: ask for a longer settling_time or a "
+                                           "lower ratio"),
+    ({"settling_time": 2, "settling_time_z": 0.05, "ratio": 50},
+     "settling_time_z = 0.05 s (channel z, ratio 50) needs w0 = 6310 rad/s"),
+])
+def test_tune_says_a_too_fast_specification_in_its_own_terms_not_w0s(kw, says):
+    with pytest.raises(InputError) as e:
+        quadadrc.tune(channels="z", check=False, **kw)
+    assert str(e.value) == says or str(e.value).startswith(says)
+    assert not str(e.value).startswith("w0 = ")
+
+
+def test_tune_refuses_check_false_with_robust_and_progress_without():
+    with pytest.raises(InputError, match=r"^check=False does not apply to robust=True"):
+        quadadrc.tune(robust=True, check=False)
+    with pytest.raises(InputError, match=r"^progress applies to robust=True only"):
+        quadadrc.tune(settling_time=2, channels="z", check=False, progress=print)
+
+
+@pytest.mark.cli
+def test_the_cli_says_a_too_fast_bandwidth_with_its_options():
+    from quadadrc.cli import run
+    r = run(["tune", "--bandwidth", "150", "--channels", "z", "--no-check"])
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert "--bandwidth = 150 rad/s (channel z" in r.stderr
+    assert "ask for a lower --bandwidth, or give a lower --ratio" in r.stderr

@@ -236,3 +236,54 @@ def test_cli_text_reads_the_attributes():
     assert f"V' = {r.worst.vdot:.4g}, claim margin {r.worst.claim_margin:.4g}" in lines[2]
     assert lines[3].startswith(f"  {r.samples_needed.N} samples")
     assert "P > 0" in lines[4]
+
+
+# -- bad input of check / lyapunov: an InputError naming the parameter, before any sampling
+
+@pytest.mark.parametrize("tolerance, says", [
+    (float("nan"), "tolerance = nan is not finite; allowed range [0, 0.001]"),
+    (-1.0, "tolerance = -1 is out of range; allowed range [0, 0.001]"),
+    (1e9, "tolerance = 1e+09 is out of range; allowed range [0, 0.001]"),
+    (True, "tolerance = True is not a number"),
+])
+def test_the_tolerance_is_checked_not_followed_by_the_verdict(tolerance, says):
+    import quadadrc
+    from quadadrc.validation import InputError
+    with pytest.raises(InputError) as e:
+        quadadrc.lyapunov(samples=100, tolerance=tolerance)
+    assert says in str(e.value)
+
+
+def test_a_tolerance_in_range_is_kept():
+    r = ly.check("exact-observer", samples=20, masses=(8.0,), tolerance=1e-6)
+    assert r.tolerance == 1e-6 and r.as_dict()["tolerance"] == 1e-6
+
+
+@pytest.mark.parametrize("region", [5, {"z": 1}, "box"])
+def test_a_region_that_is_not_a_region_is_refused_naming_it(region):
+    import quadadrc
+    from quadadrc.validation import InputError
+    with pytest.raises(InputError, match=r"^region = .* is not allowed; allowed: a "
+                                         r"quadadrc\.analysis\.lyapunov\.Region"):
+        quadadrc.lyapunov(samples=50, region=region)
+
+
+@pytest.mark.parametrize("masses, says", [
+    ([], "masses = [] is empty; allowed: a non-empty sequence of true masses in [5, 11] kg"),
+    (5, "masses = 5 is not allowed; allowed: a non-empty sequence of true masses in [5, 11]"),
+    ("8", "masses = '8' is not allowed"),
+    ([3.0], "masses[0] = 3 is out of range; allowed range [5, 11] kg"),
+    ([8.0, "x"], "masses[1] = 'x' is not a number; allowed range [5, 11] kg"),
+    ([8.0, float("nan")], "masses[1] = nan is not finite"),
+])
+def test_bad_masses_are_refused_naming_masses(masses, says):
+    import quadadrc
+    from quadadrc.validation import InputError
+    with pytest.raises(InputError) as e:
+        quadadrc.lyapunov(samples=50, masses=masses)
+    assert says in str(e.value) and "\n" not in str(e.value)
+
+
+def test_masses_as_a_list_or_an_array_are_taken_as_floats():
+    r = ly.check("exact-observer", samples=20, masses=np.array([8, 9]))
+    assert r.true_masses_kg == (8.0, 9.0) and json.dumps(r.as_dict())

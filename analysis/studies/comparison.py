@@ -13,9 +13,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from ...model.vehicle_file import vehicle_source
+from ...controllers import CONTROLLERS
+from ...controllers.base import Controller
+from ...model.params import VehicleParams
+from ...model.vehicle_file import as_vehicle, vehicle_source
 from ...sim.api import simulate
 from ...sim.cases import get_case
+from ...validation import InputError, close_names
 from .claims import Claim, claims_for_case
 
 __all__ = ["Comparison", "compare", "run_info"]
@@ -69,7 +73,8 @@ class Comparison:
         tally: dict[str, int] = {}
         for c in self.claims:
             tally[c.verdict] = tally.get(c.verdict, 0) + 1
-        graded = (", ".join(f"{n} {v}" for v, n in tally.items()) if self.graded
+        graded = (", ".join(f"{n} {v}" for v, n in tally.items()) if self.graded and tally
+                  else "no claims (the paper has none for this case)" if self.graded
                   else f"not graded ({self.not_graded})")
         return (f"Comparison(case={self.case!r}, controllers={list(self.results)}, "
                 f"kinematics={self.kinematics!r}, allocation={self.allocation!r}, "
@@ -81,6 +86,11 @@ def compare(case: int | str = 1, controllers=None, **overrides) -> Comparison:
     the paper) under the same ``overrides`` (those of :func:`quadadrc.simulate`) and grade
     the paper's claims of that case on the runs.
 
+    ``controllers`` is a list of names or controller objects (or one of them alone); the
+    results are keyed by each controller's name (an object's ``name``), so two entries of the
+    same name are refused. The claims are graded only on the paper's vehicle (a ``vehicle``
+    equal to ``VehicleParams()`` is the paper's) and with every controller they compare.
+
     Examples
     --------
     >>> c = compare(3, t_final=2.0)
@@ -89,11 +99,21 @@ def compare(case: int | str = 1, controllers=None, **overrides) -> Comparison:
     >>> compare(3, ["bp-aladrc"], t_final=2.0).not_graded
     "without bp-aladrc-nomass, which the paper's Case 3 claims compare"
     """
-    names = list(get_case(case).controllers) if controllers is None else list(controllers)
-    results = {n: simulate(case, n, **overrides) for n in names}
+    cs = get_case(case)
+    if "controller" in overrides:
+        raise InputError("controller is not an override of compare: give the controllers to "
+                         "compare as controllers (a name, a controller object, or a list of "
+                         "them), e.g. compare(1, ['ladrc'])")
+    runs = _controllers(list(cs.controllers) if controllers is None else controllers)
+    results = {n: simulate(case, c, **overrides) for n, c in runs.items()}
     vehicle = overrides.get("vehicle")
-    missing = [n for n in get_case(case).controllers if n not in results]
-    why = ("not the paper's vehicle" if vehicle is not None else
+    # As simulate's case title: a user's vehicle is one that differs from the paper's
+    # (whatever its kinematics, which the runs record apart).
+    own = vehicle is not None and \
+        as_vehicle(vehicle).with_overrides(kinematics="paper") != VehicleParams()
+    # The hover case is ours: the paper claims nothing there, whichever controllers run.
+    missing = [n for n in cs.controllers if n not in results] if cs.number in (1, 2, 3) else []
+    why = ("not the paper's vehicle" if own else
            "without " + ", ".join(missing) + f", which the paper's Case {case} claims compare"
            if missing else None)
     first = next(iter(results.values()))
@@ -103,3 +123,40 @@ def compare(case: int | str = 1, controllers=None, **overrides) -> Comparison:
                       kinematics=first.metadata["vehicle"]["kinematics"],
                       allocation=first.metadata["controller"]["allocation"],
                       vehicle_file=None if source is None else str(source), not_graded=why)
+
+
+_ALLOWED = "a controller's name, a controller object, or a non-empty list of them"
+
+
+def _controllers(controllers) -> dict[str, Any]:
+    """``controllers`` of :func:`compare` as {name: name or object}, in the order given: a
+    single name or object is a list of one; an empty list, a name given twice (two objects
+    of the same name too), an unknown name or something else is an :class:`InputError`."""
+    if isinstance(controllers, str) or isinstance(controllers, Controller):
+        controllers = [controllers]
+    elif isinstance(controllers, (list, tuple)):
+        controllers = list(controllers)
+    else:
+        raise InputError(f"controllers = {controllers!r} is not allowed; allowed: {_ALLOWED}")
+    if not controllers:
+        raise InputError(f"controllers = {controllers!r} is empty; allowed: {_ALLOWED}")
+    out: dict[str, Any] = {}
+    for i, c in enumerate(controllers):
+        if isinstance(c, str):
+            if c not in CONTROLLERS:
+                near = close_names(c, CONTROLLERS)
+                hint = f"; did you mean {near[0]!r}?" if near else ""
+                raise InputError(f"controllers[{i}] = {c!r} is not a known controller{hint} "
+                                 "(allowed: " + ", ".join(CONTROLLERS) + ")")
+            name = c
+        elif isinstance(c, Controller) and isinstance(getattr(c, "name", None), str):
+            name = c.name
+        else:
+            raise InputError(f"controllers[{i}] = {c!r} is not allowed; allowed: a "
+                             "controller's name (" + ", ".join(CONTROLLERS) + ") or a "
+                             "controller object")
+        if name in out:
+            raise InputError(f"controllers: {name!r} is given twice; each controller is run "
+                             "once and its results are keyed by its name")
+        out[name] = c
+    return out

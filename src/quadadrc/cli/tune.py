@@ -64,7 +64,8 @@ def _as_options(msg: str) -> str:
     import re
 
     from ..analysis.spec_tuning import CLI_OPTIONS
-    msg = msg.replace("robust=True", "--robust").replace(*_ROBUST_NOTE)
+    msg = msg.replace("robust=True", "--robust").replace("check=False", "--no-check")
+    msg = msg.replace(*_ROBUST_NOTE)
     msg = msg.replace("settling_time_CH", "--settling-time-CH")
     names = {k: o for k, o in CLI_OPTIONS.items() if k not in ("controller", "vehicle", "check")}
     return re.sub(r"(?<![\w-])(" + "|".join(sorted(names, key=len, reverse=True)) + r")\b"
