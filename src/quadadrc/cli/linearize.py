@@ -95,7 +95,7 @@ def run(a) -> int:
     # different true load shows as b/b0 != 1 in the altitude channel.
     vehicle = a.vehicle_params or VehicleParams()
     kw = {"mass": a.controller_mass or vehicle.total_mass}
-    if a.load_mass is not None:
+    if a.load_mass is not None and op.load_mass is None:    # a custom op carries it
         kw["load_mass"] = a.load_mass
     for opt in ("motor_tau", "sensor_delay", "tuning"):
         if getattr(a, opt) is not None:
