@@ -193,13 +193,25 @@ def test_a_first_simulate_imports_no_analysis_library(compiled):
     assert out == ""
 
 
+@pytest.fixture(scope="module")
+def shim_warnings() -> dict:
+    """What importing each moved module says in a fresh interpreter with warnings as errors
+    (one interpreter for all: a shim whose warning raised is not left half imported)."""
+    code = ("import warnings\nwarnings.simplefilter('error')\n"
+            f"for old in {sorted(SHIMS)!r}:\n"
+            "    try:\n        __import__(old)\n"
+            "    except DeprecationWarning as exc:\n        print(old, '|', exc)\n"
+            "    else:\n        print(old, '|', 'NO WARNING')\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    return dict(line.split(" | ", 1) for line in out.splitlines())
+
+
 @pytest.mark.cli
 @pytest.mark.parametrize("old, new", sorted(SHIMS.items()))
-def test_a_moved_module_warns_and_is_its_new_home(old, new):
+def test_a_moved_module_warns_and_is_its_new_home(old, new, shim_warnings):
     import importlib
-    code = (f"import warnings\nwarnings.simplefilter('error')\nimport {old}\n")
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert proc.returncode != 0 and "DeprecationWarning" in proc.stderr and new in proc.stderr
+    assert new in shim_warnings[old] and "removed in 0.3.0" in shim_warnings[old]
     with pytest.warns(DeprecationWarning):
         shim = importlib.reload(importlib.import_module(old))
     home = importlib.import_module(new)
