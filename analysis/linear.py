@@ -20,7 +20,7 @@ from ..controllers import ChannelTuning
 from ..controllers.base import CHANNELS, ControllerInputs, has_capability, require
 from ..model.dynamics import OUTPUT_INDEX
 from ..model.environment import ROTOR_STATE_NAMES, SENSOR_STATE_NAMES
-from ..sim.api import check_model_overrides, prepare, with_tuning
+from ..sim.api import check_model_overrides, closed_loop_of, with_tuning
 from ..sim.closed_loop import N_DIST, ClosedLoop, build_closed_loop
 from ..sim.sampled import sampled_step
 from ..sim.simulator import numpy_call
@@ -260,14 +260,7 @@ def linear_model(controller="ladrc", op="hover", **overrides) -> LinearModel:
     :func:`quadadrc.simulate` (vehicle, controller), from which the loop is built once.
     """
     opp = operating_point(op)
-    if isinstance(controller, ClosedLoop):
-        if overrides or opp.load_mass is not None:
-            what = sorted(overrides)[0] if overrides else "op.load_mass"
-            raise InputError(f"{what} given with a ClosedLoop: the loop is linearised as it "
-                             "was built (build it with that value instead)")
-        cl = controller
-    else:
-        cl = _closed_loop(controller, opp, overrides)
+    cl = _closed_loop(controller, opp, overrides)
     tr = trim(cl, opp)
     if not tr.admissible:
         raise InputError(no_equilibrium_reason(cl, opp, tr))
@@ -277,8 +270,8 @@ def linear_model(controller="ladrc", op="hover", **overrides) -> LinearModel:
 
 
 def _closed_loop(controller, op: OperatingPoint, overrides: dict) -> ClosedLoop:
-    """The loop a name or a controller object with ``overrides`` makes (the one place the
-    linear analyses resolve names)."""
+    """The loop the linear analyses run on (:func:`~quadadrc.sim.api.closed_loop_of`), with
+    the operating point's load among the overrides."""
     # What prepare would accept and this model ignore (a simulator setting, a held wind or
     # noise, a release in time) is refused: the model is the continuous loop's Jacobian at
     # the trim (sampled data: analyse(ts=...) or discrete_model). A reference is taken: the
@@ -286,17 +279,15 @@ def _closed_loop(controller, op: OperatingPoint, overrides: dict) -> ClosedLoop:
     check_model_overrides(overrides, "linearize", {
         "drop_time": "the loop is linearised at a fixed load (load_mass), not along a run",
         "release": "the loop is linearised at a fixed load (load_mass), not along a run"})
-    for k in ("case", "controller"):
-        if k in overrides:
-            raise InputError(f"{k} is not an override of the linear analyses (they run the "
-                             "paper's vehicle with the overrides given; another case's loop: "
-                             "build it and pass the ClosedLoop)")
     if op.load_mass is not None:
         if "load_mass" in overrides:
             raise InputError(f"load_mass = {overrides['load_mass']:g} and op.load_mass = "
                              f"{op.load_mass:g} both give the load: give it once")
+        if isinstance(controller, ClosedLoop):
+            raise InputError("op.load_mass given with a ClosedLoop: the linear analyses use "
+                             "it as it was built (build it with that load instead)")
         overrides = {"load_mass": op.load_mass} | overrides
-    return prepare(1, controller, **overrides).closed_loop
+    return closed_loop_of(controller, what="the linear analyses", **overrides)
 
 
 def linearize(controller="ladrc", op="hover", **overrides) -> control.StateSpace:

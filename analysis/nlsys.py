@@ -37,7 +37,7 @@ import control
 import numpy as np
 
 from ..model.dynamics import CHANNELS, LIFT_NAMES
-from ..sim.api import HELD_INPUT_OVERRIDES, check_model_overrides, prepare
+from ..sim.api import HELD_INPUT_OVERRIDES, check_model_overrides, closed_loop_of
 from ..sim.closed_loop import (
     N_DIST,
     ClosedLoop,
@@ -54,15 +54,11 @@ def _closed_loop(controller, case, overrides):
     """The loop of ``controller``: a ``ClosedLoop`` as it was built (no overrides nor case
     then), or a name or controller object on ``case``'s vehicle (None: Case 1) with
     ``overrides``."""
-    if isinstance(controller, ClosedLoop):
-        if case is not None:
-            raise InputError(f"case = {case!r} given with a ClosedLoop: it is used on the "
-                             "vehicle it was built with (build it on that case instead)")
-        if overrides:
-            raise InputError(f"{sorted(overrides)[0]} given with a ClosedLoop: it is used as "
-                             "it was built (build it with that value instead)")
-        return controller
-    return prepare(1 if case is None else case, controller, **overrides).closed_loop
+    if isinstance(controller, ClosedLoop) and case is not None:
+        raise InputError(f"case = {case!r} given with a ClosedLoop: it is used on the "
+                         "vehicle it was built with (build it on that case instead)")
+    return closed_loop_of(controller, 1 if case is None else case, what="to_nlsys",
+                          **overrides)
 
 
 def to_nlsys(controller="ladrc", case=None, plant: bool = False,

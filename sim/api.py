@@ -31,7 +31,8 @@ from .simulator import SETTING_NAMES, SimSettings, run
 from .trim import OperatingPoint, no_equilibrium_reason, trim
 from .wind import WIND_MODELS, Wind, wind_sequence
 
-__all__ = ["simulate", "prepare", "PreparedRun", "check_overrides", "allowed_overrides",
+__all__ = ["simulate", "prepare", "PreparedRun", "closed_loop_of", "check_overrides",
+           "allowed_overrides",
            "resolve_controller", "with_tuning", "check_model_overrides", "HELD_INPUT_OVERRIDES",
            "WIND_FIELDS_USED"]
 
@@ -293,6 +294,25 @@ def prepare(case: int | str = 1, controller="ladrc", **overrides: Any) -> Prepar
                            "swing_rad": vehicle.swing_angle,
                            "cut_s": vehicle.cable_cut_time}
     return PreparedRun(closed_loop=cl, settings=settings, metadata=meta, disturbance=dist)
+
+
+def closed_loop_of(controller, case: int | str = 1, /, *, what: str,
+                   **overrides: Any) -> ClosedLoop:
+    """The closed loop a function ``what`` (its name, for the messages) runs on: a
+    ``ClosedLoop`` as it was built (overrides refused then), or the loop of a name or a
+    controller object on ``case``'s vehicle with ``overrides`` (:func:`prepare`). The one
+    place the analyses, the code generation and ``to_nlsys`` resolve names; ``case`` and
+    ``controller`` are never among the overrides."""
+    for k, fix in (("case", "build the loop of that case and pass the ClosedLoop"),
+                   ("controller", "give it as the first argument")):
+        if k in overrides:
+            raise InputError(f"{k} is not an override of {what}: {fix}")
+    if isinstance(controller, ClosedLoop):
+        if overrides:
+            raise InputError(f"{sorted(overrides)[0]} given with a ClosedLoop: {what} uses it "
+                             "as it was built (build it with that value instead)")
+        return controller
+    return prepare(case, controller, **overrides).closed_loop
 
 
 def with_tuning(overrides: dict) -> dict:

@@ -14,8 +14,8 @@ import numpy as np
 
 from ..outdir import OutputDir, write_atomic
 from ..validation import InputError, checked, choice
-from .api import check_model_overrides, prepare
-from .closed_loop import ClosedLoop, initial_controller_state
+from .api import check_model_overrides, closed_loop_of
+from .closed_loop import initial_controller_state
 from .sampled import DISCRETIZATIONS, controller_sample
 
 __all__ = ["generate", "step_function", "FILES"]
@@ -210,23 +210,11 @@ def generate(controller, out, ts: float = 0.001, discretization: str = "euler",
     (wind, noise), ``reference``, ``drop_time`` and ``release``."""
     ts = float(checked("ts", ts))
     discretization = choice("discretization", discretization, DISCRETIZATIONS)
-    if "case" in overrides:
-        raise InputError("case is not an override of generate: the step has no case (its "
-                         "vehicle is the paper's, or the one of the vehicle override)")
-    if "controller" in overrides:
-        raise InputError("controller is not an override of generate: give it as the first "
-                         "argument")
     check_model_overrides(overrides, "generate", _NOT_IN_THE_STEP)
-    if isinstance(controller, ClosedLoop) and overrides:
-        raise InputError(f"{sorted(overrides)[0]} given with a ClosedLoop: it is used as "
-                         "it was built (build it with that value instead)")
+    cl = closed_loop_of(controller, what="generate", **overrides)
     out = _output_dir(out)
-    for f in FILES:                                  # every target checked before the work
+    for f in FILES:                                  # every target checked before a file
         out.check(f)
-    if isinstance(controller, ClosedLoop):
-        cl = controller
-    else:
-        cl = prepare(1, controller, **overrides).closed_loop
     g = step_function(cl, ts, discretization)
     paths = {f: out.path(f) for f in FILES}
     cg = ca.CodeGenerator("quadadrc_controller.c", {"with_header": True})
