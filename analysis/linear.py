@@ -24,6 +24,7 @@ from ..sim.api import check_model_overrides, closed_loop_of, with_tuning
 from ..sim.closed_loop import N_DIST, ClosedLoop, build_closed_loop
 from ..sim.sampled import sampled_step
 from ..sim.simulator import numpy_call
+from ..sim.stepping import FunctionBuffers
 from ..sim.trim import (
     ADMISSIBLE_RESIDUAL,
     OPERATING_POINTS,
@@ -102,7 +103,7 @@ def _matrices(cl, tr: Trim, closed) -> tuple[np.ndarray, np.ndarray, np.ndarray,
     du = _held_input(cl, tr, closed)
     A, B, C, D = numpy_call(_jacobians(cl), {0: 0.0, 1: tr.x, 2: tr.ref, 3: np.zeros(4), 4: du,
                                              5: closed, 6: cl.theta}, [0, 1, 2, 3],
-                            cl.graph.cache.buffers)
+                            cl.graph.cache.owned(FunctionBuffers))
     k = list(tr.kept)
     kept = set(k)
     free = [i for i in range(cl.n_states) if i not in kept]
@@ -144,7 +145,7 @@ def loop_matrix(cl, tr: Trim) -> np.ndarray:
         J = ca.jacobian(xdot, x)
         cache.loop_A = ca.Function("loop_A", [x, ref, th], [J[k, k], J[k, free]])
     A, coupling = numpy_call(cache.loop_A, {0: tr.x, 1: tr.ref, 2: cl.theta}, [0, 1],
-                             cl.graph.cache.buffers)
+                             cl.graph.cache.owned(FunctionBuffers))
     if np.abs(coupling).max(initial=0.0) > 0:
         raise RuntimeError("a dropped state (x, y, vx, vy) feeds back; the reduced model is wrong")
     return A

@@ -18,12 +18,13 @@ from ..controllers.base import CHANNELS
 from ..controllers.ladrc import LawContext
 from ..controllers.tuning_file import load_tuning
 from ..model import dynamics as dyn
-from ..model.params import VehicleParams, check_range
+from ..model.params import LoadRelease, VehicleParams, check_range
 from ..model.vehicle_file import as_vehicle
 from ..sim.api import resolve_controller
-from ..sim.closed_loop import build_closed_loop
+from ..sim.closed_loop import ClosedLoop, build_closed_loop
 from ..sim.references import ReferenceSet, Step
 from ..sim.simulator import numpy_call
+from ..sim.stepping import FunctionBuffers
 from ..validation import InputError, checked, number
 from .linear import _loop_states, linear_model
 
@@ -421,7 +422,8 @@ class LyapunovGraph:
     allocation: str = "paper"
     rates: ca.Function | None = None  # (x, ref, m) -> true output rates [z', eta'] (full)
     accel: ca.Function | None = None  # (x, ref, m) -> their derivative along the flow (full)
-    cache: dict = field(default_factory=dict, compare=False, repr=False)   # mapped functions
+    # n -> (the functions mapped over n samples, the FunctionBuffers they are called through)
+    cache: dict = field(default_factory=dict, compare=False, repr=False)
 
 
 def _V_terms(ctrl, e1, e1dot, khat_p, khat_d, m_hat, m_true):
@@ -701,7 +703,7 @@ def _maps(g: LyapunovGraph, n: int, threads: int = 2):
     if n not in g.cache:
         g.cache[n] = ({k: getattr(g, k).map(n, "thread", threads)
                        for k in ("V", "Vdot", "bound", "lifts", "rhs", "rates", "accel")
-                       if getattr(g, k) is not None}, {})
+                       if getattr(g, k) is not None}, FunctionBuffers())
     return g.cache[n]
 
 
@@ -754,8 +756,11 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
         one would pass violations, at 1 every sample).
     kinematics : {"paper", "rigid-body"}, optional
         The plant's; default the vehicle's.
-    controller : str or Controller
-        A controller with the ``lyapunov`` capability (the BP-ALADRC family).
+    controller : str or Controller or ClosedLoop
+        A controller with the ``lyapunov`` capability (the BP-ALADRC family), or a
+        ``ClosedLoop`` (``quadadrc.closed_loop``): its controller on its vehicle, as built
+        (less the load release: the true masses are ``masses``); ``vehicle``,
+        ``kinematics``, ``w0_scale`` and controller parameters are refused beside it.
     vehicle : VehicleParams or path, optional
         The paper's (default), or a user's ``VehicleParams`` or vehicle file
         (model/vehicle_file.py).
@@ -788,6 +793,8 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
         raise InputError(f"region = {region!r} is not allowed; allowed: a "
                          "quadadrc.analysis.lyapunov.Region (Region(kind='ball'), "
                          "Region().scaled(2.0), ...) or None (the default Region())")
+    if isinstance(controller, ClosedLoop):
+        controller, vehicle = _loop_parts(controller, vehicle, kinematics, w0_scale, params)
     v = as_vehicle(vehicle)
     kinematics = kinematics or v.kinematics        # None: the vehicle's ("paper" for the paper's)
     if v.max_load <= 0.0:
@@ -854,6 +861,20 @@ def check(setting: str = "exact-observer", samples: int = 20000, seed: int = 0,
         w0_scale=w0_scale)
 
 
+def _loop_parts(loop: ClosedLoop, vehicle, kinematics, w0_scale: float, params: dict):
+    """(controller, vehicle) of a ClosedLoop given as :func:`check`'s controller; what would
+    change either, given beside it, is refused (the first one named). The vehicle comes
+    without its load release: the check sets the true mass itself, from the frame alone to
+    the largest load (a release to 0.5 kg would refuse the frame alone), at t = 0."""
+    beside = ([("vehicle", vehicle is not None), ("kinematics", kinematics is not None),
+               ("w0_scale", w0_scale != 1.0)] + [(k, True) for k in params])
+    for name, given in beside:
+        if given:
+            raise InputError(f"{name} given with a ClosedLoop: the Lyapunov check uses it as it "
+                             "was built (build it with that value instead)")
+    return loop.controller, loop.vehicle.with_overrides(release=LoadRelease())
+
+
 def _masses(masses, lo: float, hi: float) -> tuple[float, ...]:
     """``masses`` of :func:`check` as a tuple of numbers, each in [lo, hi] kg (the frame alone
     to the frame with its largest load), or an :class:`InputError` naming ``masses``."""
@@ -884,8 +905,9 @@ def quadratic(controller="bp-aladrc", op="hover", samples: int = 4000, seed: int
 
     Parameters
     ----------
-    controller : str or Controller
-        The controller of the loop, by name or as an object.
+    controller : str or Controller or ClosedLoop
+        The controller of the loop, by name or as an object; or a ``ClosedLoop``
+        (``quadadrc.closed_loop``), linearised as built (no overrides then).
     op : str or OperatingPoint
         The operating point linearised at (``"hover"``, ``"case1-final"``, ...).
     samples : int
@@ -1065,9 +1087,10 @@ def lyapunov(setting: str = "exact-observer", samples: int = 20000, seed: int = 
         Number of samples, drawn uniformly in a box (or ball) around hover.
     seed : int
         Seeds the draws.
-    controller : str or Controller
+    controller : str or Controller or ClosedLoop
         A controller with the adaptive laws of Eq. 46 (the ``lyapunov`` capability: the
-        BP-ALADRC family), by name or as an object.
+        BP-ALADRC family), by name or as an object; or a ``ClosedLoop``
+        (``quadadrc.closed_loop``), whose controller and vehicle are used as built.
     kinematics : {"paper", "rigid-body"}, optional
         The plant's; default the vehicle's (``"paper"`` for the paper's vehicle).
     **options

@@ -31,7 +31,8 @@ from .simulator import SETTING_NAMES, SimSettings, run
 from .trim import OperatingPoint, no_equilibrium_reason, trim
 from .wind import WIND_MODELS, Wind, wind_sequence
 
-__all__ = ["simulate", "prepare", "PreparedRun", "closed_loop_of", "check_overrides",
+__all__ = ["simulate", "prepare", "PreparedRun", "closed_loop", "closed_loop_of",
+           "check_overrides",
            "allowed_overrides",
            "resolve_controller", "with_tuning", "check_model_overrides", "HELD_INPUT_OVERRIDES",
            "WIND_FIELDS_USED"]
@@ -114,7 +115,10 @@ def _controller_label(controller) -> str:
 def allowed_overrides(controller) -> list[str]:
     """Every override name :func:`simulate` accepts with ``controller`` (a registered name
     or an object), sorted: the simulator settings, the vehicle's fields, the controller's
-    parameters and the case, event and wind overrides."""
+    parameters and the case, event and wind overrides; with a ``ClosedLoop``, the run's
+    alone (the settings, noise, wind and ``seed``)."""
+    if isinstance(controller, ClosedLoop):
+        return sorted(_RUN_OVERRIDES | {"seed"})
     return sorted({f.name for f in fields(SimSettings)} | {f.name for f in fields(VehicleParams)}
                   | _controller_fields(controller) | _SPECIAL)
 
@@ -149,24 +153,32 @@ def resolve_controller(controller, vehicle: VehicleParams, seed: int | None,
     return controller.rebuild(vehicle=vehicle, seed=seed, **params)  # type: ignore[attr-defined]
 
 
-def prepare(case: int | str = 1, controller="ladrc", **overrides: Any) -> PreparedRun:
-    """Build the :class:`PreparedRun` of a case without integrating it.
+class _DefaultName(str):
+    """The default controller name, told apart from the same name given: ``simulate(loop)``
+    takes no controller, and ``simulate(loop, "ladrc")`` must be refused, not ignored."""
 
-    ``controller`` is a registered name or a controller object (``quadadrc.controller``, or
-    a user's class implementing ``quadadrc.controllers.Controller``). ``seed`` (default 0)
-    seeds every random draw: the noise sequence and the network weights (an object keeps its
-    own seed unless one is given).
-    """
-    cs = get_case(case)
-    if isinstance(controller, str) and controller not in CONTROLLERS:
-        raise InputError(f"controller = {controller!r} is not known; allowed: "
-                         + ", ".join(CONTROLLERS))
-    given = overrides.pop("vehicle", None)
-    base = as_vehicle(given)                   # the paper's, an object, or a vehicle file
-    reference = overrides.pop("reference", None)
-    reference = cs.reference if reference is None else reference
-    if not isinstance(reference, ReferenceSet):
-        raise InputError(f"reference must be a ReferenceSet, not {type(reference).__name__}")
+
+_DEFAULT_CONTROLLER = _DefaultName("ladrc")
+# What a ClosedLoop holds: given beside one they are refused (it is used as it was built).
+_LOOP_OVERRIDES = {"vehicle", "reference", "tuning", "drop_time"}
+# What a run takes beside its closed loop: allowed with a ClosedLoop, refused by closed_loop.
+_RUN_OVERRIDES = SETTING_NAMES | _CASE_OVERRIDES | {"wind"} | set(_WIND_OVERRIDES)
+
+
+@dataclass(frozen=True)
+class _RunInputs:
+    """What a run takes beside its closed loop, checked: the settings, the case's noise
+    (with its overrides), the wind and the seed of every random draw."""
+
+    settings: SimSettings
+    noise: WhiteNoise | None
+    wind: Wind
+    seed: int                   # the run's draws (DEFAULT_SEED when none is given)
+    seed_given: int | None      # as given (a controller object keeps its own seed without)
+
+
+def _run_inputs(cs, overrides: dict[str, Any]) -> _RunInputs:
+    """The run's inputs of case ``cs`` from ``overrides`` (their names removed from it)."""
     seed_given = overrides.pop("seed", None)
     if seed_given is not None:
         seed_given = checked("seed", seed_given)
@@ -181,49 +193,16 @@ def prepare(case: int | str = 1, controller="ladrc", **overrides: Any) -> Prepar
     if noise_kw:    # the case's own noise (mean, channels kept), or the default one
         noise = replace(noise or WhiteNoise(),
                         **{k.removeprefix("noise_"): v for k, v in noise_kw.items()})
-    tuning = overrides.get("tuning")
-    overrides = with_tuning(overrides)
-    # Per-channel w0, wc, b0 (a tuning file, --w0/--wc, a design) are for a controller with
-    # the tuning capability: another is refused naming it, before its parameters meet values
-    # of a type they do not know.
-    per_channel = [k for k, v in overrides.items() if isinstance(v, ChannelTuning)]
-    if tuning is not None or per_channel:
-        require(controller, "tuning", "a tuning file (per-channel w0, wc, b0)"
-                if tuning is not None else f"{per_channel[0]} = ChannelTuning(w0, wc, b0)")
     wind = _wind_of(overrides)
-    drop = overrides.pop("drop_time", None)
-    if drop is not None:
-        drop = checked("drop_time", drop)
-        if "release" in overrides:
-            raise InputError("drop_time and release both set the load's release; give one")
-    g = _split_overrides(controller, overrides)
+    st = {k: overrides.pop(k) for k in list(overrides) if k in SETTING_NAMES}
     # Types (and the fixed ranges) first: what follows computes with them.
-    for k, v in g["settings"].items():
+    for k, v in st.items():
         check_field(SimSettings, k, v)
-    for k, v in g["vehicle"].items():
-        check_field(VehicleParams, k, v)
-    st = g["settings"]
     if "discretization" in st and st.get("ts") is None:
         raise InputError("discretization applies to the sampled-data loop: give ts too")
     if "verify_factor" in st and not st.get("verify"):
         raise InputError("verify_factor applies to verify = True (the re-integration)")
-    load = g["vehicle"].get("load_mass", base.load_mass)
-    if cs.release.kind != "none" and load < cs.release.final_load:
-        what = (f"load_mass = {load:g}" if "load_mass" in g["vehicle"] else
-                f"the vehicle's load ({load:g} kg, not given here)")
-        raise InputError(f"{what} is below Case {cs.number}'s final load "
-                         f"{cs.release.final_load:g} kg; allowed range for load_mass "
-                         f"[{cs.release.final_load:g}, {base.max_load:g}] kg")
-    # One construction with the case's release and the overrides together (an override of
-    # release wins): checked against the overridden load, not the base vehicle's.
-    vehicle = base.with_overrides(**({"release": cs.release} | g["vehicle"]))
-    for k in g["vehicle"]:
-        if k in _NEEDS and not _NEEDS[k][1](vehicle):
-            raise InputError(f"{k} does nothing without {_NEEDS[k][0]}: give that too")
-    if drop is not None:
-        vehicle = vehicle.with_overrides(release=LoadRelease(kind="drop", final_load=0.0,
-                                                             t_start=drop))
-    set_kw = {"t_final": cs.t_final} | g["settings"]
+    set_kw = {"t_final": cs.t_final} | st
     if noise is not None:
         if "dt_out" in set_kw and abs(set_kw["dt_out"] - noise.hold) > 1e-12:
             raise InputError(f"dt_out = {set_kw['dt_out']:g} must equal the noise hold "
@@ -243,16 +222,80 @@ def prepare(case: int | str = 1, controller="ladrc", **overrides: Any) -> Prepar
                 "the noise hold noise_hold" if noise is not None else "the output step dt_out")
         raise InputError(f"t_final = {set_kw['t_final']:g} is shorter than {what} = {dt:g} s; "
                          f"allowed range [{dt:g}, 3600] s")
-    settings = _settings(set_kw)
+    return _RunInputs(_settings(set_kw), noise, wind, seed, seed_given)
+
+
+def _build_loop(cs, controller, overrides: dict[str, Any], seed: int, seed_given: int | None,
+                settings: SimSettings | None) -> tuple[ClosedLoop, Any, VehicleParams]:
+    """The closed loop of ``controller`` (a name or an object) on case ``cs`` with the loop's
+    overrides (the vehicle's, the controller's, ``vehicle``, ``reference``, ``tuning``,
+    ``drop_time``), recording the case; with ``settings``, the run's events and size are
+    checked before the hover case's trim. Returns (loop, the ``vehicle`` override as given,
+    the vehicle it named before the case and the overrides)."""
+    if isinstance(controller, str) and controller not in CONTROLLERS:
+        raise InputError(f"controller = {controller!r} is not known; allowed: "
+                         + ", ".join(CONTROLLERS))
+    given = overrides.pop("vehicle", None)
+    base = as_vehicle(given)                   # the paper's, an object, or a vehicle file
+    reference = overrides.pop("reference", None)
+    reference = cs.reference if reference is None else reference
+    if not isinstance(reference, ReferenceSet):
+        raise InputError(f"reference must be a ReferenceSet, not {type(reference).__name__}")
+    tuning = overrides.get("tuning")
+    overrides = with_tuning(overrides)
+    # Per-channel w0, wc, b0 (a tuning file, --w0/--wc, a design) are for a controller with
+    # the tuning capability: another is refused naming it, before its parameters meet values
+    # of a type they do not know.
+    per_channel = [k for k, v in overrides.items() if isinstance(v, ChannelTuning)]
+    if tuning is not None or per_channel:
+        require(controller, "tuning", "a tuning file (per-channel w0, wc, b0)"
+                if tuning is not None else f"{per_channel[0]} = ChannelTuning(w0, wc, b0)")
+    drop = overrides.pop("drop_time", None)
+    if drop is not None:
+        drop = checked("drop_time", drop)
+        if "release" in overrides:
+            raise InputError("drop_time and release both set the load's release; give one")
+    g = _split_overrides(controller, overrides)
+    for k, v in g["vehicle"].items():
+        check_field(VehicleParams, k, v)
+    load = g["vehicle"].get("load_mass", base.load_mass)
+    if cs.release.kind != "none" and load < cs.release.final_load:
+        what = (f"load_mass = {load:g}" if "load_mass" in g["vehicle"] else
+                f"the vehicle's load ({load:g} kg, not given here)")
+        raise InputError(f"{what} is below Case {cs.number}'s final load "
+                         f"{cs.release.final_load:g} kg; allowed range for load_mass "
+                         f"[{cs.release.final_load:g}, {base.max_load:g}] kg")
+    # One construction with the case's release and the overrides together (an override of
+    # release wins): checked against the overridden load, not the base vehicle's.
+    vehicle = base.with_overrides(**({"release": cs.release} | g["vehicle"]))
+    for k in g["vehicle"]:
+        if k in _NEEDS and not _NEEDS[k][1](vehicle):
+            raise InputError(f"{k} does nothing without {_NEEDS[k][0]}: give that too")
+    if drop is not None:
+        vehicle = vehicle.with_overrides(release=LoadRelease(kind="drop", final_load=0.0,
+                                                             t_start=drop))
     ctrl = resolve_controller(controller, vehicle,
                               seed if isinstance(controller, str) else seed_given,
                               g["controller"])
-    _check_times(vehicle, settings)
-    cl = build_closed_loop(vehicle, ctrl, reference, x0_plant=cs.x0_plant)
-    _check_result_size(cl, settings)
+    if settings is not None:
+        _check_times(vehicle, settings)
+    cl = build_closed_loop(vehicle, ctrl, reference, x0_plant=cs.x0_plant, case=cs.number)
+    if settings is not None:
+        _check_result_size(cl, settings)
     if cs.at_equilibrium:
         cl = _at_equilibrium(cl, cs, vehicle, ctrl, reference)
-    meta = {"case": cs.number, "case_title": cs.title, "controller_name": ctrl.name,
+    return cl, given, base
+
+
+def _prepared(cs, cl: ClosedLoop, run: _RunInputs, given=None,
+              base: VehicleParams | None = None) -> PreparedRun:
+    """The :class:`PreparedRun` of loop ``cl`` on case ``cs``: its metadata and its held
+    inputs (the noise, the wind, the rotor and sensor noise, drawn with ``run.seed``).
+    ``given`` is the ``vehicle`` override as given (a file is named in the metadata) and
+    ``base`` the vehicle it named (a user's is said so in the title)."""
+    settings, noise, seed = run.settings, run.noise, run.seed
+    vehicle, reference = cl.vehicle, cl.reference
+    meta = {"case": cs.number, "case_title": cs.title, "controller_name": cl.controller.name,
             "seed": seed,
             "reference": {"final": reference.final_values(), "initial": reference.initial_values()},
             "noise": None if noise is None else {"variance": noise.variance, "mean": noise.mean,
@@ -268,14 +311,15 @@ def prepare(case: int | str = 1, controller="ladrc", **overrides: Any) -> Prepar
         dist = np.repeat(noise_sequence(noise, n_hold, seed), per, axis=0)[: settings.n_out - 1]
     else:
         dist = noise_sequence(noise, settings.n_out - 1, seed)
-    dist = _held_inputs(dist, wind, vehicle, settings, seed)
+    dist = _held_inputs(dist, run.wind, vehicle, settings, seed)
     if vehicle_source(given) is not None:
         meta["vehicle_file"] = vehicle_source(given)
-    if given is not None and replace(base, kinematics="paper") != VehicleParams():
+    if base is not None and given is not None and \
+            replace(base, kinematics="paper") != VehicleParams():
         meta["case_title"] += (f" -- run on a user's vehicle, not the paper's: "
                                f"{vehicle.vehicle_mass:g} kg frame + {vehicle.load_mass:g} kg "
                                "load")
-    meta["wind"] = wind.describe()
+    meta["wind"] = run.wind.describe()
     meta["rotors"] = ({"model": "ideal"} if vehicle.motor_tau == 0 else
                       {"model": "first-order lag", "tau_s": vehicle.motor_tau,
                        "rate_max_N_s": vehicle.lift_rate_max}) | {
@@ -296,6 +340,168 @@ def prepare(case: int | str = 1, controller="ladrc", **overrides: Any) -> Prepar
     return PreparedRun(closed_loop=cl, settings=settings, metadata=meta, disturbance=dist)
 
 
+def _given_with_loop(name: str, what: str) -> str:
+    """The refusal of an override that would change a ClosedLoop given as it was built."""
+    return (f"{name} given with a ClosedLoop: {what} uses it as it was built (build it with "
+            "that value instead)")
+
+
+def _case_label(number) -> str:
+    return "the hover case" if number == "hover" else f"Case {number}"
+
+
+def _release_text(r: LoadRelease) -> str:
+    if r.kind == "none":
+        return "none"
+    if r.kind == "drop":
+        return f"a drop to {r.final_load:g} kg at {r.t_start:g} s"
+    return f"a ramp to {r.final_load:g} kg from {r.t_start:g} s to {r.t_end:g} s"
+
+
+def _check_loop_case(cs, loop: ClosedLoop) -> None:
+    """A loop built for another case (or built directly) runs case ``cs`` only when its
+    reference and its load release are the case's: the loop is used as built, and the case
+    supplies only its horizon, its noise and the hover case's start."""
+    if loop.case == cs.number:      # built for it, with whatever overrides it was given
+        return
+    built = "" if loop.case is None else f" (it was built for {_case_label(loop.case)})"
+    fix = f"build the loop for it: quadadrc.closed_loop(controller, {cs.number!r})"
+    label = _case_label(cs.number)
+    if loop.reference != cs.reference:
+        raise InputError(f"the ClosedLoop's reference is not {label}'s{built}; {fix}")
+    if loop.vehicle.release != cs.release:
+        raise InputError(f"the ClosedLoop's load release ({_release_text(loop.vehicle.release)})"
+                         f" is not {label}'s ({_release_text(cs.release)}){built}; {fix}")
+
+
+def _prepare_loop(cs, loop: ClosedLoop, overrides: dict[str, Any]) -> PreparedRun:
+    """:func:`prepare` of a ClosedLoop: the loop as built on case ``cs``, with the run's
+    overrides only (settings, noise, wind, a seed its controller was built with)."""
+    changing = ((_LOOP_OVERRIDES | {f.name for f in fields(VehicleParams)}
+                 | _controller_fields(loop.controller)) - SETTING_NAMES)
+    for k in overrides:
+        if k in changing:
+            raise InputError(_given_with_loop(k, "simulate"))
+    _check_loop_case(cs, loop)
+    run = _run_inputs(cs, overrides)
+    for k in overrides:
+        raise unknown_name("override", k, allowed_overrides(loop), " with a ClosedLoop")
+    own = getattr(loop.controller, "seed", None)
+    # The seed seeds the run's draws; a name would also draw its controller (bp-aladrc's
+    # network weights) with it, so a seed the loop's controller was not built with is refused
+    # rather than giving another run than simulate(case, name, seed=...).
+    if run.seed_given is not None and own is not None and run.seed_given != own:
+        raise InputError(f"seed = {run.seed_given} given with a ClosedLoop whose controller "
+                         f"was built with seed {own}: simulate uses it as it was built (build "
+                         "it with that value instead)")
+    _check_times(loop.vehicle, run.settings)
+    _check_result_size(loop, run.settings)
+    cl = loop
+    if cs.at_equilibrium and loop.case != cs.number:     # not already started there
+        cl = replace(_at_equilibrium(loop, cs, loop.vehicle, loop.controller, loop.reference),
+                     case=cs.number)
+    return _prepared(cs, cl, run)
+
+
+def prepare(case: int | str | ClosedLoop = 1, controller=_DEFAULT_CONTROLLER,
+            **overrides: Any) -> PreparedRun:
+    """Build the :class:`PreparedRun` of a case without integrating it.
+
+    ``controller`` is a registered name or a controller object (``quadadrc.controller``, or
+    a user's class implementing ``quadadrc.controllers.Controller``). ``seed`` (default 0)
+    seeds every random draw: the noise sequence and the network weights (an object keeps its
+    own seed unless one is given).
+
+    ``controller`` may be a :class:`~quadadrc.sim.closed_loop.ClosedLoop`
+    (:func:`closed_loop`), used as it was built: its vehicle with its release, its
+    controller, its reference and its initial state; the case gives the horizon, the noise
+    and the hover case's equilibrium start (a loop built for the hover case already starts
+    there). Only the run's overrides are taken then (the simulator settings, the noise, the
+    wind, and ``seed`` for the run's draws, refused when the loop's controller was built with
+    another); what would change the loop is refused, and so is a loop whose reference or load
+    release is not the case's. ``prepare(loop)`` runs the case the loop records
+    (:attr:`ClosedLoop.case`).
+    """
+    if isinstance(case, ClosedLoop):
+        loop = case
+        if controller is not _DEFAULT_CONTROLLER:
+            raise InputError("controller given with a ClosedLoop as the case: the loop holds "
+                             "its controller; give the loop alone, simulate(loop), or after "
+                             "the case, simulate(case, loop)")
+        if loop.case is None:
+            raise InputError("a ClosedLoop given alone must record its case, and this one "
+                             "records none (built directly, not by quadadrc.closed_loop): "
+                             "give the case first, simulate(case, loop)")
+        case, controller = loop.case, loop
+    cs = get_case(case)
+    overrides = dict(overrides)
+    if isinstance(controller, ClosedLoop):
+        return _prepare_loop(cs, controller, overrides)
+    if isinstance(controller, str) and controller not in CONTROLLERS:
+        raise InputError(f"controller = {controller!r} is not known; allowed: "
+                         + ", ".join(CONTROLLERS))
+    run = _run_inputs(cs, overrides)
+    cl, given, base = _build_loop(cs, controller, overrides, run.seed, run.seed_given,
+                                  run.settings)
+    return _prepared(cs, cl, run, given, base)
+
+
+def closed_loop(controller="ladrc", case: int | str = 1, **overrides: Any) -> ClosedLoop:
+    """The closed loop :func:`simulate` runs for ``controller`` on ``case``, built once.
+
+    A loop can be simulated (``simulate(loop)``, the case it records, or ``simulate(case,
+    loop)`` for another case with its reference and release), linearised, checked
+    (``lyapunov(controller=loop)``), turned into C code or a ``NonlinearIOSystem``, each time
+    as it was built: a run on it is the run of ``simulate(case, controller, **overrides)``.
+
+    Parameters
+    ----------
+    controller : str or Controller
+        A registered name (``"ladrc"``, ``"bp-aladrc"``, ...) or a controller object.
+    case : int or str
+        1, 2, 3 or "hover" (``quadadrc.sim.CASES``): its reference and load release, and
+        for the hover case its equilibrium start; recorded on the loop (``.case``).
+    **overrides
+        What the loop holds, as in :func:`simulate`: the vehicle's fields (``load_mass`` [kg],
+        ``kinematics``, ...), the controller's parameters, ``vehicle``, ``reference``,
+        ``tuning``, ``drop_time`` [s] and ``seed`` (a name's random draws: its network
+        weights). A run's options (simulator settings, noise, wind) are refused: give them to
+        :func:`simulate` with the loop.
+
+    Returns
+    -------
+    ClosedLoop
+        The loop (``quadadrc.sim.closed_loop.ClosedLoop``): its graph, numbers, vehicle,
+        controller, reference, initial state and case.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import quadadrc
+    >>> loop = quadadrc.closed_loop("ladrc", 1, load_mass=2.0)
+    >>> loop.case, loop.vehicle.load_mass, loop.controller.name
+    (1, 2.0, 'ladrc')
+    >>> a = quadadrc.simulate(loop, t_final=1.0)
+    >>> b = quadadrc.simulate(1, "ladrc", load_mass=2.0, t_final=1.0)
+    >>> all(np.array_equal(a[k], b[k]) for k in b.columns)
+    True
+    """
+    if isinstance(controller, ClosedLoop):
+        raise InputError("controller is a ClosedLoop already: closed_loop builds one from a "
+                         "registered name or a controller object")
+    cs = get_case(case)
+    overrides = dict(overrides)
+    for k in overrides:
+        if k in _RUN_OVERRIDES:
+            raise InputError(f"{k} is an option of a run, not of its closed loop: give it to "
+                             f"simulate(loop, {k}=...)")
+    seed_given = overrides.pop("seed", None)
+    if seed_given is not None:
+        seed_given = checked("seed", seed_given)
+    seed = DEFAULT_SEED if seed_given is None else seed_given
+    return _build_loop(cs, controller, overrides, seed, seed_given, None)[0]
+
+
 def closed_loop_of(controller, case: int | str = 1, /, *, what: str,
                    **overrides: Any) -> ClosedLoop:
     """The closed loop a function ``what`` (its name, for the messages) runs on: a
@@ -309,8 +515,7 @@ def closed_loop_of(controller, case: int | str = 1, /, *, what: str,
             raise InputError(f"{k} is not an override of {what}: {fix}")
     if isinstance(controller, ClosedLoop):
         if overrides:
-            raise InputError(f"{sorted(overrides)[0]} given with a ClosedLoop: {what} uses it "
-                             "as it was built (build it with that value instead)")
+            raise InputError(_given_with_loop(sorted(overrides)[0], what))
         return controller
     return prepare(case, controller, **overrides).closed_loop
 
@@ -492,7 +697,8 @@ def _check_result_size(cl: ClosedLoop, settings: SimSettings) -> None:
                "shorten t_final or lengthen the output step (dt_out, or ts in sampled data)")
 
 
-def simulate(case: int | str = 1, controller="ladrc", **overrides: Any) -> SimResult:
+def simulate(case: int | str | ClosedLoop = 1, controller=_DEFAULT_CONTROLLER,
+             **overrides: Any) -> SimResult:
     """Simulate a case study with one controller.
 
     The closed loop's graph is built once per process for each structure (controller kind,
@@ -501,11 +707,17 @@ def simulate(case: int | str = 1, controller="ladrc", **overrides: Any) -> SimRe
 
     Parameters
     ----------
-    case : int or str
-        1, 2, 3 or "hover" (``quadadrc.sim.CASES``).
-    controller : str or Controller
+    case : int or str or ClosedLoop
+        1, 2, 3 or "hover" (``quadadrc.sim.CASES``); or a ``ClosedLoop`` alone
+        (:func:`closed_loop`), which runs the case it was built for.
+    controller : str or Controller or ClosedLoop
         A registered name (``"ladrc"``, ``"bp-aladrc"``, ...) or a controller object
-        (``quadadrc.controller(...)`` or a user's own class).
+        (``quadadrc.controller(...)`` or a user's own class); or a ``ClosedLoop``, run as it
+        was built (its vehicle and release, controller, reference, initial state) with the
+        case's horizon, noise and hover start: only the run's overrides are taken then (the
+        settings, noise and wind; ``seed`` when its controller was built with it), and the
+        result is that of ``simulate(case, controller, **overrides)`` with the loop's
+        overrides. A loop whose reference or load release is not the case's is refused.
     **overrides
         Routed by name to the simulator settings (``t_final``, ``rtol``, ``verify``,
         ``method``, ``compiled``, ``ts``, ...), the vehicle (``load_mass``, ``kinematics``,
@@ -537,5 +749,8 @@ def simulate(case: int | str = 1, controller="ladrc", **overrides: Any) -> SimRe
     >>> c = quadadrc.controller("ladrc", wc_scale=1.2)
     >>> quadadrc.simulate(1, c, t_final=2.0, load_mass=1.0).metadata["controller_name"]
     'ladrc'
+    >>> loop = quadadrc.closed_loop("ladrc", 1)          # built once, run as it is
+    >>> quadadrc.simulate(loop, t_final=2.0).metadata["case"]
+    1
     """
     return prepare(case, controller, **overrides).run()

@@ -66,7 +66,8 @@ _T = TypeVar("_T")
 @dataclass
 class GraphCache:
     """What is built once per graph and reused by every scenario of its structure: CasADi
-    integrators, interval steps, maps and the function buffers ``numpy_call`` writes into."""
+    integrators, interval steps, maps and (``owned(FunctionBuffers)``) the function buffers
+    ``numpy_call`` writes into."""
 
     integrators: dict = field(default_factory=dict)   # (grid, tolerances, method) -> Function
     compiled_dae: dict = field(default_factory=dict)  # method -> compiled DAE Function
@@ -74,10 +75,10 @@ class GraphCache:
     sampled: dict = field(default_factory=dict)       # (ts, discretisation, ...) -> SampledStep
     signal_maps: dict = field(default_factory=dict)   # (samples, compiled) -> mapped signals
     blocks: dict = field(default_factory=dict)        # step -> {block size: mapaccum}
-    buffers: dict = field(default_factory=dict)       # numpy_call's function buffers
     # Caches of the modules that fill them, one typed object each (a dataclass with
     # defaults, defined beside the code that writes it: sim/trim.py's TrimCache,
-    # analysis/linear.py's LinearCache, sim/native.py's NativeCache), by its class.
+    # analysis/linear.py's LinearCache, sim/native.py's NativeCache, sim/stepping.py's
+    # FunctionBuffers), by its class.
     _owned: dict = field(default_factory=dict)
 
     def owned(self, kind: type[_T]) -> _T:
@@ -135,6 +136,10 @@ class ClosedLoop:
     functions with this scenario's ``theta`` bound, built on first use: ``core(t, x, d,
     ref[4x3], du[4], closed[4]) -> (xdot, y, u, lifts_cmd)``, ``rhs`` and ``signals`` of
     (t, x, d), with d the paper's four disturbances (wind and noise zero).
+
+    ``case`` is the case study the loop was built for (``quadadrc.closed_loop`` and
+    ``prepare`` record it; None for a loop built directly): ``simulate(loop)`` runs that case
+    (its horizon, its noise) on the loop as built.
     """
 
     graph: ClosedLoopGraph
@@ -143,6 +148,7 @@ class ClosedLoop:
     controller: Controller
     reference: ReferenceSet
     x0: np.ndarray
+    case: int | str | None = None   # the case study it was built for (sim/cases.py), or None
 
     @property
     def state_names(self) -> tuple[str, ...]:
@@ -600,9 +606,11 @@ def _thrust_force(xp, lifts, wind, d_acc, m_v, v):
 
 
 def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference: ReferenceSet,
-                      x0_plant: np.ndarray | Sequence[float] | None = None) -> ClosedLoop:
+                      x0_plant: np.ndarray | Sequence[float] | None = None, *,
+                      case: int | str | None = None) -> ClosedLoop:
     """The closed loop of ``controller`` on ``vehicle`` tracking ``reference``: its structure's
     graph (built on the first call of the process, then shared) with this scenario's numbers.
+    ``case`` records the case study it is built for (:attr:`ClosedLoop.case`).
 
     Examples
     --------
@@ -634,7 +642,7 @@ def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference:
     x0 = np.concatenate([xp0, *xe0, initial_controller_state(
         controller, y0_meas, len(graph.state_names) - graph.n_plant)])
     cl = ClosedLoop(graph=graph, theta=theta_values(vehicle, controller), vehicle=vehicle,
-                    controller=controller, reference=reference, x0=x0)
+                    controller=controller, reference=reference, x0=x0, case=case)
     if vehicle.motor_tau > 0 and (x0_plant is None or len(x0_plant) <= n_rb):
         # The rotors start at the controller's first command: no start-up transient that the
         # ideal rotors would not have either.

@@ -34,6 +34,7 @@ from .stepping import (
     BLOCK,
     CVODES_METHODS,
     METHODS,
+    FunctionBuffers,
     Run,
     accumulate,
     cvodes_options,
@@ -222,13 +223,13 @@ def _integrate(cl: ClosedLoop, settings: SimSettings, p, rtol, atol, method) -> 
         X = trajectory(cl.x0, n=len(grid) - 1)
         try:        # only the solver call: a failure here means CVODES stopped
             _, qf = numpy_call(F, {"x0": cl.x0, "p": cl.p(P[0])}, ["xf", "qf"],
-                               g.cache.buffers, into={"xf": X.T[:, 1:]})
+                               g.cache.owned(FunctionBuffers), into={"xf": X.T[:, 1:]})
         except RuntimeError as exc:
             first_error = str(exc).strip().splitlines()[-1]
         else:
             excursion = np.diff(np.r_[0.0, qf.ravel()]) if g.guard is not None else None
             return Run(X=X,
-                        stats=_stats_of(g.cache.buffers[("buffer", id(F))][1].stats()),
+                        stats=_stats_of(g.cache.owned(FunctionBuffers).buffer(F).stats()),
                         failure=None, wall_s=time.perf_counter() - t0, excursion=excursion)
     # Held inputs (or, after a failed one-call run, to find where it failed): interval steps.
     step = _hold_step(g, float(grid[1] - grid[0]), rtol, atol, settings.max_num_steps, method,
@@ -350,7 +351,8 @@ def assemble(cl: ClosedLoop, settings: SimSettings, main: Run, p: np.ndarray | N
     if signals is None or signals.shape[0] < len(grid):
         P = held_rows(p, len(grid))
         S = numpy_call(_signal_map(cl.graph, len(grid), settings.compiled, metrics_only),
-                       {0: grid, 1: X.T, 2: cl.p(P.T)}, 0, cl.graph.cache.buffers).T
+                       {0: grid, 1: X.T, 2: cl.p(P.T)}, 0,
+                       cl.graph.cache.owned(FunctionBuffers)).T
     else:
         S = signals[:len(grid)]
 

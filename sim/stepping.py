@@ -6,6 +6,7 @@ depend on this module; it depends on neither.
   interval, or the one-step Dormand-Prince solver of sim/onestep.py), optionally compiled;
 - :func:`accumulate`: a step fed back over many intervals, in blocks of one ``mapaccum`` call;
 - :func:`numpy_call`: a CasADi Function evaluated through a function buffer into NumPy arrays;
+  :class:`FunctionBuffers` keeps those buffers, one per Function;
 - :class:`Run`: the record of one integration; :func:`trajectory`, :func:`onestep_stats`.
 """
 
@@ -14,16 +15,18 @@ from __future__ import annotations
 import contextlib
 import io
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from ..validation import InputError
 from .compiled import compiled_dae, compiled_function
 from .onestep import interval_solver
 
-__all__ = ["CVODES_METHODS", "METHODS", "BLOCK", "Run", "numpy_call", "cvodes_options",
+__all__ = ["CVODES_METHODS", "METHODS", "BLOCK", "Run", "numpy_call", "FunctionBuffers",
+           "cvodes_options",
            "solver_output", "explained",
            "interval_step", "accumulate", "trajectory", "onestep_stats"]
 
@@ -66,7 +69,53 @@ def _plan(F: ca.Function) -> dict:
             "index_out": {F.name_out(j): j for j in range(F.n_out())}}
 
 
-def numpy_call(F: ca.Function, args: dict, out, cache: dict | None = None,
+@dataclass(eq=False)
+class FunctionBuffers:
+    """The function buffers :func:`numpy_call` evaluates through, one per CasADi Function: a
+    structure's ``GraphCache.owned(FunctionBuffers)``, or a caller's own (the Lyapunov
+    check's mapped functions).
+
+    An entry is keyed by ``id(F)`` and holds ``F`` itself, and it is handed out only for that
+    very object (``is``): ids are reused once an object is freed, and another Function's
+    buffer has other sizes and other solver memory (it would write past the arrays given).
+    Holding ``F`` keeps its id from being reused while the entry lives; the identity check
+    keeps that true whatever else writes here.
+
+    Examples
+    --------
+    >>> import casadi as ca
+    >>> x = ca.SX.sym("x")
+    >>> F, G = ca.Function("F", [x], [2 * x]), ca.Function("G", [x], [x + 1])
+    >>> buffers = FunctionBuffers()
+    >>> buffers.buffer(F) is buffers.buffer(F), buffers.buffer(F) is buffers.buffer(G)
+    (True, False)
+    >>> len(buffers), F in buffers
+    (2, True)
+    """
+
+    # id(F) -> (F, CasADi FunctionBuffer, its trigger, _plan(F))
+    _entries: dict[int, tuple] = field(default_factory=dict, repr=False)
+
+    def _entry(self, F: ca.Function) -> tuple:
+        got = self._entries.get(id(F))
+        if got is None or got[0] is not F:
+            got = self._entries[id(F)] = (F, *F.buffer(), _plan(F))
+        return got
+
+    def buffer(self, F: ca.Function):
+        """The CasADi ``FunctionBuffer`` of ``F`` (created on first use): its ``stats()`` are
+        the solver counters of the last evaluation through it."""
+        return self._entry(F)[1]
+
+    def __contains__(self, F: object) -> bool:
+        got = self._entries.get(id(F))
+        return got is not None and got[0] is F
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+
+def numpy_call(F: ca.Function, args: dict, out, cache: FunctionBuffers | None = None,
                into: dict | None = None):
     """Evaluate ``F`` on NumPy inputs into NumPy outputs through a CasADi function buffer.
 
@@ -75,14 +124,16 @@ def numpy_call(F: ca.Function, args: dict, out, cache: dict | None = None,
     ``args`` maps input names or indices to arrays (missing inputs are zero); ``out`` is an
     output name or index (returns one (rows, cols) array) or a list of them (returns a tuple,
     all from one evaluation). Sparse outputs (Jacobians) come back dense. A buffer owns solver
-    memory (CVODES is set up once per buffer), so pass ``cache`` to reuse it across calls.
+    memory (CVODES is set up once per buffer), so pass ``cache`` (a :class:`FunctionBuffers`) to
+    reuse it across calls.
     ``into`` maps dense outputs (names or indices) to caller-owned, Fortran-contiguous arrays of
     their shape that the buffer writes into (a trajectory lands in its final array, uncopied).
     """
-    if cache is not None:
-        if ("buffer", id(F)) not in cache:
-            cache[("buffer", id(F))] = (F, *F.buffer(), _plan(F))
-        _, buf, trigger, plan = cache[("buffer", id(F))]
+    if isinstance(cache, FunctionBuffers):
+        _, buf, trigger, plan = cache._entry(F)
+    elif cache is not None:
+        raise InputError(f"cache = {type(cache).__name__} is not allowed; allowed: a "
+                         "FunctionBuffers (GraphCache.owned(FunctionBuffers)) or None")
     else:
         buf, trigger = F.buffer()
         plan = _plan(F)
@@ -185,9 +236,10 @@ def accumulate(step: ca.Function, x0: np.ndarray, Q: np.ndarray, cache,
     """Run ``step(x, q) -> (x_next, *outs)`` over the columns of ``Q``, feeding x back.
 
     Blocks of ``block`` steps are one ``mapaccum`` call each (through function buffers; the
-    maps and buffers are kept in ``cache``, a ``GraphCache``). A solver error inside a block is
-    located by walking that block alone, one step at a time. Returns (X (nx, k), [outs (m, k)],
-    k_failed or None, message or None), with k the number of steps completed.
+    maps and buffers are kept in ``cache``, a ``GraphCache``: its ``owned(FunctionBuffers)``).
+    A solver error inside a block is located by walking that block alone, one step at a time.
+    Returns (X (nx, k), [outs (m, k)], k_failed or None, message or None), with k the number of
+    steps completed.
     """
     n = Q.shape[1]
     X = np.empty((step.size1_out(0), n))
@@ -200,7 +252,7 @@ def accumulate(step: ca.Function, x0: np.ndarray, Q: np.ndarray, cache,
             maps[nb] = step.mapaccum(f"{step.name()}_block", nb)
         try:        # only the solver call: a failure here means the integrator stopped
             res = numpy_call(maps[nb], {0: x, 1: Q[:, k0:k0 + nb]}, list(range(step.n_out())),
-                             cache.buffers)
+                             cache.owned(FunctionBuffers))
         except RuntimeError:
             for k in range(k0, k0 + nb):
                 try:

@@ -17,7 +17,7 @@ from ..model.dynamics import OUTPUT_NAMES, PITCH_LIMIT, plant_function
 from ..model.params import check_range
 from ..validation import InputError, check_types, checked, number
 from .closed_loop import N_DIST, initial_controller_state
-from .stepping import numpy_call
+from .stepping import FunctionBuffers, numpy_call
 
 __all__ = ["FREE_STATES", "OperatingPoint", "OPERATING_POINTS", "operating_point",
            "ADMISSIBLE_RESIDUAL", "Trim", "trim", "hold_lift", "no_equilibrium_reason",
@@ -253,7 +253,7 @@ def _newton_solve(cl, x0: np.ndarray, ref: np.ndarray, tol: float, max_iter: int
     best, stalled = (math.inf, x.copy(), np.full(4, np.nan)), 0
     for _ in range(max_iter):
         res, J, lifts = numpy_call(F, {0: x, 1: ref, 2: cl.theta}, [0, 1, 2],
-                                   cl.graph.cache.buffers)
+                                   cl.graph.cache.owned(FunctionBuffers))
         r = float(np.abs(res).max()) if np.all(np.isfinite(res)) else math.inf
         if not math.isfinite(r):
             break

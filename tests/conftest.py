@@ -1,4 +1,6 @@
+import contextlib
 import os
+import sys
 
 import pytest
 from hypothesis import settings
@@ -11,6 +13,44 @@ from quadadrc.sim.api import simulate
 settings.register_profile("repeatable", derandomize=True, database=None)
 settings.register_profile("explore", derandomize=False, max_examples=600)
 settings.load_profile(os.environ.get("QUADADRC_HYPOTHESIS", "repeatable"))
+
+
+@contextlib.contextmanager
+def _registry_restored():
+    """The controller registry (``quadadrc.controllers.CONTROLLERS``) and the files
+    ``--import`` loaded (``sim.campaign._LOADED``, the modules they became) as they were
+    before: a test that registers a controller (``--import examples/custom_controller.py``
+    registers ``pid``) leaves no name behind for the tests after it. Both together: a file
+    still counted as loaded is not loaded again, so its controller would stay unregistered."""
+    from quadadrc.controllers import CONTROLLERS
+    from quadadrc.sim import campaign
+    registered, loaded = dict(CONTROLLERS), dict(campaign._LOADED)
+    modules = {n for n in sys.modules if n.startswith("quadadrc_user_")}
+    try:
+        yield
+    finally:
+        CONTROLLERS.clear()
+        CONTROLLERS.update(registered)
+        campaign._LOADED.clear()
+        campaign._LOADED.update(loaded)
+        for name in [n for n in sys.modules if n.startswith("quadadrc_user_")
+                     and n not in modules]:
+            del sys.modules[name]
+
+
+@pytest.fixture(autouse=True)
+def _controller_registry_per_test():
+    """Every test starts with the registry the one before it started with (a dict copy)."""
+    with _registry_restored():
+        yield
+
+
+@pytest.fixture(scope="module")
+def registry_per_module():
+    """For a module-scoped fixture that registers a controller for its module's tests (it
+    asks for this one): undone when the module's tests are done."""
+    with _registry_restored():
+        yield
 
 
 @pytest.fixture(scope="session")

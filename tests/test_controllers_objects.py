@@ -19,7 +19,8 @@ QUADADRC = [str(Path(sys.executable).with_name("quadadrc"))]
 
 
 @pytest.fixture(scope="module")
-def pid():
+def pid(registry_per_module):
+    # registered for this module's tests, gone after them (tests/conftest.py)
     load_imports([EXAMPLE])
     return quadadrc.controller("pid")
 

@@ -2,8 +2,13 @@
 
 from __future__ import annotations
 
+import casadi as ca
+import numpy as np
+import pytest
+
 from quadadrc.analysis.linear import LinearCache, analyse, linear_model, loop_matrix
 from quadadrc.sim.api import prepare
+from quadadrc.sim.stepping import FunctionBuffers, numpy_call
 from quadadrc.sim.trim import TrimCache
 
 
@@ -19,3 +24,35 @@ def test_each_module_s_cache_is_one_object_per_structure_and_filled_by_its_modul
     assert trim.newton is not None and lin.jacobians is not None and lin.loop_A is not None
     assert (0.01, "euler") in lin.sampled_jac          # keyed by (ts, discretization)
     assert rigid.graph.cache.owned(LinearCache) is not lin           # its own structure's
+
+
+def test_function_buffers_are_one_per_function_reused_and_never_shared():
+    x = ca.SX.sym("x", 2)
+    F = ca.Function("F", [x], [2 * x])
+    G = ca.Function("G", [x], [ca.vertcat(x, -x)])          # another output size
+    fb = FunctionBuffers()
+    np.testing.assert_array_equal(numpy_call(F, {0: [1.0, 2.0]}, 0, fb).ravel(), [2, 4])
+    buf = fb.buffer(F)
+    np.testing.assert_array_equal(numpy_call(F, {0: [3.0, 1.0]}, 0, fb).ravel(), [6, 2])
+    assert fb.buffer(F) is buf and len(fb) == 1                    # reused, not rebuilt
+    np.testing.assert_array_equal(numpy_call(G, {0: [1.0, 2.0]}, 0, fb).ravel(), [1, 2, -1, -2])
+    assert len(fb) == 2 and fb.buffer(G) is not buf and F in fb and G in fb
+    # An entry left at G's id by another function (as when a freed Function's id is reused)
+    # is never handed to G: the entry must hold G itself.
+    fb._entries[id(G)] = fb._entries[id(F)]
+    assert G not in fb
+    np.testing.assert_array_equal(numpy_call(G, {0: [1.0, 2.0]}, 0, fb).ravel(), [1, 2, -1, -2])
+    assert fb.buffer(G) is not buf and fb.buffer(F) is buf
+
+
+def test_a_structure_s_function_buffers_are_its_owned_object():
+    run = prepare(1, "ladrc", load_mass=1.0, t_final=1.0)
+    run.run()
+    cache = run.closed_loop.graph.cache
+    assert len(cache.owned(FunctionBuffers)) >= 2      # the integrator's and the signal map's
+    other = prepare(1, "ladrc", load_mass=2.0).closed_loop      # the same structure
+    assert other.graph.cache.owned(FunctionBuffers) is cache.owned(FunctionBuffers)
+    assert not hasattr(cache, "buffers")                        # no untyped dict left
+    with pytest.raises(ValueError, match="cache = dict is not allowed; allowed: a "
+                                         "FunctionBuffers"):
+        numpy_call(ca.Function("F", [ca.SX.sym("x")], [ca.SX(1)]), {}, 0, {})

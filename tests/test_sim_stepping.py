@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import quadadrc
-from quadadrc.sim.stepping import numpy_call, trajectory
+from quadadrc.sim.stepping import FunctionBuffers, numpy_call, trajectory
 
 
 def _f():
@@ -19,7 +19,7 @@ def _f():
 def test_buffer_call_equals_casadi_call_with_sparse_jacobian_dense():
     f = _f()
     x, p = np.array([0.3, -1.2, 0.7]), np.array([2.0, 0.5])
-    y, J = numpy_call(f, {"x": x, "p": p}, ["y", "J"], {})
+    y, J = numpy_call(f, {"x": x, "p": p}, ["y", "J"], FunctionBuffers())
     y_ref, J_ref = f(x, p)
     assert f.sparsity_out(1).nnz() < 9          # the Jacobian is structurally sparse
     np.testing.assert_array_equal(y.ravel(), np.asarray(y_ref).ravel())
@@ -31,15 +31,16 @@ def test_into_writes_the_callers_array_and_refuses_a_wrong_layout():
     X = np.random.default_rng(0).normal(size=(3, 5))
     P = np.ones((2, 5))
     out = np.full((3, 5), np.nan, order="F")
-    res = numpy_call(f, {0: X, 1: P}, "y", {}, into={"y": out})
+    fb = FunctionBuffers()
+    res = numpy_call(f, {0: X, 1: P}, "y", fb, into={"y": out})
     assert np.shares_memory(res, out)
     np.testing.assert_array_equal(out, np.asarray(f(X, P)[0]))
     with pytest.raises(RuntimeError, match="Fortran-contiguous"):
-        numpy_call(f, {0: X, 1: P}, "y", {}, into={"y": np.empty((3, 5))})   # C order
+        numpy_call(f, {0: X, 1: P}, "y", fb, into={"y": np.empty((3, 5))})   # C order
     with pytest.raises(RuntimeError, match="dense"):
-        numpy_call(f, {0: X, 1: P}, "y", {}, into={"J": np.empty((3, 15), order="F")})
+        numpy_call(f, {0: X, 1: P}, "y", fb, into={"J": np.empty((3, 15), order="F")})
     with pytest.raises(RuntimeError, match="takes 15"):
-        numpy_call(f, {0: X[:, :4], 1: P}, "y", {})
+        numpy_call(f, {0: X[:, :4], 1: P}, "y", fb)
 
 
 def test_trajectory_layout_is_what_the_signal_map_reads():

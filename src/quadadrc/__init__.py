@@ -4,7 +4,9 @@ Appl. Sci. 2022, 12, 12698).
 
 The top level:
 
-- :func:`simulate` a case study with a controller (a name or an object);
+- :func:`simulate` a case study with a controller (a name or an object) or a closed loop;
+- :func:`closed_loop`: the loop ``simulate`` runs, built once, to simulate, linearise or check
+  as it is (``simulate(loop)``);
 - :func:`linearize` the closed loop at an operating point (a ``control.StateSpace``);
 - :func:`lyapunov`: sample the paper's Lyapunov claim for the adaptive laws;
 - :func:`campaign`: many scenarios (a grid, Monte Carlo) in parallel, resumable;
@@ -33,7 +35,7 @@ import importlib
 
 __version__ = "0.1.0"
 
-__all__ = ["__version__", "simulate", "linearize", "lyapunov", "campaign", "tune",
+__all__ = ["__version__", "simulate", "closed_loop", "linearize", "lyapunov", "campaign", "tune",
            "loop_transfer", "compare", "controller", "register_controller", "to_nlsys",
            "VehicleParams", "LoadRelease", "SimResult", "OperatingPoint"]
 
@@ -41,7 +43,7 @@ __all__ = ["__version__", "simulate", "linearize", "lyapunov", "campaign", "tune
 # CasADi loads. A name is its module's attribute of the same name, or (module, attribute).
 _WHERE: dict[str, str | tuple[str, str]] = {
     "simulate": "sim.api", "SimResult": "sim.result", "VehicleParams": "model.params",
-    "LoadRelease": "model.params", "linearize": "analysis.linear",
+    "LoadRelease": "model.params", "linearize": "analysis.linear", "closed_loop": "sim.api",
     "lyapunov": "analysis.lyapunov", "campaign": "sim.campaign", "tune": "analysis.spec_tuning",
     "controller": "controllers", "register_controller": "controllers",
     "to_nlsys": "analysis.nlsys", "OperatingPoint": "sim.trim",
