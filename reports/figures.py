@@ -19,6 +19,7 @@ from ..model.dynamics import CHANNELS
 from ..outdir import atomic_target
 
 __all__ = ["plot_outputs", "plot_errors", "plot_lifts", "plot_disturbance_responses",
+           "plot_time_optimal",
            "CHANNEL_LABELS"]
 
 CHANNEL_LABELS = {"z": ("altitude z", "m", 1.0), "phi": ("roll φ", "deg", 180 / math.pi),
@@ -519,4 +520,47 @@ def plot_channel_runs(panels: dict, ch: str, path: Path, title: str) -> Path:
         ax.set_ylabel(f"{name} [{unit}]")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, loc="best")
+    return _save(fig, path)
+
+
+def plot_time_optimal(bound, runs: dict, path: Path, title: str) -> Path:
+    """The time-optimal manoeuvre (outputs, black) beside controllers' runs (one colour each)
+    per channel, the 2 % bands shaded from the settling-time bound on, and the optimal lifts
+    (bang-bang) below. ``bound`` is an ``analysis.min_time.MinimumTime``; ``runs`` maps a
+    label to a ``SimResult``."""
+    fig = plt.figure(figsize=(11, 7.2), constrained_layout=True)
+    gs = fig.add_gridspec(3, 2, height_ratios=(1, 1, 0.9))
+    axes = [fig.add_subplot(gs[i // 2, i % 2]) for i in range(4)]
+    ax_l = fig.add_subplot(gs[2, :])
+    fig.suptitle(title)
+    a, s = bound.arrival, bound.settling
+    names = a.state_names
+    t_end = max(3.0, 1.6 * (s.t_rest if s is not None and s.t_rest else a.time))
+    for ax, ch in zip(axes, CHANNELS, strict=True):
+        label, unit, k = CHANNEL_LABELS[ch]
+        for lab, r in runs.items():
+            keep = r.t <= t_end
+            ax.plot(r.t[keep], r[ch][keep] * k, lw=1.2, label=lab)
+        if ch in bound.targets:
+            ref, b = bound.targets[ch] * k, bound.band[ch] * k
+            ax.axhline(ref, color="k", ls="--", lw=0.8, label="reference")
+            if s is not None:
+                ax.fill_between([s.time, t_end], ref - b, ref + b, color="0.85", lw=0,
+                                label="2 % band from the bound")
+                ax.axvline(s.time, color="0.4", ls=":", lw=1)
+        ax.plot(a.t, a.states[:, names.index(ch)] * k, color="k", lw=2.0,
+                label="time-optimal arrival")
+        ax.set_ylabel(f"{label} [{unit}]")
+        ax.set_xlim(0, t_end)
+        ax.set_xlabel("t [s]")
+    axes[0].legend(fontsize=8, loc="lower right")
+    tl = np.repeat(a.t, 2)[1:-1]
+    for j in range(4):
+        ax_l.plot(tl, np.repeat(a.lifts[:, j], 2), lw=1.4, label=f"L{j + 1}")
+    ax_l.axhline(bound.lift_max, color="r", ls=":", lw=1.2, label=f"limit {bound.lift_max:g} N")
+    ax_l.axhline(0.0, color="r", ls=":", lw=1.2)
+    ax_l.set_xlim(0, t_end)
+    ax_l.set_xlabel("t [s]")
+    ax_l.set_ylabel("optimal lift [N]")
+    ax_l.legend(fontsize=8, ncol=5, loc="upper right")
     return _save(fig, path)

@@ -59,15 +59,22 @@ def _better(a: float, others: list[float]) -> bool:
     return all(a <= (1 - SIGNIFICANT) * o for o in others)
 
 
-def _case1(res) -> list[Claim]:
+def _case1(res, time_claims=None) -> list[Claim]:
     names = ("bp-aladrc", "dsadrc", "ladrc")
     fail = _failed(res, names)
     out = []
     settle = {n: _m(res, n, "z").settling_time for n in names}
+    judged = {tc.controller: tc for tc in (time_claims or ())}
     for name, words in (("bp-aladrc", "BP-ALADRC ... reach[es] stability within 1 s"),
                         ("dsadrc", "DSADRC ... reach[es] stability within 1.2 s"),
                         ("ladrc", "LADRC needs 2.3 s to achieve stable tracking")):
-        out.append(Claim(1, f"Altitude: {words}", f"settling time (2 %) {_fmt(settle[name])}",
+        measured = f"settling time (2 %) {_fmt(settle[name])}"
+        tc = judged.get(name)
+        if tc is not None:         # against the time-optimal bound (analysis/studies/limits.py)
+            out.append(Claim(1, f"Altitude: {words}", measured + f"; bound {tc.bound:.2f} s",
+                             tc.verdict, tc.reason))
+            continue
+        out.append(Claim(1, f"Altitude: {words}", measured,
                          "not comparable", "an absolute time of the paper's own, unpublished "
                          "gains; the ordering is checked below" + (f"; {fail}" if fail else "")))
     valid = all(v is not None for v in settle.values())
@@ -185,14 +192,17 @@ def _case3(res) -> list[Claim]:
     return out
 
 
-def claims_for_case(case: int | str, results: dict) -> list[Claim]:
+def claims_for_case(case: int | str, results: dict, time_claims=None) -> list[Claim]:
     """The claims of one case study, from ``results`` keyed by controller name.
 
     A claim about a run that failed or diverged is "not comparable", whatever the numbers.
+    ``time_claims`` (:func:`.limits.judge_time_claims`) judge the paper's absolute settling
+    times against the time-optimal bound; without them those stay "not comparable".
     """
     if case not in (1, 2, 3):          # the hover case is ours: the paper claims nothing there
         return []
-    claims = {1: _case1, 2: _case2, 3: _case3}[case](results)
+    claims = (_case1(results, time_claims) if case == 1 else
+              {2: _case2, 3: _case3}[case](results))
     return [Claim(c.case, c.paper, c.measured, "not comparable", c.note) if "run failed" in c.note
             else c for c in claims]
 

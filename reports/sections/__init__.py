@@ -18,7 +18,7 @@ __all__ = ["SECTIONS", "comparison_markdown", "metrics_table", "section_overview
            "section_lyapunov", "section_campaign", "section_disturbances", "section_spec_tuning",
            "section_limit_cycles", "section_closed_form", "section_robust_tuning",
            "SECTION_IDS", "SECTION_NEEDS", "with_needs", "section_claims",
-           "section_reproducibility"]
+           "section_reproducibility", "section_physics", "section_calibration"]
 
 # name -> the module that defines it
 _WHERE = {"section_campaign": ".campaign", "comparison_markdown": ".cases",
@@ -28,14 +28,17 @@ _WHERE = {"section_campaign": ".campaign", "comparison_markdown": ".cases",
           "section_lyapunov": ".lyapunov", "section_overview": ".overview",
           "section_reproducibility": ".reproducibility", "section_rigid_body": ".rigid_body",
           "section_robust_tuning": ".robust_tuning", "section_spec_tuning": ".spec_tuning",
-          "section_tuning": ".tuning", "section_vehicle": ".vehicle"}
+          "section_tuning": ".tuning", "section_vehicle": ".vehicle",
+          "section_physics": ".physics", "section_calibration": ".physics"}
 
 # The report, in order, by the ids `quadadrc report --sections` takes: id -> the section
 # function's name (and its argument, for the case studies). The claims' summary comes after
 # every section that judges claims.
 _ORDER: dict[str, tuple] = {
     "overview": ("section_overview",), "vehicle": ("section_vehicle",),
-    "tuning": ("section_tuning",), "case1": ("section_case", 1),
+    "tuning": ("section_tuning",), "physics": ("section_physics",),
+    "calibration": ("section_calibration",),
+    "case1": ("section_case", 1),
     "case2": ("section_case", 2), "case3": ("section_case", 3),
     "linear": ("section_linear",), "closed-form": ("section_closed_form",),
     "rigid-body": ("section_rigid_body",), "lyapunov": ("section_lyapunov",),
@@ -46,7 +49,7 @@ _ORDER: dict[str, tuple] = {
 }
 # Sections that read what others leave in the report's context: the claims' summary collects
 # the verdicts the case studies judge. ``report --sections claims`` builds these too.
-SECTION_NEEDS = {"claims": ("case1", "case2", "case3")}
+SECTION_NEEDS = {"claims": ("physics", "case1", "case2", "case3")}
 
 
 def _get(name: str):
@@ -85,8 +88,9 @@ def with_needs(ids) -> tuple[list[str], dict]:
 
     Examples
     --------
-    >>> with_needs(["claims", "overview"])
-    (['overview', 'case1', 'case2', 'case3', 'claims'], {'claims': ['case1', 'case2', 'case3']})
+    >>> with_needs(["claims", "overview"])  # doctest: +NORMALIZE_WHITESPACE
+    (['overview', 'physics', 'case1', 'case2', 'case3', 'claims'],
+     {'claims': ['physics', 'case1', 'case2', 'case3']})
     """
     ids = list(ids)
     added = {}

@@ -150,7 +150,8 @@ def section_case(case: int):
         if ver:
             blocks.append(Paragraph("Verification (largest deviation from the 100x tighter run, "
                                     "scaled by max(1, |x|)): " + ", ".join(ver) + "."))
-        claims = claims_for_case(case, by_name)
+        # the absolute times against the time-optimal bound, when the physics section ran
+        claims = claims_for_case(case, by_name, ctx.cache.get("time_claims", {}).get(case))
         ctx.cache.setdefault("claims", {})[case] = claims
         blocks.append(Table(["the paper says", "measured", "verdict", "note"],
                             [[c.paper, c.measured, c.verdict.upper(), c.note] for c in claims]))

@@ -21,8 +21,11 @@ def section_claims(ctx: ReportContext) -> Section:
                   f"{counts['does not hold']} do not hold, {counts['not comparable']} are not "
                   f"comparable. 'Significantly' is read as at least 10 % better than every rival "
                   "named; settling uses the 2 % band. The paper gives no gains, so its absolute "
-                  "times (1 s, 1.2 s, 2.3 s) belong to its own tuning; the comparisons here are "
-                  "between controllers tuned by one rule."),
+                  "times (1 s, 1.2 s, 2.3 s) belong to its own tuning"
+                  + ("; they are judged against the time-optimal bound of the vehicle ('What "
+                     "the physics allows'): below it a time does not hold, above it it is not "
+                     "comparable" if ctx.cache.get("time_claims") else "")
+                  + "; the comparisons here are between controllers tuned by one rule."),
         Table(["case", "the paper says", "verdict"],
               [[str(c.case), c.paper, c.verdict.upper()] for c in claims]),
     ])

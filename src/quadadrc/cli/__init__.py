@@ -1,5 +1,5 @@
 """Command-line interface: `quadadrc simulate`, `report`, `linearize`, `lyapunov`, `codegen`,
-`campaign`, `tune` and `vehicle` (`quadadrc COMMAND --help` for each).
+`campaign`, `tune`, `limits` and `vehicle` (`quadadrc COMMAND --help` for each).
 
 Bad input ends with one line naming the option and the allowed values, exit code 2 and no
 traceback. Degrees appear only here and in the report; the library works in radians."""
@@ -11,7 +11,7 @@ import sys
 from dataclasses import dataclass
 
 from ..validation import InputError, UserCodeError, one_line
-from . import campaign, codegen, linearize, lyapunov, report, simulate, tune, vehicle
+from . import campaign, codegen, limits, linearize, lyapunov, report, simulate, tune, vehicle
 from ._common import (
     EXIT_FAILED,
     EXIT_USAGE,
@@ -27,7 +27,7 @@ __all__ = ["main", "run", "CliResult"]
 
 # The commands in the order of --help; each module adds its parser and runs it.
 COMMANDS = {"simulate": simulate, "linearize": linearize, "lyapunov": lyapunov,
-            "codegen": codegen, "campaign": campaign, "tune": tune,
+            "codegen": codegen, "campaign": campaign, "tune": tune, "limits": limits,
             "vehicle": vehicle, "report": report}
 
 

@@ -232,7 +232,8 @@ def _add_imports(p) -> None:
 def _section_ids() -> list[str]:
     # The ids without importing the sections (and CasADi) for --help: kept in step with
     # reports/sections/__init__.py by a test.
-    return ["overview", "vehicle", "tuning", "case1", "case2", "case3", "linear",
+    return ["overview", "vehicle", "tuning", "physics", "calibration", "case1", "case2",
+            "case3", "linear",
             "closed-form", "rigid-body", "lyapunov", "campaign", "disturbances", "spec-tuning",
             "robust-tuning",
             "limit-cycles", "claims", "reproducibility"]

@@ -1,0 +1,178 @@
+"""What the physics allows: the time-optimal bounds, each controller against them, and the
+paper's absolute times judged (analysis/min_time.py, analysis/studies/limits.py)."""
+
+from __future__ import annotations
+
+import math
+
+from ...analysis import min_time as mt
+from ...analysis.studies.calibration import calibrate, claims_under
+from ...analysis.studies.claims import LABELS
+from ...analysis.studies.limits import PAPER_SETTLING_TIMES, physics_limits
+from ..builder import ReportContext
+from ..document import Figure, Paragraph, Section, Table
+from ..figures import CHANNEL_LABELS, plot_time_optimal
+
+__all__ = ["section_physics"]
+
+_KEYS = ("z", "phi", "theta", "psi", "all")
+
+
+def _name(key: str) -> str:
+    return "all four together" if key == "all" else f"{CHANNEL_LABELS[key][0]} alone"
+
+
+def _s(v) -> str:
+    return "never" if v is None or not math.isfinite(v) else f"{v:.3f}"
+
+
+def section_physics(ctx: ReportContext) -> Section:
+    d = "figures/physics"
+    case = 1
+    runs = {n: ctx.result(case, n) for n in ("bp-aladrc", "dsadrc", "ladrc")}
+    lim = physics_limits(case, runs=runs)
+    rb_runs = {n: ctx.result(case, n, "rigid-body", "decoupled", save=False)
+               for n in ("bp-aladrc", "dsadrc", "ladrc")}
+    rb = physics_limits(case, kinematics="rigid-body", alone=("z",), judge=False, runs=rb_runs)
+    ctx.cache["time_claims"] = {case: lim.claims}
+    ctx.cache["physics_limits"] = {("paper", case): lim, ("rigid-body", case): rb}
+    joint, z = lim.bounds["all"], lim.bounds["z"]
+    plot_time_optimal(joint, {LABELS[n]: r for n, r in runs.items()},
+                      ctx.out.path(f"{d}/case1_time_optimal.png"),
+                      "Case 1: the time-optimal manoeuvre (all four channels) and the "
+                      "controllers (paper's model)")
+    rows = []
+    for key in _KEYS:
+        b = lim.bounds[key]
+        st = b.settling
+        rows.append([_name(key), "paper", _s(b.minimum_time), _s(b.settling_time_bound),
+                     f"{b.arrival.mesh[-1][0]} / {st.mesh[-1][0] if st and st.mesh else '-'}",
+                     f"{max(b.arrival.residual, st.residual if st else 0):.1e}",
+                     "yes" if b.ok else "NO: " + (b.arrival.message or
+                                                   (st.message if st else ""))])
+    for key in ("z", "all"):
+        b = rb.bounds[key]
+        rows.append([_name(key), "rigid body", _s(b.minimum_time), _s(b.settling_time_bound),
+                     f"{b.arrival.mesh[-1][0]} / "
+                     f"{b.settling.mesh[-1][0] if b.settling and b.settling.mesh else '-'}",
+                     f"{max(b.arrival.residual, b.settling.residual if b.settling else 0):.1e}",
+                     "yes" if b.ok else "NO"])
+    ratio_rows = []
+    for tag, L in (("paper's model", lim), ("rigid body, decoupled allocation", rb)):
+        for n in L.settling:
+            r = L.ratio[n]
+            ratio_rows.append([LABELS[n], tag] + [
+                "-" if k not in L.bounds else
+                (f"{L.settling[n][k]:.3f} s / {r[k]:.2f}" if r.get(k) is not None else "never")
+                for k in _KEYS])
+    claim_rows = [[LABELS[c.controller], f"{c.claimed:g}", f"{c.bound:.3f}",
+                   "any allowed" if c.lift_needed <= mt.smallest_lift_max(z.vehicle) * 1.00001
+                   else ("none suffices" if math.isinf(c.lift_needed)
+                         else f"{c.lift_needed:.1f}"),
+                   "-" if math.isinf(c.thrust_to_weight_needed)
+                   else f"{c.thrust_to_weight_needed:.2f}", c.verdict.upper(), c.reason]
+                  for c in lim.claims]
+    extra = (joint.settling_time_bound or math.nan) - (z.settling_time_bound or math.nan)
+    ang = joint.arrival.states[:, [joint.arrival.state_names.index(n)
+                                   for n in ("phi", "theta")]]
+    peak_tilt = math.degrees(float(abs(ang).max()))
+    claimed = PAPER_SETTLING_TIMES[case]
+    return Section("What the physics allows", [
+        Paragraph(
+            "No controller can settle faster than the plant's time-optimal manoeuvre under its "
+            "lift limits, so the paper's absolute times can be judged without its gains. The "
+            "plant alone (the same CasADi model the closed loop uses), each rotor's lift in "
+            f"[0, {z.lift_max:g}] N, from Case 1's start (rest, {z.mass:g} kg, "
+            f"thrust-to-weight {z.thrust_to_weight:.2f}): the **minimum time** brings the "
+            "listed channels to their references at rest (the others back where they started, "
+            "at rest; x, y free), the **settling-time bound** is the earliest time after "
+            f"which they can stay within {mt.BAND:.0%} of their steps until at rest inside "
+            "the band. Direct multiple shooting (piecewise-constant lifts, RK4 inside each "
+            "interval) with CasADi's Opti and IPOPT, the mesh refined until the time changes "
+            f"by less than {mt.MESH_TOLERANCE:.1%}; roll and pitch kept within "
+            f"±{math.degrees(mt.ANGLE_LIMIT):g}°; each solution's lifts re-integrated by "
+            "CVODES (the residual below). Cases 2 and 3 have the same bounds: Case 2's plant "
+            "without its noise is Case 1's, and Case 3's release starts at 2 s, after "
+            f"the time-optimal manoeuvre has come to rest ({_s(joint.settling.t_rest)} s)."
+            if joint.settling is not None else ""),
+        Table(["target", "model", "minimum time [s]", "settling-time bound [s]",
+               "intervals (arrival / settling)", "CVODES residual", "solved"], rows),
+        Paragraph(
+            f"All four together take {extra:.3f} s longer to settle than the altitude alone: "
+            "the altitude step is flown while the vehicle turns to 45°/35°/55°, which tilts "
+            f"the thrust; the optimal manoeuvre tilts up to {peak_tilt:.1f}° on the way"
+            + (" (the ±85° bound is active)" if peak_tilt >= math.degrees(mt.ANGLE_LIMIT) - 0.1
+               else "") + ". The altitude alone is "
+            "the bound for the paper's altitude claims: tilting only takes vertical thrust "
+            "away and the drag acts on the vertical speed alone, so no motion of the other "
+            "channels lets the altitude settle sooner. The attitude channels alone are what "
+            "each allows by itself (inside the joint manoeuvre the others can couple in)."),
+        Figure(f"{d}/case1_time_optimal.png",
+               "Case 1: the time-optimal arrival of all four channels (black) beside the "
+               "controllers' runs; grey: the 2 % band from the settling-time bound on; "
+               "below, the optimal lifts (bang-bang between 0 and the limit)."),
+        Paragraph("Each controller's settling time and its ratio to the bound (1 = "
+                  "time-optimal; 'all' is the latest channel against the joint bound):"),
+        Table(["controller", "model"] + [("all four" if k == "all" else
+                                          CHANNEL_LABELS[k][0]) for k in _KEYS], ratio_rows),
+        Paragraph(
+            "The paper's absolute altitude settling times ("
+            + ", ".join(f"{LABELS[n]} {t:g} s" for n, t in claimed.items())
+            + ") against the altitude's bound on this vehicle. A time below the bound does not "
+              "hold here; the inverse question (the smallest lift per rotor at which the time "
+              "is reachable at all: one NLP with the time fixed and the limit minimised, its "
+              "lifts re-integrated by CVODES, and the forward bound 0.4 % below the limit "
+              "missing the time) says what the paper's vehicle needed at least. The rigid "
+              "body's altitude bound is the same "
+            f"({_s(rb.bounds['z'].settling_time_bound)} s against "
+            f"{_s(z.settling_time_bound)} s): level, the two models' vertical dynamics are "
+            "one."),
+        Table(["controller", "claimed [s]", "bound [s]", "lift needed per rotor [N]",
+               "thrust-to-weight needed", "verdict", "reason"], claim_rows),
+    ])
+
+
+def section_calibration(ctx: ReportContext) -> Section:
+    """Each controller's altitude bandwidths tuned to the paper's times, and the claims
+    graded again with them (analysis/studies/calibration.py)."""
+    cals = {n: calibrate(n) for n in ("bp-aladrc", "dsadrc", "ladrc")}
+    under = claims_under(cals)
+    rows = []
+    for n, c in cals.items():
+        def rng(r, unit=""):
+            return "-" if r is None else f"{r[0]:.3g}-{r[1]:.3g}{unit}"
+        best = c.best
+        rows.append([LABELS[n], f"{c.target:g}", str(len(c.members)), rng(c.w0_range),
+                     rng(c.wc_range), rng(c.settling_range, " s"),
+                     "-" if best is None else
+                     f"w0 {best.w0:.3g}, wc {best.wc:.3g}: {_s(best.settling_time)} s",
+                     f"{c.n_runs} in {c.wall_time_s:.1f} s",
+                     c.reason or ""])
+    changed = [[claim, a.upper(), b.upper()] for claim, a, b in under.changed]
+    some = next(iter(cals.values()))
+    blocks: list[Paragraph | Table] = [
+        Paragraph(
+            "For each controller, the altitude bandwidths (w0, wc) within "
+            f"[{some.bounds[0][0]:g}, {some.bounds[0][1]:g}] rad/s that bring its Case-1 "
+            f"settling time within {some.tolerance:.0%} of the paper's (b0 and the other "
+            "channels at their defaults). Settling time jumps with the gains (an overshoot "
+            "peak crossing the band's edge), so the search is derivative-free: a log-spaced "
+            "grid refined where the corner times straddle the target band or the overshoot "
+            "crosses it, then a Nelder-Mead polish; the answer is the set of grid points "
+            "within the tolerance, not one point. Runs on the compiled path, "
+            + ", ".join(f"{LABELS[n]} {c.crosscheck_deviation:.1e} s"
+                        for n, c in cals.items() if c.crosscheck_deviation is not None)
+            + " from CVODES at the points cross-checked."),
+        Table(["controller", "paper [s]", "members", "w0 range [rad/s]", "wc range [rad/s]",
+               "settling range", "closest point", "runs", "why none"], rows),
+        Paragraph(
+            f"The claims graded again on {under.n_combinations} combinations of members (each "
+            "controller's nearest its default tuning and the set's extremes; BP-ALADRC's best "
+            "point where its set is empty): "
+            + (f"{len(under.changed)} verdicts change with the nearest members" if changed
+               else "no verdict changes")
+            + ". " + " ".join(under.conclusions)),
+    ]
+    if changed:
+        blocks.append(Table(["claim", "default tuning", "calibrated"], changed))
+    return Section("Calibration to the paper's times", list(blocks))
