@@ -18,6 +18,8 @@ The top level:
   (:class:`OperatingPoint` takes degrees by keyword: ``roll_deg=20``);
 - :func:`compare`: a case's controllers side by side and the paper's claims graded on them
   (what ``quadadrc simulate --controller all`` writes);
+- :func:`minimum_time`: what the physics allows, the time-optimal manoeuvre of the plant
+  alone under its lift limits (no controller settles faster; ``quadadrc limits``);
 - :func:`controller` objects by name, :func:`register_controller` for a user's own class;
 - :class:`VehicleParams` (and :class:`LoadRelease`), :class:`SimResult`.
 
@@ -35,13 +37,15 @@ import importlib
 
 __version__ = "0.1.0"
 
-__all__ = ["__version__", "simulate", "closed_loop", "linearize", "lyapunov", "campaign", "tune",
+__all__ = ["__version__", "simulate", "closed_loop", "minimum_time", "linearize", "lyapunov",
+           "campaign", "tune",
            "loop_transfer", "compare", "controller", "register_controller", "to_nlsys",
            "VehicleParams", "LoadRelease", "SimResult", "OperatingPoint"]
 
 # Loaded on first use: `import quadadrc` stays cheap and the CLI can report bad input before
 # CasADi loads. A name is its module's attribute of the same name, or (module, attribute).
 _WHERE: dict[str, str | tuple[str, str]] = {
+    "minimum_time": "analysis.min_time",
     "simulate": "sim.api", "SimResult": "sim.result", "VehicleParams": "model.params",
     "LoadRelease": "model.params", "linearize": "analysis.linear", "closed_loop": "sim.api",
     "lyapunov": "analysis.lyapunov", "campaign": "sim.campaign", "tune": "analysis.spec_tuning",
