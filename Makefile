@@ -27,8 +27,10 @@ install: $(STAMP)
 report: $(STAMP)
 	$(BIN)/quadadrc report --out $(OUT)
 
+# Both cores: the library's tests (with the report built beside them) and the command line's
+# at once (tools/run_tests.py); `$(BIN)/python -m pytest` runs the same tests in one process.
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python tools/run_tests.py
 
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -q -m "not slow and not cli"

@@ -108,6 +108,7 @@ def pytest_collection_modifyitems(items):
     for it in items:
         if "full_report" in getattr(it, "fixturenames", ()):
             it.add_marker(pytest.mark.slow)
+            it.add_marker(pytest.mark.report)   # tools/run_tests.py keeps these together
 
 
 @pytest.hookimpl(trylast=True)

@@ -471,14 +471,18 @@ def test_report_sections_bring_what_they_need(tmp_path, capsys, monkeypatch):
             ctx.cache.setdefault("claims", {})[n] = []
             return Section(f"Case {n}", [])
         return section
-    fake = dict(sections.SECTION_IDS) | {f"case{n}": case(n) for n in (1, 2, 3)}
+    def physics(ctx):
+        ran.append("physics")
+        return Section("Physics", [])
+    fake = (dict(sections.SECTION_IDS) | {f"case{n}": case(n) for n in (1, 2, 3)}
+            | {"physics": physics})
     monkeypatch.setattr(sections, "SECTION_IDS", fake)
     with pytest.raises(RuntimeError, match="needs the case sections"):   # no claims made
         builder.build_report(tmp_path / "r", sections=["claims"])
-    assert ran == ["case1", "case2", "case3"]
+    assert ran == ["physics", "case1", "case2", "case3"]
     info_ids, added = sections.with_needs(["claims"])
-    assert info_ids == ["case1", "case2", "case3", "claims"] and added == {
-        "claims": ["case1", "case2", "case3"]}
+    assert info_ids == ["physics", "case1", "case2", "case3", "claims"] and added == {
+        "claims": ["physics", "case1", "case2", "case3"]}
 
 
 # -- controller names that would corrupt what is written --------------------------------------

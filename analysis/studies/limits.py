@@ -20,6 +20,8 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from dataclasses import fields as dc_fields
 
@@ -33,7 +35,7 @@ from ...validation import InputError
 from .. import min_time as mt
 
 __all__ = ["PAPER_SETTLING_TIMES", "TimeClaim", "PhysicsLimits", "physics_limits",
-           "judge_time_claims", "implied_lift"]
+           "settling_times", "judge_time_claims", "implied_lift", "warm_cache"]
 
 # The paper's absolute altitude settling times [s] (Section 6, Case Study 1).
 PAPER_SETTLING_TIMES = {1: {"bp-aladrc": 1.0, "dsadrc": 1.2, "ladrc": 2.3}}
@@ -103,7 +105,9 @@ class PhysicsLimits:
                 "claims": [c.as_dict() for c in self.claims]}
 
 
-def _settling(r: SimResult) -> dict[str, float | None]:
+def settling_times(r: SimResult) -> dict[str, float | None]:
+    """A run's 2 % settling time [s] per channel and ``"all"`` (the latest), None where it
+    never settles or the run did not end "ok"."""
     out: dict[str, float | None] = {}
     for ch in CHANNELS:
         ts = r.metrics[ch]["settling_time"] if r.ok else None
@@ -142,18 +146,19 @@ def implied_lift(time: float, case: int | str = 1, channels=("z",), *,
     return L, tw
 
 
-def judge_time_claims(case: int, z_bound: mt.MinimumTime, *,
-                      use_cache: bool = True) -> tuple[TimeClaim, ...]:
+def judge_time_claims(case: int, z_bound: mt.MinimumTime, *, use_cache: bool = True,
+                      workers: int = 1) -> tuple[TimeClaim, ...]:
     """Each absolute altitude settling time the paper claims for ``case``, against the
-    altitude's settling-time bound ``z_bound`` (on the vehicle it was solved for)."""
+    altitude's settling-time bound ``z_bound`` (on the vehicle it was solved for); the
+    inverse questions in ``workers`` processes."""
     claims = PAPER_SETTLING_TIMES.get(case, {})
     bound = z_bound.settling_time_bound
     if not claims or bound is None or not z_bound.ok:
         return ()
     out = []
-    for name, claimed in claims.items():
-        L, tw = implied_lift(claimed, case, ("z",), vehicle=z_bound.vehicle,
-                             use_cache=use_cache)
+    lifts = _in_parallel(_lift_job, [(t, case, z_bound.vehicle, use_cache)
+                                     for t in claims.values()], workers)
+    for (name, claimed), (L, tw) in zip(claims.items(), lifts, strict=True):
         floor = mt.smallest_lift_max(z_bound.vehicle)
         if math.isinf(L):
             need = "no lift limit is enough (the braking is gravity's)"
@@ -178,12 +183,53 @@ def judge_time_claims(case: int, z_bound: mt.MinimumTime, *,
     return tuple(out)
 
 
+def _bound_job(args) -> mt.MinimumTime:
+    case, channels, kinematics, use_cache = args
+    return mt.minimum_time(case, channels, kinematics=kinematics, use_cache=use_cache)
+
+
+def _lift_job(args) -> tuple[float, float]:
+    time, case, vehicle, use_cache = args
+    return implied_lift(time, case, ("z",), vehicle=vehicle, use_cache=use_cache)
+
+
+def _in_parallel(job, items: list, workers: int) -> list:
+    """``[job(i) for i in items]``, in ``workers`` processes when more than one (spawned:
+    each loads CasADi afresh; the results are plain data and arrays, no CasADi object)."""
+    if workers <= 1 or len(items) <= 1:
+        return [job(i) for i in items]
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=ctx) as pool:
+        return list(pool.map(job, items))
+
+
+def _job(item) -> None:
+    kind, *args = item
+    if kind == "bound":
+        _bound_job((*args, True))
+    else:
+        _lift_job((*args, True))
+
+
+def warm_cache(items: list[tuple], workers: int = 2) -> None:
+    """Solve ``items`` into the disk cache in ``workers`` processes, in the order given
+    (longest first balances them): ``("bound", case, channels, kinematics)`` for
+    :func:`~quadadrc.analysis.min_time.minimum_time` (channels None: all four) and
+    ``("lift", time, case, vehicle)`` for :func:`implied_lift`. A later
+    :func:`physics_limits` then reads them. Nothing happens when the cache is off
+    (``QUADADRC_NO_SOLVE_CACHE``)."""
+    if mt._cache_dir() is None:
+        return
+    _in_parallel(_job, list(items), workers)
+
+
 def physics_limits(case: int | str = 1, *, kinematics: str = "paper",
                    allocation: str | None = None,
                    alone: tuple[str, ...] = CHANNELS,
                    controllers: tuple[str, ...] | None = None,
                    judge: bool = True, use_cache: bool = True,
-                   runs: dict[str, SimResult] | None = None) -> PhysicsLimits:
+                   runs: dict[str, SimResult] | None = None,
+                   workers: int = 1) -> PhysicsLimits:
     """A case's time-optimal bounds, its controllers' settling times against them and the
     paper's timing claims judged.
 
@@ -208,6 +254,9 @@ def physics_limits(case: int | str = 1, *, kinematics: str = "paper",
     runs : dict, optional
         The controllers' runs of this case and physics (name -> SimResult), when the caller
         has them already (the report); simulated otherwise.
+    workers : int
+        Processes for the independent solves (the bounds, then the claims' inverse
+        questions); 1 solves them in this process.
 
     Returns
     -------
@@ -222,19 +271,19 @@ def physics_limits(case: int | str = 1, *, kinematics: str = "paper",
         raise InputError(f"kinematics = {kinematics!r}; allowed: paper, rigid-body")
     alloc = allocation or ("paper" if kinematics == "paper" else "decoupled")
     names = controllers or cs.controllers
-    bounds: dict[str, mt.MinimumTime] = {}
     for ch in alone:
         if ch not in CHANNELS:
             raise InputError(f"alone: {ch!r} is not a channel; allowed: " + ", ".join(CHANNELS))
     keys = (["z"] if judge else []) + list(alone) + ["all"]
-    for key in dict.fromkeys(keys):
-        bounds[key] = mt.minimum_time(cs.number, None if key == "all" else [key],
-                                      kinematics=kinematics, use_cache=use_cache)
+    keys = list(dict.fromkeys(keys))
+    solved = _in_parallel(_bound_job, [(cs.number, None if k == "all" else [k], kinematics,
+                                        use_cache) for k in keys], workers)
+    bounds = dict(zip(keys, solved, strict=True))
     if runs is None:
         runs = {n: simulate(cs.number, n, kinematics=kinematics, allocation=alloc)
                 for n in names}
-    settling = {n: _settling(r) for n, r in runs.items()}
-    claims = judge_time_claims(cs.number, bounds["z"], use_cache=use_cache) \
+    settling = {n: settling_times(r) for n, r in runs.items()}
+    claims = judge_time_claims(cs.number, bounds["z"], use_cache=use_cache, workers=workers) \
         if judge and isinstance(cs.number, int) and "z" in bounds else ()
     return PhysicsLimits(case=cs.number, kinematics=kinematics, allocation=alloc,
                          bounds=bounds, settling=settling, claims=claims, runs=runs)

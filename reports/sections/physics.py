@@ -4,11 +4,19 @@ paper's absolute times judged (analysis/min_time.py, analysis/studies/limits.py)
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 from ...analysis import min_time as mt
 from ...analysis.studies.calibration import calibrate, claims_under
 from ...analysis.studies.claims import LABELS
-from ...analysis.studies.limits import PAPER_SETTLING_TIMES, physics_limits
+from ...analysis.studies.limits import (
+    PAPER_SETTLING_TIMES,
+    physics_limits,
+    settling_times,
+    warm_cache,
+)
+from ...model.params import VehicleParams
+from ...sim.cases import get_case
 from ..builder import ReportContext
 from ..document import Figure, Paragraph, Section, Table
 from ..figures import CHANNEL_LABELS, plot_time_optimal
@@ -30,9 +38,19 @@ def section_physics(ctx: ReportContext) -> Section:
     d = "figures/physics"
     case = 1
     runs = {n: ctx.result(case, n) for n in ("bp-aladrc", "dsadrc", "ladrc")}
+    # every solve of the section at once on both cores, longest first (cold: about 60 s of
+    # IPOPT; cached on disk after), then read from the cache below
+    paper = VehicleParams().with_overrides(release=get_case(case).release)
+    warm_cache([("bound", case, None, "rigid-body"), ("bound", case, ["theta"], "paper"),
+                ("bound", case, None, "paper"), ("bound", case, ["psi"], "paper")]
+               + [("lift", t, case, paper) for t in sorted(PAPER_SETTLING_TIMES[case].values())]
+               + [("bound", case, ["phi"], "paper"), ("bound", case, ["z"], "paper"),
+                  ("bound", case, ["z"], "rigid-body")], workers=2)
     lim = physics_limits(case, runs=runs)
     rb_runs = {n: ctx.result(case, n, "rigid-body", "decoupled", save=False)
                for n in ("bp-aladrc", "dsadrc", "ladrc")}
+    # the rigid body's altitude alone (the claims' bound) and its joint bound: 15 s of the
+    # section's 60 s cold; the attitude channels alone are the paper model's only
     rb = physics_limits(case, kinematics="rigid-body", alone=("z",), judge=False, runs=rb_runs)
     ctx.cache["time_claims"] = {case: lim.claims}
     ctx.cache["physics_limits"] = {("paper", case): lim, ("rigid-body", case): rb}
@@ -57,11 +75,17 @@ def section_physics(ctx: ReportContext) -> Section:
                      f"{b.settling.mesh[-1][0] if b.settling and b.settling.mesh else '-'}",
                      f"{max(b.arrival.residual, b.settling.residual if b.settling else 0):.1e}",
                      "yes" if b.ok else "NO"])
+    # Cases 2 and 3 against Case 1's bounds: the same plant and steps (Case 2's noise is not
+    # the plant's; Case 3's release starts after the optimal manoeuvre is at rest)
+    later = {c: replace(lim, case=c, settling={n: settling_times(ctx.result(c, n))
+                                               for n in get_case(c).controllers})
+             for c in (2, 3)}
     ratio_rows = []
-    for tag, L in (("paper's model", lim), ("rigid body, decoupled allocation", rb)):
+    for tag, L in (("Case 1, paper's model", lim), ("Case 1, rigid body, decoupled", rb),
+                   ("Case 2, paper's model", later[2]), ("Case 3, paper's model", later[3])):
         for n in L.settling:
             r = L.ratio[n]
-            ratio_rows.append([LABELS[n], tag] + [
+            ratio_rows.append([LABELS.get(n, n), tag] + [
                 "-" if k not in L.bounds else
                 (f"{L.settling[n][k]:.3f} s / {r[k]:.2f}" if r.get(k) is not None else "never")
                 for k in _KEYS])
@@ -113,7 +137,7 @@ def section_physics(ctx: ReportContext) -> Section:
                "below, the optimal lifts (bang-bang between 0 and the limit)."),
         Paragraph("Each controller's settling time and its ratio to the bound (1 = "
                   "time-optimal; 'all' is the latest channel against the joint bound):"),
-        Table(["controller", "model"] + [("all four" if k == "all" else
+        Table(["controller", "case, model"] + [("all four" if k == "all" else
                                           CHANNEL_LABELS[k][0]) for k in _KEYS], ratio_rows),
         Paragraph(
             "The paper's absolute altitude settling times ("
