@@ -223,3 +223,20 @@ def test_the_result_is_json_and_a_cached_solve_is_checked(tmp_path, monkeypatch)
     f.write_text(json.dumps(bad))
     e = mt.minimum_time(1, ["z"], settling=False)
     assert not e.cached and e.minimum_time == pytest.approx(b.minimum_time, rel=1e-9)
+
+
+def test_a_rotor_lag_slows_the_manoeuvre_and_keeps_its_rate_limit():
+    ideal = mt.minimum_time(1, ["z"], settling=False, mesh=COARSE, use_cache=False)
+    lag = mt.minimum_time(1, ["z"], settling=False, mesh=COARSE, use_cache=False,
+                          motor_tau=0.05, lift_rate_max=400.0)
+    a = lag.arrival
+    assert a.ok, a.message
+    assert lag.minimum_time > ideal.minimum_time
+    # the lifts are states: they start at the hover and move at most lift_rate_max
+    v = VehicleParams()
+    assert a.lifts[0] == pytest.approx(np.full(4, (v.vehicle_mass + v.load_mass) * v.g / 4),
+                                       rel=0.05)
+    L = a.states[:, 12:16]
+    rate = np.abs(np.diff(L, axis=0)) / np.diff(a.t)[:, None]
+    assert rate.max() <= 400.0 * (1 + 1e-6)
+    assert a.commands is not None and a.commands.min() >= 0 and a.commands.max() <= 60.0
