@@ -86,10 +86,15 @@ def _case1(res, time_claims=None) -> list[Claim]:
                      "holds" if ordered else "does not hold", fail))
     rise = {n: _m(res, n, "z").rise_time for n in names}
     fastest = min(rise, key=lambda n: rise[n] if rise[n] is not None else np.inf)
+    # nobody rising is no ranking (min() would have named the first controller fastest)
+    none_rise = all(v is None for v in rise.values())
     out.append(Claim(1, "Altitude: BP-ALADRC has the fastest tracking speed",
                      "rise time 10-90 %: " + ", ".join(f"{LABELS[n]} {_fmt(v)}"
                                                        for n, v in rise.items()),
-                     "holds" if fastest == "bp-aladrc" else "does not hold", fail))
+                     "not comparable" if none_rise else
+                     "holds" if fastest == "bp-aladrc" else "does not hold",
+                     "; ".join(x for x in ("no controller rises to 90 %" if none_rise else "",
+                                           fail) if x)))
     for ch, word in (("phi", "roll"), ("theta", "pitch")):
         os_ = {n: _m(res, n, ch).overshoot for n in names}
         others = [os_["dsadrc"], os_["ladrc"]]
