@@ -28,6 +28,7 @@ stay in the band (the largest excursion is reported).
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import math
@@ -51,7 +52,7 @@ from ..sim.references import Step
 from ..validation import RANGES, InputError, number
 
 __all__ = ["MinimumTime", "Manoeuvre", "minimum_time", "lift_for_time", "solve_manoeuvre",
-           "smallest_lift_max",
+           "smallest_lift_max", "solve_lock",
            "BAND", "ZERO_STEP_BAND", "ANGLE_LIMIT", "MESH", "MESH_TOLERANCE"]
 
 BAND = 0.02                     # the settling band, a fraction of each step (the metrics' own)
@@ -672,18 +673,40 @@ def solve_manoeuvre(pb: _Problem, guess: _Guess | None = None,
     from the cache. ``more_starts``: other initial guesses, each solved; the lowest time
     that passed its check is kept, with every start's time in ``starts``."""
     key = pb.key()
-    if use_cache and tuple(mesh) == MESH:
-        got = _cached(key)
-        if got is not None:
-            return got, True
-    m = _solve(pb, guess if guess is not None else _straight_guess(pb), mesh, warm=warm)
-    if more_starts:
-        tried = [m] + [_solve(pb, g, mesh) for g in more_starts]
-        good = [x for x in tried if x.ok] or tried
-        m = replace(min(good, key=lambda x: x.time), starts=tuple(x.time for x in tried))
-    if use_cache and tuple(mesh) == MESH and m.ok:
-        _store(key, m)
+    cached = use_cache and tuple(mesh) == MESH
+    with solve_lock(key if cached else None):
+        if cached:
+            got = _cached(key)
+            if got is not None:
+                return got, True
+        m = _solve(pb, guess if guess is not None else _straight_guess(pb), mesh, warm=warm)
+        if more_starts:
+            tried = [m] + [_solve(pb, g, mesh) for g in more_starts]
+            good = [x for x in tried if x.ok] or tried
+            m = replace(min(good, key=lambda x: x.time), starts=tuple(x.time for x in tried))
+        if cached and m.ok:
+            _store(key, m)
     return m, False
+
+
+@contextlib.contextmanager
+def solve_lock(key: str | None):
+    """Held while one process solves the problem ``key`` (``flock`` on a file beside the
+    cache entry, POSIX): another process asking for it waits, then reads the entry instead of
+    solving it again (a report and a test session's warm-up, two reports at once). None:
+    no lock."""
+    d = _cache_dir() if key is not None else None
+    if d is None:
+        yield
+        return
+    import fcntl
+    d.mkdir(parents=True, exist_ok=True)
+    fd = os.open(d / f"{key}.lock", os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o600)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)                    # closing releases the lock
 
 
 def minimum_time(case: int | str = 1, channels: Sequence[str] | str | None = None, *,

@@ -127,17 +127,19 @@ def pytest_collection_finish(session):
         [sys.executable, "-m", "quadadrc", "report", "--out", str(out / "report")],
         stdout=log, stderr=subprocess.STDOUT))
     # and the compiled libraries the compiled-path tests use, on the same second core: on a
-    # fresh machine (an empty compile cache) they cost the tests' core about 45 s otherwise
-    session.config._quadadrc_prewarm = subprocess.Popen(
-        [sys.executable, str(Path(__file__).with_name("prewarm_compiled.py"))],
+    # fresh machine (an empty compile cache) they cost the tests' core about 45 s otherwise;
+    # and the report's time-optimal solves, ahead of the report's physics section
+    session.config._quadadrc_prewarm = [subprocess.Popen(
+        [sys.executable, str(Path(__file__).with_name(script))],
         stdout=log, stderr=subprocess.STDOUT)
+        for script in ("prewarm_compiled.py", "prewarm_physics.py")]
 
 
 def pytest_sessionfinish(session, exitstatus):
     import shutil
-    warm = getattr(session.config, "_quadadrc_prewarm", None)
-    if warm is not None and warm.poll() is None:
-        warm.kill()
+    for warm in getattr(session.config, "_quadadrc_prewarm", ()):
+        if warm.poll() is None:
+            warm.kill()
     job = getattr(session.config, "_quadadrc_report", None)
     if job is not None:
         out, log, proc = job

@@ -124,9 +124,21 @@ def test_a_failed_solve_is_a_result_with_exit_1(capsys, monkeypatch):
     assert "NO" in out and "Maximum_Iterations_Exceeded" in err
 
 
-@pytest.mark.slow
-def test_claim_json_judges_the_papers_three_times(capsys):
+def test_claim_json_judges_the_papers_three_times(capsys, monkeypatch):
+    # The inverse question itself (three solves, about 25 s cold) is tested in
+    # tests/test_min_time.py and, end to end, in the report's physics section
+    # (tests/test_report.py); here a stand-in answers (more lift for a shorter time, never
+    # below the smallest allowed limit), so that what the command does with the answers is
+    # what is checked.
     from quadadrc.analysis.min_time import minimum_time
+    from quadadrc.analysis.studies import limits
+    asked = []
+
+    def fake_lift(time, case, channels, *, vehicle=None, use_cache=True):
+        asked.append((time, case, tuple(channels), vehicle.lift_max))
+        L = max(limits.mt.smallest_lift_max(vehicle), 60.0 + 100.0 * (1.138 - time))
+        return L, 4 * L / (vehicle.total_mass * vehicle.g)
+    monkeypatch.setattr(limits, "implied_lift", fake_lift)
     bound = minimum_time(1, ["z"]).settling_time_bound      # the altitude alone, 60 N
     assert main(["limits", "--claim", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
@@ -139,3 +151,6 @@ def test_claim_json_judges_the_papers_three_times(capsys):
     assert bp["verdict"] == "does not hold" and bp["lift_needed"] > 60.0
     assert bp["thrust_to_weight_needed"] > d["thrust_to_weight"]
     assert claims["ladrc"]["verdict"] == "not comparable"        # 2.3 s is above the bound
+    assert sorted(asked) == [(1.0, 1, ("z",), 60.0), (1.2, 1, ("z",), 60.0),
+                             (2.3, 1, ("z",), 60.0)]
+    assert bp["lift_needed"] == pytest.approx(60.0 + 100.0 * 0.138)

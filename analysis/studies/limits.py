@@ -89,9 +89,10 @@ class PhysicsLimits:
         return out
 
     def __repr__(self) -> str:
-        b = self.bounds.get("all") or next(iter(self.bounds.values()))
+        key = "all" if "all" in self.bounds else next(iter(self.bounds))
+        b = self.bounds[key].settling_time_bound
         return (f"PhysicsLimits(case {self.case}, {self.kinematics}: {len(self.bounds)} bounds, "
-                f"joint settling bound {b.settling_time_bound:.3f} s, "
+                f"settling bound ({key}) {b if b is None else round(b, 3)} s, "
                 f"{len(self.claims)} claims judged)")
 
     def as_dict(self) -> dict:
@@ -130,6 +131,11 @@ def implied_lift(time: float, case: int | str = 1, channels=("z",), *,
                                     sort_keys=True).encode()).hexdigest()[:24]
     d = mt._cache_dir()
     path = None if d is None or not use_cache else d / f"lift-{key}.json"
+    with mt.solve_lock(None if path is None else f"lift-{key}"):
+        return _implied_lift(time, case, channels, v, path)
+
+
+def _implied_lift(time, case, channels, v, path) -> tuple[float, float]:
     if path is not None and path.is_file():
         try:
             got = json.loads(path.read_text())
@@ -141,7 +147,7 @@ def implied_lift(time: float, case: int | str = 1, channels=("z",), *,
     L, tw = mt.lift_for_time(time, case, list(channels), which="settling", vehicle=v,
                              rel_tol=5e-3)
     if path is not None:
-        d.mkdir(parents=True, exist_ok=True)       # type: ignore[union-attr]
+        path.parent.mkdir(parents=True, exist_ok=True)
         write_atomic(path, json.dumps({"lift_N": L, "thrust_to_weight": tw}))
     return L, tw
 
@@ -229,7 +235,7 @@ def physics_limits(case: int | str = 1, *, kinematics: str = "paper",
                    controllers: tuple[str, ...] | None = None,
                    judge: bool = True, use_cache: bool = True,
                    runs: dict[str, SimResult] | None = None,
-                   workers: int = 1) -> PhysicsLimits:
+                   workers: int = 1, joint: bool = True) -> PhysicsLimits:
     """A case's time-optimal bounds, its controllers' settling times against them and the
     paper's timing claims judged.
 
@@ -257,6 +263,8 @@ def physics_limits(case: int | str = 1, *, kinematics: str = "paper",
     workers : int
         Processes for the independent solves (the bounds, then the claims' inverse
         questions); 1 solves them in this process.
+    joint : bool
+        Also the four channels together (``"all"``).
 
     Returns
     -------
@@ -274,7 +282,9 @@ def physics_limits(case: int | str = 1, *, kinematics: str = "paper",
     for ch in alone:
         if ch not in CHANNELS:
             raise InputError(f"alone: {ch!r} is not a channel; allowed: " + ", ".join(CHANNELS))
-    keys = (["z"] if judge else []) + list(alone) + ["all"]
+    keys = (["z"] if judge else []) + list(alone) + (["all"] if joint else [])
+    if not keys:
+        raise InputError("nothing to solve: give alone channels, judge or joint")
     keys = list(dict.fromkeys(keys))
     solved = _in_parallel(_bound_job, [(cs.number, None if k == "all" else [k], kinematics,
                                         use_cache) for k in keys], workers)

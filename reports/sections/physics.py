@@ -21,7 +21,7 @@ from ..builder import ReportContext
 from ..document import Figure, Paragraph, Section, Table
 from ..figures import CHANNEL_LABELS, plot_time_optimal
 
-__all__ = ["section_physics"]
+__all__ = ["section_physics", "section_calibration", "physics_solves"]
 
 _KEYS = ("z", "phi", "theta", "psi", "all")
 
@@ -34,24 +34,32 @@ def _s(v) -> str:
     return "never" if v is None or not math.isfinite(v) else f"{v:.3f}"
 
 
+def physics_solves(case: int = 1) -> list[tuple]:
+    """The time-optimal problems the section solves (``warm_cache``'s items), longest first:
+    the paper model's channels alone and together, the inverse question of each of the
+    paper's times, the rigid body's altitude alone."""
+    paper = VehicleParams().with_overrides(release=get_case(case).release)
+    return ([("bound", case, ["theta"], "paper"), ("bound", case, None, "paper"),
+             ("bound", case, ["psi"], "paper")]
+            + [("lift", t, case, paper) for t in sorted(PAPER_SETTLING_TIMES[case].values())]
+            + [("bound", case, ["phi"], "paper"), ("bound", case, ["z"], "paper"),
+               ("bound", case, ["z"], "rigid-body")])
+
+
 def section_physics(ctx: ReportContext) -> Section:
     d = "figures/physics"
     case = 1
     runs = {n: ctx.result(case, n) for n in ("bp-aladrc", "dsadrc", "ladrc")}
-    # every solve of the section at once on both cores, longest first (cold: about 60 s of
+    # every solve of the section at once on both cores, longest first (cold: about 45 s of
     # IPOPT; cached on disk after), then read from the cache below
-    paper = VehicleParams().with_overrides(release=get_case(case).release)
-    warm_cache([("bound", case, None, "rigid-body"), ("bound", case, ["theta"], "paper"),
-                ("bound", case, None, "paper"), ("bound", case, ["psi"], "paper")]
-               + [("lift", t, case, paper) for t in sorted(PAPER_SETTLING_TIMES[case].values())]
-               + [("bound", case, ["phi"], "paper"), ("bound", case, ["z"], "paper"),
-                  ("bound", case, ["z"], "rigid-body")], workers=2)
+    warm_cache(physics_solves(case), workers=2)
     lim = physics_limits(case, runs=runs)
     rb_runs = {n: ctx.result(case, n, "rigid-body", "decoupled", save=False)
                for n in ("bp-aladrc", "dsadrc", "ladrc")}
-    # the rigid body's altitude alone (the claims' bound) and its joint bound: 15 s of the
-    # section's 60 s cold; the attitude channels alone are the paper model's only
-    rb = physics_limits(case, kinematics="rigid-body", alone=("z",), judge=False, runs=rb_runs)
+    # the rigid body's altitude alone (the claims' bound, the same as the paper model's); its
+    # joint bound, 16 s of IPOPT cold, is left to `quadadrc limits --kinematics rigid-body`
+    rb = physics_limits(case, kinematics="rigid-body", alone=("z",), judge=False, runs=rb_runs,
+                        joint=False)
     ctx.cache["time_claims"] = {case: lim.claims}
     ctx.cache["physics_limits"] = {("paper", case): lim, ("rigid-body", case): rb}
     joint, z = lim.bounds["all"], lim.bounds["z"]
@@ -68,7 +76,7 @@ def section_physics(ctx: ReportContext) -> Section:
                      f"{max(b.arrival.residual, st.residual if st else 0):.1e}",
                      "yes" if b.ok else "NO: " + (b.arrival.message or
                                                    (st.message if st else ""))])
-    for key in ("z", "all"):
+    for key in [k for k in ("z", "all") if k in rb.bounds]:
         b = rb.bounds[key]
         rows.append([_name(key), "rigid body", _s(b.minimum_time), _s(b.settling_time_bound),
                      f"{b.arrival.mesh[-1][0]} / "
