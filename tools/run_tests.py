@@ -10,6 +10,7 @@ process's output is printed after the first's; the exit status is the first fail
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import tempfile
@@ -22,6 +23,10 @@ def main(argv: list[str]) -> int:
     library = [py, "-m", "pytest", "-q", "-m", "not cli or report", *argv]
     cli = [py, "-m", "pytest", "-q", "-m", "cli and not report", "-p", "no:cacheprovider",
            *argv]
+    # One thread per process: the two groups, the background report and its helpers already
+    # fill both cores, and threaded BLAS or OpenMP beside them only contends for them.
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
     t0 = time.monotonic()
     with tempfile.TemporaryFile("w+") as out:
         second = subprocess.Popen(cli, stdout=out, stderr=subprocess.STDOUT)

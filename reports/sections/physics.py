@@ -40,7 +40,7 @@ def physics_solves(case: int = 1) -> list[tuple]:
     paper's times, the rigid body's altitude alone."""
     paper = VehicleParams().with_overrides(release=get_case(case).release)
     return ([("bound", case, ["theta"], "paper"), ("bound", case, None, "paper"),
-             ("bound", case, ["psi"], "paper")]
+             ("bound", 3, None, "paper"), ("bound", case, ["psi"], "paper")]
             + [("lift", t, case, paper) for t in sorted(PAPER_SETTLING_TIMES[case].values())]
             + [("bound", case, ["phi"], "paper"), ("bound", case, ["z"], "paper"),
                ("bound", case, ["z"], "rigid-body")])
@@ -67,6 +67,16 @@ def section_physics(ctx: ReportContext) -> Section:
                       ctx.out.path(f"{d}/case1_time_optimal.png"),
                       "Case 1: the time-optimal manoeuvre (all four channels) and the "
                       "controllers (paper's model)")
+    # Case 2 against Case 1's bounds (its plant without the noise is Case 1's); Case 3 against
+    # its own joint bound only (solved with its release)
+    later = {c: replace(lim, case=c, settling={n: settling_times(ctx.result(c, n))
+                                               for n in get_case(c).controllers})
+             for c in (2, 3)}
+    # Case 3's joint bound solved with its release (the arrival is at rest before the
+    # release starts at 2 s, so its minimum time is Case 1's; the settling bound's second
+    # phase could reach past it)
+    c3 = mt.minimum_time(3)
+    later[3] = replace(later[3], bounds={"all": c3})
     rows = []
     for key in _KEYS:
         b = lim.bounds[key]
@@ -76,6 +86,13 @@ def section_physics(ctx: ReportContext) -> Section:
                      f"{max(b.arrival.residual, st.residual if st else 0):.1e}",
                      "yes" if b.ok else "NO: " + (b.arrival.message or
                                                    (st.message if st else ""))])
+    b3 = later[3].bounds["all"]
+    rows.append(["all four together", "paper, Case 3 (load release)", _s(b3.minimum_time),
+                 _s(b3.settling_time_bound),
+                 f"{b3.arrival.mesh[-1][0]} / "
+                 f"{b3.settling.mesh[-1][0] if b3.settling and b3.settling.mesh else '-'}",
+                 f"{max(b3.arrival.residual, b3.settling.residual if b3.settling else 0):.1e}",
+                 "yes" if b3.ok else "NO"])
     for key in [k for k in ("z", "all") if k in rb.bounds]:
         b = rb.bounds[key]
         rows.append([_name(key), "rigid body", _s(b.minimum_time), _s(b.settling_time_bound),
@@ -83,11 +100,6 @@ def section_physics(ctx: ReportContext) -> Section:
                      f"{b.settling.mesh[-1][0] if b.settling and b.settling.mesh else '-'}",
                      f"{max(b.arrival.residual, b.settling.residual if b.settling else 0):.1e}",
                      "yes" if b.ok else "NO"])
-    # Cases 2 and 3 against Case 1's bounds: the same plant and steps (Case 2's noise is not
-    # the plant's; Case 3's release starts after the optimal manoeuvre is at rest)
-    later = {c: replace(lim, case=c, settling={n: settling_times(ctx.result(c, n))
-                                               for n in get_case(c).controllers})
-             for c in (2, 3)}
     ratio_rows = []
     for tag, L in (("Case 1, paper's model", lim), ("Case 1, rigid body, decoupled", rb),
                    ("Case 2, paper's model", later[2]), ("Case 3, paper's model", later[3])):
@@ -123,10 +135,10 @@ def section_physics(ctx: ReportContext) -> Section:
             "interval) with CasADi's Opti and IPOPT, the mesh refined until the time changes "
             f"by less than {mt.MESH_TOLERANCE:.1%}; roll and pitch kept within "
             f"±{math.degrees(mt.ANGLE_LIMIT):g}°; each solution's lifts re-integrated by "
-            "CVODES (the residual below). Cases 2 and 3 have the same bounds: Case 2's plant "
-            "without its noise is Case 1's, and Case 3's release starts at 2 s, after "
-            f"the time-optimal manoeuvre has come to rest ({_s(joint.settling.t_rest)} s)."
-            if joint.settling is not None else ""),
+            "CVODES (the residual below). Case 2 has Case 1's bounds (its plant without the "
+            "noise is Case 1's); Case 3's release starts at 2 s, after the time-optimal "
+            f"arrival is at rest ({_s(joint.minimum_time)} s), so its minimum time is Case 1's "
+            "and its joint settling bound is solved with the release (the last row)."),
         Table(["target", "model", "minimum time [s]", "settling-time bound [s]",
                "intervals (arrival / settling)", "CVODES residual", "solved"], rows),
         Paragraph(
