@@ -133,6 +133,10 @@ def pytest_collection_finish(session):
         [sys.executable, str(Path(__file__).with_name(script))],
         stdout=log, stderr=subprocess.STDOUT)
         for script in ("prewarm_compiled.py", "prewarm_physics.py")]
+    # The report is the session's longest chain (about 4.5 minutes of one core, cold) and the
+    # tests that read it wait for it: the tests give way to it (a lower priority for this
+    # process and the command line's, tools/run_tests.py), and use what it leaves.
+    os.nice(5)
 
 
 def pytest_sessionfinish(session, exitstatus):

@@ -29,7 +29,10 @@ def main(argv: list[str]) -> int:
         os.environ.setdefault(var, "1")
     t0 = time.monotonic()
     with tempfile.TemporaryFile("w+") as out:
-        second = subprocess.Popen(cli, stdout=out, stderr=subprocess.STDOUT)
+        # below the background report's priority, as the library's tests put themselves
+        # (tests/conftest.py): the report is the longest chain
+        second = subprocess.Popen(cli, stdout=out, stderr=subprocess.STDOUT,
+                                  preexec_fn=lambda: os.nice(5))
         try:
             rc_library = subprocess.call(library)
         finally:
