@@ -69,7 +69,7 @@ T_MAX = 60.0                    # s, the longest manoeuvre searched
 CHECK_TOLERANCE = 1e-4          # the CVODES check's residual must be below this [m, rad, /s]
 _WARM = {"warm_start_init_point": "yes", "mu_init": 1e-6, "warm_start_bound_push": 1e-8,
          "warm_start_mult_bound_push": 1e-8, "bound_push": 1e-8, "bound_frac": 1e-8}
-_CACHE_VERSION = 2              # bump when the formulation changes: old cached solves go stale
+_CACHE_VERSION = 3              # bump when the formulation changes: old cached solves go stale
 
 
 @dataclass(frozen=True)
@@ -774,7 +774,7 @@ def minimum_time(case: int | str = 1, channels: Sequence[str] | str | None = Non
         # the arrival is a feasible settling manoeuvre (it enters the band, then comes to
         # rest inside): IPOPT from it takes 34 iterations where a controller's run takes 149
         # (Case 1, all four; with the warm-start options it would take 149 again)
-        g2 = _entry_guess(pb2, arrival) if arrival.ok else _controller_guess(pb2, cs, guess)
+        g2 = _far_edge_guess(pb2, arrival) if arrival.ok else _controller_guess(pb2, cs, guess)
         # Several channels together have local optima (Case 1 on the rigid body: 1.2388 s from
         # the arrival, 1.2200 s from a controller's run): both starts, the lower one kept,
         # and both times recorded (``starts``).
@@ -821,6 +821,22 @@ def _inverse_direct(pb: _Problem, time: float, guess: _Guess, mesh: tuple[int, .
     # (the iterate's U are fractions of the limit solved for: the same on that vehicle)
     m = _finish(at, res, [(res["X1"].shape[1] - 1, time)], 0, mesh)
     return L, m
+
+
+def _far_edge_guess(pb: _Problem, arrival: Manoeuvre) -> _Guess:
+    """The settling problem's guess: the time-optimal arrival at rest at the far edge of each
+    listed channel's band (the shape of the optimal settling: enter the band at speed, stop
+    at its far edge; exact for one channel alone), split where it enters the band. From the
+    arrival at the target itself IPOPT took 260-290 iterations for the altitude alone at
+    80 N; from this one, about 20 (one more small solve)."""
+    step = pb.target - np.asarray(pb.x0)[list(dyn.OUTPUT_INDEX)]
+    far = pb.target.copy()
+    for i in pb.listed:
+        far[i] += np.sign(step[i]) * pb.band[i] * (1 - 1e-3) if step[i] != 0 else 0.0
+    top = replace(pb, target=far, kind="minimum-time")
+    g = _guess_of(arrival, pb.vehicle.lift_max)
+    m = _solve(top, g, MESH[:1], warm=False)
+    return _entry_guess(pb, m if m.ok or m.status.startswith("Solve") else arrival)
 
 
 def _entry_guess(pb: _Problem, arrival: Manoeuvre) -> _Guess:
