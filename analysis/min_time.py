@@ -35,11 +35,12 @@ import math
 import os
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import casadi as ca
 import numpy as np
 
+from ..controllers import CONTROLLERS
 from ..files import read_json
 from ..model import dynamics as dyn
 from ..model.params import VehicleParams
@@ -69,7 +70,7 @@ T_MAX = 60.0                    # s, the longest manoeuvre searched
 CHECK_TOLERANCE = 1e-4          # the CVODES check's residual must be below this [m, rad, /s]
 _WARM = {"warm_start_init_point": "yes", "mu_init": 1e-6, "warm_start_bound_push": 1e-8,
          "warm_start_mult_bound_push": 1e-8, "bound_push": 1e-8, "bound_frac": 1e-8}
-_CACHE_VERSION = 3              # bump when the formulation changes: old cached solves go stale
+_CACHE_VERSION = 4              # bump when the formulation changes: old cached solves go stale
 
 
 @dataclass(frozen=True)
@@ -102,6 +103,7 @@ class Manoeuvre:
     commands: np.ndarray | None = None
     message: str = ""
     starts: tuple[float, ...] = ()          # the time from each initial guess, when several
+    converged: bool = True                  # the last two meshes within MESH_TOLERANCE
 
     def __repr__(self) -> str:
         flag = "" if self.ok else f", FAILED: {self.message or self.status}"
@@ -114,7 +116,7 @@ class Manoeuvre:
                "mesh": [{"intervals": n, "time_s": t} for n, t in self.mesh],
                "iterations": self.iterations, "t_rest_s": self.t_rest,
                "message": self.message, "state_names": list(self.state_names),
-               "starts_s": list(self.starts),
+               "starts_s": list(self.starts), "converged": self.converged,
                "t_s": self.t.tolist(), "states": self.states.tolist(),
                "lifts_N": self.lifts.tolist()}
         if self.commands is not None:
@@ -135,7 +137,8 @@ class Manoeuvre:
                    t_rest=None if d["t_rest_s"] is None else float(d["t_rest_s"]),
                    commands=None if cmd is None else np.asarray(cmd, float),
                    message=str(d.get("message", "")),
-                   starts=tuple(float(x) for x in d.get("starts_s", ())))
+                   starts=tuple(float(x) for x in d.get("starts_s", ())),
+                   converged=bool(d.get("converged", True)))
 
 
 @dataclass(frozen=True)
@@ -526,7 +529,8 @@ def _finish(pb: _Problem, res: dict, history: list, iters: int,
                      residual=float(residual), excursion=float(excursion),
                      mesh=tuple(history),
                      iterations=iters,
-                     t_rest=float(t[-1]) if settling else None, commands=commands, message=msg)
+                     t_rest=float(t[-1]) if settling else None, commands=commands, message=msg,
+                     converged=bool(converged))
 
 
 # -- the initial guess -----------------------------------------------------------------------
@@ -617,6 +621,9 @@ def _store(key: str, m: Manoeuvre) -> None:
 def _vehicle(case: CaseStudy, vehicle, lift_max, load_mass, motor_tau, kinematics,
              lift_rate_max) -> VehicleParams:
     base = as_vehicle(vehicle)
+    if base.payload != "rigid":
+        raise InputError(f"payload = {base.payload!r}: the time-optimal bounds are the rigid "
+                         "vehicle's (the cable is not modelled here); allowed: 'rigid'")
     kw: dict[str, Any] = {"release": case.release}
     for name, val in (("lift_max", lift_max), ("load_mass", load_mass),
                       ("motor_tau", motor_tau), ("kinematics", kinematics),
@@ -665,13 +672,15 @@ def _problem(case: CaseStudy, v: VehicleParams, channels: tuple[str, ...], kind:
     return _Problem(vehicle=v, x0=x0, listed=listed, target=target, band=band, kind=kind)
 
 
-def solve_manoeuvre(pb: _Problem, guess: _Guess | None = None,
+def solve_manoeuvre(pb: _Problem, guess: _Guess | Callable[[], _Guess] | None = None,
                     mesh: Sequence[int] = MESH, use_cache: bool = True,
                     warm: bool = False,
-                    more_starts: Sequence[_Guess] = ()) -> tuple[Manoeuvre, bool]:
+                    more_starts: Sequence[_Guess] | Callable[[], Sequence[_Guess]] = ()
+                    ) -> tuple[Manoeuvre, bool]:
     """Solve one problem (cached on disk under its hash): the manoeuvre and whether it came
     from the cache. ``more_starts``: other initial guesses, each solved; the lowest time
-    that passed its check is kept, with every start's time in ``starts``."""
+    that passed its check is kept, with every start's time in ``starts``. Either may be a
+    function building them, called on a cache miss only."""
     key = pb.key()
     cached = use_cache and tuple(mesh) == MESH
     with solve_lock(key if cached else None):
@@ -679,9 +688,11 @@ def solve_manoeuvre(pb: _Problem, guess: _Guess | None = None,
             got = _cached(key)
             if got is not None:
                 return got, True
-        m = _solve(pb, guess if guess is not None else _straight_guess(pb), mesh, warm=warm)
-        if more_starts:
-            tried = [m] + [_solve(pb, g, mesh) for g in more_starts]
+        g0 = guess() if callable(guess) else guess
+        m = _solve(pb, g0 if g0 is not None else _straight_guess(pb), mesh, warm=warm)
+        starts = more_starts() if callable(more_starts) else more_starts
+        if starts:
+            tried = [m] + [_solve(pb, g, mesh) for g in starts]
             good = [x for x in tried if x.ok] or tried
             m = replace(min(good, key=lambda x: x.time), starts=tuple(x.time for x in tried))
         if cached and m.ok:
@@ -766,19 +777,27 @@ def minimum_time(case: int | str = 1, channels: Sequence[str] | str | None = Non
         raise InputError("mesh: each entry is a number of intervals in [4, 2000]")
     v = _vehicle(cs, vehicle, lift_max, load_mass, motor_tau, kinematics, lift_rate_max)
     pb = _problem(cs, v, chans, "minimum-time")
-    g = _controller_guess(pb, cs, guess)
-    arrival, c1 = solve_manoeuvre(pb, g, mesh, use_cache)
+    if guess not in CONTROLLERS:
+        raise InputError(f"guess = {guess!r} is not a controller; allowed: "
+                         + ", ".join(CONTROLLERS))
+    # the guesses are built on a cache miss only (each costs a run, the settling one a solve)
+    arrival, c1 = solve_manoeuvre(pb, lambda: _controller_guess(pb, cs, guess), mesh,
+                                  use_cache)
     st, c2 = None, True
     if settling:
         pb2 = replace(pb, kind="settling")
         # the arrival is a feasible settling manoeuvre (it enters the band, then comes to
         # rest inside): IPOPT from it takes 34 iterations where a controller's run takes 149
         # (Case 1, all four; with the warm-start options it would take 149 again)
-        g2 = _far_edge_guess(pb2, arrival) if arrival.ok else _controller_guess(pb2, cs, guess)
+        def g2() -> _Guess:
+            return (_far_edge_guess(pb2, arrival) if arrival.ok
+                    else _controller_guess(pb2, cs, guess))
+
         # Several channels together have local optima (Case 1 on the rigid body: 1.2388 s from
         # the arrival, 1.2200 s from a controller's run): both starts, the lower one kept,
         # and both times recorded (``starts``).
-        others = [_controller_guess(pb2, cs, guess)] if len(chans) > 1 and arrival.ok else []
+        def others() -> list[_Guess]:
+            return [_controller_guess(pb2, cs, guess)] if len(chans) > 1 and arrival.ok else []
         st, c2 = solve_manoeuvre(pb2, g2, mesh, use_cache, more_starts=others)
     mass = dyn.current_mass(0.0, v)
     return MinimumTime(case=cs.number, channels=chans, kinematics=v.kinematics,
@@ -893,7 +912,8 @@ def lift_for_time(time: float, case: int | str = 1, channels=None, *,
     on one finer mesh. The two are independent paths to one number (tested).
 
     Returns ``(lift_max, thrust_to_weight)`` (at the case's take-off mass); both ``inf``
-    when even the largest allowed limit is not enough (the braking is gravity's: some times
+    when even the largest allowed limit is not enough; ``RuntimeError`` when a forward solve
+    the answer depends on fails (the braking is gravity's: some times
     are out of reach for any lift). ``lift_range`` [N] narrows the search (the answer is its
     low end when that is enough already).
     """
@@ -925,7 +945,9 @@ def lift_for_time(time: float, case: int | str = 1, channels=None, *,
         if res.ok or res.status in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
             prev.append(res)
             return res.time
-        return math.inf
+        # a failed solve says nothing about the limit: never read as "not enough"
+        raise RuntimeError(f"the forward bound at lift_max = {L:.4g} N did not solve "
+                           f"({res.message or res.status}); the inverse question has no answer")
 
     def ttw(L: float) -> float:
         return 4 * L / (mass * base.g)
@@ -939,14 +961,12 @@ def lift_for_time(time: float, case: int | str = 1, channels=None, *,
     direct = None if method == "bisection" else _inverse_direct(
         pb0, time, _controller_guess(pb0, cs, guess), tuple(mesh), (lo, hi))
     fine = tuple(mesh) + (2 * mesh[-1],)
-    if method == "bisection":
-        pass
-    elif direct is None:
+    if method == "direct" and direct is None:
         # infeasible as IPOPT sees it: the largest limit decides (gravity brakes: some
         # times are out of reach for any lift)
         if bound(hi) > time:
             return math.inf, math.inf
-    else:
+    elif direct is not None:
         # enough: its lifts reach the target in time (CVODES); the least: a limit 2 rel_tol
         # lower is not enough (the forward bound there, warm-started from the manoeuvre)
         L, m = direct

@@ -179,6 +179,8 @@ def test_gravity_is_the_braking_limit_some_times_are_out_of_reach():
     ({"mesh": "40"}, "mesh"),
     ({"settling": "yes"}, "settling"),
     ({"case": 9}, "case"),
+    ({"guess": "pid"}, "guess"),
+    ({"vehicle": VehicleParams(payload="suspended")}, "payload"),     # not the OCP's plant
 ])
 def test_bad_input_is_one_line_naming_the_parameter(kw, needle):
     kw = {"case": 1} | kw

@@ -19,6 +19,8 @@ import time
 
 def main(argv: list[str]) -> int:
     py = sys.executable
+    if "-m" in argv:                 # the caller's own marker expression: one process, as asked
+        return subprocess.call([py, "-m", "pytest", "-q", *argv])
     # The report's tests stay with the process that builds the report (one build).
     library = [py, "-m", "pytest", "-q", "-m", "not cli or report", *argv]
     cli = [py, "-m", "pytest", "-q", "-m", "cli and not report", "-p", "no:cacheprovider",

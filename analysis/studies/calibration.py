@@ -581,8 +581,8 @@ def calibrate(controller: str, target: float | None = None, channel: str = "z", 
     default_t = _default_tuning(controller, channel)
     b0 = float(default_t.b0)
     # the altitude's time-optimal settling bound (analysis/min_time.py, cached on disk)
-    bound = (minimum_time(CASE, ["z"], vehicle=loop.vehicle).settling_time_bound
-             if channel == "z" else None)
+    physics = minimum_time(CASE, ["z"], vehicle=loop.vehicle) if channel == "z" else None
+    bound = physics.settling_time_bound if physics is not None and physics.ok else None
     runs = {"n": 0}
 
     def evaluate(w0: float, wc: float, compiled: bool = compiled) -> Sample:

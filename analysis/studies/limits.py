@@ -84,7 +84,7 @@ class PhysicsLimits:
             out[name] = {}
             for key, ts in per.items():
                 b = self.bounds.get(key)
-                bt = None if b is None else b.settling_time_bound
+                bt = None if b is None or not b.ok else b.settling_time_bound
                 out[name][key] = None if ts is None or not bt else ts / bt
         return out
 
@@ -162,18 +162,31 @@ def judge_time_claims(case: int, z_bound: mt.MinimumTime, *, use_cache: bool = T
     if not claims or bound is None or not z_bound.ok:
         return ()
     out = []
+    if z_bound.channels != ("z",):
+        raise InputError(f"z_bound is the bound of {'+'.join(z_bound.channels)}: the paper's "
+                         "times are the altitude's; give minimum_time(case, ['z'])")
     lifts = _in_parallel(_lift_job, [(t, case, z_bound.vehicle, use_cache)
                                      for t in claims.values()], workers)
+    assert z_bound.settling is not None
+    converged = z_bound.settling.converged
     for (name, claimed), (L, tw) in zip(claims.items(), lifts, strict=True):
         floor = mt.smallest_lift_max(z_bound.vehicle)
-        if math.isinf(L):
+        if isinstance(L, str):                    # the inverse question failed: its reason
+            need, L, tw = L, math.nan, math.nan
+        elif math.isinf(L):
             need = "no lift limit is enough (the braking is gravity's)"
         elif L <= floor * (1 + 1e-5):
             need = (f"any lift limit the vehicle allows reaches it (the smallest, {floor:.2f} N "
                     "per rotor, the hover lift at its largest load)")
         else:
             need = f"it needs at least {L:.1f} N per rotor (thrust-to-weight {tw:.2f})"
-        if claimed < bound:
+        if math.isnan(L):
+            verdict = "not comparable"
+            reason = f"the inverse question did not solve ({need})"
+        elif not converged:
+            verdict = "not comparable"
+            reason = (f"the bound {bound:.3f} s did not converge on the meshes tried; {need}")
+        elif claimed < bound * (1 - mt.MESH_TOLERANCE):   # below it beyond the mesh's error
             verdict = "does not hold"
             reason = (f"{claimed:g} s is below the time-optimal bound {bound:.3f} s of this "
                       f"vehicle ({z_bound.lift_max:g} N per rotor): {need}")
@@ -194,9 +207,13 @@ def _bound_job(args) -> mt.MinimumTime:
     return mt.minimum_time(case, channels, kinematics=kinematics, use_cache=use_cache)
 
 
-def _lift_job(args) -> tuple[float, float]:
+def _lift_job(args) -> tuple[float | str, float]:
+    """implied_lift, or (the reason, nan) when a solve it needs failed."""
     time, case, vehicle, use_cache = args
-    return implied_lift(time, case, ("z",), vehicle=vehicle, use_cache=use_cache)
+    try:
+        return implied_lift(time, case, ("z",), vehicle=vehicle, use_cache=use_cache)
+    except RuntimeError as exc:
+        return str(exc), math.nan
 
 
 def _in_parallel(job, items: list, workers: int) -> list:

@@ -82,21 +82,22 @@ def section_physics(ctx: ReportContext) -> Section:
         b = lim.bounds[key]
         st = b.settling
         rows.append([_name(key), "paper", _s(b.minimum_time), _s(b.settling_time_bound),
-                     f"{b.arrival.mesh[-1][0]} / {st.mesh[-1][0] if st and st.mesh else '-'}",
+                     f"{b.arrival.mesh[-1][0] if b.arrival.mesh else '-'} / "
+                     f"{st.mesh[-1][0] if st and st.mesh else '-'}",
                      f"{max(b.arrival.residual, st.residual if st else 0):.1e}",
                      "yes" if b.ok else "NO: " + (b.arrival.message or
                                                    (st.message if st else ""))])
     b3 = later[3].bounds["all"]
     rows.append(["all four together", "paper, Case 3 (load release)", _s(b3.minimum_time),
                  _s(b3.settling_time_bound),
-                 f"{b3.arrival.mesh[-1][0]} / "
+                 f"{b3.arrival.mesh[-1][0] if b3.arrival.mesh else '-'} / "
                  f"{b3.settling.mesh[-1][0] if b3.settling and b3.settling.mesh else '-'}",
                  f"{max(b3.arrival.residual, b3.settling.residual if b3.settling else 0):.1e}",
                  "yes" if b3.ok else "NO"])
     for key in [k for k in ("z", "all") if k in rb.bounds]:
         b = rb.bounds[key]
         rows.append([_name(key), "rigid body", _s(b.minimum_time), _s(b.settling_time_bound),
-                     f"{b.arrival.mesh[-1][0]} / "
+                     f"{b.arrival.mesh[-1][0] if b.arrival.mesh else '-'} / "
                      f"{b.settling.mesh[-1][0] if b.settling and b.settling.mesh else '-'}",
                      f"{max(b.arrival.residual, b.settling.residual if b.settling else 0):.1e}",
                      "yes" if b.ok else "NO"])
