@@ -88,8 +88,9 @@ def test_symmetric_double_integrator_is_two_root_h_over_a():
 
 @pytest.fixture(scope="module")
 def z_alone():
-    """Case 1's altitude alone, both problems, on two meshes (0.5 % is what is asked)."""
-    return mt.minimum_time(1, ["z"], mesh=COARSE, use_cache=False)
+    """Case 1's altitude alone, both problems, as the report solves it (the solve cache is
+    shared: in a test session the report's warm-up has usually solved it already)."""
+    return mt.minimum_time(1, ["z"])
 
 
 def test_altitude_with_gravity_and_drag_matches_the_closed_form_per_arc(z_alone):
@@ -108,9 +109,9 @@ def test_altitude_with_gravity_and_drag_matches_the_closed_form_per_arc(z_alone)
     assert r.settling.excursion < 0.05
 
 
-def test_the_joint_case1_manoeuvre_takes_longer_than_the_altitude_alone():
-    z = mt.minimum_time(1, ["z"], settling=False, mesh=COARSE, use_cache=False)
-    both = mt.minimum_time(1, settling=False, mesh=COARSE, use_cache=False)
+def test_the_joint_case1_manoeuvre_takes_longer_than_the_altitude_alone(z_alone):
+    z = z_alone
+    both = mt.minimum_time(1)                   # as the report solves it (cache shared)
     assert both.arrival.ok and z.arrival.ok
     assert both.minimum_time > z.minimum_time * 1.02
     # the target is reached: the final state's outputs at the references, at rest
@@ -227,8 +228,8 @@ def test_the_result_is_json_and_a_cached_solve_is_checked(tmp_path, monkeypatch)
     assert not e.cached and e.minimum_time == pytest.approx(b.minimum_time, rel=1e-9)
 
 
-def test_a_rotor_lag_slows_the_manoeuvre_and_keeps_its_rate_limit():
-    ideal = mt.minimum_time(1, ["z"], settling=False, mesh=COARSE, use_cache=False)
+def test_a_rotor_lag_slows_the_manoeuvre_and_keeps_its_rate_limit(z_alone):
+    ideal = z_alone
     lag = mt.minimum_time(1, ["z"], settling=False, mesh=COARSE, use_cache=False,
                           motor_tau=0.05, lift_rate_max=400.0)
     a = lag.arrival
