@@ -128,9 +128,9 @@ def section_physics(ctx: ReportContext) -> Section:
             "lift limits, so the paper's absolute times can be judged without its gains. The "
             "plant alone (the same CasADi model the closed loop uses), each rotor's lift in "
             f"[0, {z.lift_max:g}] N, from Case 1's start (rest, {z.mass:g} kg, "
-            f"thrust-to-weight {z.thrust_to_weight:.2f}): the **minimum time** brings the "
+            f"thrust-to-weight {z.thrust_to_weight:.2f}): the minimum time brings the "
             "listed channels to their references at rest (the others back where they started, "
-            "at rest; x, y free), the **settling-time bound** is the earliest time after "
+            "at rest; x, y free), the settling-time bound is the earliest time after "
             f"which they can stay within {mt.BAND:.0%} of their steps until at rest inside "
             "the band. Direct multiple shooting (piecewise-constant lifts, RK4 inside each "
             "interval) with CasADi's Opti and IPOPT, the mesh refined until the time changes "
@@ -214,7 +214,8 @@ def section_calibration(ctx: ReportContext) -> Section:
             f"The claims graded again on {under.n_combinations} combinations of members (each "
             "controller's nearest its default tuning and the set's extremes; BP-ALADRC's best "
             "point where its set is empty): "
-            + (f"{len(under.changed)} verdicts change with the nearest members" if changed
+            + (f"{len(changed)} verdict{'s' if len(changed) > 1 else ''} "
+               f"change{'' if len(changed) > 1 else 's'} with the nearest members" if changed
                else "no verdict changes")
             + ". " + " ".join(under.conclusions)),
     ]
