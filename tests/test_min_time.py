@@ -24,6 +24,9 @@ from quadadrc.model.params import VehicleParams
 from quadadrc.sim.api import simulate
 from quadadrc.validation import InputError
 
+# Each IPOPT solve takes 0.5-5 s: the module is "slow" (make test-fast leaves it out).
+pytestmark = pytest.mark.slow
+
 H = 6.0          # Case 1's altitude step [m]
 COARSE = (40, 80)
 
@@ -153,7 +156,6 @@ def test_the_inverse_question_recovers_the_lift_limit():
     assert tw == pytest.approx(4 * L / ((v.vehicle_mass + v.load_mass) * v.g), rel=1e-12)
 
 
-@pytest.mark.slow
 def test_the_direct_inverse_and_the_bisection_agree():
     # two independent paths: one NLP minimising the limit at a fixed time, and a bracket over
     # the forward bound (the altitude's arrival at rest by 1.25 s: 1.346 s at 60 N)
