@@ -53,15 +53,17 @@ from ...controllers import CHANNELS, CONTROLLERS, ChannelTuning
 from ...sim.api import prepare
 from ...sim.metrics import step_metrics
 from ...validation import RANGES, InputError, integer, number
+from ..min_time import BAND as MT_BAND
 from ..min_time import minimum_time
 from .claims import LABELS, Claim, claims_for_case
+from .limits import PAPER_SETTLING_TIMES
 
 __all__ = ["PAPER_SETTLING", "DEFAULT_BOUNDS", "CASE1_CONTROLLERS", "Sample", "Calibration",
            "ClaimsUnder", "settling_time", "calibrate",
            "claims_under"]
 
 # The paper's Case-1 altitude settling times [s] (Section 6, Case Study 1): the default targets.
-PAPER_SETTLING = {"bp-aladrc": 1.0, "dsadrc": 1.2, "ladrc": 2.3}
+PAPER_SETTLING = PAPER_SETTLING_TIMES[1]      # the paper's Case-1 altitude times [s]
 CASE1_CONTROLLERS = ("bp-aladrc", "dsadrc", "ladrc")
 # The default search box [rad/s], inside the allowed ranges (validation.RANGES, [1e-3, 1e3]):
 # below 0.3 rad/s a tracking double pole -wc needs 5.8 / wc > 19 s to settle in 2 % (the
@@ -71,7 +73,7 @@ CASE1_CONTROLLERS = ("bp-aladrc", "dsadrc", "ladrc")
 DEFAULT_BOUNDS = {"w0": (0.3, 1000.0), "wc": (0.3, 1000.0)}
 CASE = 1
 HORIZON = 10.0              # s, Case 1's run (sim.cases.CASES[1].t_final)
-BAND = 0.02                 # the settling band, a fraction of the step (claims.py's)
+BAND = MT_BAND              # the settling band, a fraction of the step (the bounds' own)
 
 
 @dataclass(frozen=True)

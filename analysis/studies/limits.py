@@ -25,6 +25,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from dataclasses import fields as dc_fields
 
+from ...files import read_text
 from ...model.dynamics import CHANNELS
 from ...model.params import VehicleParams
 from ...outdir import write_atomic
@@ -138,11 +139,12 @@ def implied_lift(time: float, case: int | str = 1, channels=("z",), *,
 def _implied_lift(time, case, channels, v, path) -> tuple[float, float]:
     if path is not None and path.is_file():
         try:
-            got = json.loads(path.read_text())
+            # the safe reader refuses Infinity, which an unreachable time stores
+            got = json.loads(read_text(path, "a cached inverse answer", 10_000))
             L, tw = float(got["lift_N"]), float(got["thrust_to_weight"])
             if (math.isinf(L) and math.isinf(tw)) or (L > 0 and tw > 0):
                 return L, tw
-        except (ValueError, KeyError, TypeError, OSError):
+        except (InputError, ValueError, KeyError, TypeError, OSError):
             pass                                    # unreadable: computed again
     L, tw = mt.lift_for_time(time, case, list(channels), which="settling", vehicle=v,
                              rel_tol=5e-3)
