@@ -6,13 +6,16 @@
 #              (tools/typecheck.py: a non-editable install into build/typecheck, since mypy
 #              cannot follow the editable install's package-dir mapping), the layer order
 #              (tests/test_layers.py). Zero findings; .ci/run runs it before make test.
+# make docs:   the Sphinx site in out/docs/ (tools/build_docs.py): offline (MathJax from the
+#              site, tools/check_offline.py over the result), warnings as errors, the gallery's
+#              examples run; .ci/run runs it after make test.
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 OUT    ?= out/report
 STAMP  := $(VENV)/.installed
 
-.PHONY: report test test-fast check bench install clean
+.PHONY: report test test-fast check docs bench install clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -46,6 +49,15 @@ check: $(CHECK_STAMP)
 	$(BIN)/python tools/typecheck.py
 	$(BIN)/python -m pytest -q -p no:cacheprovider tests/test_layers.py
 
+DOCS_STAMP := $(VENV)/.installed-docs
+
+$(DOCS_STAMP): $(STAMP)
+	$(BIN)/python -m pip install --quiet -e ".[test,docs]"
+	touch $(DOCS_STAMP)
+
+docs: $(DOCS_STAMP)
+	$(BIN)/python tools/build_docs.py
+
 bench: $(STAMP)
 	mkdir -p out
 	$(BIN)/python -m pip install --quiet -e ".[test,bench]"
@@ -56,3 +68,4 @@ bench: $(STAMP)
 
 clean:
 	rm -rf $(VENV) out build *.egg-info .pytest_cache
+	rm -rf docs/generated docs/auto_examples docs/sg_execution_times.rst

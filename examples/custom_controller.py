@@ -1,10 +1,14 @@
-"""A user's own controller in one file, and every capability of the toolkit run on it.
+"""
+Writing your own controller
+===========================
 
-The controller: a PID per channel (z, phi, theta, psi) with the derivative taken on a
-first-order filtered measurement and reference feed-forward, tuned by pole placement on the
-channel's double integrator y'' = b0 u: the characteristic polynomial
-(s + wc)^3 = s^3 + 3 wc s^2 + 3 wc^2 s + wc^3 gives kd = 3 wc, kp = 3 wc^2, ki = wc^3. Altitude
-adds gravity; the tilt compensation and the Eq.-12 allocation are the toolkit's.
+A user's own controller in one file, and every capability of the toolkit run on it.
+
+The controller: a PID per channel (z, φ, θ, ψ) with the derivative taken on a first-order
+filtered measurement and reference feed-forward, tuned by pole placement on the channel's
+double integrator y'' = b0 u: the characteristic polynomial
+(s + wc)³ = s³ + 3 wc s² + 3 wc² s + wc³ gives kd = 3 wc, kp = 3 wc², ki = wc³. Altitude adds
+gravity; the tilt compensation and the Eq.-12 allocation are the toolkit's.
 
 It implements the controller interface (``quadadrc.controllers.Controller``) directly, not by
 inheriting LADRC: a frozen parameter dataclass (whose numbers become parameters of the graph
@@ -13,10 +17,15 @@ the toolkit builds once), ``state_names``, ``initial_state``, ``law``, ``describ
 discretisation and the decoupled allocation refuse it with a message naming what is missing.
 
 Run it (``python examples/custom_controller.py [--out DIR]``): Case 1 in continuous time and
-sampled at 100 Hz, the linearisation at hover with the loops' margins, a small campaign over the
-load, and the generated C of its discrete step. From the CLI::
+sampled at 100 Hz, the linearisation at hover with the loops' margins, a small campaign over
+the load, and the generated C of its discrete step. The same file is what the command line
+imports::
 
     quadadrc simulate --import examples/custom_controller.py --controller pid --out out
+
+Imported (``--import``, a campaign's ``import``), the file defines and registers the
+controller and nothing more: everything that runs it sits under
+``if __name__ == "__main__":``.
 """
 
 from __future__ import annotations
@@ -33,6 +42,13 @@ import quadadrc
 from quadadrc.controllers import CHANNELS, ControlLaw, ControllerInputs
 from quadadrc.model.params import VehicleParams, check_range
 
+# %%
+# The parameters
+# --------------
+# One frozen dataclass per channel and one for the controller. Every number in them becomes
+# a parameter of the CasADi graph the toolkit builds once per structure, so a campaign over
+# ``wc`` or the load costs no rebuild. ``check_range`` refuses a bad value with a message
+# naming the field.
 
 @dataclass(frozen=True)
 class PIDGains:
@@ -79,6 +95,15 @@ class PIDParams:
         check_range("windup_tau", self.windup_tau, 0.0, 10.0, lo_open=True)
         check_range("mass", self.mass, 0.0, None, lo_open=True)
 
+
+# %%
+# The controller
+# --------------
+# ``law`` receives CasADi symbols (time, the controller's own states ``xc``, the measured
+# outputs ``y`` and the references with their two derivatives) and returns a ``ControlLaw``:
+# the virtual control per channel, the mass converting the altitude command into lift, the
+# state derivative given the control the rotors really applied (for the anti-windup), and
+# the rate estimates.
 
 class PID:
     """PID with a filtered derivative on every channel.
@@ -153,60 +178,122 @@ class PID:
         return {"name": self.name} | asdict(self.params)
 
 
+# %%
+# Registering it
+# --------------
+# After ``register_controller`` the name works wherever a built-in does: ``simulate``,
+# ``linearize``, ``campaign``, the command line (with ``--import``).
+
 quadadrc.register_controller("pid", PID)
 
+# %%
+# Case 1 in continuous time
+# -------------------------
+# The object and the registered name give the same run.
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--out", default=None, help="folder for the generated C (default: temporary)")
-    a = ap.parse_args()
+if __name__ == "__main__":
+    import matplotlib.pyplot as plt  # to run the example, not to import the file
+
+    ap = argparse.ArgumentParser(description="A user's PID controller through the toolkit")
+    ap.add_argument("--out", type=Path, default=None,
+                    help="folder for the generated C and the figures (default: temporary)")
+    args, _ = ap.parse_known_args()
+    _tmp = tempfile.TemporaryDirectory()
+    out = args.out or Path(_tmp.name)
+    out.mkdir(parents=True, exist_ok=True)
+    try:
+        HERE = Path(__file__).resolve().parent
+    except NameError:          # sphinx-gallery runs it without __file__, in its folder
+        HERE = Path.cwd()
+
     pid = quadadrc.controller("pid")
-
-    print("1. Case 1 in continuous time (the object and the registered name alike)")
     r = quadadrc.simulate(1, pid)
     assert r.ok and quadadrc.simulate(1, "pid").metrics == r.metrics
     for ch in CHANNELS:
         m = r.metrics[ch]
-        print(f"   {ch:<6} settling {m['settling_time']:.2f} s, overshoot {m['overshoot']:.1f} %")
+        print(f"{ch:<6} settling {m['settling_time']:.2f} s, overshoot {m['overshoot']:.1f} %")
+    assert abs(r["z"][-1] - 6.0) < 0.02 * 6.0        # the altitude ends in its 2 % band
 
-    print("2. sampled at 100 Hz (forward Euler of its states)")
-    rs = quadadrc.simulate(1, pid, ts=0.01)
-    print(f"   status {rs.status}, altitude settles in {rs.metrics['z']['settling_time']:.2f} s")
-    try:
-        quadadrc.simulate(1, pid, ts=0.01, discretization="zoh", t_final=1.0)
-    except ValueError as exc:
-        print(f"   zoh refused: {exc}")
+    ladrc = quadadrc.simulate(1, "ladrc")
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True, layout="constrained")
+    for ax, ch, unit, k in ((axes[0], "z", "m", 1.0), (axes[1], "phi", "deg", 180 / np.pi)):
+        ax.plot(r.t, k * r[ch], label="pid (this file)")
+        ax.plot(ladrc.t, k * ladrc[ch], label="ladrc")
+        ax.plot(r.t, k * r[f"{ch}_ref"], "k--", lw=1, label="reference")
+        ax.set_ylabel(f"{'altitude z' if ch == 'z' else 'roll φ'} [{unit}]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="lower right")
+    axes[1].set_xlabel("t [s]")
+    axes[1].set_xlim(0, 6)
+    fig.suptitle("Case 1: the user's PID beside LADRC (first 6 s)")
+    fig.savefig(out / "pid_case1.png")
 
-    print("3. linearised at hover")
-    from quadadrc.analysis.linear import analyse
-    res = analyse(pid, "hover")
-    print(f"   whole loop stable: {res.stable} (largest real part "
-          f"{res.max_real_part:.3f} 1/s)")
-    for ch, c in res.channels.items():
-        print(f"   {ch:<6} phase margin {c.phase_margin_deg:.1f} deg, gain margin "
-              f"{c.gain_margin_db:.1f} dB, crossover {c.gain_crossover_rad_s:.2f} rad/s")
-
-    print("4. a campaign over the load on board")
-    run = quadadrc.campaign({"name": "pid-load", "controller": "pid",
-                             "grid": {"load_mass": [0.0, 1.5, 3.0, 4.5, 6.0]},
-                             "imports": (str(Path(__file__).resolve()),),
-                             "allow_imports": True}, workers=2)   # this file: code
-    st = sorted((row["params"]["load_mass"], row["metrics"]["z"]["settling_time"])
-                for row in run.rows)
-    print("   altitude settling [s] by load [kg]: "
-          + ", ".join(f"{m:g} kg {t:.2f}" for m, t in st))
-
-    print("5. the generated C of its 100 Hz step")
-    from quadadrc.outdir import OutputDir
-    from quadadrc.sim.codegen import generate
-    with tempfile.TemporaryDirectory() as tmp:
-        out = Path(a.out or tmp)
-        info = generate(pid, OutputDir(out), 0.01)
-        print(f"   {len(info['files'])} files in {out if a.out else 'a temporary folder'}, "
-              f"{info['n_states']} states, {info['n_instructions']} operations per step")
-    print("done")
-
+# %%
+# Sampled at 100 Hz
+# -----------------
+# ``ts`` runs the controller as a sampled-data loop, its states by forward Euler. The ZOH
+# observer discretisation needs an observer (the ``leso`` capability) and is refused.
 
 if __name__ == "__main__":
-    main()
+    rs = quadadrc.simulate(1, pid, ts=0.01)
+    print(f"status {rs.status}, altitude settles in {rs.metrics['z']['settling_time']:.2f} s")
+    assert rs.ok
+    try:
+        quadadrc.simulate(1, pid, ts=0.01, discretization="zoh", t_final=1.0)
+        raise AssertionError("zoh was not refused")
+    except ValueError as exc:
+        print(f"zoh refused: {exc}")
+
+# %%
+# Linearised at hover
+# -------------------
+# The loop analysis needs nothing of the controller but its law. The gain margin is
+# python-control's, at the first phase crossover it finds: below 0 dB it is a gain-reduction
+# margin (the loop stays stable down to that factor of its gain; upwards it has no limit).
+
+if __name__ == "__main__":
+    from quadadrc.analysis.linear import analyse
+    res = analyse(pid, "hover")
+    print(f"whole loop stable: {res.stable} (largest real part {res.max_real_part:.3f} 1/s)")
+    for ch, c in res.channels.items():
+        print(f"{ch:<6} phase margin {c.phase_margin_deg:.1f} deg, gain margin "
+              f"{c.gain_margin_db:.1f} dB, crossover {c.gain_crossover_rad_s:.2f} rad/s")
+    assert res.stable
+
+# %%
+# A campaign over the load
+# ------------------------
+# The campaign's workers import this file (``imports``), which is code: it runs only with
+# ``allow_imports``. Imported, the file registers ``pid`` and stops there.
+
+if __name__ == "__main__":
+    loads = [0.0, 1.5, 3.0, 4.5, 6.0]
+    run = quadadrc.campaign({"name": "pid-load", "controller": "pid",
+                             "grid": {"load_mass": loads},
+                             "imports": (str(HERE / "custom_controller.py"),),
+                             "allow_imports": True}, workers=2)
+    assert len(run.rows) == len(loads) and all(row["status"] == "ok" for row in run.rows)
+    st = sorted((row["params"]["load_mass"], row["metrics"]["z"]["settling_time"])
+                for row in run.rows)
+    print("altitude settling [s] by load [kg]: " + ", ".join(f"{m:g} kg {t:.2f}" for m, t in st))
+    fig, ax = plt.subplots(figsize=(6, 3.5), layout="constrained")
+    ax.plot([m for m, _ in st], [t for _, t in st], "o-")
+    ax.set_xlabel("load on board [kg]")
+    ax.set_ylabel("altitude settling time (2 %) [s]")
+    ax.set_title("Case 1 with the PID: settling against the load")
+    ax.grid(alpha=0.3)
+    fig.savefig(out / "pid_campaign.png")
+
+# %%
+# The generated C of its 100 Hz step
+# ----------------------------------
+# Observer-free here: the step holds the PID's integrals and filters, the allocation and the
+# rotor saturation.
+
+if __name__ == "__main__":
+    from quadadrc.sim.codegen import generate
+    info = generate(pid, out / "pid_c", 0.01)
+    assert all(Path(f).is_file() for f in info["files"])
+    print(f"{len(info['files'])} files in {out / 'pid_c'}, {info['n_states']} states, "
+          f"{info['n_instructions']} operations per step")
+    print("done")

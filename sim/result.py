@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import functools
+import gzip
 import hashlib
 import io
 import json
@@ -13,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..files import read_bytes, read_json
+from ..files import gunzip, read_bytes, read_json
 from ..model.dynamics import CHANNELS, LIFT_NAMES
 from ..outdir import atomic_target, write_atomic
 from ..validation import InputError
@@ -405,25 +406,62 @@ class SimResult:
         fig.suptitle(self._title())
         return fig
 
-    def save(self, csv_path: str | Path) -> tuple[Path, Path]:
+    def save(self, csv_path: str | Path,
+             columns: list[str] | tuple[str, ...] | None = None) -> tuple[Path, Path]:
         """Write ``NAME.csv`` (17 significant digits: floats round-trip exactly) and
         ``NAME.json``, each atomically; the JSON last, carrying the CSV's row count and
-        SHA-256, so a reader can tell a complete pair from a mixed or cut one."""
+        SHA-256, so a reader can tell a complete pair from a mixed or cut one.
+
+        A path ending in ``.csv.gz`` writes the same CSV gzip-compressed (level 6, no time
+        stamp or name in its header: the same result gives the same bytes) beside
+        ``NAME.json``; the JSON's SHA-256 is that of the file as written, the compressed
+        one. Any other path is written as plain CSV, its JSON beside it with the suffix
+        ``.json``. ``columns``: the names to write, in the result's order (default all of
+        them); the JSON lists the ones left out (``csv.omitted``). :meth:`load` reads
+        either kind.
+
+        Examples
+        --------
+        >>> import tempfile, pathlib, numpy as np
+        >>> r = SimResult(columns={"t": np.array([0.0, 0.5]), "z": np.array([0.0, 0.1])})
+        >>> d = pathlib.Path(tempfile.mkdtemp())
+        >>> [p.name for p in r.save(d / "run.csv.gz")]
+        ['run.csv.gz', 'run.json']
+        >>> SimResult.load(d / "run.csv.gz")["z"].tolist()
+        [0.0, 0.1]
+        """
         csv_path = Path(csv_path)
-        json_path = csv_path.with_suffix(".json")
+        json_path = _json_path(csv_path)
         names = list(self.columns)
+        if columns is not None:
+            if isinstance(columns, str) or not isinstance(columns, (list, tuple)) or \
+                    not all(isinstance(n, str) for n in columns):
+                raise InputError(f"save: columns = {columns!r} is not a list of column names")
+            unknown = [n for n in columns if n not in self.columns]
+            if unknown:
+                raise InputError(f"save: no column {unknown[0]!r}; columns: "
+                                 f"{', '.join(self.columns)}")
+            names = [n for n in names if n in set(columns)]
+            if not names:
+                raise InputError("save: columns is empty; name at least one column")
         data = np.column_stack([np.asarray(self.columns[n], float) for n in names])
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(names)
-        for row in data:
-            w.writerow([repr(float(v)) for v in row])
+        # the numbers joined directly (a float's repr is never quoted: the bytes csv.writer
+        # writes, in half its time)
+        buf.write("".join(",".join(map(repr, row)) + "\n" for row in data.tolist()))
         body = buf.getvalue().encode()
+        info: dict[str, Any] = {"file": csv_path.name, "rows": int(data.shape[0])}
+        if _gzipped(csv_path):
+            info |= {"compression": "gzip", "csv_sha256": hashlib.sha256(body).hexdigest()}
+            body = _gzip(body)
         with atomic_target(csv_path) as tmp:
             tmp.write_bytes(body)
-        meta = dict(self.metadata) | {"columns": names, "csv": {
-            "file": csv_path.name, "rows": int(data.shape[0]),
-            "sha256": hashlib.sha256(body).hexdigest()}}
+        info["sha256"] = hashlib.sha256(body).hexdigest()
+        if len(names) < len(self.columns):
+            info["omitted"] = [n for n in self.columns if n not in set(names)]
+        meta = dict(self.metadata) | {"columns": names, "csv": info}
         write_atomic(json_path, json.dumps(meta, indent=2, sort_keys=False,
                                            default=_json_default))
         return csv_path, json_path
@@ -437,9 +475,16 @@ class SimResult:
         ``t`` increasing from 0, and an exit status the data agrees with (an "ok" run reaches
         its ``t_final``; another status carries its failure). A file that breaks any of
         these (a cut or mixed pair, an edit, a checksum recomputed after an edit no run could
-        produce) is refused with an ``InputError`` naming the file."""
+        produce) is refused with an ``InputError`` naming the file.
+
+        A path ending in ``.csv.gz`` (and its ``NAME.json``) is read the same way, its
+        SHA-256 checked on the compressed bytes before they are decompressed; the text may
+        be at most :data:`MAX_CSV_GZ_BYTES` long, and decompression stops, refusing the
+        file, once it passes that (a small gzip can hold gigabytes); a gzip stream that is
+        cut short or corrupt is refused, naming the file."""
         csv_path = Path(csv_path)
-        json_path = csv_path.with_suffix(".json")
+        json_path = _json_path(csv_path)
+        gz = _gzipped(csv_path)
 
         def refuse(path, why):
             return InputError(f"{path}: {why}; not loaded")
@@ -458,10 +503,22 @@ class SimResult:
             raise refuse(json_path, f"its columns are not unique names (column {dup!r} "
                                     "appears twice)" if dup is not None else
                                     "its columns are not names")
-        body = read_bytes(csv_path, "result CSV", MAX_CSV_BYTES)
-        if hashlib.sha256(body).hexdigest() != info["sha256"]:
-            raise refuse(csv_path, f"its SHA-256 differs from the one {json_path.name} "
-                                   "records (cut, replaced or edited since it was written)")
+        # The JSON's SHA-256 is that of the file it names, as written: the compressed bytes of
+        # a .csv.gz (checked before they are decompressed), the text of a .csv; csv_sha256,
+        # that of a .csv.gz's text. So a pair stays readable after `gzip NAME.csv` or
+        # `gunzip NAME.csv.gz`.
+        packed = info.get("compression") == "gzip"
+        text_sum = info.get("csv_sha256") if packed else info["sha256"]
+        if not isinstance(text_sum, str):
+            raise refuse(json_path, "no checksum of its CSV's text (csv_sha256)")
+        where = f"result CSV {csv_path}"
+        body = read_bytes(csv_path, "result CSV", MAX_CSV_GZ_BYTES if gz else MAX_CSV_BYTES)
+        if gz and packed:
+            _checked(body, info["sha256"], csv_path, json_path, info)
+        if gz:
+            body = gunzip(body, where, MAX_CSV_GZ_BYTES)
+        if not (gz and packed):
+            _checked(body, text_sum, csv_path, json_path, info)
         try:
             rows = list(csv.reader(io.StringIO(body.decode())))
         except (UnicodeDecodeError, csv.Error) as exc:
@@ -488,6 +545,12 @@ class SimResult:
 
 MAX_METADATA_BYTES = 64 << 20       # a result's JSON is tens of kB
 MAX_CSV_BYTES = 16 << 30            # a run's CSV: at most MAX_RESULT_BYTES of data, as text
+# The text a .csv.gz may decompress to (and the most its compressed file may be): 1 GiB, a
+# sixteenth of MAX_CSV_BYTES. A plain CSV's size is on the disk before a byte is read; a
+# gzip's shows only as it is decompressed, at ratios up to 1000:1, so its cap is what memory
+# holds, not what a disk does: 1 GiB is ~50 million numbers (a 250-column run of ~1000 s at
+# the 5 ms output step; a report's run is at most 13 MB). A larger one: gunzip it, load the CSV.
+MAX_CSV_GZ_BYTES = 1 << 30
 # Columns that a run leaves NaN where they do not exist: the payload once its cable is cut.
 NAN_AFTER_CUT = ("payload_x", "payload_y", "payload_z")
 
@@ -537,6 +600,40 @@ def _not_a_run(names: list, data: np.ndarray, meta: dict) -> str | None:
             if t[-1] > tf + 0.5 * dt:
                 return f"its t goes to {t[-1]:g} s, beyond its t_final {tf:g} s"
     return None
+
+
+def _checked(body: bytes, sha256: str, path: Path, json_path: Path, info: dict) -> bytes:
+    """``body``, if its SHA-256 is ``sha256``; else the refusal naming ``path``."""
+    if hashlib.sha256(body).hexdigest() != sha256:
+        other = info.get("file")
+        raise InputError(f"{path}: its SHA-256 differs from the one {json_path.name} records "
+                         "(cut, replaced or edited since it was written"
+                         + (f"; {json_path.name} describes {other}"
+                            if isinstance(other, str) and other != path.name else "")
+                         + "); not loaded")
+    return body
+
+
+def _gzipped(path: Path) -> bool:
+    """Whether ``path`` names a gzip-compressed CSV (``NAME.csv.gz``)."""
+    return path.name.lower().endswith(".csv.gz")
+
+
+def _json_path(path: Path) -> Path:
+    """The metadata beside a result's CSV: ``NAME.json`` for ``NAME.csv`` and for
+    ``NAME.csv.gz``; for another name, its suffix replaced by ``.json``."""
+    if _gzipped(path):
+        return path.with_name(path.name[:-len(".csv.gz")] + ".json")
+    return path.with_suffix(".json")
+
+
+def _gzip(body: bytes) -> bytes:
+    """``body`` gzip-compressed at level 6 (level 9 is ~1.5x slower for 1 % less), with no
+    file name and time stamp 0 in its header: the same bytes for the same ``body``."""
+    out = io.BytesIO()
+    with gzip.GzipFile(filename="", mode="wb", fileobj=out, compresslevel=6, mtime=0) as gz:
+        gz.write(body)
+    return out.getvalue()
 
 
 def _json_default(o):

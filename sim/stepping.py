@@ -15,6 +15,7 @@ from __future__ import annotations
 import contextlib
 import io
 import re
+import threading
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -81,6 +82,11 @@ class FunctionBuffers:
     Holding ``F`` keeps its id from being reused while the entry lives; the identity check
     keeps that true whatever else writes here.
 
+    Entries are per thread: a buffer is one solver memory and one set of argument pointers,
+    and two threads evaluating through it at once (a Dask worker with several threads, a
+    thread pool) overwrite each other's pointers and corrupt the heap. Each thread gets its
+    own buffer of ``F``; ``len`` and ``in`` answer for the calling thread.
+
     Examples
     --------
     >>> import casadi as ca
@@ -93,13 +99,21 @@ class FunctionBuffers:
     (2, True)
     """
 
-    # id(F) -> (F, CasADi FunctionBuffer, its trigger, _plan(F))
-    _entries: dict[int, tuple] = field(default_factory=dict, repr=False)
+    # per thread: id(F) -> (F, CasADi FunctionBuffer, its trigger, _plan(F))
+    _local: threading.local = field(default_factory=threading.local, repr=False)
+
+    @property
+    def _entries(self) -> dict[int, tuple]:
+        entries = getattr(self._local, "entries", None)
+        if entries is None:
+            entries = self._local.entries = {}
+        return entries
 
     def _entry(self, F: ca.Function) -> tuple:
-        got = self._entries.get(id(F))
+        entries = self._entries
+        got = entries.get(id(F))
         if got is None or got[0] is not F:
-            got = self._entries[id(F)] = (F, *F.buffer(), _plan(F))
+            got = entries[id(F)] = (F, *F.buffer(), _plan(F))
         return got
 
     def buffer(self, F: ca.Function):

@@ -79,6 +79,26 @@ def test_console_script_version():
     assert p.returncode == 0 and p.stdout.startswith("quadadrc ")
 
 
+def test_one_version_string():
+    """The version is written once (src/quadadrc/__init__.py); the installed metadata, the
+    CLI and the changelog's latest release or its "Unreleased (X)" heading agree with it."""
+    import importlib.metadata as md
+    import re
+    from pathlib import Path
+
+    import quadadrc
+    root = Path(__file__).resolve().parents[1]
+    assert md.version("quadadrc") == quadadrc.__version__
+    assert "version =" not in root.joinpath("pyproject.toml").read_text().split("[project]")[1] \
+        .split("[")[0], "pyproject.toml must not write the version again (dynamic)"
+    out = subprocess.run(QUADADRC + ["--version"], capture_output=True, text=True).stdout
+    assert out.strip() == f"quadadrc {quadadrc.__version__}"
+    heads = re.findall(r"^## (?:Unreleased \((\S+)\)|(\S+))", root.joinpath(
+        "CHANGELOG.md").read_text(), flags=re.M)
+    released = [b for a, b in heads if b]
+    assert quadadrc.__version__ in released, (quadadrc.__version__, heads)
+
+
 def test_controller_all_writes_comparison(tmp_path):
     rc = main(["simulate", "--case", "3", "--controller", "all", "--out", str(tmp_path),
                "--seed", "2"])

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import re
 
+from quadadrc.reports.document import RESOLUTION
+
 
 def test_report(full_report):
     html = (full_report / "index.html").read_text()
@@ -12,9 +14,11 @@ def test_report(full_report):
     for fig in ("outputs", "errors", "lifts"):
         png = full_report / "figures" / "case1" / f"{fig}.png"
         assert png.stat().st_size > 10_000
-        assert f"figures/case1/{fig}.png" in html and f"figures/case1/{fig}.png" in md
+        # the page shows the SVG written beside the PNG; the Markdown links the PNG
+        assert (full_report / "figures" / "case1" / f"{fig}.svg").stat().st_size > 10_000
+        assert f"figures/case1/{fig}.svg" in html and f"figures/case1/{fig}.png" in md
     assert "settling time" in md and "Case Study 1" in html
-    assert (full_report / "data" / "case1" / "ladrc.csv").exists()
+    assert (full_report / "data" / "case1" / "ladrc.csv.gz").exists()
     # every section of the report, and the claims' verdicts counted
     from quadadrc.reports.sections import SECTION_IDS
     assert md.count("\n## ") >= len(SECTION_IDS)
@@ -37,3 +41,61 @@ def test_report(full_report):
                     and claimed in ln)
         assert verdicts[name] in line
     assert "## Calibration to the paper's times" in md
+
+
+def _tables(md: str):
+    """(section title, header cells, body rows) of every Markdown table of the report."""
+    section, lines = "", md.splitlines()
+    i = 0
+    while i < len(lines):
+        if lines[i].startswith("## "):
+            section = lines[i][3:]
+        if lines[i].startswith("|") and i + 1 < len(lines) and lines[i + 1].startswith("|---"):
+            j = i + 2
+            while j < len(lines) and lines[j].startswith("|"):
+                j += 1
+            split = [[c.strip() for c in ln.strip().strip("|").split("|")]
+                     for ln in [lines[i], *lines[i + 2:j]]]
+            yield section, split[0], split[1:]
+            i = j
+        else:
+            i += 1
+
+
+# a column's unit (in its header) -> the resolution below which a value is noise, printed 0
+_RES = {"[deg]": RESOLUTION["deg"], "[m]": RESOLUTION["m"], "[cm]": 100 * RESOLUTION["m"],
+        "[m·s]": RESOLUTION["m"], "[deg·s]": RESOLUTION["deg"]}
+
+
+def test_report_tables_one_quantity_per_cell_and_no_noise(full_report):
+    md = (full_report / "report.md").read_text()
+    tables = list(_tables(md))
+    assert len(tables) > 30
+    for section, header, rows in tables:
+        for r in rows:
+            # a cell '|' would split a row: every row has the header's cells (valid Markdown)
+            assert len(r) == len(header), (section, header, r)
+            for c in r:
+                # several quantities in one cell ('2.112 / 1.676 / 1.963 / 2.119',
+                # '1.655 s / 1.45', '[0.167, 5.125]') are columns now
+                assert not re.fullmatch(r"[-\d.e+—]+( s)?( / [-\d.e+—]+)+", c), (section, c)
+                assert not re.fullmatch(r"\[[-\d.e+—]+, [-\d.e+—]+\]", c), (section, c)
+        for j, h in enumerate(header):
+            res = next((v for unit, v in _RES.items() if h.endswith(unit)), None)
+            if res is None:
+                continue
+            for r in rows:
+                try:
+                    v = float(r[j])
+                except ValueError:
+                    continue
+                assert v == 0 or abs(v) >= res, (section, h, r[j])    # noise prints as 0
+    # the tables that print noise as 0 say so in their caption
+    dist = md.split("## Beyond the paper's disturbances", 1)[1].split("\n## ", 1)[0]
+    assert "1e-6 deg" in dist and "print as 0 (numerical noise" in dist
+    case1 = md.split("## Case Study 1", 1)[1].split("\n## ", 1)[0]
+    assert "Steady-state errors below 1e-9 m print as 0" in case1
+    assert "| controller | channel | rise 10-90 % [s] | settling 2 % [s] | overshoot [%] | " \
+           "steady-state error [deg] | IAE [deg·s] |" in case1
+    rigid = md.split("## The paper's model and the rigid body", 1)[1].split("\n## ", 1)[0]
+    assert "| settling z [s] | settling φ [s] | settling θ [s] | settling ψ [s] |" in rigid

@@ -6,6 +6,7 @@ installed (Debian's `chromium`; .ci/run installs it)."""
 from __future__ import annotations
 
 import html
+import os
 import re
 import shutil
 import subprocess
@@ -47,12 +48,46 @@ def test_report_renders_in_chromium(tmp_path, full_report):
         assert tex not in text, tex
     assert dom.count("<math") >= 4
     # Every contents link has its target, and every section is in the contents.
-    links = re.findall(r'<a href="#([^"]+)"', dom)
+    toc = re.search(r'<nav class="toc">(.*?)</nav>', dom, re.S)[1]
+    links = re.findall(r'<a href="#([^"]+)"', toc)
     ids = set(re.findall(r'id="([^"]+)"', dom))
     assert len(links) == len(SECTION_IDS) and set(links) <= ids
-    shot = tmp_path / "shot.png"
-    _render(index, tmp_path / "profile2", [f"--screenshot={shot}", "--window-size=1280,3000"])
+    # The first screen: the verdict box, its tally as badges of the three verdicts (counts
+    # that add up to the claims checked), each headline finding linked to a section
+    box = re.search(r'<section class="verdict" id="verdict">(.*?)</section>', dom, re.S)
+    assert box, "no verdict box"
+    assert dom.index('id="verdict"') < dom.index('id="contents"')
+    tally = dict((v, int(n)) for n, v in re.findall(
+        r'<span class="count">(\d+)</span> <span class="badge" data-verdict="([^"]+)"',
+        box[1]))
+    assert set(tally) == {"holds", "does not hold", "not comparable"}
+    m = re.search(r"Of the paper's (\d+) claims", html.unescape(box[1]))
+    assert m and sum(tally.values()) == int(m[1]) > 0
+    findings = re.findall(r'<li>.*?<a href="#([^"]+)">', box[1], re.S)
+    assert len(findings) >= 4 and set(findings) <= ids
+    # every verdict cell of a table is a badge: no verdict left as plain text in a cell
+    cells = [html.unescape(re.sub(r"<[^>]+>", "", c)).strip().lower()
+             for c in re.findall(r"<td[^>]*>(.*?)</td>", dom, re.S)]
+    badges = re.findall(r'<td[^>]*><span class="badge"', dom)
+    assert len(badges) == sum(c in ("holds", "does not hold", "not comparable")
+                              for c in cells) >= sum(tally.values())
+    # no section is empty: every h2 of a section is followed by content before the next one
+    body_html = dom.split('id="contents"', 1)[1]
+    parts = re.split(r"<h2 id=[^>]+>.*?</h2>", body_html)[1:]
+    assert len(parts) == len(SECTION_IDS)
+    for part in parts:
+        assert len(re.sub(r"<[^>]+>|\s", "", part)) > 50, part[:300]
+    # figures: the page shows the SVG written beside each PNG
+    srcs = re.findall(r'<img src="([^"]+)"', dom)
+    assert srcs and all(s.endswith(".svg") for s in srcs), [s for s in srcs
+                                                            if not s.endswith(".svg")][:5]
+    # the first screen as a picture (kept beside the test's output for a reader to look at)
+    shot = tmp_path / "first_screen.png"
+    _render(index, tmp_path / "profile2", [f"--screenshot={shot}", "--window-size=1280,1000"])
     assert shot.exists() and shot.stat().st_size > 10_000
+    keep = os.environ.get("QUADADRC_SCREENSHOT")
+    if keep:
+        shutil.copyfile(shot, keep)
 
 
 def test_section_ids_of_the_cli_are_the_reports():

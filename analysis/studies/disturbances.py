@@ -28,6 +28,7 @@ from ...deprecation import renamed
 from ...model.dynamics import CHANNELS
 from ...sim.api import simulate
 from ...sim.campaign import campaign
+from . import steps
 
 __all__ = ["DisturbanceCase", "SCENARIOS", "Deviation", "DisturbanceStudy", "disturbance_study",
            "rank_controllers", "RobustnessMap", "robustness_map", "CENTRE_OF_PRESSURE"]
@@ -137,16 +138,19 @@ def _deviation(scenario: str, controller: str, r) -> Deviation:
 
 
 def disturbance_study(controllers=("bp-aladrc", "ladrc", "dsadrc"), scenarios=None,
-                      t_final: float = 20.0, seed: int = 0) -> DisturbanceStudy:
+                      t_final: float = 20.0, seed: int = 0,
+                      progress=None) -> DisturbanceStudy:
     """Run every controller on the hover case under every scenario (``SCENARIOS`` by
-    default; a dict name -> :class:`DisturbanceCase`)."""
+    default; a dict name -> :class:`DisturbanceCase`). ``progress``: the runs passed through
+    it (tqdm's signature, True for tqdm's bar; :func:`quadadrc.analysis.studies.steps`),
+    default quiet."""
     scenarios = SCENARIOS if scenarios is None else scenarios
     devs, results = [], {}
-    for name, sc in scenarios.items():
-        for c in controllers:
-            r = simulate("hover", c, t_final=t_final, seed=seed, **sc.overrides)
-            results[(name, c)] = r
-            devs.append(_deviation(name, c, r))
+    pairs = [(name, sc, c) for name, sc in scenarios.items() for c in controllers]
+    for name, sc, c in steps(progress, pairs, "disturbance runs"):
+        r = simulate("hover", c, t_final=t_final, seed=seed, **sc.overrides)
+        results[(name, c)] = r
+        devs.append(_deviation(name, c, r))
     return DisturbanceStudy(devs, results, t_final,
                             {n: sc.label for n, sc in scenarios.items()})
 
@@ -188,16 +192,17 @@ class RobustnessMap:
 
 def robustness_map(controllers, wind_speeds=(1.0, 3.0, 5.0, 7.0, 9.0),
                    payload_masses=(0.25, 0.5, 1.0, 2.0, 3.0), t_final: float = 10.0,
-                   workers: int = 1) -> RobustnessMap:
+                   workers: int = 1, progress=None) -> RobustnessMap:
     """A grid campaign per controller on the hover case: Dryden turbulence at each wind
     speed (centre of pressure as in :data:`SCENARIOS`) with a suspended payload of each mass
-    on a 1 m cable, released from a 10° swing."""
+    on a 1 m cable, released from a 10° swing. ``progress``: the controllers' campaigns
+    passed through it (as in :func:`disturbance_study`)."""
     spec = {"case": "hover", "seed": 0,
             "fixed": {"t_final": t_final, "wind": "dryden", "payload": "suspended",
                       "cable_length": 1.0, "swing_angle": math.radians(10.0)} | _WIND,
             "grid": {"wind_speed": list(wind_speeds), "payload_mass": list(payload_masses)}}
     rows = {}
-    for c in controllers:
+    for c in steps(progress, controllers, "robustness map (a campaign per controller)"):
         run = campaign(spec | {"name": f"wind-payload-{c}", "controller": c}, workers=workers)
         rows[c] = run.rows
     return RobustnessMap(list(wind_speeds), list(payload_masses), rows, spec)

@@ -34,6 +34,7 @@ from ...sim.cases import get_case
 from ...sim.result import SimResult
 from ...validation import InputError
 from .. import min_time as mt
+from . import steps
 
 __all__ = ["PAPER_SETTLING_TIMES", "TimeClaim", "PhysicsLimits", "physics_limits",
            "settling_times", "judge_time_claims", "implied_lift", "warm_cache"]
@@ -218,14 +219,16 @@ def _lift_job(args) -> tuple[float | str, float]:
         return str(exc), math.nan
 
 
-def _in_parallel(job, items: list, workers: int) -> list:
+def _in_parallel(job, items: list, workers: int, progress=None, desc: str = "") -> list:
     """``[job(i) for i in items]``, in ``workers`` processes when more than one (spawned:
-    each loads CasADi afresh; the results are plain data and arrays, no CasADi object)."""
+    each loads CasADi afresh; the results are plain data and arrays, no CasADi object);
+    the results passed through ``progress`` (:func:`quadadrc.analysis.studies.steps`) as
+    they come, in order."""
     if workers <= 1 or len(items) <= 1:
-        return [job(i) for i in items]
+        return [job(i) for i in steps(progress, items, desc)]
     ctx = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=ctx) as pool:
-        return list(pool.map(job, items))
+        return list(steps(progress, pool.map(job, items), desc, total=len(items)))
 
 
 def _job(item) -> None:
@@ -236,16 +239,18 @@ def _job(item) -> None:
         _lift_job((*args, True))
 
 
-def warm_cache(items: list[tuple], workers: int = 2) -> None:
+def warm_cache(items: list[tuple], workers: int = 2, progress=None) -> None:
     """Solve ``items`` into the disk cache in ``workers`` processes, in the order given
     (longest first balances them): ``("bound", case, channels, kinematics)`` for
     :func:`~quadadrc.analysis.min_time.minimum_time` (channels None: all four) and
     ``("lift", time, case, vehicle)`` for :func:`implied_lift`. A later
     :func:`physics_limits` then reads them. Nothing happens when the cache is off
-    (``QUADADRC_NO_SOLVE_CACHE``)."""
+    (``QUADADRC_NO_SOLVE_CACHE``). ``progress``: the solves passed through it as they
+    finish (tqdm's signature, True for tqdm's bar; :func:`quadadrc.analysis.studies.steps`),
+    default quiet."""
     if mt._cache_dir() is None:
         return
-    _in_parallel(_job, list(items), workers)
+    _in_parallel(_job, list(items), workers, progress, "time-optimal solves")
 
 
 def physics_limits(case: int | str = 1, *, kinematics: str = "paper",

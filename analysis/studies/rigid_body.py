@@ -25,6 +25,7 @@ from ...sim.trim import hold_lift
 from ..linear import analyse, linear_model
 from ..stability_map import CASE1_ATTITUDE, MAP_LIMIT, StabilityMap, boundary_along
 from ..stability_map import stability_map as _stability_map
+from . import steps
 from .claims import claims_for_case
 from .rate_search import cost
 
@@ -373,8 +374,11 @@ def rigid_body_study(runs: Mapping | RunHook | None = None, controllers=None, ca
         The controller whose phase margins at hover and pure-roll boundary are set against
         the input gain's phase at the Case-1 attitude (:class:`InputGain`); None leaves them
         out (an analysis and about 800 trims).
-    progress : callable, optional
-        Called with a line as each stage starts.
+    progress : callable or bool, optional
+        Each group of work (the runs, the held loops, the maps, the feed-forward runs)
+        passed through ``progress(items, desc=..., total=...)``, tqdm's signature (the
+        report's bars; ``tqdm.tqdm`` itself works); True: tqdm's bar on stderr. Default
+        quiet.
 
     Returns
     -------
@@ -400,7 +404,6 @@ def rigid_body_study(runs: Mapping | RunHook | None = None, controllers=None, ca
     >>> s.claims          # Case 1 compares three controllers: not graded on one
     {}
     """
-    say = progress or (lambda line: None)
     names = tuple(CONTROLLERS) if controllers is None else tuple(controllers)
     cases, physics = tuple(cases), tuple(tuple(p) for p in physics)
 
@@ -411,42 +414,38 @@ def rigid_body_study(runs: Mapping | RunHook | None = None, controllers=None, ca
             return runs[(c, n, k, a)]
         return simulate(case=c, controller=n, verify=verify, kinematics=k, allocation=a)
 
-    say(f"runs: {len(cases) * len(names) * len(physics)}")
-    results = {(c, n, k, a): run(c, n, k, a) for c in cases for n in names for k, a in physics}
+    keys = [(c, n, k, a) for c in cases for n in names for k, a in physics]
+    results = {key: run(*key) for key in steps(progress, keys, "runs")}
     summ = {key: summarise(r) for key, r in results.items()}
     ver = {key: r.metadata["verification"]["max_deviation"] for key, r in results.items()
            if r.metadata.get("verification", {}).get("max_deviation") is not None}
 
-    say("the loops held at the Case-1 attitude")
+    held = [(n, k, a) for n in names for k, a in physics]
     poles = {}
-    for n in names:
-        for k, a in physics:
-            lp = linear_model(n, "case1-final", kinematics=k, allocation=a).loop_poles()
-            lead = lp.poles[np.lexsort((-np.abs(lp.poles.imag), lp.poles.real))[-1]]
-            poles[(n, k, a)] = HeldPoles(n, k, a, "case1-final", bool(lp.stable), lp.max_real,
-                                         complex(lead), tuple(complex(p) for p in lp.poles))
+    for n, k, a in steps(progress, held, "loops held at the Case-1 attitude"):
+        lp = linear_model(n, "case1-final", kinematics=k, allocation=a).loop_poles()
+        lead = lp.poles[np.lexsort((-np.abs(lp.poles.imag), lp.poles.real))[-1]]
+        poles[(n, k, a)] = HeldPoles(n, k, a, "case1-final", bool(lp.stable), lp.max_real,
+                                     complex(lead), tuple(complex(p) for p in lp.poles))
 
     maps = {}
-    for n in names:
-        for k, a in physics:
-            say(f"stability map: {n}, {k}, {a}")
-            cl = prepare(1, n, kinematics=k, allocation=a).closed_loop
-            maps[(n, k, a)] = HeldMap(n, k, a, _stability_map(cl, n=map_points),
-                                      boundary_along(cl))
+    for n, k, a in steps(progress, held, "stability maps"):
+        cl = prepare(1, n, kinematics=k, allocation=a).closed_loop
+        maps[(n, k, a)] = HeldMap(n, k, a, _stability_map(cl, n=map_points),
+                                  boundary_along(cl))
     lift = hold_lift(VehicleParams(), MAP_LIMIT, MAP_LIMIT)
 
     ph, th, ps = CASE1_ATTITUDE
     ev = input_gain_eigenvalues(ph, th)
     gain = InputGain(ph, th, ps, tuple(complex(v) for v in ev), input_gain_phase_deg(ph, th))
-    if cause is not None:
-        say(f"phase margins and pure-roll boundary: {cause}")
-        chans = analyse(cause, "hover")["channels"]
+    for who in steps(progress, [] if cause is None else [cause],
+                     "phase margins and pure-roll boundary"):
+        chans = analyse(who, "hover")["channels"]
         pm = {ch: float(chans[ch]["phase_margin_deg"]) for ch in CHANNELS}
-        roll = boundary_along(cause, "rigid-body", "paper", direction=(math.radians(1), 0, 0),
+        roll = boundary_along(who, "rigid-body", "paper", direction=(math.radians(1), 0, 0),
                               s_max=80)
-        gain = replace(gain, controller=cause, phase_margins_deg=pm, roll_boundary_deg=roll)
+        gain = replace(gain, controller=who, phase_margins_deg=pm, roll_boundary_deg=roll)
 
-    say("claims")
     claims = {}
     for c in cases:
         compared = CASES[c].controllers
@@ -459,12 +458,11 @@ def rigid_body_study(runs: Mapping | RunHook | None = None, controllers=None, ca
 
     ff = {}
     if ("rigid-body", "decoupled") in physics:
-        say("feed-forward runs")
-        for c in cases:
-            for n in names:
-                r = simulate(c, n, kinematics="rigid-body", allocation="decoupled",
-                             allocation_feedforward=True)
-                base = results[(c, n, "rigid-body", "decoupled")]
-                ff[(c, n)] = FeedforwardCost(c, n, float(cost(base)), float(cost(r)))
+        for c, n in steps(progress, [(c, n) for c in cases for n in names],
+                          "feed-forward runs"):
+            r = simulate(c, n, kinematics="rigid-body", allocation="decoupled",
+                         allocation_feedforward=True)
+            base = results[(c, n, "rigid-body", "decoupled")]
+            ff[(c, n)] = FeedforwardCost(c, n, float(cost(base)), float(cost(r)))
     return RigidBodyStudy(cases, names, physics, summ, ver, poles, MAP_LIMIT, int(map_points),
                           lift, maps, gain, claims, ff, results)

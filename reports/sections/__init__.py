@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import importlib
 
-__all__ = ["SECTIONS", "comparison_markdown", "metrics_table", "section_overview",
+__all__ = ["SECTIONS", "comparison_markdown", "metrics_tables", "section_overview",
            "section_vehicle",
            "section_tuning", "section_case", "section_linear", "section_rigid_body",
            "section_lyapunov", "section_campaign", "section_disturbances", "section_spec_tuning",
@@ -22,7 +22,7 @@ __all__ = ["SECTIONS", "comparison_markdown", "metrics_table", "section_overview
 
 # name -> the module that defines it
 _WHERE = {"section_campaign": ".campaign", "comparison_markdown": ".cases",
-          "metrics_table": ".cases", "section_case": ".cases", "section_claims": ".claims",
+          "metrics_tables": ".cases", "section_case": ".cases", "section_claims": ".claims",
           "section_disturbances": ".disturbances", "section_limit_cycles": ".limit_cycles",
           "section_closed_form": ".linear", "section_linear": ".linear",
           "section_lyapunov": ".lyapunov", "section_overview": ".overview",

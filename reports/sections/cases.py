@@ -9,7 +9,7 @@ from ...sim.api import simulate
 from ...sim.cases import CASES
 from ...sim.metrics import iae_after, trajectory_metrics
 from ..builder import ReportContext
-from ..document import Block, Figure, Paragraph, Section, Table, fmt
+from ..document import Block, Figure, Finding, Paragraph, Section, Table, fmt
 from ..figures import (
     CHANNEL_LABELS,
     plot_errors,
@@ -20,13 +20,14 @@ from ..figures import (
     plot_noise,
     plot_outputs,
 )
+from ._common import noise_note
 
-__all__ = ['comparison_markdown', 'metrics_table', 'section_case']
+__all__ = ['comparison_markdown', 'metrics_tables', 'section_case']
 
 
 def comparison_markdown(comp: Comparison) -> str:
     """``comparison.md`` of a :class:`~quadadrc.analysis.studies.comparison.Comparison`: the metrics
-    table (angles in degrees) and the paper's claims with their verdicts."""
+    tables (angles in degrees) and the paper's claims with their verdicts."""
     verdicts = Table(["the paper says", "measured", "verdict"],
                      [[c.paper, c.measured, c.verdict] for c in comp.claims])
     if comp.not_graded == "not the paper's vehicle":
@@ -38,31 +39,38 @@ def comparison_markdown(comp: Comparison) -> str:
         verdicts = Table(["the paper says"], [["nothing about this case (not in the paper)"]])
     title = f"Case Study {comp.case}" if isinstance(comp.case, int) else f"The {comp.case} case"
     on = "" if comp.vehicle_file is None else f"Vehicle file `{comp.vehicle_file}`. "
+    tables = "\n\n".join(t.markdown() for t in metrics_tables(comp.metrics))
     return (f"# {title}: comparison\n\n{on}Kinematics `{comp.kinematics}`, allocation "
-            f"`{comp.allocation}`.\n\n{metrics_table(comp.metrics).markdown()}\n\n"
-            f"{verdicts.markdown()}\n")
+            f"`{comp.allocation}`.\n\n{tables}\n\n{verdicts.markdown()}\n")
 
 
-def metrics_table(metrics: dict) -> Table:
-    """Per controller and channel: rise, settling, overshoot, steady-state error, IAE (angles
-    in degrees), and a status/energy row; ``metrics`` as from ``trajectory_metrics``."""
-    return Table(["controller", "channel", "rise 10-90 % [s]", "settling 2 % [s]",
-                  "overshoot [%]", "steady-state error", "IAE"], _metrics_rows(metrics))
+_STEP = ["rise 10-90 % [s]", "settling 2 % [s]", "overshoot [%]"]
 
 
-def _metrics_rows(metrics: dict) -> list[list[str]]:
-    rows = []
-    for name, mm in metrics.items():
-        for ch in CHANNELS:
-            m = mm[ch]
-            label, unit, k = CHANNEL_LABELS[ch]
-            rows.append([LABELS.get(name, name), label, fmt(m["rise_time"]),
-                         fmt(m["settling_time"]), f"{m['overshoot']:.2f}",
-                         f"{fmt(m['steady_state_error'] * k)} {unit}",
-                         f"{fmt(m['iae'] * k)} {unit}·s"])
-        rows.append([LABELS.get(name, name), "all", "", "", "", f"status {mm['status']}",
-                     f"energy {fmt(mm['control_energy'])} N²·s"])
-    return rows
+def metrics_tables(metrics: dict) -> list[Table]:
+    """``metrics`` (as from ``trajectory_metrics``) in three tables, one quantity per column:
+    the altitude (m) and the attitude channels (deg) per controller, with rise, settling,
+    overshoot, steady-state error (integration noise printed as 0, the caption says below
+    what) and IAE; and each run's status and control energy."""
+    def step(name, ch):
+        m = metrics[name][ch]
+        k = CHANNEL_LABELS[ch][2]
+        unit = CHANNEL_LABELS[ch][1]
+        return [fmt(m["rise_time"]), fmt(m["settling_time"]), f"{m['overshoot']:.2f}",
+                fmt(m["steady_state_error"] * k, resolution=unit), fmt(m["iae"] * k)]
+    names = {n: LABELS.get(n, n) for n in metrics}
+    altitude = Table(["controller", *_STEP, "steady-state error [m]", "IAE [m·s]"],
+                     [[label, *step(n, "z")] for n, label in names.items()],
+                     caption=noise_note("m", what="Steady-state errors"))
+    attitude = Table(["controller", "channel", *_STEP, "steady-state error [deg]",
+                      "IAE [deg·s]"],
+                     [[label, CHANNEL_LABELS[ch][0], *step(n, ch)]
+                      for n, label in names.items() for ch in CHANNELS[1:]],
+                     caption=noise_note("deg", what="Steady-state errors"))
+    runs = Table(["controller", "status", "control energy [N²·s]"],
+                 [[label, metrics[n]["status"], fmt(metrics[n]["control_energy"])]
+                  for n, label in names.items()])
+    return [altitude, attitude, runs]
 
 
 def section_case(case: int):
@@ -94,8 +102,9 @@ def section_case(case: int):
         plot_lifts(by_name[lead], ctx.out.path(f"{d}/lifts.png"),
                    f"Case Study {case}: rotor lifts ({LABELS[lead]})",
                    by_name[lead].metadata["vehicle"]["lift_max"])
-        blocks += [Figure(f"{d}/outputs.png", f"Case {case}: outputs (solid) against the "
-                          "references (dashed), all controllers of the case; angles in degrees."),
+        blocks += [Figure(f"{d}/outputs.png", f"Case {case}: outputs against the "
+                          "references (black, dashed), all controllers of the case; angles in "
+                          "degrees."),
                    Figure(f"{d}/errors.png", f"Case {case}: tracking errors (reference - output)."),
                    Figure(f"{d}/errors_late.png", f"Case {case}: the same errors from t = 3 s on, "
                           "where the disturbance and the load release show."),
@@ -143,7 +152,7 @@ def section_case(case: int):
                                  f"{r['mass_hat'][-1]:.3f} kg against {r['total_mass'][-1]:.3f} kg "
                                  f"(error {err:.3f} kg).")]
         metrics = {n: trajectory_metrics(r) for n, r in by_name.items()}
-        blocks.append(metrics_table(metrics))
+        blocks += metrics_tables(metrics)
         ver = [f"{LABELS[n]} {fmt(r.metadata['verification']['max_deviation'])}"
                for n, r in by_name.items()
                if r.metadata.get("verification", {}).get("max_deviation") is not None]
@@ -155,9 +164,34 @@ def section_case(case: int):
         ctx.cache.setdefault("claims", {})[case] = claims
         blocks.append(Table(["the paper says", "measured", "verdict", "note"],
                             [[c.paper, c.measured, c.verdict.upper(), c.note] for c in claims]))
-        blocks.append(Paragraph(f"Data: `data/case{case}/<controller>.csv` with metadata "
-                                f"`data/case{case}/<controller>.json`."))
-        return Section(f"Case Study {case}", blocks)
+        blocks.append(Paragraph(
+            f"Data: `data/case{case}/<controller>.csv.gz` (gzip-compressed CSV: the columns "
+            "the figures and tables read, every number exact) with its metadata "
+            f"`data/case{case}/<controller>.json` (which lists the columns left out); "
+            "`SimResult.load` reads them, and `quadadrc simulate --case "
+            f"{case} --controller NAME --out DIR` writes the whole run."))
+        return Section(f"Case Study {case}", blocks, findings=_findings(case, metrics, by_name,
+                                                                        ctx))
 
     build.__name__ = f"section_case{case}"
     return build
+
+
+def _findings(case: int, metrics: dict, by_name: dict, ctx: ReportContext) -> tuple:
+    """The case's headline for the report's first screen, quoting the tables' numbers."""
+    if case == 1:
+        st = {n: m["z"]["settling_time"] for n, m in metrics.items()}
+        return (Finding("Case 1 altitude settling (2 % band), every controller with the same "
+                        "bandwidths and lift limits: " + ", ".join(
+                            f"{LABELS[n]} {fmt(v)} s" for n, v in st.items()) + "; the paper's "
+                        "1 s / 1.2 s / 2.3 s belong to its unpublished gains.", rank=20),)
+    if case == 3 and "bp-aladrc" in by_name:
+        r = by_name["bp-aladrc"]
+        iae = {"bp-aladrc": iae_after(r, 2.0), "ladrc": iae_after(ctx.result(3, "ladrc"), 2.0)}
+        better = "better" if iae["ladrc"] <= iae["bp-aladrc"] else "worse"
+        return (Finding(f"Case 3: BP-ALADRC's mass law converges to the true mass "
+                        f"({r['mass_hat'][-1]:.3f} kg against {r['total_mass'][-1]:.3f} kg), "
+                        f"but plain LADRC rejects the load change {better} (altitude IAE from "
+                        f"2 s {iae['ladrc']:.3f} m·s against {iae['bp-aladrc']:.3f} m·s).",
+                        rank=40),)
+    return ()

@@ -20,8 +20,9 @@ from ...analysis.studies.disturbances import (
 from ...sim.cases import CASES
 from ...sim.wind import Wind, dryden_parameters
 from ..builder import ReportContext
-from ..document import Block, Figure, Paragraph, Section, Table, fmt
+from ..document import RESOLUTION, Block, Figure, Paragraph, Section, Table, fmt
 from ..figures import plot_disturbance_responses, plot_robustness
+from ._common import exp10, noise_note, progress_bars
 
 __all__ = ["section_disturbances"]
 
@@ -30,18 +31,33 @@ DEG = 180 / math.pi
 
 def section_disturbances(ctx: ReportContext) -> Section:
     d = "figures/disturbances"
-    study = disturbance_study(CASES["hover"].controllers)
+    bars = progress_bars("disturbances")
+    study = disturbance_study(CASES["hover"].controllers, progress=bars)
     ctx.out.write_text("data/disturbances/study.json", json.dumps(
         {"t_final": study.t_final, "labels": study.labels,
          "deviations": [x.as_dict() for x in study.deviations]}, indent=2))
     plot_disturbance_responses(study, ctx.out.path(f"{d}/responses.png"),
                                "Hover at 6 m: each disturbance alone (error from the reference)")
     rows = []
+
+    def cells(peak_z, att, iae_z, iae_att, lift):
+        return [fmt(100 * peak_z, resolution=100 * RESOLUTION["m"]),
+                fmt(att * DEG, resolution="deg"), fmt(iae_z, resolution="m"),
+                fmt(iae_att * DEG, resolution="deg"), fmt(lift)]
     for x in study.deviations:
         att = max(x.peak[ch] for ch in ("phi", "theta", "psi"))
         rows.append([study.labels[x.scenario], x.controller, x.status,
-                     fmt(100 * x.peak["z"]), fmt(att * DEG), fmt(x.iae_z),
-                     fmt(x.iae_attitude * DEG), fmt(x.peak_lift)])
+                     *cells(x.peak["z"], att, x.iae_z, x.iae_attitude, x.peak_lift)])
+    # the summary: each controller's largest peaks and summed IAE over the scenarios
+    worst_rows = []
+    for c in dict.fromkeys(x.controller for x in study.deviations):
+        xs = [x for x in study.deviations if x.controller == c]
+        worst_rows.append([f"all {len(xs)} scenarios", c,
+                           f"{sum(x.status == 'ok' for x in xs)} of {len(xs)} ok",
+                           *cells(max(x.peak["z"] for x in xs),
+                                  max(x.peak[ch] for x in xs for ch in ("phi", "theta", "psi")),
+                                  sum(x.iae_z for x in xs), sum(x.iae_attitude for x in xs),
+                                  max(x.peak_lift for x in xs))])
     ranking = rank_controllers(study)
     best2 = [c for c, _ in ranking[:2]]
 
@@ -54,6 +70,7 @@ def section_disturbances(ctx: ReportContext) -> Section:
     pay = study.get("payload", ranking[0][0])
     hook = study.get("payload-hook", ranking[0][0])
     hook_att = max(hook.peak[ch] for ch in ("phi", "theta", "psi")) * DEG
+    pay_att = max(pay.peak[ch] for ch in ("phi", "theta", "psi")) * DEG
 
     def swing(sc):                # the cable angle's amplitude in the second before the cut
         r = study.results[(sc, ranking[0][0])]
@@ -72,9 +89,9 @@ def section_disturbances(ctx: ReportContext) -> Section:
                                                "sensor delay 30 ms": {"sensor_delay": 0.03},
                                                "both": {"motor_tau": 0.05, "sensor_delay": 0.03}}
     margins = {}
-    for c in best2:
-        for label, kw in margin_cases.items():
-            margins[(c, label)] = analyse(c, "hover", **kw)
+    for c, label in bars([(c, label) for c in best2 for label in margin_cases],
+                         desc="margins with lag and delay", total=2 * len(margin_cases)):
+        margins[(c, label)] = analyse(c, "hover", **margin_cases[label])
     m_rows = []
     for (c, label), res in margins.items():
         ch = res["channels"]
@@ -93,7 +110,7 @@ def section_disturbances(ctx: ReportContext) -> Section:
     T = study.t_final
     grow = {c: (amplitude(c, 2.0, 4.0), amplitude(c, T - 2.0, T + 1.0)) for c in best2}
 
-    rmap = robustness_map(best2, workers=1)
+    rmap = robustness_map(best2, workers=1, progress=bars)
     for c, rws in rmap.rows.items():
         ctx.out.write_text(f"data/disturbances/robustness_{c}.jsonl",
                            "".join(json.dumps(r, sort_keys=True) + "\n" for r in rws))
@@ -128,9 +145,16 @@ def section_disturbances(ctx: ReportContext) -> Section:
             "are not controlled in this model (the paper's four channels are z, φ, θ, ψ), so "
             "a horizontal wind or the swing moves the vehicle sideways freely; the tables "
             "report the controlled channels."),
-        Table(["scenario", "controller", "status", "peak |z error| [cm]",
+        Table(["scenario", "controller", "status", "peak z error [cm]",
                "peak attitude error [deg]", "IAE z [m·s]", "IAE φ+θ+ψ [deg·s]",
-               "peak lift [N]"], rows),
+               "peak lift [N]"], rows,
+              caption="Errors: the largest absolute error from the reference over the run "
+                      "(attitude: of the angle that moved most). "
+                      + noise_note((1e-7, "cm"), (1e-6, "deg"), (1e-9, "m·s"), (1e-6, "deg·s"),
+                                   what="Errors and IAE")
+                      + " Summary rows: each controller's largest peaks and lift, and its IAE "
+                        "summed, over the scenarios.",
+              summary=tuple(worst_rows)),
         Figure(f"{d}/responses.png",
                "Each disturbance alone in hover: altitude error (left) and the error of the "
                "attitude channel that moved most (right; where no angle moved, the total lift "
@@ -149,8 +173,9 @@ def section_disturbances(ctx: ReportContext) -> Section:
             + ", ".join(f"{100 * delay[c]:.1f} cm" for c in delay)
             + f" (same order of controllers). The swinging payload hung at the centre of "
             f"mass moves the altitude by {100 * pay.peak['z']:.1f} cm ({pay.controller}) and "
-            f"the attitude by {max(pay.peak[ch] for ch in ('phi', 'theta', 'psi')) * DEG:.1e} "
-            "deg: its cable pulls through the centre of mass and has no moment there. Hung "
+            + (f"the attitude by less than {exp10(RESOLUTION['deg'])} deg (numerical noise)"
+               if pay_att < RESOLUTION["deg"] else f"the attitude by {pay_att:.1e} deg")
+            + ": its cable pulls through the centre of mass and has no moment there. Hung "
             f"20 cm below it, the cable tilts the vehicle by up to {hook_att:.2f} deg "
             f"({pay.controller}) and the swing "
             + ("decays" if hook_decay else "does not decay") + " faster than with the hook at "

@@ -7,6 +7,7 @@ from ...analysis.limit_cycles import analyse_limit_cycles, check_limit_cycles
 from ..builder import ReportContext
 from ..document import Figure, Paragraph, Section, Table, fmt
 from ..figures import plot_cycle_runs, plot_describing_function
+from ._common import progress_bars
 
 __all__ = ["section_limit_cycles"]
 
@@ -14,7 +15,11 @@ __all__ = ["section_limit_cycles"]
 def section_limit_cycles(ctx: ReportContext) -> Section:
     d = "figures/limit_cycles"
     lag = {"motor_tau": 0.05, "sensor_delay": 0.03}
-    checks = check_limit_cycles("ladrc")
+    vehicles = {"nominal": {}, "rotor lag 50 ms + sensor delay 30 ms": lag}
+    bars = progress_bars("limit-cycles")
+    checks = [c for label, kw in bars(vehicles.items(), desc="predictions and simulated starts",
+                                      total=len(vehicles))
+              for c in check_limit_cycles("ladrc", cases={label: kw})]
     nominal = analyse_limit_cycles("ladrc", channels=("phi",))["phi"]
     lagged = analyse_limit_cycles("ladrc", channels=("phi",), **lag)["phi"]
     plot_describing_function([("roll, nominal", nominal),
@@ -26,15 +31,16 @@ def section_limit_cycles(ctx: ReportContext) -> Section:
                     "LADRC roll command u_phi from starts near the predicted amplitude")
     rows = []
     for c in checks:
-        pred = "; ".join(f"A = {p.amplitude:.3g}, ω = {p.frequency_rad_s:.3g} rad/s"
-                         for p in c.predicted) or "none"
-        seen = "; ".join(
-            f"from {a:.3g}: " + (f"A = {m:.3g}, ω = {fmt(f)} rad/s" if o else "decays")
-            for a, m, f, o in c.starts)
-        agree = all(o for *_, o in c.starts) if c.predicted else not any(
-            o for *_, o in c.starts)
-        rows.append([c.label, c.channel, fmt(c.threshold), pred, seen,
-                     "yes" if agree else "NO"])
+        pred_a = ", ".join(f"{p.amplitude:.3g}" for p in c.predicted) or "none"
+        pred_w = ", ".join(f"{p.frequency_rad_s:.3g}" for p in c.predicted) or "—"
+        for a, m, f, o in c.starts:
+            agree = o == bool(c.predicted)     # a start oscillates where a cycle is predicted
+            rows.append([c.label, c.channel, fmt(c.threshold), pred_a, pred_w, f"{a:.3g}",
+                         f"{m:.3g}" if o else "decays", fmt(f) if o else "—",
+                         "yes" if agree else "NO"])
+    agreed = sum(r[-1] == "yes" for r in rows)
+    summary = (["all", f"{len(checks)} loops", "", "", "", f"{len(rows)} starts", "", "",
+                f"{agreed} of {len(rows)}"],)
     cyc = next(c for c in checks if c.channel == "phi" and c.predicted)
     p = cyc.predicted[0]
     meas = [m for _, m, _, o in cyc.starts if o]
@@ -57,8 +63,15 @@ def section_limit_cycles(ctx: ReportContext) -> Section:
             "simulated: the hover case started with an error that puts u near the predicted "
             "amplitude (or near the threshold when none is predicted), u measured over the last "
             "quarter of 20 s."),
-        Table(["vehicle", "channel", "threshold |u|", "predicted cycles", "simulated",
-               "agree"], rows),
+        Table(["vehicle", "channel", "threshold on u", "predicted amplitude",
+               "predicted ω [rad/s]", "start, u amplitude", "simulated amplitude",
+               "simulated ω [rad/s]", "agree"], rows,
+              caption="One row per simulated start: the amplitude of the channel's command u "
+                      "it starts from, and the cycle it ends on (over the last quarter of "
+                      "20 s). Threshold: the magnitude of u where the first lift clips. Agree: "
+                      "the start ends on a cycle where one is predicted and decays where none "
+                      "is.",
+              summary=summary),
         Paragraph(
             "The nominal loops have no cycle: the locus −1/N(A) lies on the negative real axis "
             "left of −1 and H(jω) never reaches it (the observer sees the applied control, so "
@@ -75,6 +88,7 @@ def section_limit_cycles(ctx: ReportContext) -> Section:
         Figure(f"{d}/nyquist_roll.png", "Roll loop H(jω) with the describing-function locus "
                "−1/N(A): no intersection for the nominal vehicle; one (×) with rotor lag and "
                "sensor delay."),
-        Figure(f"{d}/cycle_runs.png", "u_phi from the simulated starts; dashed: the predicted "
+        Figure(f"{d}/cycle_runs.png", "u_phi from the simulated starts; black dashed: the "
+               "predicted "
                "amplitude around the mean."),
     ])

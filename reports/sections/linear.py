@@ -22,7 +22,7 @@ from ...model import dynamics as dyn
 from ...model.dynamics import CHANNELS
 from ...model.params import VehicleParams
 from ..builder import ReportContext
-from ..document import Figure, Math, Paragraph, Section, Table, fmt
+from ..document import Figure, Finding, Math, Paragraph, Section, Table, fmt
 from ..figures import (
     CHANNEL_LABELS,
     plot_bode,
@@ -54,7 +54,7 @@ def section_linear(ctx: ReportContext) -> Section:
             rows.append([LABELS[name], ch, fmt(a.b), fmt(a.gain_margin),
                          fmt(a.gain_margin_db), fmt(a.phase_margin_deg),
                          fmt(a.gain_crossover_rad_s), fmt(a.bandwidth_rad_s), fmt(a.ms),
-                         fmt(a.disk_margin), f"[{fmt(band[0])}, {fmt(band[1])}]"])
+                         fmt(a.disk_margin), fmt(band[0]), fmt(band[1])])
     lm = lms["ladrc"]
     loops = {ch: loop_transfer(lm, ch) for ch in CHANNELS}
     plot_bode(loops, margins, ctx.out.path(f"{d}/bode_ladrc.png"),
@@ -130,7 +130,15 @@ def section_linear(ctx: ReportContext) -> Section:
     c1_dpm = max(abs(c1[ch].phase_margin_deg - margins[ch]["phase_margin_deg"])
                  for ch in CHANNELS)
     ds_z = an[("dsadrc", "z")]
-    return Section("Linear analysis at hover", [
+    e5 = limits["euler"][ratios.index(5.0)]
+    findings = (Finding(
+        "Sampled data (the paper's Remark 3): with a forward-Euler LESO the sampled LADRC roll "
+        f"loop is stable up to ω0·Ts = {fmt(e5)} at ω0/ωc = 5, not the observer-alone 2; "
+        "with the ZOH current estimator the limit moves to ωc·Ts "
+        + (f"≈ {min(zoh_wc):.2f}" if f"{min(zoh_wc):.2f}" == f"{max(zoh_wc):.2f}"
+           else f"between {min(zoh_wc):.2f} and {max(zoh_wc):.2f}") + ".", rank=70),) \
+        if e5 is not None and zoh_wc else ()
+    return Section("Linear analysis at hover", findings=findings, blocks=[
         Paragraph("The closed loop is trimmed (Gauss-Newton on the exact Jacobian, outputs pinned) "
                   "and linearised with CasADi's exact Jacobians of the graph the simulator "
                   "integrates; x, y, vx, vy are left out (they never feed back). Each channel's "
@@ -145,7 +153,9 @@ def section_linear(ctx: ReportContext) -> Section:
                   "rigid body')."),
         Table(["controller", "channel", "b", "GM (python-control)", "GM [dB]", "PM [deg]",
                "ω_gc [rad/s]", "bandwidth −3 dB [rad/s]", "Ms", "disk margin",
-               "stable b/b0 band"], rows),
+               "stable b/b0 from", "stable b/b0 to"], rows,
+              caption="Stable b/b0 band: the range of the true input gain over b0 in which the "
+                      "loop stays stable (—: beyond the range searched, 1e-3 to 1e3)."),
         Paragraph("python-control reports the gain margin at the phase crossover it finds first: "
                   "below 1 it is a gain reduction margin (DSADRC's altitude loop crosses −180° "
                   f"at {fmt(ds_z.phase_crossover_rad_s)} rad/s, gain margin "

@@ -6,39 +6,48 @@ import numpy as np
 
 from ...analysis import lyapunov as ly
 from ..builder import ReportContext
-from ..document import Figure, Paragraph, Section, Table
+from ..document import Figure, Finding, Paragraph, Section, Table
 from ..figures import plot_hist, plot_roa, plot_V
+from ._common import fmt_to, noise_note, progress_bars
 
 __all__ = ['section_lyapunov']
 
 
-def _pct(x: float | None, digits: int) -> str:
-    """A fraction as a percentage; "n/a" where there was nothing to count (no unsaturated
-    sample)."""
-    return "n/a" if x is None else f"{100 * x:.{digits}f} %"
+# The claim margin V' + Σμσ² is evaluated in double precision on states of order 1-10 (V'
+# of order 1-100): what is left below this is round-off, printed as 0.
+MARGIN_RESOLUTION = 1e-9
+
+
+def _pct(x: float | None, digits: int, unit: str = " %") -> str:
+    """A fraction as a percentage ("unit" after it); "n/a" where there was nothing to count
+    (no unsaturated sample)."""
+    return "n/a" if x is None else f"{100 * x:.{digits}f}{unit}"
 
 
 def section_lyapunov(ctx: ReportContext) -> Section:
     d = "figures/lyapunov"
-    res = {"exact-observer": ly.check("exact-observer", 20000, 0),
-           "full, observer exact (errors 0)": ly.check("full", 20000, 0, region=ly.Region(
-               obs_pos=0.0, obs_rate=0.0, obs_dist=0.0)),
-           "full": ly.check("full", 20000, 0),
-           "full, ω0 × 0.2": ly.check("full", 20000, 0, w0_scale=0.2),
-           "exact-observer, rigid body": ly.check("exact-observer", 20000, 0,
-                                                  kinematics="rigid-body"),
-           "full, rigid body, paper allocation": ly.check("full", 20000, 0,
-                                                          kinematics="rigid-body"),
-           "full, rigid body, decoupled allocation": ly.check("full", 20000, 0,
-                                                              kinematics="rigid-body",
-                                                              allocation="decoupled")}
+    bars = progress_bars("lyapunov")
+    settings = {"exact-observer": ("exact-observer", {}),
+                "full, observer exact (errors 0)": ("full", {"region": ly.Region(
+                    obs_pos=0.0, obs_rate=0.0, obs_dist=0.0)}),
+                "full": ("full", {}),
+                "full, ω0 × 0.2": ("full", {"w0_scale": 0.2}),
+                "exact-observer, rigid body": ("exact-observer", {"kinematics": "rigid-body"}),
+                "full, rigid body, paper allocation": ("full", {"kinematics": "rigid-body"}),
+                "full, rigid body, decoupled allocation": ("full", {
+                    "kinematics": "rigid-body", "allocation": "decoupled"})}
+    res = {k: ly.check(g, 20000, 0, **kw)
+           for k, (g, kw) in bars(settings.items(), desc="sampled settings (20000 samples each)",
+                                  total=len(settings))}
     rows = []
     for k, r in res.items():
         u = r.unsaturated
-        rows.append([k, str(r.samples), f"{100 * r.fraction_saturated:.1f} %",
-                     f"{100 * r.fraction_claim_holds:.2f} %",
-                     _pct(u.fraction_vdot_nonpositive, 2), _pct(u.fraction_claim_holds, 2),
-                     "n/a" if u.worst_claim_margin is None else f"{u.worst_claim_margin:.3g}",
+        rows.append([k, str(r.samples), f"{100 * r.fraction_saturated:.1f}",
+                     f"{100 * r.fraction_claim_holds:.2f}",
+                     _pct(u.fraction_vdot_nonpositive, 2, ""),
+                     _pct(u.fraction_claim_holds, 2, ""),
+                     "n/a" if u.worst_claim_margin is None
+                     else fmt_to(u.worst_claim_margin, ".3g", MARGIN_RESOLUTION),
                      f"{r.certified_level:.4g}"])
     # Histogram of the claim margin: re-evaluate the samples of each setting (cheap).
     margins = {}
@@ -69,7 +78,13 @@ def section_lyapunov(ctx: ReportContext) -> Section:
     ex, z0 = res["exact-observer"], res["full, observer exact (errors 0)"]
     full, low = res["full"], res["full, ω0 × 0.2"]
     terms = ly.printed_law_terms()
-    return Section("Lyapunov conditions (Section 5)", [
+    findings = (Finding(
+        f"Lyapunov (Eq. 46): the claimed V' ≤ −Σμσ² holds on {100 * ex.fraction_claim_holds:.2f} % "
+        "of the samples with an exact observer (the proof's setting) and on only "
+        f"{_pct(full.unsaturated.fraction_claim_holds, 1)} of the unsaturated samples once "
+        "observer errors are sampled: the proof's neglect of the observer error is not "
+        "harmless.", rank=60),)
+    return Section("Lyapunov conditions (Section 5)", findings=findings, blocks=[
         Paragraph("V of Eq. 46 is summed over the four channels (the altitude channel's σ is "
                   "χz) with the adaptation gains as implemented, V' = ∇V·f is exact (CasADi), and "
                   "the claim is V' ≤ −Σ μσ² (μ = α = ξ = ωc). `exact-observer` is the proof's "
@@ -86,9 +101,14 @@ def section_lyapunov(ctx: ReportContext) -> Section:
                   "Sampled, not certified; "
                   f"{ly.samples_needed(1e-3, 1e-3)} passing samples bound the violation "
                   "probability by 1e-3 at confidence 0.999."),
-        Table(["setting", "samples", "saturated", "claim holds (all)", "V' ≤ 0 (unsaturated)",
-               "claim holds (unsaturated)", "worst margin (unsat.)", "all pass below V ="],
-              rows),
+        Table(["setting", "samples", "saturated [%]", "claim holds, all [%]",
+               "V' ≤ 0, unsaturated [%]", "claim holds, unsaturated [%]",
+               "worst margin, unsaturated", "all pass below V ="], rows,
+              caption="Worst margin: the largest V' + Σμσ² over the unsaturated samples (≤ 0 "
+                      "where the claim holds). " + noise_note((MARGIN_RESOLUTION, ""),
+                                                              what="Margins")
+                      + " All pass below V = c: every sample with V ≤ c passes (the largest "
+                        "such c)."),
         Paragraph("In the proof's setting the claim holds on "
                   f"{100 * ex.fraction_claim_holds:.2f} % "
                   f"of the samples (worst margin {ex.worst.claim_margin:.1e}, round-off), "

@@ -18,8 +18,9 @@ from ...analysis.studies.limits import (
 from ...model.params import VehicleParams
 from ...sim.cases import get_case
 from ..builder import ReportContext
-from ..document import Figure, Paragraph, Section, Table
+from ..document import Figure, Finding, Paragraph, Section, Table
 from ..figures import CHANNEL_LABELS, plot_time_optimal
+from ._common import fmt_to, noise_note, progress_bars
 
 __all__ = ["section_physics", "section_calibration", "physics_solves"]
 
@@ -28,6 +29,15 @@ _KEYS = ("z", "phi", "theta", "psi", "all")
 
 def _name(key: str) -> str:
     return "all four together" if key == "all" else f"{CHANNEL_LABELS[key][0]} alone"
+
+
+# The CVODES check's residual [m, rad, m/s, rad/s]: below this, what the integrator's
+# tolerances leave (RESOLUTION["m"]), printed as 0.
+RESIDUAL_RESOLUTION = 1e-9
+
+
+def _col(key: str) -> str:
+    return "all four" if key == "all" else CHANNEL_LABELS[key][0]
 
 
 def _s(v) -> str:
@@ -52,7 +62,15 @@ def section_physics(ctx: ReportContext) -> Section:
     runs = {n: ctx.result(case, n) for n in ("bp-aladrc", "dsadrc", "ladrc")}
     # every solve of the section at once on both cores, longest first (cold: about 45 s of
     # IPOPT; cached on disk after), then read from the cache below
-    warm_cache(physics_solves(case), workers=2)
+    bars = progress_bars("physics")
+    warm_cache(physics_solves(case), workers=2, progress=bars)
+    # the runs the section reads (from the report's cache when an earlier section made them)
+    wanted = ([(case, n, "paper", "paper", True) for n in ("bp-aladrc", "dsadrc", "ladrc")]
+              + [(case, n, "rigid-body", "decoupled", False)
+                 for n in ("bp-aladrc", "dsadrc", "ladrc")]
+              + [(c, n, "paper", "paper", True) for c in (2, 3) for n in get_case(c).controllers])
+    for c, n, k, a, save in bars(wanted, desc="runs", total=len(wanted)):
+        ctx.result(c, n, k, a, save=save)
     lim = physics_limits(case, runs=runs)
     rb_runs = {n: ctx.result(case, n, "rigid-body", "decoupled", save=False)
                for n in ("bp-aladrc", "dsadrc", "ladrc")}
@@ -77,39 +95,46 @@ def section_physics(ctx: ReportContext) -> Section:
     # phase could reach past it)
     c3 = mt.minimum_time(3)
     later[3] = replace(later[3], bounds={"all": c3})
+
+    def bound_row(target, model, b, solved):
+        st = b.settling
+        return [target, model, _s(b.minimum_time), _s(b.settling_time_bound),
+                str(b.arrival.mesh[-1][0]) if b.arrival.mesh else "—",
+                str(st.mesh[-1][0]) if st and st.mesh else "—",
+                fmt_to(max(b.arrival.residual, st.residual if st else 0), ".1e",
+                       RESIDUAL_RESOLUTION), solved]
     rows = []
     for key in _KEYS:
         b = lim.bounds[key]
         st = b.settling
-        rows.append([_name(key), "paper", _s(b.minimum_time), _s(b.settling_time_bound),
-                     f"{b.arrival.mesh[-1][0] if b.arrival.mesh else '-'} / "
-                     f"{st.mesh[-1][0] if st and st.mesh else '-'}",
-                     f"{max(b.arrival.residual, st.residual if st else 0):.1e}",
-                     "yes" if b.ok else "NO: " + (b.arrival.message or
-                                                   (st.message if st else ""))])
+        rows.append(bound_row(_name(key), "paper", b,
+                              "yes" if b.ok else "NO: " + (b.arrival.message or
+                                                           (st.message if st else ""))))
     b3 = later[3].bounds["all"]
-    rows.append(["all four together", "paper, Case 3 (load release)", _s(b3.minimum_time),
-                 _s(b3.settling_time_bound),
-                 f"{b3.arrival.mesh[-1][0] if b3.arrival.mesh else '-'} / "
-                 f"{b3.settling.mesh[-1][0] if b3.settling and b3.settling.mesh else '-'}",
-                 f"{max(b3.arrival.residual, b3.settling.residual if b3.settling else 0):.1e}",
-                 "yes" if b3.ok else "NO"])
+    rows.append(bound_row("all four together", "paper, Case 3 (load release)", b3,
+                          "yes" if b3.ok else "NO"))
     for key in [k for k in ("z", "all") if k in rb.bounds]:
         b = rb.bounds[key]
-        rows.append([_name(key), "rigid body", _s(b.minimum_time), _s(b.settling_time_bound),
-                     f"{b.arrival.mesh[-1][0] if b.arrival.mesh else '-'} / "
-                     f"{b.settling.mesh[-1][0] if b.settling and b.settling.mesh else '-'}",
-                     f"{max(b.arrival.residual, b.settling.residual if b.settling else 0):.1e}",
-                     "yes" if b.ok else "NO"])
-    ratio_rows = []
-    for tag, L in (("Case 1, paper's model", lim), ("Case 1, rigid body, decoupled", rb),
-                   ("Case 2, paper's model", later[2]), ("Case 3, paper's model", later[3])):
+        rows.append(bound_row(_name(key), "rigid body", b, "yes" if b.ok else "NO"))
+    settle_rows, ratio_rows, bound_rows = [], [], []
+    tags = (("Case 1, paper's model", lim), ("Case 1, rigid body, decoupled", rb),
+            ("Case 2, paper's model", later[2]), ("Case 3, paper's model", later[3]))
+    for tag, L in tags:
         for n in L.settling:
             r = L.ratio[n]
+            settle_rows.append([LABELS.get(n, n), tag] + [
+                "—" if k not in L.bounds else _s(L.settling[n][k]) for k in _KEYS])
             ratio_rows.append([LABELS.get(n, n), tag] + [
-                "-" if k not in L.bounds else
-                (f"{L.settling[n][k]:.3f} s / {r[k]:.2f}" if r.get(k) is not None else "never")
-                for k in _KEYS])
+                "—" if k not in L.bounds else
+                (f"{r[k]:.2f}" if r.get(k) is not None else
+                 "never" if L.settling[n][k] is None else "—") for k in _KEYS])
+        bound_rows.append(["time-optimal bound", tag] + [
+            _s(L.bounds[k].settling_time_bound) if k in L.bounds and L.bounds[k].ok else "—"
+            for k in _KEYS])
+    ratios = [[r[2 + i] for r in ratio_rows if r[2 + i] not in ("—", "never")]
+              for i in range(len(_KEYS))]
+    closest = [["closest to its bound", "any"]
+               + [min(v, key=float) if v else "—" for v in ratios]]
     claim_rows = [[LABELS[c.controller], f"{c.claimed:g}", f"{c.bound:.3f}",
                    "any allowed" if c.lift_needed <= mt.smallest_lift_max(z.vehicle) * 1.00001
                    else ("none suffices" if math.isinf(c.lift_needed)
@@ -122,7 +147,16 @@ def section_physics(ctx: ReportContext) -> Section:
                                    for n in ("phi", "theta")]]
     peak_tilt = math.degrees(float(abs(ang).max()))
     claimed = PAPER_SETTLING_TIMES[case]
-    return Section("What the physics allows", [
+    bp = next((c for c in lim.claims if c.controller == "bp-aladrc" and c.channel == "z"), None)
+    findings = [Finding(
+        f"No controller can settle the Case-{case} altitude step faster than "
+        f"{_s(z.settling_time_bound)} s on this vehicle (each rotor's lift in [0, "
+        f"{z.lift_max:g}] N; the time-optimal manoeuvre, checked by CVODES), "
+        f"{_s(joint.settling_time_bound)} s for all four Case-{case} steps together"
+        + (f"; the paper's {bp.claimed:g} s for BP-ALADRC {bp.verdict}: it needs at least "
+           f"{bp.lift_needed:.1f} N per rotor (thrust-to-weight "
+           f"{bp.thrust_to_weight_needed:.2f})" if bp is not None else "") + ".", rank=10)]
+    return Section("What the physics allows", findings=tuple(findings), blocks=[
         Paragraph(
             "No controller can settle faster than the plant's time-optimal manoeuvre under its "
             "lift limits, so the paper's absolute times can be judged without its gains. The "
@@ -141,7 +175,11 @@ def section_physics(ctx: ReportContext) -> Section:
             f"arrival is at rest ({_s(joint.minimum_time)} s), so its minimum time is Case 1's "
             "and its joint settling bound is solved with the release (the last row)."),
         Table(["target", "model", "minimum time [s]", "settling-time bound [s]",
-               "intervals (arrival / settling)", "CVODES residual", "solved"], rows),
+               "intervals, arrival", "intervals, settling", "CVODES residual [m, rad, /s]",
+               "solved"], rows,
+              caption="Intervals: the mesh each solve ended on. CVODES residual: the largest "
+                      "deviation from the target of the lifts re-integrated by CVODES. "
+                      + noise_note((RESIDUAL_RESOLUTION, ""), what="Residuals")),
         Paragraph(
             f"All four together take {extra:.3f} s longer to settle than the altitude alone: "
             "the altitude step is flown while the vehicle turns to 45°/35°/55°, which tilts "
@@ -158,8 +196,15 @@ def section_physics(ctx: ReportContext) -> Section:
                "below, the optimal lifts (bang-bang between 0 and the limit)."),
         Paragraph("Each controller's settling time and its ratio to the bound (1 = "
                   "time-optimal; 'all' is the latest channel against the joint bound):"),
-        Table(["controller", "case, model"] + [("all four" if k == "all" else
-                                          CHANNEL_LABELS[k][0]) for k in _KEYS], ratio_rows),
+        Table(["controller", "case, model"] + [f"{_col(k)} [s]" for k in _KEYS], settle_rows,
+              caption="Settling time in the 2 % band; never: the channel does not settle "
+                      "(or the run did not end); —: no bound solved for it. Summary rows: "
+                      "the time-optimal settling-time bound of each case and model.",
+              summary=tuple(bound_rows)),
+        Table(["controller", "case, model"] + [_col(k) for k in _KEYS], ratio_rows,
+              caption="Settling time over the time-optimal bound (1 = time-optimal). "
+                      "Summary row: the smallest ratio of each column.",
+              summary=tuple(closest)),
         Paragraph(
             "The paper's absolute altitude settling times ("
             + ", ".join(f"{LABELS[n]} {t:g} s" for n, t in claimed.items())
@@ -182,17 +227,18 @@ def section_calibration(ctx: ReportContext) -> Section:
     graded again with them (analysis/studies/calibration.py)."""
     cals = {n: calibrate(n) for n in ("bp-aladrc", "dsadrc", "ladrc")}
     under = claims_under(cals)
-    rows = []
+    rows, closest = [], []
+
+    def ends(r):
+        return ["—", "—"] if r is None else [f"{r[0]:.3g}", f"{r[1]:.3g}"]
     for n, c in cals.items():
-        def rng(r, unit=""):
-            return "-" if r is None else f"{r[0]:.3g}-{r[1]:.3g}{unit}"
         best = c.best
-        rows.append([LABELS[n], f"{c.target:g}", str(len(c.members)), rng(c.w0_range),
-                     rng(c.wc_range), rng(c.settling_range, " s"),
-                     "-" if best is None else
-                     f"w0 {best.w0:.3g}, wc {best.wc:.3g}: {_s(best.settling_time)} s",
-                     f"{c.n_runs} in {c.wall_time_s:.1f} s",
-                     c.reason or ""])
+        rows.append([LABELS[n], f"{c.target:g}", str(len(c.members)), *ends(c.w0_range),
+                     *ends(c.wc_range), *ends(c.settling_range)])
+        closest.append([LABELS[n], *(["—"] * 3 if best is None else
+                                     [f"{best.w0:.3g}", f"{best.wc:.3g}",
+                                      _s(best.settling_time)]),
+                        str(c.n_runs), f"{c.wall_time_s:.1f}", c.reason or ""])
     changed = [[claim, a.upper(), b.upper()] for claim, a, b in under.changed]
     some = next(iter(cals.values()))
     blocks: list[Paragraph | Table] = [
@@ -208,8 +254,13 @@ def section_calibration(ctx: ReportContext) -> Section:
             + ", ".join(f"{LABELS[n]} {c.crosscheck_deviation:.1e} s"
                         for n, c in cals.items() if c.crosscheck_deviation is not None)
             + " from CVODES at the points cross-checked."),
-        Table(["controller", "paper [s]", "members", "w0 range [rad/s]", "wc range [rad/s]",
-               "settling range", "closest point", "runs", "why none"], rows),
+        Table(["controller", "paper [s]", "members", "w0 from [rad/s]", "w0 to [rad/s]",
+               "wc from [rad/s]", "wc to [rad/s]", "settling from [s]", "settling to [s]"],
+              rows, caption="The members' ranges (—: no member)."),
+        Table(["controller", "closest w0 [rad/s]", "closest wc [rad/s]",
+               "its settling time [s]", "runs", "search time [s]", "why none"], closest,
+              caption="The point whose settling time is closest to the paper's, and the "
+                      "search's runs and wall time."),
         Paragraph(
             f"The claims graded again on {under.n_combinations} combinations of members (each "
             "controller's nearest its default tuning and the set's extremes; BP-ALADRC's best "

@@ -1,6 +1,13 @@
-"""Versions, settings, and two independent integrators on Case Study 2."""
+"""Where the report comes from (the source's commit, packages, machine), the settings, and
+two independent integrators on Case Study 2. The builder adds each section's wall time."""
 
 from __future__ import annotations
+
+import os
+import platform
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -11,14 +18,64 @@ from ...sim.simulator import scaled_deviation
 from ..builder import ReportContext
 from ..document import Code, Paragraph, Section, Table, fmt
 
-__all__ = ['section_reproducibility']
+__all__ = ['section_reproducibility', 'SourceRevision', 'source_revision', 'machine']
+
+
+@dataclass(frozen=True)
+class SourceRevision:
+    """The git commit the running package was imported from, and whether its tree was clean
+    (no modified or untracked files). ``commit`` is None outside a git checkout."""
+
+    commit: str | None
+    clean: bool | None
+    where: str
+
+    def describe(self) -> str:
+        if self.commit is None:
+            return f"not a git checkout ({self.where})"
+        state = "clean tree" if self.clean else "tree with uncommitted changes"
+        return f"commit {self.commit[:12]} ({state}; {self.where})"
+
+
+def source_revision(start: Path | None = None) -> SourceRevision:
+    """The commit of the checkout holding ``start`` (default: this package's source)."""
+    here = Path(start or __file__).resolve()
+    top = next((d for d in [here, *here.parents] if (d / ".git").exists()), None)
+    if top is None:
+        return SourceRevision(None, None, f"package at {here.parent}")
+
+    def git(*args: str) -> str | None:
+        try:
+            p = subprocess.run(["git", "-C", str(top), *args], capture_output=True, text=True,
+                               timeout=20)
+        except (OSError, subprocess.TimeoutExpired):
+            return None
+        return p.stdout if p.returncode == 0 else None
+    commit, status = git("rev-parse", "HEAD"), git("status", "--porcelain")
+    if commit is None:
+        return SourceRevision(None, None, f"{top}: git could not read it")
+    return SourceRevision(commit.strip(), status is not None and not status.strip(), str(top))
+
+
+def machine() -> dict:
+    """The machine the report ran on: system, processor, cores, memory, Python."""
+    try:
+        mem = f"{os.sysconf('SC_PAGE_SIZE') * os.sysconf('SC_PHYS_PAGES') / 2**30:.1f} GiB"
+    except (ValueError, OSError, AttributeError):
+        mem = "unknown"
+    return {"system": platform.platform(), "processor": platform.machine(),
+            "cores": str(os.cpu_count()), "memory": mem,
+            "python": f"{platform.python_implementation()} {platform.python_version()}"}
 
 
 def section_reproducibility(ctx: ReportContext) -> Section:
     r = ctx.result(1, "ladrc")
     v = r.metadata["versions"]
     s = r.metadata["settings"]
+    rev = source_revision()
     return Section("Reproducibility", [
+        Paragraph(f"Source: {rev.describe()}."),
+        Table(["machine", "value"], [[k, val] for k, val in machine().items()]),
         Table(["package", "version"], [[k, str(val)] for k, val in v.items()]),
         Paragraph(f"Simulator: CVODES, method {s['method']}, rtol {s['rtol']:g}, atol "
                   f"{s['atol']:g}, output step {s['dt_out']:g} s (Case 2: the noise hold step); "

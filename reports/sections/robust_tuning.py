@@ -15,15 +15,24 @@ from ...sim.references import ReferenceSet, Step
 from ..builder import ReportContext
 from ..document import Figure, Paragraph, Section, Table, fmt
 from ..figures import plot_channel_runs
+from ._common import progress_bars
 
 __all__ = ["section_robust_tuning"]
 
 
 def section_robust_tuning(ctx: ReportContext) -> Section:
+    # four stages on one line (robust_tune says which of its own it is in)
+    bar = progress_bars("robust-tuning")(None, desc="stages", total=4)
+    bar.set_postfix_str("building the scenarios (CVODES with sensitivities)")
     prob = RobustProblem.build()
-    r = robust_tune(prob)
+    bar.update()
+    r = robust_tune(prob, progress=bar.set_postfix_str)
+    bar.update()
     opt, dflt = r["optimum"], r["default"]
+    bar.set_postfix_str("the grid search of the same budget")
     grid = grid_search(prob, opt.evaluations)
+    bar.update()
+    bar.set_postfix_str("the responses, default and robust")
     assert prob.C is not None              # set by RobustProblem.build()
     circle = np.asarray(prob.C(prob.default)).ravel()
     short = [m for (m, _, _), c in zip(prob.plants, circle, strict=True) if c < 0]
@@ -52,6 +61,8 @@ def section_robust_tuning(ctx: ReportContext) -> Section:
                                   **m0),
               "robust (gradient)": simulate("hover", "ladrc", load_mass=3.0, release=rel,
                                             t_final=10.0, **(m0 | tuned))}
+    bar.update()
+    bar.close()
     plot_channel_runs({f"0.5 m step, {max(prob.loads):g} kg on board": runs,
                        "release 3 -> 0.5 kg (2-8 s), constant reference": runs_r}, "z",
                       ctx.out.path(f"{d}/altitude.png"),
@@ -89,7 +100,8 @@ def section_robust_tuning(ctx: ReportContext) -> Section:
                if short else "its loop stays outside the circle at every load")
             + "). A gradient evaluation integrates "
             "the sensitivities too, so the times differ more than the counts."),
-        Table(["scenario", "ITAE default", "ITAE grid", "ITAE gradient"], rows_s),
+        Table(["scenario", "ITAE default [m·s²]", "ITAE grid [m·s²]",
+               "ITAE gradient [m·s²]"], rows_s),
         Figure(f"{d}/altitude.png", "The heaviest load's altitude step and the release in "
                "hover, default and robust tuning."),
     ])

@@ -14,6 +14,7 @@ from ...sim.references import ReferenceSet, Step
 from ..builder import ReportContext
 from ..document import Figure, Paragraph, Section, Table, fmt
 from ..figures import CHANNEL_LABELS, plot_outputs
+from ._common import progress_bars
 
 __all__ = ["section_spec_tuning", "SPECS"]
 
@@ -25,20 +26,26 @@ SPECS = {"z": {"settling_time": 2.5, "phase_margin_deg": 50.0},
 
 
 def section_spec_tuning(ctx: ReportContext) -> Section:
+    bar = progress_bars("spec-tuning")(None, desc="stages", total=3)
+    bar.set_postfix_str("the design and its checks")
     res = tune_from_specs(SPECS, "ladrc")
+    bar.update()
     ctx.out.write_text("data/spec_tuning/tuning.json", json.dumps(res.as_dict(), indent=2))
+    bar.set_postfix_str("the default tuning checked")
     base = analyse("ladrc", "hover").channels
     base_ts = simulated_settling("ladrc", {}, CHANNELS)
-    rows = []
+    bar.update()
+    bar.set_postfix_str("the step responses")
+    rows, rows_d = [], []
     for ch in CHANNELS:
         dsg = res.channels[ch]
         sp_ = SPECS[ch]
         rows.append([CHANNEL_LABELS[ch][0], fmt(sp_["settling_time"]),
                      fmt(sp_["phase_margin_deg"]), fmt(dsg.w0), fmt(dsg.wc), fmt(dsg.b0),
                      fmt(dsg.phase_margin_deg), fmt(res.linear_pm_deg[ch]),
-                     fmt(res.simulated_settling[ch]), fmt(base[ch].w0),
-                     fmt(base[ch].wc), fmt(base[ch].phase_margin_deg),
-                     fmt(base_ts[ch])])
+                     fmt(res.simulated_settling[ch])])
+        rows_d.append([CHANNEL_LABELS[ch][0], fmt(base[ch].w0), fmt(base[ch].wc),
+                       fmt(base[ch].phase_margin_deg), fmt(base_ts[ch])])
     worst_pm = max(abs(res.linear_pm_deg[ch] - SPECS[ch]["phase_margin_deg"])
                    for ch in CHANNELS)
     worst_ts = max(abs(res.simulated_settling[ch] - SPECS[ch]["settling_time"])
@@ -50,6 +57,8 @@ def section_spec_tuning(ctx: ReportContext) -> Section:
     runs = {"default tuning": simulate("hover", "ladrc", reference=ref, t_final=6.0),
             "tuned from the specifications": simulate("hover", "ladrc", reference=ref,
                                                       t_final=6.0, **tuned)}
+    bar.update()
+    bar.close()
     d = "figures/spec_tuning"
     plot_outputs(runs, ctx.out.path(f"{d}/steps.png"),
                  "LADRC in hover: 0.5 m and 5° steps, default and tuned")
@@ -67,8 +76,12 @@ def section_spec_tuning(ctx: ReportContext) -> Section:
             "simulated hover step (0.5 m, 5°). Here the largest phase-margin error is "
             f"{worst_pm:.2g}° and the largest settling-time error {100 * worst_ts:.2g} %."),
         Table(["channel", "Ts target [s]", "PM target [deg]", "ω0 [rad/s]", "ωc [rad/s]",
-               "b0", "PM design [deg]", "PM linear [deg]", "Ts simulated [s]",
-               "default ω0", "default ωc", "default PM [deg]", "default Ts [s]"], rows),
+               "b0", "PM design [deg]", "PM linear [deg]", "Ts simulated [s]"], rows,
+              caption="Tuned from the specifications: the design, and its checks on the full "
+                      "linearised loop (PM linear) and in simulation (Ts simulated)."),
+        Table(["channel", "default ω0 [rad/s]", "default ωc [rad/s]", "PM linear [deg]",
+               "Ts simulated [s]"], rows_d,
+              caption="The default tuning, checked the same way."),
         Figure(f"{d}/steps.png", "Hover steps with the default and the specified tuning "
                "(tuning: data/spec_tuning/tuning.json)."),
     ])

@@ -12,7 +12,7 @@ from ...controllers.aladrc import ERROR_SCALES
 from ...model.dynamics import CHANNELS
 from ...model.params import VehicleParams
 from ..builder import ReportContext
-from ..document import Block, Paragraph, Section, Table, fmt
+from ..document import Block, Finding, Paragraph, Section, Table, fmt
 
 __all__ = ['section_tuning']
 
@@ -40,24 +40,29 @@ def section_tuning(ctx: ReportContext) -> Section:
                   "adaptive laws of BP-ALADRC start at LADRC's gains (ξ = μ = ωc makes them the "
                   "ideal gains of Eq. 46)."),
         Table(["channel", "ω0 [rad/s]", "ωc [rad/s]", "b0", "kp", "kd"], rows),
-        Table(["parameter", "value", "used by"], [
-            ["DSADRC filter time constant τ", f"{ds.filter_tau:g} s", "dsadrc"],
+        Table(["parameter", "value", "unit", "used by"], [
+            ["DSADRC filter time constant τ", f"{ds.filter_tau:g}", "s", "dsadrc"],
             ["BP network", "3-6-3, tansig, hidden weights N(0, 1/3) from the seed, output "
-                           "weights 0", "bp-*"],
-            ["BP learning rate η", f"{p.bp_learning_rate:g} 1/s", "bp-*"],
-            ["BP gain range δ (β in β0·[1-δ, 1+δ])", f"{p.bp_gain_range:g}", "bp-*"],
-            ["BP regularisation λ", f"{p.bp_regularization:g}", "bp-*"],
-            ["PD adaptation rate γ", f"{p.pd_rate:g} 1/s", "bp-aladrc*"],
-            ["PD gain bounds", f"[{p.pd_lower:g}, {p.pd_upper:g}] × nominal", "bp-aladrc*"],
-            ["mass adaptation rate γm", f"{p.mass_rate:g} 1/s", "bp-aladrc"],
-            ["mass bounds", f"[{v.vehicle_mass:g}, {v.vehicle_mass + v.max_load:g}] kg",
+                           "weights 0", "", "bp-*"],
+            ["BP learning rate η", f"{p.bp_learning_rate:g}", "1/s", "bp-*"],
+            ["BP gain range δ (β in β0·[1-δ, 1+δ])", f"{p.bp_gain_range:g}", "", "bp-*"],
+            ["BP regularisation λ", f"{p.bp_regularization:g}", "", "bp-*"],
+            ["PD adaptation rate γ", f"{p.pd_rate:g}", "1/s", "bp-aladrc*"],
+            ["PD gains' lower bound", f"{p.pd_lower:g}", "× nominal", "bp-aladrc*"],
+            ["PD gains' upper bound", f"{p.pd_upper:g}", "× nominal", "bp-aladrc*"],
+            ["mass adaptation rate γm", f"{p.mass_rate:g}", "1/s", "bp-aladrc"],
+            ["mass estimate's lower bound", f"{v.vehicle_mass:g}", "kg", "bp-aladrc"],
+            ["mass estimate's upper bound", f"{v.vehicle_mass + v.max_load:g}", "kg",
              "bp-aladrc"],
-            ["error scales (e, e', innovation)",
-             "; ".join(f"{ch}: {a:g}, {b:g}, {c:g}" for ch, (a, b, c) in ERROR_SCALES.items()),
-             "bp-*"],
         ]),
+        Table(["channel", "error scale e [m or rad]", "e' [m/s or rad/s]",
+               "innovation [m or rad]"],
+              [[ch, f"{a:g}", f"{b:g}", f"{c:g}"] for ch, (a, b, c) in ERROR_SCALES.items()],
+              caption="The BP networks' input scales (bp-*): each input is divided by its "
+                      "scale."),
     ]
     tune = _tuning_file()
+    findings: list[Finding] = []
     if tune:
         best = tune["best"]
         best_rows = sorted(tune["rows"], key=lambda r: r["cost"])[:10]
@@ -70,6 +75,10 @@ def section_tuning(ctx: ReportContext) -> Section:
             + f"; rule: {tune['rule']}). Best admissible point: η = {best['bp_learning_rate']:g}, "
             f"γ = {best['pd_rate']:g}, γm = {best['mass_rate']:g} (cost {best['cost']:.3f})."))
         if best["bp_learning_rate"] == 0.0:
+            findings.append(Finding(
+                f"The BP network does not measurably help: of {len(tune['rows'])} "
+                "combinations of adaptation rates, the best cost has the network switched off "
+                "(η = 0); the defaults keep it on at the best non-zero rate.", rank=80))
             alt = min((r for r in tune["rows"] if r["bp_learning_rate"] > 0
                        and r.get("mass_error_case3", 0) <= MASS_TOLERANCE), key=lambda r: r["cost"])
             blocks.append(Paragraph(
@@ -89,10 +98,10 @@ def section_tuning(ctx: ReportContext) -> Section:
                                 "Case-3 mass estimate ends within 1 % of the true mass):"))
         blocks.append(Table(
             ["η", "γ", "γm", "cost Case 1", "cost Case 2", "cost Case 3", "total",
-             "Case-3 mass error", "admissible"],
+             "Case-3 mass error [%]", "admissible"],
             [[fmt(r["bp_learning_rate"]), fmt(r["pd_rate"]), fmt(r["mass_rate"]),
               fmt(r["cost_case1"]), fmt(r["cost_case2"]), fmt(r["cost_case3"]), fmt(r["cost"]),
-              f"{100 * r.get('mass_error_case3', 0):.2f} %",
+              f"{100 * r.get('mass_error_case3', 0):.2f}",
               "yes" if r.get("mass_error_case3", 0) <= MASS_TOLERANCE else "no"]
              for r in best_rows]))
-    return Section("Controller tuning", blocks)
+    return Section("Controller tuning", blocks, findings=tuple(findings))

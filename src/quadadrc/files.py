@@ -10,6 +10,7 @@ Each refusal is one :class:`~quadadrc.validation.InputError` naming the file.
 
 - :func:`open_regular`: the checked file object, for readers that stream (campaign rows);
 - :func:`read_bytes`, :func:`read_text`: the whole file, size-capped;
+- :func:`gunzip`: gzip bytes to what they hold, the decompressed size capped as it grows;
 - :func:`parse_json`, :func:`parse_toml`: text to data, numbers and nesting bounded;
 - :func:`read_json`, :func:`read_toml`: both steps.
 
@@ -34,6 +35,7 @@ import os
 import re
 import stat
 import sys
+import zlib
 from pathlib import Path
 from typing import IO, Any
 
@@ -45,7 +47,7 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 __all__ = ["MAX_DEPTH", "MAX_DIGITS", "open_regular", "read_bytes", "read_text", "parse_json",
-           "parse_toml", "read_json", "read_toml", "inside"]
+           "parse_toml", "read_json", "read_toml", "inside", "gunzip"]
 
 MAX_DEPTH = 32          # levels of nesting; quadadrc's own files nest at most 6
 MAX_DIGITS = 40         # characters of one number (2^63 has 19 digits; a float's repr 24)
@@ -106,7 +108,11 @@ def read_bytes(path: str | Path, what: str, max_bytes: int,
             raise InputError(f"{what} {path} is {size} bytes, larger than the {max_bytes} a "
                              f"{what} may be")
         try:
-            data = fh.read(max_bytes + 1)
+            # the size known, never ask for max_bytes at once: read(n) reserves n bytes
+            # (16 GiB for a CSV's limit would fail on a small machine)
+            data = fh.read(size + 1)
+            if len(data) > size:         # it grew since fstat: the rest, up to the limit
+                data += fh.read(max_bytes + 1 - len(data))
         except OSError as exc:
             raise InputError(f"{what} {path} cannot be read "
                              f"({exc.strerror or type(exc).__name__})") from None
@@ -217,3 +223,55 @@ def read_json(path: str | Path, what: str, max_bytes: int,
 def read_toml(path: str | Path, what: str, max_bytes: int) -> dict:
     """:func:`read_text` then :func:`parse_toml`, refusals naming ``what`` and the path."""
     return parse_toml(read_text(path, what, max_bytes), f"{what} {path}")
+
+
+_GZIP_MAGIC = b"\x1f\x8b"
+_GUNZIP_CHUNK = 1 << 20     # bytes of output per step: what is held beyond the cap
+
+
+def gunzip(data: bytes, where: str, max_bytes: int) -> bytes:
+    """What the gzip ``data`` holds (every member, as ``gzip -d`` reads them), decompressed
+    in steps of at most 1 MiB and refused, naming ``where``, as soon as it passes
+    ``max_bytes``: a gzip of a few kB can hold gigabytes, and at most ``max_bytes`` plus one
+    step is ever held. Refused too (an ``InputError`` naming ``where``): data that is not
+    gzip, a stream cut short, a corrupt one (its CRC is checked), and bytes after the last
+    member other than zeros (gzip's padding).
+
+    Examples
+    --------
+    >>> import gzip
+    >>> gunzip(gzip.compress(b"t,z\\n0.0,1.0\\n"), "a.csv.gz", 100)
+    b't,z\\n0.0,1.0\\n'
+    >>> gunzip(gzip.compress(bytes(10_000)), "bomb.csv.gz", 1000)
+    Traceback (most recent call last):
+    ...
+    quadadrc.validation.InputError: bomb.csv.gz decompresses to more than 1000 bytes ...
+    """
+    if not data.startswith(_GZIP_MAGIC):
+        raise InputError(f"{where} is not gzip-compressed (it does not begin with gzip's "
+                         "magic bytes 1f 8b)")
+    out = bytearray()
+    rest = data
+    while True:
+        d = zlib.decompressobj(wbits=16 + zlib.MAX_WBITS)     # one gzip member
+        buf = rest
+        while not d.eof:
+            try:
+                chunk = d.decompress(buf, min(_GUNZIP_CHUNK, max_bytes + 1 - len(out)))
+            except zlib.error as exc:
+                why = str(exc).split(": ", 1)[-1]
+                raise InputError(f"{where} is not a readable gzip file ({why})") from None
+            out += chunk
+            if len(out) > max_bytes:
+                raise InputError(f"{where} decompresses to more than {max_bytes} bytes (the "
+                                 "most it may hold); not read further")
+            buf = d.unconsumed_tail
+            if not d.eof and not chunk and not buf:
+                raise InputError(f"{where} is cut short: its gzip stream ends before its "
+                                 "end (a partial copy or download?)")
+        rest = d.unused_data
+        if not rest.strip(b"\0"):
+            return bytes(out)
+        if not rest.startswith(_GZIP_MAGIC):
+            raise InputError(f"{where} holds {len(rest)} bytes after its gzip stream that "
+                             "are not gzip")
