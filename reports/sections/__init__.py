@@ -11,6 +11,7 @@ import python-control and SymPy, which the other sections need (three seconds).
 from __future__ import annotations
 
 import importlib
+import warnings
 
 __all__ = ["SECTIONS", "comparison_markdown", "metrics_tables", "section_overview",
            "section_vehicle",
@@ -65,7 +66,18 @@ def _section_ids() -> dict:
     return ids
 
 
+def _metrics_table(metrics: dict):
+    """The old ``metrics_table``: the tables of ``metrics_tables`` (one quantity per column,
+    so three tables now, not one)."""
+    warnings.warn("quadadrc.reports.sections.metrics_table is now metrics_tables (it returns "
+                  "a list of three tables: altitude, attitude, run; one quantity per column); "
+                  "the old name is removed in 0.3.0", DeprecationWarning, stacklevel=2)
+    return _get("metrics_tables")(metrics)
+
+
 def __getattr__(name: str):
+    if name == "metrics_table":         # renamed in 0.2.0; not cached, so it warns each time
+        return _metrics_table
     if name in _WHERE:
         value = getattr(importlib.import_module(_WHERE[name], __name__), name)
     elif name == "SECTION_IDS":

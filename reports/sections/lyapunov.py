@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 
 from ...analysis import lyapunov as ly
@@ -69,6 +71,10 @@ def section_lyapunov(ctx: ReportContext) -> Section:
     t, V = ly.trajectory(g, X[0], 10.0, 1001)
     series["exact observer, from a sampled state"] = (t, V)
     plot_V(series, ctx.out.path(f"{d}/V_t.png"), "V(t) of Eq. 46 along trajectories of BP-ALADRC")
+    # the figure's data (V needs all 213 states of a run, which data/ does not keep)
+    ctx.out.write_text("data/lyapunov/V_t.json", json.dumps(
+        {k: {"t_s": [float(x) for x in t_], "V": [float(x) for x in v_]}
+         for k, (t_, v_) in series.items()}))
     q = ly.quadratic()
     e = q.roa_largest_error_deg
     assert q.roa_level is not None and e is not None     # hover's loop is stable: P exists
@@ -135,7 +141,8 @@ def section_lyapunov(ctx: ReportContext) -> Section:
         Figure(f"{d}/margin_hist.png", "Distribution of V' + Σμσ² (5000 samples each; "
                "≤ 0 where the claim holds)."),
         Figure(f"{d}/V_t.png", "V(t) along the three case studies (full setting) and along an "
-               "exact-observer trajectory. Largest one-step increase: " + ", ".join(
+               "exact-observer trajectory (data: `data/lyapunov/V_t.json`). Largest one-step "
+               "increase: " + ", ".join(
                    f"{k} {v:.3g}" for k, v in incr.items()) + "."),
         Paragraph(f"Quadratic Lyapunov function of the linearised full loop at hover (network "
                   f"weights and adapted gains set aside: they do not act on the loop there; the "
