@@ -109,17 +109,29 @@ def build_report(out_dir: str | Path, force: bool = False, verify: bool = True,
     # in the report's own folders (figures/, data/).
     out.check_tree(files=("report.md", "index.html"), folders=("figures", "data"))
     ctx = ReportContext(out=out, verify=verify)
-    built = []
+    # the build order: _sections.BUILT_LAST after the rest, with the time-optimal solves in a
+    # background process until then; the report keeps its own order
+    order = sorted(range(len(chosen)), key=lambda j: chosen[j][0] in _sections.BUILT_LAST)
+    prefetch = (_sections.prefetch(1) if any(chosen[j][0] == "physics" for j in order)
+                and chosen[order[0]][0] != "physics" else None)
+    done: dict[int, Section] = {}
     timings: list[tuple[str, float]] = []
     t_all = time.perf_counter()
-    for i, (name, f) in enumerate(chosen, 1):
-        if progress:
-            progress(i, len(chosen), name, None)
-        t0 = time.perf_counter()
-        built.append(f(ctx))
-        timings.append((name, time.perf_counter() - t0))
-        if progress:
-            progress(i, len(chosen), name, timings[-1][1])
+    try:
+        for i, j in enumerate(order, 1):
+            name, f = chosen[j]
+            if progress:
+                progress(i, len(chosen), name, None)
+            t0 = time.perf_counter()
+            done[j] = f(ctx)
+            timings.append((name, time.perf_counter() - t0))
+            if progress:
+                progress(i, len(chosen), name, timings[-1][1])
+    finally:
+        if prefetch is not None:
+            prefetch.terminate()        # done by now, or not needed any more (an error)
+            prefetch.join()
+    built = [done[j] for j in range(len(chosen))]
     for s in built:
         if s.title == "Reproducibility":
             # the wall time of every section, this one's included, known only now

@@ -238,6 +238,7 @@ def _save(fig, path: Path, dpi: int = 110) -> Path:
     targets = [(p, fmt, dpi)]
     if fmt == "png":
         targets.append((p.with_suffix(".svg"), "svg", SVG_RASTER_DPI))
+    frame = None
     try:
         for target, f, d in targets:
             if target != p:
@@ -248,8 +249,13 @@ def _save(fig, path: Path, dpi: int = 110) -> Path:
             with plt.rc_context({"svg.fonttype": "none", "svg.hashsalt": "quadadrc",
                                  "svg.image_inline": True}), atomic_target(target) as tmp:
                 # "tight": titles and legends stay inside the saved frame, whatever the layout.
-                fig.savefig(tmp, dpi=d, format=f, bbox_inches="tight", pad_inches=PAD_IN,
-                            **extra)
+                fig.savefig(tmp, dpi=d, format=f, pad_inches=PAD_IN, **extra,
+                            bbox_inches="tight" if frame is None else frame)
+            if frame is None and len(targets) > 1:
+                # the layout and the frame are the same in every format: found once (each
+                # "tight" save draws the figure twice, and the layout is half of a draw)
+                frame = fig.get_tightbbox(fig.canvas.get_renderer()).padded(PAD_IN)
+                fig.set_layout_engine("none")
     finally:
         plt.close(fig)
     return path

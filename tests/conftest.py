@@ -127,12 +127,13 @@ def pytest_collection_finish(session):
         [sys.executable, "-m", "quadadrc", "report", "--out", str(out / "report")],
         stdout=log, stderr=subprocess.STDOUT))
     # and the compiled libraries the compiled-path tests use, on the same second core: on a
-    # fresh machine (an empty compile cache) they cost the tests' core about 45 s otherwise;
-    # and the report's time-optimal solves, ahead of the report's physics section
+    # fresh machine (an empty compile cache) they cost the tests' core about 45 s otherwise
+    # (the report solves its time-optimal problems in a process of its own, ahead of its
+    # physics section: reports.sections.prefetch_solves)
     session.config._quadadrc_prewarm = [subprocess.Popen(
         [sys.executable, str(Path(__file__).with_name(script))],
         stdout=log, stderr=subprocess.STDOUT)
-        for script in ("prewarm_compiled.py", "prewarm_physics.py")]
+        for script in ("prewarm_compiled.py",)]
     # The report is the session's longest chain (about 4.5 minutes of one core, cold) and the
     # tests that read it wait for it: the tests give way to it (a lower priority for this
     # process and the command line's, tools/run_tests.py), and use what it leaves.

@@ -19,7 +19,8 @@ __all__ = ["SECTIONS", "comparison_markdown", "metrics_tables", "section_overvie
            "section_lyapunov", "section_campaign", "section_disturbances", "section_spec_tuning",
            "section_limit_cycles", "section_closed_form", "section_robust_tuning",
            "SECTION_IDS", "SECTION_NEEDS", "with_needs", "section_claims",
-           "section_reproducibility", "section_physics", "section_calibration"]
+           "section_reproducibility", "section_physics", "section_calibration",
+           "BUILT_LAST", "physics_solves", "prefetch"]
 
 # name -> the module that defines it
 _WHERE = {"section_campaign": ".campaign", "comparison_markdown": ".cases",
@@ -30,7 +31,8 @@ _WHERE = {"section_campaign": ".campaign", "comparison_markdown": ".cases",
           "section_reproducibility": ".reproducibility", "section_rigid_body": ".rigid_body",
           "section_robust_tuning": ".robust_tuning", "section_spec_tuning": ".spec_tuning",
           "section_tuning": ".tuning", "section_vehicle": ".vehicle",
-          "section_physics": ".physics", "section_calibration": ".physics"}
+          "section_physics": ".physics", "section_calibration": ".physics",
+          "physics_solves": ".physics", "prefetch": ".prefetch"}
 
 # The report, in order, by the ids `quadadrc report --sections` takes: id -> the section
 # function's name (and its argument, for the case studies). The claims' summary comes after
@@ -51,6 +53,11 @@ _ORDER: dict[str, tuple] = {
 # Sections that read what others leave in the report's context: the claims' summary collects
 # the verdicts the case studies judge. ``report --sections claims`` builds these too.
 SECTION_NEEDS = {"claims": ("physics", "case1", "case2", "case3")}
+# Built after every other section (shown in the report's order all the same): the time-optimal
+# solves (IPOPT, about 60 s of one core on a fresh machine) run in a background process
+# meanwhile (reports.builder), and these read them or what the physics section leaves in the
+# context (the case studies judge the paper's times against its bounds).
+BUILT_LAST = ("physics", "calibration", "case1", "case2", "case3", "claims", "reproducibility")
 
 
 def _get(name: str):
