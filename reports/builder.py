@@ -71,6 +71,11 @@ class ReportContext:
                 f"{kind}_{ch}" for ch in ("z", "phi", "theta", "psi")
                 for kind in ("d", "kp_hat", "kd_hat", "beta1", "beta2", "beta3")}
             r.save(csv_path, columns=[n for n in r.columns if n in read])
+            # the plain CSV an earlier quadadrc report wrote for this run (before 0.2.0): the
+            # manifest says it is quadadrc's, and it would stay beside its replacement
+            stale = f"data/{folder}/{controller}.csv"
+            if stale in self.out.known and (self.out.root / stale).is_file():
+                (self.out.root / stale).unlink()
             self.saved.add(key)
         return self.cache[key]
 
