@@ -32,6 +32,7 @@ from .document import (
     verdict_html,
     verdict_markdown,
 )
+from .sections._common import SHOW_PROGRESS
 
 __all__ = ["Paragraph", "Table", "Figure", "Code", "Section", "ReportContext", "build_report",
            "fmt"]
@@ -122,6 +123,8 @@ def build_report(out_dir: str | Path, force: bool = False, verify: bool = True,
     done: dict[int, Section] = {}
     timings: list[tuple[str, float]] = []
     t_all = time.perf_counter()
+    # the sections' own progress lines follow the builder's: none without a progress callback
+    shown = SHOW_PROGRESS.set(progress is not None)
     try:
         for i, j in enumerate(order, 1):
             name, f = chosen[j]
@@ -133,6 +136,7 @@ def build_report(out_dir: str | Path, force: bool = False, verify: bool = True,
             if progress:
                 progress(i, len(chosen), name, timings[-1][1])
     finally:
+        SHOW_PROGRESS.reset(shown)
         if prefetch is not None:
             prefetch.terminate()        # done by now, or not needed any more (an error)
             prefetch.join()

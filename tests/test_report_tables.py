@@ -117,3 +117,17 @@ def test_progress_on_a_terminal_is_one_line_per_group_and_cleared(monkeypatch):
 def test_a_study_is_quiet_by_default(progress, capsys):
     assert list(steps(progress, iter("ab"), "x", total=2)) == ["a", "b"]
     assert capsys.readouterr() == ("", "")
+
+
+def test_progress_follows_the_builders_quiet(monkeypatch):
+    """`quadadrc report --quiet` (build_report without a progress callback): the sections'
+    progress lines are off too, even on a terminal."""
+    from quadadrc.reports.sections._common import SHOW_PROGRESS
+    term = _Terminal()
+    monkeypatch.setattr("sys.stderr", term)
+    token = SHOW_PROGRESS.set(False)
+    try:
+        assert list(steps(progress_bars("rigid-body"), ["a", "b"], "runs")) == ["a", "b"]
+    finally:
+        SHOW_PROGRESS.reset(token)
+    assert term.getvalue() == ""

@@ -13,11 +13,12 @@ Examples
 
 from __future__ import annotations
 
+import contextvars
 import sys
 
 from ..document import RESOLUTION
 
-__all__ = ["noise_note", "fmt_to", "exp10", "progress_bars"]
+__all__ = ["noise_note", "fmt_to", "exp10", "progress_bars", "SHOW_PROGRESS"]
 
 
 def exp10(x: float) -> str:
@@ -53,6 +54,12 @@ def fmt_to(v, spec: str, resolution: float | str) -> str:
     return "0" if abs(v) < res else format(v, spec)
 
 
+# Whether a report build shows the sections' progress lines: build_report sets it from its
+# own ``progress`` (None: quiet, as `quadadrc report --quiet`); outside a build, shown.
+SHOW_PROGRESS: contextvars.ContextVar[bool] = contextvars.ContextVar("quadadrc_report_progress",
+                                                                    default=True)
+
+
 def progress_bars(section: str):
     """Progress of a long section: a callable with tqdm's signature, ``bars(iterable,
     desc=..., total=...)``, that the sections and the studies (their ``progress``
@@ -64,5 +71,6 @@ def progress_bars(section: str):
 
     def bars(iterable, desc: str = "", total: int | None = None):
         return tqdm(iterable, desc=f"{section}: {desc}", total=total, file=sys.stderr,
-                    leave=False, mininterval=0.5, disable=None, dynamic_ncols=True)
+                    leave=False, mininterval=0.5, dynamic_ncols=True,
+                    disable=None if SHOW_PROGRESS.get() else True)
     return bars
