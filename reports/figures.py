@@ -8,7 +8,6 @@ are black or grey. Heat-map text is sized for the page's column (:func:`displaye
 
 from __future__ import annotations
 
-import json
 import math
 import textwrap
 import zlib
@@ -27,7 +26,7 @@ from matplotlib.patches import Patch
 
 from ..analysis.studies.claims import LABELS
 from ..model.dynamics import CHANNELS
-from ..outdir import MANIFEST, OutputDir, atomic_target
+from ..outdir import atomic_target
 
 __all__ = ["plot_outputs", "plot_errors", "plot_lifts", "plot_disturbance_responses",
            "plot_time_optimal",
@@ -210,29 +209,10 @@ def _saved_width(figsize_w: float) -> float:
 SVG_RASTER_DPI = 150    # the resolution of the rasterised artists inside the SVG
 
 
-def _record_sibling(path: Path, sibling: Path) -> None:
-    """Record ``sibling`` in the manifest of the quadadrc folder that lists ``path`` (the
-    PNG the caller had from ``OutputDir.path``), so a rerun replaces it like the PNG. No
-    manifest lists ``path`` (a figure written outside an output folder): nothing."""
-    path = Path(path).absolute()
-    for root in path.parents:
-        mf = root / MANIFEST
-        if not mf.is_file():
-            continue
-        rel = path.relative_to(root).as_posix()
-        try:
-            files = json.loads(mf.read_text()).get("files", [])
-        except (OSError, ValueError, AttributeError):
-            return
-        if rel in files:
-            OutputDir(root, force=True).record(Path(sibling).absolute().relative_to(root)
-                                               .as_posix())
-        return
-
-
 def _save(fig, path: Path, dpi: int = 110) -> Path:
     """Save ``fig`` to ``path`` (atomically) and, for a ``.png``, to the ``.svg`` beside it
-    (recorded in the folder's manifest like the PNG); close it."""
+    (an output folder checks and records both when it hands out the PNG's path:
+    ``outdir.SIBLINGS``); close it."""
     p = Path(path)
     fmt = p.suffix.lstrip(".").lower() or "png"
     targets = [(p, fmt, dpi)]
@@ -241,8 +221,6 @@ def _save(fig, path: Path, dpi: int = 110) -> Path:
     frame = None
     try:
         for target, f, d in targets:
-            if target != p:
-                _record_sibling(p, target)
             extra = {"metadata": {"Date": None}} if f == "svg" else {}
             # svg: text as text (small, selectable; a generic family to fall back on), ids
             # from the content alone (the same figure, the same file), rasters inline

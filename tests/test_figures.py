@@ -238,3 +238,16 @@ def test_legends_list_the_controllers_in_one_order(runs, tmp_path):
     finally:
         for f in figs:
             plt.close(f)
+
+
+def test_a_users_svg_beside_a_figure_is_refused_before_the_work(tmp_path):
+    """An output folder checks a figure's PNG with the SVG written beside it: a file of the
+    user's under that name is refused (not overwritten), and --force replaces both."""
+    from quadadrc.validation import InputError
+    (tmp_path / "fig.svg").write_text("<svg>the user's</svg>")
+    with pytest.raises(InputError, match="fig.svg exists and was not written by quadadrc"):
+        OutputDir(tmp_path).check("fig.png")
+    out = OutputDir(tmp_path, force=True)
+    out.path("fig.png")
+    files = json.loads((tmp_path / MANIFEST).read_text())["files"]
+    assert {"fig.png", "fig.svg"} <= set(files)

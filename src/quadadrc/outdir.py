@@ -19,7 +19,7 @@ from pathlib import Path, PurePosixPath
 from .files import read_json
 from .validation import InputError
 
-__all__ = ["OutputDir", "MANIFEST", "LOCK", "write_atomic", "atomic_target"]
+__all__ = ["OutputDir", "MANIFEST", "LOCK", "SIBLINGS", "write_atomic", "atomic_target"]
 
 MANIFEST = ".quadadrc-manifest.json"
 LOCK = ".quadadrc-lock"                 # flock'ed while the manifest or a shared file changes
@@ -103,6 +103,16 @@ def write_atomic(path: str | Path, data: str | bytes) -> Path:
 def _safe_rel(rel: str) -> bool:
     p = PurePosixPath(rel)
     return bool(rel) and not p.is_absolute() and ".." not in p.parts and "\\" not in rel
+
+
+# Files quadadrc writes beside another: every figure (reports.figures) is saved as NAME.png
+# and NAME.svg, through the one path it is handed.
+SIBLINGS = {".png": (".svg",)}
+
+
+def _siblings(rel: str) -> list[str]:
+    stem, dot, ext = rel.rpartition(".")
+    return [stem + s for s in SIBLINGS.get(dot + ext.lower(), ())] if dot else []
 
 
 class OutputDir:
@@ -236,7 +246,13 @@ class OutputDir:
     def check(self, rel: str) -> Path:
         """The target path of ``rel``; ``InputError`` if a file of the user's is there (unless
         ``force``) or the target is not inside the folder. Records nothing: for checking every
-        target before anything runs."""
+        target before anything runs. A figure's ``NAME.png`` is checked with the ``NAME.svg``
+        quadadrc writes beside it (:data:`SIBLINGS`)."""
+        for extra in _siblings(rel):
+            self._check_one(extra)
+        return self._check_one(rel)
+
+    def _check_one(self, rel: str) -> Path:
         p = self._inside(rel)
         if (p.exists() or p.is_symlink()) and rel not in self.known and not self.force:
             with self.locked():                # another run may have written it since
@@ -260,13 +276,15 @@ class OutputDir:
                         self.check(q.relative_to(self.root).as_posix())
 
     def path(self, rel: str) -> Path:
-        """:meth:`check`, then record ``rel`` as quadadrc's in the manifest (saved now)."""
+        """:meth:`check`, then record ``rel`` as quadadrc's in the manifest (saved now), with
+        the siblings written beside it (:data:`SIBLINGS`: a figure's SVG)."""
         p = self.check(rel)
         if p.exists():
             self.overwritten.append(rel)
         self._mkdir(p.parent)
-        if rel not in self.written:
-            self.written.append(rel)
+        for r in (rel, *_siblings(rel)):
+            if r not in self.written:
+                self.written.append(r)
         # Recorded before the file is written: an interrupted or partly refused run leaves a
         # manifest that lets the next run replace what this one wrote.
         self.save_manifest()

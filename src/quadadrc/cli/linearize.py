@@ -189,7 +189,7 @@ def _linearize_map(a, kw: dict) -> int:
     out = None
     if a.out is not None:                   # every target checked before the work
         out = OutputDir(a.out, force=a.force)
-        for ext in ("png", "svg", "json"):      # the figure is written as PNG and SVG
+        for ext in ("png", "json"):             # (the PNG is checked with its SVG)
             out.check(f"{name}.{ext}")
     m = stability_map(a.controller, a.kinematics, a.allocation,
                       limit=math.radians(a.map_limit_deg), n=a.map_points, **kw)
