@@ -19,7 +19,6 @@ from ..sim.result import LEADING_COLUMNS
 from ..validation import InputError
 from . import sections as _sections
 from .document import (
-    VERDICTS,
     Code,
     Figure,
     Paragraph,
@@ -28,6 +27,7 @@ from .document import (
     Verdict,
     fmt,
     markdown,
+    tally,
     to_html,
     verdict_html,
     verdict_markdown,
@@ -79,6 +79,11 @@ class ReportContext:
                 (self.out.root / stale).unlink()
             self.saved.add(key)
         return self.cache[key]
+
+    def claims(self) -> list:
+        """The claims the case sections built so far judged, by case (``Claim`` objects)."""
+        judged = self.cache.get("claims", {})
+        return [c for case in sorted(judged) for c in judged[case]]
 
 
 def build_report(out_dir: str | Path, force: bool = False, verify: bool = True,
@@ -180,11 +185,10 @@ def _svg(out: OutputDir):
 
 def _verdict(ctx: ReportContext, built: list[Section]) -> Verdict | None:
     """The claims' tally of the sections built (None when no case study judged claims)."""
-    claims = [c for case in sorted(ctx.cache.get("claims", {}))
-              for c in ctx.cache["claims"][case]]
+    claims = ctx.claims()
     if not claims:
         return None
-    counts = {v: sum(c.verdict == v for c in claims) for v in VERDICTS}
+    counts = tally(c.verdict for c in claims)
     title = next((s.title for s in built if s.title.startswith("The paper's claims")),
                  next((s.title for s in built if s.title.startswith("Case Study")),
                       built[0].title))

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 __all__ = ["Paragraph", "Table", "Figure", "Code", "Math", "Block", "Section", "fmt",
            "markdown", "to_html", "slug", "is_number", "VERDICTS", "badge_html",
-           "RESOLUTION", "FOLD_ROWS", "Finding", "Verdict"]
+           "RESOLUTION", "FOLD_ROWS", "Finding", "Verdict", "tally", "below_resolution"]
 
 # The three verdicts a claim can get, in the report's order, and their badge colours.
 VERDICTS = {"holds": "#1a7f37", "does not hold": "#cf222e", "not comparable": "#6e7781"}
@@ -121,6 +121,23 @@ class Verdict:
         return sum(self.counts.values())
 
 
+def tally(verdicts) -> dict:
+    """{verdict: how many}, for every verdict of ``VERDICTS`` (0 where none).
+
+    >>> tally(["holds", "does not hold", "holds"])
+    {'holds': 2, 'does not hold': 1, 'not comparable': 0}
+    """
+    verdicts = list(verdicts)
+    return {v: verdicts.count(v) for v in VERDICTS}
+
+
+def below_resolution(v: float, resolution: float | str) -> bool:
+    """Whether |v| is below ``resolution`` (a number or a key of ``RESOLUTION``): numerical
+    noise, printed as 0."""
+    res = RESOLUTION[resolution] if isinstance(resolution, str) else float(resolution)
+    return abs(v) < res
+
+
 def fmt(v, digits: int = 3, resolution: float | str | None = None) -> str:
     """Number for a table: None/NaN as an em dash, small or large values in e-notation.
 
@@ -137,10 +154,8 @@ def fmt(v, digits: int = 3, resolution: float | str | None = None) -> str:
         return "—"
     if isinstance(v, str):
         return v
-    if resolution is not None:
-        res = RESOLUTION[resolution] if isinstance(resolution, str) else float(resolution)
-        if abs(v) < res:
-            return "0"
+    if resolution is not None and below_resolution(v, resolution):
+        return "0"
     if v != 0 and (abs(v) < 1e-3 or abs(v) >= 1e5):
         return f"{v:.{digits - 1}e}"
     return f"{v:.{digits}g}" if abs(v) >= 100 else f"{v:.{digits}f}".rstrip("0").rstrip(".") or "0"

@@ -16,7 +16,7 @@ from __future__ import annotations
 import contextvars
 import sys
 
-from ..document import RESOLUTION
+from ..document import RESOLUTION, below_resolution
 
 __all__ = ["noise_note", "fmt_to", "exp10", "progress_bars", "SHOW_PROGRESS"]
 
@@ -50,8 +50,7 @@ def noise_note(*quantities, what: str = "Values") -> str:
 def fmt_to(v, spec: str, resolution: float | str) -> str:
     """``format(v, spec)``, or ``0`` when |v| is below ``resolution`` (a number or a key of
     ``RESOLUTION``): for the columns that keep a format of their own instead of ``fmt``'s."""
-    res = RESOLUTION[resolution] if isinstance(resolution, str) else float(resolution)
-    return "0" if abs(v) < res else format(v, spec)
+    return "0" if below_resolution(v, resolution) else format(v, spec)
 
 
 # Whether a report build shows the sections' progress lines: build_report sets it from its

@@ -3,19 +3,17 @@
 from __future__ import annotations
 
 from ..builder import ReportContext
-from ..document import Paragraph, Section, Table
+from ..document import Paragraph, Section, Table, tally
 
 __all__ = ['section_claims']
 
 
 def section_claims(ctx: ReportContext) -> Section:
-    claims = [c for case in sorted(ctx.cache.get("claims", {}))
-              for c in ctx.cache["claims"][case]]
+    claims = ctx.claims()
     if not claims:        # never "0 claims checked": build_report brings the case studies
         raise RuntimeError("the claims' summary needs the case sections (case1, case2, "
                            "case3) built before it; reports.sections.with_needs adds them")
-    counts = {v: sum(c.verdict == v for c in claims)
-              for v in ("holds", "does not hold", "not comparable")}
+    counts = tally(c.verdict for c in claims)
     return Section("The paper's claims: summary", [
         Paragraph(f"On the paper's model: {len(claims)} claims checked: {counts['holds']} hold, "
                   f"{counts['does not hold']} do not hold, {counts['not comparable']} are not "
