@@ -38,6 +38,7 @@ import numpy as np
 from ..controllers import _BUILT_IN, CONTROLLERS, Controller
 from ..files import open_regular, parse_json, read_text, read_toml
 from ..model.dynamics import CHANNELS
+from ..model.params import VehicleParams
 from ..model.vehicle_file import as_vehicle
 from ..validation import (
     MAX_SCENARIOS,
@@ -210,7 +211,22 @@ def _check_values(c: "Campaign") -> None:
     probes = [("fixed", base)]
     for k, vals in c.grid.items():
         first = {kk: v[0] for kk, v in c.grid.items()}
-        for i, v in enumerate(vals):
+        at = list(enumerate(vals))
+        if k in _INTERVAL_AXES and len(vals) > 2 and all(_real_number(v) for v in vals):
+            # The vehicle's checks are intervals in each of its numbers (the others given):
+            # an axis of one is probed at its smallest and largest value, as uniform draws
+            # are at their ends, and every value against its own range where it has one
+            # (a range that also allows 0 has a gap). 20 000 dry runs took 17 s.
+            for i, v in at:
+                if k in RANGES:
+                    try:
+                        checked(k, v)
+                    except InputError as exc:
+                        raise InputError(f"grid.{k}[{i}]: {exc}") from None
+            lo = min(range(len(vals)), key=lambda i: float(vals[i]))
+            hi = max(range(len(vals)), key=lambda i: float(vals[i]))
+            at = [(lo, vals[lo]), (hi, vals[hi])]
+        for i, v in at:
             probes.append((f"grid.{k}[{i}]", first | {k: v}))
     first = {k: v[0] for k, v in c.grid.items()}
     for k, spec in c.random.items():
@@ -242,6 +258,16 @@ def _check_values(c: "Campaign") -> None:
                                                                       if k != "t_final"})
         except InputError as exc:
             raise InputError(f"{where}: {exc}") from None
+
+
+# The vehicle's numbers (VehicleParams' float fields): each is checked against an interval
+# given the others (model/params.py), what _check_values' shortcut needs.
+_INTERVAL_AXES = frozenset(f.name for f in dataclasses.fields(VehicleParams)
+                           if f.type in ("float", float))
+
+
+def _real_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v)
 
 
 def _probe_time(kw: dict):
@@ -515,17 +541,20 @@ def _batch_rows(c: Campaign, members) -> list[dict]:
     s0 = members[0][2]
     names = s0.closed_loop.state_names
     cols = [names.index(ch) for ch in CHANNELS]
-    runs = integrate_batch([(s.closed_loop, s.disturbance) for _, _, s in members],
-                           s0.settings, cols)
+    runs, outc, sm = integrate_batch([(s.closed_loop, s.disturbance) for _, _, s in members],
+                                     s0.settings, cols, arrays=True)
     grid = s0.settings.grid()
     whole = [k for k, r in enumerate(runs) if r.status == "ok" and r.rows == len(grid)]
     ref = [METRIC_SIGNALS.index(f"{ch}_ref") for ch in CHANNELS]
     lift = [METRIC_SIGNALS.index(n) for n in ("L1", "L2", "L3", "L4")]
     metrics = {}
     if whole:
-        ys = np.stack([runs[k].columns.T for k in whole])
-        rs = np.stack([runs[k].metric_signals[:, ref].T for k in whole])
-        ls = np.stack([runs[k].metric_signals[:, lift].T for k in whole])
+        # (runs, channels, rows) views of the batch's arrays: one copy, chunk by chunk, in
+        # run_metrics (stacking 500 runs' strided views cost 0.1 ms a run)
+        sel = slice(None) if len(whole) == len(runs) else whole
+        ys = outc[sel].transpose(0, 2, 1)
+        rs = sm[sel][:, :, ref].transpose(0, 2, 1)
+        ls = sm[sel][:, :, lift].transpose(0, 2, 1)
         metrics = dict(zip(whole, run_metrics(grid, ys, rs, ls), strict=True))
     out = []
     for k, (_, sc, s) in enumerate(members):

@@ -112,14 +112,16 @@ def cpu_signature() -> str | None:
 
 def native_flags() -> tuple:
     """The flags for code that only this machine runs: ``-O3 -march=native`` (measured: the
-    whole-run integrators 10-20 % faster), keyed by :func:`cpu_signature`; nothing more
+    whole-run integrators 10-20 % faster; ``-fopenmp-simd`` lets the integrator's marked loops
+    vectorise, no OpenMP runtime), keyed by :func:`cpu_signature`; nothing more
     where the CPU cannot be identified. ``-ffp-contract=off`` always: with fused
     multiply-adds the compiler may round one expression differently in two functions (the
     signals and the metrics' subset of them differed in the last bit), and results would
     depend on the CPU."""
     sig = cpu_signature()
     base = ("-ffp-contract=off",)
-    return base if sig is None else base + ("-O3", "-march=native", f"-DQA_CPU_{sig}")
+    return base if sig is None else base + ("-O3", "-march=native", "-fopenmp-simd",
+                                            f"-DQA_CPU_{sig}")
 
 
 def build_library(name: str, src: str, flags: tuple = ()) -> Path:

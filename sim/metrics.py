@@ -121,6 +121,9 @@ def step_metrics(t: np.ndarray, y: np.ndarray, r: np.ndarray, band: float = 0.02
     return StepMetrics(**fields)
 
 
+_CHUNK = 16       # runs per step_metrics_rows call in run_metrics
+
+
 def run_metrics(t: np.ndarray, ys: np.ndarray, rs: np.ndarray, lifts: np.ndarray
                 ) -> list[dict[str, Any]]:
     """The metrics of B runs on one time axis: ``ys`` and ``rs`` the outputs and references
@@ -128,7 +131,12 @@ def run_metrics(t: np.ndarray, ys: np.ndarray, rs: np.ndarray, lifts: np.ndarray
     :func:`trajectory_metrics` gives (without status and units). Every run's numbers are
     those of the run alone (the work is row by row), computed for the batch at once."""
     B, _, n = ys.shape
-    m = step_metrics_rows(t, ys.reshape(B * 4, n), rs.reshape(B * 4, n))
+    # In chunks of runs whose temporaries stay in the cache (a batch of 500 Case-1 runs at
+    # once: 0.36 ms a run; in chunks of 16: measured below 0.1 ms); row by row, the numbers
+    # do not depend on the chunk.
+    parts = [step_metrics_rows(t, ys[a:a + _CHUNK].reshape(-1, n),
+                               rs[a:a + _CHUNK].reshape(-1, n)) for a in range(0, B, _CHUNK)]
+    m = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]} if parts else {}
     out = []
     for b in range(B):
         d: dict[str, Any] = {ch: {k: _value(v[4 * b + i]) for k, v in m.items()}

@@ -338,11 +338,14 @@ class BatchRun:
     fail_t: float
 
 
-def integrate_batch(items, settings, cols: list[int]) -> list[BatchRun]:
+def integrate_batch(items, settings, cols: list[int], arrays: bool = False):
     """Runs of one structure and one settings in one compiled call: ``items`` is a list of
     (closed loop, held inputs or None) sharing ``settings`` and their graph, with held inputs
     of one shape; ``cols`` the state columns to return. What a campaign's batch of rows
-    needs (their metrics), without a call from Python per run."""
+    needs (their metrics), without a call from Python per run. A list of :class:`BatchRun`;
+    with ``arrays``, also the whole batch's columns (B, rows, len(cols)) and metrics' signals
+    (B, rows, len(METRIC_SIGNALS)) that the runs' arrays are views of (rows beyond a run's
+    own are not written)."""
     cl0 = items[0][0]
     loop = native_loop(cl0.graph)
     grid = settings.grid()
@@ -383,5 +386,5 @@ def integrate_batch(items, settings, cols: list[int]) -> list[BatchRun]:
                             columns=OUTC[b, :rows], metric_signals=SM[b, :rows],
                             stats={"nsteps": int(STATS[b, 0]), "nrejected": int(STATS[b, 1]),
                                    "nfevals": int(STATS[b, 2])}, fail_t=float(FAIL[b])))
-    return out
+    return (out, OUTC, SM) if arrays else out
 

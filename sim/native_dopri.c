@@ -24,6 +24,7 @@
  *   steps within one output interval; 4 the step size fell below what t can resolve.
  */
 
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -37,6 +38,17 @@
 #ifndef QA_MAX_EVENTS
 #define QA_MAX_EVENTS 16        /* kinks located per output interval; beyond (chattering),
                                    steps cross them */
+#endif
+#if defined(__GNUC__) || defined(__clang__)
+#define QA_RESTRICT __restrict__
+/* -fopenmp-simd (sim/compiled.py native_flags): loops GCC would not vectorise on its own (a
+ * max reduction; a loop of many streams); elsewhere the pragma is ignored */
+#define QA_SIMD _Pragma("omp simd")
+#define QA_SIMD_ERR _Pragma("omp simd reduction(max:err) reduction(+:nan_sum)")
+#else
+#define QA_RESTRICT
+#define QA_SIMD
+#define QA_SIMD_ERR
 #endif
 #ifndef QA_NSW
 #define QA_NSW 0
@@ -130,54 +142,70 @@ static void qa_f_eval(qa_rk *r, double t, const double *x, const double *p, doub
     r->nfev++;
 }
 
-/* One trial step from (t, y) with k1 = f(t, y): y5 and k7 = f(t + h, y5) and the error. */
+/* One trial step from (t, y) with k1 = f(t, y): y5 and k7 = f(t + h, y5) and the error.
+ * The stage buffers never overlap (restrict: the loops vectorise); the error's maximum is a
+ * plain comparison (vectorised) and a NaN anywhere is carried by a sum beside it. */
 static double qa_try(qa_rk *r, double t, const double *y, const double *p, double h) {
     int i, n = r->n;
-    double *ys = r->ys, err = 0.0;
-    for (i = 0; i < n; i++) ys[i] = y[i] + h * A21 * r->k1[i];
+    double *QA_RESTRICT ys = r->ys, *QA_RESTRICT y5 = r->y5;
+    const double *QA_RESTRICT k1 = r->k1, *QA_RESTRICT k2 = r->k2, *QA_RESTRICT k3 = r->k3,
+                 *QA_RESTRICT k4 = r->k4, *QA_RESTRICT k5 = r->k5, *QA_RESTRICT k6 = r->k6,
+                 *QA_RESTRICT k7 = r->k7;
+    double err = 0.0, nan_sum = 0.0, rtol = r->rtol, atol = r->atol;
+    for (i = 0; i < n; i++) ys[i] = y[i] + h * A21 * k1[i];
     qa_f_eval(r, t + C2 * h, ys, p, r->k2);
-    for (i = 0; i < n; i++) ys[i] = y[i] + h * (A31 * r->k1[i] + A32 * r->k2[i]);
+    for (i = 0; i < n; i++) ys[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
     qa_f_eval(r, t + C3 * h, ys, p, r->k3);
-    for (i = 0; i < n; i++) ys[i] = y[i] + h * (A41 * r->k1[i] + A42 * r->k2[i] + A43 * r->k3[i]);
+    for (i = 0; i < n; i++) ys[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
     qa_f_eval(r, t + C4 * h, ys, p, r->k4);
     for (i = 0; i < n; i++)
-        ys[i] = y[i] + h * (A51 * r->k1[i] + A52 * r->k2[i] + A53 * r->k3[i] + A54 * r->k4[i]);
+        ys[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
     qa_f_eval(r, t + C5 * h, ys, p, r->k5);
     for (i = 0; i < n; i++)
-        ys[i] = y[i] + h * (A61 * r->k1[i] + A62 * r->k2[i] + A63 * r->k3[i] + A64 * r->k4[i]
-                            + A65 * r->k5[i]);
+        ys[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i]
+                            + A65 * k5[i]);
     qa_f_eval(r, t + h, ys, p, r->k6);
     for (i = 0; i < n; i++)
-        r->y5[i] = y[i] + h * (A71 * r->k1[i] + A73 * r->k3[i] + A74 * r->k4[i]
-                               + A75 * r->k5[i] + A76 * r->k6[i]);
+        y5[i] = y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i]
+                            + A76 * k6[i]);
     qa_f_eval(r, t + h, r->y5, p, r->k7);
     r->nsteps++;
+    QA_SIMD_ERR
     for (i = 0; i < n; i++) {
-        double e = h * (E1 * r->k1[i] + E3 * r->k3[i] + E4 * r->k4[i] + E5 * r->k5[i]
-                        + E6 * r->k6[i] + E7 * r->k7[i]);
-        double sc = r->atol + r->rtol * fmax(fabs(y[i]), fabs(r->y5[i]));
-        double q = fabs(e) / sc;
-        if (!(q <= err)) err = q;       /* a NaN wins: the step is then judged not finite */
+        double e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i]
+                        + E7 * k7[i]);
+        double a = fabs(y[i]), b = fabs(y5[i]);
+        double q = fabs(e) / (atol + rtol * (a > b ? a : b));
+        err = q > err ? q : err;
+        nan_sum += q;
     }
-    return err;
+    /* a NaN wins: the step is then judged not finite */
+    return nan_sum != nan_sum ? nan_sum : err;
 }
 
 /* The continuous extension of the step just accepted, from y to y5 over h. */
-static void qa_dense_prepare(qa_rk *r, const double *y, double h) {
+static void qa_dense_prepare(qa_rk *r, const double *QA_RESTRICT y, double h) {
     int i, n = r->n;
-    double *c1 = r->rc, *c2 = c1 + n, *c3 = c2 + n, *c4 = c3 + n, *c5 = c4 + n;
+    double *QA_RESTRICT c1 = r->rc, *QA_RESTRICT c2 = c1 + n, *QA_RESTRICT c3 = c2 + n,
+           *QA_RESTRICT c4 = c3 + n, *QA_RESTRICT c5 = c4 + n;
+    const double *QA_RESTRICT k1 = r->k1, *QA_RESTRICT k3 = r->k3, *QA_RESTRICT k4 = r->k4,
+                 *QA_RESTRICT k5 = r->k5, *QA_RESTRICT k6 = r->k6, *QA_RESTRICT k7 = r->k7,
+                 *QA_RESTRICT y5 = r->y5;
+    QA_SIMD
     for (i = 0; i < n; i++) {
-        double d = r->y5[i] - y[i], b = h * r->k1[i] - d;
-        c1[i] = y[i]; c2[i] = d; c3[i] = b; c4[i] = d - h * r->k7[i] - b;
-        c5[i] = h * (D1 * r->k1[i] + D3 * r->k3[i] + D4 * r->k4[i] + D5 * r->k5[i]
-                     + D6 * r->k6[i] + D7 * r->k7[i]);
+        double d = y5[i] - y[i], b = h * k1[i] - d;
+        c1[i] = y[i]; c2[i] = d; c3[i] = b; c4[i] = d - h * k7[i] - b;
+        c5[i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i]
+                     + D7 * k7[i]);
     }
 }
 
-static void qa_dense(const qa_rk *r, double theta, double *out) {
+static void qa_dense(const qa_rk *r, double theta, double *QA_RESTRICT out) {
     int i, n = r->n;
-    const double *c1 = r->rc, *c2 = c1 + n, *c3 = c2 + n, *c4 = c3 + n, *c5 = c4 + n;
+    const double *QA_RESTRICT c1 = r->rc, *QA_RESTRICT c2 = c1 + n, *QA_RESTRICT c3 = c2 + n,
+                 *QA_RESTRICT c4 = c3 + n, *QA_RESTRICT c5 = c4 + n;
     double t1 = 1.0 - theta;
+    QA_SIMD
     for (i = 0; i < n; i++)
         out[i] = c1[i] + theta * (c2[i] + t1 * (c3[i] + theta * (c4[i] + t1 * c5[i])));
 }
@@ -225,17 +253,26 @@ typedef struct {
     int nd;                 /* held inputs */
     double bound;
     const unsigned char *bounded;
+    double *limit;          /* nx: the bound where bounded, else DBL_MAX (qa_row_event) */
 } qa_shape;
 
-/* A row's check: not finite anywhere, or a bounded state beyond the bound. */
-static int qa_row_event(const qa_shape *s, const double *x) {
+/* The row check's limits (freed by the caller); 0 out of memory. */
+static int qa_limits(qa_shape *s, int n) {
     int i;
-    for (i = 0; i < s->nx; i++) {
-        double v = x[i];
-        if (!isfinite(v)) return 1;
-        if (s->bounded[i] && fabs(v) > s->bound) return 1;
-    }
-    return 0;
+    s->limit = (double *) malloc(sizeof(double) * (size_t) (n + 1));
+    if (!s->limit) return 0;
+    for (i = 0; i < n; i++) s->limit[i] = s->bounded[i] ? s->bound : DBL_MAX;
+    return 1;
+}
+
+/* A row's check: not finite anywhere, or a bounded state beyond the bound. One comparison
+ * per state against its limit (the bound, or the largest double for the drifting states:
+ * !(|v| <= limit) is true for NaN and infinity too), OR-ed without a branch. */
+static int qa_row_event(const qa_shape *s, const double *QA_RESTRICT x) {
+    int i, bad = 0;
+    const double *QA_RESTRICT lim = s->limit;
+    for (i = 0; i < s->nx; i++) bad |= !(fabs(x[i]) <= lim[i]);
+    return bad;
 }
 
 /* Integrate from (t, y) to tb with inputs p, writing the output rows grid[*next..] that fall
@@ -408,7 +445,8 @@ int qa_run(int n_out, const double *grid, const double *x0, int n_hold, const do
     int next = 1, status = QA_OK, k, b = 0;
     s.nx = QA_NX; s.nq = QA_NQ; s.nd = QA_ND; s.np = QA_NP; s.bound = bound;
     s.bounded = bounded;
-    if (!qa_rk_alloc(&r, QA_NQ, QA_NSW) || !qa_work_alloc(&r.wk, qa_f_work))
+    if (!qa_rk_alloc(&r, QA_NQ, QA_NSW) || !qa_work_alloc(&r.wk, qa_f_work)
+        || !qa_limits(&s, QA_NX))
         return QA_NO_MEMORY;
     r.f = qa_f; r.rtol = rtol; r.atol = atol;
     y = (double *) calloc(QA_NQ + QA_NP + 1, sizeof(double));
@@ -436,6 +474,7 @@ int qa_run(int n_out, const double *grid, const double *x0, int n_hold, const do
 done:
     status = qa_finish(&r, status, next, stats, which, grid, X, n_hold, D, theta, S);
     free(y);
+    free(s.limit);
     return status;
 }
 #endif
@@ -486,7 +525,7 @@ int qa_run_sampled(int n_out, const double *grid, const double *x0, int n_hold,
     s.bounded = bounded;
     if (!qa_rk_alloc(&r, QA_NQ, QA_NSW) || !qa_work_alloc(&r.wk, qa_f_work)
         || !qa_work_alloc(&wm, qa_measure_work) || !qa_work_alloc(&wc, qa_ctrl_work)
-        || !qa_work_alloc(&wr, qa_ref_work)) return QA_NO_MEMORY;
+        || !qa_work_alloc(&wr, qa_ref_work) || !qa_limits(&s, QA_NX)) return QA_NO_MEMORY;
     r.f = qa_f; r.rtol = rtol; r.atol = atol;
     y = (double *) calloc(QA_NQ + QA_NP + QA_NXC + 4 + 12 + 8 + 1, sizeof(double));
     pin = y + QA_NQ; xc = pin + QA_NP; meas = xc + QA_NXC; ref = meas + 4; du = ref + 12;
@@ -540,6 +579,7 @@ int qa_run_sampled(int n_out, const double *grid, const double *x0, int n_hold,
 done:
     status = qa_finish(&r, status, rows, stats, which, grid, X, n_hold, D, theta, S);
     free(y);
+    free(s.limit);
     qa_work_free(&wm); qa_work_free(&wc); qa_work_free(&wr);
     return status;
 }

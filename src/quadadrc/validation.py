@@ -580,6 +580,16 @@ def check_types(obj, prefix: str = "") -> None:
     number, not a bool; ``int``: a whole number; ``bool``: True or False; ``str``: text;
     ``X | None``; ``tuple[T, ...]``; a dataclass: an instance of it). Fields annotated
     otherwise are the class's own business."""
-    hints = _hints(type(obj))  # type: ignore[arg-type]  # mypy#11470: classes hash
-    for f in dataclasses.fields(obj):
-        _check(f"{prefix}{f.name}", getattr(obj, f.name), hints.get(f.name, Any))
+    for name, h in _field_hints(type(obj)):
+        v = getattr(obj, name)
+        # the usual case first (a run checks a few hundred fields): the exact type, finite
+        if type(v) is h and (h is not float or v - v == 0.0):
+            continue
+        _check(f"{prefix}{name}", v, h)
+
+
+@functools.lru_cache(maxsize=None)
+def _field_hints(cls) -> tuple:
+    """(name, annotation) of every field of the dataclass ``cls``."""
+    hints = _hints(cls)
+    return tuple((f.name, hints.get(f.name, Any)) for f in dataclasses.fields(cls))
