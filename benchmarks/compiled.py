@@ -4,15 +4,16 @@ measured in one run on this machine.
 Usage: python benchmarks/compiled.py [--repeat N] [--json PATH] [--quick]
 
 Rows:
-- the arithmetic limit of a Case-1 run: the compiled right-hand side's measured cost times
-  the evaluations a Dormand-Prince 5(4) integration needs at rtol 1e-8, atol 1e-10 (max
+- the arithmetic limit of a Case-1 run: the compiled right-hand side's measured cost (in a
+  loop at one state, and over the states the run visits) times the evaluations a Dormand-Prince 5(4) integration needs at rtol 1e-8, atol 1e-10 (max
   norm): the numba peer's count for ladrc; for bp-aladrc (nobody writes its 201 states by
   hand) the count of quadadrc's own compiled run (the same method at the same tolerance,
   its kink location's evaluations included);
 - the integration: quadadrc compiled, the numba peer (benchmarks/numba_peer.py) at 1e-8 and
   at the tolerance that reaches quadadrc's accuracy, and CVODES (the interpreted default);
-- ``simulate(compiled=True)`` in a loop, a new load each call, and the first call of a new
-  process with the compile cache warm;
+- ``simulate(compiled=True)`` in a loop, a new load each call, beside the numba peer's whole
+  call (a new parameter vector, its integration), and the first call of a new process with
+  the compile cache warm;
 - campaigns of Case 1 (``compiled = true``) on 2 local workers, start-up included;
 - Case 2 (10 ms noise holds), the 1 kHz sampled loop and hover in Dryden turbulence: real-time
   factors.
@@ -72,6 +73,27 @@ def rhs_ns(cl) -> float:
     return 1e9 * min(best) / n
 
 
+def rhs_ns_over_run(cl, st) -> float:
+    """The same cost [ns] over the states a Case-1 run visits (its output rows in turn, each
+    at its own time): the arithmetic of the integration's own evaluations, whose branches and
+    function arguments change from call to call (the loop above repeats one state)."""
+    loop = native.native_loop(cl.graph)
+    run, _ = native.integrate_native(cl, st)
+    f = ctypes.CDLL(str(loop.path)).qa_bench_f_rows
+    f.restype = ctypes.c_double
+    f.argtypes = [ctypes.c_long, ctypes.c_int, native._D, native._D, native._D]
+    X = np.ascontiguousarray(np.c_[run.X, np.zeros((len(run.X), loop.nq - loop.nx))])
+    T = np.ascontiguousarray(st.grid()[:len(X)])
+    p = np.concatenate([np.zeros(native.N_DIST), cl.theta])
+    n = 200_000
+    best = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        f(n, len(X), native._ptr(T), native._ptr(X), native._ptr(p))
+        best.append(time.perf_counter() - t0)
+    return 1e9 * min(best) / n
+
+
 def _native(cl, st):
     return native.integrate_native(cl, st)[0]
 
@@ -83,6 +105,7 @@ def bench_case1(name: str, repeat: int) -> list[dict]:
     cv = integrate(cl, st, native=False)
     fast = _native(cl, st)
     ns = rhs_ns(cl)
+    ns_run = rhs_ns_over_run(cl, st)
     fns = {"compiled": lambda: _native(cl, st),
            "cvodes": lambda: integrate(cl, st, native=False)}
     peer = None
@@ -104,14 +127,19 @@ def bench_case1(name: str, repeat: int) -> list[dict]:
     t = _interleaved(fns, repeat)
     evals_limit = peer["evals_1e-8"] if peer else fast.stats["nfevals"]
     limit_ms = 1e-6 * ns * evals_limit
+    limit_run_ms = 1e-6 * ns_run * evals_limit
     rows = [{"row": f"Case 1 {name}: the arithmetic limit", "rhs_ns": ns,
              "evaluations": evals_limit, "ms": limit_ms,
              "evaluations_from": "numba peer at 1e-8" if peer else
                                  "Dormand-Prince at 1e-8 (quadadrc's compiled run)"},
+            {"row": f"Case 1 {name}: the arithmetic limit, the right-hand side timed over "
+                    "the run's states", "rhs_ns": ns_run, "evaluations": evals_limit,
+             "ms": limit_run_ms},
             {"row": f"Case 1 {name}: compiled", "ms": 1e3 * t["compiled"],
              "evaluations": fast.stats["nfevals"],
              "error": float(scaled_deviation(fast.X, ref).max()),
-             "x_limit": 1e3 * t["compiled"] / limit_ms},
+             "x_limit": 1e3 * t["compiled"] / limit_ms,
+             "x_limit_over_run": 1e3 * t["compiled"] / limit_run_ms},
             {"row": f"Case 1 {name}: CVODES (interpreted, default)", "ms": 1e3 * t["cvodes"],
              "evaluations": cv.stats.get("nfevals"),
              "error": float(scaled_deviation(cv.X, ref).max())}]
@@ -127,12 +155,43 @@ def bench_case1(name: str, repeat: int) -> list[dict]:
 def bench_simulate(name: str, repeat: int) -> dict:
     quadadrc.simulate(1, name, compiled=True)
     loads = iter(np.tile(np.linspace(0.5, 5.5, 37), 100))
-    peer_t = None
     fns = {"simulate": lambda: quadadrc.simulate(1, name, compiled=True,
                                                  load_mass=float(next(loads)))}
+    if name == "ladrc":
+        import numba_peer as npr
+        if npr.numba is not None:
+            fns["peer"] = _peer_call(npr)
     t = _interleaved(fns, repeat)
     return {"row": f"simulate(1, {name!r}, compiled=True), a new load each call",
-            "ms": 1e3 * t["simulate"], "peer_ms": peer_t}
+            "ms": 1e3 * t["simulate"],
+            "peer_ms": 1e3 * t["peer"] if "peer" in t else None,
+            "x_peer": t["simulate"] / t["peer"] if "peer" in t else None}
+
+
+def _peer_call(npr):
+    """The numba peer's whole call as its user writes it, a new load each call: the
+    parameter vector with the new take-off mass, the trajectory's array, the integration
+    at 1e-8 (its trajectory only: no signals, metrics or checks)."""
+    sc = prepare(1, "ladrc")
+    cl, st = sc.closed_loop, sc.settings
+    base = npr.parameters(cl)
+    # the load enters the hand-written loop only through the take-off mass P[0]
+    other = prepare(1, "ladrc", load_mass=1.25).closed_loop
+    check = base.copy()
+    check[0] = other.vehicle.total_mass
+    assert np.array_equal(check, npr.parameters(other)), "the peer's vector moved elsewhere"
+    _, run = npr.funcs()
+    grid, x0 = st.grid(), np.asarray(cl.x0, float)
+    m_vehicle = cl.vehicle.vehicle_mass
+    loads = iter(np.tile(np.linspace(0.5, 5.5, 37), 100))
+
+    def call():
+        P = base.copy()
+        P[0] = m_vehicle + float(next(loads))
+        X = np.empty((len(grid), len(x0)))
+        run(grid, x0, P, 1e-8, 1e-10, X)
+        return X
+    return call
 
 
 def bench_campaign(name: str, n: int) -> dict:

@@ -68,8 +68,17 @@ def structural(default: Any, decides: Any = True, **kwargs: Any) -> Any:
 
 def is_parameter(value: Any) -> bool:
     """Numbers are parameters (floats, and ints that are not bools)."""
+    t = type(value)
+    if t is float or t is int:          # the usual case (type(True) is bool)
+        return True
     return isinstance(value, (float, int, np.floating, np.integer)) and \
         not isinstance(value, (bool, np.bool_))
+
+
+def _is_instance_of_dataclass(v: Any) -> bool:
+    """``dataclasses.is_dataclass(v) and not isinstance(v, type)``, at a third of its cost
+    (every scenario walks its parameters' fields)."""
+    return hasattr(type(v), "__dataclass_fields__")
 
 
 @functools.lru_cache(maxsize=None)
@@ -97,7 +106,7 @@ def _walk(obj, prefix: str):
     for fname, fixed in _fields_of(type(obj)):  # type: ignore[arg-type]  # mypy#11470: classes hash
         v = getattr(obj, fname)
         name = f"{prefix}.{fname}" if prefix else fname
-        if dataclasses.is_dataclass(v) and not isinstance(v, type):
+        if _is_instance_of_dataclass(v):
             yield from _walk(v, name)
         else:
             yield name, v, not fixed and is_parameter(v)
@@ -111,7 +120,7 @@ def parameter_names(obj, prefix: str = "") -> tuple[str, ...]:
 def _values(obj, out: list) -> None:
     for fname, fixed in _fields_of(type(obj)):  # type: ignore[arg-type]  # mypy#11470: classes hash
         v = getattr(obj, fname)
-        if dataclasses.is_dataclass(v) and not isinstance(v, type):
+        if _is_instance_of_dataclass(v):
             _values(v, out)
         elif not fixed and is_parameter(v):
             out.append(float(v))
@@ -158,7 +167,7 @@ def structure(obj) -> tuple:
         out.append(("extra", extra()))
     for fname, fixed in _fields_of(type(obj)):  # type: ignore[arg-type]  # mypy#11470: classes hash
         v = getattr(obj, fname)
-        if dataclasses.is_dataclass(v) and not isinstance(v, type):
+        if _is_instance_of_dataclass(v):
             out.append((fname, structure(v)))
         elif fixed or not is_parameter(v):
             out.append((fname, repr(v)))
@@ -208,7 +217,7 @@ def symbolic(obj, prefix: str = "") -> tuple[Symbolic, ca.SX]:
         for fname, fixed in _fields_of(type(o)):
             v = getattr(o, fname)
             name = f"{pre}.{fname}" if pre else fname
-            if dataclasses.is_dataclass(v) and not isinstance(v, type):
+            if _is_instance_of_dataclass(v):
                 fields[fname] = build(v, name)
             elif not fixed and is_parameter(v):
                 s = ca.SX.sym(name)

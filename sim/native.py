@@ -212,7 +212,10 @@ def _rhs_with_kinks(t, x, p, ode, guard) -> tuple[ca.Function, int]:
         xa = ca.vertcat(x, ca.SX.sym("q"))
         out = ca.vertcat(ode, guard)
     sw = switching_functions(out, xa)
-    f = ca.Function("qa_f", [t, xa, p], [ca.vertcat(out, *sw)])
+    # cse: the sampled loop's plant and guard come from two calls of their Functions, whose
+    # copies of the same subexpressions (the attitude's sines and cosines: 6 -> 3 of each)
+    # would each be evaluated; the values are the same operations on the same numbers.
+    f = ca.Function("qa_f", [t, xa, p], [ca.cse(ca.vertcat(out, *sw))])
     return f, len(sw)
 
 

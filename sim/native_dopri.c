@@ -603,6 +603,25 @@ double qa_bench_f(long n, double t, const double *x, const double *p) {
     return acc;
 }
 
+/* The same over the states a run visits: evaluation i at row i mod rows of X (rows x nq),
+ * the time of that row: what the integration's evaluations cost, where the states (and so
+ * the branches and the arguments of the functions) change from call to call. */
+double qa_bench_f_rows(long n, int rows, const double *T, const double *X, const double *p) {
+    qa_rk r;
+    double acc = 0.0;
+    long i;
+    if (rows < 1 || !qa_rk_alloc(&r, QA_NQ, QA_NSW) || !qa_work_alloc(&r.wk, qa_f_work))
+        return NAN;
+    r.f = qa_f;
+    for (i = 0; i < n; i++) {
+        long k = i % rows;
+        qa_f_eval(&r, T[k], X + (size_t) k * QA_NQ, p, r.k2);
+        acc += r.k2[0];
+    }
+    qa_rk_free(&r);
+    return acc;
+}
+
 #ifndef QA_SAMPLED
 /* B runs of one structure in one call (a campaign's batch): run b starts at X0[b], holds
  * D[b] (n_hold rows each), has the numbers TH[b] and its own NBRK[b] events BRK[b]
