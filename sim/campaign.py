@@ -524,6 +524,15 @@ def run_chunk(c: Campaign, chunk: list[Scenario]) -> list[dict]:
     return rows
 
 
+def _chunk_lines(c: Campaign, chunk: list[Scenario]) -> tuple[int, bytes]:
+    """:func:`run_chunk`'s rows as the results file's lines (what a worker sends back): the
+    encoding is done in the workers, in parallel, not by the process that writes the file
+    (20 000 rows cost it 1 s of one of the machine's two cores), and a string crosses the
+    process boundary in a fraction of a row dict's pickling."""
+    rows = run_chunk(c, chunk)
+    return len(rows), "".join(json.dumps(row, sort_keys=True) + "\n" for row in rows).encode()
+
+
 def _batchable(c: Campaign, sc: Scenario):
     """The prepared scenario when its run can join a compiled batch, else None (then
     :func:`run_scenario` runs it, errors included)."""
@@ -632,11 +641,11 @@ def _worker_init(parent: int) -> None:
 
 
 def _local_map(c: Campaign, todo, n: int, workers: int):
-    """Batches on ``workers`` local processes; rows in batches as they finish."""
+    """Batches on ``workers`` local processes; (rows, their lines) as each finishes."""
     size = _batch_size(n, workers)
     if workers <= 1 or n <= size:
         for ch in _batches(todo, size):
-            yield run_chunk(c, ch)
+            yield _chunk_lines(c, ch)
         return
     todo = iter(todo)
     first = list(itertools.islice(todo, 1))
@@ -645,7 +654,7 @@ def _local_map(c: Campaign, todo, n: int, workers: int):
     # in milliseconds); otherwise spawn (each worker imports quadadrc and builds its own).
     fork = "fork" in mp.get_all_start_methods() and threading.active_count() == 1
     if fork:
-        yield run_chunk(c, first)
+        yield _chunk_lines(c, first)
         first = []
     ctx = mp.get_context("fork" if fork else "spawn")
     with futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
@@ -653,13 +662,13 @@ def _local_map(c: Campaign, todo, n: int, workers: int):
         def wait_one(pending):
             done, rest = futures.wait(pending, return_when=futures.FIRST_COMPLETED)
             return [f.result() for f in done], rest
-        yield from _bounded(lambda b: ex.submit(run_chunk, c, b),
+        yield from _bounded(lambda b: ex.submit(_chunk_lines, c, b),
                             _batches(itertools.chain(first, todo), size), wait_one,
                             2 * workers)
 
 
 def _dask_map(c: Campaign, todo, n: int, scheduler):
-    """A Dask task per batch; rows in batches as they finish."""
+    """A Dask task per batch; (rows, their lines) as each finishes."""
     from distributed import Client, wait
     client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
     try:
@@ -668,7 +677,7 @@ def _dask_map(c: Campaign, todo, n: int, scheduler):
         def wait_one(pending):
             res = wait(list(pending), return_when="FIRST_COMPLETED")
             return [f.result() for f in res.done], set(res.not_done)
-        yield from _bounded(lambda b: client.submit(run_chunk, c, b, pure=False),
+        yield from _bounded(lambda b: client.submit(_chunk_lines, c, b, pure=False),
                             _batches(todo, _batch_size(n, workers)), wait_one, 2 * workers)
     finally:
         if not isinstance(scheduler, Client):
@@ -776,13 +785,12 @@ def run_campaign(c: Campaign, results: str | Path, workers: int | None = None,
             if fh.read(1) != b"\n":        # an interrupted write left half a line: end it
                 fh.write(b"\n")
         with tqdm(total=n_todo, disable=not progress, desc=f"campaign {c.name}") as bar:
-            for batch in it:
-                fh.write("".join(json.dumps(row, sort_keys=True) + "\n"
-                                 for row in batch).encode())
+            for n_rows, lines in it:
+                fh.write(lines)
                 fh.flush()
                 os.fsync(fh.fileno())
-                n_new += len(batch)
-                bar.update(len(batch))
+                n_new += n_rows
+                bar.update(n_rows)
     return {"scenarios": n_all, "skipped": len(done), "ran": n_new, "results": str(path)}
 
 
