@@ -62,6 +62,7 @@ bench: $(STAMP)
 	mkdir -p out
 	$(BIN)/python -m pip install --quiet -e ".[test,bench]"
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python benchmarks/compiled.py --json out/bench_compiled.json
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python benchmarks/sundials_direct.py --json out/bench_sundials.json
 	$(BIN)/python benchmarks/codegen_step.py
 	$(BIN)/python benchmarks/peers.py --json out/bench_peers.json
 	$(BIN)/python benchmarks/user_calls.py --json out/bench_user_calls.json
