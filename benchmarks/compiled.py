@@ -5,10 +5,11 @@ Usage: python benchmarks/compiled.py [--repeat N] [--json PATH] [--quick]
 
 Rows:
 - the arithmetic limit of a Case-1 run: the compiled right-hand side's measured cost (in a
-  loop at one state, and over the states the run visits) times the evaluations a Dormand-Prince 5(4) integration needs at rtol 1e-8, atol 1e-10 (max
-  norm): the numba peer's count for ladrc; for bp-aladrc (nobody writes its 201 states by
-  hand) the count of quadadrc's own compiled run (the same method at the same tolerance,
-  its kink location's evaluations included);
+  loop at one state, and over the states the run visits) times the evaluations a
+  Dormand-Prince 5(4) integration needs at rtol 1e-8, atol 1e-10 (max norm): the numba
+  peer's count for ladrc; for bp-aladrc (nobody writes its 201 states by hand) the count of
+  quadadrc's own compiled run (the same method at the same tolerance, its kink location's
+  evaluations included);
 - the integration: quadadrc compiled, the numba peer (benchmarks/numba_peer.py) at 1e-8 and
   at the tolerance that reaches quadadrc's accuracy, and CVODES (the interpreted default);
 - ``simulate(compiled=True)`` in a loop, a new load each call, beside the numba peer's whole
