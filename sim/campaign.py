@@ -211,7 +211,7 @@ def _check_values(c: "Campaign") -> None:
     probes = [("fixed", base)]
     for k, vals in c.grid.items():
         first = {kk: v[0] for kk, v in c.grid.items()}
-        at = list(enumerate(vals))
+        at: list[tuple[int, Any]] = list(enumerate(vals))
         if k in _INTERVAL_AXES and len(vals) > 2 and all(_real_number(v) for v in vals):
             # The vehicle's checks are intervals in each of its numbers (the others given):
             # an axis of one is probed at its smallest and largest value, as uniform draws
@@ -226,8 +226,7 @@ def _check_values(c: "Campaign") -> None:
             lo = min(range(len(vals)), key=lambda i: float(vals[i]))
             hi = max(range(len(vals)), key=lambda i: float(vals[i]))
             at = [(lo, vals[lo]), (hi, vals[hi])]
-        for i, v in at:
-            probes.append((f"grid.{k}[{i}]", first | {k: v}))
+        probes += [(f"grid.{k}[{i}]", first | {k: v}) for i, v in at]
     first = {k: v[0] for k, v in c.grid.items()}
     for k, spec in c.random.items():
         r = RANGES.get(k)
@@ -237,12 +236,12 @@ def _check_values(c: "Campaign") -> None:
             raise InputError(f"random.{k}: uniform over [{spec['low']:g}, {spec['high']:g}] "
                              f"draws values that {k} does not allow; allowed: {r.text()}")
         if spec["dist"] == "uniform":
-            at = [("low", spec["low"]), ("high", spec["high"])]
+            draws = [("low", spec["low"]), ("high", spec["high"])]
         elif spec["dist"] == "normal":
-            at = [("mean", spec["mean"])]
+            draws = [("mean", spec["mean"])]
         else:
-            at = [(f"values[{i}]", v) for i, v in enumerate(spec["values"])]
-        probes += [(f"random.{k}.{label}", first | {k: v}) for label, v in at]
+            draws = [(f"values[{i}]", v) for i, v in enumerate(spec["values"])]
+        probes += [(f"random.{k}.{label}", first | {k: v}) for label, v in draws]
     mid = {k: {"uniform": s.get("low"), "normal": s.get("mean"),
                "choice": (s.get("values") or [None])[0]}[s["dist"]]
            for k, s in c.random.items()}

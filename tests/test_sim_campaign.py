@@ -65,6 +65,31 @@ def test_a_bad_value_is_refused_before_anything_runs(tmp_path):
     assert not (tmp_path / "b.jsonl").exists()
 
 
+@pytest.mark.parametrize("grid, where", [
+    # a long axis of a vehicle number is probed at its ends: the bad one is an end
+    ({"load_mass": [2.0, 1.0, 7.5, 3.0, 0.5]}, r"grid.load_mass\[2\]: load_mass = 7.5"),
+    ({"load_mass": [2.0, -0.5, 3.0, 4.0]}, r"grid.load_mass\[1\]: load_mass = -0.5"),
+    # and every value against its own range: 0 and [1 ms, 1 s] are allowed, 0.5 ms is not
+    ({"motor_tau": [0.0, 0.02, 0.0005, 0.05]}, r"grid.motor_tau\[2\]: motor_tau = 0.0005"),
+    # a value that is not a number takes the value-by-value path (and its message)
+    ({"load_mass": [1.0, 2.0, "heavy", 3.0]}, r"grid.load_mass\[2\]"),
+])
+def test_a_long_grid_axis_of_a_vehicle_number_is_checked_whole(grid, where):
+    with pytest.raises(ValueError, match=where):
+        Campaign(name="bad", fixed={"t_final": 1.0}, grid=grid)
+
+
+def test_a_long_grid_axis_is_checked_without_a_dry_run_per_value(monkeypatch):
+    from quadadrc.sim import campaign as campaign_module
+    calls = []
+    real = campaign_module.prepare
+    monkeypatch.setattr(campaign_module, "prepare",
+                        lambda *a, **k: calls.append(k) or real(*a, **k))
+    Campaign(name="long", fixed={"t_final": 1.0},
+             grid={"load_mass": [round(0.006 * i, 6) for i in range(1000)]})
+    assert sorted(k["load_mass"] for k in calls if "load_mass" in k) == [0.0, 5.994]
+
+
 def test_failed_scenarios_are_recorded_with_their_reason(tmp_path):
     # Each value is fine alone; one combination is not (6 kg on a vehicle rated for 3 kg):
     # the scenario is a row with its reason, never dropped.

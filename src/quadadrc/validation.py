@@ -580,7 +580,7 @@ def check_types(obj, prefix: str = "") -> None:
     number, not a bool; ``int``: a whole number; ``bool``: True or False; ``str``: text;
     ``X | None``; ``tuple[T, ...]``; a dataclass: an instance of it). Fields annotated
     otherwise are the class's own business."""
-    for name, h in _field_hints(type(obj)):
+    for name, h in _field_hints(type(obj)):  # type: ignore[arg-type]  # mypy#11470: classes hash
         v = getattr(obj, name)
         # the usual case first (a run checks a few hundred fields): the exact type, finite
         if type(v) is h and (h is not float or v - v == 0.0):
