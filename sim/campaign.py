@@ -216,7 +216,7 @@ def _check_values(c: "Campaign") -> None:
             # The vehicle's checks are intervals in each of its numbers (the others given):
             # an axis of one is probed at its smallest and largest value, as uniform draws
             # are at their ends, and every value against its own range where it has one
-            # (a range that also allows 0 has a gap). 20 000 dry runs took 17 s.
+            # (a range that also allows 0 has a gap). 20 000 dry runs took 5 s.
             for i, v in at:
                 if k in RANGES:
                     try:
