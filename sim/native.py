@@ -19,6 +19,7 @@ arrays.
 from __future__ import annotations
 
 import ctypes
+import functools
 import time
 from dataclasses import dataclass, field
 from importlib import resources
@@ -233,22 +234,21 @@ def _build(g, name: str, cg, defines: dict, entry: str, nx: int, nq: int, n_thet
     lib = ctypes.CDLL(str(lib_path))
     run = getattr(lib, entry)
     run.restype = ctypes.c_int
+    # array arguments as addresses (c_void_p): a ctypes pointer object per array cost about
+    # 2 us each, a tenth of a Case-1 run's Python side; the arrays are made here, of the
+    # dtypes the C expects
+    V, i32, f64, i64 = ctypes.c_void_p, ctypes.c_int, ctypes.c_double, ctypes.c_long
     if entry == "qa_run":
-        run.argtypes = [ctypes.c_int, _D, _D, ctypes.c_int, _D, _D, ctypes.c_int, _D,
-                        ctypes.c_double, ctypes.c_double, ctypes.c_long, ctypes.c_double, _U8,
-                        _D, _D, ctypes.c_int, _D, _L, _D]
+        run.argtypes = [i32, V, V, i32, V, V, i32, V, f64, f64, i64, f64, V, V, V, i32, V, V, V]
     else:
-        run.argtypes = [ctypes.c_int, _D, _D, ctypes.c_int, _D, _D, ctypes.c_int, _D,
-                        ctypes.c_double, ctypes.c_double, ctypes.c_long, ctypes.c_double, _U8,
-                        _D, _D, _D, ctypes.c_int, _D, _L, _D]
+        run.argtypes = [i32, V, V, i32, V, V, i32, V, f64, f64, i64, f64, V, V, V, V, i32, V, V,
+                        V]
     batch = None
     if entry == "qa_run":
         batch = lib.qa_run_batch
         batch.restype = ctypes.c_int
-        batch.argtypes = [ctypes.c_int, ctypes.c_int, _D, _D, ctypes.c_int, _D, _D,
-                          ctypes.c_int, _D, _I, ctypes.c_double, ctypes.c_double,
-                          ctypes.c_long, ctypes.c_double, _U8, ctypes.c_int, _I, _D, _D, _L,
-                          _D, _I]
+        batch.argtypes = [i32, i32, V, V, i32, V, V, i32, V, V, f64, f64, i64, f64, V, i32, V,
+                          V, V, V, V, V]
     bounded = np.array([n not in _DRIFTING for n in g.state_names], np.uint8)
     return NativeLoop(run=run, path=lib_path, nx=nx, nq=nq, nd=N_DIST, n_theta=n_theta,
                       ns=len(g.signal_names), nms=len(METRIC_SIGNALS), bounded=bounded,
@@ -256,7 +256,21 @@ def _build(g, name: str, cg, defines: dict, entry: str, nx: int, nq: int, n_thet
 
 
 def _ptr(a: np.ndarray | None, kind=_D):
+    """A ctypes pointer to ``a``'s data (for entries declared with pointer types)."""
     return None if a is None else a.ctypes.data_as(kind)
+
+
+def _addr(a: np.ndarray | None) -> int | None:
+    """``a``'s data address, for the entries' ``c_void_p`` arguments (None: NULL)."""
+    return None if a is None else a.ctypes.data
+
+
+@functools.lru_cache(maxsize=64)
+def _grid(t_final: float, n_out: int) -> np.ndarray:
+    """``SimSettings.grid()``, made once per horizon (read-only: it is shared)."""
+    g = np.linspace(0.0, t_final, n_out)
+    g.flags.writeable = False
+    return g
 
 
 def breakpoints(cl: ClosedLoop, t_final: float) -> np.ndarray:
@@ -283,7 +297,7 @@ def integrate_native(cl: ClosedLoop, settings, p: np.ndarray | None = None,
     sampled = settings.ts is not None
     loop = (native_sampled(cl, settings.ts, settings.discretization) if sampled
             else native_loop(cl.graph))
-    grid = settings.grid()
+    grid = _grid(float(settings.t_final), settings.n_out)
     n_out = len(grid)
     rtol = settings.rtol if rtol is None else rtol
     atol = settings.atol if atol is None else atol
@@ -300,12 +314,12 @@ def integrate_native(cl: ClosedLoop, settings, p: np.ndarray | None = None,
     stats = np.zeros(5, np.int64)
     fail_t = ctypes.c_double(np.nan)
     H = np.full((n_out - 1, 8), np.nan) if sampled else None
-    head = (n_out, _ptr(grid), _ptr(x0), D.shape[0], _ptr(D), _ptr(theta), len(brk),
-            _ptr(brk), rtol, atol, int(settings.max_num_steps),
-            float(settings.divergence_bound), _ptr(loop.bounded, _U8), _ptr(X), _ptr(Q))
-    tail = (which, _ptr(S), _ptr(stats, _L), ctypes.byref(fail_t))
+    head = (n_out, _addr(grid), _addr(x0), D.shape[0], _addr(D), _addr(theta), len(brk),
+            _addr(brk), rtol, atol, int(settings.max_num_steps),
+            float(settings.divergence_bound), _addr(loop.bounded), _addr(X), _addr(Q))
+    tail = (which, _addr(S), _addr(stats), ctypes.addressof(fail_t))
     t0 = time.perf_counter()
-    status = loop.run(*head, *((_ptr(H),) if sampled else ()), *tail)
+    status = loop.run(*head, *((_addr(H),) if sampled else ()), *tail)
     wall = time.perf_counter() - t0
     n_done = int(stats[3])
     failure = None
@@ -378,10 +392,10 @@ def integrate_batch(items, settings, cols: list[int], arrays: bool = False):
     rtol = settings.rtol
     atol = settings.atol
     assert loop.batch is not None       # native_loop builds the continuous entries
-    loop.batch(B, n_out, _ptr(grid), _ptr(X0), n_hold, _ptr(D), _ptr(TH), mb, _ptr(BRK),
-               _ptr(NBRK, _I), rtol, atol, int(settings.max_num_steps),
-               float(settings.divergence_bound), _ptr(loop.bounded, _U8), len(c), _ptr(c, _I),
-               _ptr(OUTC), _ptr(SM), _ptr(STATS, _L), _ptr(FAIL), _ptr(STATUS_, _I))
+    loop.batch(B, n_out, _addr(grid), _addr(X0), n_hold, _addr(D), _addr(TH), mb, _addr(BRK),
+               _addr(NBRK), rtol, atol, int(settings.max_num_steps),
+               float(settings.divergence_bound), _addr(loop.bounded), len(c), _addr(c),
+               _addr(OUTC), _addr(SM), _addr(STATS), _addr(FAIL), _addr(STATUS_))
     out = []
     for b in range(B):
         rows = int(STATS[b, 3])
