@@ -91,6 +91,24 @@ static void qa_hold(qa_user *u, int n_hold, const double *D, int k) {
     memcpy(u->p, D + (size_t) (n_hold > 1 ? k : 0) * QA_ND, sizeof(double) * QA_ND);
 }
 
+/* A run's start: the context, the numbers and the first held inputs, the state vector at x0
+ * (and X's first row); 0 if the context cannot be made. */
+static int qa_begin(SUNContext *ctx, qa_user *u, N_Vector *y, const double *x0, int n_hold,
+                    const double *D, const double *theta, double *X) {
+    if (SUNContext_Create(NULL, ctx)) return 0;
+    memcpy(u->p + QA_ND, theta, sizeof(double) * QA_NTH);
+    qa_hold(u, n_hold, D, 0);
+    *y = N_VNew_Serial(QA_NQ, *ctx);
+    memcpy(N_VGetArrayPointer(*y), x0, sizeof(double) * QA_NQ);
+    memcpy(X, x0, sizeof(double) * QA_NQ);
+    return 1;
+}
+
+static void qa_end(SUNContext *ctx, N_Vector y) {
+    N_VDestroy(y);
+    SUNContext_Free(ctx);
+}
+
 /* CVODE's counters restart with CVodeReInit: added up before each restart and at the end
  * (evaluations, steps, error-test failures, root-function evaluations). */
 static void qa_cvode_counts(void *mem, int roots, long *sum) {
@@ -114,14 +132,9 @@ int qa_cvode(int n_out, const double *grid, const double *x0, int n_hold, const 
     void *mem;
     double t = grid[0];
     int k, flag = 0;
-    long nfe = 0, nst = 0, netf = 0, nge = 0, nroots = 0;
+    long nroots = 0;
     long sum[4] = {0, 0, 0, 0};
-    if (SUNContext_Create(NULL, &ctx)) return -100;
-    memcpy(u.p + QA_ND, theta, sizeof(double) * QA_NTH);
-    qa_hold(&u, n_hold, D, 0);
-    y = N_VNew_Serial(QA_NQ, ctx);
-    memcpy(N_VGetArrayPointer(y), x0, sizeof(double) * QA_NQ);
-    memcpy(X, x0, sizeof(double) * QA_NQ);
+    if (!qa_begin(&ctx, &u, &y, x0, n_hold, D, theta, X)) return -100;
     mem = CVodeCreate(CV_ADAMS, ctx);
     CVodeSetErrFile(mem, NULL);          /* failures are reported by the flag */
     CVodeInit(mem, qa_rhs, t, y);
@@ -153,13 +166,11 @@ int qa_cvode(int n_out, const double *grid, const double *x0, int n_hold, const 
         memcpy(X + (size_t) k * QA_NQ, N_VGetArrayPointer(y), sizeof(double) * QA_NQ);
     }
     qa_cvode_counts(mem, roots, sum);
-    (void) nfe; (void) nst; (void) netf; (void) nge;
     stats[0] = sum[0] + sum[3]; stats[1] = sum[1]; stats[2] = sum[2]; stats[3] = nroots;
     stats[4] = k;
     CVodeFree(&mem);
     SUNNonlinSolFree(nls);
-    N_VDestroy(y);
-    SUNContext_Free(&ctx);
+    qa_end(&ctx, y);
     return flag;
 }
 
@@ -175,12 +186,7 @@ int qa_erk(int n_out, const double *grid, const double *x0, int n_hold, const do
     double t = grid[0], h = 0.0;
     int k, flag = 0;
     long nfe = 0, nst = 0, netf = 0;
-    if (SUNContext_Create(NULL, &ctx)) return -100;
-    memcpy(u.p + QA_ND, theta, sizeof(double) * QA_NTH);
-    qa_hold(&u, n_hold, D, 0);
-    y = N_VNew_Serial(QA_NQ, ctx);
-    memcpy(N_VGetArrayPointer(y), x0, sizeof(double) * QA_NQ);
-    memcpy(X, x0, sizeof(double) * QA_NQ);
+    if (!qa_begin(&ctx, &u, &y, x0, n_hold, D, theta, X)) return -100;
     mem = ERKStepCreate(qa_rhs, t, y, ctx);
     ERKStepSetErrFile(mem, NULL);
     ERKStepSetTableNum(mem, (ARKODE_ERKTableID) table);
@@ -206,8 +212,7 @@ int qa_erk(int n_out, const double *grid, const double *x0, int n_hold, const do
     ERKStepGetNumErrTestFails(mem, &netf);
     stats[0] = nfe; stats[1] = nst; stats[2] = netf; stats[3] = 0; stats[4] = k;
     ERKStepFree(&mem);
-    N_VDestroy(y);
-    SUNContext_Free(&ctx);
+    qa_end(&ctx, y);
     return flag;
 }
 """
