@@ -62,14 +62,14 @@ def rhs_ns(cl) -> float:
     loop = native.native_loop(cl.graph)
     f = ctypes.CDLL(str(loop.path)).qa_bench_f
     f.restype = ctypes.c_double
-    f.argtypes = [ctypes.c_long, ctypes.c_double, native._D, native._D]
+    f.argtypes = [ctypes.c_long, ctypes.c_double, ctypes.c_void_p, ctypes.c_void_p]
     x = np.ascontiguousarray(np.r_[cl.x0, np.zeros(loop.nq - loop.nx)])
     p = np.concatenate([np.zeros(native.N_DIST), cl.theta])
     n = 200_000
     best = []
     for _ in range(5):
         t0 = time.perf_counter()
-        f(n, 0.3, native._ptr(x), native._ptr(p))
+        f(n, 0.3, native._addr(x), native._addr(p))
         best.append(time.perf_counter() - t0)
     return 1e9 * min(best) / n
 
@@ -82,7 +82,8 @@ def rhs_ns_over_run(cl, st) -> float:
     run, _ = native.integrate_native(cl, st)
     f = ctypes.CDLL(str(loop.path)).qa_bench_f_rows
     f.restype = ctypes.c_double
-    f.argtypes = [ctypes.c_long, ctypes.c_int, native._D, native._D, native._D]
+    f.argtypes = [ctypes.c_long, ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p,
+                  ctypes.c_void_p]
     X = np.ascontiguousarray(np.c_[run.X, np.zeros((len(run.X), loop.nq - loop.nx))])
     T = np.ascontiguousarray(st.grid()[:len(X)])
     p = np.concatenate([np.zeros(native.N_DIST), cl.theta])
@@ -90,7 +91,7 @@ def rhs_ns_over_run(cl, st) -> float:
     best = []
     for _ in range(5):
         t0 = time.perf_counter()
-        f(n, len(X), native._ptr(T), native._ptr(X), native._ptr(p))
+        f(n, len(X), native._addr(T), native._addr(X), native._addr(p))
         best.append(time.perf_counter() - t0)
     return 1e9 * min(best) / n
 

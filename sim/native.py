@@ -57,10 +57,6 @@ SOLVER = ("quadadrc.sim.native (compiled Dormand-Prince 5(4), first same as last
           "output, PI step control, max norm of |err| / (atol + rtol max(|x|, |x5|)), "
           "the right-hand side's kinks located as step boundaries)")
 
-_D = ctypes.POINTER(ctypes.c_double)
-_L = ctypes.POINTER(ctypes.c_long)
-_U8 = ctypes.POINTER(ctypes.c_ubyte)
-_I = ctypes.POINTER(ctypes.c_int)
 
 
 @dataclass(frozen=True)
@@ -255,20 +251,15 @@ def _build(g, name: str, cg, defines: dict, entry: str, nx: int, nq: int, n_thet
                       guard=guard, batch=batch)
 
 
-def _ptr(a: np.ndarray | None, kind=_D):
-    """A ctypes pointer to ``a``'s data (for entries declared with pointer types)."""
-    return None if a is None else a.ctypes.data_as(kind)
-
-
 def _addr(a: np.ndarray | None) -> int | None:
     """``a``'s data address, for the entries' ``c_void_p`` arguments (None: NULL)."""
     return None if a is None else a.ctypes.data
 
 
 @functools.lru_cache(maxsize=64)
-def _grid(t_final: float, n_out: int) -> np.ndarray:
-    """``SimSettings.grid()``, made once per horizon (read-only: it is shared)."""
-    g = np.linspace(0.0, t_final, n_out)
+def _grid(settings) -> np.ndarray:
+    """``settings.grid()``, made once per settings (read-only: it is shared)."""
+    g = settings.grid()
     g.flags.writeable = False
     return g
 
@@ -297,7 +288,7 @@ def integrate_native(cl: ClosedLoop, settings, p: np.ndarray | None = None,
     sampled = settings.ts is not None
     loop = (native_sampled(cl, settings.ts, settings.discretization) if sampled
             else native_loop(cl.graph))
-    grid = _grid(float(settings.t_final), settings.n_out)
+    grid = _grid(settings)
     n_out = len(grid)
     rtol = settings.rtol if rtol is None else rtol
     atol = settings.atol if atol is None else atol
