@@ -26,6 +26,7 @@ import time
 import warnings
 
 import numpy as np
+from _args import repeats  # benchmarks/ is this script's own folder on sys.path
 from scipy.integrate import solve_ivp
 
 from quadadrc.model.dynamics import CHANNELS
@@ -281,7 +282,7 @@ def bench_lyapunov():
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--repeat", type=int, default=10)
+    ap.add_argument("--repeat", type=repeats, default=10)
     ap.add_argument("--json", default=None)
     ap.add_argument("--quick", action="store_true", help="fewer peers and repeats")
     a = ap.parse_args()

@@ -27,7 +27,8 @@ import argparse
 
 import casadi as ca
 import numpy as np
-from user_calls import _median  # benchmarks/ is this script's own folder on sys.path
+from _args import repeats  # benchmarks/ is this script's own folder on sys.path
+from user_calls import _median
 
 from quadadrc.sim.api import prepare
 from quadadrc.sim.closed_loop import N_DIST
@@ -50,7 +51,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--sizes", default="1,10,20,50")
-    ap.add_argument("--repeat", type=int, default=10)
+    ap.add_argument("--repeat", type=repeats, default=10)
     ap.add_argument("--interpreted", action="store_true")
     a = ap.parse_args()
     sizes = [int(v) for v in a.sizes.split(",")]

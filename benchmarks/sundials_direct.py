@@ -42,6 +42,7 @@ from pathlib import Path
 
 import casadi as ca
 import numpy as np
+from _args import repeats  # benchmarks/ is this script's own folder on sys.path
 
 from quadadrc.sim import native
 from quadadrc.sim.api import prepare
@@ -372,7 +373,7 @@ def bench(case, name: str, repeat: int) -> list[dict]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--repeat", type=int, default=9)
+    ap.add_argument("--repeat", type=repeats, default=9)
     ap.add_argument("--json", default=None)
     a = ap.parse_args()
     why = available()

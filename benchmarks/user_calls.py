@@ -31,6 +31,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from _args import repeats  # benchmarks/ is this script's own folder on sys.path
 
 import quadadrc
 from quadadrc.sim.api import prepare
@@ -121,7 +122,7 @@ def bench_campaign(name: str, n: int, scheduler: str | None = None,
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--repeat", type=int, default=20)
+    ap.add_argument("--repeat", type=repeats, default=20)
     ap.add_argument("--json", default=None)
     ap.add_argument("--quick", action="store_true", help="fewer repeats and scenarios")
     a = ap.parse_args()
