@@ -51,19 +51,21 @@ def test_error_at_the_default_tolerances_is_at_most_twice_cvodes(case, name, kw)
 
 @pytest.mark.slow
 def test_random_campaign_scenarios_are_as_accurate_as_cvodes():
+    # issue 21's bound over 1000 random campaign scenarios (load, both bandwidths, three
+    # controllers; 3 s, the steps' transients and every lift saturation of Case 1)
     rng = np.random.default_rng(7)
-    worst = 0.0
-    for _ in range(40):
+    ratios = []
+    for _ in range(1000):
         name = str(rng.choice(["ladrc", "dsadrc", "bp-aladrc"]))
         sc = prepare(1, name, load_mass=float(rng.uniform(0, 6)),
                      w0_scale=float(rng.uniform(0.5, 2.0)), wc_scale=float(rng.uniform(0.5, 1.5)),
-                     t_final=4.0)
+                     t_final=3.0)
         cl, st = sc.closed_loop, sc.settings
         ref = integrate(cl, st, rtol=1e-12, atol=1e-14, native=False)
         e_cv = scaled_deviation(integrate(cl, st, native=False).X, ref.X).max()
         e_n = scaled_deviation(integrate(cl, st, native=True).X, ref.X).max()
-        worst = max(worst, e_n / e_cv)
-    assert worst <= 2.0, worst
+        ratios.append(e_n / max(e_cv, 1e-12))
+    assert len(ratios) == 1000 and max(ratios) <= 2.0, (max(ratios), int(np.argmax(ratios)))
 
 
 @pytest.mark.parametrize("case, kw, status", [
