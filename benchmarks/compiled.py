@@ -14,7 +14,7 @@ Rows:
   at the tolerance that reaches quadadrc's accuracy, and CVODES (the interpreted default);
 - ``simulate(compiled=True)`` in a loop, a new load each call, beside the numba peer's whole
   call (a new parameter vector, its integration), and the first call of a new process with
-  the compile cache warm;
+  the compile cache warm, for every built-in controller;
 - campaigns of Case 1 (``compiled = true``) on 2 local workers, start-up included;
 - Case 2 (10 ms noise holds), the 1 kHz sampled loop and hover in Dryden turbulence: real-time
   factors.
@@ -240,6 +240,8 @@ def main() -> None:
         rows += bench_case1(name, repeat)
     for name in ("ladrc", "bp-aladrc"):
         rows.append(bench_simulate(name, repeat * 4))
+    for name in ("ladrc", "dsadrc", "bp-ladrc", "bp-aladrc", "bp-aladrc-nomass"):
+        bench_first_call(name, compiled=True)        # the compile cache warm for this one
         rows.append(bench_first_call(name, compiled=True))
     n = 2000 if a.quick else 20000
     rows += [bench_campaign("ladrc", n), bench_campaign("bp-aladrc", n // 4)]
