@@ -291,7 +291,7 @@ static int qa_segment(qa_rk *r, const qa_shape *s, double *t, double *y, const d
         /* no sliver of a step before tb (but a step cut at a kink is taken as cut) */
         if (*t + (forced ? 1.0 : 1.01) * hh >= tb) { hh = tb - *t; last = 1; }
         forced = 0;
-        if (hh <= 1e-14 * fmax(1.0, fabs(*t))) {
+        if (hh <= 1e-14 * (fabs(*t) > 1.0 ? fabs(*t) : 1.0)) {
             if (last) { *t = tb; break; }           /* a boundary closer than t resolves */
             *fail_t = *t;
             return QA_UNDERFLOW;
@@ -348,19 +348,24 @@ static int qa_segment(qa_rk *r, const qa_shape *s, double *t, double *y, const d
         }
         if (err <= 1.0 || !isfinite(err)) {
             double t_new = last ? tb : *t + hh;
+            /* a grid time within this of t_new is t_new (t is finite: no fmax call a row) */
+            double at_end = 1e-12 * (fabs(t_new) > 1.0 ? fabs(t_new) : 1.0);
             /* rows inside the step, by dense output; the row at the step's end exactly */
             int prepared = 0;
-            while (grid && *next < n_out
-                   && grid[*next] <= t_new + 1e-12 * fmax(1.0, fabs(t_new))) {
+            while (grid && *next < n_out && grid[*next] <= t_new + at_end) {
                 double *row = X + (size_t) (*next) * s->nx;
-                if (fabs(grid[*next] - t_new) <= 1e-12 * fmax(1.0, fabs(t_new))) {
+                if (fabs(grid[*next] - t_new) <= at_end) {
                     memcpy(row, r->y5, sizeof(double) * s->nx);
                     if (Q) Q[*next] = s->nq > s->nx ? r->y5[s->nx] : 0.0;
+                } else if (s->nq == s->nx) {     /* no guard: straight into the row */
+                    if (!prepared) { qa_dense_prepare(r, y, hh); prepared = 1; }
+                    qa_dense(r, (grid[*next] - *t) / hh, row);
+                    if (Q) Q[*next] = 0.0;
                 } else {
                     if (!prepared) { qa_dense_prepare(r, y, hh); prepared = 1; }
                     qa_dense(r, (grid[*next] - *t) / hh, r->ys);
                     memcpy(row, r->ys, sizeof(double) * s->nx);
-                    if (Q) Q[*next] = s->nq > s->nx ? r->ys[s->nx] : 0.0;
+                    if (Q) Q[*next] = r->ys[s->nx];
                 }
                 (*next)++;
                 steps_here = 0;
