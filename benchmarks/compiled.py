@@ -18,7 +18,8 @@ Rows:
 - campaigns of Case 1 (``compiled = true``) on 2 local workers, start-up included;
 - Case 2 (10 ms noise holds), the 1 kHz sampled loop and hover in Dryden turbulence: real-time
   factors.
-Medians over interleaved repeats; each error is the largest scaled deviation from a CVODES run
+Medians over interleaved rounds, each candidate's best of three calls in a row in a round
+(benchmarks/_common.py ``rounds``); each error is the largest scaled deviation from a CVODES run
 at rtol 1e-12. The machine's state is printed first (load average): the same code's figures
 move with it. No assertion on time.
 """
@@ -38,24 +39,13 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from _args import repeats
+from _common import repeats, rounds
 from user_calls import bench_first_call
 
 import quadadrc
 from quadadrc.sim import native
 from quadadrc.sim.api import prepare
 from quadadrc.sim.simulator import integrate, scaled_deviation
-
-
-def _interleaved(fns: dict, repeat: int) -> dict:
-    """Median seconds of each callable, calls interleaved (a machine's drift hits all)."""
-    times = {k: [] for k in fns}
-    for _ in range(repeat):
-        for k, f in fns.items():
-            t0 = time.perf_counter()
-            f()
-            times[k].append(time.perf_counter() - t0)
-    return {k: float(np.median(v)) for k, v in times.items()}
 
 
 def rhs_ns(cl) -> float:
@@ -127,7 +117,7 @@ def bench_case1(name: str, repeat: int) -> list[dict]:
                     "equal_accuracy_rtol": tol, "rhs_ns": npr.rhs_ns(cl)}
             fns["numba_1e-8"] = lambda: npr.run_peer(cl, st, 1e-8, 1e-10)
             fns["numba_equal"] = lambda: npr.run_peer(cl, st, tol, tol / 100)
-    t = _interleaved(fns, repeat)
+    t = rounds(fns, repeat)
     evals_limit = peer["evals_1e-8"] if peer else fast.stats["nfevals"]
     limit_ms = 1e-6 * ns * evals_limit
     limit_run_ms = 1e-6 * ns_run * evals_limit
@@ -164,7 +154,7 @@ def bench_simulate(name: str, repeat: int) -> dict:
         import numba_peer as npr
         if npr.numba is not None:
             fns["peer"] = _peer_call(npr)
-    t = _interleaved(fns, repeat)
+    t = rounds(fns, repeat)
     return {"row": f"simulate(1, {name!r}, compiled=True), a new load each call",
             "ms": 1e3 * t["simulate"],
             "peer_ms": 1e3 * t["peer"] if "peer" in t else None,
@@ -217,7 +207,7 @@ def bench_rtf(repeat: int) -> list[dict]:
         for name in ("ladrc", "dsadrc", "bp-ladrc", "bp-aladrc"):
             sc = prepare(case, name, compiled=True, **kw)
             integrate(sc.closed_loop, sc.settings, sc.disturbance)
-            t = _interleaved({"c": lambda sc=sc: integrate(sc.closed_loop, sc.settings,
+            t = rounds({"c": lambda sc=sc: integrate(sc.closed_loop, sc.settings,
                                                            sc.disturbance)}, max(3, repeat // 3))
             rows.append({"row": f"{label}, {name}: integration", "ms": 1e3 * t["c"],
                          "real_time_factor": T / t["c"]})

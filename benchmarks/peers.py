@@ -26,7 +26,7 @@ import time
 import warnings
 
 import numpy as np
-from _args import repeats  # benchmarks/ is this script's own folder on sys.path
+from _common import repeats  # benchmarks/ is this script's own folder on sys.path
 from scipy.integrate import solve_ivp
 
 from quadadrc.model.dynamics import CHANNELS

@@ -27,7 +27,7 @@ import argparse
 
 import casadi as ca
 import numpy as np
-from _args import repeats  # benchmarks/ is this script's own folder on sys.path
+from _common import repeats  # benchmarks/ is this script's own folder on sys.path
 from user_calls import _median
 
 from quadadrc.sim.api import prepare

@@ -37,12 +37,11 @@ import platform
 import shutil
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
-from _args import repeats  # benchmarks/ is this script's own folder on sys.path
+from _common import repeats, rounds  # benchmarks/ is this script's own folder on sys.path
 
 from quadadrc.sim import native
 from quadadrc.sim.api import prepare
@@ -302,23 +301,6 @@ class Driver:
         return self._call(self.dll.qa_erk, rtol, atol, table)
 
 
-def _interleaved(fns: dict, repeat: int) -> dict:
-    """Median over ``repeat`` rounds of each callable's best of three calls in a row: the
-    rounds interleave the candidates (a drift of the machine hits all), the three calls give
-    each its caches warm (a run of a millisecond after one of a hundred otherwise pays for
-    the other's evictions)."""
-    times = {k: [] for k in fns}
-    for _ in range(repeat):
-        for k, f in fns.items():
-            best = np.inf
-            for _ in range(3):
-                t0 = time.perf_counter()
-                f()
-                best = min(best, time.perf_counter() - t0)
-            times[k].append(best)
-    return {k: float(np.median(v)) for k, v in times.items()}
-
-
 def _equal_accuracy(run, target: float, ref) -> float:
     """The tolerance (rtol, atol = rtol / 100, halved from 1e-8) at which ``run(rtol)`` is
     at least as accurate as ``target``."""
@@ -364,7 +346,7 @@ def bench(case, name: str, repeat: int) -> list[dict]:
         else:           # no tolerance down to 1e-13 reached it (or the runs failed)
             rows.append({"row": f"Case {case} {name}: {label} at equal accuracy",
                          "reached": False, "error_at_1e-13": _error((Xe, se), ref)})
-    t = _interleaved(fns, repeat)
+    t = rounds(fns, repeat)
     for label, sec in t.items():
         rows.append({"row": f"Case {case} {name}: {label}", "ms": 1e3 * sec,
                      "x_compiled": sec / t["quadadrc compiled"]} | info[label])

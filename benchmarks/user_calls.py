@@ -31,7 +31,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _args import repeats  # benchmarks/ is this script's own folder on sys.path
+from _common import repeats  # benchmarks/ is this script's own folder on sys.path
 
 import quadadrc
 from quadadrc.sim.api import prepare
