@@ -52,14 +52,16 @@ def test_error_at_the_default_tolerances_is_at_most_twice_cvodes(case, name, kw)
 @pytest.mark.slow
 def test_random_campaign_scenarios_are_as_accurate_as_cvodes():
     # issue 21's bound over 1000 random campaign scenarios (load, both bandwidths, three
-    # controllers; 3 s, the steps' transients and every lift saturation of Case 1)
+    # controllers; 3 s, the steps' transients and every lift saturation of Case 1). The
+    # reference and CVODES' own run are CVODES on the compiled right-hand side (the same
+    # steps as on the graph, to rounding: test_sim_compiled), 40 % cheaper for bp-aladrc.
     rng = np.random.default_rng(7)
     ratios = []
     for _ in range(1000):
         name = str(rng.choice(["ladrc", "dsadrc", "bp-aladrc"]))
         sc = prepare(1, name, load_mass=float(rng.uniform(0, 6)),
                      w0_scale=float(rng.uniform(0.5, 2.0)), wc_scale=float(rng.uniform(0.5, 1.5)),
-                     t_final=3.0)
+                     t_final=3.0, compiled=True)
         cl, st = sc.closed_loop, sc.settings
         ref = integrate(cl, st, rtol=1e-12, atol=1e-14, native=False)
         e_cv = scaled_deviation(integrate(cl, st, native=False).X, ref.X).max()
