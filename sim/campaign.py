@@ -38,6 +38,7 @@ import numpy as np
 from ..controllers import _BUILT_IN, CONTROLLERS, Controller
 from ..files import open_regular, parse_json, read_text, read_toml
 from ..model.dynamics import CHANNELS
+from ..model.graph_parameters import is_parameter
 from ..model.params import VehicleParams
 from ..model.vehicle_file import as_vehicle
 from ..validation import (
@@ -266,7 +267,7 @@ _INTERVAL_AXES = frozenset(f.name for f in dataclasses.fields(VehicleParams)
 
 
 def _real_number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v)
+    return is_parameter(v) and bool(np.isfinite(v))
 
 
 def _probe_time(kw: dict):
@@ -549,8 +550,9 @@ def _batch_rows(c: Campaign, members) -> list[dict]:
     s0 = members[0][2]
     names = s0.closed_loop.state_names
     cols = [names.index(ch) for ch in CHANNELS]
-    runs, outc, sm = integrate_batch([(s.closed_loop, s.disturbance) for _, _, s in members],
-                                     s0.settings, cols, arrays=True)
+    batch = integrate_batch([(s.closed_loop, s.disturbance) for _, _, s in members],
+                            s0.settings, cols)
+    runs, outc, sm = batch.runs, batch.columns, batch.metric_signals
     grid = s0.settings.grid()
     whole = [k for k, r in enumerate(runs) if r.status == "ok" and r.rows == len(grid)]
     ref = [METRIC_SIGNALS.index(f"{ch}_ref") for ch in CHANNELS]

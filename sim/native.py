@@ -37,6 +37,7 @@ from .stepping import Run
 __all__ = [
     "SOLVER",
     "STATUS",
+    "Batch",
     "BatchRun",
     "NativeLoop",
     "breakpoints",
@@ -72,9 +73,14 @@ class NativeLoop:
     n_theta: int
     ns: int                # signals
     nms: int               # the metrics' signals
-    bounded: np.ndarray    # uint8 per state: checked against the divergence bound
+    bounded: np.ndarray    # bool per state: checked against the divergence bound
     guard: bool            # the rigid body's singularity guard is integrated (as one state)
     batch: Callable[..., int] | None = None   # the C entry qa_run_batch (continuous loops)
+
+    def limits(self, bound: float) -> np.ndarray:
+        """Each state's row limit for the C entries: ``bound`` where it is checked, the
+        largest double for the states that drift (only a non-finite value stops those)."""
+        return np.where(self.bounded, float(bound), np.finfo(float).max)
 
 
 @dataclass
@@ -235,17 +241,16 @@ def _build(g, name: str, cg, defines: dict, entry: str, nx: int, nq: int, n_thet
     # dtypes the C expects
     V, i32, f64, i64 = ctypes.c_void_p, ctypes.c_int, ctypes.c_double, ctypes.c_long
     if entry == "qa_run":
-        run.argtypes = [i32, V, V, i32, V, V, i32, V, f64, f64, i64, f64, V, V, V, i32, V, V, V]
+        run.argtypes = [i32, V, V, i32, V, V, i32, V, f64, f64, i64, V, V, V, i32, V, V, V]
     else:
-        run.argtypes = [i32, V, V, i32, V, V, i32, V, f64, f64, i64, f64, V, V, V, V, i32, V, V,
-                        V]
+        run.argtypes = [i32, V, V, i32, V, V, i32, V, f64, f64, i64, V, V, V, V, i32, V, V, V]
     batch = None
     if entry == "qa_run":
         batch = lib.qa_run_batch
         batch.restype = ctypes.c_int
-        batch.argtypes = [i32, i32, V, V, i32, V, V, i32, V, V, f64, f64, i64, f64, V, i32, V,
-                          V, V, V, V, V]
-    bounded = np.array([n not in _DRIFTING for n in g.state_names], np.uint8)
+        batch.argtypes = [i32, i32, V, V, i32, V, V, i32, V, V, f64, f64, i64, V, i32, V, V, V,
+                          V, V, V]
+    bounded = np.array([n not in _DRIFTING for n in g.state_names], bool)
     return NativeLoop(run=run, path=lib_path, nx=nx, nq=nq, nd=N_DIST, n_theta=n_theta,
                       ns=len(g.signal_names), nms=len(METRIC_SIGNALS), bounded=bounded,
                       guard=guard, batch=batch)
@@ -305,9 +310,10 @@ def integrate_native(cl: ClosedLoop, settings, p: np.ndarray | None = None,
     stats = np.zeros(5, np.int64)
     fail_t = ctypes.c_double(np.nan)
     H = np.full((n_out - 1, 8), np.nan) if sampled else None
+    limit = loop.limits(settings.divergence_bound)
     head = (n_out, _addr(grid), _addr(x0), D.shape[0], _addr(D), _addr(theta), len(brk),
-            _addr(brk), rtol, atol, int(settings.max_num_steps),
-            float(settings.divergence_bound), _addr(loop.bounded), _addr(X), _addr(Q))
+            _addr(brk), rtol, atol, int(settings.max_num_steps), _addr(limit), _addr(X),
+            _addr(Q))
     tail = (which, _addr(S), _addr(stats), ctypes.addressof(fail_t))
     t0 = time.perf_counter()
     status = loop.run(*head, *((_addr(H),) if sampled else ()), *tail)
@@ -335,28 +341,34 @@ def integrate_native(cl: ClosedLoop, settings, p: np.ndarray | None = None,
 
 @dataclass(frozen=True)
 class BatchRun:
-    """One run of :func:`integrate_batch`: its status (``STATUS``), the rows written, the
-    output columns asked for and the metrics' signals at them, its statistics."""
+    """One run of :func:`integrate_batch`: its status (``STATUS``), the rows written, its
+    statistics and where it stopped (NaN: it did not)."""
 
     status: str
     rows: int
-    columns: np.ndarray          # (rows, len(cols))
-    metric_signals: np.ndarray   # (rows, len(METRIC_SIGNALS))
     stats: dict
     fail_t: float
 
 
-def integrate_batch(items, settings, cols: list[int], arrays: bool = False):
+@dataclass(frozen=True)
+class Batch:
+    """What :func:`integrate_batch` returns: each run, and the batch's arrays, run ``b``'s
+    own rows being ``columns[b, :runs[b].rows]`` and ``metric_signals[b, :runs[b].rows]``
+    (the rest of a run that stopped early is not written)."""
+
+    runs: tuple[BatchRun, ...]
+    columns: np.ndarray          # (B, n_out, len(cols)): the state columns asked for
+    metric_signals: np.ndarray   # (B, n_out, len(METRIC_SIGNALS))
+
+
+def integrate_batch(items, settings, cols: list[int]) -> Batch:
     """Runs of one structure and one settings in one compiled call: ``items`` is a list of
     (closed loop, held inputs or None) sharing ``settings`` and their graph, with held inputs
     of one shape; ``cols`` the state columns to return. What a campaign's batch of rows
-    needs (their metrics), without a call from Python per run. A list of :class:`BatchRun`;
-    with ``arrays``, also the whole batch's columns (B, rows, len(cols)) and metrics' signals
-    (B, rows, len(METRIC_SIGNALS)) that the runs' arrays are views of (rows beyond a run's
-    own are not written)."""
+    needs (their metrics), without a call from Python per run."""
     cl0 = items[0][0]
     loop = native_loop(cl0.graph)
-    grid = settings.grid()
+    grid = _grid(settings)
     n_out, B = len(grid), len(items)
     Ds = []
     for _, p in items:
@@ -380,19 +392,14 @@ def integrate_batch(items, settings, cols: list[int], arrays: bool = False):
     STATS = np.zeros((B, 5), np.int64)
     FAIL = np.full(B, np.nan)
     STATUS_ = np.zeros(B, np.intc)
-    rtol = settings.rtol
-    atol = settings.atol
+    limit = loop.limits(settings.divergence_bound)
     assert loop.batch is not None       # native_loop builds the continuous entries
     loop.batch(B, n_out, _addr(grid), _addr(X0), n_hold, _addr(D), _addr(TH), mb, _addr(BRK),
-               _addr(NBRK), rtol, atol, int(settings.max_num_steps),
-               float(settings.divergence_bound), _addr(loop.bounded), len(c), _addr(c),
-               _addr(OUTC), _addr(SM), _addr(STATS), _addr(FAIL), _addr(STATUS_))
-    out = []
-    for b in range(B):
-        rows = int(STATS[b, 3])
-        out.append(BatchRun(status=STATUS.get(int(STATUS_[b]), "memory"), rows=rows,
-                            columns=OUTC[b, :rows], metric_signals=SM[b, :rows],
-                            stats={"nsteps": int(STATS[b, 0]), "nrejected": int(STATS[b, 1]),
-                                   "nfevals": int(STATS[b, 2])}, fail_t=float(FAIL[b])))
-    return (out, OUTC, SM) if arrays else out
-
+               _addr(NBRK), settings.rtol, settings.atol, int(settings.max_num_steps),
+               _addr(limit), len(c), _addr(c), _addr(OUTC), _addr(SM), _addr(STATS),
+               _addr(FAIL), _addr(STATUS_))
+    runs = tuple(BatchRun(status=STATUS.get(int(STATUS_[b]), "memory"), rows=int(STATS[b, 3]),
+                          stats={"nsteps": int(STATS[b, 0]), "nrejected": int(STATS[b, 1]),
+                                 "nfevals": int(STATS[b, 2])}, fail_t=float(FAIL[b]))
+                 for b in range(B))
+    return Batch(runs=runs, columns=OUTC, metric_signals=SM)

@@ -24,7 +24,6 @@
  *   steps within one output interval; 4 the step size fell below what t can resolve.
  */
 
-#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -251,23 +250,12 @@ typedef struct {
     int nq;                 /* + 1 with the guard */
     int np;                 /* p = [d; theta] */
     int nd;                 /* held inputs */
-    double bound;
-    const unsigned char *bounded;
-    double *limit;          /* nx: the bound where bounded, else DBL_MAX (qa_row_event) */
+    const double *limit;    /* nx (all the loop's states): |x_i| above it is divergence */
 } qa_shape;
 
-/* The row check's limits (freed by the caller); 0 out of memory. */
-static int qa_limits(qa_shape *s, int n) {
-    int i;
-    s->limit = (double *) malloc(sizeof(double) * (size_t) (n + 1));
-    if (!s->limit) return 0;
-    for (i = 0; i < n; i++) s->limit[i] = s->bounded[i] ? s->bound : DBL_MAX;
-    return 1;
-}
-
-/* A row's check: not finite anywhere, or a bounded state beyond the bound. One comparison
- * per state against its limit (the bound, or the largest double for the drifting states:
- * !(|v| <= limit) is true for NaN and infinity too), OR-ed without a branch. */
+/* A row's check: not finite anywhere, or a state beyond its limit (the divergence bound, or
+ * the largest double for the states that drift: sim/native.py). One comparison per state,
+ * !(|v| <= limit) being true for NaN and infinity too, OR-ed without a branch. */
 static int qa_row_event(const qa_shape *s, const double *QA_RESTRICT x) {
     int i, bad = 0;
     const double *QA_RESTRICT lim = s->limit;
@@ -435,23 +423,21 @@ static int qa_through(qa_rk *r, const qa_shape *s, double *t, double *y, const d
 /* The continuous loop over the output grid.
  *   grid[n_out]; x0[nx]; D[n_hold * nd] the held inputs of each output interval (n_hold 1:
  *   held over the whole run) ; theta[np - nd]; breaks[n_breaks] sorted times inside
- *   (grid[0], grid[n_out-1]) where the right-hand side jumps (events); bounded[nx];
+ *   (grid[0], grid[n_out-1]) where the right-hand side jumps (events); limit[nx];
  *   out: X[n_out * nx], Q[n_out] (the guard's integral; may be NULL without a guard),
  *   S[n_out * ns] (signals: which 0 none, 1 the metrics' subset, 2 all),
  *   stats[5] = steps, rejected, evaluations, rows written, kinks located; fail_t.
  * Returns a status (QA_*). */
 int qa_run(int n_out, const double *grid, const double *x0, int n_hold, const double *D,
            const double *theta, int n_breaks, const double *breaks, double rtol,
-           double atol, long max_steps, double bound, const unsigned char *bounded,
+           double atol, long max_steps, const double *limit,
            double *X, double *Q, int which, double *S, long *stats, double *fail_t) {
     qa_rk r;
     qa_shape s;
     double *y, *p, t, h;
     int next = 1, status = QA_OK, k, b = 0;
-    s.nx = QA_NX; s.nq = QA_NQ; s.nd = QA_ND; s.np = QA_NP; s.bound = bound;
-    s.bounded = bounded;
-    if (!qa_rk_alloc(&r, QA_NQ, QA_NSW) || !qa_work_alloc(&r.wk, qa_f_work)
-        || !qa_limits(&s, QA_NX))
+    s.nx = QA_NX; s.nq = QA_NQ; s.nd = QA_ND; s.np = QA_NP; s.limit = limit;
+    if (!qa_rk_alloc(&r, QA_NQ, QA_NSW) || !qa_work_alloc(&r.wk, qa_f_work))
         return QA_NO_MEMORY;
     r.f = qa_f; r.rtol = rtol; r.atol = atol;
     y = (double *) calloc(QA_NQ + QA_NP + 1, sizeof(double));
@@ -479,7 +465,6 @@ int qa_run(int n_out, const double *grid, const double *x0, int n_hold, const do
 done:
     status = qa_finish(&r, status, next, stats, which, grid, X, n_hold, D, theta, S);
     free(y);
-    free(s.limit);
     return status;
 }
 #endif
@@ -518,19 +503,18 @@ static int qa_signals(int which, int rows, const double *grid, const double *X, 
  * each sample. */
 int qa_run_sampled(int n_out, const double *grid, const double *x0, int n_hold,
                    const double *D, const double *theta, int n_breaks, const double *breaks,
-                   double rtol, double atol, long max_steps, double bound,
-                   const unsigned char *bounded, double *X, double *Q, double *H, int which,
+                   double rtol, double atol, long max_steps, const double *limit,
+                   double *X, double *Q, double *H, int which,
                    double *S, long *stats, double *fail_t) {
     qa_rk r;
     qa_shape s;
     qa_work wm, wc, wr;
     double *y, *pin, *xc, *meas, *ref, *du, *closed, t, h;
     int k, b = 0, status = QA_OK, rows = 1, dummy = 0;
-    s.nx = QA_NXP; s.nq = QA_NQ; s.nd = QA_ND; s.np = QA_NP; s.bound = bound;
-    s.bounded = bounded;
+    s.nx = QA_NXP; s.nq = QA_NQ; s.nd = QA_ND; s.np = QA_NP; s.limit = limit;
     if (!qa_rk_alloc(&r, QA_NQ, QA_NSW) || !qa_work_alloc(&r.wk, qa_f_work)
         || !qa_work_alloc(&wm, qa_measure_work) || !qa_work_alloc(&wc, qa_ctrl_work)
-        || !qa_work_alloc(&wr, qa_ref_work) || !qa_limits(&s, QA_NX)) return QA_NO_MEMORY;
+        || !qa_work_alloc(&wr, qa_ref_work)) return QA_NO_MEMORY;
     r.f = qa_f; r.rtol = rtol; r.atol = atol;
     y = (double *) calloc(QA_NQ + QA_NP + QA_NXC + 4 + 12 + 8 + 1, sizeof(double));
     pin = y + QA_NQ; xc = pin + QA_NP; meas = xc + QA_NXC; ref = meas + 4; du = ref + 12;
@@ -584,7 +568,6 @@ int qa_run_sampled(int n_out, const double *grid, const double *x0, int n_hold,
 done:
     status = qa_finish(&r, status, rows, stats, which, grid, X, n_hold, D, theta, S);
     free(y);
-    free(s.limit);
     qa_work_free(&wm); qa_work_free(&wc); qa_work_free(&wr);
     return status;
 }
@@ -635,8 +618,8 @@ double qa_bench_f_rows(long n, int rows, const double *T, const double *X, const
  * failure time and status (rows written: STATS[5 b + 3]). */
 int qa_run_batch(int B, int n_out, const double *grid, const double *X0, int n_hold,
                  const double *D, const double *TH, int max_breaks, const double *BRK,
-                 const int *NBRK, double rtol, double atol, long max_steps, double bound,
-                 const unsigned char *bounded, int ncols, const int *cols, double *OUTC,
+                 const int *NBRK, double rtol, double atol, long max_steps,
+                 const double *limit, int ncols, const int *cols, double *OUTC,
                  double *SM, long *STATS, double *FAIL, int *STATUS) {
     int b, k, j;
     double *X = (double *) malloc(sizeof(double) * (size_t) n_out * QA_NX);
@@ -647,8 +630,8 @@ int qa_run_batch(int B, int n_out, const double *grid, const double *X0, int n_h
         int rows;
         STATUS[b] = qa_run(n_out, grid, X0 + (size_t) b * QA_NX, n_hold,
                            D + (size_t) b * n_hold * QA_ND, TH + (size_t) b * QA_NTH, NBRK[b],
-                           BRK + (size_t) b * max_breaks, rtol, atol, max_steps, bound,
-                           bounded, X, Q, 1, SM + (size_t) b * n_out * QA_NMS, st, FAIL + b);
+                           BRK + (size_t) b * max_breaks, rtol, atol, max_steps, limit,
+                           X, Q, 1, SM + (size_t) b * n_out * QA_NMS, st, FAIL + b);
         rows = (int) st[3];
         for (k = 0; k < rows; k++)
             for (j = 0; j < ncols; j++)
