@@ -126,8 +126,13 @@ def test_a_user_file_that_raises_or_exits_is_the_user_s_error(tmp_path, capsys, 
 
 
 def test_an_empty_cache_variable_is_refused(tmp_path, capsys, monkeypatch):
+    from collections import OrderedDict
+
+    from quadadrc.sim import closed_loop
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("QUADADRC_CACHE", "")
+    # as in a new process: no graph (and so no library) loaded by an earlier test
+    monkeypatch.setattr(closed_loop, "_GRAPHS", OrderedDict())
     rc, err = run_cli(capsys, "simulate", "--compiled", "--t-final", "0.1", "--out", "o")
     assert rc == 2 and "QUADADRC_CACHE" in one_line(err)
     assert not list(tmp_path.glob("*.so"))

@@ -13,7 +13,12 @@ pytestmark = pytest.mark.skipif(not (shutil.which("cc") or shutil.which("gcc")),
 def test_compiled_rhs_gives_the_same_trajectory_and_is_cached(tmp_path, monkeypatch):
     # CVODES on the compiled right-hand side (native=False: compiled=True alone runs the
     # whole-run integrator of sim/native.py) is CVODES on the graph, to rounding.
+    from collections import OrderedDict
+
+    from quadadrc.sim import closed_loop
     monkeypatch.setenv("QUADADRC_CACHE", str(tmp_path))
+    # as in a new process: no graph (and so no library) loaded by an earlier test
+    monkeypatch.setattr(closed_loop, "_GRAPHS", OrderedDict())
     c = prepare(1, "ladrc", compiled=True)
     a = integrate(c.closed_loop, c.settings, native=False)
     libs = list(tmp_path.glob("*.so"))
