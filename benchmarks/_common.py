@@ -36,3 +36,24 @@ def rounds(fns: dict, repeat: int, calls: int = 3) -> dict:
                 best = min(best, time.perf_counter() - t0)
             times[k].append(best)
     return {k: float(np.median(v)) for k, v in times.items()}
+
+
+def per_call_ns(loop, n: int, repeat: int = 5) -> float:
+    """The best of ``repeat`` timings of ``loop(n)`` (a compiled loop of ``n`` calls) [ns a
+    call]."""
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        loop(n)
+        best = min(best, time.perf_counter() - t0)
+    return 1e9 * best / n
+
+
+def equal_accuracy(error_at, target: float, floor: float = 1e-13) -> float:
+    """The tolerance (halved from 1e-8, not below ``floor``) at which ``error_at(tol)``, a
+    run's error at rtol ``tol``, is at most ``target``: where a peer is as accurate as the
+    run it is compared with. The caller checks the error there (the floor may not reach it)."""
+    tol = 1e-8
+    while not error_at(tol) <= target and tol > floor:
+        tol /= 2
+    return tol

@@ -39,7 +39,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from _common import repeats, rounds
+from _common import equal_accuracy, per_call_ns, repeats, rounds
 from user_calls import bench_first_call
 
 import quadadrc
@@ -56,13 +56,7 @@ def rhs_ns(cl) -> float:
     f.argtypes = [ctypes.c_long, ctypes.c_double, ctypes.c_void_p, ctypes.c_void_p]
     x = np.ascontiguousarray(np.r_[cl.x0, np.zeros(loop.nq - loop.nx)])
     p = np.concatenate([np.zeros(native.N_DIST), cl.theta])
-    n = 200_000
-    best = []
-    for _ in range(5):
-        t0 = time.perf_counter()
-        f(n, 0.3, native._addr(x), native._addr(p))
-        best.append(time.perf_counter() - t0)
-    return 1e9 * min(best) / n
+    return per_call_ns(lambda n: f(n, 0.3, native._addr(x), native._addr(p)), 200_000)
 
 
 def rhs_ns_over_run(cl, st) -> float:
@@ -78,13 +72,8 @@ def rhs_ns_over_run(cl, st) -> float:
     X = np.ascontiguousarray(np.c_[run.X, np.zeros((len(run.X), loop.nq - loop.nx))])
     T = np.ascontiguousarray(st.grid()[:len(X)])
     p = np.concatenate([np.zeros(native.N_DIST), cl.theta])
-    n = 200_000
-    best = []
-    for _ in range(5):
-        t0 = time.perf_counter()
-        f(n, len(X), native._addr(T), native._addr(X), native._addr(p))
-        best.append(time.perf_counter() - t0)
-    return 1e9 * min(best) / n
+    return per_call_ns(lambda n: f(n, len(X), native._addr(T), native._addr(X),
+                                   native._addr(p)), 200_000)
 
 
 def _native(cl, st):
@@ -109,10 +98,8 @@ def bench_case1(name: str, repeat: int) -> list[dict]:
             X8, n8 = npr.run_peer(cl, st, 1e-8, 1e-10)
             e_fast = scaled_deviation(fast.X, ref).max()
             # the peer's tolerance that reaches the compiled run's accuracy
-            tol = 1e-8
-            while scaled_deviation(npr.run_peer(cl, st, tol, tol / 100)[0], ref).max() > \
-                    e_fast and tol > 1e-12:
-                tol /= 2
+            tol = equal_accuracy(lambda r: scaled_deviation(
+                npr.run_peer(cl, st, r, r / 100)[0], ref).max(), e_fast, floor=1e-12)
             peer = {"evals_1e-8": n8, "error_1e-8": float(scaled_deviation(X8, ref).max()),
                     "equal_accuracy_rtol": tol, "rhs_ns": npr.rhs_ns(cl)}
             fns["numba_1e-8"] = lambda: npr.run_peer(cl, st, 1e-8, 1e-10)

@@ -41,7 +41,11 @@ from pathlib import Path
 
 import casadi as ca
 import numpy as np
-from _common import repeats, rounds  # benchmarks/ is this script's own folder on sys.path
+from _common import (  # benchmarks/ is this script's own folder on sys.path
+    equal_accuracy,
+    repeats,
+    rounds,
+)
 
 from quadadrc.sim import native
 from quadadrc.sim.api import prepare
@@ -301,15 +305,6 @@ class Driver:
         return self._call(self.dll.qa_erk, rtol, atol, table)
 
 
-def _equal_accuracy(run, target: float, ref) -> float:
-    """The tolerance (rtol, atol = rtol / 100, halved from 1e-8) at which ``run(rtol)`` is
-    at least as accurate as ``target``."""
-    tol = 1e-8
-    while not _error(run(tol), ref) <= target and tol > 1e-13:
-        tol /= 2
-    return tol
-
-
 def _error(result, ref) -> float:
     """The run's largest scaled deviation from ``ref``; infinite when it failed (a negative
     flag: SUNDIALS stopped before the end)."""
@@ -335,7 +330,7 @@ def bench(case, name: str, repeat: int) -> list[dict]:
                                   "steps": fast.stats["nsteps"], "error": e_fast}}
     for label, run in cands.items():
         X, s = run(rt, at)
-        tol = _equal_accuracy(lambda r, run=run: run(r, r / 100), e_fast, ref)
+        tol = equal_accuracy(lambda r, run=run: _error(run(r, r / 100), ref), e_fast)
         Xe, se = run(tol, tol / 100)
         info[label] = s | {"error": _error((X, s), ref)}
         fns[label] = lambda run=run: run(rt, at)

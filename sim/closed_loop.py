@@ -37,7 +37,7 @@ __all__ = ["ClosedLoop", "ClosedLoopGraph", "GraphCache", "build_closed_loop",
            "initial_controller_state", "describe_controller",
            "graph_for", "structure_key", "theta_values", "allocate", "plant_input",
            "extra_state_names", "plant_state_names", "measured_outputs", "plant_dynamics",
-           "pad_held", "N_DIST"]
+           "pad_held", "N_DIST", "DRIFTING_STATES"]
 
 
 def plant_input(law, controller: Controller, vehicle: VehicleParams, y, du, closed):
@@ -227,6 +227,9 @@ class ClosedLoop:
 N_DIST = env.N_HELD        # the held inputs: disturbances, wind, rotor and sensor noise
 # The signals the step metrics need (sim/metrics.py): references and rotor lifts.
 METRIC_SIGNALS = tuple(f"{ch}_ref" for ch in CHANNELS) + tuple(dyn.LIFT_NAMES)
+# Horizontal position and velocity drift without bound whenever an attitude is held (they
+# never feed back): only non-finite values count as divergence for them (both integrators).
+DRIFTING_STATES = ("x", "y", "vx", "vy")
 # Graphs by structure, most recent last; a process keeps at most this many.
 _GRAPHS: "OrderedDict[tuple, ClosedLoopGraph]" = OrderedDict()
 GRAPH_CACHE_SIZE = 64

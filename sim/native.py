@@ -29,7 +29,14 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
-from .closed_loop import METRIC_SIGNALS, N_DIST, ClosedLoop, ClosedLoopGraph, pad_held
+from .closed_loop import (
+    DRIFTING_STATES,
+    METRIC_SIGNALS,
+    N_DIST,
+    ClosedLoop,
+    ClosedLoopGraph,
+    pad_held,
+)
 from .compiled import build_library, c_compiler, native_flags
 from .sampled import sampled_parts
 from .stepping import Run
@@ -50,9 +57,6 @@ __all__ = [
 
 # What qa_run returns (native_dopri.c).
 STATUS = {0: "ok", 1: "event", 2: "singular", 3: "max_steps", 4: "underflow", 5: "memory"}
-# Horizontal position and velocity drift without bound whenever an attitude is held (they
-# never feed back): only non-finite values count as divergence for them (simulator.py).
-_DRIFTING = ("x", "y", "vx", "vy")
 
 SOLVER = ("quadadrc.sim.native (compiled Dormand-Prince 5(4), first same as last, dense "
           "output, PI step control, max norm of |err| / (atol + rtol max(|x|, |x5|)), "
@@ -250,7 +254,7 @@ def _build(g, name: str, cg, defines: dict, entry: str, nx: int, nq: int, n_thet
         batch.restype = ctypes.c_int
         batch.argtypes = [i32, i32, V, V, i32, V, V, i32, V, V, f64, f64, i64, V, i32, V, V, V,
                           V, V, V]
-    bounded = np.array([n not in _DRIFTING for n in g.state_names], bool)
+    bounded = np.array([n not in DRIFTING_STATES for n in g.state_names], bool)
     return NativeLoop(run=run, path=lib_path, nx=nx, nq=nq, nd=N_DIST, n_theta=n_theta,
                       ns=len(g.signal_names), nms=len(METRIC_SIGNALS), bounded=bounded,
                       guard=guard, batch=batch)

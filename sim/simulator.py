@@ -19,6 +19,7 @@ from ..model.params import check_range
 from ..validation import InputError, check_types, checked, choice
 from . import native as _native  # native_available is looked up at the call (tests patch it)
 from .closed_loop import (
+    DRIFTING_STATES,
     METRIC_SIGNALS,
     N_DIST,
     ClosedLoop,
@@ -255,13 +256,10 @@ def _stats_of(s: dict) -> dict:
     return {k: int(s[k]) for k in keep if k in s}
 
 
-# Horizontal position and velocity drift without bound whenever an attitude is held (they
-# never feed back): only non-finite values count as divergence for them.
-_DRIFTING = ("x", "y", "vx", "vy")
 
 
 def _divergence(X: np.ndarray, grid: np.ndarray, names, bound: float) -> dict | None:
-    bounded = np.array([n not in _DRIFTING for n in names])
+    bounded = np.array([n not in DRIFTING_STATES for n in names])
     # NaN propagates through max and min: one pass each decides the usual case, with no
     # |X| temporary (3.4 MB for bp-aladrc, a third of this check's time)
     peak = np.maximum(X.max(axis=0), -X.min(axis=0))
