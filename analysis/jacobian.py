@@ -13,7 +13,7 @@ def state_jacobian(cl) -> ca.Function:
 
     Examples
     --------
-    >>> from quadadrc.sim.api import prepare
+    >>> from quadadrc import prepare
     >>> cl = prepare(1, "ladrc").closed_loop
     >>> state_jacobian(cl)(0.0, cl.x0, 0).shape
     (24, 24)

@@ -44,6 +44,7 @@ import numpy as np
 from ..controllers.allocation import allocate
 from ..model.dynamics import CHANNELS
 from ..sim.api import prepare
+from ..sim.case_study import HOVER
 from .linear import controller_paths, linear_model, margins, plant_transfer
 
 __all__ = ["LimitCycle", "ChannelLimitCycles", "analyse_limit_cycles", "simulate_cycle",
@@ -145,7 +146,7 @@ def simulate_cycle(controller, ch: str, amplitude: float, t_final: float = 20.0,
     ``amplitude`` (u = kp e / b0) and measure u's oscillation over the last quarter of the
     run: amplitude (half the peak-to-peak), frequency (from zero crossings of u minus its
     mean), and whether it is still oscillating (amplitude above 1 % of the start's)."""
-    sc = prepare("hover", controller, t_final=t_final, **overrides)
+    sc = prepare(HOVER, controller, t_final=t_final, **overrides)
     cl = sc.closed_loop
     x0 = np.asarray(cl.x0, float).copy()
     # Any: params is an optional attribute, not in the Controller protocol.

@@ -46,8 +46,8 @@ from ..model import dynamics as dyn
 from ..model.params import VehicleParams
 from ..model.vehicle_file import as_vehicle
 from ..outdir import write_atomic
-from ..sim.api import simulate
-from ..sim.cases import CaseStudy, get_case
+from ..sim.api import case_object, simulate
+from ..sim.case_study import CaseStudy
 from ..sim.compiled import cache_dir
 from ..sim.references import Step
 from ..validation import RANGES, InputError, number
@@ -545,7 +545,7 @@ def _controller_guess(pb: _Problem, case: CaseStudy, controller: str) -> _Guess:
             for i, ch in enumerate(dyn.CHANNELS) if i not in pb.listed}
     reference = replace(case.reference, **held)
     try:
-        r = simulate(case.number, controller, vehicle=v, t_final=min(case.t_final, 6.0),
+        r = simulate(case, controller, vehicle=v, t_final=min(case.t_final, 6.0),
                      dt_out=0.01, reference=reference)
         usable = r.status == "ok"
     except (InputError, RuntimeError):
@@ -720,7 +720,7 @@ def solve_lock(key: str | None):
         os.close(fd)                    # closing releases the lock
 
 
-def minimum_time(case: int | str = 1, channels: Sequence[str] | str | None = None, *,
+def minimum_time(case: CaseStudy, channels: Sequence[str] | str | None = None, *,
                  lift_max: float | None = None, vehicle=None, load_mass: float | None = None,
                  motor_tau: float | None = None, lift_rate_max: float | None = None,
                  kinematics: str | None = None, settling: bool = True,
@@ -731,8 +731,9 @@ def minimum_time(case: int | str = 1, channels: Sequence[str] | str | None = Non
 
     Parameters
     ----------
-    case : int or str
-        The case study (its initial state, references and load release).
+    case : CaseStudy
+        The case study (its initial state, references and load release);
+        ``quadadrc.minimum_time`` takes the paper's numbers (1, 2, 3, "hover").
     channels : sequence of str or str, optional
         The channels driven to their references (default all four); the others end where they
         started, at rest, and are free in between. A comma-separated string is accepted.
@@ -761,11 +762,12 @@ def minimum_time(case: int | str = 1, channels: Sequence[str] | str | None = Non
 
     Examples
     --------
-    >>> r = minimum_time(1, ["z"], settling=False, mesh=(20, 40))
+    >>> import quadadrc
+    >>> r = quadadrc.minimum_time(1, ["z"], settling=False, mesh=(20, 40))
     >>> 1.2 < r.minimum_time < 1.5
     True
     """
-    cs = get_case(case)
+    cs = case_object(case)
     chans = _channels(channels, cs)
     if not isinstance(settling, bool):
         raise InputError(f"settling must be True or False, not {settling!r}")
@@ -893,7 +895,7 @@ def _guess_of(m: Manoeuvre, lift_max: float) -> _Guess:
                   U[:, n1:])
 
 
-def lift_for_time(time: float, case: int | str = 1, channels=None, *,
+def lift_for_time(time: float, case: CaseStudy, channels=None, *,
                   which: str = "settling", vehicle=None, load_mass: float | None = None,
                   kinematics: str | None = None, rel_tol: float = 2e-3,
                   mesh: Sequence[int] = (40,), lift_range: tuple[float, float] | None = None,
@@ -921,7 +923,7 @@ def lift_for_time(time: float, case: int | str = 1, channels=None, *,
     if which not in ("settling", "minimum-time"):
         raise InputError(f"which = {which!r}; allowed: settling, minimum-time")
     number("rel_tol", rel_tol, 1e-6, 0.5)
-    cs = get_case(case)
+    cs = case_object(case)
     chans = _channels(channels, cs)
     base = _vehicle(cs, vehicle, None, load_mass, None, kinematics, None)
     mass = float(dyn.current_mass(0.0, base))

@@ -22,7 +22,8 @@ python-control's solvers, slower than ``simulate`` by two orders of magnitude.
 Examples
 --------
 >>> import numpy as np, control
->>> sys = to_nlsys("ladrc", case="hover")
+>>> from quadadrc.sim.case_study import HOVER
+>>> sys = to_nlsys("ladrc", case=HOVER)     # quadadrc.to_nlsys takes case="hover" too
 >>> sys.ninputs, sys.noutputs, sys.nstates
 (12, 8, 24)
 >>> x0 = hover_state("ladrc")
@@ -37,7 +38,8 @@ import control
 import numpy as np
 
 from ..model.dynamics import CHANNELS, LIFT_NAMES
-from ..sim.api import HELD_INPUT_OVERRIDES, check_model_overrides, closed_loop_of
+from ..sim.api import HELD_INPUT_OVERRIDES, case_object, check_model_overrides, closed_loop_of
+from ..sim.case_study import HOVER, STEPS
 from ..sim.closed_loop import (
     N_DIST,
     ClosedLoop,
@@ -52,13 +54,14 @@ __all__ = ["to_nlsys", "hover_state"]
 
 def _closed_loop(controller, case, overrides):
     """The loop of ``controller``: a ``ClosedLoop`` as it was built (no overrides nor case
-    then), or a name or controller object on ``case``'s vehicle (None: Case 1) with
-    ``overrides``."""
+    then), or a name or controller object on ``case`` (a ``CaseStudy``; None: the steps
+    from rest, :data:`~quadadrc.sim.case_study.STEPS`) with ``overrides``."""
     if isinstance(controller, ClosedLoop) and case is not None:
-        raise InputError(f"case = {case!r} given with a ClosedLoop: it is used on the "
-                         "vehicle it was built with (build it on that case instead)")
-    return closed_loop_of(controller, 1 if case is None else case, what="to_nlsys",
-                          **overrides)
+        raise InputError(f"case = {getattr(case, 'number', case)!r} given with a ClosedLoop: "
+                         "it is used on the vehicle it was built with (build it on that case "
+                         "instead)")
+    return closed_loop_of(controller, STEPS if case is None else case_object(case),
+                          what="to_nlsys", **overrides)
 
 
 def to_nlsys(controller="ladrc", case=None, plant: bool = False,
@@ -88,7 +91,8 @@ def to_nlsys(controller="ladrc", case=None, plant: bool = False,
 
     Examples
     --------
-    >>> p = to_nlsys(case="hover", plant=True)
+    >>> from quadadrc.sim.case_study import HOVER
+    >>> p = to_nlsys(case=HOVER, plant=True)
     >>> p.input_labels[:4]
     ['L1', 'L2', 'L3', 'L4']
     """
@@ -143,5 +147,5 @@ def hover_state(controller="ladrc", **overrides) -> np.ndarray:
     """The closed loop's equilibrium in level hover at 6 m (the hover case's start, the trim of
     ``quadadrc.linearize``), a starting point for ``find_eqpt`` and responses."""
     check_model_overrides(overrides, "hover_state")
-    case = None if isinstance(controller, ClosedLoop) else "hover"
+    case = None if isinstance(controller, ClosedLoop) else HOVER
     return np.asarray(_closed_loop(controller, case, overrides).x0, float)

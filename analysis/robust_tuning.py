@@ -50,6 +50,7 @@ from ..controllers.tuning_file import TUNING_FORMAT
 from ..model.params import LoadRelease
 from ..model.vehicle_file import as_vehicle
 from ..sim.api import prepare
+from ..sim.case_study import HOVER
 from ..sim.references import ReferenceSet, Step
 from ..sim.stepping import solver_output
 from ..validation import InputError, checked
@@ -123,7 +124,7 @@ class RobustProblem:
         scen: list[tuple[str, ca.Function]] = []
         b0 = default = None
         for label, kw, zref in specs:
-            sc = prepare("hover", controller, t_final=t_final, **kw)
+            sc = prepare(HOVER, controller, t_final=t_final, **kw)
             cl = sc.closed_loop
             g = cl.graph
             names = g.theta_names

@@ -45,6 +45,7 @@ from ..model.dynamics import CHANNELS
 from ..model.params import KINEMATICS
 from ..model.vehicle_file import as_vehicle
 from ..sim.api import allowed_overrides, simulate
+from ..sim.case_study import HOVER
 from ..sim.references import ReferenceSet, Step
 from ..sim.simulator import SETTING_NAMES
 from ..validation import RANGES, InputError, boolean, checked, choice, number, unknown_name
@@ -330,7 +331,7 @@ def simulated_settling(controller: str, tuned: dict, channels, **overrides) -> d
         refs = {c: Step(6.0, initial=6.0) if c == "z" else Step(0.0) for c in CHANNELS}
         refs[ch] = (Step(6.0 + STEP_SIZES[ch], initial=6.0) if ch == "z"
                     else Step(STEP_SIZES[ch]))
-        r = simulate("hover", controller, reference=ReferenceSet(**refs), t_final=20.0,
+        r = simulate(HOVER, controller, reference=ReferenceSet(**refs), t_final=20.0,
                      **(overrides | tuned))
         out[ch] = r.metrics[ch]["settling_time"] if r.ok else None
     return out

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..sim.api import prepare
+from ..sim.case_study import STEPS
 from ..sim.closed_loop import ClosedLoop
 from ..validation import InputError, checked
 from .linear import OperatingPoint, loop_matrix, loop_poles, trim
@@ -34,7 +35,7 @@ def _closed_loop(controller, kinematics, allocation, **overrides):
         return controller
     if kinematics is not None:          # None: the vehicle's own (the paper's: "paper")
         overrides["kinematics"] = kinematics
-    return prepare(1, controller, allocation=allocation, **overrides).closed_loop
+    return prepare(STEPS, controller, allocation=allocation, **overrides).closed_loop
 
 
 def _held(cl, phi: float, theta: float, psi: float, z: float, near=None):

@@ -43,8 +43,8 @@ from _common import equal_accuracy, per_call_ns, repeats, rounds
 from user_calls import bench_first_call
 
 import quadadrc
+from quadadrc.analysis.studies.cases import prepare
 from quadadrc.sim import native
-from quadadrc.sim.api import prepare
 from quadadrc.sim.simulator import integrate, scaled_deviation
 
 

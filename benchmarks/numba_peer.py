@@ -232,7 +232,7 @@ def rhs_ns(cl, n: int = 200_000) -> float:
 
 
 if __name__ == "__main__":
-    from quadadrc.sim.api import prepare
+    from quadadrc.analysis.studies.cases import prepare
     sc = prepare(1, "ladrc")
     print(f"hand-written loop against the graph: largest relative difference "
           f"{check_against_graph(sc.closed_loop):.1e}")

@@ -29,8 +29,8 @@ import numpy as np
 from _common import repeats  # benchmarks/ is this script's own folder on sys.path
 from scipy.integrate import solve_ivp
 
+from quadadrc.analysis.studies.cases import prepare
 from quadadrc.model.dynamics import CHANNELS
-from quadadrc.sim.api import prepare
 from quadadrc.sim.simulator import integrate
 
 EVAL_BUDGET = 200_000    # a peer run needing more right-hand-side calls counts as failed

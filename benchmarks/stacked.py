@@ -30,7 +30,7 @@ import numpy as np
 from _common import repeats  # benchmarks/ is this script's own folder on sys.path
 from user_calls import _median
 
-from quadadrc.sim.api import prepare
+from quadadrc.analysis.studies.cases import prepare
 from quadadrc.sim.closed_loop import N_DIST
 from quadadrc.sim.compiled import compiled_dae
 from quadadrc.sim.simulator import integrate, scaled_deviation

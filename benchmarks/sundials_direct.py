@@ -47,8 +47,8 @@ from _common import (  # benchmarks/ is this script's own folder on sys.path
     rounds,
 )
 
+from quadadrc.analysis.studies.cases import prepare
 from quadadrc.sim import native
-from quadadrc.sim.api import prepare
 from quadadrc.sim.closed_loop import N_DIST, pad_held
 from quadadrc.sim.simulator import integrate, scaled_deviation
 

@@ -34,7 +34,7 @@ import numpy as np
 from _common import repeats  # benchmarks/ is this script's own folder on sys.path
 
 import quadadrc
-from quadadrc.sim.api import prepare
+from quadadrc.analysis.studies.cases import prepare
 from quadadrc.sim.simulator import integrate
 
 
@@ -98,7 +98,7 @@ def bench_timers(repeat: int) -> dict:
 
 def bench_campaign(name: str, n: int, scheduler: str | None = None,
                    compiled: bool = False) -> dict:
-    from quadadrc.sim.campaign import Campaign, run_campaign
+    from quadadrc.analysis.studies.campaign import Campaign, run_campaign
     c = Campaign(name=f"bench-{name}", case=1, controller=name,
                  fixed={"compiled": True} if compiled else {},
                  grid={"load_mass": [float(v) for v in np.linspace(0.0, 6.0, n)]})

@@ -12,9 +12,8 @@ from pathlib import Path
 from string import Template
 
 from .. import __version__
+from ..analysis.studies.cases import run_folder, simulate
 from ..outdir import OutputDir
-from ..sim.api import simulate
-from ..sim.cases import run_folder
 from ..sim.result import LEADING_COLUMNS
 from ..validation import InputError
 from . import sections as _sections

@@ -1,12 +1,33 @@
-"""Simulation: references, case studies, closed-loop assembly, CVODES integration, results."""
+"""Simulation: references, case objects, closed-loop assembly, CVODES integration, results.
+
+The functions here take a case as an object (:class:`CaseStudy`); the paper's numbered
+cases are ``quadadrc.analysis.studies.cases`` (``quadadrc.simulate(1, ...)``).
+"""
+
+import warnings
 
 from .api import prepare, simulate
-from .cases import CASES, CaseStudy, get_case
+from .case_study import HOVER, STEPS, CaseStudy
 from .closed_loop import ClosedLoop, build_closed_loop
 from .references import ReferenceSet, SmoothStep, Step
 from .result import SimResult
 from .simulator import SimSettings, run
 
-__all__ = ["prepare", "simulate", "CASES", "CaseStudy", "get_case", "ClosedLoop",
+__all__ = ["prepare", "simulate", "CaseStudy", "STEPS", "HOVER", "ClosedLoop",
            "build_closed_loop", "ReferenceSet", "SmoothStep", "Step", "SimResult", "SimSettings",
            "run"]
+
+# Moved with the paper's cases (removed in 0.3.0): reading one warns.
+_MOVED = ("CASES", "get_case")
+
+
+def __getattr__(name: str):
+    if name in _MOVED:
+        warnings.warn(f"quadadrc.sim.{name} moved to quadadrc.analysis.studies.cases; import "
+                      "it from there (the old name is removed in 0.3.0)", DeprecationWarning,
+                      stacklevel=2)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            from . import cases  # shim: the moved names reach their home through its shim
+        return getattr(cases, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,8 +1,14 @@
-"""The one-call Python API: ``quadadrc.simulate(case=1, controller="ladrc", **overrides)``."""
+"""The one-call Python API on case objects: ``prepare(case, controller, **overrides)`` and
+``simulate`` for a :class:`~quadadrc.sim.case_study.CaseStudy` or a ``ClosedLoop``.
+
+The paper's case numbers are resolved above this layer, with the paper's cases
+(``quadadrc.simulate(1, "ladrc")`` is :func:`quadadrc.analysis.studies.cases.simulate`); a
+number given here still works for one release and warns (removed in 0.3.0)."""
 
 from __future__ import annotations
 
 import functools
+import warnings
 from dataclasses import dataclass, fields, is_dataclass, replace
 from typing import Any
 
@@ -22,7 +28,7 @@ from ..deprecation import renamed
 from ..model.params import LoadRelease, VehicleParams
 from ..model.vehicle_file import as_vehicle, vehicle_source
 from ..validation import InputError, check_field, check_size, checked, unknown_name
-from .cases import get_case
+from .case_study import STEPS, CaseStudy
 from .closed_loop import N_DIST, ClosedLoop, build_closed_loop
 from .disturbances import WhiteNoise, noise_sequence
 from .references import ReferenceSet
@@ -51,7 +57,8 @@ _WIND_OVERRIDES = {"wind_speed": "speed", "wind_direction": "direction",
 class PreparedRun:
     """Everything one run needs: the closed loop, settings, metadata and the disturbance
     (what :func:`prepare` returns; :meth:`run` integrates it). Named ``Scenario`` up to
-    0.1.0; a scenario is a campaign's member (``quadadrc.sim.campaign.Scenario``)."""
+    0.1.0; a scenario is a campaign's member
+    (``quadadrc.analysis.studies.campaign.Scenario``)."""
 
     closed_loop: ClosedLoop
     settings: SimSettings
@@ -65,12 +72,13 @@ class PreparedRun:
 
 
 # Old names kept for one release (removed in 0.3.0): old -> new. Not in __all__; reading
-# one warns. "Scenario" is a campaign's member (quadadrc.sim.campaign.Scenario).
+# one warns. "Scenario" is a campaign's member (quadadrc.analysis.studies.campaign.Scenario).
 _RENAMED = {"Scenario": "PreparedRun"}
 
 
 __getattr__ = renamed(__name__, _RENAMED, globals(),
-                      "Scenario is a campaign's member, quadadrc.sim.campaign.Scenario")
+                      "Scenario is a campaign's member, "
+                      "quadadrc.analysis.studies.campaign.Scenario")
 
 
 def _controller_fields(controller) -> set[str]:
@@ -279,7 +287,7 @@ def _build_loop(cs, controller, overrides: dict[str, Any], seed: int, seed_given
                               g["controller"])
     if settings is not None:
         _check_times(vehicle, settings)
-    cl = build_closed_loop(vehicle, ctrl, reference, x0_plant=cs.x0_plant, case=cs.number)
+    cl = build_closed_loop(vehicle, ctrl, reference, x0_plant=cs.x0_plant, case=cs)
     if settings is not None:
         _check_result_size(cl, settings)
     if cs.at_equilibrium:
@@ -346,8 +354,24 @@ def _given_with_loop(name: str, what: str) -> str:
             "that value instead)")
 
 
-def _case_label(number) -> str:
-    return "the hover case" if number == "hover" else f"Case {number}"
+def case_object(case, what: str = "case") -> CaseStudy:
+    """``case`` as a :class:`CaseStudy`: one given as such; a case number (1, 2, 3,
+    "hover") is the paper's, resolved by ``quadadrc.analysis.studies.cases`` above this
+    layer, and is taken here for one release with a ``DeprecationWarning``."""
+    if isinstance(case, CaseStudy):
+        return case
+    if isinstance(case, (int, str)) and not isinstance(case, bool):
+        warnings.warn(f"a case number ({what} = {case!r}) given to quadadrc.sim: the paper's "
+                      "cases are resolved by quadadrc.simulate / quadadrc.prepare / "
+                      "quadadrc.closed_loop (quadadrc.analysis.studies.cases), or give a "
+                      "CaseStudy (numbers here are removed in 0.3.0)", DeprecationWarning,
+                      stacklevel=3)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            from . import cases  # shim: the deprecated number path reaches the paper's cases
+        return cases.get_case(case)
+    raise InputError(f"{what} must be a CaseStudy (quadadrc.sim.case_study) or, through "
+                     f"quadadrc.simulate, a case number; not {type(case).__name__}")
 
 
 def _release_text(r: LoadRelease) -> str:
@@ -362,11 +386,11 @@ def _check_loop_case(cs, loop: ClosedLoop) -> None:
     """A loop built for another case (or built directly) runs case ``cs`` only when its
     reference and its load release are the case's: the loop is used as built, and the case
     supplies only its horizon, its noise and the hover case's start."""
-    if loop.case == cs.number:      # built for it, with whatever overrides it was given
+    if loop.case == cs:      # built for it, with whatever overrides it was given
         return
-    built = "" if loop.case is None else f" (it was built for {_case_label(loop.case)})"
+    built = "" if loop.case is None else f" (it was built for {loop.case.label})"
     fix = f"build the loop for it: quadadrc.closed_loop(controller, {cs.number!r})"
-    label = _case_label(cs.number)
+    label = cs.label
     if loop.reference != cs.reference:
         raise InputError(f"the ClosedLoop's reference is not {label}'s{built}; {fix}")
     if loop.vehicle.release != cs.release:
@@ -397,13 +421,13 @@ def _prepare_loop(cs, loop: ClosedLoop, overrides: dict[str, Any]) -> PreparedRu
     _check_times(loop.vehicle, run.settings)
     _check_result_size(loop, run.settings)
     cl = loop
-    if cs.at_equilibrium and loop.case != cs.number:     # not already started there
+    if cs.at_equilibrium and loop.case != cs:     # not already started there
         cl = replace(_at_equilibrium(loop, cs, loop.vehicle, loop.controller, loop.reference),
-                     case=cs.number)
+                     case=cs)
     return _prepared(cs, cl, run)
 
 
-def prepare(case: int | str | ClosedLoop = 1, controller=_DEFAULT_CONTROLLER,
+def prepare(case: CaseStudy | ClosedLoop, controller=_DEFAULT_CONTROLLER,
             **overrides: Any) -> PreparedRun:
     """Build the :class:`PreparedRun` of a case without integrating it.
 
@@ -433,7 +457,7 @@ def prepare(case: int | str | ClosedLoop = 1, controller=_DEFAULT_CONTROLLER,
                              "records none (built directly, not by quadadrc.closed_loop): "
                              "give the case first, simulate(case, loop)")
         case, controller = loop.case, loop
-    cs = get_case(case)
+    cs = case_object(case)
     overrides = dict(overrides)
     if isinstance(controller, ClosedLoop):
         return _prepare_loop(cs, controller, overrides)
@@ -446,7 +470,7 @@ def prepare(case: int | str | ClosedLoop = 1, controller=_DEFAULT_CONTROLLER,
     return _prepared(cs, cl, run, given, base)
 
 
-def closed_loop(controller="ladrc", case: int | str = 1, **overrides: Any) -> ClosedLoop:
+def closed_loop(controller, case: CaseStudy, **overrides: Any) -> ClosedLoop:
     """The closed loop :func:`simulate` runs for ``controller`` on ``case``, built once.
 
     A loop can be simulated (``simulate(loop)``, the case it records, or ``simulate(case,
@@ -458,9 +482,10 @@ def closed_loop(controller="ladrc", case: int | str = 1, **overrides: Any) -> Cl
     ----------
     controller : str or Controller
         A registered name (``"ladrc"``, ``"bp-aladrc"``, ...) or a controller object.
-    case : int or str
-        1, 2, 3 or "hover" (``quadadrc.sim.CASES``): its reference and load release, and
-        for the hover case its equilibrium start; recorded on the loop (``.case``).
+    case : CaseStudy
+        Its reference and load release, and for a case starting at equilibrium (the hover
+        case) that start; recorded on the loop (``.case``). ``quadadrc.closed_loop`` takes
+        the paper's case numbers (1, 2, 3, "hover").
     **overrides
         What the loop holds, as in :func:`simulate`: the vehicle's fields (``load_mass`` [kg],
         ``kinematics``, ...), the controller's parameters, ``vehicle``, ``reference``,
@@ -479,7 +504,7 @@ def closed_loop(controller="ladrc", case: int | str = 1, **overrides: Any) -> Cl
     >>> import numpy as np
     >>> import quadadrc
     >>> loop = quadadrc.closed_loop("ladrc", 1, load_mass=2.0)
-    >>> loop.case, loop.vehicle.load_mass, loop.controller.name
+    >>> loop.case.number, loop.vehicle.load_mass, loop.controller.name
     (1, 2.0, 'ladrc')
     >>> a = quadadrc.simulate(loop, t_final=1.0)
     >>> b = quadadrc.simulate(1, "ladrc", load_mass=2.0, t_final=1.0)
@@ -489,7 +514,7 @@ def closed_loop(controller="ladrc", case: int | str = 1, **overrides: Any) -> Cl
     if isinstance(controller, ClosedLoop):
         raise InputError("controller is a ClosedLoop already: closed_loop builds one from a "
                          "registered name or a controller object")
-    cs = get_case(case)
+    cs = case_object(case)
     overrides = dict(overrides)
     for k in overrides:
         if k in _RUN_OVERRIDES:
@@ -502,11 +527,12 @@ def closed_loop(controller="ladrc", case: int | str = 1, **overrides: Any) -> Cl
     return _build_loop(cs, controller, overrides, seed, seed_given, None)[0]
 
 
-def closed_loop_of(controller, case: int | str = 1, /, *, what: str,
+def closed_loop_of(controller, case: CaseStudy = STEPS, /, *, what: str,
                    **overrides: Any) -> ClosedLoop:
     """The closed loop a function ``what`` (its name, for the messages) runs on: a
     ``ClosedLoop`` as it was built (overrides refused then), or the loop of a name or a
-    controller object on ``case``'s vehicle with ``overrides`` (:func:`prepare`). The one
+    controller object on ``case`` (the analyses' stage :data:`~quadadrc.sim.case_study.STEPS`
+    unless given) with ``overrides`` (:func:`prepare`). The one
     place the analyses, the code generation and ``to_nlsys`` resolve names; ``case`` and
     ``controller`` are never among the overrides."""
     for k, fix in (("case", "build the loop of that case and pass the ClosedLoop"),
@@ -697,7 +723,7 @@ def _check_result_size(cl: ClosedLoop, settings: SimSettings) -> None:
                "shorten t_final or lengthen the output step (dt_out, or ts in sampled data)")
 
 
-def simulate(case: int | str | ClosedLoop = 1, controller=_DEFAULT_CONTROLLER,
+def simulate(case: CaseStudy | ClosedLoop, controller=_DEFAULT_CONTROLLER,
              **overrides: Any) -> SimResult:
     """Simulate a case study with one controller.
 
@@ -707,9 +733,10 @@ def simulate(case: int | str | ClosedLoop = 1, controller=_DEFAULT_CONTROLLER,
 
     Parameters
     ----------
-    case : int or str or ClosedLoop
-        1, 2, 3 or "hover" (``quadadrc.sim.CASES``); or a ``ClosedLoop`` alone
-        (:func:`closed_loop`), which runs the case it was built for.
+    case : CaseStudy or ClosedLoop
+        A case (``quadadrc.sim.case_study.CaseStudy``; ``quadadrc.simulate`` takes the
+        paper's numbers 1, 2, 3 and "hover", ``quadadrc.analysis.studies.cases.CASES``); or a
+        ``ClosedLoop`` alone (:func:`closed_loop`), which runs the case it was built for.
     controller : str or Controller or ClosedLoop
         A registered name (``"ladrc"``, ``"bp-aladrc"``, ...) or a controller object
         (``quadadrc.controller(...)`` or a user's own class); or a ``ClosedLoop``, run as it

@@ -31,6 +31,7 @@ from ..model import graph_parameters as parameters
 from ..model import payload as pl
 from ..model.params import VehicleParams
 from ..validation import user_code, user_error
+from .case_study import CaseStudy
 from .references import ReferenceSet
 
 __all__ = ["ClosedLoop", "ClosedLoopGraph", "GraphCache", "build_closed_loop",
@@ -148,7 +149,7 @@ class ClosedLoop:
     controller: Controller
     reference: ReferenceSet
     x0: np.ndarray
-    case: int | str | None = None   # the case study it was built for (sim/cases.py), or None
+    case: CaseStudy | None = None   # the case study it was built for, or None
 
     @property
     def state_names(self) -> tuple[str, ...]:
@@ -610,7 +611,7 @@ def _thrust_force(xp, lifts, wind, d_acc, m_v, v):
 
 def build_closed_loop(vehicle: VehicleParams, controller: Controller, reference: ReferenceSet,
                       x0_plant: np.ndarray | Sequence[float] | None = None, *,
-                      case: int | str | None = None) -> ClosedLoop:
+                      case: CaseStudy | None = None) -> ClosedLoop:
     """The closed loop of ``controller`` on ``vehicle`` tracking ``reference``: its structure's
     graph (built on the first call of the process, then shared) with this scenario's numbers.
     ``case`` records the case study it is built for (:attr:`ClosedLoop.case`).

@@ -162,7 +162,7 @@ def parameter_state_indices(cl) -> tuple[int, ...]:
 
     Examples
     --------
-    >>> from quadadrc.sim.api import prepare
+    >>> from quadadrc import prepare
     >>> cl = prepare(1, "bp-aladrc").closed_loop
     >>> idx = parameter_state_indices(cl)
     >>> len(idx), cl.state_names[idx[0]]

@@ -5,7 +5,7 @@ import sys
 import pytest
 from hypothesis import settings
 
-from quadadrc.sim.api import simulate
+from quadadrc.analysis.studies.cases import simulate
 
 # The property tests draw the same examples on every run ("repeatable", the default), so that
 # CI passes or fails on the code, not on the draw; `QUADADRC_HYPOTHESIS=explore pytest` draws
@@ -18,12 +18,13 @@ settings.load_profile(os.environ.get("QUADADRC_HYPOTHESIS", "repeatable"))
 @contextlib.contextmanager
 def _registry_restored():
     """The controller registry (``quadadrc.controllers.CONTROLLERS``) and the files
-    ``--import`` loaded (``sim.campaign._LOADED``, the modules they became) as they were
-    before: a test that registers a controller (``--import examples/custom_controller.py``
-    registers ``pid``) leaves no name behind for the tests after it. Both together: a file
-    still counted as loaded is not loaded again, so its controller would stay unregistered."""
+    ``--import`` loaded (``analysis.studies.campaign._LOADED``, the modules they became) as
+    they were before: a test that registers a controller (``--import
+    examples/custom_controller.py`` registers ``pid``) leaves no name behind for the tests
+    after it. Both together: a file still counted as loaded is not loaded again, so its
+    controller would stay unregistered."""
+    from quadadrc.analysis.studies import campaign
     from quadadrc.controllers import CONTROLLERS
-    from quadadrc.sim import campaign
     registered, loaded = dict(CONTROLLERS), dict(campaign._LOADED)
     modules = {n for n in sys.modules if n.startswith("quadadrc_user_")}
     try:

@@ -17,7 +17,7 @@ import sys
 import warnings
 
 import quadadrc
-from quadadrc.sim.api import prepare
+from quadadrc.analysis.studies.cases import prepare
 from quadadrc.sim.simulator import assemble, integrate
 
 # (case, controller, options), in about the order the tests reach them

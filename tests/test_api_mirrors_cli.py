@@ -162,7 +162,7 @@ def test_simulate_suggests_the_close_override_on_one_line():
 
 
 def test_a_campaign_grid_name_gets_the_suggestion(tmp_path):
-    from quadadrc.sim.campaign import Campaign, load_campaign
+    from quadadrc.analysis.studies.campaign import Campaign, load_campaign
     with pytest.raises(InputError, match="unknown override 'load_mas'.*did you mean "
                                          "'load_mass'"):
         Campaign(name="typo", grid={"load_mas": [1.0, 2.0]})

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from quadadrc.analysis.studies.cases import simulate
 from quadadrc.analysis.studies.claims import claims_for_case
-from quadadrc.sim.api import simulate
 
 
 def test_no_controller_rising_is_no_ranking_of_speed():

@@ -123,11 +123,11 @@ def test_bad_seed_and_controller(tmp_path, args):
 
 
 def test_report_shows_a_failed_run_instead_of_crashing(tmp_path):
+    from quadadrc.analysis.studies.cases import prepare
     from quadadrc.outdir import OutputDir
     from quadadrc.reports.builder import ReportContext
     from quadadrc.reports.document import markdown as _md
     from quadadrc.reports.sections import section_case
-    from quadadrc.sim.api import prepare
     from quadadrc.sim.simulator import SimSettings, run
 
     ctx = ReportContext(out=OutputDir(tmp_path), verify=False)

@@ -33,6 +33,7 @@ def _private_cache(cache, monkeypatch):
 
 def test_options_in_combination_give_the_apis_json(capsys):
     from quadadrc.analysis.min_time import minimum_time
+    from quadadrc.analysis.studies.cases import get_case
     assert main(COMBINED + ["--json"]) == 0
     out = capsys.readouterr().out
     d = json.loads(out)                                 # JSON only on stdout
@@ -44,7 +45,7 @@ def test_options_in_combination_give_the_apis_json(capsys):
     lifts = d["lifts"]
     assert len(lifts) > 10 and all(len(row) == 4 for row in lifts)
     assert all(-1e-9 <= x <= 80.0 + 1e-9 for row in lifts for x in row)
-    api = minimum_time(1, ["z"], kinematics="rigid-body", lift_max=80.0)
+    api = minimum_time(get_case(1), ["z"], kinematics="rigid-body", lift_max=80.0)
     assert d["minimum_time"] == api.minimum_time
     assert d["settling_time_bound"] == api.settling_time_bound
     assert 0 < d["settling_time_bound"] < d["minimum_time"]
@@ -132,6 +133,7 @@ def test_claim_json_judges_the_papers_three_times(capsys, monkeypatch):
     # what is checked.
     from quadadrc.analysis.min_time import minimum_time
     from quadadrc.analysis.studies import limits
+    from quadadrc.analysis.studies.cases import get_case
     asked = []
 
     def fake_lift(time, case, channels, *, vehicle=None, use_cache=True):
@@ -139,7 +141,7 @@ def test_claim_json_judges_the_papers_three_times(capsys, monkeypatch):
         L = max(limits.mt.smallest_lift_max(vehicle), 60.0 + 100.0 * (1.138 - time))
         return L, 4 * L / (vehicle.total_mass * vehicle.g)
     monkeypatch.setattr(limits, "implied_lift", fake_lift)
-    bound = minimum_time(1, ["z"]).settling_time_bound      # the altitude alone, 60 N
+    bound = minimum_time(get_case(1), ["z"]).settling_time_bound      # the altitude alone, 60 N
     assert main(["limits", "--claim", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["settling_time_bound"] == bound and d["ok"] is True

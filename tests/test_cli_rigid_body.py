@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
+from quadadrc.analysis.studies.campaign import Campaign, read_rows, run_campaign
 from quadadrc.cli import main
 from quadadrc.cli import run as run_cli
-from quadadrc.sim.campaign import Campaign, read_rows, run_campaign
 from quadadrc.sim.result import SimResult
 
 pytestmark = pytest.mark.cli

@@ -4,10 +4,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from quadadrc.analysis.studies.cases import prepare, simulate
 from quadadrc.controllers import CHANNELS, CONTROLLERS, default_params
 from quadadrc.controllers import bp_network as bp
 from quadadrc.model.params import VehicleParams
-from quadadrc.sim.api import prepare, simulate
 
 FINAL = {"z": 6.0, "phi": math.radians(45), "theta": math.radians(35), "psi": math.radians(55)}
 

@@ -10,9 +10,9 @@ from pathlib import Path
 import pytest
 
 import quadadrc
+from quadadrc.analysis.studies.campaign import load_imports
 from quadadrc.cli import run as run_cli
 from quadadrc.controllers import CONTROLLERS, LADRC, controller, has_capability, register_controller
-from quadadrc.sim.campaign import load_imports
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "custom_controller.py"
 QUADADRC = [str(Path(sys.executable).with_name("quadadrc"))]

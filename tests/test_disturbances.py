@@ -12,9 +12,9 @@ import control
 import numpy as np
 import pytest
 
+from quadadrc.analysis.studies.cases import simulate
 from quadadrc.model import payload as pl
 from quadadrc.model.params import VehicleParams
-from quadadrc.sim.api import simulate
 from quadadrc.sim.wind import (
     Wind,
     dryden_autocorrelation,
@@ -377,7 +377,7 @@ def test_cli_hover_with_disturbances_writes_their_columns(tmp_path, capsys):
 
 
 def test_campaign_over_wind_and_payload(tmp_path):
-    from quadadrc.sim.campaign import campaign
+    from quadadrc.analysis.studies.campaign import campaign
     run = campaign({"name": "wp", "case": "hover", "controller": "ladrc",
                     "fixed": {"t_final": 2.0, "wind": "dryden", "payload": "suspended"},
                     "grid": {"wind_speed": [2.0, 6.0], "payload_mass": [0.5, 2.0]},

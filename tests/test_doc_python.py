@@ -28,8 +28,8 @@ def _blocks():
 def _given() -> dict:
     """What the documents take as defined: the example's PID class, loaded the way
     ``--import`` loads it (the suite's fixture restores the registry after the test)."""
+    from quadadrc.analysis.studies.campaign import load_imports
     from quadadrc.controllers import CONTROLLERS
-    from quadadrc.sim.campaign import load_imports
     load_imports([ROOT / "examples" / "custom_controller.py"])
     return {"PID": CONTROLLERS["pid"].cls}
 

@@ -58,8 +58,8 @@ def test_example_is_a_gallery_script(path):
 def test_the_controller_file_only_registers_when_imported(capsys):
     # --import examples/custom_controller.py and a campaign's workers load the file: the
     # demo below its `if __name__ == "__main__":` guards must not run then
+    from quadadrc.analysis.studies.campaign import load_imports
     from quadadrc.controllers import CONTROLLERS
-    from quadadrc.sim.campaign import load_imports
     load_imports([EXAMPLES_DIR / "custom_controller.py"])
     assert "pid" in CONTROLLERS
     assert capsys.readouterr().out == ""

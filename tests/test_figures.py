@@ -14,11 +14,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
+from quadadrc.analysis.studies.cases import simulate
 from quadadrc.analysis.studies.claims import LABELS
 from quadadrc.controllers import CONTROLLERS
 from quadadrc.outdir import MANIFEST, OutputDir
 from quadadrc.reports import figures as F
-from quadadrc.sim.api import simulate
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from quadadrc.analysis.linear import LinearCache, analyse, linear_model, loop_matrix
-from quadadrc.sim.api import prepare
+from quadadrc.analysis.studies.cases import prepare
 from quadadrc.sim.stepping import FunctionBuffers, numpy_call
 from quadadrc.sim.trim import TrimCache
 

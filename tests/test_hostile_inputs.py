@@ -19,10 +19,10 @@ import numpy as np
 import pytest
 
 import quadadrc
+from quadadrc.analysis.studies.campaign import Campaign, load_campaign, read_rows, run_campaign
 from quadadrc.cli import main
 from quadadrc.files import MAX_DEPTH, parse_json, parse_toml, read_json
 from quadadrc.outdir import MANIFEST, OutputDir
-from quadadrc.sim.campaign import Campaign, load_campaign, read_rows, run_campaign
 from quadadrc.sim.result import SimResult
 from quadadrc.validation import InputError
 

@@ -32,7 +32,9 @@ SHIMS = {"quadadrc.analysis.metrics": "quadadrc.sim.metrics",
          "quadadrc.analysis.rigid_body": "quadadrc.analysis.studies.rigid_body",
          "quadadrc.analysis.disturbance_study": "quadadrc.analysis.studies.disturbances",
          "quadadrc.sim.allocation": "quadadrc.controllers.allocation",
-         "quadadrc.model.parameters": "quadadrc.model.graph_parameters"}
+         "quadadrc.model.parameters": "quadadrc.model.graph_parameters",
+         "quadadrc.sim.cases": "quadadrc.analysis.studies.cases",
+         "quadadrc.sim.campaign": "quadadrc.analysis.studies.campaign"}
 
 
 def _modules():
@@ -96,7 +98,8 @@ HEAVY = {"control", "scipy", "matplotlib", "sympy", "pandas", "dask", "distribut
 
 def _function_level_imports(name: str, path: Path):
     """(line, what, why it is not allowed) for each import inside a function of the module
-    that the rule below refuses: a quadadrc module (unless the line says ``# cycle:``), a
+    that the rule below refuses: a quadadrc module (unless the line says ``# cycle:``, or
+    ``# shim:`` for a deprecated name reaching its new home through the old module's shim), a
     third-party module that is not heavy, or a name the module already imports at the top."""
     source = path.read_text()
     lines = source.splitlines()
@@ -127,10 +130,14 @@ def _function_level_imports(name: str, path: Path):
         here = lines[node.lineno - 1] + (lines[node.end_lineno - 1] if node.end_lineno
                                          else "")
         root = target.split(".")[0]
+        # from . import x: the module imported is the package's x
+        modules = ([f"{target}.{a.name}" for a in node.names]
+                   if isinstance(node, ast.ImportFrom) and node.module is None else [target])
         if any(n in top for n in names):
             yield node.lineno, target, "already imported at the top"
         elif root == "quadadrc":
-            if "# cycle:" not in here:
+            if "# cycle:" not in here and not ("# shim:" in here
+                                               and all(m in SHIMS for m in modules)):
                 yield node.lineno, target, "a quadadrc module (or say '# cycle: ...')"
         elif root not in HEAVY and root not in sys.stdlib_module_names:
             yield node.lineno, target, "a third-party module that is not heavy"
@@ -152,12 +159,14 @@ def test_the_function_level_rule_sees_what_it_refuses(tmp_path):
                  "    import numpy as np\n    from .closed_loop import ClosedLoop\n"
                  "    from .native import x  # cycle: native imports m at load\n"
                  "    import casadi\n    import scipy.linalg\n    import json\n"
-                 "    from .api import prepare\n")
+                 "    from .api import prepare\n"
+                 "    from . import cases  # shim: a moved module's shim\n"
+                 "    from . import wind  # shim: not a shim\n")
     got = [(line, why.split(" (")[0]) for line, _, why in
            _function_level_imports("quadadrc.sim.m", p)]
     assert got == [(6, "already imported at the top"), (7, "a quadadrc module"),
                    (9, "a third-party module that is not heavy"),
-                   (12, "already imported at the top")]
+                   (12, "already imported at the top"), (14, "a quadadrc module")]
 
 
 def test_the_walk_sees_every_library_module():

@@ -9,8 +9,9 @@ import pytest
 
 import quadadrc
 from quadadrc.analysis.lyapunov import check, quadratic
+from quadadrc.analysis.studies.cases import closed_loop, simulate
 from quadadrc.model.params import LoadRelease
-from quadadrc.sim.api import allowed_overrides, closed_loop, simulate
+from quadadrc.sim.api import allowed_overrides
 from quadadrc.sim.closed_loop import build_closed_loop
 from quadadrc.sim.native import native_available
 
@@ -29,7 +30,7 @@ def _same_arrays(a, b) -> bool:
 @pytest.mark.parametrize("case, name, t_final", [(1, "ladrc", 2.0), (3, "bp-aladrc", 3.0)])
 def test_a_loop_runs_as_its_controller_on_its_case(case, name, t_final, compiled):
     loop = closed_loop(name, case)
-    assert loop.case == case and loop.controller.name == name
+    assert loop.case.number == case and loop.controller.name == name
     ref = simulate(case, name, t_final=t_final, compiled=compiled)
     given = simulate(case, loop, t_final=t_final, compiled=compiled)
     alone = simulate(loop, t_final=t_final, compiled=compiled)

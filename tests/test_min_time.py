@@ -19,10 +19,12 @@ from hypothesis import strategies as st
 from scipy.optimize import brentq
 
 from quadadrc.analysis import min_time as mt
+from quadadrc.analysis.studies.cases import get_case, simulate
 from quadadrc.controllers import ChannelTuning
 from quadadrc.model.params import VehicleParams
-from quadadrc.sim.api import simulate
 from quadadrc.validation import InputError
+
+CASE1 = get_case(1)
 
 # Each IPOPT solve takes 0.5-5 s: the module is "slow" (make test-fast leaves it out).
 pytestmark = pytest.mark.slow
@@ -79,7 +81,7 @@ def test_symmetric_double_integrator_is_two_root_h_over_a():
     # No drag and lift_max = m g / 2: full lift gives +g, none -g, T = 2 sqrt(h / g).
     v = VehicleParams(drag=0.0)
     m = v.vehicle_mass + v.load_mass
-    r = mt.minimum_time(1, ["z"], vehicle=v, lift_max=m * v.g / 2, settling=False,
+    r = mt.minimum_time(CASE1, ["z"], vehicle=v, lift_max=m * v.g / 2, settling=False,
                         use_cache=False)
     assert r.arrival.ok, r.arrival.message
     assert r.minimum_time == pytest.approx(2 * math.sqrt(H / v.g), rel=1e-3)
@@ -93,7 +95,7 @@ def test_symmetric_double_integrator_is_two_root_h_over_a():
 def z_alone():
     """Case 1's altitude alone, both problems, as the report solves it (the solve cache is
     shared: in a test session the report's warm-up has usually solved it already)."""
-    return mt.minimum_time(1, ["z"])
+    return mt.minimum_time(CASE1, ["z"])
 
 
 def test_altitude_with_gravity_and_drag_matches_the_closed_form_per_arc(z_alone):
@@ -114,7 +116,7 @@ def test_altitude_with_gravity_and_drag_matches_the_closed_form_per_arc(z_alone)
 
 def test_the_joint_case1_manoeuvre_takes_longer_than_the_altitude_alone(z_alone):
     z = z_alone
-    both = mt.minimum_time(1)                   # as the report solves it (cache shared)
+    both = mt.minimum_time(CASE1)                   # as the report solves it (cache shared)
     assert both.arrival.ok and z.arrival.ok
     assert both.minimum_time > z.minimum_time * 1.02
     # the target is reached: the final state's outputs at the references, at rest
@@ -131,8 +133,8 @@ def test_the_joint_case1_manoeuvre_takes_longer_than_the_altitude_alone(z_alone)
 
 
 def test_a_larger_lift_limit_is_never_slower():
-    a = mt.minimum_time(1, ["z"], settling=False, mesh=COARSE, use_cache=False, lift_max=40.0)
-    b = mt.minimum_time(1, ["z"], settling=False, mesh=COARSE, use_cache=False, lift_max=80.0)
+    a = mt.minimum_time(CASE1, ["z"], settling=False, mesh=COARSE, use_cache=False, lift_max=40.0)
+    b = mt.minimum_time(CASE1, ["z"], settling=False, mesh=COARSE, use_cache=False, lift_max=80.0)
     assert b.minimum_time < a.minimum_time
 
 
@@ -148,8 +150,8 @@ def test_no_simulated_controller_settles_faster_than_the_bound(z_alone, w0, rati
 
 def test_the_inverse_question_recovers_the_lift_limit():
     L0 = 45.0
-    fwd = mt.minimum_time(1, ["z"], lift_max=L0, settling=False, mesh=COARSE, use_cache=False)
-    L, tw = mt.lift_for_time(fwd.minimum_time, 1, ["z"], which="minimum-time", mesh=COARSE,
+    fwd = mt.minimum_time(CASE1, ["z"], lift_max=L0, settling=False, mesh=COARSE, use_cache=False)
+    L, tw = mt.lift_for_time(fwd.minimum_time, CASE1, ["z"], which="minimum-time", mesh=COARSE,
                              lift_range=(30.0, 90.0))
     assert L == pytest.approx(L0, rel=5e-3)
     v = VehicleParams()
@@ -160,8 +162,8 @@ def test_the_direct_inverse_and_the_bisection_agree():
     # two independent paths: one NLP minimising the limit at a fixed time, and a bracket over
     # the forward bound (the altitude's arrival at rest by 1.25 s: 1.346 s at 60 N)
     kw = {"which": "minimum-time", "lift_range": (50.0, 120.0), "mesh": (20,)}
-    a = mt.lift_for_time(1.25, 1, ["z"], **kw)
-    b = mt.lift_for_time(1.25, 1, ["z"], method="bisection", **kw)
+    a = mt.lift_for_time(1.25, CASE1, ["z"], **kw)
+    b = mt.lift_for_time(1.25, CASE1, ["z"], method="bisection", **kw)
     assert a[0] == pytest.approx(b[0], rel=1e-2)
     assert 60.0 < a[0] < 120.0
 
@@ -169,7 +171,7 @@ def test_the_direct_inverse_and_the_bisection_agree():
 def test_gravity_is_the_braking_limit_some_times_are_out_of_reach():
     # Even unlimited lift cannot brake faster than g: the arrival at 6 m from rest takes at
     # least 2 sqrt(... ) > sqrt(2 h / g) = 1.106 s whatever the lift: 1.0 s is out of reach.
-    L, tw = mt.lift_for_time(1.0, 1, ["z"], which="minimum-time", mesh=(20,))
+    L, tw = mt.lift_for_time(1.0, CASE1, ["z"], which="minimum-time", mesh=(20,))
     assert math.isinf(L) and math.isinf(tw)
 
 
@@ -186,15 +188,16 @@ def test_gravity_is_the_braking_limit_some_times_are_out_of_reach():
     ({"vehicle": VehicleParams(payload="suspended")}, "payload"),     # not the OCP's plant
 ])
 def test_bad_input_is_one_line_naming_the_parameter(kw, needle):
-    kw = {"case": 1} | kw
+    import quadadrc
+    kw = {"case": CASE1} | kw
     with pytest.raises(InputError) as e:
-        mt.minimum_time(**kw)
+        quadadrc.minimum_time(**kw)           # the top level's: it takes case numbers too
     msg = str(e.value)
     assert needle in msg and "\n" not in msg
 
 
 def test_an_unreachable_attitude_is_refused_up_front():
-    from quadadrc.sim.cases import CaseStudy
+    from quadadrc.analysis.studies.cases import CaseStudy
     from quadadrc.sim.references import ReferenceSet, Step
     cs = CaseStudy(9, "steep", ReferenceSet(z=Step(0.0), phi=Step(math.radians(88.0)),
                                             theta=Step(0.0), psi=Step(0.0)), 5.0, ("ladrc",))
@@ -204,7 +207,7 @@ def test_an_unreachable_attitude_is_refused_up_front():
 
 def test_an_ipopt_failure_is_a_result_that_says_so_with_its_last_iterate(monkeypatch):
     monkeypatch.setattr(mt, "T_MAX", 0.2)      # 6 m in 0.2 s: infeasible
-    r = mt.minimum_time(1, ["z"], settling=False, mesh=(20,), use_cache=False)
+    r = mt.minimum_time(CASE1, ["z"], settling=False, mesh=(20,), use_cache=False)
     assert not r.ok and not r.arrival.ok
     assert "IPOPT" in r.arrival.message and r.arrival.status != "Solve_Succeeded"
     assert np.all(np.isfinite(r.arrival.states)) and r.arrival.states.shape[1] == 12
@@ -213,26 +216,26 @@ def test_an_ipopt_failure_is_a_result_that_says_so_with_its_last_iterate(monkeyp
 
 def test_the_result_is_json_and_a_cached_solve_is_checked(tmp_path, monkeypatch):
     monkeypatch.setenv("QUADADRC_CACHE", str(tmp_path))
-    a = mt.minimum_time(1, ["z"], settling=False, mesh=mt.MESH[:1] + mt.MESH[1:2])
+    a = mt.minimum_time(CASE1, ["z"], settling=False, mesh=mt.MESH[:1] + mt.MESH[1:2])
     d = json.loads(json.dumps(a.as_dict()))
     assert d["minimum_time"] == a.minimum_time and len(d["lifts"]) == len(a.lifts)
     assert d["settling_time_bound"] is None
     # default mesh: written to the cache, read back identical
-    b = mt.minimum_time(1, ["z"], settling=False)
-    c = mt.minimum_time(1, ["z"], settling=False)
+    b = mt.minimum_time(CASE1, ["z"], settling=False)
+    c = mt.minimum_time(CASE1, ["z"], settling=False)
     assert not b.cached and c.cached and c.minimum_time == b.minimum_time
     # a tampered entry (non-finite lifts) is not trusted: solved again
     f = next((tmp_path / "min_time").glob("*.json"))
     bad = json.loads(f.read_text())
     bad["lifts_N"][0][0] = float("nan")
     f.write_text(json.dumps(bad))
-    e = mt.minimum_time(1, ["z"], settling=False)
+    e = mt.minimum_time(CASE1, ["z"], settling=False)
     assert not e.cached and e.minimum_time == pytest.approx(b.minimum_time, rel=1e-9)
 
 
 def test_a_rotor_lag_slows_the_manoeuvre_and_keeps_its_rate_limit(z_alone):
     ideal = z_alone
-    lag = mt.minimum_time(1, ["z"], settling=False, mesh=COARSE, use_cache=False,
+    lag = mt.minimum_time(CASE1, ["z"], settling=False, mesh=COARSE, use_cache=False,
                           motor_tau=0.05, lift_rate_max=400.0)
     a = lag.arrival
     assert a.ok, a.message

@@ -10,12 +10,12 @@ import sys
 
 import pytest
 
+import quadadrc.analysis.studies.campaign as campaign
 import quadadrc.analysis.studies.disturbances as dist
 import quadadrc.controllers as controllers
 import quadadrc.controllers.allocation as allocation
 import quadadrc.controllers.base as base
 import quadadrc.sim.api as api
-import quadadrc.sim.campaign as campaign
 
 # (module, old name, new name)
 RENAMED = [(api, "Scenario", "PreparedRun"), (dist, "Scenario", "DisturbanceCase")]
@@ -60,7 +60,7 @@ def test_scenario_is_the_campaigns_member_only():
 
 def test_the_renamed_classes_are_what_the_library_makes():
     assert all(type(d) is dist.DisturbanceCase for d in dist.SCENARIOS.values())
-    assert type(api.prepare(1, "ladrc", t_final=0.5)) is api.PreparedRun
+    assert type(api.prepare(api.STEPS, "ladrc", t_final=0.5)) is api.PreparedRun
     assert api.prepare.__annotations__["return"] in ("PreparedRun", api.PreparedRun)
 
 

@@ -12,13 +12,14 @@ import numpy as np
 import pytest
 
 import quadadrc
-from quadadrc.analysis.nlsys import hover_state, to_nlsys
+from quadadrc import to_nlsys  # the top level's: it takes the paper's case numbers
+from quadadrc.analysis.nlsys import hover_state
 
 
 def test_closed_loop_response_matches_simulate():
     r = quadadrc.simulate(1, "ladrc", t_final=1.5)
     sys = to_nlsys("ladrc", case=1)
-    from quadadrc.sim.api import prepare
+    from quadadrc.analysis.studies.cases import prepare
     x0 = prepare(1, "ladrc").closed_loop.x0
     U = np.zeros((sys.ninputs, len(r.t)))
     U[:4] = np.array([6.0, math.radians(45), math.radians(35), math.radians(55)])[:, None]
@@ -69,12 +70,14 @@ def test_plant_alone_in_hover_and_with_lagging_rotors():
 
 def test_a_case_given_with_a_closed_loop_is_refused():
     # probe finding 5: to_nlsys(closed_loop, case=2) was accepted and ignored
-    from quadadrc.sim.api import prepare
+    from quadadrc.analysis.studies.cases import prepare
     from quadadrc.validation import InputError
     cl = prepare(1, "ladrc").closed_loop
-    for case in (1, 2, 99, "hover"):
+    for case in (1, 2, "hover"):
         with pytest.raises(InputError, match=r"^case = .* given with a ClosedLoop"):
             to_nlsys(cl, case=case)
+    with pytest.raises(InputError, match=r"^case = 99 is not known"):   # named first
+        to_nlsys(cl, case=99)
     assert to_nlsys(cl).nstates == cl.n_states
     assert to_nlsys("ladrc").nstates == to_nlsys("ladrc", 2).nstates == cl.n_states
     assert np.array_equal(hover_state(cl), np.asarray(cl.x0, float))

@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from quadadrc.analysis.studies.campaign import Campaign, _locked, read_rows, run_campaign
 from quadadrc.cli import run as run_cli
 from quadadrc.outdir import MANIFEST, OutputDir
-from quadadrc.sim.campaign import Campaign, _locked, read_rows, run_campaign
 from quadadrc.sim.result import SimResult
 from quadadrc.validation import InputError
 

@@ -12,13 +12,13 @@ import pytest
 
 from quadadrc.analysis.linear import OperatingPoint, analyse, analyse_channel, linear_model
 from quadadrc.analysis.stability_map import boundary_along, stability_map
+from quadadrc.analysis.studies.cases import simulate
 from quadadrc.analysis.studies.rigid_body import input_gain_eigenvalues, summarise
 from quadadrc.controllers import CONTROLLERS, LADRC
 from quadadrc.controllers.allocation import allocate, decoupling, decoupling_feedforward
 from quadadrc.controllers.base import CHANNELS
 from quadadrc.model import dynamics as dyn
 from quadadrc.model.params import VehicleParams
-from quadadrc.sim.api import simulate
 
 CASE1 = {"phi": math.radians(45), "theta": math.radians(35), "psi": math.radians(55)}
 

@@ -13,6 +13,7 @@ import pytest
 
 from quadadrc.analysis.linear import analyse, linear_model
 from quadadrc.analysis.stability_map import CASE1_ATTITUDE, boundary_along, stability_map
+from quadadrc.analysis.studies.cases import CASES, prepare, simulate
 from quadadrc.analysis.studies.claims import claims_for_case
 from quadadrc.analysis.studies.rate_search import cost
 from quadadrc.analysis.studies.rigid_body import (
@@ -23,8 +24,6 @@ from quadadrc.analysis.studies.rigid_body import (
     rigid_body_study,
     summarise,
 )
-from quadadrc.sim.api import prepare, simulate
-from quadadrc.sim.cases import CASES
 
 SMALL = {"cases": (1,), "controllers": ("ladrc",), "map_points": 3, "verify": False,
          "cause": None}

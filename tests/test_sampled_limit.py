@@ -174,8 +174,8 @@ def test_a_controller_object_s_own_tuning_is_the_one_searched(tmp_path, ts):
     """The same tuning (roll at ratio 10, b0 0.3) given as a controller object, as its closed
     loop and as a tuning file: one limit, the Jury test's, and analyse reports it too."""
     import quadadrc
+    from quadadrc.analysis.studies.cases import prepare
     from quadadrc.controllers import ChannelTuning
-    from quadadrc.sim.api import prepare
     tuned = {ch: ChannelTuning(**v) for ch, v in TUNING["channels"].items()}
     obj = quadadrc.controller("ladrc", **tuned)
     (tmp_path / "t.json").write_text(json.dumps(TUNING))
@@ -195,7 +195,7 @@ def test_a_controller_object_s_own_tuning_is_the_one_searched(tmp_path, ts):
 
 def test_a_closed_loop_is_analysed_as_built_and_refuses_overrides():
     from quadadrc.analysis.linear import LinearAnalysis, linear_model
-    from quadadrc.sim.api import prepare
+    from quadadrc.analysis.studies.cases import prepare
     from quadadrc.validation import InputError
     cl = prepare(1, "ladrc", load_mass=2.0).closed_loop
     a = analyse(cl)

@@ -3,7 +3,7 @@ from pathlib import Path
 
 import pytest
 
-from quadadrc.sim.campaign import (
+from quadadrc.analysis.studies.campaign import (
     Campaign,
     load_campaign,
     read_rows,
@@ -80,7 +80,7 @@ def test_a_long_grid_axis_of_a_vehicle_number_is_checked_whole(grid, where):
 
 
 def test_a_long_grid_axis_is_checked_without_a_dry_run_per_value(monkeypatch):
-    from quadadrc.sim import campaign as campaign_module
+    from quadadrc.analysis.studies import campaign as campaign_module
     calls = []
     real = campaign_module.prepare
     monkeypatch.setattr(campaign_module, "prepare",
@@ -122,7 +122,7 @@ def test_a_misspelt_parameter_is_refused_before_anything_runs():
 
 
 def test_an_import_linked_to_a_file_that_is_not_python_is_refused_naming_it(tmp_path):
-    from quadadrc.sim.campaign import load_imports
+    from quadadrc.analysis.studies.campaign import load_imports
     from quadadrc.validation import InputError
     real = tmp_path / "real.txt"
     real.write_text("x = 1\n")

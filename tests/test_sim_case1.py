@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
+from quadadrc.analysis.studies.cases import prepare, simulate
 from quadadrc.controllers.base import CHANNELS
-from quadadrc.sim.api import prepare, simulate
 from quadadrc.sim.result import LEADING_COLUMNS, SimResult
 from quadadrc.sim.simulator import SimSettings, run
 

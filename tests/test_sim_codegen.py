@@ -6,8 +6,8 @@ import subprocess
 import numpy as np
 import pytest
 
+from quadadrc.analysis.studies.cases import simulate
 from quadadrc.outdir import OutputDir
-from quadadrc.sim.api import simulate
 from quadadrc.sim.codegen import generate
 
 CC = shutil.which("cc") or shutil.which("gcc")
@@ -60,7 +60,7 @@ def test_example_main_compiles_and_runs(tmp_path):
 def test_a_closed_loop_object_is_generated_and_exported_as_built(tmp_path):
     import quadadrc
     from quadadrc.analysis.nlsys import to_nlsys
-    from quadadrc.sim.api import prepare
+    from quadadrc.analysis.studies.cases import prepare
     from quadadrc.validation import InputError
     cl = prepare(1, "ladrc", load_mass=2.0).closed_loop
     a = generate(cl, OutputDir(tmp_path / "a"), 0.01)

@@ -3,7 +3,7 @@ import shutil
 import numpy as np
 import pytest
 
-from quadadrc.sim.api import prepare
+from quadadrc.analysis.studies.cases import prepare
 from quadadrc.sim.simulator import integrate
 
 pytestmark = pytest.mark.skipif(not (shutil.which("cc") or shutil.which("gcc")),

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import quadadrc
-from quadadrc.sim.api import prepare
+from quadadrc.analysis.studies.cases import prepare
 from quadadrc.sim.simulator import integrate, scaled_deviation
 
 pytestmark = pytest.mark.skipif(not (shutil.which("cc") or shutil.which("gcc")),

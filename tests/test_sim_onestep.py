@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from quadadrc.sim.api import prepare
+from quadadrc.analysis.studies.cases import prepare
 from quadadrc.sim.closed_loop import GraphCache
 from quadadrc.sim.onestep import dopri_step, interval_solver
 from quadadrc.sim.sampled import integrate_sampled

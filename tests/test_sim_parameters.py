@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 import quadadrc
+from quadadrc.analysis.studies.cases import prepare
 from quadadrc.controllers import LADRC, make_controller
 from quadadrc.model import graph_parameters as parameters
 from quadadrc.model.params import LoadRelease, VehicleParams
-from quadadrc.sim.api import prepare
 from quadadrc.sim.closed_loop import build_closed_loop
 from quadadrc.sim.references import ReferenceSet
 

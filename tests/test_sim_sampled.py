@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from quadadrc.analysis.linear import discrete_model, max_stable_w0_ts
+from quadadrc.analysis.studies.cases import simulate
 from quadadrc.controllers import ChannelTuning
-from quadadrc.sim.api import simulate
 from quadadrc.sim.references import ReferenceSet, Step
 from quadadrc.sim.sampled import zoh_current_gains, zoh_matrices
 from quadadrc.sim.simulator import SimSettings, run

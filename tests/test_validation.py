@@ -16,8 +16,8 @@ from hypothesis import strategies as st
 
 import quadadrc
 from quadadrc import cli
+from quadadrc.analysis.studies.campaign import load_campaign
 from quadadrc.cli import run as run_cli
-from quadadrc.sim.campaign import load_campaign
 from quadadrc.validation import RANGES, InputError
 
 QUADADRC = [str(Path(sys.executable).with_name("quadadrc"))]

@@ -50,11 +50,11 @@ from typing import Any, Callable
 import numpy as np
 
 from ...controllers import CHANNELS, CONTROLLERS, ChannelTuning
-from ...sim.api import prepare
 from ...sim.metrics import step_metrics
 from ...validation import RANGES, InputError, integer, number
 from ..min_time import BAND as MT_BAND
 from ..min_time import minimum_time
+from .cases import get_case, prepare
 from .claims import LABELS, Claim, claims_for_case
 from .limits import PAPER_SETTLING_TIMES
 
@@ -72,7 +72,7 @@ CASE1_CONTROLLERS = ("bp-aladrc", "dsadrc", "ladrc")
 # elsewhere (up to the allowed ranges).
 DEFAULT_BOUNDS = {"w0": (0.3, 1000.0), "wc": (0.3, 1000.0)}
 CASE = 1
-HORIZON = 10.0              # s, Case 1's run (sim.cases.CASES[1].t_final)
+HORIZON = 10.0              # s, Case 1's run (studies.cases.CASES[1].t_final)
 BAND = MT_BAND              # the settling band, a fraction of the step (the bounds' own)
 
 
@@ -583,7 +583,7 @@ def calibrate(controller: str, target: float | None = None, channel: str = "z", 
     default_t = _default_tuning(controller, channel)
     b0 = float(default_t.b0)
     # the altitude's time-optimal settling bound (analysis/min_time.py, cached on disk)
-    physics = minimum_time(CASE, ["z"], vehicle=loop.vehicle) if channel == "z" else None
+    physics = minimum_time(get_case(CASE), ["z"], vehicle=loop.vehicle) if channel == "z" else None
     bound = physics.settling_time_bound if physics is not None and physics.ok else None
     runs = {"n": 0}
 

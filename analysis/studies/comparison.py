@@ -17,9 +17,8 @@ from ...controllers import CONTROLLERS
 from ...controllers.base import Controller
 from ...model.params import VehicleParams
 from ...model.vehicle_file import as_vehicle, vehicle_source
-from ...sim.api import simulate
-from ...sim.cases import get_case
 from ...validation import InputError, close_names
+from .cases import get_case, simulate
 from .claims import Claim, claims_for_case
 
 __all__ = ["Comparison", "compare", "run_info"]

@@ -1,7 +1,8 @@
 """Every controller against the disturbances beyond the paper's, each seen alone in hover.
 
-The hover case (``sim/cases.py``) starts at the closed loop's equilibrium at 6 m, so what a
-run shows is the disturbance's effect alone. :data:`SCENARIOS` are the report's set: moderate
+The hover case (``quadadrc.sim.case_study.HOVER``) starts at the closed loop's equilibrium at
+6 m, so what a run shows is the disturbance's effect alone. :data:`SCENARIOS` are the
+report's set: moderate
 Dryden turbulence and a gust (with the centre of pressure 5 cm above the centre of mass, so
 that the wind also tilts the vehicle), a dropped load as it is and through lagging rotors or a
 sensor delay, a step of sensor bias alone and through lag and delay together, sensor noise,
@@ -26,9 +27,9 @@ import numpy as np
 
 from ...deprecation import renamed
 from ...model.dynamics import CHANNELS
-from ...sim.api import simulate
-from ...sim.campaign import campaign
 from . import steps
+from .campaign import campaign
+from .cases import simulate
 
 __all__ = ["DisturbanceCase", "SCENARIOS", "Deviation", "DisturbanceStudy", "disturbance_study",
            "rank_controllers", "RobustnessMap", "robustness_map", "CENTRE_OF_PRESSURE"]
@@ -40,7 +41,7 @@ CENTRE_OF_PRESSURE = 0.05      # m above the centre of mass: the wind scenarios'
 class DisturbanceCase:
     """One disturbance on the hover case: a label and the ``simulate`` overrides. Named
     ``Scenario`` up to 0.1.0; a scenario is a campaign's member
-    (``quadadrc.sim.campaign.Scenario``)."""
+    (``quadadrc.analysis.studies.campaign.Scenario``)."""
 
     label: str
     overrides: dict = field(default_factory=dict)
@@ -52,7 +53,8 @@ _RENAMED = {"Scenario": "DisturbanceCase"}
 
 
 __getattr__ = renamed(__name__, _RENAMED, globals(),
-                      "Scenario is a campaign's member, quadadrc.sim.campaign.Scenario")
+                      "Scenario is a campaign's member, "
+                      "quadadrc.analysis.studies.campaign.Scenario")
 
 
 _WIND = {"pressure_center_z": CENTRE_OF_PRESSURE}

@@ -29,12 +29,11 @@ from ...files import read_text
 from ...model.dynamics import CHANNELS
 from ...model.params import VehicleParams
 from ...outdir import write_atomic
-from ...sim.api import simulate
-from ...sim.cases import get_case
 from ...sim.result import SimResult
 from ...validation import InputError
 from .. import min_time as mt
 from . import steps
+from .cases import get_case, simulate
 
 __all__ = ["PAPER_SETTLING_TIMES", "TimeClaim", "PhysicsLimits", "physics_limits",
            "settling_times", "judge_time_claims", "implied_lift", "warm_cache"]
@@ -147,7 +146,7 @@ def _implied_lift(time, case, channels, v, path) -> tuple[float, float]:
                 return L, tw
         except (InputError, ValueError, KeyError, TypeError, OSError):
             pass                                    # unreadable: computed again
-    L, tw = mt.lift_for_time(time, case, list(channels), which="settling", vehicle=v,
+    L, tw = mt.lift_for_time(time, get_case(case), list(channels), which="settling", vehicle=v,
                              rel_tol=5e-3)
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -207,7 +206,8 @@ def judge_time_claims(case: int, z_bound: mt.MinimumTime, *, use_cache: bool = T
 
 def _bound_job(args) -> mt.MinimumTime:
     case, channels, kinematics, use_cache = args
-    return mt.minimum_time(case, channels, kinematics=kinematics, use_cache=use_cache)
+    return mt.minimum_time(get_case(case), channels, kinematics=kinematics,
+                           use_cache=use_cache)
 
 
 def _lift_job(args) -> tuple[float | str, float]:

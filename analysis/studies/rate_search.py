@@ -19,8 +19,8 @@ from tqdm import tqdm
 
 from ...model.dynamics import CHANNELS
 from ...outdir import write_atomic
-from ...sim.api import simulate
 from ...sim.metrics import step_metrics
+from .cases import simulate
 
 __all__ = ["GRID", "MASS_TOLERANCE", "cost", "grid_search"]
 

@@ -18,14 +18,13 @@ from ...controllers import CONTROLLERS
 from ...controllers.base import ALLOCATIONS, CHANNELS
 from ...model import dynamics as dyn
 from ...model.params import VehicleParams, check_choice
-from ...sim.api import prepare, simulate
-from ...sim.cases import CASES
 from ...sim.metrics import step_metrics
 from ...sim.trim import hold_lift
 from ..linear import analyse, linear_model
 from ..stability_map import CASE1_ATTITUDE, MAP_LIMIT, StabilityMap, boundary_along
 from ..stability_map import stability_map as _stability_map
 from . import steps
+from .cases import CASES, prepare, simulate
 from .claims import claims_for_case
 from .rate_search import cost
 
@@ -100,7 +99,7 @@ def summarise(result) -> RunSummary:
 
     Examples
     --------
-    >>> from quadadrc.sim.api import simulate
+    >>> from quadadrc.analysis.studies.cases import simulate
     >>> s = summarise(simulate(1, "ladrc", t_final=4.0))
     >>> s.converged, s.kinematics, s.allocation
     (True, 'paper', 'paper')

@@ -6,7 +6,7 @@ import math
 import sys
 from importlib import resources as _res
 
-from ...sim.campaign import load_campaign, read_rows, run_campaign, summary
+from ...analysis.studies.campaign import load_campaign, read_rows, run_campaign, summary
 from ..builder import ReportContext
 from ..document import Figure, Paragraph, Section, Table, fmt
 from ..figures import CHANNEL_LABELS, plot_robustness

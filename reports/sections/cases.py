@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
+from ...analysis.studies.cases import CASES, simulate
 from ...analysis.studies.claims import LABELS, claims_for_case
 from ...analysis.studies.comparison import Comparison
 from ...model.dynamics import CHANNELS
-from ...sim.api import simulate
-from ...sim.cases import CASES
 from ...sim.metrics import iae_after, trajectory_metrics
 from ..builder import ReportContext
 from ..document import Block, Figure, Finding, Paragraph, Section, Table, fmt

@@ -11,13 +11,13 @@ from typing import Any
 import numpy as np
 
 from ...analysis.linear import analyse
+from ...analysis.studies.cases import CASES
 from ...analysis.studies.disturbances import (
     CENTRE_OF_PRESSURE,
     disturbance_study,
     rank_controllers,
     robustness_map,
 )
-from ...sim.cases import CASES
 from ...sim.wind import Wind, dryden_parameters
 from ..builder import ReportContext
 from ..document import RESOLUTION, Block, Figure, Paragraph, Section, Table, fmt

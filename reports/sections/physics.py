@@ -8,6 +8,7 @@ from dataclasses import replace
 
 from ...analysis import min_time as mt
 from ...analysis.studies.calibration import calibrate, claims_under
+from ...analysis.studies.cases import get_case
 from ...analysis.studies.claims import LABELS
 from ...analysis.studies.limits import (
     PAPER_SETTLING_TIMES,
@@ -16,7 +17,6 @@ from ...analysis.studies.limits import (
     warm_cache,
 )
 from ...model.params import VehicleParams
-from ...sim.cases import get_case
 from ..builder import ReportContext
 from ..document import Figure, Finding, Paragraph, Section, Table
 from ..figures import CHANNEL_LABELS, plot_time_optimal
@@ -93,7 +93,7 @@ def section_physics(ctx: ReportContext) -> Section:
     # Case 3's joint bound solved with its release (the arrival is at rest before the
     # release starts at 2 s, so its minimum time is Case 1's; the settling bound's second
     # phase could reach past it)
-    c3 = mt.minimum_time(3)
+    c3 = mt.minimum_time(get_case(3))
     later[3] = replace(later[3], bounds={"all": c3})
 
     def bound_row(target, model, b, solved):

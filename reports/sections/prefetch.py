@@ -12,9 +12,8 @@ import multiprocessing
 import sys
 import warnings
 
+from ...analysis.studies.cases import CASES, simulate
 from ...analysis.studies.limits import warm_cache
-from ...sim.api import simulate
-from ...sim.cases import CASES
 from ...sim.native import native_available
 from .physics import physics_solves
 

@@ -11,8 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...sim.api import prepare
-from ...sim.cases import CASES
+from ...analysis.studies.cases import CASES, prepare
 from ...sim.native import native_available
 from ...sim.simulator import scaled_deviation
 from ..builder import ReportContext

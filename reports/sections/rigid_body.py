@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import math
 
+from ...analysis.studies.cases import CASES
 from ...analysis.studies.claims import LABELS
 from ...analysis.studies.rigid_body import CLAIM_PHYSICS, RigidBodyStudy, rigid_body_study
 from ...model.dynamics import CHANNELS
-from ...sim.cases import CASES
 from ..builder import ReportContext
 from ..document import Block, Figure, Finding, Paragraph, Section, Table, fmt
 from ..figures import CHANNEL_LABELS, plot_outputs, plot_stability_maps

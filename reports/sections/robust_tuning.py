@@ -8,9 +8,9 @@ import json
 import numpy as np
 
 from ...analysis.robust_tuning import BOX, LIFT_TOLERANCE, RobustProblem, grid_search, robust_tune
+from ...analysis.studies.cases import simulate
 from ...controllers import ChannelTuning
 from ...model.params import LoadRelease, VehicleParams
-from ...sim.api import simulate
 from ...sim.references import ReferenceSet, Step
 from ..builder import ReportContext
 from ..document import Figure, Paragraph, Section, Table, fmt

@@ -7,9 +7,9 @@ import json
 
 from ...analysis.linear import analyse
 from ...analysis.spec_tuning import STEP_SIZES, simulated_settling, tune_from_specs
+from ...analysis.studies.cases import simulate
 from ...controllers import ChannelTuning
 from ...model.dynamics import CHANNELS
-from ...sim.api import simulate
 from ...sim.references import ReferenceSet, Step
 from ..builder import ReportContext
 from ..document import Figure, Paragraph, Section, Table, fmt

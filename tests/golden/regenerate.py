@@ -9,7 +9,7 @@ import json
 from pathlib import Path
 
 import quadadrc
-from quadadrc.sim.cases import CASES
+from quadadrc.analysis.studies.cases import CASES
 
 
 def golden() -> dict:

@@ -51,7 +51,7 @@ def _run(argv: list[str]) -> int:
     # The files of --import run only now: after the whole command line parsed, for a
     # command that takes them (never for --help, --version or a refused command line).
     if getattr(args, "imports", None):
-        from ..sim.campaign import load_imports
+        from ..analysis.studies.campaign import load_imports
         load_imports(args.imports)
     _check_controller(args)
     _resolve_vehicle(args)

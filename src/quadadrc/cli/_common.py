@@ -141,7 +141,7 @@ def _pitch_deg(text: str) -> float:
 
 def _case(text: str):
     """--case: 1, 2, 3 or hover."""
-    from ..sim.cases import CASES
+    from ..analysis.studies.cases import CASES
     for k in CASES:
         if text == str(k):
             return k

@@ -41,8 +41,8 @@ def add_parser(sub) -> None:
 def run(a) -> int:
     from dataclasses import replace as _replace
 
+    from ..analysis.studies.campaign import load_campaign, read_rows, run_campaign, summary
     from ..outdir import OutputDir
-    from ..sim.campaign import load_campaign, read_rows, run_campaign, summary
     c = load_campaign(a.file, allow_imports=a.allow_imports)
     if a.tuning is not None:
         from ..controllers.tuning_file import load_tuning

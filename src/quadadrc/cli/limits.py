@@ -33,8 +33,8 @@ def _channels(text: str) -> tuple[str, ...]:
 
 
 def add_parser(sub) -> None:
+    from ..analysis.studies.cases import CASES
     from ..model.params import KINEMATICS, VehicleParams
-    from ..sim.cases import CASES
     li = sub.add_parser(
         "limits", help="time-optimal bounds of a case: what any controller could achieve "
                        "under the lift limits",
@@ -91,8 +91,8 @@ def _say(line: str) -> None:          # progress on stderr: the stages of its wo
 def _vehicle(a):
     """The vehicle the bounds are solved for, checked before CasADi's solver loads: bad
     values are refused naming the option as typed, with the range of this vehicle."""
+    from ..analysis.studies.cases import get_case
     from ..model.params import VehicleParams
-    from ..sim.cases import get_case
     from ..validation import RANGES
     cs = get_case(a.case)
     base = a.vehicle_params or VehicleParams()
@@ -150,6 +150,7 @@ def run(a) -> int:
             raise InputError("--claim judges the paper's altitude settling times against the "
                              "altitude alone: it takes --channels z or no --channels")
     from ..analysis import min_time as mt
+    from ..analysis.studies.cases import get_case
     kw = {"lift_max": a.lift_max, "vehicle": a.vehicle_params, "load_mass": a.load_mass,
           "motor_tau": a.motor_tau, "kinematics": a.kinematics}
     chans = ("z",) if a.claim else a.channels
@@ -157,7 +158,7 @@ def run(a) -> int:
          + ("all four channels" if chans is None else "+".join(chans))
          + " (tens of seconds a problem the first time, cached after)")
     try:
-        res = mt.minimum_time(a.case, None if chans is None else list(chans), **kw)
+        res = mt.minimum_time(get_case(a.case), None if chans is None else list(chans), **kw)
     except InputError as exc:
         raise InputError(_as_options(str(exc))) from None
     if a.claim:

@@ -27,9 +27,9 @@ from ._common import (
 
 
 def add_parser(sub) -> None:
+    from ..analysis.studies.cases import CASES
     from ..controllers import CONTROLLERS
     from ..model.params import VehicleParams
-    from ..sim.cases import CASES
     s = sub.add_parser("simulate", help="simulate a case study")
     s.add_argument("--case", type=_case, default=1,
                    help="case study: " + ", ".join(str(k) for k in CASES) + " (default 1; "
@@ -64,10 +64,10 @@ def add_parser(sub) -> None:
 
 
 def run(a) -> int:
+    from ..analysis.studies.cases import get_case, run_folder
     from ..analysis.studies.comparison import compare, run_info
     from ..outdir import OutputDir
     from ..reports.sections import comparison_markdown
-    from ..sim.cases import get_case, run_folder
 
     out = OutputDir(a.out, force=a.force)
     kw = {"verify": a.verify, "seed": a.seed, "method": a.method, "compiled": a.compiled}
