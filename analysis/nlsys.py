@@ -74,10 +74,11 @@ def to_nlsys(controller="ladrc", case=None, plant: bool = False,
     controller : str, Controller or ClosedLoop
         A registered name, a controller object or a closed loop already built (then no
         overrides; the plant of ``plant=True`` is its vehicle's).
-    case : int, str or None
-        The case whose vehicle (load, release) the system carries: 1, 2, 3 or "hover"
-        (None: 1). Not with a ``ClosedLoop``, which carries the vehicle it was built with
-        (a case given then is refused).
+    case : CaseStudy or None
+        The case whose vehicle (load, release) the system carries (None: the steps from
+        rest, :data:`~quadadrc.sim.case_study.STEPS`, Case 1's; ``quadadrc.to_nlsys`` takes
+        the paper's numbers 1, 2, 3 and "hover"). Not with a ``ClosedLoop``, which carries
+        the vehicle it was built with (a case given then is refused).
     plant : bool
         The plant alone (lifts in, measured outputs out) instead of the closed loop.
     **overrides

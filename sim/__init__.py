@@ -4,6 +4,7 @@ The functions here take a case as an object (:class:`CaseStudy`); the paper's nu
 cases are ``quadadrc.analysis.studies.cases`` (``quadadrc.simulate(1, ...)``).
 """
 
+import importlib
 import warnings
 
 from .api import prepare, simulate
@@ -26,8 +27,6 @@ def __getattr__(name: str):
         warnings.warn(f"quadadrc.sim.{name} moved to quadadrc.analysis.studies.cases; import "
                       "it from there (the old name is removed in 0.3.0)", DeprecationWarning,
                       stacklevel=2)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", DeprecationWarning)
-            from . import cases  # shim: the moved names reach their home through its shim
-        return getattr(cases, name)
+        home = importlib.import_module("quadadrc.analysis.studies.cases")  # shim: till 0.3.0
+        return getattr(home, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -8,6 +8,7 @@ number given here still works for one release and warns (removed in 0.3.0)."""
 from __future__ import annotations
 
 import functools
+import importlib
 import warnings
 from dataclasses import dataclass, fields, is_dataclass, replace
 from typing import Any
@@ -24,11 +25,11 @@ from ..controllers import (
     require,
 )
 from ..controllers.tuning_file import load_tuning
-from ..deprecation import renamed
+from ..deprecation import caller_level, renamed
 from ..model.params import LoadRelease, VehicleParams
 from ..model.vehicle_file import as_vehicle, vehicle_source
 from ..validation import InputError, check_field, check_size, checked, unknown_name
-from .case_study import STEPS, CaseStudy
+from .case_study import HOVER, STEPS, CaseStudy
 from .closed_loop import N_DIST, ClosedLoop, build_closed_loop
 from .disturbances import WhiteNoise, noise_sequence
 from .references import ReferenceSet
@@ -196,7 +197,7 @@ def _run_inputs(cs, overrides: dict[str, Any]) -> _RunInputs:
     for k, v in noise_kw.items():
         check_field(WhiteNoise, k.removeprefix("noise_"), v, k)
     if "noise_hold" in noise_kw and noise is None and "noise_variance" not in noise_kw:
-        raise InputError(f"noise_hold does nothing in Case {cs.number}, which has no noise: "
+        raise InputError(f"noise_hold does nothing in {cs.label}, which has no noise: "
                          "give noise_variance too (or run Case 2)")
     if noise_kw:    # the case's own noise (mean, channels kept), or the default one
         noise = replace(noise or WhiteNoise(),
@@ -214,7 +215,7 @@ def _run_inputs(cs, overrides: dict[str, Any]) -> _RunInputs:
     if noise is not None:
         if "dt_out" in set_kw and abs(set_kw["dt_out"] - noise.hold) > 1e-12:
             raise InputError(f"dt_out = {set_kw['dt_out']:g} must equal the noise hold "
-                             f"{noise.hold:g} s in Case {cs.number} (the output grid is the hold "
+                             f"{noise.hold:g} s in {cs.label} (the output grid is the hold "
                              "grid); set noise_hold instead")
         set_kw["dt_out"] = noise.hold     # the output grid is the hold grid
     if set_kw.get("ts") is not None:
@@ -270,7 +271,7 @@ def _build_loop(cs, controller, overrides: dict[str, Any], seed: int, seed_given
     if cs.release.kind != "none" and load < cs.release.final_load:
         what = (f"load_mass = {load:g}" if "load_mass" in g["vehicle"] else
                 f"the vehicle's load ({load:g} kg, not given here)")
-        raise InputError(f"{what} is below Case {cs.number}'s final load "
+        raise InputError(f"{what} is below {cs.label}'s final load "
                          f"{cs.release.final_load:g} kg; allowed range for load_mass "
                          f"[{cs.release.final_load:g}, {base.max_load:g}] kg")
     # One construction with the case's release and the overrides together (an override of
@@ -365,11 +366,9 @@ def case_object(case, what: str = "case") -> CaseStudy:
                       "cases are resolved by quadadrc.simulate / quadadrc.prepare / "
                       "quadadrc.closed_loop (quadadrc.analysis.studies.cases), or give a "
                       "CaseStudy (numbers here are removed in 0.3.0)", DeprecationWarning,
-                      stacklevel=3)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", DeprecationWarning)
-            from . import cases  # shim: the deprecated number path reaches the paper's cases
-        return cases.get_case(case)
+                      stacklevel=caller_level())
+        paper = importlib.import_module("quadadrc.analysis.studies.cases")  # shim: till 0.3.0
+        return paper.get_case(case)
     raise InputError(f"{what} must be a CaseStudy (quadadrc.sim.case_study) or, through "
                      f"quadadrc.simulate, a case number; not {type(case).__name__}")
 
@@ -389,7 +388,9 @@ def _check_loop_case(cs, loop: ClosedLoop) -> None:
     if loop.case == cs:      # built for it, with whatever overrides it was given
         return
     built = "" if loop.case is None else f" (it was built for {loop.case.label})"
-    fix = f"build the loop for it: quadadrc.closed_loop(controller, {cs.number!r})"
+    named = isinstance(cs.number, int) or cs is HOVER     # a number quadadrc.closed_loop takes
+    fix = ("build the loop for it: quadadrc.closed_loop(controller, "
+           f"{repr(cs.number) if named else 'case'})")
     label = cs.label
     if loop.reference != cs.reference:
         raise InputError(f"the ClosedLoop's reference is not {label}'s{built}; {fix}")

@@ -57,14 +57,28 @@ def test_the_analyses_stage_builds_case_1s_loop():
 
 
 def test_numbers_given_to_the_sim_layer_warn_and_still_work():
+    from quadadrc.analysis import nlsys
     with pytest.warns(DeprecationWarning, match="a case number .case = 2. given to quadadrc.sim"):
         s = api.prepare(2, "ladrc", t_final=1.0)
     assert s.metadata["case"] == 2
+    # each warning names the caller's line, however deep in the package the number arrives
+    # (the default filters show only those attributed to the user's code)
+    for call in (lambda: api.simulate(1, "ladrc", t_final=0.1),
+                 lambda: nlsys.to_nlsys("ladrc", case=1)):
+        with pytest.warns(DeprecationWarning, match="a case number") as got:
+            call()
+        assert {w.filename for w in got} == {__file__}
     with pytest.warns(DeprecationWarning, match=r"quadadrc\.sim\.CASES moved"):
         import quadadrc.sim as sim
         assert sim.CASES is CASES
     with pytest.raises(InputError, match="case must be a CaseStudy"):
         api.prepare(1.5, "ladrc")
+    # a deprecated path does not leave the old module imported silently: it still warns
+    with pytest.warns(DeprecationWarning, match=r"quadadrc\.sim\.cases moved"):
+        import importlib
+        import sys
+        sys.modules.pop("quadadrc.sim.cases", None)
+        importlib.import_module("quadadrc.sim.cases")
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         quadadrc.prepare(2, "ladrc", t_final=1.0)        # the numbered path does not warn
@@ -76,6 +90,14 @@ def test_unknown_numbers_are_one_line_errors():
             get_case(bad)
     with pytest.raises(InputError, match="case = 7 is not known"):
         quadadrc.simulate(7, "ladrc")
+    for call in (lambda: quadadrc.simulate(1.0), lambda: quadadrc.closed_loop("ladrc", 1.0),
+                 lambda: quadadrc.minimum_time(1.5)):
+        with pytest.raises(InputError, match=r"^case = 1\.[05] is not known; allowed: 1, 2, "
+                                             r"3, 'hover', a CaseStudy or a ClosedLoop$"):
+            call()
+    assert get_case(CASES[2]) is CASES[2]       # the paper's studies take their objects too
+    with pytest.raises(InputError, match="^case = the steps case is not one of the paper's"):
+        get_case(STEPS)
 
 
 def test_functions_below_take_numbers_at_the_top_level():
@@ -95,6 +117,8 @@ def test_a_campaigns_case_object_is_part_of_its_specification():
     moved = replace(CASES[1], reference=replace(CASES[1].reference, z=Step(5.0)))
     c = cmp.Campaign(name="c", case=moved, grid={"load_mass": [1.0]}, fixed={"t_final": 1.0})
     assert cmp.spec_hash(b) != cmp.spec_hash(c)       # one number, another case
+    assert cmp.spec_hash(a) == cmp.spec_hash(b)       # Case 1 named either way: one campaign
+    assert cmp.scenarios(a) == cmp.scenarios(b)
     assert cmp._case_of(a) is CASES[1] and cmp._case_of(c) is moved
     row_a = cmp.run_scenario(a, cmp.scenarios(a)[0])
     row_c = cmp.run_scenario(c, cmp.scenarios(c)[0])

@@ -66,6 +66,11 @@ def _imports(name: str, path: Path):
         elif isinstance(node, ast.Import):
             for a in node.names:
                 yield a.name, node.lineno
+        elif (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
+              and node.func.attr == "import_module" and node.args
+              and isinstance(node.args[0], ast.Constant) and isinstance(node.args[0].value, str)
+              and node.args[0].value.startswith("quadadrc")):
+            yield node.args[0].value, node.lineno     # an import by name is an import too
 
 
 def _layer(module: str) -> float | None:
@@ -77,17 +82,35 @@ def _layer(module: str) -> float | None:
     return ORDER.get(parts[1])
 
 
-def upward_imports() -> list[str]:
-    found = []
-    for name, path in _modules():
-        own = _layer(name)
-        if own is None or name in SHIMS:
+def _upward(name: str, path: Path):
+    """(line, target) of each import of the module against the order; one exception: a
+    deprecated path that reaches a moved module's new home (a value of SHIMS) on a line
+    marked ``# shim:``, kept for one release like the shim itself."""
+    own = _layer(name)
+    if own is None or name in SHIMS:
+        return
+    lines = path.read_text().splitlines()
+    for target, line in _imports(name, path):
+        other = _layer(target)
+        if "# shim:" in lines[line - 1] and target in SHIMS.values():
             continue
-        for target, line in _imports(name, path):
-            other = _layer(target)
-            if other is not None and other > own:
-                found.append(f"{path.relative_to(ROOT)}:{line}: {name} imports {target}")
-    return found
+        if other is not None and other > own:
+            yield line, target
+
+
+def upward_imports() -> list[str]:
+    return [f"{path.relative_to(ROOT)}:{line}: {name} imports {target}"
+            for name, path in _modules() for line, target in _upward(name, path)]
+
+
+def test_a_shim_marked_import_may_reach_only_a_moved_modules_home(tmp_path):
+    p = tmp_path / "api.py"
+    p.write_text("import importlib\n\n\ndef f():\n"
+                 "    importlib.import_module('quadadrc.analysis.studies.cases')  # shim: x\n"
+                 "    importlib.import_module('quadadrc.analysis.linear')  # shim: not a home\n"
+                 "    importlib.import_module('quadadrc.analysis.studies.cases')\n")
+    assert list(_upward("quadadrc.sim.api", p)) == [(6, "quadadrc.analysis.linear"),
+                                                    (7, "quadadrc.analysis.studies.cases")]
 
 
 # Third-party modules a function may import when it needs them: they take a second or more to
@@ -179,9 +202,11 @@ def test_the_walk_sees_every_library_module():
 def test_the_walk_resolves_relative_imports(tmp_path):
     # a check that cannot see an upward import would pass for the wrong reason
     p = tmp_path / "api.py"
-    p.write_text("from ..analysis.linear import trim\n\ndef f():\n    from . import wind\n")
+    p.write_text("from ..analysis.linear import trim\n\ndef f():\n    from . import wind\n"
+                 "    importlib.import_module('quadadrc.analysis.lyapunov')\n")
     assert list(_imports("quadadrc.sim.api", p)) == [("quadadrc.analysis.linear", 1),
-                                                      ("quadadrc.sim.wind", 4)]
+                                                      ("quadadrc.sim.wind", 4),
+                                                      ("quadadrc.analysis.lyapunov", 5)]
     assert _layer("quadadrc.analysis.linear") > _layer("quadadrc.sim.api")
 
 

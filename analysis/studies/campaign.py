@@ -59,7 +59,7 @@ from ...validation import (
     one_line,
     plain_name,
 )
-from .cases import resolve_case
+from .cases import CASES, resolve_case
 
 __all__ = ["Campaign", "CampaignRun", "Scenario", "campaign", "load_campaign", "load_imports",
            "scenarios", "iter_scenarios", "count_scenarios", "spec_hash", "run_scenario",
@@ -434,14 +434,21 @@ def spec_hash(c: Campaign) -> str:
 
 
 def _case_key(case) -> int | str:
-    """What a campaign's ids and specification hash see of its case: the paper's number, or
-    every field of a case object (its repr names it, and two with one name can differ)."""
-    return repr(dataclasses.astuple(case)) if isinstance(case, CaseStudy) else case
+    """What a campaign's ids and specification hash see of its case: the paper's number (for
+    one of its cases given as an object too: a rerun may name it either way), or every field
+    of another case object (its repr names it, and two with one name can differ)."""
+    if isinstance(case, CaseStudy):
+        if any(case is c or case == c for c in CASES.values()):
+            return case.number
+        return repr(dataclasses.astuple(case))
+    return case
 
 
 def _case_of(c: Campaign) -> CaseStudy:
-    """The campaign's case as an object (resolved once, when it was made)."""
-    return c.__dict__["_case"]
+    """The campaign's case as an object (resolved when it was made; a campaign unpickled
+    from before it held one resolves it now)."""
+    got = c.__dict__.get("_case")
+    return resolve_case(c.case) if got is None else got
 
 
 def _controller_key(controller):

@@ -16,7 +16,7 @@ from typing import Any, Callable
 
 from ...model.params import LoadRelease
 from ...sim import api
-from ...sim.api import PreparedRun, case_object
+from ...sim.api import PreparedRun
 from ...sim.case_study import HOVER, CaseStudy
 from ...sim.closed_loop import ClosedLoop
 from ...sim.disturbances import WhiteNoise
@@ -46,11 +46,19 @@ CASES: dict[int | str, CaseStudy] = {
 
 def get_case(number) -> CaseStudy:
     """The case study ``number``: 1, 2, 3 (ints: 1.0 or "1" are not case numbers) or
-    "hover".
+    "hover"; one of :data:`CASES` given as an object is itself (a study of the paper's
+    cases takes either).
 
     >>> get_case(3).release.final_load
     0.5
+    >>> get_case(get_case(2)) is get_case(2)
+    True
     """
+    if isinstance(number, CaseStudy):
+        if any(number is c or number == c for c in CASES.values()):
+            return CASES[number.number]
+        raise InputError(f"case = {number.label} is not one of the paper's: this study takes "
+                         "1, 2, 3 or 'hover'")
     if isinstance(number, bool) or not isinstance(number, (int, str)) or number not in CASES:
         raise InputError(f"case = {number!r} is not known; allowed: "
                          + ", ".join(repr(k) if isinstance(k, str) else str(k) for k in CASES))
@@ -64,7 +72,9 @@ def resolve_case(case, what: str = "case"):
         return case
     if isinstance(case, (int, str)) and not isinstance(case, bool):
         return get_case(case)
-    return case_object(case, what)       # its refusal names the types taken
+    raise InputError(f"{what} = {case!r} is not known; allowed: "
+                     + ", ".join(repr(k) if isinstance(k, str) else str(k) for k in CASES)
+                     + ", a CaseStudy or a ClosedLoop")
 
 
 def with_case_numbers(fn: Callable, default=None) -> Callable:
@@ -174,9 +184,9 @@ def simulate(case: int | str | CaseStudy | ClosedLoop = 1, controller=api._DEFAU
 
 def closed_loop(controller="ladrc", case: int | str | CaseStudy = 1,
                 **overrides: Any) -> ClosedLoop:
-    """:func:`quadadrc.sim.api.closed_loop` with the case by its number (``quadadrc.
-    closed_loop``): the loop :func:`simulate` runs for ``controller`` on ``case``, built
-    once, to simulate, linearise, check or generate code from as it is.
+    """:func:`quadadrc.sim.api.closed_loop` with the case by its number
+    (``quadadrc.closed_loop``): the loop :func:`simulate` runs for ``controller`` on
+    ``case``, built once, to simulate, linearise, check or generate code from as it is.
 
     >>> loop = closed_loop("ladrc", 1, load_mass=2.0)
     >>> loop.case.number, loop.vehicle.load_mass

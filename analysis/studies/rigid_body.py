@@ -72,7 +72,7 @@ class RunSummary:
     """One run in a line: exit status, whether every channel ends within the 2 % band of its
     step, settling times [s] (None: not settled by the end) and IAE per channel (SI, rad)."""
 
-    case: int
+    case: int | str          # the paper's number, or a case object's label
     controller: str
     kinematics: str
     allocation: str
@@ -108,7 +108,7 @@ def summarise(result) -> RunSummary:
     t_final = result.metadata["settings"]["t_final"]
     reached = result.ok and math.isclose(float(result.t[-1]), t_final)
     return RunSummary(
-        case=int(result.metadata.get("case", 0)),
+        case=result.metadata.get("case", 0),    # a number, or the label of a case object
         controller=result.metadata.get("controller_name", result.metadata["controller"]["name"]),
         kinematics=result.metadata["vehicle"]["kinematics"],
         allocation=result.metadata["controller"]["allocation"],

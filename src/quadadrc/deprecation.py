@@ -3,10 +3,24 @@ their new object and a ``DeprecationWarning`` (CHANGELOG.md has the tables)."""
 
 from __future__ import annotations
 
+import sys
 import warnings
+from types import FrameType
 from typing import Any, Callable
 
-__all__ = ["renamed"]
+__all__ = ["renamed", "caller_level"]
+
+
+def caller_level() -> int:
+    """The ``stacklevel`` of a warning raised where this is called that names the first
+    frame outside quadadrc: the user's line, however deep in the package the deprecated
+    path was reached (Python's default filters show a ``DeprecationWarning`` only when it is
+    attributed to ``__main__``)."""
+    frame: FrameType | None = sys._getframe(1)
+    level = 1
+    while frame is not None and frame.f_globals.get("__name__", "").split(".")[0] == "quadadrc":
+        frame, level = frame.f_back, level + 1
+    return level
 
 
 def renamed(module: str, names: dict[str, str], namespace: dict[str, Any],
