@@ -770,15 +770,15 @@ def simulate(case: CaseStudy | ClosedLoop, controller=_DEFAULT_CONTROLLER,
 
     Examples
     --------
+    A case object (``quadadrc.simulate`` takes the paper's numbers for these):
+
     >>> import quadadrc
-    >>> r = quadadrc.simulate(case=1, controller="ladrc", t_final=2.0)
+    >>> from quadadrc.sim.case_study import HOVER, STEPS
+    >>> r = simulate(STEPS, "ladrc", t_final=2.0)
     >>> r.status, round(float(r["z"][-1]), 2)
     ('ok', 5.84)
     >>> c = quadadrc.controller("ladrc", wc_scale=1.2)
-    >>> quadadrc.simulate(1, c, t_final=2.0, load_mass=1.0).metadata["controller_name"]
-    'ladrc'
-    >>> loop = quadadrc.closed_loop("ladrc", 1)          # built once, run as it is
-    >>> quadadrc.simulate(loop, t_final=2.0).metadata["case"]
-    1
+    >>> simulate(HOVER, c, t_final=2.0, load_mass=1.0).metadata["case"]
+    'hover'
     """
     return prepare(case, controller, **overrides).run()

@@ -166,8 +166,8 @@ def simulate(case: int | str | CaseStudy | ClosedLoop = 1, controller=api._DEFAU
     Returns
     -------
     SimResult
-        States, signals and metadata; ``.status`` is ``"ok"``, ``"failed"``, ``"diverged"``
-        or ``"singular"``; ``.metrics`` the per-channel step metrics.
+        The run (:func:`quadadrc.sim.api.simulate`'s): its status, states, signals,
+        metadata and per-channel step metrics.
 
     Examples
     --------
