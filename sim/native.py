@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import ctypes
 import functools
+import re
 import time
 from dataclasses import dataclass, field
 from importlib import resources
@@ -48,6 +49,7 @@ __all__ = [
     "BatchRun",
     "NativeLoop",
     "breakpoints",
+    "fuse_sincos",
     "integrate_batch",
     "integrate_native",
     "native_available",
@@ -226,6 +228,71 @@ def _rhs_with_kinks(t, x, p, ode, guard) -> tuple[ca.Function, int]:
     return f, len(sw)
 
 
+_ASSIGN = re.compile(r"^\s*(a\d+)=")
+_TRIG = re.compile(r"^(\s*)(a\d+)=(sin|cos)\((a\d+)\);\s*$")
+_FUNCTION = re.compile(r"^static int casadi_f\d+\(.*\)\s*\{\s*$")
+SINCOS_PROTOTYPE = "void sincos(double, double *, double *);\n"   # glibc's, without _GNU_SOURCE
+
+
+def fuse_sincos(src: str) -> str:
+    r"""CasADi's generated C with each sine and cosine of one value computed by one
+    ``sincos`` call. GCC merges such a pair only sometimes (one of the plant's three in the
+    sampled loop: the stores between them are ordered with errno), and the attitude's
+    trigonometry was a third of a 1 kHz run (perf). glibc's sincos shares its algorithm with
+    sin and cos: the results are the same to the bit (tested on whole trajectories).
+
+    Within each generated function (straight-line code in which a variable ``aN`` is
+    assigned again and again), ``X=cos(V);`` and ``Y=sin(V);`` of the same assignment of V
+    become one call at the first of them and a copy at the other.
+
+    >>> print(fuse_sincos("static int casadi_f0(int x) {\n  a1=cos(a0);\n  a0=sin(a0);\n"
+    ...                   "  a2=sin(a0);\n}"))
+    static int casadi_f0(int x) {
+      casadi_real qa_s0, qa_c0;
+      sincos(a0, &qa_s0, &qa_c0); a1=qa_c0;
+      a0=qa_s0;
+      a2=sin(a0);
+    }
+    """
+    lines = src.split("\n")
+    out = list(lines)
+    fused = 0
+    i = 0
+    while i < len(lines):
+        if not _FUNCTION.match(lines[i]):
+            i += 1
+            continue
+        end = i + 1
+        while end < len(lines) and lines[end] != "}":
+            end += 1
+        version: dict[str, int] = {}
+        uses: dict[tuple[str, int], list] = {}
+        for k in range(i + 1, end):
+            m = _TRIG.match(lines[k])
+            if m:
+                v = m.group(4)
+                uses.setdefault((v, version.get(v, 0)), []).append(
+                    (k, m.group(1), m.group(2), m.group(3)))
+            a = _ASSIGN.match(lines[k])
+            if a:
+                version[a.group(1)] = version.get(a.group(1), 0) + 1
+        names = []
+        for (v, _), calls in uses.items():
+            if {c[3] for c in calls} != {"sin", "cos"}:
+                continue
+            sn, cn = f"qa_s{fused}", f"qa_c{fused}"
+            fused += 1
+            names += [sn, cn]
+            k, ind, x, fn = calls[0]
+            out[k] = f"{ind}sincos({v}, &{sn}, &{cn}); {x}={sn if fn == 'sin' else cn};"
+            for k, ind, x, fn in calls[1:]:
+                out[k] = f"{ind}{x}={sn if fn == 'sin' else cn};"
+        if names:
+            out[i] = lines[i] + "\n  casadi_real " + ", ".join(names) + ";"
+        i = end + 1
+    return "\n".join(out)
+
+
 def _renamed(fn: ca.Function, name: str) -> ca.Function:
     args = fn.sx_in()
     out = fn.call(args)
@@ -236,7 +303,8 @@ def _build(g, name: str, cg, defines: dict, entry: str, nx: int, nq: int, n_thet
            guard: bool) -> NativeLoop:
     defines = defines | {"QA_NS": len(g.signal_names), "QA_NMS": len(METRIC_SIGNALS)}
     head = "".join(f"#define {k} {v}\n" for k, v in defines.items())
-    lib_path = build_library(name, cg.dump() + "\n" + head + _template(), native_flags())
+    lib_path = build_library(name, SINCOS_PROTOTYPE + fuse_sincos(cg.dump()) + "\n" + head
+                             + _template(), native_flags())
     lib = ctypes.CDLL(str(lib_path))
     run = getattr(lib, entry)
     run.restype = ctypes.c_int

@@ -186,3 +186,44 @@ def test_every_lift_saturation_entry_and_exit_is_a_located_kink(case, name):
                                                                | {"compiled": True})),
                     sc.disturbance)
     assert run.stats["kinks"] >= changes
+
+
+@pytest.mark.skipif(shutil.which("cc") is None and shutil.which("gcc") is None,
+                    reason="needs a C compiler")
+def test_the_fused_sine_and_cosine_are_the_separate_ones_to_the_bit():
+    # the compiled path computes each sin/cos pair of one value with glibc's sincos: its
+    # results must be the two calls' exactly (the trajectories stay what they were)
+    import ctypes
+
+    import casadi as ca
+
+    from quadadrc.sim.compiled import build_library, native_flags
+    from quadadrc.sim.native import SINCOS_PROTOTYPE, fuse_sincos
+    x = ca.SX.sym("x", 3)
+    f = ca.Function("qa_t", [x], [ca.vertcat(ca.sin(x[0]) * ca.cos(x[1]),
+                                             ca.cos(x[0]) + ca.sin(x[1]),
+                                             ca.sin(x[2]) - ca.cos(x[2]) * x[0])])
+    cg = ca.CodeGenerator("qa_t", {"with_header": False})
+    cg.add(f)
+    src = cg.dump()
+    fused = fuse_sincos(src)
+    assert fused.count("sincos(") == 3 and "=sin(" not in fused and "=cos(" not in fused
+    rng = np.random.default_rng(5)
+    xs = np.concatenate([rng.uniform(-4, 4, (4000, 3)), rng.uniform(-1e4, 1e4, (2000, 3)),
+                         rng.uniform(-1e-8, 1e-8, (1000, 3))])
+    outs = []
+    for name, code in (("qa_sep", src), ("qa_fused", SINCOS_PROTOTYPE + fused)):
+        lib = ctypes.CDLL(str(build_library(name, code, native_flags())))
+        P = ctypes.POINTER(ctypes.c_double)
+        xin, y = (ctypes.c_double * 3)(), (ctypes.c_double * 3)()
+        arg, res = (P * 1)(ctypes.cast(xin, P)), (P * 1)(ctypes.cast(y, P))
+        w = (ctypes.c_double * max(1, f.sz_w()))()
+        iw = (ctypes.c_longlong * max(1, f.sz_iw()))()
+        got = np.empty_like(xs)
+        for i, row in enumerate(xs):
+            xin[:] = row
+            assert lib.qa_t(arg, res, iw, w, 0) == 0
+            got[i] = y[:]
+        outs.append(got)
+    assert np.array_equal(outs[0], outs[1])
+    assert np.array_equal(outs[0], np.asarray(f.map(len(xs))(xs.T)).T)   # and CasADi's own
