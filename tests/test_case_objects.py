@@ -124,5 +124,5 @@ def test_a_campaigns_case_object_is_part_of_its_specification():
     row_c = cmp.run_scenario(c, cmp.scenarios(c)[0])
     assert row_a["status"] == row_c["status"] == "ok"
     assert row_a["metrics"] != row_c["metrics"]
-    with pytest.raises(InputError, match="case must be a case number"):
+    with pytest.raises(InputError, match=r"^case = 1\.0 is not known; allowed: 1, 2, 3, 'hover'$"):
         cmp.Campaign(name="d", case=1.0)

@@ -59,7 +59,7 @@ from ...validation import (
     one_line,
     plain_name,
 )
-from .cases import CASES, resolve_case
+from .cases import CASES, get_case, resolve_case
 
 __all__ = ["Campaign", "CampaignRun", "Scenario", "campaign", "load_campaign", "load_imports",
            "scenarios", "iter_scenarios", "count_scenarios", "spec_hash", "run_scenario",
@@ -96,10 +96,9 @@ class Campaign:
 
     def __post_init__(self) -> None:
         plain_name("name", self.name)
-        if not isinstance(self.case, (int, str, CaseStudy)) or isinstance(self.case, bool):
-            raise InputError(f"case must be a case number (1, 2, 3, 'hover') or a CaseStudy, "
-                             f"not {type(self.case).__name__}")
-        object.__setattr__(self, "_case", resolve_case(self.case))
+        # a number is the paper's (refused as before when it is not one); an object as given
+        object.__setattr__(self, "_case", self.case if isinstance(self.case, CaseStudy)
+                           else get_case(self.case))
         for k in ("fixed", "grid", "random"):
             v = getattr(self, k)
             if not isinstance(v, dict) or not all(isinstance(n, str) for n in v):
