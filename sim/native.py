@@ -21,6 +21,7 @@ from __future__ import annotations
 import ctypes
 import functools
 import re
+import sys
 import time
 from dataclasses import dataclass, field
 from importlib import resources
@@ -254,6 +255,8 @@ def fuse_sincos(src: str) -> str:
       a2=sin(a0);
     }
     """
+    if not sys.platform.startswith("linux"):
+        return src              # sincos is a GNU extension (glibc, musl); macOS spells it otherwise
     lines = src.split("\n")
     out = list(lines)
     fused = 0
@@ -303,8 +306,9 @@ def _build(g, name: str, cg, defines: dict, entry: str, nx: int, nq: int, n_thet
            guard: bool) -> NativeLoop:
     defines = defines | {"QA_NS": len(g.signal_names), "QA_NMS": len(METRIC_SIGNALS)}
     head = "".join(f"#define {k} {v}\n" for k, v in defines.items())
-    lib_path = build_library(name, SINCOS_PROTOTYPE + fuse_sincos(cg.dump()) + "\n" + head
-                             + _template(), native_flags())
+    code = fuse_sincos(cg.dump())
+    proto = SINCOS_PROTOTYPE if "sincos(" in code else ""
+    lib_path = build_library(name, proto + code + "\n" + head + _template(), native_flags())
     lib = ctypes.CDLL(str(lib_path))
     run = getattr(lib, entry)
     run.restype = ctypes.c_int

@@ -8,6 +8,7 @@ CVODES' own."""
 from __future__ import annotations
 
 import shutil
+import sys
 import warnings
 
 import numpy as np
@@ -188,8 +189,9 @@ def test_every_lift_saturation_entry_and_exit_is_a_located_kink(case, name):
     assert run.stats["kinks"] >= changes
 
 
-@pytest.mark.skipif(shutil.which("cc") is None and shutil.which("gcc") is None,
-                    reason="needs a C compiler")
+@pytest.mark.skipif((shutil.which("cc") is None and shutil.which("gcc") is None)
+                    or not sys.platform.startswith("linux"),
+                    reason="needs a C compiler and a libm with sincos (glibc, musl)")
 def test_the_fused_sine_and_cosine_are_the_separate_ones_to_the_bit():
     # the compiled path computes each sin/cos pair of one value with glibc's sincos: its
     # results must be the two calls' exactly (the trajectories stay what they were)
