@@ -151,6 +151,15 @@ class ClosedLoop:
     x0: np.ndarray
     case: CaseStudy | None = None   # the case study it was built for, or None
 
+    def __repr__(self) -> str:
+        # the dataclass's own repr printed the whole graph (its CasADi expressions)
+        v = self.vehicle
+        where = "built directly" if self.case is None else f"on {self.case.label}"
+        return (f"<ClosedLoop {self.controller.name!r} {where}: {self.n_states} states "
+                f"({self.graph.n_plant} plant), {len(self.signal_names)} signals; vehicle "
+                f"{v.vehicle_mass:g} kg + {v.load_mass:g} kg load, {v.kinematics} kinematics, "
+                f"release {v.release.kind}>")
+
     @property
     def state_names(self) -> tuple[str, ...]:
         return self.graph.state_names

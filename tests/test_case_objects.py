@@ -126,3 +126,11 @@ def test_a_campaigns_case_object_is_part_of_its_specification():
     assert row_a["metrics"] != row_c["metrics"]
     with pytest.raises(InputError, match=r"^case = 1\.0 is not known; allowed: 1, 2, 3, 'hover'$"):
         cmp.Campaign(name="d", case=1.0)
+
+
+def test_a_loop_and_a_case_print_what_they_are():
+    loop = quadadrc.closed_loop("bp-aladrc", 3, load_mass=2.0)
+    text = repr(loop)
+    assert text.startswith("<ClosedLoop 'bp-aladrc' on Case 3: 213 states") and len(text) < 200
+    assert "2 kg load" in text and "release ramp" in text
+    assert repr(HOVER).startswith("<CaseStudy 'hover': Hover") and "from equilibrium" in repr(HOVER)
