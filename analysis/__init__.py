@@ -1,6 +1,9 @@
-"""Analyses of the closed loop: step metrics, exact Jacobians, linearisation and margins,
-stability maps over held attitudes, the paper's model against the rigid body, the paper's
-claims, the adaptive-rate grid search.
+"""Generic analyses of a closed loop: exact Jacobians, linearisation and margins, the
+sampled-data limit, stability maps over held attitudes, the Lyapunov check, tuning from
+specifications and robust tuning, limit cycles, time-optimal bounds, the LADRC closed form.
+The paper's reproduction and the studies around it (its cases, claims, comparison, rate
+search, rigid body, disturbances, campaigns) are :mod:`quadadrc.analysis.studies`, above
+these.
 
 The names below are loaded on first use: importing the package must not import
 python-control and SciPy's signal package, which take two seconds. The step metrics are

@@ -429,6 +429,21 @@ class RobustTuning:
         """Whether IPOPT converged to a point that meets every constraint."""
         return self.stopped is None
 
+    def __repr__(self) -> str:
+        def one(name: str, r: RobustResult | None) -> str:
+            if r is None:
+                return f"  {name}: none"
+            return (f"  {name}: w0 {r.w0:.4g}, wc {r.wc:.4g} rad/s, b0 {r.b0:.4g}; summed "
+                    f"ITAE {r.itae:.4g}, smallest PM {r.min_phase_margin_deg:.1f} deg, "
+                    f"{'feasible' if r.feasible else 'infeasible'}, {r.evaluations} evaluations")
+        state = "converged" if self.ok else f"stopped: {self.stopped}"
+        if self.infeasible is not None:
+            state = "infeasible"
+        return "\n".join([f"RobustTuning of {self.controller!r} (altitude, PM >= "
+                          f"{self.pm_target_deg:g} deg over {len(self.loads_kg)} loads; "
+                          f"{state})", one("default", self.default),
+                          one("gradient", self.optimum), one("grid", self.grid)])
+
     def __getitem__(self, key: str):
         if key not in self.__dataclass_fields__:
             raise KeyError(key)

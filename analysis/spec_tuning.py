@@ -87,6 +87,17 @@ class SpecTuning:
     simulated_settling: dict = field(default_factory=dict)   # s, hover step, 2 % band
     vehicle: dict | None = None   # the vehicle tuned for (VehicleParams fields; for the reader)
 
+    def __repr__(self) -> str:
+        def one(ch: str) -> str:
+            d = self.channels[ch]
+            pm = self.linear_pm_deg.get(ch)
+            ts = self.simulated_settling.get(ch)
+            checks = "".join([f", PM {pm:.1f} deg (full loop)" if pm is not None else "",
+                              f", Ts {ts:.3g} s (simulated)" if ts is not None else ""])
+            return f"  {ch}: w0 {d.w0:.4g}, wc {d.wc:.4g} rad/s, b0 {d.b0:.4g}{checks}"
+        return "\n".join([f"SpecTuning of {self.controller!r} ({len(self.channels)} channels):"]
+                         + [one(ch) for ch in self.channels])
+
     def tuning(self) -> dict:
         """{channel: {"w0", "wc", "b0"}}: the overrides of ``simulate`` (``tuning=``)."""
         return {ch: {"w0": d.w0, "wc": d.wc, "b0": d.b0} for ch, d in self.channels.items()}

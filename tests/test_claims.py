@@ -13,3 +13,16 @@ def test_no_controller_rising_is_no_ranking_of_speed():
     assert all(r.metrics["z"]["rise_time"] is None for r in runs.values())
     claim = next(c for c in claims_for_case(1, runs) if "fastest tracking" in c.paper)
     assert claim.verdict == "not comparable" and "rises to 90 %" in claim.note
+
+
+def test_the_rate_search_returns_its_rows_and_best_as_an_object():
+    from quadadrc.analysis.studies.rate_search import RateSearch, cost, grid_search
+    grid = {"bp_learning_rate": (0.0, 5.0), "pd_rate": (0.01,), "mass_rate": (1.0,)}
+    res = grid_search(grid, cases=(1,), progress=False)
+    assert isinstance(res, RateSearch) and len(res.rows) == 2
+    assert res.best is min(res.rows, key=lambda r: r["cost"])   # no Case 3: no mass filter
+    again = cost(simulate(1, "bp-aladrc", bp_learning_rate=res.best["bp_learning_rate"],
+                          pd_rate=0.01, mass_rate=1.0))
+    assert res.best["cost_case1"] == again == res.best["cost"]
+    assert set(res.as_dict()) == {"rule", "grid", "rows", "best"}
+    assert repr(res).startswith("RateSearch over 2 combinations: best bp_learning_rate")

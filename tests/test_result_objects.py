@@ -238,3 +238,23 @@ def test_plot_and_column_unit_refuse_bad_arguments_with_an_input_error():
     assert r.column_unit("phi") == SimResult.column_unit("phi") == column_unit("phi") == "rad"
     assert r.column_unit("u_z") is None
     assert "column_unit" in (SimResult.__doc__ or "")
+
+
+def test_tuning_results_print_their_design_and_checks():
+    from quadadrc.analysis.robust_tuning import RobustResult, RobustTuning
+    r = quadadrc.tune("ladrc", settling_time=2, check=False)
+    text = repr(r)
+    assert text.splitlines()[0] == "SpecTuning of 'ladrc' (4 channels):" and len(text) < 600
+    z = r.channels["z"]
+    assert f"z: w0 {z.w0:.4g}, wc {z.wc:.4g} rad/s" in text
+    assert f"PM {r.linear_pm_deg['z']:.1f} deg (full loop)" in text
+    point = RobustResult("default", 15.0, 3.0, 1.0, 1.21, {}, 36.29, 0.0, 0, 0.0, False)
+    best = RobustResult("gradient", 60.0, 3.451, 1.0, 0.593, {}, 48.6, 0.0, 13, 1.5, True)
+    rt = RobustTuning("ladrc", 45.0, (0.0, 3.0, 6.0), (), point, best, best, "Solve_Succeeded",
+                      None, 9, {}, None, None)
+    lines = repr(rt).splitlines()
+    assert lines[0] == ("RobustTuning of 'ladrc' (altitude, PM >= 45 deg over 3 loads; "
+                        "converged)")
+    assert lines[1].startswith("  default: w0 15, wc 3 rad/s, b0 1; summed ITAE 1.21, "
+                               "smallest PM 36.3 deg, infeasible")
+    assert lines[2].endswith("feasible, 13 evaluations")

@@ -14,6 +14,7 @@ import itertools
 import json
 import math
 import time
+from dataclasses import dataclass
 
 from tqdm import tqdm
 
@@ -22,7 +23,7 @@ from ...outdir import write_atomic
 from ...sim.metrics import step_metrics
 from .cases import simulate
 
-__all__ = ["GRID", "MASS_TOLERANCE", "cost", "grid_search"]
+__all__ = ["GRID", "MASS_TOLERANCE", "RateSearch", "cost", "grid_search"]
 
 GRID = {
     "bp_learning_rate": (0.0, 5.0, 20.0, 50.0),
@@ -44,7 +45,29 @@ def cost(result) -> float:
     return total
 
 
-def grid_search(grid: dict = GRID, cases=CASES, progress: bool = True) -> dict:
+@dataclass(frozen=True)
+class RateSearch:
+    """What :func:`grid_search` found: the rule, the grid, a row per combination (its rates,
+    each case's cost, the summed cost, Case 3's final mass error) and the best admissible
+    row. ``as_dict()`` is reports/data/adaptive_rates.json's content."""
+
+    rule: str
+    grid: dict
+    rows: list
+    best: dict
+
+    def __repr__(self) -> str:
+        rates = ", ".join(f"{k} {self.best[k]:g}" for k in self.grid)
+        return (f"RateSearch over {len(self.rows)} combinations: best {rates} (summed cost "
+                f"{self.best['cost']:.4g})")
+
+    def as_dict(self) -> dict:
+        return {"rule": self.rule, "grid": self.grid, "rows": self.rows, "best": self.best}
+
+
+def grid_search(grid: dict = GRID, cases=CASES, progress: bool = True) -> RateSearch:
+    """Every combination of ``grid`` run on ``cases`` (bp-aladrc), costed by :func:`cost`;
+    the best is the cheapest whose Case-3 mass estimate ends within ``MASS_TOLERANCE``."""
     keys = list(grid)
     rows = []
     combos = list(itertools.product(*grid.values()))
@@ -61,11 +84,10 @@ def grid_search(grid: dict = GRID, cases=CASES, progress: bool = True) -> dict:
         rows.append(row)
     admissible = [r for r in rows if r.get("mass_error_case3", 0.0) <= MASS_TOLERANCE]
     best = min(admissible or rows, key=lambda r: r["cost"])
-    return {"rule": "minimise the sum over Cases 1-3 of sum_ch ITAE_ch / |r_ch|, among the "
-                    f"rates whose Case-3 mass estimate ends within {MASS_TOLERANCE:.0%} of the "
-                    "true mass",
-            "grid": {k: list(v) for k, v in grid.items()}, "rows": rows,
-            "best": best}
+    return RateSearch(rule="minimise the sum over Cases 1-3 of sum_ch ITAE_ch / |r_ch|, among "
+                           f"the rates whose Case-3 mass estimate ends within "
+                           f"{MASS_TOLERANCE:.0%} of the true mass",
+                      grid={k: list(v) for k, v in grid.items()}, rows=rows, best=best)
 
 
 def main() -> None:
@@ -73,7 +95,7 @@ def main() -> None:
     ap.add_argument("--out", default="adaptive_rates.json")
     a = ap.parse_args()
     t0 = time.perf_counter()
-    res = grid_search()
+    res = grid_search().as_dict()
     res["wall_time_s"] = time.perf_counter() - t0
     for row in res["rows"]:    # strict JSON: a failed combination's infinite cost is null
         for k, v in row.items():
