@@ -26,3 +26,15 @@ def test_the_rate_search_returns_its_rows_and_best_as_an_object():
     assert res.best["cost_case1"] == again == res.best["cost"]
     assert set(res.as_dict()) == {"rule", "grid", "rows", "best"}
     assert repr(res).startswith("RateSearch over 2 combinations: best bp_learning_rate")
+
+
+def test_the_mass_law_context_is_the_iae_after_the_release_of_each_run():
+    from quadadrc.analysis.studies.comparison import MASS_LAW_ABLATION, mass_law_context
+    from quadadrc.sim.metrics import iae_after
+    runs = {n: simulate(3, n) for n in ("bp-aladrc", "bp-aladrc-nomass")}
+    ctx = mass_law_context(runs)
+    assert ctx.iae == {n: iae_after(r, 2.0) for n, r in runs.items()}
+    label = MASS_LAW_ABLATION[0]
+    assert ctx.context[label] == iae_after(simulate(3, "bp-aladrc-nomass", altitude_law="leso"),
+                                           2.0)
+    assert ctx.plain_leso_at_least_as_good == (ctx.context["LADRC"] <= ctx.iae["bp-aladrc"])

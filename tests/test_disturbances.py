@@ -486,3 +486,17 @@ def test_hook_below_the_centre_of_mass_tilts_the_vehicle():
     assert r.ok and np.abs(r["theta"]).max() > 1e-3
     z_p = r["z"] - 0.2 - 1.0 * np.cos(r["cable_beta"]) * np.cos(r["cable_alpha"])
     np.testing.assert_allclose(r["payload_z"], z_p, atol=0.02)    # attitude small: ~hook below
+
+
+def test_the_lag_and_delay_margins_are_the_linear_analyses_of_those_vehicles():
+    from quadadrc.analysis.linear import analyse
+    from quadadrc.analysis.studies.disturbances import MARGIN_CASES, lag_and_delay_margins
+    m = lag_and_delay_margins(["ladrc"])
+    assert set(m) == {("ladrc", label) for label in MARGIN_CASES}
+    pm = {label: m[("ladrc", label)]["channels"]["phi"]["phase_margin_deg"]
+          for label in MARGIN_CASES}
+    # a first-order lag and a delay only take phase away
+    assert pm["both"] < pm["rotor lag τ = 50 ms"] < pm["ideal rotors and sensors"]
+    assert pm["both"] < pm["sensor delay 30 ms"] < pm["ideal rotors and sensors"]
+    assert pm["both"] == analyse("ladrc", "hover", motor_tau=0.05,
+                                 sensor_delay=0.03)["channels"]["phi"]["phase_margin_deg"]

@@ -17,11 +17,13 @@ from ...controllers import CONTROLLERS
 from ...controllers.base import Controller
 from ...model.params import VehicleParams
 from ...model.vehicle_file import as_vehicle, vehicle_source
+from ...sim.metrics import iae_after
 from ...validation import InputError, close_names
 from .cases import get_case, simulate
 from .claims import Claim, claims_for_case
 
-__all__ = ["Comparison", "compare", "run_info"]
+__all__ = ["Comparison", "compare", "run_info", "MASS_LAW_ABLATION", "MassLawContext",
+           "mass_law_context"]
 
 
 def run_info(result) -> dict[str, Any]:
@@ -159,3 +161,35 @@ def _controllers(controllers) -> dict[str, Any]:
                              "once and its results are keyed by its name")
         out[name] = c
     return out
+
+
+# The run beside Case 3's comparison that the mass-law claim needs: freezing the mass
+# (bp-aladrc-nomass) with Eq. 37's altitude law also removes the altitude channel's only
+# integral action, so the ablation is also run with the LESO altitude law.
+MASS_LAW_ABLATION = ("BP-ALADRC without mass law, LESO altitude law",
+                     {"controller": "bp-aladrc-nomass", "altitude_law": "leso"})
+
+
+@dataclass(frozen=True)
+class MassLawContext:
+    """Case 3's altitude IAE from the release's start (2 s) [m·s] of each run of its
+    comparison (``iae``, by controller name), of LADRC (the plain LESO) and of
+    :data:`MASS_LAW_ABLATION` (``context``, by label), and whether LADRC rejects the load
+    change at least as well as bp-aladrc's mass law."""
+
+    iae: dict
+    context: dict
+    plain_leso_at_least_as_good: bool
+
+
+def mass_law_context(runs: dict, ladrc=None) -> MassLawContext:
+    """:class:`MassLawContext` of Case 3's runs by controller name (``runs``, with
+    bp-aladrc); ``ladrc``: its LADRC run when already made."""
+    label, kw = MASS_LAW_ABLATION
+    kw = dict(kw)
+    context = {"LADRC": ladrc if ladrc is not None else simulate(3, "ladrc"),
+               label: simulate(3, kw.pop("controller"), **kw)}
+    iae = {n: iae_after(r, 2.0) for n, r in runs.items()}
+    ctx_iae = {k: iae_after(v, 2.0) for k, v in context.items()}
+    return MassLawContext(iae=iae, context=ctx_iae,
+                          plain_leso_at_least_as_good=ctx_iae["LADRC"] <= iae["bp-aladrc"])

@@ -27,12 +27,14 @@ import numpy as np
 
 from ...deprecation import renamed
 from ...model.dynamics import CHANNELS
+from ..linear import analyse
 from . import steps
 from .campaign import campaign
 from .cases import simulate
 
 __all__ = ["DisturbanceCase", "SCENARIOS", "Deviation", "DisturbanceStudy", "disturbance_study",
-           "rank_controllers", "RobustnessMap", "robustness_map", "CENTRE_OF_PRESSURE"]
+           "rank_controllers", "RobustnessMap", "robustness_map", "CENTRE_OF_PRESSURE",
+           "MARGIN_CASES", "lag_and_delay_margins"]
 
 CENTRE_OF_PRESSURE = 0.05      # m above the centre of mass: the wind scenarios' drag arm
 
@@ -190,6 +192,24 @@ class RobustnessMap:
     payload_masses: list
     rows: dict                    # controller -> campaign rows
     spec: dict                    # the campaign specification (without the controller)
+
+
+# The vehicles whose margins the report gives beside the runs: the rotor lag and the sensor
+# delay of the scenarios enter the linearisation as states (docs/model.md).
+MARGIN_CASES: dict[str, dict] = {"ideal rotors and sensors": {},
+                                 "rotor lag τ = 50 ms": {"motor_tau": 0.05},
+                                 "sensor delay 30 ms": {"sensor_delay": 0.03},
+                                 "both": {"motor_tau": 0.05, "sensor_delay": 0.03}}
+
+
+def lag_and_delay_margins(controllers, progress=None) -> dict:
+    """{(controller, label of :data:`MARGIN_CASES`): the hover loop's linear analysis
+    (``analyse(controller, "hover", **overrides)``)}: what the rotor lag and the sensor
+    delay cost each controller's margins."""
+    items = [(c, label) for c in controllers for label in MARGIN_CASES]
+    return {(c, label): analyse(c, "hover", **MARGIN_CASES[label])
+            for c, label in steps(progress, items, "margins with lag and delay",
+                                  total=len(items))}
 
 
 def robustness_map(controllers, wind_speeds=(1.0, 3.0, 5.0, 7.0, 9.0),

@@ -21,8 +21,9 @@ import hashlib
 import json
 import math
 import multiprocessing
+from collections.abc import Mapping
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from dataclasses import fields as dc_fields
 
 from ...files import read_text
@@ -36,7 +37,7 @@ from . import steps
 from .cases import get_case, simulate
 
 __all__ = ["PAPER_SETTLING_TIMES", "TimeClaim", "PhysicsLimits", "physics_limits",
-           "settling_times", "judge_time_claims", "implied_lift", "warm_cache"]
+           "settling_times", "judge_time_claims", "implied_lift", "warm_cache", "later_cases"]
 
 # The paper's absolute altitude settling times [s] (Section 6, Case Study 1).
 PAPER_SETTLING_TIMES = {1: {"bp-aladrc": 1.0, "dsadrc": 1.2, "ladrc": 2.3}}
@@ -323,3 +324,14 @@ def physics_limits(case: int | str = 1, *, kinematics: str = "paper",
                          bounds=bounds, settling=settling, claims=claims, runs=runs)
 
 
+def later_cases(lim: PhysicsLimits, runs: Mapping[int, Mapping[str, SimResult]]
+                ) -> dict[int, PhysicsLimits]:
+    """Cases 2 and 3 against the bounds ``lim`` of Case 1 (``runs``: each case's runs by
+    controller): Case 2's plant without its noise is Case 1's, so its bounds are; Case 3 is
+    held against its own joint bound only, solved with its release (its arrival is at rest
+    before the release starts at 2 s, so its minimum time is Case 1's; the settling bound's
+    second phase could reach past it)."""
+    later = {c: replace(lim, case=c, settling={n: settling_times(r) for n, r in runs[c].items()})
+             for c in (2, 3)}
+    later[3] = replace(later[3], bounds={"all": mt.minimum_time(get_case(3))})
+    return later

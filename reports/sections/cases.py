@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from ...analysis.studies.cases import CASES, simulate
+from ...analysis.studies.cases import CASES
 from ...analysis.studies.claims import LABELS, claims_for_case
-from ...analysis.studies.comparison import Comparison
+from ...analysis.studies.comparison import Comparison, mass_law_context
 from ...model.dynamics import CHANNELS
 from ...sim.metrics import iae_after, trajectory_metrics
 from ..builder import ReportContext
@@ -130,19 +130,16 @@ def section_case(case: int):
                       "Case Study 3: load release and mass estimate")
             r = by_name["bp-aladrc"]
             err = abs(r["mass_hat"][-1] - r["total_mass"][-1])
-            ctx_runs = {"LADRC": ctx.result(3, "ladrc"),
-                        "BP-ALADRC without mass law, LESO altitude law":
-                            simulate(3, "bp-aladrc-nomass", altitude_law="leso")}
+            law = mass_law_context(by_name, ladrc=ctx.result(3, "ladrc"))
             blocks.append(Paragraph(
                 "Context for the mass-law claim: the ablation `bp-aladrc-nomass` keeps Eq. 37's "
                 "altitude law, which has no disturbance estimate, so freezing the mass also "
                 "removes the altitude channel's only integral action. Altitude IAE from 2 s: "
-                + ", ".join(f"{LABELS[n]} {iae_after(by_name[n], 2.0):.3f} m·s" for n in by_name)
-                + ", " + ", ".join(f"{k} {iae_after(v, 2.0):.3f} m·s" for k, v in ctx_runs.items())
+                + ", ".join(f"{LABELS[n]} {v:.3f} m·s" for n, v in law.iae.items())
+                + ", " + ", ".join(f"{k} {v:.3f} m·s" for k, v in law.context.items())
                 + ". " + ("The plain LESO (LADRC) rejects the load change at least as well as "
                           "the mass law (BP-ALADRC)."
-                          if (iae_after(ctx_runs["LADRC"], 2.0)
-                              <= iae_after(by_name["bp-aladrc"], 2.0))
+                          if law.plain_leso_at_least_as_good
                           else "The mass law (BP-ALADRC) rejects the load change better than "
                                "the plain LESO (LADRC).")))
             blocks += [Figure(f"{d}/mass.png", "Case 3: the true total mass (the paper's Figure "

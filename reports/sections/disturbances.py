@@ -6,15 +6,14 @@ from __future__ import annotations
 
 import json
 import math
-from typing import Any
 
 import numpy as np
 
-from ...analysis.linear import analyse
 from ...analysis.studies.cases import CASES
 from ...analysis.studies.disturbances import (
     CENTRE_OF_PRESSURE,
     disturbance_study,
+    lag_and_delay_margins,
     rank_controllers,
     robustness_map,
 )
@@ -82,16 +81,7 @@ def section_disturbances(ctx: ReportContext) -> Section:
     lag = {c: study.get("drop-lag", c).peak["z"] for c, _ in ranking}
     delay = {c: study.get("drop-delay", c).peak["z"] for c, _ in ranking}
 
-    # The margins of the vehicle simulated: the rotor lag and the sensor delay of the
-    # scenarios enter the linearisation as states (docs/model.md).
-    margin_cases: dict[str, dict[str, Any]] = {"ideal rotors and sensors": {},
-                                               "rotor lag τ = 50 ms": {"motor_tau": 0.05},
-                                               "sensor delay 30 ms": {"sensor_delay": 0.03},
-                                               "both": {"motor_tau": 0.05, "sensor_delay": 0.03}}
-    margins = {}
-    for c, label in bars([(c, label) for c in best2 for label in margin_cases],
-                         desc="margins with lag and delay", total=2 * len(margin_cases)):
-        margins[(c, label)] = analyse(c, "hover", **margin_cases[label])
+    margins = lag_and_delay_margins(best2, progress=bars)
     m_rows = []
     for (c, label), res in margins.items():
         ch = res["channels"]

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
-
 from ...analysis import lyapunov as ly
+from ...analysis.studies.tool_checks import lyapunov_check
 from ..builder import ReportContext
 from ..document import Figure, Finding, Paragraph, Section, Table
 from ..figures import plot_hist, plot_roa, plot_V
@@ -28,19 +27,9 @@ def _pct(x: float | None, digits: int, unit: str = " %") -> str:
 
 def section_lyapunov(ctx: ReportContext) -> Section:
     d = "figures/lyapunov"
-    bars = progress_bars("lyapunov")
-    settings = {"exact-observer": ("exact-observer", {}),
-                "full, observer exact (errors 0)": ("full", {"region": ly.Region(
-                    obs_pos=0.0, obs_rate=0.0, obs_dist=0.0)}),
-                "full": ("full", {}),
-                "full, ω0 × 0.2": ("full", {"w0_scale": 0.2}),
-                "exact-observer, rigid body": ("exact-observer", {"kinematics": "rigid-body"}),
-                "full, rigid body, paper allocation": ("full", {"kinematics": "rigid-body"}),
-                "full, rigid body, decoupled allocation": ("full", {
-                    "kinematics": "rigid-body", "allocation": "decoupled"})}
-    res = {k: ly.check(g, 20000, 0, **kw)
-           for k, (g, kw) in bars(settings.items(), desc="sampled settings (20000 samples each)",
-                                  total=len(settings))}
+    study = lyapunov_check({c: ctx.result(c, "bp-aladrc") for c in (1, 2, 3)},
+                           progress=progress_bars("lyapunov"))
+    res, series, q, terms = study.checks, study.series, study.quadratic, study.terms
     rows = []
     for k, r in res.items():
         u = r.unsaturated
@@ -51,39 +40,21 @@ def section_lyapunov(ctx: ReportContext) -> Section:
                      "n/a" if u.worst_claim_margin is None
                      else fmt_to(u.worst_claim_margin, ".3g", MARGIN_RESOLUTION),
                      f"{r.certified_level:.4g}"])
-    # Histogram of the claim margin: re-evaluate the samples of each setting (cheap).
-    margins = {}
-    for k in ("exact-observer", "full"):
-        g = ly.exact_observer_graph(8.0) if k == "exact-observer" else ly.full_graph(8.0)
-        X, _ = ly.sample(g, ly.Region(), 5000, np.random.default_rng(1), 8.0, (5.0, 11.0),
-                          (0.5, 2.0))
-        _, Dv, Bv, _ = ly.evaluate(g, X, 8.0)
-        margins[k] = Dv - Bv
-    plot_hist(margins, ctx.out.path(f"{d}/margin_hist.png"),
+    plot_hist(study.margins, ctx.out.path(f"{d}/margin_hist.png"),
               "V' minus the claimed bound −Σμσ² over samples (≤ 0: the claim holds)",
               "claim margin V' + Σμσ²")
-    series = {}
-    for case in (1, 2, 3):
-        r = ctx.result(case, "bp-aladrc")
-        series[f"Case {case}"] = (r.t, ly.along_result(r))
-    g = ly.exact_observer_graph(8.0)
-    X, _ = ly.sample(g, ly.Region(), 1, np.random.default_rng(3), 8.0, (5.0, 11.0), (0.5, 2.0))
-    t, V = ly.trajectory(g, X[0], 10.0, 1001)
-    series["exact observer, from a sampled state"] = (t, V)
     plot_V(series, ctx.out.path(f"{d}/V_t.png"), "V(t) of Eq. 46 along trajectories of BP-ALADRC")
     # the figure's data (V needs all 213 states of a run, which data/ does not keep)
     ctx.out.write_text("data/lyapunov/V_t.json", json.dumps(
         {k: {"t_s": [float(x) for x in t_], "V": [float(x) for x in v_]}
          for k, (t_, v_) in series.items()}))
-    q = ly.quadratic()
     e = q.roa_largest_error_deg
     assert q.roa_level is not None and e is not None     # hover's loop is stable: P exists
     plot_roa(q.plane_phi_theta, q.roa_level, ctx.out.path(f"{d}/roa.png"),
              "Roll-pitch plane: sign of the nonlinear V_P' and the region estimate")
-    incr = {k: float(np.max(np.diff(v[1]))) for k, v in series.items()}
+    incr = study.largest_increase
     ex, z0 = res["exact-observer"], res["full, observer exact (errors 0)"]
     full, low = res["full"], res["full, ω0 × 0.2"]
-    terms = ly.printed_law_terms()
     findings = (Finding(
         f"Lyapunov (Eq. 46): the claimed V' ≤ −Σμσ² holds on {100 * ex.fraction_claim_holds:.2f} % "
         "of the samples with an exact observer (the proof's setting) and on only "

@@ -4,7 +4,6 @@ paper's absolute times judged (analysis/min_time.py, analysis/studies/limits.py)
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 from ...analysis import min_time as mt
 from ...analysis.studies.calibration import calibrate, claims_under
@@ -12,8 +11,8 @@ from ...analysis.studies.cases import get_case
 from ...analysis.studies.claims import LABELS
 from ...analysis.studies.limits import (
     PAPER_SETTLING_TIMES,
+    later_cases,
     physics_limits,
-    settling_times,
     warm_cache,
 )
 from ...model.params import VehicleParams
@@ -87,14 +86,8 @@ def section_physics(ctx: ReportContext) -> Section:
                       "controllers (paper's model)")
     # Case 2 against Case 1's bounds (its plant without the noise is Case 1's); Case 3 against
     # its own joint bound only (solved with its release)
-    later = {c: replace(lim, case=c, settling={n: settling_times(ctx.result(c, n))
-                                               for n in get_case(c).controllers})
-             for c in (2, 3)}
-    # Case 3's joint bound solved with its release (the arrival is at rest before the
-    # release starts at 2 s, so its minimum time is Case 1's; the settling bound's second
-    # phase could reach past it)
-    c3 = mt.minimum_time(get_case(3))
-    later[3] = replace(later[3], bounds={"all": c3})
+    later = later_cases(lim, {c: {n: ctx.result(c, n) for n in get_case(c).controllers}
+                              for c in (2, 3)})
 
     def bound_row(target, model, b, solved):
         st = b.settling

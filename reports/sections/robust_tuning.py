@@ -5,13 +5,8 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
-
-from ...analysis.robust_tuning import BOX, LIFT_TOLERANCE, RobustProblem, grid_search, robust_tune
-from ...analysis.studies.cases import simulate
-from ...controllers import ChannelTuning
-from ...model.params import LoadRelease, VehicleParams
-from ...sim.references import ReferenceSet, Step
+from ...analysis.robust_tuning import BOX, LIFT_TOLERANCE
+from ...analysis.studies.tool_checks import robust_tuning_check
 from ..builder import ReportContext
 from ..document import Figure, Paragraph, Section, Table, fmt
 from ..figures import plot_channel_runs
@@ -21,21 +16,10 @@ __all__ = ["section_robust_tuning"]
 
 
 def section_robust_tuning(ctx: ReportContext) -> Section:
-    # four stages on one line (robust_tune says which of its own it is in)
-    bar = progress_bars("robust-tuning")(None, desc="stages", total=4)
-    bar.set_postfix_str("building the scenarios (CVODES with sensitivities)")
-    prob = RobustProblem.build()
-    bar.update()
-    r = robust_tune(prob, progress=bar.set_postfix_str)
-    bar.update()
-    opt, dflt = r["optimum"], r["default"]
-    bar.set_postfix_str("the grid search of the same budget")
-    grid = grid_search(prob, opt.evaluations)
-    bar.update()
-    bar.set_postfix_str("the responses, default and robust")
-    assert prob.C is not None              # set by RobustProblem.build()
-    circle = np.asarray(prob.C(prob.default)).ravel()
-    short = [m for (m, _, _), c in zip(prob.plants, circle, strict=True) if c < 0]
+    check = robust_tuning_check(progress=progress_bars("robust-tuning"))
+    prob, r = check.problem, check.solver
+    opt, dflt, grid, short = check.optimum, check.default, check.grid, check.short_loads
+    runs, runs_r = check.step_runs, check.release_runs
     ctx.out.write_text("data/robust_tuning/result.json", json.dumps(
         {"default": dflt.as_dict(), "gradient": opt.as_dict(), "grid": grid.as_dict(),
          "solver": {k: r[k] for k in ("status", "iterations", "calls")},
@@ -46,23 +30,7 @@ def section_robust_tuning(ctx: ReportContext) -> Section:
     scen = list(opt.itae_by_scenario)
     rows_s = [[s, fmt(dflt.itae_by_scenario[s]), fmt(grid.itae_by_scenario.get(s)),
                fmt(opt.itae_by_scenario[s])] for s in scen]
-    # Responses: the heaviest load's step and the release, default against the optimum.
-    m0 = {"mass": VehicleParams().total_mass}
-    step = ReferenceSet(z=Step(6.5, initial=6.0), phi=Step(0.0), theta=Step(0.0),
-                        psi=Step(0.0))
-    tuned = {"z": ChannelTuning(w0=opt.w0, wc=opt.wc, b0=opt.b0)}
     d = "figures/robust_tuning"
-    runs = {"default": simulate("hover", "ladrc", load_mass=max(prob.loads), reference=step,
-                                t_final=8.0, **m0),
-            "robust (gradient)": simulate("hover", "ladrc", load_mass=max(prob.loads),
-                                          reference=step, t_final=8.0, **(m0 | tuned))}
-    rel = LoadRelease(kind="ramp", final_load=0.5, t_start=2.0, t_end=8.0)
-    runs_r = {"default": simulate("hover", "ladrc", load_mass=3.0, release=rel, t_final=10.0,
-                                  **m0),
-              "robust (gradient)": simulate("hover", "ladrc", load_mass=3.0, release=rel,
-                                            t_final=10.0, **(m0 | tuned))}
-    bar.update()
-    bar.close()
     plot_channel_runs({f"0.5 m step, {max(prob.loads):g} kg on board": runs,
                        "release 3 -> 0.5 kg (2-8 s), constant reference": runs_r}, "z",
                       ctx.out.path(f"{d}/altitude.png"),

@@ -5,12 +5,8 @@ from __future__ import annotations
 
 import json
 
-from ...analysis.linear import analyse
-from ...analysis.spec_tuning import STEP_SIZES, simulated_settling, tune_from_specs
-from ...analysis.studies.cases import simulate
-from ...controllers import ChannelTuning
+from ...analysis.studies.tool_checks import SPECS, spec_tuning_check
 from ...model.dynamics import CHANNELS
-from ...sim.references import ReferenceSet, Step
 from ..builder import ReportContext
 from ..document import Figure, Paragraph, Section, Table, fmt
 from ..figures import CHANNEL_LABELS, plot_outputs
@@ -18,24 +14,11 @@ from ._common import progress_bars
 
 __all__ = ["section_spec_tuning", "SPECS"]
 
-# The report's example: slower altitude, faster attitude, 50 deg of phase margin everywhere.
-SPECS = {"z": {"settling_time": 2.5, "phase_margin_deg": 50.0},
-         "phi": {"settling_time": 1.2, "phase_margin_deg": 50.0},
-         "theta": {"settling_time": 1.2, "phase_margin_deg": 50.0},
-         "psi": {"settling_time": 1.5, "phase_margin_deg": 50.0}}
-
 
 def section_spec_tuning(ctx: ReportContext) -> Section:
-    bar = progress_bars("spec-tuning")(None, desc="stages", total=3)
-    bar.set_postfix_str("the design and its checks")
-    res = tune_from_specs(SPECS, "ladrc")
-    bar.update()
+    check = spec_tuning_check(SPECS, progress=progress_bars("spec-tuning"))
+    res, base, base_ts, runs = check.result, check.default, check.default_settling, check.runs
     ctx.out.write_text("data/spec_tuning/tuning.json", json.dumps(res.as_dict(), indent=2))
-    bar.set_postfix_str("the default tuning checked")
-    base = analyse("ladrc", "hover").channels
-    base_ts = simulated_settling("ladrc", {}, CHANNELS)
-    bar.update()
-    bar.set_postfix_str("the step responses")
     rows, rows_d = [], []
     for ch in CHANNELS:
         dsg = res.channels[ch]
@@ -46,19 +29,7 @@ def section_spec_tuning(ctx: ReportContext) -> Section:
                      fmt(res.simulated_settling[ch])])
         rows_d.append([CHANNEL_LABELS[ch][0], fmt(base[ch].w0), fmt(base[ch].wc),
                        fmt(base[ch].phase_margin_deg), fmt(base_ts[ch])])
-    worst_pm = max(abs(res.linear_pm_deg[ch] - SPECS[ch]["phase_margin_deg"])
-                   for ch in CHANNELS)
-    worst_ts = max(abs(res.simulated_settling[ch] - SPECS[ch]["settling_time"])
-                   / SPECS[ch]["settling_time"] for ch in CHANNELS)
-    # Step responses (hover, a small step on each channel at once), default and tuned.
-    ref = ReferenceSet(z=Step(6.0 + STEP_SIZES["z"], initial=6.0),
-                       **{c: Step(STEP_SIZES[c]) for c in ("phi", "theta", "psi")})
-    tuned = {ch: ChannelTuning(**t) for ch, t in res.tuning().items()}
-    runs = {"default tuning": simulate("hover", "ladrc", reference=ref, t_final=6.0),
-            "tuned from the specifications": simulate("hover", "ladrc", reference=ref,
-                                                      t_final=6.0, **tuned)}
-    bar.update()
-    bar.close()
+    worst_pm, worst_ts = check.worst_pm_error_deg, check.worst_settling_error
     d = "figures/spec_tuning"
     plot_outputs(runs, ctx.out.path(f"{d}/steps.png"),
                  "LADRC in hover: 0.5 m and 5° steps, default and tuned")
