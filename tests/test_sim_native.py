@@ -229,3 +229,17 @@ def test_the_fused_sine_and_cosine_are_the_separate_ones_to_the_bit():
         outs.append(got)
     assert np.array_equal(outs[0], outs[1])
     assert np.array_equal(outs[0], np.asarray(f.map(len(xs))(xs.T)).T)   # and CasADi's own
+
+
+def test_the_reports_compiled_check_covers_every_compared_run():
+    from quadadrc.analysis.studies.cases import CASES
+    from quadadrc.analysis.studies.integrators import compiled_against_cvodes
+    from quadadrc.sim.native import native_available
+    if not native_available():
+        assert compiled_against_cvodes() is None
+        return
+    checks = compiled_against_cvodes()
+    assert [(c.case, c.controller) for c in checks] == [
+        (k, n) for k in (1, 2, 3) for n in CASES[k].controllers]
+    # the compiled path at default tolerances against CVODES' own: both within their errors
+    assert all(0 < c.max_scaled_deviation < 1e-5 and c.compiled_s > 0 for c in checks)

@@ -1,6 +1,8 @@
 """The paper's reproduction and the toolkit's studies around it: the paper's case studies
 and the entry points that take their numbers (``cases``: ``quadadrc.simulate(1, ...)``),
-campaigns of many scenarios of a case (``campaign``), the claims of the paper
+campaigns of many scenarios of a case (``campaign``), the linear analysis at hover
+(``hover_linear``), the checks of the tuning, Lyapunov and limit-cycle tools
+(``tool_checks``), the integrators against CVODES (``integrators``), the claims of the paper
 graded on the runs (``claims``), a case's controllers side by side (``comparison``), the
 adaptive-rate search the paper leaves out (``rate_search``), the paper's model against the
 rigid body (``rigid_body``) and the disturbances beyond the paper (``disturbances``).

@@ -3,7 +3,8 @@ tuning from specifications against the full linearised loop and simulated steps
 (:func:`spec_tuning_check`), robust tuning against the default tuning and a grid search of
 the same budget (:func:`robust_tuning_check`), and the paper's Lyapunov claim sampled in
 several settings, along trajectories and beside a quadratic function of the linearised loop
-(:func:`lyapunov_check`).
+(:func:`lyapunov_check`), and the describing function's limit-cycle predictions against
+simulated starts (:func:`limit_cycle_check`).
 
 Each returns a dataclass that the report's section renders; the CLI has the tools
 themselves (``quadadrc tune``, ``quadadrc lyapunov``).
@@ -22,6 +23,7 @@ from ...model.params import LoadRelease, VehicleParams
 from ...sim.references import ReferenceSet, Step
 from ...sim.result import SimResult
 from .. import lyapunov as ly
+from ..limit_cycles import ChannelLimitCycles, CycleCheck, analyse_limit_cycles, check_limit_cycles
 from ..linear import analyse
 from ..robust_tuning import RobustProblem, RobustResult, grid_search, robust_tune
 from ..spec_tuning import STEP_SIZES, SpecTuning, simulated_settling, tune_from_specs
@@ -29,7 +31,8 @@ from . import steps
 from .cases import simulate
 
 __all__ = ["SPECS", "SpecTuningCheck", "spec_tuning_check", "RobustTuningCheck",
-           "robust_tuning_check", "LYAPUNOV_SETTINGS", "LyapunovStudy", "lyapunov_check"]
+           "robust_tuning_check", "LYAPUNOV_SETTINGS", "LyapunovStudy", "lyapunov_check",
+           "LAGGED", "LimitCycleCheck", "limit_cycle_check"]
 
 # The report's example: slower altitude, faster attitude, 50 deg of phase margin everywhere.
 SPECS = {"z": {"settling_time": 2.5, "phase_margin_deg": 50.0},
@@ -219,3 +222,31 @@ def lyapunov_check(runs: Mapping[int, SimResult], progress=None) -> LyapunovStud
     series["exact observer, from a sampled state"] = (t, V)
     return LyapunovStudy(checks=checks, margins=margins, series=series,
                          quadratic=ly.quadratic(), terms=ly.printed_law_terms())
+
+
+LAGGED = {"motor_tau": 0.05, "sensor_delay": 0.03}     # s: the rotors and sensors compared
+
+
+@dataclass(frozen=True)
+class LimitCycleCheck:
+    """LADRC's limit-cycle predictions (the lift saturation's describing function) checked
+    by simulated starts on the nominal vehicle and with :data:`LAGGED` (``checks``: every
+    channel's), and the roll loop's describing-function analysis of both (``nominal``,
+    ``lagged``)."""
+
+    checks: list[CycleCheck]
+    nominal: ChannelLimitCycles
+    lagged: ChannelLimitCycles
+
+
+def limit_cycle_check(progress=None) -> LimitCycleCheck:
+    """The study of :class:`LimitCycleCheck`; ``progress`` as in
+    :func:`~quadadrc.analysis.studies.steps` (one step a vehicle)."""
+    vehicles = {"nominal": {}, "rotor lag 50 ms + sensor delay 30 ms": LAGGED}
+    checks = [c for label, kw in steps(progress, vehicles.items(),
+                                       "predictions and simulated starts", total=len(vehicles))
+              for c in check_limit_cycles("ladrc", cases={label: kw})]
+    return LimitCycleCheck(checks=checks,
+                           nominal=analyse_limit_cycles("ladrc", channels=("phi",))["phi"],
+                           lagged=analyse_limit_cycles("ladrc", channels=("phi",),
+                                                       **LAGGED)["phi"])

@@ -3,7 +3,7 @@ predictions checked in simulation."""
 
 from __future__ import annotations
 
-from ...analysis.limit_cycles import analyse_limit_cycles, check_limit_cycles
+from ...analysis.studies.tool_checks import limit_cycle_check
 from ..builder import ReportContext
 from ..document import Figure, Paragraph, Section, Table, fmt
 from ..figures import plot_cycle_runs, plot_describing_function
@@ -14,14 +14,8 @@ __all__ = ["section_limit_cycles"]
 
 def section_limit_cycles(ctx: ReportContext) -> Section:
     d = "figures/limit_cycles"
-    lag = {"motor_tau": 0.05, "sensor_delay": 0.03}
-    vehicles = {"nominal": {}, "rotor lag 50 ms + sensor delay 30 ms": lag}
-    bars = progress_bars("limit-cycles")
-    checks = [c for label, kw in bars(vehicles.items(), desc="predictions and simulated starts",
-                                      total=len(vehicles))
-              for c in check_limit_cycles("ladrc", cases={label: kw})]
-    nominal = analyse_limit_cycles("ladrc", channels=("phi",))["phi"]
-    lagged = analyse_limit_cycles("ladrc", channels=("phi",), **lag)["phi"]
+    study = limit_cycle_check(progress=progress_bars("limit-cycles"))
+    checks, nominal, lagged = study.checks, study.nominal, study.lagged
     plot_describing_function([("roll, nominal", nominal),
                               ("roll, rotor lag 50 ms + sensor delay 30 ms", lagged)],
                              ctx.out.path(f"{d}/nyquist_roll.png"),

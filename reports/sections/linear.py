@@ -2,25 +2,10 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, cast
-
-import control
-import numpy as np
-
 from ...analysis import ladrc_sympy as ls
-from ...analysis.linear import (
-    analyse,
-    analyse_channel,
-    discrete_model,
-    linear_model,
-    loop_transfer,
-    sampled_limit,
-)
-from ...analysis.linear import margins as loop_margins
 from ...analysis.studies.claims import LABELS
-from ...model import dynamics as dyn
+from ...analysis.studies.hover_linear import RATIOS, hover_linear_study
 from ...model.dynamics import CHANNELS
-from ...model.params import VehicleParams
 from ..builder import ReportContext
 from ..document import Figure, Finding, Math, Paragraph, Section, Table, fmt
 from ..figures import (
@@ -31,9 +16,6 @@ from ..figures import (
     plot_margin_vs_ratio,
 )
 
-if TYPE_CHECKING:
-    from ...controllers import LADRC
-
 __all__ = ['section_linear', 'section_closed_form']
 
 _SUPERSCRIPT = str.maketrans("0123456789", "⁰¹²³⁴⁵⁶⁷⁸⁹")
@@ -41,74 +23,39 @@ _SUPERSCRIPT = str.maketrans("0123456789", "⁰¹²³⁴⁵⁶⁷⁸⁹")
 
 def section_linear(ctx: ReportContext) -> Section:
     d = "figures/linear"
-    v = VehicleParams()
-    rows, lms, margins, an = [], {}, {}, {}
-    for name in ("ladrc", "dsadrc", "bp-aladrc"):
-        lm = linear_model(name, "hover")
-        lms[name] = lm
+    study = hover_linear_study()
+    an, margins, loops = study.channels, study.margins(), study.loops
+    rows = []
+    for name in study.models:
         for ch in CHANNELS:
-            a = an[(name, ch)] = analyse_channel(lm, ch)
-            if name == "ladrc":
-                margins[ch] = a.as_dict()
+            a = an[(name, ch)]
             band = a.b_ratio_stable_band
             rows.append([LABELS[name], ch, fmt(a.b), fmt(a.gain_margin),
                          fmt(a.gain_margin_db), fmt(a.phase_margin_deg),
                          fmt(a.gain_crossover_rad_s), fmt(a.bandwidth_rad_s), fmt(a.ms),
                          fmt(a.disk_margin), fmt(band[0]), fmt(band[1])])
-    lm = lms["ladrc"]
-    loops = {ch: loop_transfer(lm, ch) for ch in CHANNELS}
     plot_bode(loops, margins, ctx.out.path(f"{d}/bode_ladrc.png"),
               "LADRC at hover: loop L(jω) of each channel broken at the plant input")
-    curves = {}
-    for ch in CHANNELS:
-        lo, hi = margins[ch]["b_ratio_stable_band"]
-        ks = np.logspace(np.log10((lo or 1e-2) * 1.001), np.log10((hi or 1e2) * 0.999), 200)
-        curves[CHANNEL_LABELS[ch][0]] = (ks, [control.stability_margins(k * loops[ch])[1]
-                                              for k in ks])
-    # How far apart the altitude, roll and pitch curves are over b/b0 in [0.5, 2]
-    spread_k = np.logspace(np.log10(0.5), np.log10(2.0), 25)
-    spread = max(np.ptp([control.stability_margins(k * loops[ch])[1] for ch in ("z", "phi",
-                                                                                   "theta")])
-                 for k in spread_k)
+    curves = {CHANNEL_LABELS[ch][0]: c for ch, c in study.pm_vs_ratio.items()}
+    spread = study.ratio_spread_deg
     plot_margin_vs_ratio(curves, ctx.out.path(f"{d}/pm_vs_ratio.png"),
                          "LADRC at hover: phase margin against the input-gain ratio",
                          "b / b0 [-] (log scale)", marks={"b = b0": 1.0}, logx=True)
-    loads = np.linspace(0.0, v.max_load, 61)
-    k_z = v.total_mass / (v.vehicle_mass + loads)            # mass value 8 kg, true mass varies
-    released = v.load_mass - np.minimum(loads, v.load_mass)   # load gone from the 3 kg on board
-    k_att = np.array([float(dyn.moment_arm(dyn.centroid_offset(dm, v), v)) / v.arm
-                      for dm in released])
-    pm_load = {"altitude z (b/b0 = 8 kg / m)": (loads, [control.stability_margins(k * loops["z"])[1]
-                                                       for k in k_z]),
+    pm_load = {"altitude z (b/b0 = 8 kg / m)": study.pm_vs_load["z"],
                "roll φ (arm sqrt(l² + z_a²) / l as the 3 kg load is released)":
-                   (loads, [control.stability_margins(k * loops["phi"])[1] for k in k_att])}
+                   study.pm_vs_load["phi"]}
     plot_margin_vs_ratio(pm_load, ctx.out.path(f"{d}/pm_vs_load.png"),
                          "LADRC: phase margin against the load on board (controller tuned for "
                          "3 kg)",
                          "load mass on board [kg]", marks={"3 kg (tuning)": 3.0})
-    w0s = np.linspace(5, 80, 16)
-    wcs = np.linspace(1, 10, 13)
-    for ch in ("z", "phi"):
-        # lm is lms["ladrc"]; tuning() is an optional capability, not in the protocol
-        t = cast("LADRC", lm.closed_loop.controller).tuning(ch)
-        a_ = margins[ch]["plant_den"][1]
-        PM = np.full((len(w0s), len(wcs)), np.nan)
-        BW = np.full_like(PM, np.nan)
-        for i, w0_ in enumerate(w0s):
-            for j, wc_ in enumerate(wcs):
-                L = ls.fast_tf("L", w0_, wc_, t.b0, t.b0, a_)
-                pm = control.stability_margins(L)[1]
-                PM[i, j] = pm if np.isfinite(pm) else np.nan
-                BW[i, j] = control.bandwidth(ls.fast_tf("T", w0_, wc_, t.b0, t.b0, a_))
+    for ch, (w0s, wcs, PM, BW) in study.maps.items():
         plot_maps({"phase margin": (PM, "deg"), "closed-loop bandwidth": (BW, "rad/s")}, w0s, wcs,
                   ctx.out.path(f"{d}/maps_{ch}.png"),
                   f"LADRC {CHANNEL_LABELS[ch][0]}: margins over (ω0, ωc), b = b0, at hover")
     # Sampled data (Remark 3): the discrete loop's limit and margins.
-    ratios = [2.0, 3.0, 5.0, 8.0, 12.0]
-    searches = {disc: [sampled_limit("ladrc", "phi", 0.01, disc, ratio=k, iters=16)
-                       for k in ratios] for disc in ("euler", "zoh")}
-    limits = {disc: [s.w0_ts for s in found] for disc, found in searches.items()}
-    top = max(s.searched[1] for found in searches.values() for s in found)
+    ratios = RATIOS
+    limits = study.limits()
+    top = max(s.searched[1] for found in study.sampled_limits.values() for s in found)
     plot_discrete_limits(ratios, {"forward Euler LESO": limits["euler"],
                                   "ZOH current-estimator LESO": limits["zoh"]},
                          ctx.out.path(f"{d}/discrete_limit.png"),
@@ -116,19 +63,13 @@ def section_linear(ctx: ReportContext) -> Section:
                          top)
     drows = [["continuous", "—", fmt(margins["phi"]["phase_margin_deg"]),
               fmt(margins["phi"]["gain_margin_db"]), "—"]]
-    for ts in (0.001, 0.01):
-        for disc in ("euler", "zoh"):
-            dm = discrete_model("ladrc", "hover", ts, disc)
-            mm = loop_margins(dm.loop("phi"))
-            drows.append([f"Ts = {ts:g} s", disc, fmt(mm["phase_margin_deg"]),
-                          fmt(mm["gain_margin_db"]), f"{dm.spectral_radius():.5f}"])
+    drows += [[f"Ts = {ts:g} s", disc, fmt(pm), fmt(gm), f"{rho:.5f}"]
+              for ts, disc, pm, gm, rho in study.discrete_margins]
     lim_txt = ", ".join(f"{disc} {fmt(limits[disc][ratios.index(5.0)])}" for disc in limits)
     zoh_wc = [x / k for x, k in zip(limits["zoh"], ratios, strict=True) if x is not None]
     euler_max = max(x for x in limits["euler"] if x is not None)
     # The paper's model at the Case-1 attitude against hover (LADRC, every channel)
-    c1 = analyse("ladrc", "case1-final").channels
-    c1_dpm = max(abs(c1[ch].phase_margin_deg - margins[ch]["phase_margin_deg"])
-                 for ch in CHANNELS)
+    c1_dpm = study.case1_final_pm_difference_deg
     ds_z = an[("dsadrc", "z")]
     e5 = limits["euler"][ratios.index(5.0)]
     findings = (Finding(

@@ -9,11 +9,7 @@ import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
-from ...analysis.studies.cases import CASES, prepare
-from ...sim.native import native_available
-from ...sim.simulator import scaled_deviation
+from ...analysis.studies.integrators import compiled_against_cvodes, onestep_against_cvodes
 from ..builder import ReportContext
 from ..document import Code, Paragraph, Section, Table, fmt
 
@@ -101,34 +97,14 @@ def section_reproducibility(ctx: ReportContext) -> Section:
 
 
 def _integrator_rows(ctx: ReportContext) -> list[list[str]]:
-    rows = []
-    for hold in (None, 0.001):
-        kw = {} if hold is None else {"noise_hold": hold}
-        cv = ctx.result(2, "bp-aladrc") if hold is None else prepare(2, "bp-aladrc", **kw).run()
-        sc = prepare(2, "bp-aladrc", method="dopri", **kw)
-        dp, states = sc.run(), sc.closed_loop.state_names
-        dev = scaled_deviation(*(np.column_stack([r[n] for n in states]) for r in (dp, cv))).max()
-        st = dp.metadata["integrator"]["stats"]
-        rows.append([f"{dp.metadata['settings']['dt_out'] * 1e3:g} ms",
-                     fmt(cv.metadata["integrator"]["wall_time_s"]),
-                     fmt(dp.metadata["integrator"]["wall_time_s"]),
-                     fmt(st["nsteps"] / st["intervals"]), f"{dev:.1e}"])
-    return rows
+    return [[f"{c.hold_s * 1e3:g} ms", fmt(c.cvodes_s), fmt(c.dopri_s),
+             fmt(c.steps_per_interval), f"{c.max_scaled_deviation:.1e}"]
+            for c in onestep_against_cvodes(ctx.result(2, "bp-aladrc"))]
 
 
 def _compiled_rows(ctx: ReportContext) -> list[list[str]]:
-    if not native_available():
+    checks = compiled_against_cvodes(lambda case, name: ctx.result(case, name, save=False))
+    if checks is None:
         return [["(no C compiler on this machine: the compiled path was not run)", "", "", ""]]
-    rows = []
-    outs = ("z", "phi", "theta", "psi")
-    for case in (1, 2, 3):
-        for name in CASES[case].controllers:
-            cv = ctx.result(case, name, save=False)
-            fast = prepare(case, name, compiled=True).run()
-            fast = prepare(case, name, compiled=True).run()       # the library built: its time
-            a, b = (np.column_stack([r[o] for o in outs]) for r in (fast, cv))
-            rows.append([f"Case {case}, {name}",
-                         fmt(1e3 * cv.metadata["integrator"]["wall_time_s"]),
-                         fmt(1e3 * fast.metadata["integrator"]["wall_time_s"]),
-                         f"{scaled_deviation(a, b).max():.1e}"])
-    return rows
+    return [[f"Case {c.case}, {c.controller}", fmt(1e3 * c.cvodes_s), fmt(1e3 * c.compiled_s),
+             f"{c.max_scaled_deviation:.1e}"] for c in checks]
