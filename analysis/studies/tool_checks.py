@@ -72,8 +72,8 @@ class SpecTuningCheck:
 
 def spec_tuning_check(specs: dict = SPECS, progress=None) -> SpecTuningCheck:
     """The design of ``specs`` for ladrc (with its two checks), the default tuning's checks
-    and the step responses of both; ``progress`` as in :func:`~quadadrc.analysis.studies.
-    steps` (three stages)."""
+    and the step responses of both; ``progress`` as in
+    :func:`~quadadrc.analysis.studies.steps` (three stages)."""
     out: dict = {}
 
     def design():
