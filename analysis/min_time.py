@@ -52,6 +52,11 @@ from ..sim.compiled import cache_dir
 from ..sim.references import Step
 from ..validation import RANGES, InputError, number
 
+try:
+    import fcntl  # POSIX: file locks; elsewhere none (documented)
+except ImportError:
+    fcntl = None  # type: ignore[assignment]
+
 __all__ = ["MinimumTime", "Manoeuvre", "minimum_time", "lift_for_time", "solve_manoeuvre",
            "smallest_lift_max", "solve_lock",
            "BAND", "ZERO_STEP_BAND", "ANGLE_LIMIT", "MESH", "MESH_TOLERANCE"]
@@ -707,10 +712,9 @@ def solve_lock(key: str | None):
     solving it again (a report and a test session's warm-up, two reports at once). None:
     no lock."""
     d = _cache_dir() if key is not None else None
-    if d is None:
+    if d is None or fcntl is None:
         yield
         return
-    import fcntl
     d.mkdir(parents=True, exist_ok=True)
     fd = os.open(d / f"{key}.lock", os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o600)
     try:

@@ -66,20 +66,12 @@ _T = TypeVar("_T")
 
 @dataclass
 class GraphCache:
-    """What is built once per graph and reused by every scenario of its structure: CasADi
-    integrators, interval steps, maps and (``owned(FunctionBuffers)``) the function buffers
-    ``numpy_call`` writes into."""
+    """What is built once per graph and reused by every scenario of its structure, as one
+    typed cache per module that fills it (a dataclass with defaults and documented keys,
+    defined beside the code that writes it: sim/simulator.py's SimulatorCache, sim/sampled.py's
+    SampledCache, sim/stepping.py's BlockMaps and FunctionBuffers, sim/trim.py's TrimCache,
+    sim/native.py's NativeCache, analysis/linear.py's LinearCache), by its class."""
 
-    integrators: dict = field(default_factory=dict)   # (grid, tolerances, method) -> Function
-    compiled_dae: dict = field(default_factory=dict)  # method -> compiled DAE Function
-    hold_steps: dict = field(default_factory=dict)    # (h, tolerances, method) -> step
-    sampled: dict = field(default_factory=dict)       # (ts, discretisation, ...) -> SampledStep
-    signal_maps: dict = field(default_factory=dict)   # (samples, compiled) -> mapped signals
-    blocks: dict = field(default_factory=dict)        # step -> {block size: mapaccum}
-    # Caches of the modules that fill them, one typed object each (a dataclass with
-    # defaults, defined beside the code that writes it: sim/trim.py's TrimCache,
-    # analysis/linear.py's LinearCache, sim/native.py's NativeCache, sim/stepping.py's
-    # FunctionBuffers), by its class.
     _owned: dict = field(default_factory=dict)
 
     def owned(self, kind: type[_T]) -> _T:

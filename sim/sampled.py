@@ -6,7 +6,7 @@ over blocks of samples with ``mapaccum``, and its exact Jacobian gives the discr
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import cast
 
 import casadi as ca
@@ -21,7 +21,8 @@ from .compiled import compiled_function
 from .stepping import Run, accumulate, interval_step, onestep_stats, trajectory
 
 __all__ = ["DISCRETIZATIONS", "zoh_current_gains", "zoh_matrices", "controller_sample",
-           "sampled_step", "SampledStep", "integrate_sampled", "SampledParts", "sampled_parts"]
+           "sampled_step", "SampledStep", "integrate_sampled", "SampledParts", "sampled_parts",
+           "SampledCache"]
 
 DISCRETIZATIONS = ("euler", "zoh")
 
@@ -60,6 +61,14 @@ def zoh_current_gains(w0: float, ts: float) -> np.ndarray:
     beta = ca.exp(-w0 * ts) if sym else np.exp(-w0 * ts)
     g = (1 - beta ** 3, 1.5 * (1 - beta) ** 2 * (1 + beta) / ts, (1 - beta) ** 3 / ts ** 2)
     return ca.vertcat(*g) if sym else np.array(g)
+
+
+@dataclass
+class SampledCache:
+    """The sampled-data steps built once per structure (``GraphCache.owned(SampledCache)``):
+    (ts, discretisation, rtol, atol, method, compiled) -> SampledStep."""
+
+    steps: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -183,8 +192,9 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
     check_range("ts", ts, 0.0, 1.0, lo_open=True)
     g = cl.graph
     key = (ts, discretization, rtol, atol, method, compiled)
-    if key in g.cache.sampled:
-        return g.cache.sampled[key]
+    cache = g.cache.owned(SampledCache).steps
+    if key in cache:
+        return cache[key]
     parts = sampled_parts(cl, ts, discretization)
     ctrl_fn, f, measure, guard, ref_fn = (parts.controller, parts.plant, parts.measure,
                                           parts.guard, parts.reference)
@@ -219,7 +229,7 @@ def sampled_step(cl: ClosedLoop, ts: float, discretization: str = "euler", rtol:
     if compiled and method == "dopri":
         step = compiled_function(step)
     out = SampledStep(step=step, core=core, ts=ts, discretization=discretization)
-    g.cache.sampled[key] = out
+    cache[key] = out
     return out
 
 

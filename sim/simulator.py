@@ -9,7 +9,7 @@ import functools
 import platform
 import time
 import warnings
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, field, fields
 
 import casadi as ca
 import numpy as np
@@ -49,7 +49,7 @@ from .stepping import (
 
 __all__ = ["SimSettings", "integrate", "run", "assemble", "scaled_deviation", "versions",
            "METHODS", "CVODES_METHODS", "BLOCK", "numpy_call", "interval_step", "accumulate",
-           "onestep_stats", "Run", "SETTING_NAMES", "uses_native", "plain"]
+           "onestep_stats", "Run", "SETTING_NAMES", "uses_native", "plain", "SimulatorCache"]
 
 
 # The most output samples one run may have (a 3600 s run at the default 5 ms output step has
@@ -126,33 +126,49 @@ class SimSettings:
 SETTING_NAMES = frozenset(f.name for f in fields(SimSettings))
 
 
+@dataclass
+class SimulatorCache:
+    """What the simulator builds once per structure (``GraphCache.owned(SimulatorCache)``)."""
+
+    # (first and last output time, samples, rtol, atol, max_steps, method, compiled) -> CVODES
+    integrators: dict = field(default_factory=dict)
+    compiled_dae: dict = field(default_factory=dict)  # method -> the DAE compiled to C
+    # (hold h, rtol, atol, max_steps, method, compiled) -> one held interval's step
+    hold_steps: dict = field(default_factory=dict)
+    # (samples, compiled, metrics only) -> the signals mapped over the samples
+    signal_maps: dict = field(default_factory=dict)
+
+
 def _integrator(g: ClosedLoopGraph, grid: np.ndarray, rtol: float, atol: float,
                 max_steps: int, method: str, compiled: bool = False):
     """CVODES over the output grid for graph ``g`` (built once per grid and settings)."""
     key = (float(grid[0]), float(grid[-1]), len(grid), rtol, atol, max_steps, method, compiled)
-    if key not in g.cache.integrators:
+    cache = g.cache.owned(SimulatorCache).integrators
+    if key not in cache:
         opts = cvodes_options(rtol, atol, max_steps, method)
         dae = _dae(g, compiled, method)
-        g.cache.integrators[key] = ca.integrator("closed_loop_cvodes", "cvodes", dae,
-                                                 float(grid[0]), grid[1:], opts)
-    return g.cache.integrators[key]
+        cache[key] = ca.integrator("closed_loop_cvodes", "cvodes", dae, float(grid[0]),
+                                   grid[1:], opts)
+    return cache[key]
 
 
 def _dae(g: ClosedLoopGraph, compiled: bool, method: str):
     if not compiled:
         return g.dae
-    if method not in g.cache.compiled_dae:
-        g.cache.compiled_dae[method] = compiled_dae(g.dae, jacobian=method == "bdf")
-    return g.cache.compiled_dae[method]
+    cache = g.cache.owned(SimulatorCache).compiled_dae
+    if method not in cache:
+        cache[method] = compiled_dae(g.dae, jacobian=method == "bdf")
+    return cache[method]
 
 
 def _hold_step(g: ClosedLoopGraph, h: float, rtol: float, atol: float, max_steps: int,
                method: str, compiled: bool) -> ca.Function:
     key = (h, rtol, atol, max_steps, method, compiled)
-    if key not in g.cache.hold_steps:
-        g.cache.hold_steps[key] = interval_step(g.rhs, h, rtol, atol, method, compiled,
-                                                max_steps, name="hold_interval", guard=g.guard)
-    return g.cache.hold_steps[key]
+    cache = g.cache.owned(SimulatorCache).hold_steps
+    if key not in cache:
+        cache[key] = interval_step(g.rhs, h, rtol, atol, method, compiled, max_steps,
+                                   name="hold_interval", guard=g.guard)
+    return cache[key]
 
 
 def uses_native(settings: SimSettings, method: str | None = None) -> bool:
@@ -276,12 +292,13 @@ def _signal_map(g: ClosedLoopGraph, n: int, compiled: bool, metrics_only: bool =
     threads were slower for a few thousand samples: 1.6 against 0.9 ms for ladrc), compiled
     with the graph when asked."""
     key = (n, compiled, metrics_only)
-    if key not in g.cache.signal_maps:
+    cache = g.cache.owned(SimulatorCache).signal_maps
+    if key not in cache:
         f = g.metric_signals if metrics_only else g.signals
         if compiled:
             f = compiled_function(f)
-        g.cache.signal_maps[key] = f.map(n)
-    return g.cache.signal_maps[key]
+        cache[key] = f.map(n)
+    return cache[key]
 
 
 def _singular(excursion: np.ndarray | None, X: np.ndarray, grid: np.ndarray, names

@@ -27,6 +27,7 @@ from .compiled import compiled_dae, compiled_function
 from .onestep import interval_solver
 
 __all__ = ["CVODES_METHODS", "METHODS", "BLOCK", "Run", "numpy_call", "FunctionBuffers",
+           "BlockMaps",
            "cvodes_options",
            "solver_output", "explained",
            "interval_step", "accumulate", "trajectory", "onestep_stats"]
@@ -258,7 +259,7 @@ def accumulate(step: ca.Function, x0: np.ndarray, Q: np.ndarray, cache,
     n = Q.shape[1]
     X = np.empty((step.size1_out(0), n))
     outs = [np.empty((step.size1_out(j), n)) for j in range(1, step.n_out())]
-    maps = cache.blocks.setdefault((step.name(), id(step)), {"step": step})
+    maps = cache.owned(BlockMaps).blocks.setdefault((step.name(), id(step)), {"step": step})
     x = np.asarray(x0, float)
     for k0 in range(0, n, block):
         nb = min(block, n - k0)
@@ -284,6 +285,15 @@ def accumulate(step: ca.Function, x0: np.ndarray, Q: np.ndarray, cache,
             o[:, k0:k0 + nb] = r
         x = res[0][:, -1]
     return X, outs, None, None
+
+
+@dataclass
+class BlockMaps:
+    """The ``mapaccum`` blocks of each interval step (``GraphCache.owned(BlockMaps)``):
+    (step's name, id(step)) -> {"step": the step (kept, so its id is not reused), block
+    size: its mapaccum}."""
+
+    blocks: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

@@ -56,3 +56,30 @@ def test_a_structure_s_function_buffers_are_its_owned_object():
     with pytest.raises(ValueError, match="cache = dict is not allowed; allowed: a "
                                          "FunctionBuffers"):
         numpy_call(ca.Function("F", [ca.SX.sym("x")], [ca.SX(1)]), {}, 0, {})
+
+
+def test_the_simulator_s_caches_are_owned_objects_and_the_graph_s_holds_only_those():
+    import dataclasses
+
+    from quadadrc.sim.closed_loop import GraphCache
+    from quadadrc.sim.sampled import SampledCache
+    from quadadrc.sim.simulator import SimulatorCache
+    from quadadrc.sim.stepping import BlockMaps
+    assert [f.name for f in dataclasses.fields(GraphCache)] == ["_owned"]
+    run = prepare(1, "ladrc", load_mass=1.0, t_final=1.0)
+    run.run()
+    held = prepare(2, "ladrc", t_final=0.5)          # noise holds: the one-interval steps
+    held.run()
+    sampled = prepare(1, "ladrc", ts=0.01, t_final=0.5)
+    sampled.run()
+    cache = run.closed_loop.graph.cache
+    sim = cache.owned(SimulatorCache)
+    assert len(sim.integrators) >= 1 and len(sim.signal_maps) >= 1
+    assert len(held.closed_loop.graph.cache.owned(SimulatorCache).hold_steps) >= 1
+    assert len(held.closed_loop.graph.cache.owned(BlockMaps).blocks) >= 1
+    steps = sampled.closed_loop.graph.cache.owned(SampledCache).steps
+    n = len(steps)
+    assert n >= 1 and all(k[:2] == (0.01, "euler") for k in steps)   # (an analysis's too)
+    again = prepare(1, "ladrc", ts=0.01, t_final=0.5, load_mass=2.0)      # another number
+    again.run()
+    assert again.closed_loop.graph.cache.owned(SampledCache).steps is steps and len(steps) == n

@@ -117,6 +117,9 @@ def test_a_shim_marked_import_may_reach_only_a_moved_modules_home(tmp_path):
 # load and a first simulate() never needs them (test below).
 HEAVY = {"control", "scipy", "matplotlib", "sympy", "pandas", "dask", "distributed", "tqdm",
          "numba"}
+# ... and the one standard-library module that costs a first simulate() as much (about 95 ms
+# with what it imports; only a run's recorded versions need it)
+HEAVY_STDLIB = {"importlib.metadata"}
 
 
 def _function_level_imports(name: str, path: Path):
@@ -162,8 +165,10 @@ def _function_level_imports(name: str, path: Path):
             if "# cycle:" not in here and not ("# shim:" in here
                                                and all(m in SHIMS for m in modules)):
                 yield node.lineno, target, "a quadadrc module (or say '# cycle: ...')"
-        elif root not in HEAVY and root not in sys.stdlib_module_names:
-            yield node.lineno, target, "a third-party module that is not heavy"
+        elif root not in HEAVY and target not in HEAVY_STDLIB:
+            yield node.lineno, target, ("a standard-library module that is not heavy"
+                                        if root in sys.stdlib_module_names else
+                                        "a third-party module that is not heavy")
 
 
 def test_functions_import_only_heavy_modules_and_cycles():
@@ -189,6 +194,7 @@ def test_the_function_level_rule_sees_what_it_refuses(tmp_path):
            _function_level_imports("quadadrc.sim.m", p)]
     assert got == [(6, "already imported at the top"), (7, "a quadadrc module"),
                    (9, "a third-party module that is not heavy"),
+                   (11, "a standard-library module that is not heavy"),
                    (12, "already imported at the top"), (14, "a quadadrc module")]
 
 

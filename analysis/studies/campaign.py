@@ -61,6 +61,11 @@ from ...validation import (
 )
 from .cases import CASES, get_case, resolve_case
 
+try:
+    import fcntl  # POSIX: file locks; elsewhere none (documented)
+except ImportError:
+    fcntl = None  # type: ignore[assignment]
+
 __all__ = ["Campaign", "CampaignRun", "Scenario", "campaign", "load_campaign", "load_imports",
            "scenarios", "iter_scenarios", "count_scenarios", "spec_hash", "run_scenario",
            "run_chunk", "run_campaign", "read_rows", "summary"]
@@ -729,11 +734,7 @@ def _locked(path: Path, name: str):
                          "pipe or socket)")
     fh = os.fdopen(fd, "a+b")
     try:
-        try:
-            import fcntl
-        except ImportError:           # not POSIX: no lock (documented)
-            pass
-        else:
+        if fcntl is not None:         # not POSIX: no lock (documented)
             try:
                 fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:

@@ -19,6 +19,11 @@ from pathlib import Path, PurePosixPath
 from .files import read_json
 from .validation import InputError
 
+try:
+    import fcntl  # POSIX: file locks; elsewhere none (documented)
+except ImportError:
+    fcntl = None  # type: ignore[assignment]
+
 __all__ = ["OutputDir", "MANIFEST", "LOCK", "SIBLINGS", "write_atomic", "atomic_target"]
 
 MANIFEST = ".quadadrc-manifest.json"
@@ -212,9 +217,7 @@ class OutputDir:
         """The folder's lock (``flock`` on a hidden file in it, POSIX): read-modify-write of
         the manifest and of shared files (``metrics.json``) happen under it, so two runs into
         one folder keep what both wrote. Elsewhere it does nothing (documented)."""
-        try:
-            import fcntl
-        except ImportError:                   # not POSIX: no lock
+        if fcntl is None:                     # not POSIX: no lock
             yield
             return
         self._mkdir(self.root)
