@@ -79,7 +79,8 @@ def test_the_simulator_s_caches_are_owned_objects_and_the_graph_s_holds_only_tho
     assert len(held.closed_loop.graph.cache.owned(BlockMaps).blocks) >= 1
     steps = sampled.closed_loop.graph.cache.owned(SampledCache).steps
     n = len(steps)
-    assert n >= 1 and all(k[:2] == (0.01, "euler") for k in steps)   # (an analysis's too)
+    # this run's step is there (other tests of the process may have added other samplings)
+    assert any(k[:2] == (0.01, "euler") for k in steps)
     again = prepare(1, "ladrc", ts=0.01, t_final=0.5, load_mass=2.0)      # another number
     again.run()
     assert again.closed_loop.graph.cache.owned(SampledCache).steps is steps and len(steps) == n
