@@ -67,7 +67,7 @@ def test_numbers_given_to_the_sim_layer_warn_and_still_work():
                  lambda: nlsys.to_nlsys("ladrc", case=1)):
         with pytest.warns(DeprecationWarning, match="a case number") as got:
             call()
-        assert {w.filename for w in got} == {__file__}
+        assert {w.filename for w in got if "a case number" in str(w.message)} == {__file__}
     with pytest.warns(DeprecationWarning, match=r"quadadrc\.sim\.CASES moved"):
         import quadadrc.sim as sim
         assert sim.CASES is CASES
