@@ -59,7 +59,7 @@ from ...validation import (
     one_line,
     plain_name,
 )
-from .cases import CASES, get_case, resolve_case
+from .cases import get_case, is_papers, resolve_case
 
 try:
     import fcntl  # POSIX: file locks; elsewhere none (documented)
@@ -442,7 +442,7 @@ def _case_key(case) -> int | str:
     one of its cases given as an object too: a rerun may name it either way), or every field
     of another case object (its repr names it, and two with one name can differ)."""
     if isinstance(case, CaseStudy):
-        if any(case is c or case == c for c in CASES.values()):
+        if is_papers(case):
             return case.number
         return repr(dataclasses.astuple(case))
     return case

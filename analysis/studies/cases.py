@@ -24,8 +24,8 @@ from ...sim.references import ReferenceSet
 from ...sim.result import SimResult
 from ...validation import InputError
 
-__all__ = ["CaseStudy", "CASES", "get_case", "resolve_case", "with_case_numbers", "run_folder",
-           "simulate", "prepare", "closed_loop"]
+__all__ = ["CaseStudy", "CASES", "get_case", "is_papers", "resolve_case", "with_case_numbers",
+           "run_folder", "simulate", "prepare", "closed_loop"]
 
 
 CASES: dict[int | str, CaseStudy] = {
@@ -44,6 +44,11 @@ CASES: dict[int | str, CaseStudy] = {
 }
 
 
+def is_papers(case: CaseStudy) -> bool:
+    """Whether ``case`` is one of :data:`CASES` (itself, or an equal copy: a pickled one)."""
+    return any(case is c or case == c for c in CASES.values())
+
+
 def get_case(number) -> CaseStudy:
     """The case study ``number``: 1, 2, 3 (ints: 1.0 or "1" are not case numbers) or
     "hover"; one of :data:`CASES` given as an object is itself (a study of the paper's
@@ -55,7 +60,7 @@ def get_case(number) -> CaseStudy:
     True
     """
     if isinstance(number, CaseStudy):
-        if any(number is c or number == c for c in CASES.values()):
+        if is_papers(number):
             return CASES[number.number]
         raise InputError(f"case = {number.label} is not one of the paper's: this study takes "
                          "1, 2, 3 or 'hover'")
