@@ -21,7 +21,6 @@ from __future__ import annotations
 import ctypes
 import functools
 import re
-import sys
 import time
 from dataclasses import dataclass, field
 from importlib import resources
@@ -50,9 +49,10 @@ __all__ = [
     "BatchRun",
     "NativeLoop",
     "breakpoints",
-    "fuse_sincos",
+    "fast_math",
     "integrate_batch",
     "integrate_native",
+    "math_header",
     "native_available",
     "native_loop",
     "native_sampled",
@@ -232,33 +232,39 @@ def _rhs_with_kinks(t, x, p, ode, guard) -> tuple[ca.Function, int]:
 _ASSIGN = re.compile(r"^\s*(a\d+)=")
 _TRIG = re.compile(r"^(\s*)(a\d+)=(sin|cos)\((a\d+)\);\s*$")
 _FUNCTION = re.compile(r"^static int casadi_f\d+\(.*\)\s*\{\s*$")
-SINCOS_PROTOTYPE = "void sincos(double, double *, double *);\n"   # glibc's, without _GNU_SOURCE
+_MINMAX = re.compile(r"^(\s*)return (fmin|fmax)\(x, y\);\s*$")
 
 
-def fuse_sincos(src: str) -> str:
-    r"""CasADi's generated C with each sine and cosine of one value computed by one
-    ``sincos`` call. GCC merges such a pair only sometimes (one of the plant's three in the
-    sampled loop: the stores between them are ordered with errno), and the attitude's
-    trigonometry was a third of a 1 kHz run (perf). glibc's sincos shares its algorithm with
-    sin and cos: the results are the same to the bit (tested on whole trajectories).
+def fast_math(src: str) -> str:
+    r"""CasADi's generated C calling quadadrc's inlined sine, cosine, minimum and maximum
+    (``native_math.h``) instead of libm's, with each sine and cosine of one value computed
+    by one ``qa_sincos``. The attitude's trigonometry was a third of a Case-1 ladrc run and
+    of a 1 kHz sampled run as libm calls (perf), and GCC merged only some pairs into one
+    ``sincos`` (the stores between them are ordered with errno). The functions are FreeBSD
+    msun's algorithms, below one ulp (they differ from glibc's in the last bit of about 2 %
+    of arguments: tested), so a trajectory moves by rounding, far inside the integration's
+    tolerance; a pair's sine and cosine are the separate calls' to the bit.
 
     Within each generated function (straight-line code in which a variable ``aN`` is
     assigned again and again), ``X=cos(V);`` and ``Y=sin(V);`` of the same assignment of V
-    become one call at the first of them and a copy at the other.
+    become one call at the first of them and a copy at the other; a lone one calls
+    ``qa_sin`` or ``qa_cos``; ``casadi_fmin``/``casadi_fmax`` return ``qa_fmin``/``qa_fmax``.
 
-    >>> print(fuse_sincos("static int casadi_f0(int x) {\n  a1=cos(a0);\n  a0=sin(a0);\n"
-    ...                   "  a2=sin(a0);\n}"))
+    >>> print(fast_math("static int casadi_f0(int x) {\n  a1=cos(a0);\n  a0=sin(a0);\n"
+    ...                 "  a2=sin(a0);\n}"))
     static int casadi_f0(int x) {
       casadi_real qa_s0, qa_c0;
-      sincos(a0, &qa_s0, &qa_c0); a1=qa_c0;
+      qa_sincos(a0, &qa_s0, &qa_c0); a1=qa_c0;
       a0=qa_s0;
-      a2=sin(a0);
+      a2=qa_sin(a0);
     }
     """
-    if not sys.platform.startswith("linux"):
-        return src              # sincos is a GNU extension (glibc, musl); macOS spells it otherwise
     lines = src.split("\n")
     out = list(lines)
+    for k, line in enumerate(lines):
+        m = _MINMAX.match(line)
+        if m:
+            out[k] = f"{m.group(1)}return qa_{m.group(2)}(x, y);"
     fused = 0
     i = 0
     while i < len(lines):
@@ -282,18 +288,25 @@ def fuse_sincos(src: str) -> str:
         names = []
         for (v, _), calls in uses.items():
             if {c[3] for c in calls} != {"sin", "cos"}:
+                for k, ind, x, fn in calls:
+                    out[k] = f"{ind}{x}=qa_{fn}({v});"
                 continue
             sn, cn = f"qa_s{fused}", f"qa_c{fused}"
             fused += 1
             names += [sn, cn]
             k, ind, x, fn = calls[0]
-            out[k] = f"{ind}sincos({v}, &{sn}, &{cn}); {x}={sn if fn == 'sin' else cn};"
+            out[k] = f"{ind}qa_sincos({v}, &{sn}, &{cn}); {x}={sn if fn == 'sin' else cn};"
             for k, ind, x, fn in calls[1:]:
                 out[k] = f"{ind}{x}={sn if fn == 'sin' else cn};"
         if names:
             out[i] = lines[i] + "\n  casadi_real " + ", ".join(names) + ";"
         i = end + 1
     return "\n".join(out)
+
+
+def math_header() -> str:
+    """``native_math.h``: the functions :func:`fast_math`'s code calls (put before it)."""
+    return resources.files("quadadrc.sim").joinpath("native_math.h").read_text()
 
 
 def _renamed(fn: ca.Function, name: str) -> ca.Function:
@@ -306,9 +319,8 @@ def _build(g, name: str, cg, defines: dict, entry: str, nx: int, nq: int, n_thet
            guard: bool) -> NativeLoop:
     defines = defines | {"QA_NS": len(g.signal_names), "QA_NMS": len(METRIC_SIGNALS)}
     head = "".join(f"#define {k} {v}\n" for k, v in defines.items())
-    code = fuse_sincos(cg.dump())
-    proto = SINCOS_PROTOTYPE if "sincos(" in code else ""
-    lib_path = build_library(name, proto + code + "\n" + head + _template(), native_flags())
+    code = math_header() + fast_math(cg.dump())
+    lib_path = build_library(name, code + "\n" + head + _template(), native_flags())
     lib = ctypes.CDLL(str(lib_path))
     run = getattr(lib, entry)
     run.restype = ctypes.c_int

@@ -192,43 +192,108 @@ def test_every_lift_saturation_entry_and_exit_is_a_located_kink(case, name):
 @pytest.mark.skipif((shutil.which("cc") is None and shutil.which("gcc") is None)
                     or not sys.platform.startswith("linux"),
                     reason="needs a C compiler and a libm with sincos (glibc, musl)")
-def test_the_fused_sine_and_cosine_are_the_separate_ones_to_the_bit():
-    # the compiled path computes each sin/cos pair of one value with glibc's sincos: its
-    # results must be the two calls' exactly (the trajectories stay what they were)
+def _math_library():
+    """native_math.h with entries over arrays, built like the integrators (their flags)."""
+    import ctypes
+
+    from quadadrc.sim.compiled import build_library, native_flags
+    from quadadrc.sim.native import math_header
+    entries = "".join(
+        f"void qa_t_{n}(long k, const double *x, const double *y, double *a, double *b) "
+        f"{{ for (long i = 0; i < k; i++) {{ {body} }} }}\n"
+        for n, body in (("sincos", "qa_sincos(x[i], &a[i], &b[i]);"),
+                        ("sin_cos", "a[i] = qa_sin(x[i]); b[i] = qa_cos(x[i]);"),
+                        ("minmax", "a[i] = qa_fmin(x[i], y[i]); b[i] = qa_fmax(x[i], y[i]);")))
+    lib = ctypes.CDLL(str(build_library("qa_mathtest", math_header() + entries,
+                                        native_flags())))
+
+    def call(name, x, y=None):
+        x = np.ascontiguousarray(x, float)
+        y = x if y is None else np.ascontiguousarray(y, float)
+        a, b = np.empty_like(x), np.empty_like(x)
+        getattr(lib, f"qa_t_{name}")(ctypes.c_long(len(x)), *(ctypes.c_void_p(v.ctypes.data)
+                                                              for v in (x, y, a, b)))
+        return a, b
+    return call
+
+
+def _ulps(got: np.ndarray, want: np.ndarray) -> np.ndarray:
+    return np.abs(got - want) / np.spacing(np.maximum(np.abs(want), np.finfo(float).tiny))
+
+
+def test_the_inlined_sine_and_cosine_are_within_one_ulp_of_libm():
+    # the compiled path's trigonometry (sim/native_math.h, FreeBSD msun's algorithms): against
+    # libm's through Python's math module, over every range of the reduction, each branch
+    import math
+    call = _math_library()
+    rng = np.random.default_rng(11)
+    scales = [1e-300, 1e-12, 2 ** -27, 1e-6, 0.5, 0.78, 0.79, 2.0, 4.0, 10.0, 100.0, 1e4,
+              1e5, 1.6e6, 1.7e6, 1e10]
+    x = np.concatenate([rng.uniform(-1, 1, 6000) * s for s in scales] + [
+        np.arange(-2000, 2001) * (np.pi / 2),             # near multiples of pi/2: cancellation
+        np.arange(-2000, 2001) * (np.pi / 4)])
+    s, c = call("sincos", x)
+    want_s = np.array([math.sin(v) for v in x])
+    want_c = np.array([math.cos(v) for v in x])
+    assert _ulps(s, want_s).max() <= 1.0 and _ulps(c, want_c).max() <= 1.0
+    assert 0.0 < np.mean(s != want_s) < 0.1     # not libm itself (it would not be a test)
+    s2, c2 = call("sin_cos", x)                 # a fused pair is the separate calls, to the bit
+    assert np.array_equal(s, s2) and np.array_equal(c, c2)
+    special = np.array([0.0, -0.0, 5e-324, -5e-324, np.pi / 4, np.inf, -np.inf, np.nan, 1e300])
+    s, c = call("sincos", special)
+    with np.errstate(invalid="ignore"):
+        want_s, want_c = np.sin(special), np.cos(special)
+    assert np.array_equal(np.signbit(s[:2]), [False, True])     # sin(-0) is -0
+    assert np.array_equal(s, want_s, equal_nan=True) and np.array_equal(c, want_c, equal_nan=True)
+
+
+def test_the_inlined_minimum_and_maximum_keep_c99s_nan_rule():
+    call = _math_library()
+    rng = np.random.default_rng(12)
+    x, y = rng.normal(size=(2, 1000))
+    x[::7], y[::11] = np.nan, np.nan
+    x[::13] = y[::13]
+    lo, hi = call("minmax", x, y)
+    assert np.array_equal(lo, np.fmin(x, y), equal_nan=True)
+    assert np.array_equal(hi, np.fmax(x, y), equal_nan=True)
+
+
+def test_fast_math_rewrites_casadis_calls_and_keeps_their_values():
     import ctypes
 
     import casadi as ca
 
     from quadadrc.sim.compiled import build_library, native_flags
-    from quadadrc.sim.native import SINCOS_PROTOTYPE, fuse_sincos
+    from quadadrc.sim.native import fast_math, math_header
     x = ca.SX.sym("x", 3)
     f = ca.Function("qa_t", [x], [ca.vertcat(ca.sin(x[0]) * ca.cos(x[1]),
                                              ca.cos(x[0]) + ca.sin(x[1]),
-                                             ca.sin(x[2]) - ca.cos(x[2]) * x[0])])
+                                             ca.sin(x[2]) - ca.cos(x[2]) * x[0],
+                                             ca.cos(2 * x[1]), ca.fmax(x[0], x[1]),
+                                             ca.fmin(x[1], x[2]))])
     cg = ca.CodeGenerator("qa_t", {"with_header": False})
     cg.add(f)
-    src = cg.dump()
-    fused = fuse_sincos(src)
-    assert fused.count("sincos(") == 3 and "=sin(" not in fused and "=cos(" not in fused
+    code = fast_math(cg.dump())
+    assert code.count("qa_sincos(") == 3 and code.count("=qa_cos(") == 1
+    assert "=sin(" not in code and "=cos(" not in code
+    assert "return qa_fmax(x, y);" in code and "return qa_fmin(x, y);" in code
+    lib = ctypes.CDLL(str(build_library("qa_fastmath", math_header() + code, native_flags())))
     rng = np.random.default_rng(5)
-    xs = np.concatenate([rng.uniform(-4, 4, (4000, 3)), rng.uniform(-1e4, 1e4, (2000, 3)),
-                         rng.uniform(-1e-8, 1e-8, (1000, 3))])
-    outs = []
-    for name, code in (("qa_sep", src), ("qa_fused", SINCOS_PROTOTYPE + fused)):
-        lib = ctypes.CDLL(str(build_library(name, code, native_flags())))
-        P = ctypes.POINTER(ctypes.c_double)
-        xin, y = (ctypes.c_double * 3)(), (ctypes.c_double * 3)()
-        arg, res = (P * 1)(ctypes.cast(xin, P)), (P * 1)(ctypes.cast(y, P))
-        w = (ctypes.c_double * max(1, f.sz_w()))()
-        iw = (ctypes.c_longlong * max(1, f.sz_iw()))()
-        got = np.empty_like(xs)
-        for i, row in enumerate(xs):
-            xin[:] = row
-            assert lib.qa_t(arg, res, iw, w, 0) == 0
-            got[i] = y[:]
-        outs.append(got)
-    assert np.array_equal(outs[0], outs[1])
-    assert np.array_equal(outs[0], np.asarray(f.map(len(xs))(xs.T)).T)   # and CasADi's own
+    xs = np.concatenate([rng.uniform(-4, 4, (2000, 3)), rng.uniform(-1e4, 1e4, (1000, 3))])
+    P = ctypes.POINTER(ctypes.c_double)
+    xin, y = (ctypes.c_double * 3)(), (ctypes.c_double * 6)()
+    arg, res = (P * 1)(ctypes.cast(xin, P)), (P * 1)(ctypes.cast(y, P))
+    w = (ctypes.c_double * max(1, f.sz_w()))()
+    iw = (ctypes.c_longlong * max(1, f.sz_iw()))()
+    got = np.empty((len(xs), 6))
+    for i, row in enumerate(xs):
+        xin[:] = row
+        assert lib.qa_t(arg, res, iw, w, 0) == 0
+        got[i] = y[:]
+    want = np.asarray(f.map(len(xs))(xs.T)).T       # CasADi's own evaluation (libm)
+    # each output a product or sum of two values within one ulp: a few ulps of its scale
+    assert np.max(np.abs(got - want) / (1 + np.abs(xs).max(axis=1, keepdims=True))) < 1e-15
+    assert np.array_equal(got[:, 4:], want[:, 4:])
 
 
 def test_the_reports_compiled_check_covers_every_compared_run():
