@@ -11,7 +11,10 @@ import numpy as np
 from ..model.dynamics import CHANNELS
 
 __all__ = ["StepMetrics", "step_metrics", "step_metrics_rows", "run_metrics",
-           "trajectory_metrics", "iae_after", "METRIC_UNITS"]
+           "trajectory_metrics", "iae_after", "metrics_of_vector", "METRIC_UNITS",
+           "SETTLING_BAND", "STEP_METRICS", "N_RUN_METRICS"]
+
+SETTLING_BAND = 0.02    # -, the settling band as a fraction of the step size
 
 METRIC_UNITS = {
     "rise_time": "s (10-90 %)", "settling_time": "s (2 % band of the step)",
@@ -63,8 +66,8 @@ def _crossings(t, S, level) -> np.ndarray:
     return np.where(hit.any(axis=-1), tc, np.nan)
 
 
-def step_metrics_rows(t: np.ndarray, Y: np.ndarray, R: np.ndarray, band: float = 0.02
-                      ) -> dict[str, np.ndarray]:
+def step_metrics_rows(t: np.ndarray, Y: np.ndarray, R: np.ndarray,
+                      band: float = SETTLING_BAND) -> dict[str, np.ndarray]:
     """:func:`step_metrics` of every row of ``Y`` against the same row of ``R`` (shape (B, n),
     one time axis ``t``): a dict of arrays of B values, NaN where :class:`StepMetrics` has
     None. What a campaign's batch of rows and a single run's metrics both compute."""
@@ -100,7 +103,8 @@ def _value(v: float) -> float | None:
     return None if np.isnan(v) else float(v)
 
 
-def step_metrics(t: np.ndarray, y: np.ndarray, r: np.ndarray, band: float = 0.02) -> StepMetrics:
+def step_metrics(t: np.ndarray, y: np.ndarray, r: np.ndarray,
+                 band: float = SETTLING_BAND) -> StepMetrics:
     """Metrics of a step response ``y`` to the reference ``r`` (arrays over ``t``).
 
     The step size is r(t_final) - y(0). Settling time is the last time the error is outside
@@ -144,6 +148,33 @@ def run_metrics(t: np.ndarray, ys: np.ndarray, rs: np.ndarray, lifts: np.ndarray
         d["control_energy"] = _trapz((lifts[b] ** 2).sum(axis=0), t)
         d["peak_lift"] = float(lifts[b].max())
         out.append(d)
+    return out
+
+
+# A run's metrics as one vector (the compiled batch's, sim/native_dopri.c qa_run_metrics):
+# per channel of CHANNELS these six, then the control energy and the peak lift.
+STEP_METRICS = ("rise_time", "settling_time", "overshoot", "steady_state_error", "iae", "itae")
+N_RUN_METRICS = len(CHANNELS) * len(STEP_METRICS) + 2
+
+
+def metrics_of_vector(v) -> dict[str, Any]:
+    """:func:`run_metrics`' dict of one run from its vector (``N_RUN_METRICS`` values in the
+    order of ``STEP_METRICS`` per channel, then control energy and peak lift; NaN is None
+    where :class:`StepMetrics` has None).
+
+    >>> v = np.arange(N_RUN_METRICS, dtype=float); v[1] = np.nan
+    >>> m = metrics_of_vector(v)
+    >>> m["z"]["settling_time"], m["phi"]["rise_time"], m["peak_lift"]
+    (None, 6.0, 25.0)
+    """
+    vals = [float(x) for x in v]
+    k = len(STEP_METRICS)
+    out: dict[str, Any] = {ch: {name: None if x != x else x
+                                for name, x in zip(STEP_METRICS, vals[k * i:k * (i + 1)],
+                                                   strict=True)}
+                           for i, ch in enumerate(CHANNELS)}
+    out["control_energy"] = vals[-2]
+    out["peak_lift"] = vals[-1]
     return out
 
 

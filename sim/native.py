@@ -30,6 +30,7 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
+from ..model.dynamics import CHANNELS
 from .closed_loop import (
     DRIFTING_STATES,
     METRIC_SIGNALS,
@@ -39,6 +40,7 @@ from .closed_loop import (
     pad_held,
 )
 from .compiled import build_library, c_compiler, native_flags
+from .metrics import N_RUN_METRICS, SETTLING_BAND, metrics_of_vector
 from .sampled import sampled_parts
 from .stepping import Run
 
@@ -336,8 +338,8 @@ def _build(g, name: str, cg, defines: dict, entry: str, nx: int, nq: int, n_thet
     if entry == "qa_run":
         batch = lib.qa_run_batch
         batch.restype = ctypes.c_int
-        batch.argtypes = [i32, i32, V, V, i32, V, V, i32, V, V, f64, f64, i64, V, i32, V, V, V,
-                          V, V, V]
+        batch.argtypes = [i32, i32, V, V, i32, V, V, i32, V, V, f64, f64, i64, V, V, V, V, f64,
+                          V, V, V, V, V, V]
     bounded = np.array([n not in DRIFTING_STATES for n in g.state_names], bool)
     return NativeLoop(run=run, path=lib_path, nx=nx, nq=nq, nd=N_DIST, n_theta=n_theta,
                       ns=len(g.signal_names), nms=len(METRIC_SIGNALS), bounded=bounded,
@@ -440,24 +442,33 @@ class BatchRun:
 
 @dataclass(frozen=True)
 class Batch:
-    """What :func:`integrate_batch` returns: each run, and the batch's arrays, run ``b``'s
-    own rows being ``columns[b, :runs[b].rows]`` and ``metric_signals[b, :runs[b].rows]``
-    (the rest of a run that stopped early is not written)."""
+    """What :func:`integrate_batch` returns: each run, its metrics (``metrics[b]``: the dict
+    :func:`~quadadrc.sim.metrics.run_metrics` gives for the run alone, computed in the same
+    compiled call; None for a run that stopped early), and with ``trajectories`` the batch's
+    arrays, run ``b``'s own rows being ``columns[b, :runs[b].rows]`` and
+    ``metric_signals[b, :runs[b].rows]`` (the rest of a run that stopped early is not
+    written)."""
 
     runs: tuple[BatchRun, ...]
-    columns: np.ndarray          # (B, n_out, len(cols)): the state columns asked for
-    metric_signals: np.ndarray   # (B, n_out, len(METRIC_SIGNALS))
+    metrics: tuple[dict | None, ...]
+    columns: np.ndarray | None = None          # (B, n_out, 4): the channels' state columns
+    metric_signals: np.ndarray | None = None   # (B, n_out, len(METRIC_SIGNALS))
 
 
-def integrate_batch(items, settings, cols: list[int]) -> Batch:
+def integrate_batch(items, settings, cols: list[int], trajectories: bool = False) -> Batch:
     """Runs of one structure and one settings in one compiled call: ``items`` is a list of
     (closed loop, held inputs or None) sharing ``settings`` and their graph, with held inputs
-    of one shape; ``cols`` the state columns to return. What a campaign's batch of rows
-    needs (their metrics), without a call from Python per run."""
+    of one shape; ``cols`` the state columns of the four channels (``CHANNELS``' order).
+    What a campaign's batch of rows needs: their metrics, computed in C in the same call
+    (native_dopri.c ``qa_run_metrics``: sim/metrics.py's operations in its order, numpy's
+    pairwise sums included, so a row is the single run's to the bit: tested), without a
+    call from Python per run; the trajectories only when asked (``trajectories``)."""
     cl0 = items[0][0]
     loop = native_loop(cl0.graph)
     grid = _grid(settings)
     n_out, B = len(grid), len(items)
+    if len(cols) != len(CHANNELS):
+        raise ValueError(f"cols: the state columns of the {len(CHANNELS)} channels")
     Ds = []
     for _, p in items:
         P = np.zeros(N_DIST) if p is None else np.asarray(p, float)
@@ -475,8 +486,11 @@ def integrate_batch(items, settings, cols: list[int]) -> Batch:
         BRK[i, :len(brk)] = brk
     NBRK = np.array([len(b) for b in brks], np.intc)
     c = np.ascontiguousarray(cols, np.intc)
-    OUTC = np.empty((B, n_out, len(c)))
-    SM = np.empty((B, n_out, loop.nms))
+    refs = np.array([METRIC_SIGNALS.index(f"{ch}_ref") for ch in CHANNELS], np.intc)
+    lifts = np.array([METRIC_SIGNALS.index(n) for n in ("L1", "L2", "L3", "L4")], np.intc)
+    MET = np.full((B, N_RUN_METRICS), np.nan)
+    OUTC = np.empty((B, n_out, len(c))) if trajectories else None
+    SM = np.empty((B, n_out, loop.nms)) if trajectories else None
     STATS = np.zeros((B, 5), np.int64)
     FAIL = np.full(B, np.nan)
     STATUS_ = np.zeros(B, np.intc)
@@ -484,10 +498,13 @@ def integrate_batch(items, settings, cols: list[int]) -> Batch:
     assert loop.batch is not None       # native_loop builds the continuous entries
     loop.batch(B, n_out, _addr(grid), _addr(X0), n_hold, _addr(D), _addr(TH), mb, _addr(BRK),
                _addr(NBRK), settings.rtol, settings.atol, int(settings.max_num_steps),
-               _addr(limit), len(c), _addr(c), _addr(OUTC), _addr(SM), _addr(STATS),
-               _addr(FAIL), _addr(STATUS_))
+               _addr(limit), _addr(c), _addr(refs), _addr(lifts), SETTLING_BAND, _addr(MET),
+               _addr(OUTC), _addr(SM), _addr(STATS), _addr(FAIL), _addr(STATUS_))
     runs = tuple(BatchRun(status=STATUS.get(int(STATUS_[b]), "memory"), rows=int(STATS[b, 3]),
                           stats={"nsteps": int(STATS[b, 0]), "nrejected": int(STATS[b, 1]),
                                  "nfevals": int(STATS[b, 2])}, fail_t=float(FAIL[b]))
                  for b in range(B))
-    return Batch(runs=runs, columns=OUTC, metric_signals=SM)
+    whole = [r.status == "ok" and r.rows == n_out for r in runs]
+    return Batch(runs=runs, metrics=tuple(metrics_of_vector(MET[b]) if whole[b] else None
+                                          for b in range(B)),
+                 columns=OUTC, metric_signals=SM)

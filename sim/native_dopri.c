@@ -610,35 +610,171 @@ double qa_bench_f_rows(long n, int rows, const double *T, const double *X, const
     return acc;
 }
 
+/* numpy's sum of a[n] (its pairwise summation, numpy/_core/src/umath/loops_utils.h.src:
+ * eight accumulators in blocks of up to 128, halves above), so that the metrics' integrals
+ * are numpy's to the bit (tested against sim/metrics.py). */
+static double qa_pairwise(const double *a, long n) {
+    long i;
+    if (n < 8) {
+        double res = 0.0;
+        for (i = 0; i < n; i++) res += a[i];
+        return res;
+    }
+    if (n <= 128) {
+        double r[8], res;
+        for (i = 0; i < 8; i++) r[i] = a[i];
+        for (i = 8; i < n - (n % 8); i += 8) {
+            r[0] += a[i]; r[1] += a[i + 1]; r[2] += a[i + 2]; r[3] += a[i + 3];
+            r[4] += a[i + 4]; r[5] += a[i + 5]; r[6] += a[i + 6]; r[7] += a[i + 7];
+        }
+        res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
+        for (; i < n; i++) res += a[i];
+        return res;
+    }
+    {
+        long n2 = n / 2;
+        n2 -= n2 % 8;
+        return qa_pairwise(a, n2) + qa_pairwise(a + n2, n - n2);
+    }
+}
+
+/* The trapezoidal integral of v[n] over t (sim/metrics.py _trapz_rows: the summands
+ * 0.5 (v_j+1 + v_j) (t_j+1 - t_j) into w[n - 1], summed as numpy sums). */
+static double qa_trapz(int n, const double *t, const double *v, double *w) {
+    int j;
+    if (n < 2) return 0.0;
+    for (j = 0; j + 1 < n; j++) w[j] = 0.5 * (v[j + 1] + v[j]) * (t[j + 1] - t[j]);
+    return 0.0 + qa_pairwise(w, n - 1);
+}
+
+/* The step metrics of one channel (sim/metrics.py step_metrics_rows: the same operations on
+ * each element, in the same order): y_j = Y[j sy], r_j = R[j sr] over t[n]; v, w: work of n.
+ * out[6]: rise time, settling time (band: the fraction of the step), overshoot, steady-state
+ * error, IAE, ITAE; NaN where StepMetrics has None. */
+static void qa_channel_metrics(int n, const double *t, const double *Y, long sy,
+                               const double *R, long sr, double band, double *v, double *w,
+                               double *out) {
+    double y0 = Y[0], step = R[(size_t) (n - 1) * sr] - y0, safe, asafe;
+    double smax = -INFINITY, rise, settle, over, tc[2], iae;
+    int moving = step != 0.0, snan = 0, k10 = -1, k90 = -1, last = -1, j, kk[2];
+    safe = moving ? step : 1.0;
+    asafe = fabs(safe);
+    for (j = 0; j < n; j++) {
+        double y = Y[(size_t) j * sy], ae = fabs(R[(size_t) j * sr] - y), s = (y - y0) / safe;
+        v[j] = ae;
+        if (s != s) snan = 1;
+        else if (s > smax) smax = s;
+        if (k10 < 0 && s >= 0.1) k10 = j;
+        if (k90 < 0 && s >= 0.9) k90 = j;
+        if (ae / asafe > band) last = j;
+    }
+    iae = qa_trapz(n, t, v, w);
+    for (j = 0; j < n; j++) v[j] = t[j] * v[j];
+    out[5] = qa_trapz(n, t, v, w);
+    out[4] = iae;
+    kk[0] = k10; kk[1] = k90;
+    for (j = 0; j < 2; j++) {               /* the first crossing, interpolated */
+        double level = j ? 0.9 : 0.1;
+        int k = kk[j], km = k - 1 > 0 ? k - 1 : 0;
+        if (k < 0) { tc[j] = NAN; continue; }
+        if (k == 0) { tc[j] = t[0]; continue; }
+        {
+            double s0 = (Y[(size_t) km * sy] - y0) / safe, s1 = (Y[(size_t) k * sy] - y0) / safe;
+            tc[j] = t[km] + (level - s0) * (t[k] - t[km]) / (s1 - s0);
+        }
+    }
+    rise = tc[1] - tc[0];
+    if (last < 0) settle = 0.0;             /* never outside the band */
+    else if (last == n - 1) settle = NAN;   /* outside at the end: not settled */
+    else {
+        int nx = last + 1;
+        double d0 = fabs(R[(size_t) last * sr] - Y[(size_t) last * sy]) / asafe;
+        double d1 = fabs(R[(size_t) nx * sr] - Y[(size_t) nx * sy]) / asafe;
+        settle = t[last] + (d0 - band) * (t[nx] - t[last]) / (d0 - d1);
+    }
+    over = snan ? NAN : (smax - 1.0 > 0.0 ? smax - 1.0 : 0.0) * 100.0;
+    out[0] = moving ? rise : NAN;
+    out[1] = moving ? settle : NAN;
+    out[2] = moving ? over : 0.0;
+    out[3] = R[(size_t) (n - 1) * sr] - Y[(size_t) (n - 1) * sy];
+}
+
+/* A run's metrics (sim/metrics.py run_metrics) from its rows: the channels' outputs at the
+ * state columns cols[4] of X (rows of nx), their references and the four lifts at the
+ * columns refs[4], lifts[4] of S (rows of ns). out[26]: 6 a channel (qa_channel_metrics),
+ * then the control energy (the integral of the sum of the lifts' squares) and the peak
+ * lift. Returns QA_NO_MEMORY if its work could not be had. */
+int qa_run_metrics(int n, const double *t, const double *X, int nx, const int *cols,
+                   const double *S, int ns, const int *refs, const int *lifts, double band,
+                   double *out) {
+    int c, j, pnan = 0;
+    double peak = -INFINITY;
+    double *v = (double *) malloc(sizeof(double) * (2 * (size_t) n + 1)), *w;
+    if (!v) return QA_NO_MEMORY;
+    w = v + n;
+    for (c = 0; c < 4; c++)
+        qa_channel_metrics(n, t, X + cols[c], nx, S + refs[c], ns, band, v, w, out + 6 * c);
+    for (j = 0; j < n; j++) {
+        const double *row = S + (size_t) j * ns;
+        double q = 0.0;
+        for (c = 0; c < 4; c++) {          /* numpy's sum over the four: in sequence */
+            double l = row[lifts[c]];
+            q += l * l;
+            if (l != l) pnan = 1;
+            else if (l > peak) peak = l;
+        }
+        v[j] = q;
+    }
+    out[24] = qa_trapz(n, t, v, w);
+    out[25] = pnan ? NAN : peak;
+    free(v);
+    return QA_OK;
+}
+
 #ifndef QA_SAMPLED
 /* B runs of one structure in one call (a campaign's batch): run b starts at X0[b], holds
  * D[b] (n_hold rows each), has the numbers TH[b] and its own NBRK[b] events BRK[b]
- * (max_breaks a row). Out: for each run the chosen state columns cols[ncols] at every row
- * (OUTC, B x n_out x ncols) and the metrics' signals (SM, B x n_out x QA_NMS), its stats,
- * failure time and status (rows written: STATS[5 b + 3]). */
+ * (max_breaks a row). Out: for each run its metrics (MET, B x 26: qa_run_metrics with the
+ * state columns cols[4] and the metric signals' columns refs[4], lifts[4]; written for the
+ * runs that wrote every row), its stats, failure time and status (rows written:
+ * STATS[5 b + 3]); and when OUTC and SM are given, the trajectories: the state columns
+ * cols at every row (OUTC, B x n_out x 4) and the metrics' signals (SM, B x n_out x
+ * QA_NMS). Without them a run's rows stay in one buffer reused by the next run. */
 int qa_run_batch(int B, int n_out, const double *grid, const double *X0, int n_hold,
                  const double *D, const double *TH, int max_breaks, const double *BRK,
                  const int *NBRK, double rtol, double atol, long max_steps,
-                 const double *limit, int ncols, const int *cols, double *OUTC,
-                 double *SM, long *STATS, double *FAIL, int *STATUS) {
+                 const double *limit, const int *cols, const int *refs, const int *lifts,
+                 double band, double *MET, double *OUTC, double *SM, long *STATS,
+                 double *FAIL, int *STATUS) {
     int b, k, j;
     double *X = (double *) malloc(sizeof(double) * (size_t) n_out * QA_NX);
     double *Q = QA_NQ > QA_NX ? (double *) malloc(sizeof(double) * (size_t) n_out) : NULL;
-    if (!X || (QA_NQ > QA_NX && !Q)) return QA_NO_MEMORY;
+    double *S1 = SM ? NULL : (double *) malloc(sizeof(double) * (size_t) n_out * QA_NMS);
+    if (!X || (QA_NQ > QA_NX && !Q) || (!SM && !S1)) {
+        free(X); free(Q); free(S1);
+        return QA_NO_MEMORY;
+    }
     for (b = 0; b < B; b++) {
         long *st = STATS + 5 * (size_t) b;
+        double *S = SM ? SM + (size_t) b * n_out * QA_NMS : S1;
         int rows;
         STATUS[b] = qa_run(n_out, grid, X0 + (size_t) b * QA_NX, n_hold,
                            D + (size_t) b * n_hold * QA_ND, TH + (size_t) b * QA_NTH, NBRK[b],
                            BRK + (size_t) b * max_breaks, rtol, atol, max_steps, limit,
-                           X, Q, 1, SM + (size_t) b * n_out * QA_NMS, st, FAIL + b);
+                           X, Q, 1, S, st, FAIL + b);
         rows = (int) st[3];
-        for (k = 0; k < rows; k++)
-            for (j = 0; j < ncols; j++)
-                OUTC[((size_t) b * n_out + k) * ncols + j] = X[(size_t) k * QA_NX + cols[j]];
+        if (STATUS[b] == QA_OK && rows == n_out
+            && qa_run_metrics(n_out, grid, X, QA_NX, cols, S, QA_NMS, refs, lifts, band,
+                              MET + (size_t) b * 26) != QA_OK)
+            STATUS[b] = QA_NO_MEMORY;
+        if (OUTC)
+            for (k = 0; k < rows; k++)
+                for (j = 0; j < 4; j++)
+                    OUTC[((size_t) b * n_out + k) * 4 + j] = X[(size_t) k * QA_NX + cols[j]];
     }
     free(X);
     free(Q);
+    free(S1);
     return QA_OK;
 }
 #endif

@@ -8,7 +8,6 @@ CVODES' own."""
 from __future__ import annotations
 
 import shutil
-import sys
 import warnings
 
 import numpy as np
@@ -135,8 +134,9 @@ def test_without_a_compiler_it_runs_as_before_and_says_so(monkeypatch):
 @pytest.mark.slow
 def test_a_compiled_campaign_s_rows_are_single_compiled_runs():
     # 1000 random scenarios; a row is the metrics of a single compiled simulate() with the
-    # same parameters and seed, to the last bit (one code path: the rows' metrics come from
-    # the same compiled call and the same step_metrics_rows)
+    # same parameters and seed, to the last bit: the rows' metrics are computed in the batch's
+    # compiled call (qa_run_metrics), with sim/metrics.py's operations in its order
+    # (test_the_compiled_metrics_are_numpys_to_the_bit)
     import json
     spec = {"name": "fast", "controller": "ladrc", "samples": 1000, "seed": 3,
             "fixed": {"compiled": True, "t_final": 3.0},
@@ -189,9 +189,10 @@ def test_every_lift_saturation_entry_and_exit_is_a_located_kink(case, name):
     assert run.stats["kinks"] >= changes
 
 
-@pytest.mark.skipif((shutil.which("cc") is None and shutil.which("gcc") is None)
-                    or not sys.platform.startswith("linux"),
-                    reason="needs a C compiler and a libm with sincos (glibc, musl)")
+needs_cc = pytest.mark.skipif(shutil.which("cc") is None and shutil.which("gcc") is None,
+                              reason="needs a C compiler")
+
+
 def _math_library():
     """native_math.h with entries over arrays, built like the integrators (their flags)."""
     import ctypes
@@ -221,6 +222,7 @@ def _ulps(got: np.ndarray, want: np.ndarray) -> np.ndarray:
     return np.abs(got - want) / np.spacing(np.maximum(np.abs(want), np.finfo(float).tiny))
 
 
+@needs_cc
 def test_the_inlined_sine_and_cosine_are_within_one_ulp_of_libm():
     # the compiled path's trigonometry (sim/native_math.h, FreeBSD msun's algorithms): against
     # libm's through Python's math module, over every range of the reduction, each branch
@@ -247,6 +249,7 @@ def test_the_inlined_sine_and_cosine_are_within_one_ulp_of_libm():
     assert np.array_equal(s, want_s, equal_nan=True) and np.array_equal(c, want_c, equal_nan=True)
 
 
+@needs_cc
 def test_the_inlined_minimum_and_maximum_keep_c99s_nan_rule():
     call = _math_library()
     rng = np.random.default_rng(12)
@@ -258,6 +261,7 @@ def test_the_inlined_minimum_and_maximum_keep_c99s_nan_rule():
     assert np.array_equal(hi, np.fmax(x, y), equal_nan=True)
 
 
+@needs_cc
 def test_fast_math_rewrites_casadis_calls_and_keeps_their_values():
     import ctypes
 
@@ -308,3 +312,42 @@ def test_the_reports_compiled_check_covers_every_compared_run():
         (k, n) for k in (1, 2, 3) for n in CASES[k].controllers]
     # the compiled path at default tolerances against CVODES' own: both within their errors
     assert all(0 < c.max_scaled_deviation < 1e-5 and c.compiled_s > 0 for c in checks)
+
+
+@needs_cc
+def test_the_compiled_metrics_are_numpys_to_the_bit():
+    # qa_run_metrics (native_dopri.c), what a compiled campaign's rows are made of, against
+    # sim/metrics.py run_metrics on the same arrays: every branch (a step, none, a negative
+    # one, never reaching 90 %, outside the band at the end, a NaN, noise), lengths around
+    # numpy's pairwise blocks (8, 128), exactly equal
+    import ctypes
+
+    from quadadrc.sim import native
+    from quadadrc.sim.metrics import N_RUN_METRICS, SETTLING_BAND, metrics_of_vector, run_metrics
+    lib = ctypes.CDLL(str(native.native_loop(prepare(1, "ladrc").closed_loop.graph).path))
+    rng = np.random.default_rng(21)
+    for n in (1, 2, 7, 9, 129, 257, 2001):
+        t = np.linspace(0.0, 10.0, n)
+        e = 1.0 - np.exp(-t)
+        shapes = [(e, np.ones(n)), (np.full(n, 0.3), np.full(n, 0.3)),
+                  (-2.0 * e, np.full(n, -2.0)), (0.5 * e, np.ones(n)),
+                  (e + 0.1 * np.sin(7 * t), np.ones(n)), (np.where(t > 5, np.nan, e), np.ones(n)),
+                  (rng.normal(size=n), rng.normal(size=n)), (1.2 * e - 0.2 * e ** 3, np.ones(n))]
+        for k in range(0, len(shapes), 2):
+            runs = shapes[k:k + 2] * 2                            # four channels
+            Y = np.ascontiguousarray(np.stack([y for y, _ in runs], axis=1))
+            L = np.abs(rng.normal(5.0, 2.0, size=(n, 4)))
+            if k == 4:
+                L[n // 2, 1] = np.nan
+            S = np.ascontiguousarray(np.hstack([np.stack([r for _, r in runs], axis=1), L]))
+            out = np.empty(N_RUN_METRICS)
+            i4 = (ctypes.c_int * 4)
+            assert lib.qa_run_metrics(n, ctypes.c_void_p(t.ctypes.data),
+                                      ctypes.c_void_p(Y.ctypes.data), 4, i4(0, 1, 2, 3),
+                                      ctypes.c_void_p(S.ctypes.data), 8, i4(0, 1, 2, 3),
+                                      i4(4, 5, 6, 7), ctypes.c_double(SETTLING_BAND),
+                                      ctypes.c_void_p(out.ctypes.data)) == 0
+            # the arrays laid out as trajectory_metrics stacks a single run's columns (numpy
+            # sums a contiguous row pairwise, a strided one in sequence)
+            want = run_metrics(t, *(np.ascontiguousarray(a.T)[None] for a in (Y, S[:, :4], L)))[0]
+            assert repr(metrics_of_vector(out)) == repr(want), (n, k)

@@ -43,8 +43,7 @@ from ...model.params import VehicleParams
 from ...model.vehicle_file import as_vehicle
 from ...sim.api import check_overrides, prepare
 from ...sim.case_study import CaseStudy
-from ...sim.closed_loop import METRIC_SIGNALS, describe_controller
-from ...sim.metrics import run_metrics
+from ...sim.closed_loop import describe_controller
 from ...sim.native import integrate_batch
 from ...sim.result import EXIT_STATUSES
 from ...sim.simulator import uses_native
@@ -521,17 +520,25 @@ def _valid_row(r) -> bool:
     if r["status"] == "error":
         return True
     m = r.get("metrics")
-    return isinstance(m, dict) and all(
-        isinstance(m.get(ch), dict) and all(
-            v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
-            for v in m[ch].values()) for ch in CHANNELS)
+    if not isinstance(m, dict):
+        return False
+    for ch in CHANNELS:           # loops, not nested all(): 20 000 rows are read back at once
+        d = m.get(ch)
+        if not isinstance(d, dict):
+            return False
+        for v in d.values():
+            if type(v) is float or v is None:
+                continue
+            if not isinstance(v, (int, float)) or isinstance(v, bool):
+                return False
+    return True
 
 
 def run_chunk(c: Campaign, chunk: list[Scenario]) -> list[dict]:
     """The rows of a batch of scenarios, in order (a local worker's or a Dask task's work):
     the structure's graph is built at most once in this process, every scenario runs on it.
     Compiled scenarios (``compiled = true``) of one structure and settings run in one
-    compiled call (sim/native.py ``integrate_batch``), their metrics computed together; a
+    compiled call (sim/native.py ``integrate_batch``) that computes their metrics too; a
     row is still exactly that of a single run (a scenario whose run stops early takes the
     single path)."""
     _keep_large_blocks()
@@ -577,31 +584,16 @@ def _batchable(c: Campaign, sc: Scenario):
 def _batch_rows(c: Campaign, members) -> list[dict]:
     s0 = members[0][2]
     names = s0.closed_loop.state_names
-    cols = [names.index(ch) for ch in CHANNELS]
     batch = integrate_batch([(s.closed_loop, s.disturbance) for _, _, s in members],
-                            s0.settings, cols)
-    runs, outc, sm = batch.runs, batch.columns, batch.metric_signals
-    grid = s0.settings.grid()
-    whole = [k for k, r in enumerate(runs) if r.status == "ok" and r.rows == len(grid)]
-    ref = [METRIC_SIGNALS.index(f"{ch}_ref") for ch in CHANNELS]
-    lift = [METRIC_SIGNALS.index(n) for n in ("L1", "L2", "L3", "L4")]
-    metrics = {}
-    if whole:
-        # (runs, channels, rows) views of the batch's arrays: one copy, chunk by chunk, in
-        # run_metrics (stacking 500 runs' strided views cost 0.1 ms a run)
-        sel = slice(None) if len(whole) == len(runs) else whole
-        ys = outc[sel].transpose(0, 2, 1)
-        rs = sm[sel][:, :, ref].transpose(0, 2, 1)
-        ls = sm[sel][:, :, lift].transpose(0, 2, 1)
-        metrics = dict(zip(whole, run_metrics(grid, ys, rs, ls), strict=True))
+                            s0.settings, [names.index(ch) for ch in CHANNELS])
     out = []
-    for k, (_, sc, s) in enumerate(members):
-        if k not in metrics:              # stopped early: the single path says how
+    for m, (_, sc, s) in zip(batch.metrics, members, strict=True):
+        if m is None:                     # stopped early: the single path says how
             out.append(run_scenario(c, sc))
             continue
         cl = s.closed_loop
         out.append({"id": sc.id, "params": sc.params, "seed": sc.seed, "spec": spec_hash(c),
-                    "status": "ok", "reason": None, "metrics": metrics[k] | {"status": "ok"},
+                    "status": "ok", "reason": None, "metrics": m | {"status": "ok"},
                     "kinematics": cl.vehicle.kinematics,
                     "allocation": cl.controller.allocation})
     return out
