@@ -721,7 +721,7 @@ int qa_run_metrics(int n, const double *t, const double *X, int nx, const int *c
             double l = row[lifts[c]];
             q += l * l;
             if (l != l) pnan = 1;
-            else if (l > peak) peak = l;
+            else if (l > peak) peak = l;     /* (a run of zero lifts: either zero's sign) */
         }
         v[j] = q;
     }

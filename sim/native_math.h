@@ -9,10 +9,11 @@
  * The sine and cosine are FreeBSD msun's algorithms (fdlibm): __kernel_sin and __kernel_cos
  * on [-pi/4, pi/4], and the medium case of __ieee754_rem_pio2 (x = n pi/2 + y0 + y1, up to
  * three rounds of Cody and Waite's reduction) for |x| < 2^20 pi/2; their error is below one
- * ulp. They differ from glibc's (correctly rounded in practice) in the last bit of about 2 %
+ * ulp. They differ from glibc's (itself within about 0.56 ulp) in the last bit of about 2 %
  * of arguments (tests/test_sim_native.py: at most one ulp over about 10^5 arguments from
  * 1e-300 to 1e10, the special values bit for bit). Larger |x|, infinities and NaN go to libm.
- * fmin and fmax keep C99's rule (a NaN argument gives the other one).
+ * fmin and fmax keep C99's rule (a quiet NaN argument gives the other one; the generated code
+ * makes no signalling NaN), and take maxsd's and minsd's choice between +0 and -0, as glibc.
  *
  * fdlibm's notice, preserved as it asks:
  * ====================================================

@@ -347,7 +347,7 @@ def test_the_compiled_metrics_are_numpys_to_the_bit():
                                       ctypes.c_void_p(S.ctypes.data), 8, i4(0, 1, 2, 3),
                                       i4(4, 5, 6, 7), ctypes.c_double(SETTLING_BAND),
                                       ctypes.c_void_p(out.ctypes.data)) == 0
-            # the arrays laid out as trajectory_metrics stacks a single run's columns (numpy
-            # sums a contiguous row pairwise, a strided one in sequence)
+            # the arrays laid out as trajectory_metrics stacks a single run's columns, C-ordered
+            # (numpy sums such rows pairwise; the rows of an F-ordered array in sequence)
             want = run_metrics(t, *(np.ascontiguousarray(a.T)[None] for a in (Y, S[:, :4], L)))[0]
             assert repr(metrics_of_vector(out)) == repr(want), (n, k)
