@@ -29,10 +29,15 @@ def default_tuning(vehicle: VehicleParams) -> dict[str, ChannelTuning]:
     the channel at take-off (arm l for roll and pitch in the U2/U3 units of Eq. 12, which
     already carry b1, so phi'' = l U2; 1 for altitude with tilt compensation and for yaw).
     """
+    return _default_tuning(vehicle.arm)
+
+
+def _default_tuning(arm) -> dict[str, ChannelTuning]:
+    # the vehicle's arm is all the default reads (scaled_tuning caches on it)
     return {
         "z": ChannelTuning(w0=15.0, wc=3.0, b0=1.0),
-        "phi": ChannelTuning(w0=20.0, wc=4.0, b0=vehicle.arm),
-        "theta": ChannelTuning(w0=20.0, wc=4.0, b0=vehicle.arm),
+        "phi": ChannelTuning(w0=20.0, wc=4.0, b0=arm),
+        "theta": ChannelTuning(w0=20.0, wc=4.0, b0=arm),
         "psi": ChannelTuning(w0=15.0, wc=3.0, b0=1.0),
     }
 
@@ -47,9 +52,21 @@ def scaled_tuning(vehicle: VehicleParams, w0_scale: float = 1.0, wc_scale: float
     >>> scaled_tuning(VehicleParams(), w0_scale=2.0)["phi"].w0
     40.0
     """
-    return {ch: ChannelTuning(w0=(t.w0 * w0_scale) if w0 is None else w0,
-                              wc=(t.wc * wc_scale) if wc is None else wc, b0=t.b0)
-            for ch, t in default_tuning(vehicle).items()}
+    args = (vehicle.arm, w0_scale, wc_scale, w0, wc)
+    if all(type(a) is float or a is None for a in args):
+        # a campaign resolves the same few tunings for every scenario: the eight validated
+        # ChannelTunings once (frozen, so shared), a new dict each call
+        return dict(_scaled_cached(*args))
+    return dict(_scaled(*args))
+
+
+def _scaled(arm, w0_scale, wc_scale, w0, wc) -> tuple:
+    return tuple((ch, ChannelTuning(w0=(t.w0 * w0_scale) if w0 is None else w0,
+                                    wc=(t.wc * wc_scale) if wc is None else wc, b0=t.b0))
+                 for ch, t in _default_tuning(arm).items())
+
+
+_scaled_cached = functools.lru_cache(maxsize=256)(_scaled)
 
 
 @dataclass(frozen=True)

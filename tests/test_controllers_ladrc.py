@@ -69,3 +69,16 @@ def test_bandwidth_scales_keep_the_vehicles_own_b0():
     assert (p.phi.w0, p.phi.wc, p.z.w0, p.z.wc) == (40.0, 2.0, 30.0, 1.5)
     with pytest.raises(ValueError, match="w0_scale"):
         LADRC(v, LADRCParams(w0_scale=0.0))
+
+
+def test_the_remembered_default_tuning_is_the_computed_one_and_a_new_dict_each_call():
+    from quadadrc.controllers import ladrc
+    from quadadrc.model.params import VehicleParams
+    v = VehicleParams(arm=0.21)
+    a = ladrc.scaled_tuning(v, w0_scale=1.5, wc_scale=0.8)
+    assert a == dict(ladrc._scaled(0.21, 1.5, 0.8, None, None))        # computed afresh
+    assert a["phi"].b0 == 0.21 and a["phi"].w0 == 30.0 and a["z"].wc == 3.0 * 0.8
+    a["phi"] = None                              # a caller's dict is its own
+    assert ladrc.scaled_tuning(v, w0_scale=1.5, wc_scale=0.8)["phi"].w0 == 30.0
+    # an argument that is not a float (an int scale) takes the uncached path, same values
+    assert ladrc.scaled_tuning(v, w0_scale=2) == ladrc.scaled_tuning(v, w0_scale=2.0)
