@@ -140,15 +140,13 @@ def run_metrics(t: np.ndarray, ys: np.ndarray, rs: np.ndarray, lifts: np.ndarray
     # do not depend on the chunk.
     parts = [step_metrics_rows(t, ys[a:a + _CHUNK].reshape(-1, n),
                                rs[a:a + _CHUNK].reshape(-1, n)) for a in range(0, B, _CHUNK)]
-    m = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]} if parts else {}
-    out = []
-    for b in range(B):
-        d: dict[str, Any] = {ch: {k: _value(v[4 * b + i]) for k, v in m.items()}
-                             for i, ch in enumerate(CHANNELS)}
-        d["control_energy"] = _trapz((lifts[b] ** 2).sum(axis=0), t)
-        d["peak_lift"] = float(lifts[b].max())
-        out.append(d)
-    return out
+    if not parts:
+        return []
+    # (B, channels, STEP_METRICS): each run's vector as the compiled batch writes it
+    per = np.stack([np.concatenate([p[k] for p in parts]) for k in STEP_METRICS], axis=-1)
+    per = per.reshape(B, len(CHANNELS), len(STEP_METRICS))
+    return [metrics_of_vector(np.r_[per[b].ravel(), _trapz((lifts[b] ** 2).sum(axis=0), t),
+                                    lifts[b].max()]) for b in range(B)]
 
 
 # A run's metrics as one vector (the compiled batch's, sim/native_dopri.c qa_run_metrics):

@@ -319,7 +319,8 @@ def _renamed(fn: ca.Function, name: str) -> ca.Function:
 
 def _build(g, name: str, cg, defines: dict, entry: str, nx: int, nq: int, n_theta: int,
            guard: bool) -> NativeLoop:
-    defines = defines | {"QA_NS": len(g.signal_names), "QA_NMS": len(METRIC_SIGNALS)}
+    defines = defines | {"QA_NS": len(g.signal_names), "QA_NMS": len(METRIC_SIGNALS),
+                         "QA_NRM": N_RUN_METRICS, "QA_NCH": len(CHANNELS)}
     head = "".join(f"#define {k} {v}\n" for k, v in defines.items())
     code = math_header() + fast_math(cg.dump())
     lib_path = build_library(name, code + "\n" + head + _template(), native_flags())
@@ -451,24 +452,22 @@ class Batch:
 
     runs: tuple[BatchRun, ...]
     metrics: tuple[dict | None, ...]
-    columns: np.ndarray | None = None          # (B, n_out, 4): the channels' state columns
+    columns: np.ndarray | None = None          # (B, n_out, 4): the channels (CHANNELS)
     metric_signals: np.ndarray | None = None   # (B, n_out, len(METRIC_SIGNALS))
 
 
-def integrate_batch(items, settings, cols: list[int], trajectories: bool = False) -> Batch:
+def integrate_batch(items, settings, trajectories: bool = False) -> Batch:
     """Runs of one structure and one settings in one compiled call: ``items`` is a list of
     (closed loop, held inputs or None) sharing ``settings`` and their graph, with held inputs
-    of one shape; ``cols`` the state columns of the four channels (``CHANNELS``' order).
-    What a campaign's batch of rows needs: their metrics, computed in C in the same call
-    (native_dopri.c ``qa_run_metrics``: sim/metrics.py's operations in its order, numpy's
-    pairwise sums included, so a row is the single run's to the bit: tested), without a
-    call from Python per run; the trajectories only when asked (``trajectories``)."""
+    of one shape. What a campaign's batch of rows needs: their metrics, computed in C in
+    the same call (native_dopri.c ``qa_run_metrics``: sim/metrics.py's operations in its
+    order, numpy's pairwise sums included, so a row is the single run's to the bit:
+    tested), without a call from Python per run; the channels' trajectories only when asked
+    (``trajectories``)."""
     cl0 = items[0][0]
     loop = native_loop(cl0.graph)
     grid = _grid(settings)
     n_out, B = len(grid), len(items)
-    if len(cols) != len(CHANNELS):
-        raise ValueError(f"cols: the state columns of the {len(CHANNELS)} channels")
     Ds = []
     for _, p in items:
         P = np.zeros(N_DIST) if p is None else np.asarray(p, float)
@@ -485,7 +484,7 @@ def integrate_batch(items, settings, cols: list[int], trajectories: bool = False
     for i, brk in enumerate(brks):
         BRK[i, :len(brk)] = brk
     NBRK = np.array([len(b) for b in brks], np.intc)
-    c = np.ascontiguousarray(cols, np.intc)
+    c = np.array([cl0.state_names.index(ch) for ch in CHANNELS], np.intc)
     refs = np.array([METRIC_SIGNALS.index(f"{ch}_ref") for ch in CHANNELS], np.intc)
     lifts = np.array([METRIC_SIGNALS.index(n) for n in ("L1", "L2", "L3", "L4")], np.intc)
     MET = np.full((B, N_RUN_METRICS), np.nan)

@@ -610,6 +610,11 @@ double qa_bench_f_rows(long n, int rows, const double *T, const double *X, const
     return acc;
 }
 
+/* A run's metrics vector (sim/metrics.py N_RUN_METRICS, given as QA_NRM): per channel of the
+ * four (QA_NCH) the six of qa_channel_metrics, then the control energy and the peak lift. */
+_Static_assert(QA_NCH == 4 && QA_NRM == 6 * QA_NCH + 2,
+               "the metrics vector: six per channel of four, energy, peak lift");
+
 /* numpy's sum of a[n] (its pairwise summation, numpy/_core/src/umath/loops_utils.h.src:
  * eight accumulators in blocks of up to 128, halves above), so that the metrics' integrals
  * are numpy's to the bit (tested against sim/metrics.py). */
@@ -701,7 +706,7 @@ static void qa_channel_metrics(int n, const double *t, const double *Y, long sy,
 
 /* A run's metrics (sim/metrics.py run_metrics) from its rows: the channels' outputs at the
  * state columns cols[4] of X (rows of nx), their references and the four lifts at the
- * columns refs[4], lifts[4] of S (rows of ns). out[26]: 6 a channel (qa_channel_metrics),
+ * columns refs[4], lifts[4] of S (rows of ns). out[QA_NRM]: 6 a channel (qa_channel_metrics),
  * then the control energy (the integral of the sum of the lifts' squares) and the peak
  * lift. Returns QA_NO_MEMORY if its work could not be had. */
 int qa_run_metrics(int n, const double *t, const double *X, int nx, const int *cols,
@@ -712,7 +717,7 @@ int qa_run_metrics(int n, const double *t, const double *X, int nx, const int *c
     double *v = (double *) malloc(sizeof(double) * (2 * (size_t) n + 1)), *w;
     if (!v) return QA_NO_MEMORY;
     w = v + n;
-    for (c = 0; c < 4; c++)
+    for (c = 0; c < QA_NCH; c++)
         qa_channel_metrics(n, t, X + cols[c], nx, S + refs[c], ns, band, v, w, out + 6 * c);
     for (j = 0; j < n; j++) {
         const double *row = S + (size_t) j * ns;
@@ -725,8 +730,8 @@ int qa_run_metrics(int n, const double *t, const double *X, int nx, const int *c
         }
         v[j] = q;
     }
-    out[24] = qa_trapz(n, t, v, w);
-    out[25] = pnan ? NAN : peak;
+    out[QA_NRM - 2] = qa_trapz(n, t, v, w);
+    out[QA_NRM - 1] = pnan ? NAN : peak;
     free(v);
     return QA_OK;
 }
@@ -734,7 +739,7 @@ int qa_run_metrics(int n, const double *t, const double *X, int nx, const int *c
 #ifndef QA_SAMPLED
 /* B runs of one structure in one call (a campaign's batch): run b starts at X0[b], holds
  * D[b] (n_hold rows each), has the numbers TH[b] and its own NBRK[b] events BRK[b]
- * (max_breaks a row). Out: for each run its metrics (MET, B x 26: qa_run_metrics with the
+ * (max_breaks a row). Out: for each run its metrics (MET, B x QA_NRM: qa_run_metrics with the
  * state columns cols[4] and the metric signals' columns refs[4], lifts[4]; written for the
  * runs that wrote every row), its stats, failure time and status (rows written:
  * STATS[5 b + 3]); and when OUTC and SM are given, the trajectories: the state columns
@@ -765,7 +770,7 @@ int qa_run_batch(int B, int n_out, const double *grid, const double *X0, int n_h
         rows = (int) st[3];
         if (STATUS[b] == QA_OK && rows == n_out
             && qa_run_metrics(n_out, grid, X, QA_NX, cols, S, QA_NMS, refs, lifts, band,
-                              MET + (size_t) b * 26) != QA_OK)
+                              MET + (size_t) b * QA_NRM) != QA_OK)
             STATUS[b] = QA_NO_MEMORY;
         if (OUTC)
             for (k = 0; k < rows; k++)

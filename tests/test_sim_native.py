@@ -351,3 +351,22 @@ def test_the_compiled_metrics_are_numpys_to_the_bit():
             # (numpy sums such rows pairwise; the rows of an F-ordered array in sequence)
             want = run_metrics(t, *(np.ascontiguousarray(a.T)[None] for a in (Y, S[:, :4], L)))[0]
             assert repr(metrics_of_vector(out)) == repr(want), (n, k)
+
+
+@needs_cc
+def test_a_batch_keeps_the_trajectories_when_asked_and_they_are_the_single_runs():
+    from quadadrc.model.dynamics import CHANNELS
+    from quadadrc.sim import native
+    scs = [prepare(1, "ladrc", compiled=True, t_final=2.0, load_mass=m) for m in (0.5, 4.0)]
+    items = [(s.closed_loop, s.disturbance) for s in scs]
+    lean = native.integrate_batch(items, scs[0].settings)
+    full = native.integrate_batch(items, scs[0].settings, trajectories=True)
+    assert lean.columns is None and lean.metric_signals is None and lean.metrics == full.metrics
+    cols = [scs[0].closed_loop.state_names.index(ch) for ch in CHANNELS]
+    for b, s in enumerate(scs):
+        run, S = native.integrate_native(s.closed_loop, s.settings, s.disturbance, which=1)
+        assert np.array_equal(full.columns[b], run.X[:, cols])
+        assert np.array_equal(full.metric_signals[b], S)
+        single = {k: v for k, v in s.run(metrics_only=True).metrics.items()
+                  if k not in ("units", "status")}
+        assert repr(full.metrics[b]) == repr(single)

@@ -582,10 +582,8 @@ def _batchable(c: Campaign, sc: Scenario):
 
 
 def _batch_rows(c: Campaign, members) -> list[dict]:
-    s0 = members[0][2]
-    names = s0.closed_loop.state_names
     batch = integrate_batch([(s.closed_loop, s.disturbance) for _, _, s in members],
-                            s0.settings, [names.index(ch) for ch in CHANNELS])
+                            members[0][2].settings)
     out = []
     for m, (_, sc, s) in zip(batch.metrics, members, strict=True):
         if m is None:                     # stopped early: the single path says how
