@@ -456,7 +456,7 @@ class Batch:
     metric_signals: np.ndarray | None = None   # (B, n_out, len(METRIC_SIGNALS))
 
 
-def integrate_batch(items, settings, trajectories: bool = False) -> Batch:
+def integrate_batch(items, settings, *, trajectories: bool = False) -> Batch:
     """Runs of one structure and one settings in one compiled call: ``items`` is a list of
     (closed loop, held inputs or None) sharing ``settings`` and their graph, with held inputs
     of one shape. What a campaign's batch of rows needs: their metrics, computed in C in
